@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/core/errors.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace waymark {
+namespace {
+
+TEST(Errors, InvalidArgumentCarriesFileAndLine) {
+  try {
+    ThrowInvalidArgument("focal length must be positive");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("errors_test.cc:"), std::string::npos) << what;
+    EXPECT_NE(what.find("focal length must be positive"), std::string::npos) << what;
+    EXPECT_EQ(what.find('/'), std::string::npos) << "path should be shortened: " << what;
+  }
+}
+
+TEST(Errors, RequirePassesAndFails) {
+  EXPECT_NO_THROW(Require(true, "never shown"));
+  EXPECT_THROW(Require(false, "shown"), std::invalid_argument);
+}
+
+TEST(Errors, EnvironmentErrorKeepsKindAndMessage) {
+  const EnvironmentError error(EnvironmentKind::kDatabase, "database is locked");
+  EXPECT_EQ(error.kind(), EnvironmentKind::kDatabase);
+  EXPECT_STREQ(error.what(), "database is locked");
+  EXPECT_EQ(ToString(EnvironmentKind::kCamera), "camera");
+  EXPECT_EQ(ToString(EnvironmentKind::kFileSystem), "file system");
+}
+
+}  // namespace
+}  // namespace waymark

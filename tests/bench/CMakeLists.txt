@@ -1,0 +1,8 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Google Benchmark programs: each times our code and a baseline in the same run.
+# `ctest -L bench` runs them briefly as smoke tests; run the binaries directly for real figures.
+add_executable(geometry_bench geometry_bench.cc)
+target_link_libraries(geometry_bench PRIVATE waymark::geometry benchmark::benchmark)
+waymark_set_warnings(geometry_bench)
+add_test(NAME bench.geometry COMMAND geometry_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.geometry PROPERTIES LABELS "bench")

@@ -1,0 +1,17 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# The command-line contract (DESIGN.md): exit 0 on success, 2 on bad input with a message.
+add_test(NAME cli.version COMMAND waymark-cli --version)
+set_tests_properties(cli.version PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION
+                     "^waymark ${PROJECT_VERSION}\n$")
+
+add_test(NAME cli.help COMMAND waymark-cli --help)
+set_tests_properties(cli.help PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "demo +run the")
+
+add_test(NAME cli.demo COMMAND waymark-cli demo)
+set_tests_properties(cli.demo PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "Waymark ${PROJECT_VERSION} \\(headless demo\\).*Ceres Solver: [0-9].*Markers \\(4\\)")
+
+# Status codes, checked by a small driver so a wrong code fails the test.
+add_test(NAME cli.exit_codes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.sh $<TARGET_FILE:waymark-cli>)
+set_tests_properties(cli.exit_codes PROPERTIES LABELS "cli")

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Checks waymark-cli's exit status contract: 0 ok, 2 bad input (with a message), 1 failure.
+set -u
+cli="$1"
+fail=0
+expect() {
+  local want="$1"; shift
+  local err
+  err=$("$cli" "$@" 2>&1 >/dev/null)
+  local got=$?
+  if [[ $got -ne $want ]]; then
+    echo "FAIL: waymark-cli $* exited $got, expected $want" >&2
+    fail=1
+  fi
+  if [[ $want -ne 0 && -z "$err" ]]; then
+    echo "FAIL: waymark-cli $* printed no message on stderr" >&2
+    fail=1
+  fi
+}
+expect 0 --version
+expect 0 demo
+expect 0 demo --help
+expect 2 no-such-command
+expect 2 demo --no-such-option
+expect 2 demo stray-argument
+expect 2 demo --workstation
+tmp=$(mktemp); echo '{"name": 1}' > "$tmp"
+expect 2 demo --workstation "$tmp"
+rm -f "$tmp"
+expect 1 demo --workstation /nonexistent/dir/workstation.json
+exit $fail

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Qt Linguist translations. `cmake --build build/default --target update_translations` refreshes
+# the .ts files from the sources (lupdate); the build compiles them to .qm (lrelease) and embeds
+# them under :/i18n.
+set(WAYMARK_TS_FILES
+    ${CMAKE_CURRENT_SOURCE_DIR}/waymark_de.ts
+    ${CMAKE_CURRENT_SOURCE_DIR}/waymark_en.ts
+    CACHE INTERNAL "Waymark translation sources")
+
+function(waymark_add_translations target)
+  qt_add_translations(${target} TS_FILES ${WAYMARK_TS_FILES} RESOURCE_PREFIX /i18n)
+endfunction()
