@@ -8,6 +8,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(assimp 5.2 REQUIRED)  # CAD meshes (STL/OBJ/PLY) for the simulator and detection
 
 # Only the OpenCV modules DESIGN.md allows. highgui, ccalib and cvv pull Qt5 into the process
 # on Debian 12 and crash a Qt6 application: they are never linked.
@@ -47,6 +48,7 @@ set(WAYMARK_DEP_OPENCV "${OpenCV_VERSION}")
 set(WAYMARK_DEP_SQLITE "${SQLite3_VERSION}")
 set(WAYMARK_DEP_ARAVIS "${ARAVIS_VERSION}")
 set(WAYMARK_DEP_JSON "${nlohmann_json_VERSION}")
+set(WAYMARK_DEP_ASSIMP "${assimp_VERSION}")
 if(BUILD_GUI)
   set(WAYMARK_DEP_QT "${Qt6_VERSION}")
   set(WAYMARK_DEP_VTK "${VTK_VERSION}")

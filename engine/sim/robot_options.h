@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Options of the simulated robot and mobile platform (DESIGN.md "Simulator"; thesis 5.7.1,
+// Table 37). Shared by the scenario file (scenario.h) and the simulated robot (sim_robot.h).
+// Defaults reproduce the thesis's UR10: about ±1 mm / ±1.5° absolute error that varies smoothly
+// over the workspace, ±0.1 mm repeatability, minimum motion increment 0.15 mm / 0.17°.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace waymark::sim {
+
+// How the true robot geometry differs from the nominal UR10 DH model. Each error is drawn once
+// per robot from N(0, sigma) with the scenario's seed.
+struct RobotErrorOptions {
+  double joint_zero_offset_sigma_deg = 0.05;  // encoder zero offset per joint, degrees
+  double link_length_sigma_mm = 0.3;          // DH a and d errors per link, mm
+  double link_twist_sigma_deg = 0.05;         // DH alpha error per link, degrees
+  double joint_elasticity_deg_per_nm = 1e-4;  // joint 2-4 deflection under gravity torque
+  double repeatability_mm = 0.1;              // ± bound of the per-move random error, mm
+  double min_increment_mm = 0.15;             // smaller Cartesian moves are ignored, mm
+  double min_increment_deg = 0.17;            // smaller rotations are ignored, degrees
+  double max_speed_m_s = 0.25;                // Cartesian speed of linear moves, m/s
+  double max_accel_m_s2 = 0.5;                // Cartesian acceleration, m/s^2
+  double settle_overhead_s = 0.3;             // controller overhead per move, s
+  double vibration_amplitude_mm = 0.05;       // flange vibration right after a move, mm
+  double vibration_decay_s = 0.15;            // time constant; ~0.5 s until it is negligible
+  double vibration_frequency_hz = 8.0;        // vibration frequency, Hz
+  bool perfect = false;                        // true: no geometry error, no noise
+};
+
+// Each docking of the mobile platform puts the robot base at a new random pose around the
+// nominal docking pose.
+struct DockingOptions {
+  double translation_spread_mm = 50.0;  // ± uniform in X and Y of the workstation frame, mm
+  double rotation_spread_deg = 5.0;     // ± uniform about the vertical axis, degrees
+  double tilt_spread_deg = 0.2;         // ± uniform about X and Y (uneven floor), degrees
+};
+
+}  // namespace waymark::sim
