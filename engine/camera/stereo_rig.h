@@ -54,7 +54,8 @@ class StereoRig {
   const Pose& right_from_left() const { return right_from_left_; }
   double BaselineM() const;
 
-  Rectification ComputeRectification() const;
+  // The rectification, computed once when the rig is built.
+  const Rectification& ComputeRectification() const { return rectification_; }
   RectificationMap ComputeRectificationMap(const Rectification& rect, bool for_left) const;
 
   // Distance (px) of a right-image point from the epipolar line of a left-image point, both raw
@@ -72,9 +73,12 @@ class StereoRig {
   double DepthResolutionM(double z_m, double disparity_uncertainty_px) const;
 
  private:
+  Rectification BuildRectification() const;
+
   CameraModel left_;
   CameraModel right_;
   Pose right_from_left_;
+  Rectification rectification_;  // computed once at construction
 };
 
 }  // namespace waymark
