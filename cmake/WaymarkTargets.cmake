@@ -5,7 +5,8 @@
 function(waymark_set_warnings target)
   target_compile_options(${target} PRIVATE
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor
-                              -Wcast-align -Woverloaded-virtual -Wnull-dereference -Werror>)
+                              -Wcast-align -Woverloaded-virtual -Werror>)
+  # -Wnull-dereference is left out: GCC 12 reports false positives inside libstdc++ streams.
 endfunction()
 
 # waymark_add_module(NAME name SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])

@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Test-only synthetic calibration data: a known plate, known cameras and rig (thesis-like),
+// plate placements and noisy observations. Included by the calibration tests only.
+
+#include <random>
+#include <vector>
+
+#include "engine/calibration/camera_calibration.h"
+#include "engine/core/units.h"
+#include "engine/geometry/rotation.h"
+
+namespace waymark {
+
+// 7 x 7 marks at 18.75 mm: the outer marks are 112.5 mm apart, as P0–P3 of the thesis's plate.
+inline std::vector<Eigen::Vector3d> PlatePoints() {
+  std::vector<Eigen::Vector3d> points;
+  for (int r = 0; r < 7; ++r) {
+    for (int c = 0; c < 7; ++c) points.emplace_back(c * 0.01875 - 0.05625, r * 0.01875 - 0.05625, 0);
+  }
+  return points;
+}
+
+inline CameraModel TrueLeft() {
+  return CameraModel(2560, 2048, Intrinsics{2502.3, 2501.1, 1285.2, 1019.7, 0.0},
+                     Distortion{-0.118, 0.094, -0.021, 3e-4, -2e-4});
+}
+inline CameraModel TrueRight() {
+  return CameraModel(2560, 2048, Intrinsics{2497.8, 2498.6, 1273.9, 1030.4, 0.0},
+                     Distortion{-0.121, 0.101, -0.030, -1e-4, 2.5e-4});
+}
+inline Pose TrueRightFromLeft() {
+  Vector6d left_from_right;
+  left_from_right << 113.68, 0.18, 13.70, -0.37, -13.69, -0.29;  // Table 9
+  return Pose::FromXyzMmEulerDeg(left_from_right).inverse();
+}
+
+// Plate placements around 450 mm, tilted up to ±35° (the thesis: 20 flat + 40 tilted views).
+inline std::vector<Pose> PlatePoses(int count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> tilt(-35.0, 35.0);
+  std::uniform_real_distribution<double> spin(-180.0, 180.0);
+  // Centres spread over the whole field of view (about 460 x 370 mm at 450 mm), as the coverage
+  // advice asks a technician to do; marks outside the image are simply not observed.
+  std::uniform_real_distribution<double> x(-0.17, 0.17);
+  std::uniform_real_distribution<double> y(-0.13, 0.13);
+  std::uniform_real_distribution<double> z(0.42, 0.48);
+  std::vector<Pose> poses;
+  for (int i = 0; i < count; ++i) {
+    const bool flat = i < count / 3;
+    const Eigen::Matrix3d r = RotationFromEuler(
+        {RadFromDeg(flat ? 0.0 : tilt(rng)), RadFromDeg(flat ? 0.0 : tilt(rng)), RadFromDeg(spin(rng))});
+    poses.emplace_back(r, Eigen::Vector3d(x(rng) + 0.057, y(rng), z(rng)));
+  }
+  return poses;
+}
+
+inline PlateObservation Observe(const CameraModel& cam, const Pose& camera_from_plate,
+                         const std::vector<Eigen::Vector3d>& plate, double sigma_px,
+                         std::mt19937_64& rng) {
+  std::normal_distribution<double> noise(0.0, sigma_px);
+  PlateObservation obs;
+  for (std::size_t i = 0; i < plate.size(); ++i) {
+    const auto pixel = cam.Project(camera_from_plate * plate[i]);
+    if (!pixel || !cam.Contains(*pixel)) continue;
+    obs.point_ids.push_back(static_cast<int>(i));
+    obs.pixels.push_back(*pixel + Eigen::Vector2d(noise(rng), noise(rng)));
+  }
+  return obs;
+}
+
+}  // namespace waymark
