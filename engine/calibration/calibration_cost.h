@@ -63,3 +63,59 @@ struct StereoRightPointCost {
 };
 
 }  // namespace waymark::calibration_detail
+
+namespace waymark::calibration_detail {
+
+// Hand-eye closed loop in image space: the plate point P seen from robot pose i,
+//   camera_from_plate = X^-1 * base_from_flange_i^-1 * Z,
+// projected into the left camera (or, with right_from_left, the right one).
+// X = flange_from_camera and Z = base_from_plate as 6-blocks [angle-axis, translation].
+struct HandEyePointCost {
+  HandEyePointCost(const Eigen::Vector3d& p_in_plate, const Eigen::Vector2d& pixel,
+                   const Eigen::Matrix3d& flange_from_base_r, const Eigen::Vector3d& flange_from_base_t,
+                   bool right, const Eigen::Matrix3d& right_from_left_r,
+                   const Eigen::Vector3d& right_from_left_t)
+      : p_(p_in_plate), pixel_(pixel), fb_r_(flange_from_base_r), fb_t_(flange_from_base_t),
+        right_(right), rl_r_(right_from_left_r), rl_t_(right_from_left_t) {}
+
+  template <typename T>
+  bool operator()(const T* intrinsics, const T* x, const T* z, T* residual) const {
+    const T point[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
+    T p_base[3];
+    ceres::AngleAxisRotatePoint(z, point, p_base);
+    for (int i = 0; i < 3; ++i) p_base[i] += z[3 + i];
+    T p_flange[3];
+    for (int r = 0; r < 3; ++r) {
+      p_flange[r] = T(fb_t_[r]);
+      for (int c = 0; c < 3; ++c) p_flange[r] += T(fb_r_(r, c)) * p_base[c];
+    }
+    // camera_from_flange = X^-1: rotate (p - t) by -angle-axis.
+    const T minus_aa[3] = {-x[0], -x[1], -x[2]};
+    const T shifted[3] = {p_flange[0] - x[3], p_flange[1] - x[4], p_flange[2] - x[5]};
+    T p_cam[3];
+    ceres::AngleAxisRotatePoint(minus_aa, shifted, p_cam);
+    if (right_) {
+      T p_right[3];
+      for (int r = 0; r < 3; ++r) {
+        p_right[r] = T(rl_t_[r]);
+        for (int c = 0; c < 3; ++c) p_right[r] += T(rl_r_(r, c)) * p_cam[c];
+      }
+      for (int i = 0; i < 3; ++i) p_cam[i] = p_right[i];
+    }
+    T projected[2];
+    if (!CameraModel::ProjectWithParameters(intrinsics, p_cam, projected)) return false;
+    residual[0] = projected[0] - T(pixel_.x());
+    residual[1] = projected[1] - T(pixel_.y());
+    return true;
+  }
+
+  Eigen::Vector3d p_;
+  Eigen::Vector2d pixel_;
+  Eigen::Matrix3d fb_r_;
+  Eigen::Vector3d fb_t_;
+  bool right_;
+  Eigen::Matrix3d rl_r_;
+  Eigen::Vector3d rl_t_;
+};
+
+}  // namespace waymark::calibration_detail

@@ -1,0 +1,501 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/calibration/hand_eye.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <sstream>
+
+#include "engine/calibration/calibration_cost.h"
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+#include "engine/geometry/pose_stats.h"
+#include "engine/geometry/rigid_fit.h"
+#include "engine/geometry/rotation.h"
+
+namespace waymark {
+namespace {
+
+using calibration_detail::HandEyePointCost;
+using PoseBlock = std::array<double, 6>;
+
+PoseBlock ToBlock(const Pose& pose) {
+  const Eigen::Vector3d r = pose.RotationVector();
+  const Eigen::Vector3d t = pose.translation();
+  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
+}
+
+Pose FromBlock(const PoseBlock& b) {
+  return Pose::FromTranslationRotationVector({b[3], b[4], b[5]}, {b[0], b[1], b[2]});
+}
+
+// Plain isometries: the hand-eye algebra mixes frames in ways Pose's checks would reject.
+Pose Bare(const Pose& p) { return p.WithFrames({}, {}); }
+
+bool IsPlausibleRotation(const cv::Mat& r) {
+  if (r.empty() || r.rows != 3 || r.cols != 3) return false;
+  Eigen::Matrix3d m;
+  cv::cv2eigen(r, m);
+  return m.allFinite() && (m.transpose() * m - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+         m.determinant() > 0.0;
+}
+
+std::optional<Pose> PoseFromCv(const cv::Mat& r, const cv::Mat& t) {
+  if (!IsPlausibleRotation(r) || t.empty() || t.total() != 3) return std::nullopt;
+  Eigen::Matrix3d rm;
+  cv::cv2eigen(r, rm);
+  Eigen::Vector3d tv(t.at<double>(0), t.at<double>(1), t.at<double>(2));
+  if (!tv.allFinite()) return std::nullopt;
+  return Pose(NearestRotation(rm), tv);
+}
+
+struct ChainSummary {
+  std::vector<ChainError> errors;
+  double mean_t_mm = 0.0, max_t_mm = 0.0, mean_r_deg = 0.0, max_r_deg = 0.0;
+};
+
+// Eq. 87: Z^-1 * base_from_flange_i * X * camera_from_plate_i should be the identity.
+ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& pose_index,
+                         const std::vector<Pose>& base_from_flange,
+                         const std::vector<Pose>& camera_from_plate, double outlier_factor) {
+  ChainSummary s;
+  for (std::size_t k = 0; k < base_from_flange.size(); ++k) {
+    const Pose loop = Bare(z).inverse() * Bare(base_from_flange[k]) * Bare(x) *
+                      Bare(camera_from_plate[k]);
+    ChainError e;
+    e.pose = pose_index[k];
+    const Eigen::Vector3d t = loop.translation() * kMmPerM;
+    e.translation_mm = t.norm();
+    e.x_mm = t.x();
+    e.y_mm = t.y();
+    e.z_mm = t.z();
+    e.rotation_deg = DegFromRad(RotationAngle(loop.rotation()));
+    s.errors.push_back(e);
+    s.mean_t_mm += e.translation_mm;
+    s.mean_r_deg += e.rotation_deg;
+    s.max_t_mm = std::max(s.max_t_mm, e.translation_mm);
+    s.max_r_deg = std::max(s.max_r_deg, e.rotation_deg);
+  }
+  if (!s.errors.empty()) {
+    s.mean_t_mm /= s.errors.size();
+    s.mean_r_deg /= s.errors.size();
+  }
+  if (s.errors.size() >= 4) {
+    std::vector<double> t;
+    std::vector<double> r;
+    for (const ChainError& e : s.errors) {
+      t.push_back(e.translation_mm);
+      r.push_back(e.rotation_deg);
+    }
+    std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    const double median_t = t[t.size() / 2];
+    const double median_r = r[r.size() / 2];
+    for (ChainError& e : s.errors) {
+      e.outlier = (e.translation_mm > outlier_factor * median_t && e.translation_mm > 1.0) ||
+                  (e.rotation_deg > outlier_factor * median_r && e.rotation_deg > 0.2);
+    }
+  }
+  return s;
+}
+
+// Largest angle between the rotation axes of the relative motions between consecutive poses
+// (Eq. 81 needs at least two non-parallel axes).
+double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
+  std::vector<Eigen::Vector3d> axes;
+  for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
+    for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
+      const Eigen::Vector3d rv =
+          RotationVectorFromRotation(base_from_flange[i].rotation().transpose() *
+                                     base_from_flange[j].rotation());
+      if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
+    }
+  }
+  double spread = 0.0;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    for (std::size_t b = a + 1; b < axes.size(); ++b) {
+      // Axes are lines: a and -a are the same axis.
+      spread = std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
+    }
+  }
+  return spread;
+}
+
+}  // namespace
+
+std::vector<std::string> HandEyeOptions::Validate() const {
+  std::vector<std::string> problems;
+  if (min_poses < 3) {
+    problems.push_back("min_poses = " + std::to_string(min_poses) +
+                       ": must be >= 3 (two relative motions with non-parallel axes)");
+  }
+  if (recommended_poses < min_poses) {
+    problems.push_back("recommended_poses = " + std::to_string(recommended_poses) +
+                       ": must be >= min_poses");
+  }
+  if (!(min_axis_spread_deg >= 0.0 && min_axis_spread_deg <= 90.0)) {
+    problems.push_back("min_axis_spread_deg = " + std::to_string(min_axis_spread_deg) +
+                       ": must be within [0, 90]");
+  }
+  if (!(outlier_factor > 1.0)) {
+    problems.push_back("outlier_factor = " + std::to_string(outlier_factor) + ": must be > 1");
+  }
+  if (max_iterations < 1) {
+    problems.push_back("max_iterations = " + std::to_string(max_iterations) + ": must be >= 1");
+  }
+  if (!std::isfinite(huber_loss_px)) problems.push_back("huber_loss_px: must be finite");
+  return problems;
+}
+
+std::string ToString(HandEyeStatus status) {
+  switch (status) {
+    case HandEyeStatus::kOk:
+      return "ok";
+    case HandEyeStatus::kTooFewPoses:
+      return "too few poses";
+    case HandEyeStatus::kDegenerateMotion:
+      return "degenerate motion";
+    case HandEyeStatus::kNoConvergence:
+      return "no convergence";
+    case HandEyeStatus::kInvalidInput:
+      return "invalid input";
+  }
+  return "unknown";
+}
+
+std::optional<Pose> PlatePoseFromStereo(const StereoRig& rig,
+                                        const std::vector<Eigen::Vector3d>& plate_points,
+                                        const PlateObservation& left,
+                                        const PlateObservation& right) {
+  std::vector<Eigen::Vector3d> model;
+  std::vector<Eigen::Vector3d> measured;
+  for (std::size_t i = 0; i < left.point_ids.size(); ++i) {
+    const auto it = std::find(right.point_ids.begin(), right.point_ids.end(), left.point_ids[i]);
+    if (it == right.point_ids.end()) continue;
+    const auto t = rig.Triangulate(left.pixels[i], right.pixels[it - right.point_ids.begin()]);
+    if (!t) continue;
+    model.push_back(plate_points.at(left.point_ids[i]));
+    measured.push_back(t->p_in_left);
+  }
+  if (model.size() >= 4) {
+    try {
+      return FitRigid(model, measured).target_from_source;
+    } catch (const std::invalid_argument&) {
+      // collinear marks: fall through to PnP
+    }
+  }
+  // PnP in the left camera on undistorted coordinates.
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (std::size_t i = 0; i < left.point_ids.size(); ++i) {
+    const auto n = rig.left().UndistortPixel(left.pixels[i]);
+    if (!n) continue;
+    const Eigen::Vector3d& p = plate_points.at(left.point_ids[i]);
+    obj.emplace_back(p.x(), p.y(), p.z());
+    img.emplace_back(n->x(), n->y());
+  }
+  if (obj.size() < 4) return std::nullopt;
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec, false,
+                    cv::SOLVEPNP_IPPE)) {
+    return std::nullopt;
+  }
+  cv::Mat rmat;
+  cv::Rodrigues(rvec, rmat);
+  return PoseFromCv(rmat, tvec);
+}
+
+HandEyeResult CalibrateHandEye(const StereoRig& rig,
+                               const std::vector<Eigen::Vector3d>& plate_points,
+                               const std::vector<HandEyePose>& poses,
+                               const HandEyeOptions& options, const CancellationToken& cancel,
+                               ProgressSink& progress) {
+  HandEyeResult result;
+  if (const auto problems = options.Validate(); !problems.empty()) {
+    for (const auto& p : problems) result.message += (result.message.empty() ? "" : "; ") + p;
+    result.message = "invalid hand-eye options: " + result.message;
+    return result;
+  }
+  // 1. Plate pose per robot pose.
+  std::vector<int> index;
+  std::vector<Pose> base_from_flange;
+  std::vector<Pose> camera_from_plate;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto plate = PlatePoseFromStereo(rig, plate_points, poses[i].left, poses[i].right);
+    if (!plate) {
+      result.unusable_poses.push_back(static_cast<int>(i));
+      continue;
+    }
+    index.push_back(static_cast<int>(i));
+    base_from_flange.push_back(Bare(poses[i].base_from_flange));
+    camera_from_plate.push_back(*plate);
+  }
+  progress.Report(0.1, "plate poses");
+  if (static_cast<int>(index.size()) < options.min_poses) {
+    result.status = HandEyeStatus::kTooFewPoses;
+    result.message = std::to_string(index.size()) + " of " + std::to_string(poses.size()) +
+                     " robot poses show the plate well enough (need " +
+                     std::to_string(options.min_poses) + ", better " +
+                     std::to_string(options.recommended_poses) +
+                     "). Move the robot so that the whole plate is visible in both cameras.";
+    return result;
+  }
+  const double spread = AxisSpreadDeg(base_from_flange);
+  if (spread < options.min_axis_spread_deg) {
+    result.status = HandEyeStatus::kDegenerateMotion;
+    std::ostringstream m;
+    m.precision(3);
+    m << "the flange rotated about (nearly) one axis only (axes spread " << spread
+      << " deg, need " << options.min_axis_spread_deg
+      << " deg): the hand-eye transform is not determined. Add poses that tilt the camera about "
+         "a second, different axis.";
+    result.message = m.str();
+    return result;
+  }
+
+  // 2. Closed-form candidates.
+  std::vector<cv::Mat> r_g2b, t_g2b, r_t2c, t_t2c, r_b2g, t_b2g;
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    cv::Mat r, t;
+    cv::eigen2cv(Eigen::Matrix3d(base_from_flange[k].rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(base_from_flange[k].translation()), t);
+    r_g2b.push_back(r.clone());
+    t_g2b.push_back(t.clone());
+    const Pose flange_from_base = base_from_flange[k].inverse();
+    cv::eigen2cv(Eigen::Matrix3d(flange_from_base.rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(flange_from_base.translation()), t);
+    r_b2g.push_back(r.clone());
+    t_b2g.push_back(t.clone());
+    cv::eigen2cv(Eigen::Matrix3d(camera_from_plate[k].rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(camera_from_plate[k].translation()), t);
+    r_t2c.push_back(r.clone());
+    t_t2c.push_back(t.clone());
+  }
+  struct Found {
+    Pose x, z;
+    double score;
+  };
+  std::optional<Found> best;
+  auto consider = [&](const std::string& method, std::optional<Pose> x, std::optional<Pose> z) {
+    HandEyeCandidate c;
+    c.method = method;
+    if (!x) {
+      c.rejection = "returned no valid rotation (NaN or not orthonormal)";
+    } else {
+      if (!z) {
+        // Eq. 84: Z = base_from_flange_i * X * camera_from_plate_i, averaged on SE(3).
+        std::vector<Pose> samples;
+        for (std::size_t k = 0; k < index.size(); ++k) {
+          samples.push_back(base_from_flange[k] * *x * camera_from_plate[k]);
+        }
+        z = MeanPose(samples).mean;
+      }
+      const ChainSummary s = ChainErrors(*x, *z, index, base_from_flange, camera_from_plate,
+                                         options.outlier_factor);
+      c.mean_chain_translation_mm = s.mean_t_mm;
+      c.mean_chain_rotation_deg = s.mean_r_deg;
+      if (!std::isfinite(s.mean_t_mm) || !std::isfinite(s.mean_r_deg)) {
+        c.rejection = "chain error is not finite";
+      } else if (s.mean_t_mm > 100.0 || s.mean_r_deg > 20.0) {
+        c.rejection = "implausible: the closed loop misses by " + std::to_string(s.mean_t_mm) +
+                      " mm on average";
+      } else {
+        c.valid = true;
+        // 1 mm of loop error weighs like 0.1 degree.
+        const double score = s.mean_t_mm + 10.0 * s.mean_r_deg;
+        if (!best || score < best->score) {
+          best = Found{*x, *z, score};
+          result.initial_method = method;
+        }
+      }
+    }
+    result.candidates.push_back(c);
+  };
+  const std::pair<cv::HandEyeCalibrationMethod, const char*> hand_eye_methods[] = {
+      {cv::CALIB_HAND_EYE_TSAI, "Tsai"},       {cv::CALIB_HAND_EYE_PARK, "Park"},
+      {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},   {cv::CALIB_HAND_EYE_ANDREFF, "Andreff"},
+      {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
+  for (const auto& [method, name] : hand_eye_methods) {
+    cv::Mat r, t;
+    try {
+      cv::calibrateHandEye(r_g2b, t_g2b, r_t2c, t_t2c, r, t, method);
+      consider(name, PoseFromCv(r, t), std::nullopt);
+    } catch (const cv::Exception& e) {
+      consider(name, std::nullopt, std::nullopt);
+      result.candidates.back().rejection = std::string("OpenCV error: ") + e.what();
+    }
+  }
+  const std::pair<cv::RobotWorldHandEyeCalibrationMethod, const char*> robot_world_methods[] = {
+      {cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH, "Shah"}, {cv::CALIB_ROBOT_WORLD_HAND_EYE_LI, "Li"}};
+  for (const auto& [method, name] : robot_world_methods) {
+    cv::Mat r_b2w, t_b2w, r_g2c, t_g2c;
+    try {
+      // world = plate: world2cam = camera_from_plate; base2gripper = flange_from_base;
+      // outputs base2world = plate_from_base and gripper2cam = camera_from_flange.
+      cv::calibrateRobotWorldHandEye(r_t2c, t_t2c, r_b2g, t_b2g, r_b2w, t_b2w, r_g2c, t_g2c,
+                                     method);
+      const auto plate_from_base = PoseFromCv(r_b2w, t_b2w);
+      const auto camera_from_flange = PoseFromCv(r_g2c, t_g2c);
+      consider(name,
+               camera_from_flange ? std::optional<Pose>(camera_from_flange->inverse())
+                                  : std::nullopt,
+               plate_from_base ? std::optional<Pose>(plate_from_base->inverse()) : std::nullopt);
+    } catch (const cv::Exception& e) {
+      consider(name, std::nullopt, std::nullopt);
+      result.candidates.back().rejection = std::string("OpenCV error: ") + e.what();
+    }
+  }
+  cancel.ThrowIfCancelled();
+  progress.Report(0.3, "closed form");
+  if (!best) {
+    result.status = HandEyeStatus::kNoConvergence;
+    result.message = "no closed-form hand-eye method gave a plausible result; check that the "
+                     "robot poses belong to the images (same order) and are in metres";
+    return result;
+  }
+  Pose x = best->x;
+  Pose z = best->z;
+
+  // 3. Image-space refinement of X and Z.
+  if (options.refine) {
+    std::vector<double> left_intr = rig.left().Parameters();
+    std::vector<double> right_intr = rig.right().Parameters();
+    PoseBlock xb = ToBlock(x);
+    PoseBlock zb = ToBlock(z);
+    ceres::Problem problem;
+    problem.AddParameterBlock(left_intr.data(), CameraModel::kParameterCount);
+    problem.AddParameterBlock(right_intr.data(), CameraModel::kParameterCount);
+    if (!options.refine_intrinsics) {
+      problem.SetParameterBlockConstant(left_intr.data());
+      problem.SetParameterBlockConstant(right_intr.data());
+    } else {
+      problem.SetManifold(left_intr.data(), new ceres::SubsetManifold(10, {4}));
+      problem.SetManifold(right_intr.data(), new ceres::SubsetManifold(10, {4}));
+    }
+    const Eigen::Matrix3d rl_r = rig.right_from_left().rotation();
+    const Eigen::Vector3d rl_t = rig.right_from_left().translation();
+    int residuals = 0;
+    for (std::size_t k = 0; k < index.size(); ++k) {
+      const Pose flange_from_base = base_from_flange[k].inverse();
+      const Eigen::Matrix3d fb_r = flange_from_base.rotation();
+      const Eigen::Vector3d fb_t = flange_from_base.translation();
+      for (const bool right : {false, true}) {
+        const PlateObservation& obs = right ? poses[index[k]].right : poses[index[k]].left;
+        for (std::size_t i = 0; i < obs.point_ids.size(); ++i) {
+          auto* cost = new ceres::AutoDiffCostFunction<HandEyePointCost, 2, 10, 6, 6>(
+              new HandEyePointCost(plate_points.at(obs.point_ids[i]), obs.pixels[i], fb_r, fb_t,
+                                   right, rl_r, rl_t));
+          problem.AddResidualBlock(
+              cost, options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr,
+              right ? right_intr.data() : left_intr.data(), xb.data(), zb.data());
+          residuals += 2;
+        }
+      }
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.max_num_iterations = options.max_iterations;
+    solver.function_tolerance = 1e-12;
+    solver.parameter_tolerance = 1e-12;
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    cancel.ThrowIfCancelled();
+    if (!summary.IsSolutionUsable()) {
+      result.status = HandEyeStatus::kNoConvergence;
+      result.message = "the hand-eye refinement failed: " + summary.message;
+      return result;
+    }
+    x = FromBlock(xb);
+    z = FromBlock(zb);
+    result.rms_px = residuals > 0 ? std::sqrt(2.0 * summary.final_cost / (residuals / 2)) : 0.0;
+    const int dof = residuals - 12;
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks = {{xb.data(), xb.data()},
+                                                                   {zb.data(), zb.data()}};
+    if (dof > 0 && covariance.Compute(blocks, &problem)) {
+      const double scale = 2.0 * summary.final_cost / dof;
+      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+      covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
+      for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+      covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
+      for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+    }
+  }
+  progress.Report(0.9, "refined");
+
+  result.flange_from_camera = x.WithFrames(Frame::Flange(), Frame::Camera());
+  result.base_from_plate = z.WithFrames(Frame::Base(), Frame::Plate());
+  const ChainSummary chain =
+      ChainErrors(x, z, index, base_from_flange, camera_from_plate, options.outlier_factor);
+  result.chain_errors = chain.errors;
+  result.mean_chain_translation_mm = chain.mean_t_mm;
+  result.max_chain_translation_mm = chain.max_t_mm;
+  result.mean_chain_rotation_deg = chain.mean_r_deg;
+  result.max_chain_rotation_deg = chain.max_r_deg;
+
+  // 4. Verdict.
+  result.good_enough = true;
+  std::ostringstream line;
+  line.precision(3);
+  if (static_cast<int>(index.size()) < options.recommended_poses) {
+    result.good_enough = false;
+    result.verdict.push_back(std::to_string(index.size()) + " usable poses; " +
+                             std::to_string(options.recommended_poses) +
+                             " or more give a reliable result. Add poses.");
+  } else {
+    result.verdict.push_back(std::to_string(index.size()) + " usable poses: enough.");
+  }
+  line << "Rotation axes of the motions spread " << spread << " degrees";
+  if (spread < 30.0) {
+    result.good_enough = false;
+    line << ": add poses that tilt the camera about a different axis (30 degrees or more apart).";
+  } else {
+    line << ": good.";
+  }
+  result.verdict.push_back(line.str());
+  const auto outliers = std::count_if(chain.errors.begin(), chain.errors.end(),
+                                      [](const ChainError& e) { return e.outlier; });
+  if (outliers > 0) {
+    result.good_enough = false;
+    std::string list;
+    for (const ChainError& e : chain.errors) {
+      if (e.outlier) list += (list.empty() ? "" : ", ") + std::to_string(e.pose);
+    }
+    result.verdict.push_back(std::to_string(outliers) + " poses (" + list +
+                             ") do not fit the others: their robot pose may not belong to the "
+                             "image, or the robot moved while grabbing. Repeat or remove them.");
+  }
+  if (options.refine && result.rms_px > 0.5) {
+    result.good_enough = false;
+    std::ostringstream r;
+    r.precision(3);
+    r << "Image residuals " << result.rms_px
+      << " px are larger than the stereo noise (~0.1 px): check the stereo calibration and that "
+         "the robot had settled before each grab.";
+    result.verdict.push_back(r.str());
+  }
+  if (!result.unusable_poses.empty()) {
+    result.verdict.push_back(std::to_string(result.unusable_poses.size()) +
+                             " poses were skipped because the plate was not seen well enough.");
+  }
+  result.status = HandEyeStatus::kOk;
+  std::ostringstream m;
+  m.precision(3);
+  m << "hand-eye calibrated from " << index.size() << " poses (start: " << result.initial_method
+    << "): chain error mean " << chain.mean_t_mm << " mm / " << chain.mean_r_deg << " deg, max "
+    << chain.max_t_mm << " mm / " << chain.max_r_deg << " deg";
+  result.message = m.str();
+  progress.Report(1.0, "done");
+  return result;
+}
+
+}  // namespace waymark

@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Eye-in-hand calibration (thesis 4.5.1): from N robot poses base_from_flange_i (as the
+// controller reports them) and the plate seen by the stereo pair in each, estimate
+//   X = flange_from_camera  (hand-eye)        and   Z = base_from_plate  (robot-world),
+// closing the loop  base_from_flange_i * X * camera_from_plate_i = Z  (Eq. 83).
+//
+// 1. camera_from_plate_i per pose: the plate marks triangulated by the rig and rigidly fitted
+//    to the plate model (fallback: PnP in the left camera when too few marks are in both images).
+// 2. Closed-form candidates through OpenCV: calibrateHandEye (Tsai, Park, Horaud, Andreff,
+//    Daniilidis; Z from Eq. 84 by an SE(3) mean) and calibrateRobotWorldHandEye (Shah, Li). Every
+//    candidate is validated (finite, proper rotation) and scored by its chain error; NaN and
+//    implausible results (OpenCV issues 17986, 20974) are never passed on.
+// 3. Refinement: one Ceres problem over X and Z minimising the reprojection error of the plate
+//    marks in both cameras over all poses (the closed loop of Eq. 83/85, in image space), robust
+//    loss, covariance of X and Z. Stereo intrinsics and right_from_left fixed by default.
+// 4. Chain error (Eq. 87) per pose, mean and max as in Table 35; outlier poses reported; a
+//    plain-words verdict on whether the pose set was good enough.
+// Units: metres and radians inside; reports in mm and degrees.
+
+#include <string>
+#include <vector>
+
+#include "engine/calibration/camera_calibration.h"
+#include "engine/camera/stereo_rig.h"
+#include "engine/core/progress.h"
+#include "engine/geometry/pose.h"
+
+namespace waymark {
+
+struct HandEyePose {
+  Pose base_from_flange;         // reported by the controller
+  PlateObservation left;         // plate marks seen by the left camera (may be empty)
+  PlateObservation right;        // and by the right camera
+};
+
+struct HandEyeOptions {
+  int min_poses = 3;                 // fewer: status kTooFewPoses
+  int recommended_poses = 10;        // fewer: verdict asks for more
+  double min_axis_spread_deg = 10.0; // rotation axes of relative motions must spread this much
+  double huber_loss_px = 1.0;        // robust loss of the refinement; <= 0: none
+  bool refine = true;                // image-space refinement after the closed form
+  bool refine_intrinsics = false;    // also adjust the stereo intrinsics (default: fixed)
+  double outlier_factor = 3.0;       // chain error above factor * median (and 1 mm / 0.2 deg)
+  int max_iterations = 100;
+
+  std::vector<std::string> Validate() const;
+};
+
+enum class HandEyeStatus { kOk, kTooFewPoses, kDegenerateMotion, kNoConvergence, kInvalidInput };
+std::string ToString(HandEyeStatus status);
+
+struct ChainError {
+  int pose = 0;
+  double translation_mm = 0.0;  // of Z^-1 * base_from_flange * X * camera_from_plate (Eq. 87)
+  double rotation_deg = 0.0;
+  double x_mm = 0.0;            // components of the translation error, as Table 35 lists them
+  double y_mm = 0.0;
+  double z_mm = 0.0;
+  bool outlier = false;
+};
+
+struct HandEyeCandidate {
+  std::string method;           // "Tsai", "Park", ..., "Shah", "Li"
+  bool valid = false;
+  std::string rejection;        // why not valid
+  double mean_chain_translation_mm = 0.0;
+  double mean_chain_rotation_deg = 0.0;
+};
+
+struct HandEyeResult {
+  HandEyeStatus status = HandEyeStatus::kInvalidInput;
+  std::string message;
+  Pose flange_from_camera;      // X
+  Pose base_from_plate;         // Z
+  std::string initial_method;   // the closed-form candidate chosen
+  std::vector<HandEyeCandidate> candidates;
+  std::vector<ChainError> chain_errors;
+  double mean_chain_translation_mm = 0.0;
+  double max_chain_translation_mm = 0.0;
+  double mean_chain_rotation_deg = 0.0;
+  double max_chain_rotation_deg = 0.0;
+  double rms_px = 0.0;          // reprojection RMS of the refinement (both cameras)
+  // Standard deviations [rx, ry, rz (rad), tx, ty, tz (m)] of X and of Z from the refinement.
+  std::vector<double> flange_from_camera_std;
+  std::vector<double> base_from_plate_std;
+  std::vector<int> unusable_poses;   // plate not seen well enough
+  bool good_enough = false;          // the verdict
+  std::vector<std::string> verdict;  // plain words: what is fine, what to do
+
+  bool IsUsable() const { return status == HandEyeStatus::kOk; }
+};
+
+HandEyeResult CalibrateHandEye(const StereoRig& rig,
+                               const std::vector<Eigen::Vector3d>& plate_points,
+                               const std::vector<HandEyePose>& poses,
+                               const HandEyeOptions& options = {},
+                               const CancellationToken& cancel = {},
+                               ProgressSink& progress = NullProgress::Instance());
+
+// camera_from_plate from one stereo observation (triangulation + rigid fit; PnP fallback).
+// nullopt when the plate is not seen well enough (fewer than 4 marks).
+std::optional<Pose> PlatePoseFromStereo(const StereoRig& rig,
+                                        const std::vector<Eigen::Vector3d>& plate_points,
+                                        const PlateObservation& left,
+                                        const PlateObservation& right);
+
+}  // namespace waymark

@@ -1,0 +1,183 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Hand-eye round trips: a true flange_from_camera (like Table 34) and base_from_plate, robot poses
+// that look at the plate from 15–35° tilts, stereo observations with noise; the estimate is
+// compared with the truth.
+
+#include "engine/calibration/hand_eye.h"
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "engine/calibration/synthetic_views_test_util.h"
+
+namespace waymark {
+namespace {
+
+Pose TrueX() {
+  Vector6d camera_from_flange;  // Table 34 (^c T_f), angles signed
+  camera_from_flange << 68.69, 124.6, -57.47, 11.26, 352.58 - 360.0, 1.87;
+  return Pose::FromXyzMmEulerDeg(camera_from_flange).inverse();
+}
+
+Pose TrueZ() {
+  return Pose(RotationFromEuler({0.0, 0.0, RadFromDeg(25.0)}), Eigen::Vector3d(0.75, 0.12, 0.02));
+}
+
+// camera_from_plate looking at the plate centre from a tilt (deg) and azimuth, at ~450 mm.
+Pose LookAt(double tilt_deg, double azimuth_deg, double roll_deg, double distance_m) {
+  const double t = RadFromDeg(tilt_deg);
+  const double a = RadFromDeg(azimuth_deg);
+  const Eigen::Vector3d centre(std::sin(t) * std::cos(a), std::sin(t) * std::sin(a), std::cos(t));
+  const Eigen::Vector3d camera = distance_m * centre;
+  const Eigen::Vector3d z_axis = -centre;  // towards the plate centre
+  Eigen::Vector3d x_axis = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z_axis) * z_axis;
+  x_axis.normalize();
+  const Eigen::Vector3d y_axis = z_axis.cross(x_axis);
+  Eigen::Matrix3d plate_from_camera;
+  plate_from_camera << x_axis, y_axis, z_axis;
+  plate_from_camera = plate_from_camera * RotationFromEuler({0, 0, RadFromDeg(roll_deg)});
+  return Pose(plate_from_camera, camera).inverse();
+}
+
+struct Scene {
+  StereoRig rig{TrueLeft(), TrueRight(), TrueRightFromLeft()};
+  std::vector<Eigen::Vector3d> plate = PlatePoints();
+  std::vector<Pose> true_base_from_flange;
+  std::vector<HandEyePose> poses;
+};
+
+// The plate appears centred between the cameras: aim the left camera a little to the right.
+Scene MakeScene(int count, std::uint64_t seed, double sigma_px = 0.05) {
+  Scene s;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> tilt(15.0, 35.0);
+  std::uniform_real_distribution<double> azimuth(-180.0, 180.0);
+  std::uniform_real_distribution<double> roll(-30.0, 30.0);
+  std::uniform_real_distribution<double> distance(0.43, 0.47);
+  const Pose shift(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.057, 0.0, 0.0));
+  for (int i = 0; i < count; ++i) {
+    const Pose camera_from_plate =
+        shift * LookAt(tilt(rng), azimuth(rng), roll(rng), distance(rng));
+    const Pose base_from_flange = TrueZ() * camera_from_plate.inverse() * TrueX().inverse();
+    s.true_base_from_flange.push_back(base_from_flange);
+    HandEyePose p;
+    p.base_from_flange = base_from_flange;
+    p.left = Observe(s.rig.left(), camera_from_plate, s.plate, sigma_px, rng);
+    p.right = Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, s.plate, sigma_px, rng);
+    s.poses.push_back(p);
+  }
+  return s;
+}
+
+TEST(HandEye, PerfectRobotTwentyPosesMeetsTheTarget) {
+  const Scene s = MakeScene(20, 1);
+  const HandEyeResult r = CalibrateHandEye(s.rig, s.plate, s.poses);
+  ASSERT_TRUE(r.IsUsable()) << r.message;
+  const PoseDifference dx = Difference(r.flange_from_camera, TrueX());
+  const PoseDifference dz = Difference(r.base_from_plate, TrueZ());
+  std::cout << "hand-eye (perfect robot, 20 poses): X error " << MmFromM(dx.translation_m)
+            << " mm / " << DegFromRad(dx.rotation_rad) << " deg; Z error "
+            << MmFromM(dz.translation_m) << " mm / " << DegFromRad(dz.rotation_rad)
+            << " deg; chain mean " << r.mean_chain_translation_mm << " mm / "
+            << r.mean_chain_rotation_deg << " deg; start " << r.initial_method << "\n";
+  EXPECT_LT(MmFromM(dx.translation_m), 0.05);  // issue 6 target
+  EXPECT_LT(DegFromRad(dx.rotation_rad), 0.01);
+  EXPECT_LT(MmFromM(dz.translation_m), 0.05);
+  EXPECT_EQ(r.flange_from_camera.target(), Frame::Flange());
+  EXPECT_EQ(r.base_from_plate.source(), Frame::Plate());
+  EXPECT_LT(r.rms_px, 2.0 * 0.05);
+  ASSERT_EQ(r.flange_from_camera_std.size(), 6u);
+  const Eigen::Vector3d t_err = r.flange_from_camera.translation() - TrueX().translation();
+  for (int i = 0; i < 3; ++i) EXPECT_LT(std::abs(t_err[i]), 4.5 * r.flange_from_camera_std[3 + i]);
+  EXPECT_TRUE(r.good_enough) << r.verdict.front();
+  for (const HandEyeCandidate& c : r.candidates) {
+    EXPECT_TRUE(c.valid || !c.rejection.empty()) << c.method;
+    if (c.valid) {
+      EXPECT_TRUE(std::isfinite(c.mean_chain_translation_mm)) << c.method;
+    }
+  }
+  EXPECT_EQ(r.candidates.size(), 7u);
+}
+
+TEST(HandEye, RobotErrorsShowInTheChainAndAnOutlierPoseIsNamed) {
+  Scene s = MakeScene(24, 2);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> t_noise(0.0, 0.0004);  // 0.4 mm
+  std::normal_distribution<double> r_noise(0.0, RadFromDeg(0.05));
+  for (std::size_t i = 0; i < s.poses.size(); ++i) {
+    const Pose error = Pose::FromTranslationRotationVector(
+        {t_noise(rng), t_noise(rng), t_noise(rng)}, {r_noise(rng), r_noise(rng), r_noise(rng)});
+    s.poses[i].base_from_flange = s.true_base_from_flange[i] * error;
+  }
+  // Pose 5's reported pose belongs to another image: 15 mm off.
+  s.poses[5].base_from_flange =
+      Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.015, 0.0, 0.0)) * s.poses[5].base_from_flange;
+  const HandEyeResult r = CalibrateHandEye(s.rig, s.plate, s.poses);
+  ASSERT_TRUE(r.IsUsable()) << r.message;
+  EXPECT_GT(r.mean_chain_translation_mm, 0.3);
+  int flagged = 0;
+  for (const ChainError& e : r.chain_errors) {
+    if (e.outlier) {
+      ++flagged;
+      EXPECT_EQ(e.pose, 5);
+    }
+  }
+  EXPECT_EQ(flagged, 1);
+  EXPECT_FALSE(r.good_enough);
+  bool named = false;
+  for (const std::string& line : r.verdict) named |= line.find("(5)") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+TEST(HandEye, BadInputGivesAClearStatus) {
+  Scene s = MakeScene(12, 4);
+  // Fewer than 3 poses.
+  const std::vector<HandEyePose> two(s.poses.begin(), s.poses.begin() + 2);
+  const HandEyeResult few = CalibrateHandEye(s.rig, s.plate, two);
+  EXPECT_EQ(few.status, HandEyeStatus::kTooFewPoses);
+  EXPECT_NE(few.message.find("2 of 2"), std::string::npos) << few.message;
+
+  // Plate not seen in one pose: skipped and reported.
+  std::vector<HandEyePose> missing = s.poses;
+  missing[3].left = {};
+  missing[3].right = {};
+  const HandEyeResult skipped = CalibrateHandEye(s.rig, s.plate, missing);
+  ASSERT_TRUE(skipped.IsUsable()) << skipped.message;
+  EXPECT_EQ(skipped.unusable_poses, std::vector<int>{3});
+
+  // All rotations about one axis (the optical axis spun, camera otherwise fixed).
+  std::vector<HandEyePose> one_axis;
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 8; ++i) {
+    const Pose camera_from_plate =
+        Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.057, 0, 0)) * LookAt(20.0, 0.0, -25.0 + 7.0 * i, 0.45);
+    HandEyePose p;
+    p.base_from_flange = TrueZ() * camera_from_plate.inverse() * TrueX().inverse();
+    p.left = Observe(s.rig.left(), camera_from_plate, s.plate, 0.05, rng);
+    p.right = Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, s.plate, 0.05, rng);
+    one_axis.push_back(p);
+  }
+  const HandEyeResult degenerate = CalibrateHandEye(s.rig, s.plate, one_axis);
+  EXPECT_EQ(degenerate.status, HandEyeStatus::kDegenerateMotion) << degenerate.message;
+  EXPECT_NE(degenerate.message.find("second, different axis"), std::string::npos);
+
+  HandEyeOptions bad;
+  bad.min_poses = 1;
+  bad.outlier_factor = 0.5;
+  EXPECT_EQ(bad.Validate().size(), 2u);
+  EXPECT_EQ(CalibrateHandEye(s.rig, s.plate, s.poses, bad).status, HandEyeStatus::kInvalidInput);
+}
+
+TEST(HandEye, PlatePoseFromStereoMatchesTruth) {
+  const Scene s = MakeScene(1, 6, 0.0);
+  const Pose camera_from_plate =
+      (s.true_base_from_flange[0] * TrueX()).inverse() * TrueZ();
+  const auto estimate = PlatePoseFromStereo(s.rig, s.plate, s.poses[0].left, s.poses[0].right);
+  ASSERT_TRUE(estimate.has_value());
+  EXPECT_TRUE(estimate->IsApprox(camera_from_plate, 1e-9, 1e-9));
+  EXPECT_FALSE(PlatePoseFromStereo(s.rig, s.plate, {}, {}).has_value());
+}
+
+}  // namespace
+}  // namespace waymark
