@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 waymark_add_module(NAME calibration
-  SOURCES camera_calibration.cc calibration_io.cc calibration_quality.cc hand_eye.cc
+  SOURCES camera_calibration.cc calibration_io.cc calibration_quality.cc hand_eye.cc plate.cc
+          plate_detection.cc
   PUBLIC_DEPS waymark::camera
-  PRIVATE_DEPS Ceres::ceres opencv_core opencv_calib3d nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS Ceres::ceres opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 waymark_add_gtest(NAME calibration_test
   SOURCES camera_calibration_test.cc calibration_io_test.cc calibration_quality_test.cc
-          hand_eye_test.cc
+          hand_eye_test.cc plate_test.cc plate_detection_test.cc
   DEPS waymark::calibration opencv_core)
+target_compile_definitions(calibration_test PRIVATE
+  WAYMARK_TEST_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
