@@ -4,3 +4,6 @@
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(robot)
+add_subdirectory(camera)
+add_subdirectory(calibration)
+add_subdirectory(sim)
