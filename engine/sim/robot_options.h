@@ -16,13 +16,13 @@ namespace waymark::sim {
 struct RobotErrorOptions {
   // Geometry (see robot_error_model.h for why the error is split this way and how the defaults
   // were calibrated against thesis 5.7.1 / 5.7.3).
-  double joint_zero_offset_sigma_deg = 0.02;  // encoder zero offset of joints 1-3, degrees
+  double joint_zero_offset_sigma_deg = 0.03;  // encoder zero offset of joints 1-3, degrees
   double wrist_zero_offset_sigma_deg = 0.02;  // encoder zero offset of joints 4-6, degrees
-  double link_length_sigma_mm = 0.15;         // DH a and d errors per link, mm
+  double link_length_sigma_mm = 0.2;          // DH a and d errors per link, mm
   double link_twist_sigma_deg = 0.01;         // DH alpha error per link, degrees
   double wrist_axis_tilt_sigma_deg = 0.8;     // tilt of the joint-6 axis about the flange
                                               // origin (x and y of link 5), degrees
-  double joint_elasticity_deg_per_nm = 1e-4;  // joint 2-4 deflection under gravity torque
+  double joint_elasticity_deg_per_nm = 4e-5;  // joint 2-4 deflection under gravity, deg/Nm
   double payload_kg = 1.0;                    // camera pair, mount and gripper at the flange, kg
   double payload_com_mm = 60.0;               // payload centre of mass along flange z, mm
   // Repeatability and the controller.
