@@ -307,7 +307,8 @@ IkResult Ur10Kinematics::Solve(const Pose& base_from_flange, double q6_hint) con
       // z1 seen from the flange is (c6 s5, -s6 s5, c5).
       double theta6 = q6_hint + dh_.theta_offset[5];
       if (!wrist_singular) {
-        theta6 = std::atan2((-r(0, 1) * s1 + r(1, 1) * c1) / s5, (r(0, 0) * s1 - r(1, 0) * c1) / s5);
+        theta6 =
+            std::atan2((-r(0, 1) * s1 + r(1, 1) * c1) / s5, (r(0, 0) * s1 - r(1, 0) * c1) / s5);
       }
       // Planar 3R problem in frame 1: strip joint 1 and joints 5–6 off the target.
       const Eigen::Isometry3d t01 = DhTransform(theta1, d1, 0.0, kPi / 2);
@@ -367,8 +368,8 @@ IkResult Ur10Kinematics::Solve(const Pose& base_from_flange, double q6_hint) con
           ++result.outside_limit_branches;
           continue;
         }
-        result.any_singular = result.any_singular || wrist_singular || elbow_singular ||
-                              shoulder_singular;
+        result.any_singular =
+            result.any_singular || wrist_singular || elbow_singular || shoulder_singular;
         result.solutions.push_back(solution);
       }
     }
@@ -397,7 +398,8 @@ IkResult Ur10Kinematics::Solve(const Pose& base_from_flange, double q6_hint) con
 
 NearestIkResult Ur10Kinematics::NearestSolution(const Pose& base_from_flange,
                                                 const JointVector& current) const {
-  for (int i = 0; i < kJointCount; ++i) Require(std::isfinite(current[i]), "current joint is not finite");
+  for (int i = 0; i < kJointCount; ++i)
+    Require(std::isfinite(current[i]), "current joint is not finite");
   const IkResult all = Solve(base_from_flange, current[5]);
   NearestIkResult nearest;
   nearest.status = all.status;

@@ -11,13 +11,14 @@
 // robot in the simulator: everything is parametrised by DhParameters. The closed form is exact
 // for the UR structure (a1 = a4 = a5 = a6 = 0, d2 = d3 = 0, alpha = [pi/2, 0, 0, pi/2, -pi/2, 0]);
 // for perturbed parameters it gives a seed that a few Gauss–Newton steps on the full FK refine,
-// and every returned solution is checked by FK.
+// and every returned solution is checked by FK. Within a few centimetres (or degrees) of a
+// singularity that refinement can fail for perturbed parameters; such branches are counted in
+// IkResult::failed_validation_branches, never returned with NaN or unchecked joints.
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/core/units.h"
 #include "engine/geometry/pose.h"
@@ -54,12 +55,12 @@ struct JointLimits {
 
 // Options of the inverse kinematics.
 struct IkOptions {
-  JointLimits limits;                        // solutions outside are dropped
-  double validation_tol_m = 1e-9;            // FK of a solution must match the target this well, m
-  double validation_tol_rad = 1e-9;          // ... and in rotation, rad
-  double singularity_tol = 1e-6;             // |sin q5|, elbow and shoulder margins below this
-                                             // are reported as singular (dimensionless / m)
-  int max_refinement_iterations = 20;        // Gauss–Newton steps on the full FK per solution
+  JointLimits limits;                  // solutions outside are dropped
+  double validation_tol_m = 1e-9;      // FK of a solution must match the target this well, m
+  double validation_tol_rad = 1e-9;    // ... and in rotation, rad
+  double singularity_tol = 1e-6;       // |sin q5|, elbow and shoulder margins below this
+                                       // are reported as singular (dimensionless / m)
+  int max_refinement_iterations = 20;  // Gauss–Newton steps on the full FK per solution
 
   std::vector<std::string> Validate() const;
 };
@@ -102,7 +103,7 @@ struct IkResult {
 struct NearestIkResult {
   IkStatus status = IkStatus::kUnreachable;
   std::string message;
-  IkSolution solution;             // joints already moved to the 2π-equivalent nearest current
+  IkSolution solution;              // joints already moved to the 2π-equivalent nearest current
   double joint_distance_rad = 0.0;  // max |q - current| over joints
 };
 

@@ -100,8 +100,7 @@ TEST(Ur10Kinematics, AllBranchesRoundTripOverRandomConfigurations) {
     ASSERT_EQ(ik.status, IkStatus::kSolved) << ik.message;
     // Every branch is accounted for: returned, or without a real solution (the other shoulder
     // or wrist branch can put the wrist centre out of the elbow's reach).
-    EXPECT_EQ(static_cast<int>(ik.solutions.size()) + ik.unreachable_branches, 8)
-        << ik.message;
+    EXPECT_EQ(static_cast<int>(ik.solutions.size()) + ik.unreachable_branches, 8) << ik.message;
     EXPECT_EQ(ik.failed_validation_branches, 0);
     if (ik.solutions.size() == 8u) ++with_eight;
     bool original_found = false;
@@ -353,9 +352,9 @@ TEST(Ur10KinematicsBadInput, InvalidLimitsAndOptionsAreNamed) {
 TEST(Ur10KinematicsBadInput, NonFiniteJointsThrow) {
   const Ur10Kinematics kin;
   EXPECT_THROW(kin.BaseFromFlange({0, std::nan(""), 0, 0, 0, 0}), std::invalid_argument);
-  EXPECT_THROW(kin.NearestSolution(kin.BaseFromFlange({0, -1, 1, 0, 1, 0}),
-                                   {0, 0, 0, 0, 0, INFINITY}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      kin.NearestSolution(kin.BaseFromFlange({0, -1, 1, 0, 1, 0}), {0, 0, 0, 0, 0, INFINITY}),
+      std::invalid_argument);
 }
 
 TEST(WrapToPi, WrapsIntoHalfOpenInterval) {

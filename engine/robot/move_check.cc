@@ -106,8 +106,8 @@ MoveCheckResult MoveCheck::CheckLinear(const Pose& current, const Pose& target) 
   result.step_deg = DegFromRad(diff.rotation_rad);
   CheckBox(target, result);
   if (result.step_mm > options_.max_step_mm) {
-    result.violations.push_back("step of " + Num(result.step_mm) + " mm exceeds max_step_mm = " +
-                                Num(options_.max_step_mm));
+    result.violations.push_back("step of " + Num(result.step_mm) +
+                                " mm exceeds max_step_mm = " + Num(options_.max_step_mm));
   }
   if (result.step_deg > options_.max_step_deg) {
     result.violations.push_back("rotation of " + Num(result.step_deg) +
@@ -127,9 +127,9 @@ MoveCheckResult MoveCheck::CheckJoint(const JointVector& current, const JointVec
   result.joint_step_deg = DegFromRad(MaxJointDistance(current, target));
   CheckBox(target_pose, result);
   if (result.joint_step_deg > options_.max_joint_step_deg) {
-    result.violations.push_back("joint step of " + Num(result.joint_step_deg) +
-                                " deg exceeds max_joint_step_deg = " +
-                                Num(options_.max_joint_step_deg));
+    result.violations.push_back(
+        "joint step of " + Num(result.joint_step_deg) +
+        " deg exceeds max_joint_step_deg = " + Num(options_.max_joint_step_deg));
   }
   result.allowed = result.violations.empty();
   if (!result.allowed) {

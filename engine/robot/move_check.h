@@ -19,8 +19,8 @@ namespace waymark::robot {
 struct MoveCheckOptions {
   std::array<double, 3> workspace_min_m{-1.3, -1.3, -0.1};  // box corner in base frame, m
   std::array<double, 3> workspace_max_m{1.3, 1.3, 1.5};     // opposite corner, m
-  double max_step_mm = 100.0;        // largest flange translation per MoveL, mm
-  double max_step_deg = 15.0;        // largest flange rotation per MoveL, degrees
+  double max_step_mm = 100.0;         // largest flange translation per MoveL, mm
+  double max_step_deg = 15.0;         // largest flange rotation per MoveL, degrees
   double max_joint_step_deg = 180.0;  // largest single-joint change per MoveJ, degrees
 
   // Every problem at once, each naming the field, its value and the rule.

@@ -23,23 +23,23 @@ enum class RobotState {
 std::string ToString(RobotState state);
 
 enum class MoveStatus {
-  kDone,              // moved; the robot reports the commanded pose
-  kIgnoredTooSmall,   // below the controller's minimum increment: nothing moved (Table 37)
-  kUnreachable,       // no inverse-kinematics solution (or outside joint limits)
-  kRefusedUnsafe,     // refused by the safety check; the robot was stopped
-  kRefusedNotReady,   // robot stopped or in error: call Resume() first
+  kDone,             // moved; the robot reports the commanded pose
+  kIgnoredTooSmall,  // below the controller's minimum increment: nothing moved (Table 37)
+  kUnreachable,      // no inverse-kinematics solution (or outside joint limits)
+  kRefusedUnsafe,    // refused by the safety check; the robot was stopped
+  kRefusedNotReady,  // robot stopped or in error: call Resume() first
 };
 std::string ToString(MoveStatus status);
 
 // What a move command did, with the numbers behind it.
 struct MoveResult {
   MoveStatus status = MoveStatus::kDone;
-  std::string message;            // plain words, says what to do next when it failed
-  JointVector joints{};           // joints after the command (unchanged if nothing moved)
-  Pose base_from_flange;          // reported pose after the command
-  double step_mm = 0.0;           // commanded translation from the previous reported pose, mm
-  double step_deg = 0.0;          // commanded rotation from the previous reported pose, degrees
-  double duration_s = 0.0;        // motion time (0 if nothing moved)
+  std::string message;      // plain words, says what to do next when it failed
+  JointVector joints{};     // joints after the command (unchanged if nothing moved)
+  Pose base_from_flange;    // reported pose after the command
+  double step_mm = 0.0;     // commanded translation from the previous reported pose, mm
+  double step_deg = 0.0;    // commanded rotation from the previous reported pose, degrees
+  double duration_s = 0.0;  // motion time (0 if nothing moved)
 
   bool Moved() const { return status == MoveStatus::kDone; }
 };

@@ -31,8 +31,7 @@ std::vector<std::string> DockingOptions::Validate() const {
   std::vector<std::string> problems;
   NonNegative(translation_spread_mm, "translation_spread_mm", 1000.0,
               "a platform that misses the dock by a metre has not docked", problems);
-  NonNegative(rotation_spread_deg, "rotation_spread_deg", 90.0, "beyond a quarter turn",
-              problems);
+  NonNegative(rotation_spread_deg, "rotation_spread_deg", 90.0, "beyond a quarter turn", problems);
   NonNegative(tilt_spread_deg, "tilt_spread_deg", 10.0, "the base would tip over", problems);
   return problems;
 }

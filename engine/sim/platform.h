@@ -18,8 +18,8 @@ class Platform {
   // Throws std::invalid_argument listing every problem of `options`. Until the first Dock() the
   // base stands exactly at `nominal_workstation_from_base`.
   Platform(const DockingOptions& options, std::uint64_t seed,
-           const Pose& nominal_workstation_from_base =
-               Pose::Identity(Frame::Workstation(), Frame::Base()));
+           const Pose& nominal_workstation_from_base = Pose::Identity(Frame::Workstation(),
+                                                                      Frame::Base()));
 
   // Drives away and docks again: a new random base pose. Returns the docking number (1, 2, ...).
   int Dock();

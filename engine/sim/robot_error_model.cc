@@ -169,9 +169,7 @@ Pose RobotErrorModel::ReportedBaseFromFlange(const robot::JointVector& commanded
   return nominal_.BaseFromFlange(commanded);
 }
 
-robot::JointVector HomeJoints() {
-  return {-kPi / 2, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0.0};
-}
+robot::JointVector HomeJoints() { return {-kPi / 2, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0.0}; }
 
 std::vector<Pose> GridOfFlangePoses(int rows, int cols, const Eigen::Vector3d& centre_m,
                                     double spacing_m) {
@@ -182,9 +180,8 @@ std::vector<Pose> GridOfFlangePoses(int rows, int cols, const Eigen::Vector3d& c
   std::vector<Pose> grid;
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
-      const Eigen::Vector3d p =
-          centre_m + Eigen::Vector3d((c - 0.5 * (cols - 1)) * spacing_m,
-                                     (r - 0.5 * (rows - 1)) * spacing_m, 0.0);
+      const Eigen::Vector3d p = centre_m + Eigen::Vector3d((c - 0.5 * (cols - 1)) * spacing_m,
+                                                           (r - 0.5 * (rows - 1)) * spacing_m, 0.0);
       grid.emplace_back(tool_down, p, Frame::Base(), Frame::Flange());
     }
   }
@@ -231,8 +228,10 @@ ErrorFieldStats MeasureErrorField(const RobotErrorModel& model, const std::vecto
   for (int k = 0; k < 3; ++k) {
     stats.position_component_mm[k] = Describe(pc[k]);
     stats.rotation_component_deg[k] = Describe(rc[k]);
-    stats.position_range_mm = std::max(stats.position_range_mm, stats.position_component_mm[k].range);
-    stats.rotation_range_deg = std::max(stats.rotation_range_deg, stats.rotation_component_deg[k].range);
+    stats.position_range_mm =
+        std::max(stats.position_range_mm, stats.position_component_mm[k].range);
+    stats.rotation_range_deg =
+        std::max(stats.rotation_range_deg, stats.rotation_component_deg[k].range);
   }
   // Smoothness: largest change between horizontal or vertical grid neighbours.
   for (int r = 0; r < rows; ++r) {
@@ -241,8 +240,9 @@ ErrorFieldStats MeasureErrorField(const RobotErrorModel& model, const std::vecto
       for (const auto& [dr, dc] : {std::pair{0, 1}, std::pair{1, 0}}) {
         if (r + dr >= rows || c + dc >= cols) continue;
         const ErrorFieldPoint& b = stats.points[(r + dr) * cols + (c + dc)];
-        stats.max_neighbour_position_step_mm = std::max(
-            stats.max_neighbour_position_step_mm, (a.position_error_mm - b.position_error_mm).norm());
+        stats.max_neighbour_position_step_mm =
+            std::max(stats.max_neighbour_position_step_mm,
+                     (a.position_error_mm - b.position_error_mm).norm());
         stats.max_neighbour_rotation_step_deg =
             std::max(stats.max_neighbour_rotation_step_deg,
                      (a.rotation_error_deg - b.rotation_error_deg).norm());

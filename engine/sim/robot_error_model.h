@@ -27,6 +27,19 @@
 // Elasticity: joints 2–4 deflect by compliance × gravity torque, with the torque computed from
 // approximate UR10 link masses (Universal Robots' published URDF values) and the payload;
 // Table 3 attributes 3–8 % of the kinematic error to joint elasticity.
+//
+// Calibration of the defaults (robot_error_model_test.cc prints these; 20 robots = seeds 1–20,
+// each measured on GridOfFlangePoses(): 10 × 10 points, 40 mm apart, tool down, 0.5 m above a
+// plate at (40, -660) mm as in 5.7.3):
+//  * |position error|: median over robots of the grid mean 0.78 mm, of the grid max 0.85 mm
+//    (robots range 0.37–1.75 mm max) — "about ±1 mm";
+//  * |rotation error|: median of the grid max 1.09° (robots 0.23–2.3°); per-axis variation over
+//    the grid 0.1–1.6° for alpha/beta and ≤ 0.01° for gamma (Table 36: 0.52/0.75/0.10°);
+//  * smooth: neighbouring grid points differ by ≤ 0.09 mm and ≤ 0.2° (ranges 0.25–0.6 mm and
+//    0.1–1.6°); an affine fit over the grid leaves ≤ 20 % (position) / 24 % (rotation) of the
+//    range as RMS residual — "nearly linear", as the thesis's extrapolation assumes (4.5.3);
+//  * elasticity alone: 0.06 mm mean on the grid (≈ 6–9 % of the position error), 0.14 mm sag of
+//    the horizontally stretched arm.
 
 #include <array>
 #include <cstdint>
@@ -78,7 +91,7 @@ class RobotErrorModel {
 struct ErrorFieldPoint {
   Pose reported_base_from_flange;
   Pose true_base_from_flange;
-  Eigen::Vector3d position_error_mm = Eigen::Vector3d::Zero();  // true - reported, base frame
+  Eigen::Vector3d position_error_mm = Eigen::Vector3d::Zero();   // true - reported, base frame
   Eigen::Vector3d rotation_error_deg = Eigen::Vector3d::Zero();  // rotvec(R_true R_rep^T), base
 };
 
@@ -92,8 +105,8 @@ struct ErrorFieldStats {
   SampleStats rotation_error_deg;  // rotation angle between true and reported, degrees
   std::array<SampleStats, 3> position_component_mm;   // x, y, z of the position error, mm
   std::array<SampleStats, 3> rotation_component_deg;  // x, y, z of the rotation error, degrees
-  double max_neighbour_position_step_mm = 0.0;   // largest change between grid neighbours, mm
-  double max_neighbour_rotation_step_deg = 0.0;  // ... of the rotation error, degrees
+  double max_neighbour_position_step_mm = 0.0;        // largest change between grid neighbours, mm
+  double max_neighbour_rotation_step_deg = 0.0;       // ... of the rotation error, degrees
   double position_range_mm = 0.0;   // largest per-component range of the position error, mm
   double rotation_range_deg = 0.0;  // largest per-component range of the rotation error, deg
   // RMS residual of a per-component affine fit e = A [x y z 1] over the grid, relative to the

@@ -63,9 +63,10 @@ TEST(RobotErrorModel, DefaultErrorFieldHasTheThesisMagnitude) {
     EXPECT_LT(s.position_error_mm.max, 2.5) << "seed " << i + 1;
     EXPECT_LT(s.rotation_error_deg.max, 3.5) << "seed " << i + 1;
   }
-  std::printf("median over 20 robots: position mean %.2f max %.2f mm, rotation mean %.2f max %.2f "
-              "deg\n",
-              Median(pos_mean), Median(pos_max), Median(rot_mean), Median(rot_max));
+  std::printf(
+      "median over 20 robots: position mean %.2f max %.2f mm, rotation mean %.2f max %.2f "
+      "deg\n",
+      Median(pos_mean), Median(pos_max), Median(rot_mean), Median(rot_max));
   // The typical robot: about 1 mm and 1–1.5°.
   EXPECT_GT(Median(pos_max), 0.5);
   EXPECT_LT(Median(pos_max), 1.5);
@@ -119,7 +120,8 @@ TEST(RobotErrorModel, GravityTorqueIsMinusGradientOfPotentialEnergy) {
     const auto f = kin.LinkFrames(q);
     double v = 0.0;
     for (int i = 1; i <= 6; ++i) {
-      v += kUr10LinkMassKg[i - 1] * 9.81 * 0.5 * (f[i - 1].translation().z() + f[i].translation().z());
+      v += kUr10LinkMassKg[i - 1] * 9.81 * 0.5 *
+           (f[i - 1].translation().z() + f[i].translation().z());
     }
     v += model.options().payload_kg * 9.81 *
          (f[6] * Eigen::Vector3d(0, 0, MFromMm(model.options().payload_com_mm))).z();
@@ -138,7 +140,9 @@ TEST(RobotErrorModel, GravityTorqueIsMinusGradientOfPotentialEnergy) {
 }
 
 TEST(RobotErrorModel, ElasticityAloneMakesTheArmSagSlightly) {
-  const RobotErrorModel model(Only(&RobotErrorOptions::joint_elasticity_deg_per_nm, RobotErrorOptions{}.joint_elasticity_deg_per_nm), 1);
+  const RobotErrorModel model(Only(&RobotErrorOptions::joint_elasticity_deg_per_nm,
+                                   RobotErrorOptions{}.joint_elasticity_deg_per_nm),
+                              1);
   // Arm stretched horizontally along -x, tool pointing down: the flange sinks.
   const robot::JointVector q{0.0, 0.0, 0.0, -kPi / 2, 0.0, 0.0};
   const Pose reported = model.ReportedBaseFromFlange(q);
@@ -151,8 +155,8 @@ TEST(RobotErrorModel, ElasticityAloneMakesTheArmSagSlightly) {
   const ErrorFieldStats s = MeasureErrorField(model, GridOfFlangePoses(), 10, 10);
   std::printf("elasticity on the grid: mean %.3f max %.3f mm\n", s.position_error_mm.mean,
               s.position_error_mm.max);
-  const ErrorFieldStats all = MeasureErrorField(RobotErrorModel(RobotErrorOptions{}, 1),
-                                                GridOfFlangePoses(), 10, 10);
+  const ErrorFieldStats all =
+      MeasureErrorField(RobotErrorModel(RobotErrorOptions{}, 1), GridOfFlangePoses(), 10, 10);
   const double share = s.position_error_mm.mean / all.position_error_mm.mean;
   std::printf("elasticity share of the mean position error (seed 1): %.1f %%\n", 100 * share);
   EXPECT_GT(s.position_error_mm.max, 0.02);

@@ -4,6 +4,10 @@
 // Table 37). Shared by the scenario file (scenario.h) and the simulated robot (sim_robot.h).
 // Defaults reproduce the thesis's UR10: about ±1 mm / ±1.5° absolute error that varies smoothly
 // over the workspace, ±0.1 mm repeatability, minimum motion increment 0.15 mm / 0.17°.
+// The geometry sigmas were calibrated by measuring the error field of 20 simulated robots on the
+// thesis's 100-point grid (numbers in robot_error_model.h); the motion-time defaults give
+// 0.79 s for the thesis's 10.7 mm support-point step, 1.29 s with the 0.5 s vibration wait
+// (thesis 5.9: 1.3 s).
 
 #include <cstdint>
 #include <string>

@@ -181,8 +181,8 @@ MoveResult SimulatedRobot::MoveL(const Pose& base_from_flange) {
   MoveResult r;
   r.step_mm = MmFromM(step.translation_m);
   r.step_deg = DegFromRad(step.rotation_rad);
-  const robot::NearestIkResult ik = controller_kinematics_.NearestSolution(base_from_flange,
-                                                                           joints_);
+  const robot::NearestIkResult ik =
+      controller_kinematics_.NearestSolution(base_from_flange, joints_);
   std::string why;
   if (ik.status != robot::IkStatus::kSolved) {
     why = ik.message;
@@ -208,7 +208,8 @@ MoveResult SimulatedRobot::MoveL(const Pose& base_from_flange) {
 }
 
 MoveResult SimulatedRobot::MoveJ(const JointVector& joints) {
-  for (int i = 0; i < robot::kJointCount; ++i) Require(std::isfinite(joints[i]), "joint is not finite");
+  for (int i = 0; i < robot::kJointCount; ++i)
+    Require(std::isfinite(joints[i]), "joint is not finite");
   if (state_ != robot::RobotState::kIdle) return NotReady();
   const Pose current = BaseFromFlange();
   MoveResult r;
@@ -253,8 +254,8 @@ Pose SimulatedRobot::TrueBaseFromFlangeAt(double time_since_motion_end_s) const 
   const RobotErrorOptions& o = model_.options();
   if (o.perfect) return settled;
   const double t = time_since_motion_end_s;
-  const double envelope = std::exp(-t / o.vibration_decay_s) *
-                          std::cos(2.0 * kPi * o.vibration_frequency_hz * t);
+  const double envelope =
+      std::exp(-t / o.vibration_decay_s) * std::cos(2.0 * kPi * o.vibration_frequency_hz * t);
   const Eigen::Vector3d dp = MFromMm(o.vibration_amplitude_mm) * envelope * vibration_direction_;
   const Eigen::Vector3d dr = RadFromDeg(o.vibration_amplitude_deg) * envelope * vibration_axis_;
   return Pose(RotationFromRotationVector(dr) * settled.rotation(), settled.translation() + dp,

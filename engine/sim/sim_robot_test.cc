@@ -33,7 +33,8 @@ TEST(SimulatedRobot, ReportsTheCommandedPoseWhileTheWorldSeesTheTrueOne) {
   EXPECT_TRUE(r.base_from_flange.IsApprox(target, 1e-9, 1e-9));
   EXPECT_EQ(robot.BaseFromFlange().target(), Frame::Base());
   EXPECT_EQ(robot.BaseFromFlange().source(), Frame::Flange());
-  const PoseDifference error = Difference(robot.BaseFromFlange(), robot.TrueBaseFromFlangeSettled());
+  const PoseDifference error =
+      Difference(robot.BaseFromFlange(), robot.TrueBaseFromFlangeSettled());
   EXPECT_GT(MmFromM(error.translation_m), 0.02);
   EXPECT_LT(MmFromM(error.translation_m), 2.5);
   EXPECT_GT(DegFromRad(error.rotation_rad), 0.05);
@@ -77,8 +78,7 @@ TEST(SimulatedRobot, CommandsBelowTheMinimumIncrementAreIgnored) {
   EXPECT_NE(tiny.message.find("minimum increment"), std::string::npos);
   EXPECT_EQ(robot.Joints(), joints);
   EXPECT_EQ(robot.Now(), t0);
-  EXPECT_EQ(robot.MoveL(Offset(start, {0.0, 0.0, 0.0}, 0.16)).status,
-            MoveStatus::kIgnoredTooSmall);
+  EXPECT_EQ(robot.MoveL(Offset(start, {0.0, 0.0, 0.0}, 0.16)).status, MoveStatus::kIgnoredTooSmall);
   EXPECT_EQ(robot.MoveL(Offset(start, {0.0001, 0.0, 0.0}, 0.1)).status,
             MoveStatus::kIgnoredTooSmall);
   EXPECT_EQ(robot.moves_ignored(), 3);
@@ -138,8 +138,8 @@ TEST(SimulatedRobot, VibrationDecaysWithinHalfASecond) {
     double window_max = 0.0;
     for (int k = 0; k < 100; ++k) {
       const double t = 0.1 * window + 0.001 * k;
-      window_max = std::max(window_max,
-                            Difference(settled, robot.TrueBaseFromFlangeAt(t)).translation_m);
+      window_max =
+          std::max(window_max, Difference(settled, robot.TrueBaseFromFlangeAt(t)).translation_m);
     }
     EXPECT_LT(window_max, previous_window_max);
     previous_window_max = window_max;
@@ -234,8 +234,7 @@ TEST(SimulatedRobotBadInput, BadOptionsAndJointsAreRejected) {
   }
   robot::JointLimits limits;
   limits.upper[2] = 1.0;
-  EXPECT_THROW(SimulatedRobot(RobotErrorOptions{}, 1, HomeJoints(), limits),
-               std::invalid_argument);
+  EXPECT_THROW(SimulatedRobot(RobotErrorOptions{}, 1, HomeJoints(), limits), std::invalid_argument);
   SimulatedRobot robot(RobotErrorOptions{}, 1);
   EXPECT_THROW(robot.AdvanceClock(-0.1), std::invalid_argument);
   EXPECT_THROW(robot.TrueBaseFromFlangeAt(-1.0), std::invalid_argument);

@@ -6,3 +6,9 @@ target_link_libraries(geometry_bench PRIVATE waymark::geometry benchmark::benchm
 waymark_set_warnings(geometry_bench)
 add_test(NAME bench.geometry COMMAND geometry_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.geometry PROPERTIES LABELS "bench")
+
+add_executable(robot_bench robot_bench.cc)
+target_link_libraries(robot_bench PRIVATE waymark::robot benchmark::benchmark)
+waymark_set_warnings(robot_bench)
+add_test(NAME bench.robot COMMAND robot_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.robot PROPERTIES LABELS "bench")
