@@ -62,6 +62,14 @@ std::string ToString(MoveStatus status) {
   return "unknown";
 }
 
+void RequireBaseFromFlange(const Pose& pose) {
+  const bool target_ok = !pose.target().IsSpecified() || pose.target() == Frame::Base();
+  const bool source_ok = !pose.source().IsSpecified() || pose.source() == Frame::Flange();
+  Require(target_ok && source_ok, "move target must be base_from_flange, got " +
+                                      waymark::ToString(pose.target()) + "_from_" +
+                                      waymark::ToString(pose.source()));
+}
+
 std::vector<std::string> MoveCheckOptions::Validate() const {
   std::vector<std::string> problems;
   for (int i = 0; i < 3; ++i) {
@@ -156,6 +164,7 @@ MoveResult SafeRobot::Refuse(const MoveCheckResult& check) {
 }
 
 MoveResult SafeRobot::MoveL(const Pose& base_from_flange) {
+  RequireBaseFromFlange(base_from_flange);
   const MoveCheckResult check = check_.CheckLinear(robot_.BaseFromFlange(), base_from_flange);
   if (!check.allowed) return Refuse(check);
   return robot_.MoveL(base_from_flange);

@@ -172,6 +172,21 @@ TEST(MoveCheckBadInput, EveryBadFieldIsNamed) {
   EXPECT_THROW(MoveCheck{options}, std::invalid_argument);
 }
 
+TEST(SafeRobotBadInput, TargetInAnotherFrameThrows) {
+  ObedientRobot inner;
+  SafeRobot robot(inner, MoveCheckOptions{});
+  const Pose wrong = robot.BaseFromFlange().WithFrames(Frame::Camera(), Frame::Marker(5));
+  try {
+    robot.MoveL(wrong);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("camera_from_marker_5"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(inner.moves, 0);
+  EXPECT_NO_THROW(
+      robot.MoveL(robot.BaseFromFlange().WithFrames(Frame::Unspecified(), Frame::Unspecified())));
+}
+
 TEST(Robot, StatusNamesArePlain) {
   EXPECT_EQ(ToString(RobotState::kStopped), "stopped");
   EXPECT_EQ(ToString(MoveStatus::kIgnoredTooSmall), "ignored (below minimum increment)");

@@ -31,6 +31,10 @@ enum class MoveStatus {
 };
 std::string ToString(MoveStatus status);
 
+// Throws std::invalid_argument unless `pose` is tagged base_from_flange or untagged: a move
+// target in any other frame is a programming error, not a robot failure.
+void RequireBaseFromFlange(const Pose& pose);
+
 // What a move command did, with the numbers behind it.
 struct MoveResult {
   MoveStatus status = MoveStatus::kDone;

@@ -44,7 +44,8 @@ struct RobotErrorOptions {
   double settle_overhead_s = 0.5;             // controller overhead per move, s
   // Post-motion vibration of the flange: amplitude * exp(-t / decay) * cos(2 pi f t).
   double vibration_amplitude_mm = 0.05;       // flange vibration right after a move, mm
-  double vibration_amplitude_deg = 0.02;      // flange rotation vibration right after a move, deg
+  double vibration_amplitude_deg = 0.05;      // flange rotation vibration right after a move, deg
+                                              // (≈ 0.4 mm at a marker 0.45 m from the camera)
   double vibration_decay_s = 0.15;            // time constant; ~0.5 s until it is negligible
   double vibration_frequency_hz = 8.0;        // vibration frequency, Hz
   bool perfect = false;                        // true: no geometry error, no noise, no vibration

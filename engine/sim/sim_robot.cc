@@ -169,6 +169,7 @@ void SimulatedRobot::FinishMotion(double duration_s, const Eigen::Vector3d& move
 }
 
 MoveResult SimulatedRobot::MoveL(const Pose& base_from_flange) {
+  robot::RequireBaseFromFlange(base_from_flange);
   if (state_ != robot::RobotState::kIdle) return NotReady();
   const RobotErrorOptions& o = model_.options();
   const Pose current = BaseFromFlange();

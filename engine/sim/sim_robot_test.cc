@@ -239,6 +239,8 @@ TEST(SimulatedRobotBadInput, BadOptionsAndJointsAreRejected) {
   EXPECT_THROW(robot.AdvanceClock(-0.1), std::invalid_argument);
   EXPECT_THROW(robot.TrueBaseFromFlangeAt(-1.0), std::invalid_argument);
   EXPECT_THROW(robot.MoveJ({0, 0, std::nan(""), 0, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(robot.MoveL(robot.BaseFromFlange().WithFrames(Frame::Base(), Frame::Camera())),
+               std::invalid_argument);
   robot::JointVector outside = robot.Joints();
   outside[0] = 7.0;
   EXPECT_EQ(robot.MoveJ(outside).status, MoveStatus::kUnreachable);
