@@ -3,3 +3,4 @@
 # (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(geometry)
+add_subdirectory(store)
