@@ -1135,7 +1135,7 @@ class SqliteStore final : public Store {
     if (!existed && (!options.create_if_missing || options.read_only)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,
                              "there is no database at '" + display +
-                                 "': check the path (or allow creating a new one)");
+                                 "': check the path");
     }
     if (existed && !std::filesystem::is_regular_file(path_)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,

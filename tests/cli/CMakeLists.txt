@@ -15,3 +15,9 @@ set_tests_properties(cli.demo PROPERTIES LABELS "cli"
 add_test(NAME cli.exit_codes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.sh $<TARGET_FILE:waymark-cli>)
 set_tests_properties(cli.exit_codes PROPERTIES LABELS "cli")
+
+# `waymark-cli db`: success, bad input and outside-world failures with their exit codes.
+add_test(NAME cli.db_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/db_contract.sh $<TARGET_FILE:waymark-cli>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.db_contract PROPERTIES LABELS "cli")
