@@ -6,3 +6,9 @@ target_link_libraries(geometry_bench PRIVATE waymark::geometry benchmark::benchm
 waymark_set_warnings(geometry_bench)
 add_test(NAME bench.geometry COMMAND geometry_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.geometry PROPERTIES LABELS "bench")
+
+add_executable(store_bench store_bench.cc)
+target_link_libraries(store_bench PRIVATE waymark::store SQLite::SQLite3 benchmark::benchmark)
+waymark_set_warnings(store_bench)
+add_test(NAME bench.store COMMAND store_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.store PROPERTIES LABELS "bench")
