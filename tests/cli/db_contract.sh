@@ -53,6 +53,9 @@ expect_out "maps: +2"
 expect 0 db --db "$db" gc-images --min-age-hours 0
 expect_out "removed 0 unreferenced"
 
+expect 0 db --db "$db" --read-only info
+expect_out "maps: +2"
+
 # The default location follows XDG_DATA_HOME.
 XDG_DATA_HOME="$tmp/xdg" expect 0 db import-map "$data/map_m2o.json"
 [[ -f "$tmp/xdg/waymark/waymark.db" ]] || { echo "FAIL: default database not created" >&2; fail=1; }
@@ -89,6 +92,8 @@ grep -q "schema version 42" "$tmp/stderr" || { echo "FAIL: newer schema not name
 head -c 3000 /dev/urandom > "$tmp/garbage.db"
 expect 1 db --db "$tmp/garbage.db" check
 grep -q "damaged" "$tmp/stderr" || { echo "FAIL: damage not reported" >&2; fail=1; }
+expect 1 db --db "$db" --read-only import-map "$data/map_m2o.json"
+grep -q "read-only" "$tmp/stderr" || { echo "FAIL: read-only not reported" >&2; fail=1; }
 # A referenced image whose file is missing: check reports it and exits 1.
 hash=$(printf 'a%.0s' $(seq 64))
 sqlite3 "$db" "INSERT INTO images VALUES('$hash', 10, '2026-12-01T10:00:00.000000Z');

@@ -19,7 +19,7 @@ namespace waymark::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "Usage: waymark-cli db [--db PATH] SUBCOMMAND ...\n"
+    "Usage: waymark-cli db [--db PATH] [--read-only] SUBCOMMAND ...\n"
     "  info [--json]             schema version, sizes and record counts\n"
     "  check                     integrity_check, foreign keys and image files (exit 1 on "
     "problems)\n"
@@ -30,7 +30,8 @@ constexpr const char* kUsage =
     "  gc-images [--min-age-hours H]\n"
     "                            delete image files nothing refers to (default H = 24)\n"
     "  --db PATH   the database (default $XDG_DATA_HOME/waymark/waymark.db, else\n"
-    "              ~/.local/share/waymark/waymark.db)";
+    "              ~/.local/share/waymark/waymark.db)\n"
+    "  --read-only open the database read-only (SQLite mode=ro), e.g. on a read-only medium";
 
 std::int64_t ParseId(const std::string& text, const std::string& what) {
   std::int64_t value = 0;
@@ -62,7 +63,8 @@ std::unique_ptr<store::Store> OpenStore(const ParsedArgs& args, bool create) {
     std::filesystem::create_directories(path.parent_path(), error);
   }
   store::SqliteStoreOptions options;
-  options.create_if_missing = create;
+  options.read_only = args.Has("read-only");
+  options.create_if_missing = create && !options.read_only;
   return store::OpenSqliteStore(path, options);
 }
 
@@ -178,7 +180,8 @@ int RunGcImages(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
-  const ParsedArgs args(raw_args, OptionSpec{{"db", "out", "min-age-hours"}, {"json"}});
+  const ParsedArgs args(raw_args,
+                        OptionSpec{{"db", "out", "min-age-hours"}, {"json", "read-only"}});
   if (args.positionals().empty()) {
     ThrowInvalidArgument("db needs a subcommand: info, check, backup, export-map, import-map or "
                          "gc-images");
