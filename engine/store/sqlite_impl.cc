@@ -56,7 +56,7 @@ void Execute(sqlite3* db, const char* sql, std::string_view context) {
 }
 
 std::int64_t QueryInteger(sqlite3* db, const char* sql, std::string_view context) {
-  Statement statement(db, sql);
+  Statement statement(db, sql, context);
   Query query(statement, context);
   if (!query.Step()) ThrowError(db, SQLITE_ERROR, std::string(context) + " (no result)");
   return query.Integer(0);
@@ -64,7 +64,7 @@ std::int64_t QueryInteger(sqlite3* db, const char* sql, std::string_view context
 
 std::vector<std::string> QueryTextColumn(sqlite3* db, const char* sql,
                                          std::string_view context) {
-  Statement statement(db, sql);
+  Statement statement(db, sql, context);
   Query query(statement, context);
   std::vector<std::string> rows;
   while (query.Step()) rows.push_back(query.Text(0));
@@ -89,10 +89,10 @@ void Connection::Open(const std::string& uri, int flags, std::string_view displa
   sqlite3_extended_result_codes(db_, 1);
 }
 
-Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
+Statement::Statement(sqlite3* db, std::string_view sql, std::string_view context) : db_(db) {
   const int rc = sqlite3_prepare_v3(db, sql.data(), static_cast<int>(sql.size()),
                                     SQLITE_PREPARE_PERSISTENT, &statement_, nullptr);
-  if (rc != SQLITE_OK) ThrowError(db, rc, "preparing a statement");
+  if (rc != SQLITE_OK) ThrowError(db, rc, context);
 }
 
 Statement::~Statement() { sqlite3_finalize(statement_); }

@@ -51,7 +51,8 @@ class Connection {
 // A prepared statement, finalized on destruction.
 class Statement {
  public:
-  Statement(sqlite3* db, std::string_view sql);
+  Statement(sqlite3* db, std::string_view sql,
+            std::string_view context = "preparing a database statement");
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
   ~Statement();
