@@ -4,6 +4,7 @@
 // clear error of the documented kind and loses nothing that was committed; damaged files are
 // never written to.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -113,17 +114,48 @@ TEST(StoreFaults, ReadOnlyOpenReadsAndRefusesWrites) {
   EXPECT_EQ(writable->Workstations().size(), 1u);
 }
 
+// Permission bits bind only non-root users; as root (CI) the open runs in a child process that
+// has dropped to the unprivileged user "nobody" (uid/gid 65534).
 TEST(StoreFaults, WriteProtectedFileIsReportedAtOpen) {
-  if (::geteuid() == 0) {
-    GTEST_SKIP() << "root ignores permission bits; ReadOnlyOpenReadsAndRefusesWrites covers "
-                    "read-only access through SQLite's mode=ro";
-  }
   TempDir dir;
   const auto maps = WriteSampleDatabase(dir / "w.db", 1, 5);
-  std::filesystem::permissions(dir / "w.db", std::filesystem::perms::owner_read);
-  const Failure failure = EnvironmentFailure([&] { OpenSqliteStore(dir / "w.db"); });
-  EXPECT_EQ(failure.kind, EnvironmentKind::kFileSystem);
-  EXPECT_TRUE(Contains(failure.message, "read-only")) << failure.message;
+  std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all |
+                                               std::filesystem::perms::group_read |
+                                               std::filesystem::perms::group_exec |
+                                               std::filesystem::perms::others_read |
+                                               std::filesystem::perms::others_exec);
+  std::filesystem::permissions(dir / "w.db", std::filesystem::perms::owner_read |
+                                                 std::filesystem::perms::group_read |
+                                                 std::filesystem::perms::others_read);
+  auto open_and_classify = [&]() -> int {
+    try {
+      OpenSqliteStore(dir / "w.db");
+      return 10;  // opened writable: wrong
+    } catch (const EnvironmentError& error) {
+      const bool clear = error.kind() == EnvironmentKind::kFileSystem &&
+                         Contains(error.what(), "can only be opened read-only");
+      return clear ? 0 : 11;
+    } catch (...) {
+      return 12;
+    }
+  };
+  int result = -1;
+  if (::geteuid() == 0) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(13);
+      ::_exit(open_and_classify());
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status));
+    result = WEXITSTATUS(status);
+  } else {
+    result = open_and_classify();
+  }
+  EXPECT_EQ(result, 0) << "10 = opened writable, 11 = unclear error, 12 = other exception, "
+                          "13 = could not drop privileges";
   std::filesystem::permissions(dir / "w.db", std::filesystem::perms::owner_all);
   ExpectMapsIntact(*OpenSqliteStore(dir / "w.db"), maps);
 }
