@@ -84,8 +84,41 @@ TEST(StoreCrash, SigkillAtRandomMomentsLosesNothingCommitted) {
     markers = setup.markers;
   }  // no connection may be open across fork()
 
+  // Calibrate the kill window to this machine and build (fsync latency, sanitizers): time a
+  // writer to its first commit (t_first) and per further map (t_map), then kill uniformly in
+  // [0, t_first + 4 t_map], so kills land in start-up, image writes, map writes and deletes.
+  double t_first_ms = 0.0;
+  double t_map_ms = 0.0;
+  {
+    int fds[2];
+    ASSERT_EQ(::pipe(fds), 0);
+    const auto forked = std::chrono::steady_clock::now();
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      ::close(fds[0]);
+      WriterLoop(file, station, markers, model, fds[1], 999);
+    }
+    ::close(fds[1]);
+    std::vector<std::chrono::steady_clock::time_point> commits;
+    char record[9];
+    while (commits.size() < 4 && ::read(fds[0], record, sizeof record) == 9) {
+      if (record[0] == 'E') break;
+      if (record[0] == 'S') commits.push_back(std::chrono::steady_clock::now());
+    }
+    ::kill(child, SIGKILL);
+    ::waitpid(child, nullptr, 0);
+    ::close(fds[0]);
+    ASSERT_EQ(commits.size(), 4u) << "the calibration writer failed";
+    t_first_ms = std::chrono::duration<double, std::milli>(commits[0] - forked).count();
+    t_map_ms = std::chrono::duration<double, std::milli>(commits[3] - commits[0]).count() / 3.0;
+  }
+  const int max_delay_us = static_cast<int>(1000.0 * (t_first_ms + 4.0 * t_map_ms));
+  std::printf("writer: first commit after %.1f ms, then %.1f ms per map; kill window 0-%.1f ms\n",
+              t_first_ms, t_map_ms, max_delay_us / 1000.0);
+
   std::mt19937_64 rng(20261213);
-  std::uniform_int_distribution<int> delay_us(0, 150000);
+  std::uniform_int_distribution<int> delay_us(0, max_delay_us);
   std::set<std::int64_t> must_exist;
   int kills_before_first_commit = 0;
   int total_commits = 0;
