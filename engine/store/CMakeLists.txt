@@ -19,4 +19,4 @@ target_compile_definitions(store_test PRIVATE
 waymark_add_gtest(NAME store_crash_test
   SOURCES store_crash_test.cc store_test_util.cc
   DEPS waymark::store SQLite::SQLite3
-  TIMEOUT 240)
+  TIMEOUT 400)  # ~30 s in the default build; several times that under sanitizers
