@@ -74,8 +74,7 @@ std::string ImageDirectory::Write(std::span<const std::uint8_t> bytes) const {
       directory_ / (std::string(kTemporaryPrefix) + hash + "-" + std::to_string(::getpid()) + "-" +
                     std::to_string(counter++));
   {
-    FileDescriptor fd(
-        ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+    FileDescriptor fd(::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
     if (fd.get() < 0) ThrowFileError("cannot create image file", temporary, errno);
     std::size_t written = 0;
     while (written < bytes.size()) {

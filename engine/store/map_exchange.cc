@@ -20,8 +20,8 @@ json PoseToJson(const Pose& pose) {
   for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
   const Vector6d readable = pose.ToXyzMmEulerDeg();
   return {{"matrix", rows},
-          {"xyz_mm_abg_deg", {readable[0], readable[1], readable[2], readable[3], readable[4],
-                              readable[5]}}};
+          {"xyz_mm_abg_deg",
+           {readable[0], readable[1], readable[2], readable[3], readable[4], readable[5]}}};
 }
 
 class Reader {
@@ -52,7 +52,8 @@ class Reader {
   }
   std::int64_t Integer(const json& object, const std::string& path, const char* key) const {
     const json& value = Field(object, path, key);
-    if (!value.is_number_integer()) Fail(Join(path, key), "expected an integer, found " + value.dump());
+    if (!value.is_number_integer())
+      Fail(Join(path, key), "expected an integer, found " + value.dump());
     return value.get<std::int64_t>();
   }
   bool Boolean(const json& object, const std::string& path, const char* key) const {
@@ -232,9 +233,8 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     const std::string path = "markers[" + std::to_string(i) + "]";
     const MarkerKey key = read_marker(in.Field(markers[i], path, "marker"), path + ".marker");
     MapMarkerRecord marker;
-    marker.marker_from_object =
-        in.PoseField(markers[i], path, "marker_from_object", Frame::Unspecified(),
-                     Frame::Unspecified());
+    marker.marker_from_object = in.PoseField(markers[i], path, "marker_from_object",
+                                             Frame::Unspecified(), Frame::Unspecified());
     marker.spread_translation_mm = in.Number(markers[i], path, "spread_translation_mm");
     marker.spread_rotation_deg = in.Number(markers[i], path, "spread_rotation_deg");
     marker.observation_count = static_cast<int>(in.Integer(markers[i], path, "observation_count"));
@@ -246,8 +246,8 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
   for (std::size_t i = 0; i < observations.size(); ++i) {
     const std::string path = "observations[" + std::to_string(i) + "]";
     const json& marker = in.Field(observations[i], path, "marker");
-    observation_keys.push_back(marker.is_null() ? std::nullopt
-                                                : std::optional(read_marker(marker, path + ".marker")));
+    observation_keys.push_back(
+        marker.is_null() ? std::nullopt : std::optional(read_marker(marker, path + ".marker")));
     MapObservationRecord observation;
     observation.view_index = static_cast<int>(in.Integer(observations[i], path, "view_index"));
     observation.camera_from_target = in.PoseField(observations[i], path, "camera_from_target",

@@ -3,8 +3,8 @@
 // user_version; a failing migration leaves the previous version intact; a newer database is
 // refused. The checked-in v1 fixture (tests/store/fixtures/store_v1.sql) must open and read
 // back exactly what was written when it was made, now and after every future migration.
-#include <sqlite3.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <array>
 #include <fstream>

@@ -181,8 +181,7 @@ CREATE TABLE job_steps (
 )sql";
 
 constexpr std::array<Migration, 1> kMigrations = {{
-    {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images",
-     kSchemaV1},
+    {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images", kSchemaV1},
 }};
 
 }  // namespace
@@ -206,12 +205,11 @@ int RunMigrations(sqlite3* db, std::span<const Migration> migrations,
   int depth = 0;
   for (const Migration& migration : migrations) {
     if (migration.version <= current) continue;
-    const std::string context = "migrating '" + std::string(display_path) +
-                                "' to schema version " + std::to_string(migration.version);
+    const std::string context = "migrating '" + std::string(display_path) + "' to schema version " +
+                                std::to_string(migration.version);
     Transaction transaction(db, depth, context);
     Execute(db, std::string(migration.sql).c_str(), context);
-    Execute(db, ("PRAGMA user_version = " + std::to_string(migration.version)).c_str(),
-            context);
+    Execute(db, ("PRAGMA user_version = " + std::to_string(migration.version)).c_str(), context);
     transaction.Commit();
     LogInfo("store", context + " (" + std::string(migration.title) + ")");
     ++applied;

@@ -61,8 +61,7 @@ class Problems {
   std::vector<std::string> problems_;
 };
 
-void ValidateCamera(Problems& problems, const std::string& field,
-                    const CameraParameters& camera) {
+void ValidateCamera(Problems& problems, const std::string& field, const CameraParameters& camera) {
   if (camera.width_px <= 0 || camera.height_px <= 0) {
     problems.Add(field + " size " + std::to_string(camera.width_px) + "x" +
                  std::to_string(camera.height_px) + " px: width and height must be > 0");
@@ -86,8 +85,7 @@ void ValidateCamera(Problems& problems, const std::string& field,
 }  // namespace
 
 TimePoint NowUtc() {
-  return std::chrono::time_point_cast<std::chrono::microseconds>(
-      std::chrono::system_clock::now());
+  return std::chrono::time_point_cast<std::chrono::microseconds>(std::chrono::system_clock::now());
 }
 
 std::string FormatUtc(TimePoint time) {
@@ -131,12 +129,8 @@ TimePoint ParseUtc(std::string_view text) {
   return TimePoint(std::chrono::microseconds(seconds * 1000000 + micros));
 }
 
-std::string_view ToString(LengthUnit unit) {
-  return unit == LengthUnit::kMetre ? "m" : "mm";
-}
-std::string_view ToString(MapKind kind) {
-  return kind == MapKind::kMarkerToMarker ? "M2M" : "M2O";
-}
+std::string_view ToString(LengthUnit unit) { return unit == LengthUnit::kMetre ? "m" : "mm"; }
+std::string_view ToString(MapKind kind) { return kind == MapKind::kMarkerToMarker ? "M2M" : "M2O"; }
 std::string_view ToString(MapStatus status) {
   return status == MapStatus::kArchived ? "archived" : "active";
 }
@@ -195,8 +189,8 @@ std::vector<std::string> Validate(const StereoCalibrationRecord& record) {
   p.ValidId("stereo_calibration.rig", record.rig);
   ValidateCamera(p, "stereo_calibration.left", record.left);
   ValidateCamera(p, "stereo_calibration.right", record.right);
-  p.Frames("stereo_calibration.right_from_left", record.right_from_left,
-           FrameKind::kRightCamera, FrameKind::kCamera);
+  p.Frames("stereo_calibration.right_from_left", record.right_from_left, FrameKind::kRightCamera,
+           FrameKind::kCamera);
   p.NonNegativeFinite("stereo_calibration.rms_px", record.rms_px);
   p.NonNegativeFinite("stereo_calibration.epipolar_rms_px", record.epipolar_rms_px);
   for (std::size_t i = 0; i < record.views.size(); ++i) {
@@ -228,8 +222,7 @@ std::vector<std::string> Validate(const HandEyeCalibrationRecord& record) {
   for (std::size_t i = 0; i < record.views.size(); ++i) {
     const auto& view = record.views[i];
     const std::string f = "hand_eye.views[" + std::to_string(i) + "]";
-    p.Frames(f + ".base_from_flange", view.base_from_flange, FrameKind::kBase,
-             FrameKind::kFlange);
+    p.Frames(f + ".base_from_flange", view.base_from_flange, FrameKind::kBase, FrameKind::kFlange);
     p.Frames(f + ".camera_from_plate", view.camera_from_plate, FrameKind::kCamera,
              FrameKind::kPlate);
     p.ImageRef(f + ".image", view.image);
@@ -256,7 +249,8 @@ std::vector<std::string> Validate(const MapRecord& record) {
           ": an M2M map has no object model");
   }
   const MapQuality& q = record.quality;
-  if (q.view_count < 0) p.Add("map.quality.view_count = " + std::to_string(q.view_count) + ": must be >= 0");
+  if (q.view_count < 0)
+    p.Add("map.quality.view_count = " + std::to_string(q.view_count) + ": must be >= 0");
   if (q.accepted_view_count < 0 || q.accepted_view_count > q.view_count) {
     p.Add("map.quality.accepted_view_count = " + std::to_string(q.accepted_view_count) +
           ": must be between 0 and view_count (" + std::to_string(q.view_count) + ")");
@@ -304,12 +298,13 @@ std::vector<std::string> Validate(const JobRecord& record) {
 
 std::vector<std::string> Validate(const JobStepRecord& record) {
   Problems p;
-  if (record.step_index < 0) p.Add("job_step.step_index = " + std::to_string(record.step_index) + ": must be >= 0");
+  if (record.step_index < 0)
+    p.Add("job_step.step_index = " + std::to_string(record.step_index) + ": must be >= 0");
   if (record.support_point < 0) {
     p.Add("job_step.support_point = " + std::to_string(record.support_point) + ": must be >= 0");
   }
-  p.Frames("job_step.base_from_object_detected", record.base_from_object_detected,
-           FrameKind::kBase, FrameKind::kObject);
+  p.Frames("job_step.base_from_object_detected", record.base_from_object_detected, FrameKind::kBase,
+           FrameKind::kObject);
   p.Frames("job_step.base_from_flange_commanded", record.base_from_flange_commanded,
            FrameKind::kBase, FrameKind::kFlange);
   p.NonNegativeFinite("job_step.detection_ms", record.detection_ms);

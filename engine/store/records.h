@@ -55,8 +55,8 @@ std::string_view ToString(LengthUnit unit);  // "mm", "m"
 // A CAD model file, identified by the SHA-256 of its content.
 struct CadModelRecord {
   CadModelId id;
-  std::string content_hash;  // SHA-256 of the file, 64 hex digits, unique
-  std::string file_name;     // original file name, e.g. "bracket.stl"
+  std::string content_hash;                    // SHA-256 of the file, 64 hex digits, unique
+  std::string file_name;                       // original file name, e.g. "bracket.stl"
   LengthUnit units = LengthUnit::kMillimetre;  // unit of the file's coordinates
   std::string name;                            // human name, e.g. "bracket v2"
 };
@@ -64,7 +64,7 @@ struct CadModelRecord {
 // A physical 3D marker. (type, code) is unique: code is the id printed on / encoded in it.
 struct MarkerRecord {
   MarkerId id;
-  std::string type;      // "artm-m", "artm-b", "qrcm", "fpm", "apriltag"
+  std::string type;       // "artm-m", "artm-b", "qrcm", "fpm", "apriltag"
   std::int64_t code = 0;  // the marker's own id
   double size_mm = 0.0;   // edge length of the marker's pattern
 };
@@ -103,11 +103,11 @@ struct StereoViewRecord {
 struct StereoCalibrationRecord {
   StereoCalibrationId id;
   CameraRigId rig;
-  TimePoint created;  // set by the store when left at the epoch
+  TimePoint created;    // set by the store when left at the epoch
   bool active = false;  // read back from the store; SaveStereoCalibration decides activation
   CameraParameters left;
   CameraParameters right;
-  Pose right_from_left;  // extrinsics, metres
+  Pose right_from_left;          // extrinsics, metres
   double rms_px = 0.0;           // overall reprojection RMS
   double epipolar_rms_px = 0.0;  // RMS distance of points from their epipolar lines
   std::string notes;
@@ -204,8 +204,8 @@ std::string_view ToString(JobStatus status);  // "running", "succeeded", "failed
 struct JobRecord {
   JobId id;
   WorkstationId workstation;
-  MapId map;  // the map the job used, may be invalid
-  RobotId robot;  // may be invalid
+  MapId map;         // the map the job used, may be invalid
+  RobotId robot;     // may be invalid
   std::string kind;  // e.g. "pick", "place"
   TimePoint started;
   std::optional<TimePoint> finished;
@@ -216,9 +216,9 @@ struct JobRecord {
 // One support point of a job (thesis section 4.6): where the robot looked from, what it saw and
 // where it was sent next.
 struct JobStepRecord {
-  int step_index = 0;       // 0, 1, ... within the job; unique per job
-  int support_point = 0;    // index of the support point
-  Pose object_from_support; // the support point's offset relative to the object
+  int step_index = 0;        // 0, 1, ... within the job; unique per job
+  int support_point = 0;     // index of the support point
+  Pose object_from_support;  // the support point's offset relative to the object
   Pose base_from_object_detected;
   Pose base_from_flange_commanded;
   double detection_ms = 0.0;  // image capture + detection time

@@ -89,9 +89,9 @@ TEST(Records, CalibrationProblemsNameTheirFields) {
 TEST(Records, SmallRecordProblems) {
   EXPECT_TRUE(Mentions(Validate(WorkstationRecord{}), "workstation.name is empty"));
   EXPECT_TRUE(Mentions(Validate(MarkerRecord{MarkerId(), "fpm", 3, 0.0}), "marker.size_mm = 0"));
-  EXPECT_TRUE(Mentions(Validate(CadModelRecord{CadModelId(), "abc", "a.stl",
-                                               LengthUnit::kMetre, "a"}),
-                       "cad_model.content_hash = 'abc'"));
+  EXPECT_TRUE(
+      Mentions(Validate(CadModelRecord{CadModelId(), "abc", "a.stl", LengthUnit::kMetre, "a"}),
+               "cad_model.content_hash = 'abc'"));
   EXPECT_TRUE(Mentions(Validate(RobotRecord{}), "robot.serial is empty"));
   EXPECT_TRUE(Mentions(Validate(CameraRigRecord{}), "camera_rig.serial is empty"));
   EXPECT_TRUE(Mentions(Validate(JobRecord{}), "job.workstation is not set"));

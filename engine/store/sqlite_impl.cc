@@ -25,8 +25,8 @@ void ThrowError(sqlite3* db, int result_code, std::string_view context) {
                                  "); it was left untouched: restore it from a backup");
     case SQLITE_FULL:
       throw EnvironmentError(EnvironmentKind::kFileSystem,
-                             prefix + "the disk (or the database's size limit) is full (" +
-                                 detail + "); nothing was written: free space and retry");
+                             prefix + "the disk (or the database's size limit) is full (" + detail +
+                                 "); nothing was written: free space and retry");
     case SQLITE_READONLY:
       throw EnvironmentError(EnvironmentKind::kFileSystem,
                              prefix + "the database is read-only (" + detail +
@@ -42,9 +42,9 @@ void ThrowError(sqlite3* db, int result_code, std::string_view context) {
     case SQLITE_CONSTRAINT:
       ThrowInvalidArgument(prefix + "the record breaks a rule of the database (" + detail + ")");
     default:
-      throw EnvironmentError(EnvironmentKind::kDatabase,
-                             prefix + "database error " + std::to_string(result_code) + " (" +
-                                 detail + ")");
+      throw EnvironmentError(
+          EnvironmentKind::kDatabase,
+          prefix + "database error " + std::to_string(result_code) + " (" + detail + ")");
   }
 }
 
@@ -62,8 +62,7 @@ std::int64_t QueryInteger(sqlite3* db, const char* sql, std::string_view context
   return query.Integer(0);
 }
 
-std::vector<std::string> QueryTextColumn(sqlite3* db, const char* sql,
-                                         std::string_view context) {
+std::vector<std::string> QueryTextColumn(sqlite3* db, const char* sql, std::string_view context) {
   Statement statement(db, sql, context);
   Query query(statement, context);
   std::vector<std::string> rows;
@@ -139,7 +138,8 @@ std::string Query::Text(int column) const {
 }
 
 std::span<const std::uint8_t> Query::BlobView(int column) const {
-  const auto* data = static_cast<const std::uint8_t*>(sqlite3_column_blob(statement_.get(), column));
+  const auto* data =
+      static_cast<const std::uint8_t*>(sqlite3_column_blob(statement_.get(), column));
   const int size = sqlite3_column_bytes(statement_.get(), column);
   if (data == nullptr) return {};
   return {data, static_cast<std::size_t>(size)};

@@ -7,7 +7,6 @@
 #include "engine/store/sqlite_store.h"
 
 #include <sqlite3.h>
-
 #include <unistd.h>
 
 #include <bit>
@@ -99,9 +98,9 @@ CameraParameters CameraFromJson(const std::string& text, std::string_view column
     camera.distortion = j.at("distortion").get<std::vector<double>>();
     return camera;
   } catch (const nlohmann::json::exception& error) {
-    throw EnvironmentError(EnvironmentKind::kDatabase, "stored camera parameters '" +
-                                                           std::string(column) +
-                                                           "' are damaged: " + error.what());
+    throw EnvironmentError(
+        EnvironmentKind::kDatabase,
+        "stored camera parameters '" + std::string(column) + "' are damaged: " + error.what());
   }
 }
 
@@ -178,8 +177,8 @@ class SqliteStore final : public Store {
     std::lock_guard lock(mutex_);
     const std::string context = "adding workstation '" + record.name + "'";
     Transaction transaction(db(), depth_, context);
-    Query(Sql("INSERT INTO workstations(name, description, created_utc) VALUES (?, ?, ?)"),
-          context, record.name, record.description, FormatUtc(TimeOrNow(record.created)))
+    Query(Sql("INSERT INTO workstations(name, description, created_utc) VALUES (?, ?, ?)"), context,
+          record.name, record.description, FormatUtc(TimeOrNow(record.created)))
         .Run();
     const WorkstationId id(sqlite3_last_insert_rowid(db()));
     transaction.Commit();
@@ -217,8 +216,8 @@ class SqliteStore final : public Store {
     Transaction transaction(db(), depth_, context);
     const auto station = Workstation(id);
     Require(station.has_value(), "no workstation with id " + std::to_string(id.value()));
-    const std::int64_t active_maps = Count(
-        Sql("SELECT count(*) FROM maps WHERE workstation_id = ? AND status = 'active'"), id);
+    const std::int64_t active_maps =
+        Count(Sql("SELECT count(*) FROM maps WHERE workstation_id = ? AND status = 'active'"), id);
     Require(active_maps == 0, "workstation '" + station->name + "' has " +
                                   std::to_string(active_maps) +
                                   " active map(s): archive or delete them before deleting the "
@@ -392,9 +391,9 @@ class SqliteStore final : public Store {
           CameraToJson(record.right), PoseBlob(record.right_from_left).blob(), record.notes)
         .Run();
     const StereoCalibrationId id(sqlite3_last_insert_rowid(db()));
-    auto& insert_view = Sql(
-        "INSERT INTO stereo_calibration_views(calibration_id, view_index, left_image, "
-        "right_image, rms_px, accepted, rejection_reason) VALUES (?, ?, ?, ?, ?, ?, ?)");
+    auto& insert_view =
+        Sql("INSERT INTO stereo_calibration_views(calibration_id, view_index, left_image, "
+            "right_image, rms_px, accepted, rejection_reason) VALUES (?, ?, ?, ?, ?, ?, ?)");
     for (const auto& view : record.views) {
       Query(insert_view, context, id, view.view_index, OptionalText(view.left_image),
             OptionalText(view.right_image), view.rms_px, view.accepted, view.rejection_reason)
@@ -459,15 +458,14 @@ class SqliteStore final : public Store {
     std::lock_guard lock(mutex_);
     const std::string context = "saving a hand-eye calibration";
     Transaction transaction(db(), depth_, context);
-    Require(Robot(record.robot).has_value(), "hand_eye.robot = " +
-                                                 std::to_string(record.robot.value()) +
-                                                 ": no such robot in the store");
-    Require(CameraRig(record.rig).has_value(), "hand_eye.rig = " +
-                                                   std::to_string(record.rig.value()) +
-                                                   ": no such camera rig in the store");
+    Require(Robot(record.robot).has_value(),
+            "hand_eye.robot = " + std::to_string(record.robot.value()) +
+                ": no such robot in the store");
+    Require(CameraRig(record.rig).has_value(),
+            "hand_eye.rig = " + std::to_string(record.rig.value()) +
+                ": no such camera rig in the store");
     for (std::size_t i = 0; i < record.views.size(); ++i) {
-      RequireImageKnown("hand_eye.views[" + std::to_string(i) + "].image",
-                        record.views[i].image);
+      RequireImageKnown("hand_eye.views[" + std::to_string(i) + "].image", record.views[i].image);
     }
     if (activate) {
       Query(Sql("UPDATE hand_eye_calibrations SET is_active = 0 "
@@ -501,8 +499,7 @@ class SqliteStore final : public Store {
     std::lock_guard lock(mutex_);
     const std::string context = "activating hand-eye calibration " + std::to_string(id.value());
     Transaction transaction(db(), depth_, context);
-    Query pair(Sql("SELECT robot_id, rig_id FROM hand_eye_calibrations WHERE id = ?"), context,
-               id);
+    Query pair(Sql("SELECT robot_id, rig_id FROM hand_eye_calibrations WHERE id = ?"), context, id);
     Require(pair.Step(), "no hand-eye calibration with id " + std::to_string(id.value()));
     Query(Sql("UPDATE hand_eye_calibrations SET is_active = 0 "
               "WHERE robot_id = ? AND rig_id = ? AND is_active = 1"),
@@ -564,8 +561,8 @@ class SqliteStore final : public Store {
     auto& marker_exists = Sql("SELECT count(*) FROM markers WHERE id = ?");
     for (std::size_t i = 0; i < record.markers.size(); ++i) {
       Require(Count(marker_exists, record.markers[i].marker) == 1,
-              "map.markers[" + std::to_string(i) + "].marker = " +
-                  std::to_string(record.markers[i].marker.value()) +
+              "map.markers[" + std::to_string(i) +
+                  "].marker = " + std::to_string(record.markers[i].marker.value()) +
                   ": no such marker in the store");
     }
     for (std::size_t i = 0; i < record.observations.size(); ++i) {
@@ -648,8 +645,8 @@ class SqliteStore final : public Store {
         const Frame target = observation.marker.IsValid()
                                  ? Frame::Marker(static_cast<std::int32_t>(q.Integer(6)))
                                  : Frame::Object();
-        observation.camera_from_target =
-            DecodePose(q.BlobView(2), Frame::Camera(), target, "map_observations.camera_from_target");
+        observation.camera_from_target = DecodePose(q.BlobView(2), Frame::Camera(), target,
+                                                    "map_observations.camera_from_target");
         observation.accepted = q.Integer(3) != 0;
         observation.rejection_reason = q.Text(4);
         observation.image = q.Text(5);
@@ -670,10 +667,9 @@ class SqliteStore final : public Store {
     while (q.Step()) {
       MapRecord map;
       ReadMapColumns(q, map);
-      result.push_back(MapSummary{map.id, map.workstation, map.kind, map.object_model, map.name,
-                                  map.created, map.status, map.quality,
-                                  static_cast<int>(q.Integer(13)),
-                                  static_cast<int>(q.Integer(14))});
+      result.push_back(MapSummary{
+          map.id, map.workstation, map.kind, map.object_model, map.name, map.created, map.status,
+          map.quality, static_cast<int>(q.Integer(13)), static_cast<int>(q.Integer(14))});
     }
     return result;
   }
@@ -694,8 +690,7 @@ class SqliteStore final : public Store {
     Require(Count(Sql("SELECT count(*) FROM maps WHERE id = ?"), id) == 1,
             "no map with id " + std::to_string(id.value()));
     const std::int64_t jobs = Count(Sql("SELECT count(*) FROM jobs WHERE map_id = ?"), id);
-    Require(jobs == 0, "map " + std::to_string(id.value()) + " is used by " +
-                           std::to_string(jobs) +
+    Require(jobs == 0, "map " + std::to_string(id.value()) + " is used by " + std::to_string(jobs) +
                            " job log(s) and is kept with them: archive it instead");
     Query(Sql("DELETE FROM maps WHERE id = ?"), context, id).Run();
     transaction.Commit();
@@ -714,8 +709,7 @@ class SqliteStore final : public Store {
               "finished_utc, status, message) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"),
           context, record.workstation, record.map, record.robot, record.kind,
           FormatUtc(TimeOrNow(record.started)),
-          record.finished ? std::optional<std::string>(FormatUtc(*record.finished))
-                          : std::nullopt,
+          record.finished ? std::optional<std::string>(FormatUtc(*record.finished)) : std::nullopt,
           ToString(record.status), record.message)
         .Run();
     const JobId id(sqlite3_last_insert_rowid(db()));
@@ -860,7 +854,8 @@ class SqliteStore final : public Store {
       const auto size = std::filesystem::file_size(file, error);
       if (std::filesystem::remove(file, error)) {
         ++report.files_removed;
-        report.bytes_removed += static_cast<std::int64_t>(size == static_cast<std::uintmax_t>(-1) ? 0 : size);
+        report.bytes_removed +=
+            static_cast<std::int64_t>(size == static_cast<std::uintmax_t>(-1) ? 0 : size);
       }
     }
     transaction.Commit();
@@ -926,8 +921,8 @@ class SqliteStore final : public Store {
     Require(!std::filesystem::exists(destination),
             "backup destination '" + destination.string() +
                 "' already exists: choose a new file name (backups never overwrite)");
-    const auto parent = destination.parent_path().empty() ? std::filesystem::path(".")
-                                                          : destination.parent_path();
+    const auto parent =
+        destination.parent_path().empty() ? std::filesystem::path(".") : destination.parent_path();
     if (!std::filesystem::is_directory(parent)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,
                              "backup directory '" + parent.string() + "' does not exist");
@@ -946,7 +941,8 @@ class SqliteStore final : public Store {
       target.Open("file:" + PercentEncodePath(std::filesystem::absolute(partial).string()),
                   SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, partial.string());
       sqlite3_backup* backup = sqlite3_backup_init(target.get(), "main", db(), "main");
-      if (backup == nullptr) sqlite::ThrowError(target.get(), sqlite3_errcode(target.get()), "backing up");
+      if (backup == nullptr)
+        sqlite::ThrowError(target.get(), sqlite3_errcode(target.get()), "backing up");
       const int step = sqlite3_backup_step(backup, -1);
       const int finish = sqlite3_backup_finish(backup);
       if (step != SQLITE_DONE || finish != SQLITE_OK) {
@@ -960,9 +956,9 @@ class SqliteStore final : public Store {
     std::error_code error;
     std::filesystem::rename(partial, destination, error);
     if (error) {
-      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot rename the backup to '" +
-                                                               destination.string() +
-                                                               "': " + error.message());
+      throw EnvironmentError(
+          EnvironmentKind::kFileSystem,
+          "cannot rename the backup to '" + destination.string() + "': " + error.message());
     }
     SyncPath(parent, true);
     const ImageDirectory target_images(DefaultImageDirectory(destination));
@@ -1013,8 +1009,9 @@ class SqliteStore final : public Store {
   void RequireImageKnown(const std::string& field, const ImageHash& hash) {
     if (hash.empty()) return;
     Require(Count(Sql("SELECT count(*) FROM images WHERE hash = ?"), hash) == 1,
-            field + " = '" + hash + "': no such image in the store (store it with PutImage "
-                                    "before saving what refers to it)");
+            field + " = '" + hash +
+                "': no such image in the store (store it with PutImage "
+                "before saving what refers to it)");
   }
 
   static WorkstationRecord ReadWorkstation(const Query& q) {
@@ -1083,9 +1080,8 @@ class SqliteStore final : public Store {
                 "ORDER BY view_index"),
             "reading a stereo calibration's views", id);
     while (q.Step()) {
-      record.views.push_back(StereoViewRecord{static_cast<int>(q.Integer(0)), q.Text(1),
-                                              q.Text(2), q.Real(3), q.Integer(4) != 0,
-                                              q.Text(5)});
+      record.views.push_back(StereoViewRecord{static_cast<int>(q.Integer(0)), q.Text(1), q.Text(2),
+                                              q.Real(3), q.Integer(4) != 0, q.Text(5)});
     }
     return record;
   }
@@ -1114,11 +1110,13 @@ class SqliteStore final : public Store {
                 "ORDER BY view_index"),
             "reading a hand-eye calibration's views", id);
     while (q.Step()) {
-      record.views.push_back(HandEyeViewRecord{
-          static_cast<int>(q.Integer(0)),
-          DecodePose(q.BlobView(1), Frame::Base(), Frame::Flange(), "hand_eye_views.base_from_flange"),
-          DecodePose(q.BlobView(2), Frame::Camera(), Frame::Plate(), "hand_eye_views.camera_from_plate"),
-          q.Text(3), q.Integer(4) != 0, q.Text(5)});
+      record.views.push_back(
+          HandEyeViewRecord{static_cast<int>(q.Integer(0)),
+                            DecodePose(q.BlobView(1), Frame::Base(), Frame::Flange(),
+                                       "hand_eye_views.base_from_flange"),
+                            DecodePose(q.BlobView(2), Frame::Camera(), Frame::Plate(),
+                                       "hand_eye_views.camera_from_plate"),
+                            q.Text(3), q.Integer(4) != 0, q.Text(5)});
     }
     return record;
   }
@@ -1128,14 +1126,13 @@ class SqliteStore final : public Store {
     const auto parent = std::filesystem::absolute(path_).parent_path();
     if (!std::filesystem::is_directory(parent)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,
-                             "the directory '" + parent.string() + "' of the database '" +
-                                 display + "' does not exist: create it or choose another path");
+                             "the directory '" + parent.string() + "' of the database '" + display +
+                                 "' does not exist: create it or choose another path");
     }
     const bool existed = std::filesystem::exists(path_);
     if (!existed && (!options.create_if_missing || options.read_only)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,
-                             "there is no database at '" + display +
-                                 "': check the path");
+                             "there is no database at '" + display + "': check the path");
     }
     if (existed && !std::filesystem::is_regular_file(path_)) {
       throw EnvironmentError(EnvironmentKind::kFileSystem,
@@ -1143,8 +1140,8 @@ class SqliteStore final : public Store {
     }
     const std::string uri = "file:" + PercentEncodePath(std::filesystem::absolute(path_).string()) +
                             (options.read_only ? "?mode=ro" : "");
-    const int flags = options.read_only ? SQLITE_OPEN_READONLY
-                                        : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+    const int flags =
+        options.read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
     connection_.Open(uri, flags, display);
     if (!options.read_only && sqlite3_db_readonly(db(), "main") == 1) {
       // SQLite falls back to read-only when the OS refuses writing (permissions, read-only
@@ -1163,9 +1160,10 @@ class SqliteStore final : public Store {
     const auto application = sqlite::QueryInteger(db(), "PRAGMA application_id", opening);
     if (application != 0 && application != kApplicationId) {
       throw EnvironmentError(EnvironmentKind::kDatabase,
-                             "'" + display + "' is an SQLite database of another program "
-                                             "(application_id " + std::to_string(application) +
-                                 "); it was left untouched");
+                             "'" + display +
+                                 "' is an SQLite database of another program "
+                                 "(application_id " +
+                                 std::to_string(application) + "); it was left untouched");
     }
     if (version > kSchemaVersion) {
       throw EnvironmentError(
@@ -1178,10 +1176,10 @@ class SqliteStore final : public Store {
       const auto lines = sqlite::QueryTextColumn(db(), "PRAGMA quick_check", opening);
       if (lines.size() != 1 || lines.front() != "ok") {
         std::string detail;
-        for (std::size_t i = 0; i < lines.size() && i < 3; ++i) detail += (i ? "; " : "") + lines[i];
+        for (std::size_t i = 0; i < lines.size() && i < 3; ++i)
+          detail += (i ? "; " : "") + lines[i];
         throw EnvironmentError(EnvironmentKind::kDatabase,
-                               "the database '" + display + "' is damaged (quick_check: " +
-                                   detail +
+                               "the database '" + display + "' is damaged (quick_check: " + detail +
                                    "); it was left untouched: restore it from a backup");
       }
     }

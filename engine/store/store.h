@@ -52,8 +52,8 @@ struct CheckReport {
 };
 
 struct ImageGcReport {
-  std::int64_t rows_removed = 0;      // unreferenced image records deleted
-  std::int64_t files_removed = 0;     // files deleted (unreferenced or without a record)
+  std::int64_t rows_removed = 0;   // unreferenced image records deleted
+  std::int64_t files_removed = 0;  // files deleted (unreferenced or without a record)
   std::int64_t bytes_removed = 0;
 };
 
@@ -109,10 +109,8 @@ class Store {
                                                       bool activate) = 0;
   virtual void ActivateHandEyeCalibration(HandEyeCalibrationId id) = 0;
   virtual std::optional<HandEyeCalibrationRecord> HandEyeCalibration(HandEyeCalibrationId id) = 0;
-  virtual std::optional<HandEyeCalibrationRecord> ActiveHandEye(RobotId robot,
-                                                                CameraRigId rig) = 0;
-  virtual std::vector<HandEyeCalibrationRecord> HandEyeHistory(RobotId robot,
-                                                               CameraRigId rig) = 0;
+  virtual std::optional<HandEyeCalibrationRecord> ActiveHandEye(RobotId robot, CameraRigId rig) = 0;
+  virtual std::vector<HandEyeCalibrationRecord> HandEyeHistory(RobotId robot, CameraRigId rig) = 0;
 
   // Maps with their marker relations and every observation, saved in one transaction.
   virtual MapId SaveMap(const MapRecord& record) = 0;

@@ -66,12 +66,14 @@ TEST(StoreConcurrency, ReaderListsWhileWritersAppendJobSteps) {
       auto store = OpenSqliteStore(file);
       while (writers_done.load() < kWriters) {
         const auto maps = store->MapsOf(station);
-        if (maps.size() != 5u) throw std::runtime_error("reader saw " + std::to_string(maps.size()) + " maps");
+        if (maps.size() != 5u)
+          throw std::runtime_error("reader saw " + std::to_string(maps.size()) + " maps");
         for (const auto& job : store->Jobs({})) {
           const auto steps = store->JobSteps(job.id);
           // Steps are appended in order, one transaction each: a prefix is always visible.
           for (std::size_t i = 0; i < steps.size(); ++i) {
-            if (steps[i].step_index != static_cast<int>(i)) throw std::runtime_error("gap in steps");
+            if (steps[i].step_index != static_cast<int>(i))
+              throw std::runtime_error("gap in steps");
           }
         }
         ++reads;

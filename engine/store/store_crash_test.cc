@@ -49,7 +49,8 @@ int ExpectedObservations(const std::string& name) {
     testing::SampleSetup setup{station, model, markers, {100, 101, 102}};
     for (int k = 0;; ++k) {
       std::vector<ImageHash> images;
-      for (int v = 0; v < 2; ++v) images.push_back(store->PutImage(testing::RandomBytes(rng, 2048)));
+      for (int v = 0; v < 2; ++v)
+        images.push_back(store->PutImage(testing::RandomBytes(rng, 2048)));
       const int observations = 4 + static_cast<int>(rng() % 13);
       MapRecord map = testing::MakeSampleMap(setup, rng, 2, observations, images);
       map.name = "crash " + std::to_string(seed) + "-" + std::to_string(k) +
@@ -179,15 +180,15 @@ TEST(StoreCrash, SigkillAtRandomMomentsLosesNothingCommitted) {
       }
     }
     for (const std::int64_t id : must_exist) {
-      ASSERT_TRUE(visible.count(id)) << "committed map " << id << " lost after kill "
-                                     << kill_index;
+      ASSERT_TRUE(visible.count(id)) << "committed map " << id << " lost after kill " << kill_index;
     }
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("%d SIGKILLs in %.1f s; %d maps committed in total; %d kills came before the "
-              "child's first commit (during open, image writes or the first map)\n",
-              kKills, seconds, total_commits, kills_before_first_commit);
+  std::printf(
+      "%d SIGKILLs in %.1f s; %d maps committed in total; %d kills came before the "
+      "child's first commit (during open, image writes or the first map)\n",
+      kKills, seconds, total_commits, kills_before_first_commit);
   // The kills must have interrupted real work, not only process start-up. (Loose bounds: the
   // child's pace depends on fsync latency, which varies with the machine's load.)
   EXPECT_GT(total_commits, kKills / 4);

@@ -102,8 +102,9 @@ TEST(StoreFaults, ReadOnlyOpenReadsAndRefusesWrites) {
   options.read_only = true;
   auto store = OpenSqliteStore(dir / "w.db", options);
   ExpectMapsIntact(*store, maps);
-  const Failure failure = EnvironmentFailure(
-      [&] { store->AddWorkstation({WorkstationId(), "new", "", TimePoint{}}); });
+  const Failure failure = EnvironmentFailure([&] {
+    store->AddWorkstation({WorkstationId(), "new", "", TimePoint{}});
+  });
   EXPECT_EQ(failure.kind, EnvironmentKind::kFileSystem);
   EXPECT_TRUE(Contains(failure.message, "read-only")) << failure.message;
   const Failure map_failure = EnvironmentFailure([&] { store->DeleteMap(maps[0].id); });
@@ -119,11 +120,10 @@ TEST(StoreFaults, ReadOnlyOpenReadsAndRefusesWrites) {
 TEST(StoreFaults, WriteProtectedFileIsReportedAtOpen) {
   TempDir dir;
   const auto maps = WriteSampleDatabase(dir / "w.db", 1, 5);
-  std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all |
-                                               std::filesystem::perms::group_read |
-                                               std::filesystem::perms::group_exec |
-                                               std::filesystem::perms::others_read |
-                                               std::filesystem::perms::others_exec);
+  std::filesystem::permissions(
+      dir.path(), std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
+                      std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
+                      std::filesystem::perms::others_exec);
   std::filesystem::permissions(dir / "w.db", std::filesystem::perms::owner_read |
                                                  std::filesystem::perms::group_read |
                                                  std::filesystem::perms::others_read);
@@ -263,12 +263,12 @@ TEST(StoreFaults, LockHeldLongerThanTheBusyTimeoutIsAClearError) {
   const auto start = std::chrono::steady_clock::now();
   holder->Atomically([&] {
     holder->AddWorkstation({WorkstationId(), "held", "", TimePoint{}});
-    failure = EnvironmentFailure(
-        [&] { waiter->AddWorkstation({WorkstationId(), "waiting", "", TimePoint{}}); });
+    failure = EnvironmentFailure([&] {
+      waiter->AddWorkstation({WorkstationId(), "waiting", "", TimePoint{}});
+    });
   });
-  const double waited_ms = std::chrono::duration<double, std::milli>(
-                               std::chrono::steady_clock::now() - start)
-                               .count();
+  const double waited_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(failure.kind, EnvironmentKind::kDatabase);
   EXPECT_TRUE(Contains(failure.message, "locked")) << failure.message;
   EXPECT_GE(waited_ms, 190.0);  // it did wait for the busy timeout first

@@ -57,7 +57,8 @@ TEST_F(StoreTest, SmallEntitiesRoundTrip) {
   EXPECT_EQ(store_->Workstations().size(), 1u);
 
   const std::string hash = Sha256Hex(std::string_view("solid part"));
-  const auto model = store_->AddCadModel({CadModelId(), hash, "part.stl", LengthUnit::kMetre, "part v2"});
+  const auto model =
+      store_->AddCadModel({CadModelId(), hash, "part.stl", LengthUnit::kMetre, "part v2"});
   const auto model_back = store_->CadModel(model);
   ASSERT_TRUE(model_back);
   EXPECT_EQ(model_back->content_hash, hash);
@@ -92,8 +93,9 @@ TEST_F(StoreTest, SmallEntitiesRoundTrip) {
 
 TEST_F(StoreTest, DuplicatesAreRefusedWithTheRule) {
   store_->AddWorkstation({WorkstationId(), "A", "", TimePoint{}});
-  const auto message = InvalidArgumentMessage(
-      [&] { store_->AddWorkstation({WorkstationId(), "A", "", TimePoint{}}); });
+  const auto message = InvalidArgumentMessage([&] {
+    store_->AddWorkstation({WorkstationId(), "A", "", TimePoint{}});
+  });
   EXPECT_NE(message.find("workstations.name"), std::string::npos) << message;
   store_->AddMarker({MarkerId(), "fpm", 1, 30});
   EXPECT_THROW(store_->AddMarker({MarkerId(), "fpm", 1, 30}), std::invalid_argument);
@@ -208,7 +210,8 @@ TEST_F(StoreTest, StereoHistoryIsNewestFirstAndActivationIsExclusive) {
   EXPECT_FALSE(store_->StereoCalibration(ids[2])->active);
   EXPECT_EQ(testing::QueryRawInteger(dir_ / "waymark.db",
                                      "SELECT count(*) FROM stereo_calibrations WHERE is_active = 1 "
-                                     "AND rig_id = " + std::to_string(rig.value())),
+                                     "AND rig_id = " +
+                                         std::to_string(rig.value())),
             1);
   EXPECT_EQ(store_->ActiveStereoCalibration(other_rig)->id, other);  // other rig untouched
 
@@ -222,8 +225,8 @@ TEST_F(StoreTest, StereoHistoryIsNewestFirstAndActivationIsExclusive) {
 
 TEST_F(StoreTest, ActivationIsAtomicWhenTheGroupFails) {
   const auto rig = store_->AddCameraRig({CameraRigId(), "RIG-1", "L", "R"});
-  const auto first = store_->SaveStereoCalibration(
-      testing::MakeStereoCalibration(rig, rng_, 2, NowUtc()), true);
+  const auto first =
+      store_->SaveStereoCalibration(testing::MakeStereoCalibration(rig, rng_, 2, NowUtc()), true);
   EXPECT_THROW(store_->Atomically([&] {
     store_->SaveStereoCalibration(testing::MakeStereoCalibration(rig, rng_, 2, NowUtc()), true);
     throw std::runtime_error("solver result rejected by the technician");
@@ -368,7 +371,8 @@ TEST_F(StoreTest, WorkstationWithJobLogsCannotBeDeleted) {
   job.kind = "pick";
   store_->StartJob(job);
   store_->SetMapStatus(map, MapStatus::kArchived);
-  const auto message = InvalidArgumentMessage([&] { store_->DeleteWorkstation(setup.workstation); });
+  const auto message =
+      InvalidArgumentMessage([&] { store_->DeleteWorkstation(setup.workstation); });
   EXPECT_NE(message.find("job log"), std::string::npos) << message;
   const auto map_message = InvalidArgumentMessage([&] { store_->DeleteMap(map); });
   EXPECT_NE(map_message.find("used by 1 job log"), std::string::npos) << map_message;

@@ -63,13 +63,12 @@ MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view
   map.name = "map " + std::to_string(rng() % 100000);
   map.created = TimePoint(std::chrono::microseconds(1'700'000'000'000'000LL +
                                                     static_cast<std::int64_t>(rng() % 1000000000)));
-  map.quality = {view_count,     view_count - 1, metric(rng), metric(rng),
-                 metric(rng),    metric(rng)};
+  map.quality = {view_count, view_count - 1, metric(rng), metric(rng), metric(rng), metric(rng)};
   for (std::size_t i = 0; i < setup.markers.size(); ++i) {
-    map.markers.push_back({setup.markers[i],
-                           RandomPose(rng, Frame::Marker(static_cast<int>(setup.codes[i])),
-                                      Frame::Object()),
-                           metric(rng), metric(rng), observation_count / 5});
+    map.markers.push_back(
+        {setup.markers[i],
+         RandomPose(rng, Frame::Marker(static_cast<int>(setup.codes[i])), Frame::Object()),
+         metric(rng), metric(rng), observation_count / 5});
   }
   const int targets = static_cast<int>(setup.markers.size()) + 1;
   for (int i = 0; i < observation_count; ++i) {
@@ -89,8 +88,8 @@ MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view
   return map;
 }
 
-StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng,
-                                              int view_count, TimePoint created) {
+StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng, int view_count,
+                                              TimePoint created) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   StereoCalibrationRecord record;
   record.rig = rig;
@@ -98,8 +97,8 @@ StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& 
   for (CameraParameters* camera : {&record.left, &record.right}) {
     camera->width_px = 2560;
     camera->height_px = 2048;
-    camera->camera_matrix = {2500 + u(rng), 0, 1280 + u(rng), 0, 2500 + u(rng), 1024 + u(rng),
-                             0, 0, 1};
+    camera->camera_matrix = {
+        2500 + u(rng), 0, 1280 + u(rng), 0, 2500 + u(rng), 1024 + u(rng), 0, 0, 1};
     camera->distortion = {-0.1 * u(rng), 0.05 * u(rng), 1e-4 * u(rng), -1e-4 * u(rng), u(rng)};
   }
   record.right_from_left = RandomPose(rng, Frame::RightCamera(), Frame::Camera());
@@ -194,8 +193,8 @@ void ExpectSameStereo(const StereoCalibrationRecord& expected,
                       const StereoCalibrationRecord& actual) {
   EXPECT_EQ(expected.rig, actual.rig);
   EXPECT_EQ(expected.created, actual.created);
-  for (const auto& [e, a] : {std::pair{&expected.left, &actual.left},
-                             std::pair{&expected.right, &actual.right}}) {
+  for (const auto& [e, a] :
+       {std::pair{&expected.left, &actual.left}, std::pair{&expected.right, &actual.right}}) {
     EXPECT_EQ(e->width_px, a->width_px);
     EXPECT_EQ(e->height_px, a->height_px);
     EXPECT_EQ(e->camera_matrix, a->camera_matrix);

@@ -46,8 +46,8 @@ SampleSetup AddSampleSetup(Store& store, int marker_count, const std::string& na
 MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view_count,
                         int observation_count, const std::vector<ImageHash>& images = {});
 
-StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng,
-                                              int view_count, TimePoint created);
+StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng, int view_count,
+                                              TimePoint created);
 HandEyeCalibrationRecord MakeHandEyeCalibration(RobotId robot, CameraRigId rig,
                                                 std::mt19937_64& rng, int view_count,
                                                 TimePoint created);

@@ -26,7 +26,8 @@ using namespace waymark::store;
 struct BenchDir {
   BenchDir() {
     // A real disk, not tmpfs: the durability cost is part of what is measured.
-    std::string pattern = (std::filesystem::temp_directory_path() / "waymark-bench-XXXXXX").string();
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "waymark-bench-XXXXXX").string();
     if (mkdtemp(pattern.data()) == nullptr) std::abort();
     path = pattern;
   }
@@ -49,9 +50,10 @@ struct Setup {
 Setup AddSetup(Store& store) {
   Setup setup;
   setup.station = store.AddWorkstation({WorkstationId(), "bench", "", TimePoint{}});
-  setup.model = store.AddCadModel({CadModelId(), std::string(64, 'a'), "part.stl",
-                                   LengthUnit::kMillimetre, "part"});
-  for (int i = 0; i < 4; ++i) setup.markers.push_back(store.AddMarker({MarkerId(), "artm-m", i, 40}));
+  setup.model = store.AddCadModel(
+      {CadModelId(), std::string(64, 'a'), "part.stl", LengthUnit::kMillimetre, "part"});
+  for (int i = 0; i < 4; ++i)
+    setup.markers.push_back(store.AddMarker({MarkerId(), "artm-m", i, 40}));
   return setup;
 }
 
@@ -97,12 +99,14 @@ void RawSaveMap(benchmark::State& state, bool transaction, const char* synchrono
   sqlite3_open((dir.path / "raw.db").c_str(), &db);
   sqlite3_exec(db, "PRAGMA journal_mode = WAL; PRAGMA foreign_keys = ON", nullptr, nullptr,
                nullptr);
-  sqlite3_exec(db, (std::string("PRAGMA synchronous = ") + synchronous).c_str(), nullptr,
-               nullptr, nullptr);
+  sqlite3_exec(db, (std::string("PRAGMA synchronous = ") + synchronous).c_str(), nullptr, nullptr,
+               nullptr);
   sqlite::RunMigrations(db, sqlite::SchemaMigrations(), "raw.db");
   const std::string rows =
       "INSERT INTO workstations VALUES (1, 'bench', '', '2026-01-01T00:00:00.000000Z');"
-      "INSERT INTO cad_models VALUES (1, '" + std::string(64, 'a') + "', 'p', 'mm', 'p');"
+      "INSERT INTO cad_models VALUES (1, '" +
+      std::string(64, 'a') +
+      "', 'p', 'mm', 'p');"
       "INSERT INTO markers VALUES (1, 'artm-m', 0, 40), (2, 'artm-m', 1, 40),"
       " (3, 'artm-m', 2, 40), (4, 'artm-m', 3, 40);";
   sqlite3_exec(db, rows.c_str(), nullptr, nullptr, nullptr);
@@ -162,9 +166,7 @@ BENCHMARK(BM_SaveMap_RawOneTransactionSyncOffBaseline)
 void BM_SaveMap_RawAutocommitSyncFullBaseline(benchmark::State& state) {
   RawSaveMap(state, false, "FULL");
 }
-BENCHMARK(BM_SaveMap_RawAutocommitSyncFullBaseline)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_SaveMap_RawAutocommitSyncFullBaseline)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 struct JobsDatabase {
   JobsDatabase() {

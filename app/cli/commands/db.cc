@@ -96,8 +96,7 @@ int RunInfo(const ParsedArgs& args, CommandContext& context) {
               << ", journal " << info.journal_mode << ")\n"
               << "size:            " << info.page_size * info.page_count << " bytes\n"
               << "workstations:    " << info.workstations << "\n"
-              << "maps:            " << info.maps << " (" << info.observations
-              << " observations)\n"
+              << "maps:            " << info.maps << " (" << info.observations << " observations)\n"
               << "calibrations:    " << info.stereo_calibrations << " stereo, "
               << info.hand_eye_calibrations << " hand-eye\n"
               << "jobs:            " << info.jobs << " (" << info.job_steps << " steps)\n"
@@ -160,7 +159,8 @@ int RunImportMap(const ParsedArgs& args, CommandContext& context) {
   context.out << "imported map " << result.map.value() << " from " << file;
   if (result.created_workstation) context.out << "; created its workstation";
   if (result.created_object_model) context.out << "; created its CAD model record";
-  if (result.created_markers > 0) context.out << "; created " << result.created_markers << " marker(s)";
+  if (result.created_markers > 0)
+    context.out << "; created " << result.created_markers << " marker(s)";
   if (result.dropped_image_references > 0) {
     context.out << "; " << result.dropped_image_references
                 << " image reference(s) dropped (images not in this store)";
@@ -183,13 +183,15 @@ int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args,
                         OptionSpec{{"db", "out", "min-age-hours"}, {"json", "read-only"}});
   if (args.positionals().empty()) {
-    ThrowInvalidArgument("db needs a subcommand: info, check, backup, export-map, import-map or "
-                         "gc-images");
+    ThrowInvalidArgument(
+        "db needs a subcommand: info, check, backup, export-map, import-map or "
+        "gc-images");
   }
   const std::string& sub = args.positionals()[0];
   const bool takes_json = sub == "info" || sub == "export-map";
   if (args.Has("json") && !takes_json) ThrowInvalidArgument("--json is not an option of db " + sub);
-  if (args.Has("out") && sub != "export-map") ThrowInvalidArgument("--out is an option of db export-map only");
+  if (args.Has("out") && sub != "export-map")
+    ThrowInvalidArgument("--out is an option of db export-map only");
   if (args.Has("min-age-hours") && sub != "gc-images") {
     ThrowInvalidArgument("--min-age-hours is an option of db gc-images only");
   }
@@ -206,9 +208,8 @@ int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
                        "' (expected info, check, backup, export-map, import-map or gc-images)");
 }
 
-[[maybe_unused]] const bool kRegistered =
-    RegisterCommand({"db", "inspect, check, back up the store; export and import maps", kUsage,
-                     RunDb});
+[[maybe_unused]] const bool kRegistered = RegisterCommand(
+    {"db", "inspect, check, back up the store; export and import maps", kUsage, RunDb});
 
 }  // namespace
 }  // namespace waymark::cli
