@@ -159,8 +159,7 @@ class SqliteStore final : public Store {
   SqliteStore(std::filesystem::path path, const SqliteStoreOptions& options)
       : path_(std::move(path)),
         images_(options.image_directory.empty() ? DefaultImageDirectory(path_)
-                                                : options.image_directory),
-        read_only_(options.read_only) {
+                                                : options.image_directory) {
     Open(options);
   }
 
@@ -1211,7 +1210,6 @@ class SqliteStore final : public Store {
 
   std::filesystem::path path_;
   ImageDirectory images_;
-  bool read_only_;
   sqlite::Connection connection_;
   std::unique_ptr<sqlite::StatementCache> statements_;
   std::recursive_mutex mutex_;
