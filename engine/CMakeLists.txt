@@ -3,8 +3,10 @@
 # (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(geometry)
+add_subdirectory(store)
 add_subdirectory(robot)
 add_subdirectory(camera)
 add_subdirectory(calibration)
 add_subdirectory(sim)
 add_subdirectory(workflows)
+
