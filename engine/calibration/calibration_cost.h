@@ -12,6 +12,15 @@
 
 namespace waymark::calibration_detail {
 
+// out = pose * p for a 6-block pose [angle-axis, translation].
+template <typename T>
+void TransformPoint(const T* pose, const T* p, T* out) {
+  ceres::AngleAxisRotatePoint(pose, p, out);
+  out[0] += pose[3];
+  out[1] += pose[4];
+  out[2] += pose[5];
+}
+
 // Reprojection of one plate point seen by one camera: camera_from_plate * P.
 struct PlatePointCost {
   PlatePointCost(const Eigen::Vector3d& p_in_plate, const Eigen::Vector2d& pixel)
@@ -21,10 +30,7 @@ struct PlatePointCost {
   bool operator()(const T* intrinsics, const T* camera_from_plate, T* residual) const {
     const T point[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
     T p_cam[3];
-    ceres::AngleAxisRotatePoint(camera_from_plate, point, p_cam);
-    p_cam[0] += camera_from_plate[3];
-    p_cam[1] += camera_from_plate[4];
-    p_cam[2] += camera_from_plate[5];
+    TransformPoint(camera_from_plate, point, p_cam);
     T projected[2];
     if (!CameraModel::ProjectWithParameters(intrinsics, p_cam, projected)) return false;
     residual[0] = projected[0] - T(pixel_.x());
@@ -46,11 +52,9 @@ struct StereoRightPointCost {
                   T* residual) const {
     const T point[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
     T p_left[3];
-    ceres::AngleAxisRotatePoint(left_from_plate, point, p_left);
-    for (int i = 0; i < 3; ++i) p_left[i] += left_from_plate[3 + i];
+    TransformPoint(left_from_plate, point, p_left);
     T p_right[3];
-    ceres::AngleAxisRotatePoint(right_from_left, p_left, p_right);
-    for (int i = 0; i < 3; ++i) p_right[i] += right_from_left[3 + i];
+    TransformPoint(right_from_left, p_left, p_right);
     T projected[2];
     if (!CameraModel::ProjectWithParameters(intrinsics, p_right, projected)) return false;
     residual[0] = projected[0] - T(pixel_.x());
@@ -82,8 +86,7 @@ struct HandEyePointCost {
   bool operator()(const T* intrinsics, const T* x, const T* z, T* residual) const {
     const T point[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
     T p_base[3];
-    ceres::AngleAxisRotatePoint(z, point, p_base);
-    for (int i = 0; i < 3; ++i) p_base[i] += z[3 + i];
+    TransformPoint(z, point, p_base);
     T p_flange[3];
     for (int r = 0; r < 3; ++r) {
       p_flange[r] = T(fb_t_[r]);

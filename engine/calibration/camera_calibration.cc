@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "engine/calibration/calibration_cost.h"
+#include "engine/calibration/calibration_impl.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/geometry/pose_stats.h"
@@ -22,17 +23,9 @@ namespace {
 
 using calibration_detail::PlatePointCost;
 using calibration_detail::StereoRightPointCost;
-using PoseBlock = std::array<double, 6>;
-
-PoseBlock ToBlock(const Pose& pose) {
-  const Eigen::Vector3d r = pose.RotationVector();
-  const Eigen::Vector3d t = pose.translation();
-  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
-}
-
-Pose FromBlock(const PoseBlock& b) {
-  return Pose::FromTranslationRotationVector({b[3], b[4], b[5]}, {b[0], b[1], b[2]});
-}
+using calibration_detail::FromBlock;
+using calibration_detail::PoseBlock;
+using calibration_detail::ToBlock;
 
 // Stops the solver when the token is cancelled and reports progress per iteration.
 class SolverMonitor final : public ceres::IterationCallback {
@@ -52,6 +45,20 @@ class SolverMonitor final : public ceres::IterationCallback {
   int max_;
   std::string stage_;
 };
+
+// Runs the solver with the block ordering, cancellation and progress; throws Cancelled.
+ceres::Solver::Summary RunSolver(ceres::Problem& problem, ceres::ParameterBlockOrdering* ordering,
+                                 const ceres::Solver::Options& base, const CancellationToken& cancel,
+                                 ProgressSink& progress, const std::string& stage) {
+  ceres::Solver::Options options = base;
+  options.linear_solver_ordering.reset(ordering);
+  SolverMonitor monitor(cancel, progress, options.max_num_iterations, stage);
+  options.callbacks.push_back(&monitor);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  cancel.ThrowIfCancelled();
+  return summary;
+}
 
 std::vector<int> FixedIntrinsicIndices(const CalibrationOptions& o) {
   std::vector<int> fixed;
@@ -336,13 +343,8 @@ MonoCalibrationResult CalibrateMono(int width, int height,
       residual_count += 2;
     }
   }
-  ceres::Solver::Options solver_options = SolverOptions(options);
-  solver_options.linear_solver_ordering.reset(ordering);
-  SolverMonitor monitor(cancel, progress, options.max_iterations, "bundle adjustment");
-  solver_options.callbacks.push_back(&monitor);
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  cancel.ThrowIfCancelled();
+  const ceres::Solver::Summary summary =
+      RunSolver(problem, ordering, SolverOptions(options), cancel, progress, "bundle adjustment");
   result.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     result.status = CalibrationStatus::kNoConvergence;
@@ -520,14 +522,9 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
           MakeLoss(options), right_intr.data(), extrinsic.data(), plate_poses[v].data());
     }
   }
-  ceres::Solver::Options solver_options = SolverOptions(options);
-  solver_options.linear_solver_ordering.reset(ordering);
   SubProgress joint_progress(progress, 0.6, 0.95);
-  SolverMonitor monitor(cancel, joint_progress, options.max_iterations, "joint stereo solve");
-  solver_options.callbacks.push_back(&monitor);
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  cancel.ThrowIfCancelled();
+  const ceres::Solver::Summary summary = RunSolver(problem, ordering, SolverOptions(options), cancel,
+                                                   joint_progress, "joint stereo solve");
   result.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     result.status = CalibrationStatus::kNoConvergence;

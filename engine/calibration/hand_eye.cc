@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "engine/calibration/calibration_cost.h"
+#include "engine/calibration/calibration_impl.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/geometry/pose_stats.h"
@@ -22,17 +23,9 @@ namespace waymark {
 namespace {
 
 using calibration_detail::HandEyePointCost;
-using PoseBlock = std::array<double, 6>;
-
-PoseBlock ToBlock(const Pose& pose) {
-  const Eigen::Vector3d r = pose.RotationVector();
-  const Eigen::Vector3d t = pose.translation();
-  return {r.x(), r.y(), r.z(), t.x(), t.y(), t.z()};
-}
-
-Pose FromBlock(const PoseBlock& b) {
-  return Pose::FromTranslationRotationVector({b[3], b[4], b[5]}, {b[0], b[1], b[2]});
-}
+using calibration_detail::FromBlock;
+using calibration_detail::PoseBlock;
+using calibration_detail::ToBlock;
 
 // Plain isometries: the hand-eye algebra mixes frames in ways Pose's checks would reject.
 Pose Bare(const Pose& p) { return p.WithFrames({}, {}); }
