@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 
+#include <Eigen/LU>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>

@@ -1,0 +1,593 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/sim/renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "engine/core/errors.h"
+#include "engine/sim/random.h"
+
+namespace waymark::sim {
+namespace {
+
+constexpr std::uint64_t kMissKey = ~0ULL;
+constexpr int kGridStepPx = 8;     // spacing of the undistortion lookup grid
+constexpr int kRowsPerBlock = 16;  // rows per work item of a thread
+
+struct Sample {
+  float radiance = 0.0f;
+  float depth = 0.0f;  // 0: no hit
+  std::uint64_t key = kMissKey;
+};
+
+struct PlaneInCamera {
+  Eigen::Vector3d normal;          // camera frame
+  Eigen::Vector3d origin;          // camera frame
+  Eigen::Matrix<double, 2, 3> to_local_r;  // first two rows of plane_from_camera rotation
+  Eigen::Vector2d to_local_t;
+  const PlanarPattern* pattern;
+};
+
+struct PartInCamera {
+  Eigen::Matrix3d object_from_camera_r;
+  Eigen::Vector3d object_from_camera_t;
+  Eigen::Matrix3d camera_from_object_r;
+  const Mesh* mesh;
+  double reflectance;
+};
+
+struct LightInCamera {
+  LightKind kind;
+  Eigen::Vector3d direction;  // towards the light (directional)
+  Eigen::Vector3d position;   // point light
+  double intensity;
+};
+
+// Everything one camera pose needs, precomputed once per image.
+class View {
+ public:
+  View(const Scene& scene, const RenderOptions& options, const CameraModel& camera,
+       const Pose& world_from_camera)
+      : camera_(camera), options_(options), ambient_(scene.ambient) {
+    const Intrinsics& k = camera.intrinsics();
+    fx_ = k.fx;
+    fy_ = k.fy;
+    cx_ = k.cx;
+    cy_ = k.cy;
+    skew_ = k.skew;
+    d_ = camera.distortion();
+    const Pose camera_from_world = world_from_camera.inverse();
+    for (const auto& plane : scene.planes) {
+      const Pose camera_from_plane = camera_from_world * plane.world_from_plane;
+      const Pose plane_from_camera = camera_from_plane.inverse();
+      PlaneInCamera p;
+      p.normal = camera_from_plane.rotation().col(2);
+      p.origin = camera_from_plane.translation();
+      p.to_local_r = plane_from_camera.rotation().topRows<2>();
+      p.to_local_t = plane_from_camera.translation().head<2>();
+      p.pattern = &plane.pattern;
+      // Only the visible (+z) side is drawn: the camera must be in front of the plane.
+      if (p.normal.dot(p.origin) < 0.0) planes_.push_back(p);
+    }
+    for (const auto& part : scene.parts) {
+      const Pose camera_from_object = camera_from_world * part.world_from_object;
+      const Pose object_from_camera = camera_from_object.inverse();
+      parts_.push_back({object_from_camera.rotation(), object_from_camera.translation(),
+                        camera_from_object.rotation(), part.real_mesh.get(), part.reflectance});
+    }
+    for (const auto& light : scene.lights) {
+      LightInCamera l;
+      l.kind = light.kind;
+      l.direction = camera_from_world.rotation() * light.direction.normalized();
+      l.position = camera_from_world * light.position_m;
+      l.intensity = light.intensity;
+      lights_.push_back(l);
+    }
+    BuildGrid();
+  }
+
+  // The undistorted viewing direction (x, y, 1) of a distorted pixel; false outside the region
+  // where the lens model is invertible.
+  bool Ray(double u, double v, Eigen::Vector3d& dir) const {
+    const double gx = (u + 0.5) / kGridStepPx + 1.0;
+    const double gy = (v + 0.5) / kGridStepPx + 1.0;
+    const int ix = std::clamp(static_cast<int>(gx), 0, grid_w_ - 2);
+    const int iy = std::clamp(static_cast<int>(gy), 0, grid_h_ - 2);
+    const double ax = gx - ix;
+    const double ay = gy - iy;
+    const std::size_t i00 = static_cast<std::size_t>(iy) * grid_w_ + ix;
+    const std::size_t i10 = i00 + 1;
+    const std::size_t i01 = i00 + grid_w_;
+    const std::size_t i11 = i01 + 1;
+    if (!valid_[i00] || !valid_[i10] || !valid_[i01] || !valid_[i11]) return false;
+    Eigen::Vector2d n = (1 - ax) * (1 - ay) * grid_[i00] + ax * (1 - ay) * grid_[i10] +
+                        (1 - ax) * ay * grid_[i01] + ax * ay * grid_[i11];
+    // One Newton step on Distort(n) = target refines the interpolated guess to ~1e-9 px.
+    const double yd = (v - cy_) / fy_;
+    const double xd = (u - cx_ - skew_ * yd) / fx_;
+    for (int it = 0; it < 2; ++it) {
+      const double x = n.x();
+      const double y = n.y();
+      const double r2 = x * x + y * y;
+      const double radial = 1.0 + r2 * (d_.k1 + r2 * (d_.k2 + r2 * d_.k3));
+      const double dradial = d_.k1 + r2 * (2.0 * d_.k2 + 3.0 * r2 * d_.k3);
+      const double ex = x * radial + 2.0 * d_.p1 * x * y + d_.p2 * (r2 + 2.0 * x * x) - xd;
+      const double ey = y * radial + d_.p1 * (r2 + 2.0 * y * y) + 2.0 * d_.p2 * x * y - yd;
+      const double j00 = radial + 2.0 * x * x * dradial + 2.0 * d_.p1 * y + 6.0 * d_.p2 * x;
+      const double j01 = 2.0 * x * y * dradial + 2.0 * d_.p1 * x + 2.0 * d_.p2 * y;
+      const double j11 = radial + 2.0 * y * y * dradial + 6.0 * d_.p1 * y + 2.0 * d_.p2 * x;
+      const double det = j00 * j11 - j01 * j01;
+      n.x() -= (j11 * ex - j01 * ey) / det;
+      n.y() -= (-j01 * ex + j00 * ey) / det;
+    }
+    dir = Eigen::Vector3d(n.x(), n.y(), 1.0);
+    return true;
+  }
+
+  Sample Trace(double u, double v) const {
+    Sample s;
+    Eigen::Vector3d dir;
+    if (!Ray(u, v, dir)) return s;
+    double best_t = std::numeric_limits<double>::infinity();
+    double reflectance = 0.0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    std::uint64_t key = kMissKey;
+    for (std::size_t i = 0; i < planes_.size(); ++i) {
+      const PlaneInCamera& p = planes_[i];
+      const double denom = p.normal.dot(dir);
+      if (denom >= 0.0) continue;
+      const double t = p.normal.dot(p.origin) / denom;
+      if (!(t > 0.0 && t < best_t)) continue;
+      const Eigen::Vector2d local = p.to_local_r * (t * dir) + p.to_local_t;
+      int region = -1;
+      const auto r = p.pattern->Evaluate(local, region);
+      if (!r) continue;
+      best_t = t;
+      reflectance = *r;
+      normal = p.normal;
+      key = (static_cast<std::uint64_t>(i + 1) << 40) | static_cast<std::uint32_t>(region + 1);
+    }
+    for (std::size_t i = 0; i < parts_.size(); ++i) {
+      const PartInCamera& part = parts_[i];
+      const Eigen::Vector3d d_obj = part.object_from_camera_r * dir;
+      const auto hit = part.mesh->Intersect(part.object_from_camera_t, d_obj, 1e-9, best_t);
+      if (!hit) continue;
+      best_t = hit->t;
+      reflectance = part.reflectance;
+      normal = part.camera_from_object_r * hit->normal;
+      if (normal.dot(dir) > 0.0) normal = -normal;  // two-sided
+      // Region: the face plane (normal quantised), so coplanar triangles agree.
+      const auto q = [](double x) {
+        return static_cast<std::uint64_t>(std::llround(x * 4096.0) + 8192) & 0x3FFF;
+      };
+      key = (static_cast<std::uint64_t>(planes_.size() + i + 1) << 40) |
+            (q(hit->normal.x()) << 28) | (q(hit->normal.y()) << 14) | q(hit->normal.z());
+    }
+    if (key == kMissKey) return s;
+    const Eigen::Vector3d point = best_t * dir;
+    double irradiance = ambient_;
+    std::uint64_t lit = 0;
+    for (std::size_t li = 0; li < lights_.size(); ++li) {
+      const LightInCamera& light = lights_[li];
+      Eigen::Vector3d l;
+      double e = light.intensity;
+      double max_t = std::numeric_limits<double>::infinity();
+      if (light.kind == LightKind::kDirectional) {
+        l = light.direction;
+      } else {
+        const Eigen::Vector3d to_light = light.position - point;
+        max_t = to_light.norm();
+        l = to_light / max_t;
+        e /= max_t * max_t;
+      }
+      const double cos_theta = normal.dot(l);
+      if (cos_theta <= 0.0) continue;
+      if (options_.shadows && Shadowed(point + 1e-7 * normal, l, max_t)) continue;
+      irradiance += e * cos_theta;
+      lit |= 1ULL << (li & 15);
+    }
+    s.radiance = static_cast<float>(reflectance * irradiance);
+    s.depth = static_cast<float>(best_t);
+    s.key = key ^ (lit << 48);
+    return s;
+  }
+
+  int width() const { return camera_.width(); }
+  int height() const { return camera_.height(); }
+
+ private:
+  bool Shadowed(const Eigen::Vector3d& point, const Eigen::Vector3d& l, double max_t) const {
+    for (const auto& part : parts_) {
+      const Eigen::Vector3d o = part.object_from_camera_r * point + part.object_from_camera_t;
+      if (part.mesh->Occluded(o, part.object_from_camera_r * l, 1e-7, max_t)) return true;
+    }
+    return false;
+  }
+
+  void BuildGrid() {
+    // Nodes at u = (ix - 1) * step - 0.5, covering one step beyond the image on each side.
+    grid_w_ = camera_.width() / kGridStepPx + 3;
+    grid_h_ = camera_.height() / kGridStepPx + 3;
+    grid_.resize(static_cast<std::size_t>(grid_w_) * grid_h_);
+    valid_.resize(grid_.size());
+    for (int iy = 0; iy < grid_h_; ++iy) {
+      for (int ix = 0; ix < grid_w_; ++ix) {
+        const Eigen::Vector2d pixel((ix - 1) * kGridStepPx - 0.5, (iy - 1) * kGridStepPx - 0.5);
+        const UndistortResult r = camera_.Undistort(camera_.NormalizedFromPixel(pixel));
+        const std::size_t i = static_cast<std::size_t>(iy) * grid_w_ + ix;
+        grid_[i] = r.normalized;
+        valid_[i] = r.converged ? 1 : 0;
+      }
+    }
+  }
+
+  const CameraModel& camera_;
+  const RenderOptions& options_;
+  double ambient_;
+  double fx_ = 0, fy_ = 0, cx_ = 0, cy_ = 0, skew_ = 0;
+  Distortion d_;
+  std::vector<PlaneInCamera> planes_;
+  std::vector<PartInCamera> parts_;
+  std::vector<LightInCamera> lights_;
+  int grid_w_ = 0;
+  int grid_h_ = 0;
+  std::vector<Eigen::Vector2d> grid_;
+  std::vector<unsigned char> valid_;
+};
+
+// Runs body(block) for row blocks [0, blocks) on `threads` threads.
+template <typename F>
+void ParallelBlocks(int blocks, int threads, F&& body) {
+  std::atomic<int> next{0};
+  const auto worker = [&] {
+    for (int b = next++; b < blocks; b = next++) body(b);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(threads, blocks); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+}
+
+
+struct Refined {
+  float radiance = 0.0f;
+  float depth = 0.0f;
+  int samples = 0;
+};
+
+// Integral over one pixel of a pixel whose corners disagree. The pixel is cut into n scanlines
+// across the edge direction (estimated from the corner radiances), placed at the midpoints of n
+// strata (exact for coverage that varies linearly across the lines, as a straight edge's does).
+// Along each scanline, n + 1 samples bound n segments; a segment whose ends hit different
+// regions is split at the transition found by bisection, so coverage along a line is exact to
+// 2^-kBisections of a segment. Segments within one region use the trapezoid rule.
+Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[4], int n) {
+  constexpr int kBisections = 7;
+  const double gx = (corners[1]->radiance + corners[3]->radiance) -
+                    (corners[0]->radiance + corners[2]->radiance);
+  const double gy = (corners[2]->radiance + corners[3]->radiance) -
+                    (corners[0]->radiance + corners[1]->radiance);
+  // Scanlines along u when the radiance changes mostly along u (a near-vertical edge).
+  const bool along_u = std::abs(gx) >= std::abs(gy);
+  const auto trace = [&](double along, double across) {
+    return along_u ? view.Trace(x - 0.5 + along, y - 0.5 + across)
+                   : view.Trace(x - 0.5 + across, y - 0.5 + along);
+  };
+  Refined out;
+  double total = 0.0;
+  double depth_sum = 0.0;
+  int depth_count = 0;
+  std::vector<Sample> line(static_cast<std::size_t>(n) + 1);
+  for (int k = 0; k < n; ++k) {
+    const double across = (k + 0.5) / n;
+    for (int i = 0; i <= n; ++i) line[static_cast<std::size_t>(i)] = trace(static_cast<double>(i) / n, across);
+    out.samples += n + 1;
+    double line_sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const Sample& a = line[static_cast<std::size_t>(i)];
+      const Sample& b = line[static_cast<std::size_t>(i) + 1];
+      if (a.depth > 0.0f) {
+        depth_sum += a.depth;
+        ++depth_count;
+      }
+      if (a.key == b.key) {
+        line_sum += 0.5 * (a.radiance + b.radiance) / n;
+        continue;
+      }
+      double lo = static_cast<double>(i) / n;
+      double hi = static_cast<double>(i + 1) / n;
+      for (int it = 0; it < kBisections; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const Sample m = trace(mid, across);
+        if (m.key == a.key) lo = mid;
+        else hi = mid;
+      }
+      out.samples += kBisections;
+      const double t = 0.5 * (lo + hi);
+      line_sum += a.radiance * (t - static_cast<double>(i) / n) +
+                  b.radiance * (static_cast<double>(i + 1) / n - t);
+    }
+    total += line_sum;
+  }
+  out.radiance = static_cast<float>(total / n);
+  out.depth = depth_count > 0 ? static_cast<float>(depth_sum / depth_count) : 0.0f;
+  return out;
+}
+
+}  // namespace
+
+Renderer::Renderer(const Scene& scene, const RenderOptions& options)
+    : scene_(scene), options_(options) {
+  Require(options.edge_samples_per_axis >= 2 && options.edge_samples_per_axis <= 16,
+          "render.edge_samples_per_axis must be in [2, 16], got " +
+              std::to_string(options.edge_samples_per_axis));
+  const int hw = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  threads_ = options.threads > 0 ? options.threads : hw;
+}
+
+RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& world_from_camera,
+                                       RenderStats* stats) const {
+  const View view(scene_, options_, camera, world_from_camera);
+  const int w = camera.width();
+  const int h = camera.height();
+  RadianceImage image;
+  image.width = w;
+  image.height = h;
+  image.radiance.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  image.depth_m.assign(image.radiance.size(), 0.0f);
+  const int n = options_.edge_samples_per_axis;
+  const float agreement = static_cast<float>(options_.agreement);
+  std::atomic<std::int64_t> refined{0};
+  std::atomic<std::int64_t> samples{0};
+  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  ParallelBlocks(blocks, threads_, [&](int block) {
+    const int y0 = block * kRowsPerBlock;
+    const int y1 = std::min(h, y0 + kRowsPerBlock);
+    std::vector<Sample> upper(static_cast<std::size_t>(w) + 1);
+    std::vector<Sample> lower(upper.size());
+    const auto corner_row = [&](int y, std::vector<Sample>& row) {
+      for (int x = 0; x <= w; ++x) row[static_cast<std::size_t>(x)] = view.Trace(x - 0.5, y - 0.5);
+    };
+    corner_row(y0, upper);
+    std::int64_t local_refined = 0;
+    std::int64_t local_samples = static_cast<std::int64_t>(w + 1) * (y1 - y0 + 1);
+    for (int y = y0; y < y1; ++y) {
+      corner_row(y + 1, lower);
+      for (int x = 0; x < w; ++x) {
+        const Sample* c[4] = {&upper[static_cast<std::size_t>(x)],
+                              &upper[static_cast<std::size_t>(x) + 1],
+                              &lower[static_cast<std::size_t>(x)],
+                              &lower[static_cast<std::size_t>(x) + 1]};
+        float lo = c[0]->radiance;
+        float hi = lo;
+        bool same = true;
+        for (int k = 1; k < 4; ++k) {
+          lo = std::min(lo, c[k]->radiance);
+          hi = std::max(hi, c[k]->radiance);
+          same = same && c[k]->key == c[0]->key;
+        }
+        const std::size_t index = static_cast<std::size_t>(y) * w + x;
+        if (same && hi - lo <= agreement) {
+          image.radiance[index] = 0.25f * (c[0]->radiance + c[1]->radiance + c[2]->radiance +
+                                           c[3]->radiance);
+          image.depth_m[index] = 0.25f * (c[0]->depth + c[1]->depth + c[2]->depth + c[3]->depth);
+          continue;
+        }
+        ++local_refined;
+        const Refined r = RefinePixel(view, x, y, c, n);
+        local_samples += r.samples;
+        image.radiance[index] = r.radiance;
+        image.depth_m[index] = r.depth;
+      }
+      std::swap(upper, lower);
+    }
+    refined += local_refined;
+    samples += local_samples;
+  });
+  if (stats != nullptr) {
+    stats->pixels += static_cast<std::int64_t>(w) * h;
+    stats->refined_pixels += refined;
+    stats->samples += samples;
+  }
+  return image;
+}
+
+RadianceImage Renderer::RenderRadianceFixed(const CameraModel& camera,
+                                            const Pose& world_from_camera,
+                                            int samples_per_axis) const {
+  Require(samples_per_axis >= 1, "samples_per_axis must be >= 1");
+  const View view(scene_, options_, camera, world_from_camera);
+  const int w = camera.width();
+  const int h = camera.height();
+  RadianceImage image;
+  image.width = w;
+  image.height = h;
+  image.radiance.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  image.depth_m.assign(image.radiance.size(), 0.0f);
+  const int n = samples_per_axis;
+  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  ParallelBlocks(blocks, threads_, [&](int block) {
+    for (int y = block * kRowsPerBlock; y < std::min(h, (block + 1) * kRowsPerBlock); ++y) {
+      for (int x = 0; x < w; ++x) {
+        double sum = 0.0;
+        double depth = 0.0;
+        for (int sy = 0; sy < n; ++sy) {
+          for (int sx = 0; sx < n; ++sx) {
+            const Sample s = view.Trace(x - 0.5 + (sx + 0.5) / n, y - 0.5 + (sy + 0.5) / n);
+            sum += s.radiance;
+            depth += s.depth;
+          }
+        }
+        const std::size_t index = static_cast<std::size_t>(y) * w + x;
+        image.radiance[index] = static_cast<float>(sum / (n * n));
+        image.depth_m[index] = static_cast<float>(depth / (n * n));
+      }
+    }
+  });
+  return image;
+}
+
+namespace {
+
+// Blur disc of radius `radius` px as weights over pixel centres: the pixel values are the
+// box-filtered sharp image, so the blurred value at a centre is the disc average of their
+// bilinear interpolation. Quadrature: a grid of points in the disc, each splatted bilinearly.
+struct BlurKernel {
+  int reach = 0;
+  std::vector<double> weights;  // (2 reach + 1)^2, row-major
+};
+
+BlurKernel MakeBlurKernel(double radius) {
+  constexpr int kSteps = 24;  // quadrature points across the diameter
+  BlurKernel k;
+  k.reach = static_cast<int>(std::ceil(radius)) + 1;
+  const int size = 2 * k.reach + 1;
+  k.weights.assign(static_cast<std::size_t>(size) * size, 0.0);
+  double total = 0.0;
+  for (int sy = 0; sy < kSteps; ++sy) {
+    const double py = radius * (-1.0 + (2.0 * sy + 1.0) / kSteps);
+    for (int sx = 0; sx < kSteps; ++sx) {
+      const double px = radius * (-1.0 + (2.0 * sx + 1.0) / kSteps);
+      if (px * px + py * py > radius * radius) continue;
+      const int ix = static_cast<int>(std::floor(px));
+      const int iy = static_cast<int>(std::floor(py));
+      const double fx = px - ix;
+      const double fy = py - iy;
+      const auto add = [&](int dx, int dy, double w) {
+        k.weights[static_cast<std::size_t>((dy + k.reach) * size + dx + k.reach)] += w;
+      };
+      add(ix, iy, (1 - fx) * (1 - fy));
+      add(ix + 1, iy, fx * (1 - fy));
+      add(ix, iy + 1, (1 - fx) * fy);
+      add(ix + 1, iy + 1, fx * fy);
+      total += 1.0;
+    }
+  }
+  for (auto& w : k.weights) w /= total;
+  return k;
+}
+
+}  // namespace
+
+RadianceImage Renderer::ApplyDefocus(const RadianceImage& in, const CameraOptions& optics,
+                                     RenderStats* stats) const {
+  constexpr double kLevelPx = 0.01;  // blur radii are quantised to this
+  constexpr double kMinRadiusPx = 0.025;
+  RadianceImage out = in;
+  const int w = in.width;
+  const int h = in.height;
+  // Blur radius level per pixel (-1: sharp), and one kernel per level that occurs.
+  std::vector<int> level(in.radiance.size(), -1);
+  int max_level = -1;
+  for (std::size_t i = 0; i < level.size(); ++i) {
+    if (in.depth_m[i] <= 0.0f) continue;
+    const double radius = 0.5 * optics.BlurDiameterPx(in.depth_m[i]);
+    if (radius < kMinRadiusPx) continue;
+    level[i] = static_cast<int>(std::lround(std::min(radius, 50.0) / kLevelPx));
+    max_level = std::max(max_level, level[i]);
+  }
+  std::vector<BlurKernel> kernels(static_cast<std::size_t>(max_level + 1));
+  for (std::size_t i = 0; i < level.size(); ++i) {
+    if (level[i] >= 0 && kernels[static_cast<std::size_t>(level[i])].weights.empty()) {
+      kernels[static_cast<std::size_t>(level[i])] = MakeBlurKernel(level[i] * kLevelPx);
+    }
+  }
+  std::atomic<std::int64_t> blurred{0};
+  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  ParallelBlocks(blocks, threads_, [&](int block) {
+    std::int64_t local = 0;
+    for (int y = block * kRowsPerBlock; y < std::min(h, (block + 1) * kRowsPerBlock); ++y) {
+      for (int x = 0; x < w; ++x) {
+        const std::size_t index = static_cast<std::size_t>(y) * w + x;
+        if (level[index] < 0) continue;
+        ++local;
+        const BlurKernel& k = kernels[static_cast<std::size_t>(level[index])];
+        const int size = 2 * k.reach + 1;
+        double sum = 0.0;
+        for (int dy = -k.reach; dy <= k.reach; ++dy) {
+          const int yy = std::clamp(y + dy, 0, h - 1);
+          const double* row = &k.weights[static_cast<std::size_t>((dy + k.reach) * size)];
+          for (int dx = -k.reach; dx <= k.reach; ++dx) {
+            const double weight = row[dx + k.reach];
+            if (weight == 0.0) continue;
+            const int xx = std::clamp(x + dx, 0, w - 1);
+            sum += weight * in.radiance[static_cast<std::size_t>(yy) * w + xx];
+          }
+        }
+        out.radiance[index] = static_cast<float>(sum);
+      }
+    }
+    blurred += local;
+  });
+  if (stats != nullptr) stats->blurred_pixels += blurred;
+  return out;
+}
+
+RadianceImage Renderer::RenderOptics(const CameraModel& camera, const CameraOptions& optics,
+                                     const Pose& world_from_camera, RenderStats* stats) const {
+  RadianceImage image = RenderRadiance(camera, world_from_camera, stats);
+  if (options_.defocus) image = ApplyDefocus(image, optics, stats);
+  return image;
+}
+
+void ExpectedPixelStatistics(double radiance, const NoiseOptions& noise, double exposure_us,
+                             double gain_db, double electrons_per_us, double& mean_dn,
+                             double& sigma_dn) {
+  const double gain = std::pow(10.0, gain_db / 20.0);
+  const double dn_per_e = 255.0 / noise.full_well_e * gain;
+  const double electrons = std::max(0.0, radiance) * electrons_per_us * exposure_us;
+  mean_dn = noise.black_level_dn + electrons * dn_per_e;
+  double var = 0.0;
+  if (noise.enabled) {
+    if (noise.shot_noise) var += dn_per_e * dn_per_e * electrons;
+    var += (noise.read_noise_dn * gain) * (noise.read_noise_dn * gain);
+  }
+  sigma_dn = std::sqrt(var);
+}
+
+Image8 ExposeImage(const RadianceImage& image, const NoiseOptions& noise, double exposure_us,
+                   double gain_db, double electrons_per_us, std::uint64_t seed) {
+  Require(exposure_us > 0.0, "exposure_us must be > 0, got " + std::to_string(exposure_us));
+  Image8 out(image.width, image.height);
+  const double gain = std::pow(10.0, gain_db / 20.0);
+  const double dn_per_e = 255.0 / noise.full_well_e * gain;
+  const double read_dn = noise.read_noise_dn * gain;
+  const double e_per_radiance = electrons_per_us * exposure_us;
+  const int h = image.height;
+  const int w = image.width;
+  const int threads = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  ParallelBlocks(blocks, threads, [&](int block) {
+    for (int y = block * kRowsPerBlock; y < std::min(h, (block + 1) * kRowsPerBlock); ++y) {
+      Random rng(MixSeed(seed, static_cast<std::uint64_t>(y)));
+      for (int x = 0; x < w; ++x) {
+        const std::size_t index = static_cast<std::size_t>(y) * w + x;
+        double electrons = std::max(0.0f, image.radiance[index]) * e_per_radiance;
+        if (noise.enabled && noise.shot_noise) {
+          if (electrons > 30.0) {
+            electrons += std::sqrt(electrons) * rng.Normal();
+          } else {
+            // Poisson by inversion for small counts.
+            const double limit = std::exp(-electrons);
+            double p = 1.0;
+            int k = -1;
+            do {
+              ++k;
+              p *= rng.Uniform();
+            } while (p > limit);
+            electrons = k;
+          }
+        }
+        double dn = noise.black_level_dn + electrons * dn_per_e;
+        if (noise.enabled && read_dn > 0.0) dn += read_dn * rng.Normal();
+        out.pixels[index] = static_cast<std::uint8_t>(std::clamp(std::lround(dn), 0L, 255L));
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace waymark::sim

@@ -1,0 +1,70 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/sim/scene.h"
+
+#include "engine/core/errors.h"
+#include "engine/sim/random.h"
+
+namespace waymark::sim {
+
+const ScenePlane* Scene::FindPlane(const std::string& name) const {
+  for (const auto& p : planes) {
+    if (p.name == name) return &p;
+  }
+  return nullptr;
+}
+
+const ScenePart* Scene::FindPart(const std::string& name) const {
+  for (const auto& p : parts) {
+    if (p.name == name) return &p;
+  }
+  return nullptr;
+}
+
+std::shared_ptr<const Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
+                                          double metres_per_unit) {
+  if (model == "builtin:demo_cad") return std::make_shared<Mesh>(MakeDemoPart(DemoCadPartOptions()));
+  if (model == "builtin:demo_real") {
+    return std::make_shared<Mesh>(MakeDemoPart(DemoRealPartOptions()));
+  }
+  return std::make_shared<Mesh>(LoadMesh(scenario.ResolvePath(model), metres_per_unit));
+}
+
+Scene BuildScene(const Scenario& s) {
+  const auto problems = ValidateScenario(s);
+  if (!problems.empty()) ThrowInvalidArgument("scenario: " + problems.front());
+  Scene scene;
+  scene.lights = s.lights;
+  scene.ambient = s.ambient;
+  scene.planes.push_back({"table", Pose(),
+                          MakeUniformPlane("table", s.workstation.table_size_x_mm,
+                                           s.workstation.table_size_y_mm,
+                                           s.workstation.table_reflectance)});
+  for (const auto& p : s.workstation.patterns) {
+    const std::uint64_t seed = MixSeed(s.seed, HashName("pattern:" + p.name));
+    PlanarPattern pattern;
+    switch (p.kind) {
+      case PatternKind::kCalibrationPlate:
+        pattern = MakeCalibrationPlate(p.plate, seed, p.name);
+        break;
+      case PatternKind::kSquareMarker:
+        pattern = MakeSquareMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
+        break;
+      case PatternKind::kTestPattern:
+        pattern = MakeTestPattern(p.test_size_mm);
+        break;
+      case PatternKind::kUniform:
+        pattern = MakeUniformPlane(p.name, p.size_x_mm, p.size_y_mm, p.reflectance);
+        break;
+    }
+    scene.planes.push_back({p.name, p.world_from_plane, std::move(pattern)});
+  }
+  for (const auto& part : s.workstation.parts) {
+    scene.parts.push_back({part.name, part.world_from_object,
+                           LoadPartModel(s, part.real_model, part.metres_per_unit),
+                           LoadPartModel(s, part.cad_model, part.metres_per_unit),
+                           part.reflectance});
+  }
+  return scene;
+}
+
+}  // namespace waymark::sim
