@@ -62,6 +62,14 @@ std::string ToString(MoveStatus status) {
   return "unknown";
 }
 
+void RequireBaseFromFlange(const Pose& pose) {
+  const bool target_ok = !pose.target().IsSpecified() || pose.target() == Frame::Base();
+  const bool source_ok = !pose.source().IsSpecified() || pose.source() == Frame::Flange();
+  Require(target_ok && source_ok, "move target must be base_from_flange, got " +
+                                      waymark::ToString(pose.target()) + "_from_" +
+                                      waymark::ToString(pose.source()));
+}
+
 std::vector<std::string> MoveCheckOptions::Validate() const {
   std::vector<std::string> problems;
   for (int i = 0; i < 3; ++i) {
@@ -106,8 +114,8 @@ MoveCheckResult MoveCheck::CheckLinear(const Pose& current, const Pose& target) 
   result.step_deg = DegFromRad(diff.rotation_rad);
   CheckBox(target, result);
   if (result.step_mm > options_.max_step_mm) {
-    result.violations.push_back("step of " + Num(result.step_mm) + " mm exceeds max_step_mm = " +
-                                Num(options_.max_step_mm));
+    result.violations.push_back("step of " + Num(result.step_mm) +
+                                " mm exceeds max_step_mm = " + Num(options_.max_step_mm));
   }
   if (result.step_deg > options_.max_step_deg) {
     result.violations.push_back("rotation of " + Num(result.step_deg) +
@@ -127,9 +135,9 @@ MoveCheckResult MoveCheck::CheckJoint(const JointVector& current, const JointVec
   result.joint_step_deg = DegFromRad(MaxJointDistance(current, target));
   CheckBox(target_pose, result);
   if (result.joint_step_deg > options_.max_joint_step_deg) {
-    result.violations.push_back("joint step of " + Num(result.joint_step_deg) +
-                                " deg exceeds max_joint_step_deg = " +
-                                Num(options_.max_joint_step_deg));
+    result.violations.push_back(
+        "joint step of " + Num(result.joint_step_deg) +
+        " deg exceeds max_joint_step_deg = " + Num(options_.max_joint_step_deg));
   }
   result.allowed = result.violations.empty();
   if (!result.allowed) {
@@ -156,6 +164,7 @@ MoveResult SafeRobot::Refuse(const MoveCheckResult& check) {
 }
 
 MoveResult SafeRobot::MoveL(const Pose& base_from_flange) {
+  RequireBaseFromFlange(base_from_flange);
   const MoveCheckResult check = check_.CheckLinear(robot_.BaseFromFlange(), base_from_flange);
   if (!check.allowed) return Refuse(check);
   return robot_.MoveL(base_from_flange);

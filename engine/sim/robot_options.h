@@ -4,6 +4,10 @@
 // Table 37). Shared by the scenario file (scenario.h) and the simulated robot (sim_robot.h).
 // Defaults reproduce the thesis's UR10: about ±1 mm / ±1.5° absolute error that varies smoothly
 // over the workspace, ±0.1 mm repeatability, minimum motion increment 0.15 mm / 0.17°.
+// The geometry sigmas were calibrated by measuring the error field of 20 simulated robots on the
+// thesis's 100-point grid (numbers in robot_error_model.h); the motion-time defaults give
+// 0.79 s for the thesis's 10.7 mm support-point step, 1.29 s with the 0.5 s vibration wait
+// (thesis 5.9: 1.3 s).
 
 #include <cstdint>
 #include <string>
@@ -40,7 +44,8 @@ struct RobotErrorOptions {
   double settle_overhead_s = 0.5;             // controller overhead per move, s
   // Post-motion vibration of the flange: amplitude * exp(-t / decay) * cos(2 pi f t).
   double vibration_amplitude_mm = 0.05;       // flange vibration right after a move, mm
-  double vibration_amplitude_deg = 0.02;      // flange rotation vibration right after a move, deg
+  double vibration_amplitude_deg = 0.05;      // flange rotation vibration right after a move, deg
+                                              // (≈ 0.4 mm at a marker 0.45 m from the camera)
   double vibration_decay_s = 0.15;            // time constant; ~0.5 s until it is negligible
   double vibration_frequency_hz = 8.0;        // vibration frequency, Hz
   bool perfect = false;                        // true: no geometry error, no noise, no vibration
