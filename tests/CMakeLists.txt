@@ -2,6 +2,7 @@
 # Cross-module tests: command-line contract, GUI tests under Xvfb, benchmarks. Unit tests live
 # beside the code they test.
 add_subdirectory(cli)
+add_subdirectory(integration)
 if(BUILD_GUI)
   add_subdirectory(gui)
 endif()

@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Integration tests on the simulator: engine modules against rendered images and ground truth.
+waymark_add_gtest(NAME plate_detection_sim_test
+  SOURCES plate_detection_sim_test.cc
+  DEPS waymark::calibration waymark::sim
+  LABELS integration TIMEOUT 600)
