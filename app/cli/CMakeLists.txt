@@ -7,3 +7,4 @@ target_link_libraries(waymark-cli PRIVATE waymark_app_common waymark::core wayma
 waymark_set_warnings(waymark-cli)
 install(TARGETS waymark-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 waymark_add_gtest(NAME cli_args_test SOURCES args.cc args_test.cc DEPS waymark::core)
+target_link_libraries(waymark-cli PRIVATE waymark::sim opencv_core opencv_imgcodecs)

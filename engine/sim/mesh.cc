@@ -40,22 +40,22 @@ double IntersectTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
   return e2.dot(q) * inv;
 }
 
-// Slab test; entry distance or +inf when missed.
-double IntersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d,
-                    const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double t_min,
-                    double t_max) {
+// Slab test; entry distance or +inf when missed. inv_d may hold infinities (axis-parallel
+// rays); a NaN from 0 * inf is dropped by the min/max order (the comparison is false).
+inline double IntersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d,
+                           const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double t_min,
+                           double t_max) {
   double t0 = t_min;
   double t1 = t_max;
   for (int k = 0; k < 3; ++k) {
-    double near = (lo[k] - o[k]) * inv_d[k];
-    double far = (hi[k] - o[k]) * inv_d[k];
-    if (near > far) std::swap(near, far);
-    // NaN (0 * inf) when the ray lies in a slab plane: treat as inside that slab.
-    if (near == near) t0 = std::max(t0, near);
-    if (far == far) t1 = std::min(t1, far);
-    if (t0 > t1) return std::numeric_limits<double>::infinity();
+    const double a = (lo[k] - o[k]) * inv_d[k];
+    const double b = (hi[k] - o[k]) * inv_d[k];
+    const double near = a < b ? a : b;
+    const double far = a < b ? b : a;
+    t0 = near > t0 ? near : t0;
+    t1 = far < t1 ? far : t1;
   }
-  return t0;
+  return t0 <= t1 ? t0 : std::numeric_limits<double>::infinity();
 }
 
 }  // namespace
@@ -117,13 +117,78 @@ std::uint32_t Mesh::BuildNode(std::uint32_t begin, std::uint32_t end,
     nodes_[index] = node;
     return index;
   }
+  // Binned surface-area heuristic over the centroid bounds; median split as the fallback.
+  std::uint32_t mid = begin + (end - begin) / 2;
   int axis = 0;
   (cmax - cmin).maxCoeff(&axis);
-  const std::uint32_t mid = begin + (end - begin) / 2;
-  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                   [&](std::uint32_t x, std::uint32_t y) {
-                     return centroids[x][axis] < centroids[y][axis];
-                   });
+  {
+    constexpr int kBins = 16;
+    const auto area = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+      const Eigen::Vector3d d = (hi - lo).cwiseMax(0.0);
+      return d.x() * d.y() + d.y() * d.z() + d.z() * d.x();
+    };
+    double best_cost = std::numeric_limits<double>::infinity();
+    int best_axis = -1;
+    double best_split = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double extent = cmax[a] - cmin[a];
+      if (!(extent > 0.0)) continue;
+      std::array<Eigen::Vector3d, kBins> lo, hi;
+      std::array<int, kBins> count{};
+      lo.fill(Eigen::Vector3d::Constant(1e300));
+      hi.fill(Eigen::Vector3d::Constant(-1e300));
+      for (std::uint32_t i = begin; i < end; ++i) {
+        const int b = std::min(kBins - 1, static_cast<int>((centroids[order_[i]][a] - cmin[a]) /
+                                                           extent * kBins));
+        const auto& t = triangles_[order_[i]];
+        for (const auto v : {t.a, t.b, t.c}) {
+          lo[b] = lo[b].cwiseMin(vertices_[v]);
+          hi[b] = hi[b].cwiseMax(vertices_[v]);
+        }
+        ++count[b];
+      }
+      for (int split = 1; split < kBins; ++split) {
+        Eigen::Vector3d l0 = Eigen::Vector3d::Constant(1e300), l1 = -l0, r0 = l0, r1 = -l0;
+        int nl = 0, nr = 0;
+        for (int b = 0; b < split; ++b) {
+          if (count[b] == 0) continue;
+          l0 = l0.cwiseMin(lo[b]);
+          l1 = l1.cwiseMax(hi[b]);
+          nl += count[b];
+        }
+        for (int b = split; b < kBins; ++b) {
+          if (count[b] == 0) continue;
+          r0 = r0.cwiseMin(lo[b]);
+          r1 = r1.cwiseMax(hi[b]);
+          nr += count[b];
+        }
+        if (nl == 0 || nr == 0) continue;
+        const double cost = nl * area(l0, l1) + nr * area(r0, r1);
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_axis = a;
+          best_split = cmin[a] + extent * split / kBins;
+        }
+      }
+    }
+    if (best_axis >= 0) {
+      const auto it = std::partition(order_.begin() + begin, order_.begin() + end,
+                                     [&](std::uint32_t tri) {
+                                       return centroids[tri][best_axis] < best_split;
+                                     });
+      const auto m = static_cast<std::uint32_t>(it - order_.begin());
+      if (m > begin && m < end) {
+        mid = m;
+        axis = -1;
+      }
+    }
+  }
+  if (axis >= 0) {
+    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+                     [&](std::uint32_t x, std::uint32_t y) {
+                       return centroids[x][axis] < centroids[y][axis];
+                     });
+  }
   BuildNode(begin, mid, centroids);  // left child is index + 1
   node.first = BuildNode(mid, end, centroids);
   node.count = 0;
@@ -163,8 +228,18 @@ bool Mesh::Traverse(const Eigen::Vector3d& origin, const Eigen::Vector3d& direct
     }
     const auto self = static_cast<std::uint32_t>(&node - nodes_.data());
     if (top + 2 > static_cast<int>(stack.size())) continue;  // depth is ~log2(n): never here
-    stack[top++] = node.first;
-    stack[top++] = self + 1;
+    // Nearer child last (popped first), so the nearest hit shrinks `best` early.
+    const Node& left = nodes_[self + 1];
+    const Node& right = nodes_[node.first];
+    const double tl = IntersectBox(origin, inv_d, left.min, left.max, t_min, best);
+    const double tr = IntersectBox(origin, inv_d, right.min, right.max, t_min, best);
+    if (tl <= tr) {
+      if (std::isfinite(tr)) stack[top++] = node.first;
+      if (std::isfinite(tl)) stack[top++] = self + 1;
+    } else {
+      if (std::isfinite(tl)) stack[top++] = self + 1;
+      if (std::isfinite(tr)) stack[top++] = node.first;
+    }
   }
   return found;
 }
@@ -389,6 +464,22 @@ Mesh MakeDemoPart(const DemoPartOptions& o) {
       vertices.push_back(mm(radius * std::cos(a), radius * std::sin(a), z));
     }
   }
+  // Top and bottom faces are cut radially into bands between the hole and the outline, so
+  // that their triangles are not long slivers (which would make the BVH useless).
+  const std::vector<double> fractions = {0.1, 0.25, 0.45, 0.7};
+  const auto face_rings = [&](std::uint32_t hole_ring, std::uint32_t outer_ring) {
+    std::vector<std::uint32_t> starts = {hole_ring};
+    for (const double f : fractions) {
+      starts.push_back(static_cast<std::uint32_t>(vertices.size()));
+      for (std::uint32_t j = 0; j < n; ++j) {
+        vertices.push_back((1.0 - f) * vertices[hole_ring + j] + f * vertices[outer_ring + j]);
+      }
+    }
+    starts.push_back(outer_ring);
+    return starts;
+  };
+  const std::vector<std::uint32_t> top = face_rings(hole_start.front(), outer_start.front());
+  const std::vector<std::uint32_t> bottom = face_rings(hole_start.back(), outer_start.back());
   std::vector<Triangle> tris;
   const auto quad = [&](std::uint32_t p, std::uint32_t q, std::uint32_t r, std::uint32_t s) {
     tris.push_back({p, q, r});
@@ -396,12 +487,12 @@ Mesh MakeDemoPart(const DemoPartOptions& o) {
   };
   for (std::uint32_t j = 0; j < n; ++j) {
     const std::uint32_t k = (j + 1) % n;
-    // Top face (+z): hole ring 0 to outer ring 0.
-    quad(hole_start.front() + j, outer_start.front() + j, outer_start.front() + k,
-         hole_start.front() + k);
-    // Bottom face (-z).
-    quad(hole_start.back() + j, hole_start.back() + k, outer_start.back() + k,
-         outer_start.back() + j);
+    for (std::size_t b = 0; b + 1 < top.size(); ++b) {
+      // Top face (+z), from the hole outwards.
+      quad(top[b] + j, top[b + 1] + j, top[b + 1] + k, top[b] + k);
+      // Bottom face (-z).
+      quad(bottom[b] + j, bottom[b] + k, bottom[b + 1] + k, bottom[b + 1] + j);
+    }
     // Outer bands, outward normals.
     for (std::size_t r = 0; r + 1 < outer_start.size(); ++r) {
       const std::uint32_t u = outer_start[r];

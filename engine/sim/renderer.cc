@@ -2,6 +2,7 @@
 #include "engine/sim/renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -29,7 +30,30 @@ struct PlaneInCamera {
   Eigen::Matrix<double, 2, 3> to_local_r;  // first two rows of plane_from_camera rotation
   Eigen::Vector2d to_local_t;
   const PlanarPattern* pattern;
+  // Bounds of the pattern's extent in undistorted normalized coordinates (x/z, y/z); rays
+  // outside cannot hit it. Valid only when the extent lies in front of the camera.
+  bool has_bounds = false;
+  Eigen::Vector2d lo = Eigen::Vector2d::Zero();
+  Eigen::Vector2d hi = Eigen::Vector2d::Zero();
 };
+
+// Bounds in normalized coordinates of the perspective image of the convex hull of `points`
+// (camera frame); false when a point is not in front of the camera (no bounds then).
+bool NormalizedBounds(const std::vector<Eigen::Vector3d>& points, Eigen::Vector2d& lo,
+                      Eigen::Vector2d& hi) {
+  lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  hi = -lo;
+  for (const auto& p : points) {
+    if (!(p.z() > 1e-6)) return false;
+    const Eigen::Vector2d n = p.head<2>() / p.z();
+    lo = lo.cwiseMin(n);
+    hi = hi.cwiseMax(n);
+  }
+  const Eigen::Vector2d margin = 1e-9 * (hi - lo).cwiseAbs() + Eigen::Vector2d::Constant(1e-12);
+  lo -= margin;
+  hi += margin;
+  return true;
+}
 
 struct PartInCamera {
   Eigen::Matrix3d object_from_camera_r;
@@ -37,6 +61,10 @@ struct PartInCamera {
   Eigen::Matrix3d camera_from_object_r;
   const Mesh* mesh;
   double reflectance;
+  std::vector<Eigen::Vector3d> box_corners;  // the mesh's bounding box, camera frame
+  bool has_bounds = false;                   // normalized-coordinate bounds of the box
+  Eigen::Vector2d lo = Eigen::Vector2d::Zero();
+  Eigen::Vector2d hi = Eigen::Vector2d::Zero();
 };
 
 struct LightInCamera {
@@ -44,6 +72,11 @@ struct LightInCamera {
   Eigen::Vector3d direction;  // towards the light (directional)
   Eigen::Vector3d position;   // point light
   double intensity;
+  // Directional lights: per part, the bounds of its box projected along the light onto two
+  // axes perpendicular to it; a point outside them is not shadowed by that part.
+  Eigen::Vector3d axis_a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis_b = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector4d> part_bounds;  // (min a, max a, min b, max b) per part
 };
 
 // Everything one camera pose needs, precomputed once per image.
@@ -69,14 +102,32 @@ class View {
       p.to_local_r = plane_from_camera.rotation().topRows<2>();
       p.to_local_t = plane_from_camera.translation().head<2>();
       p.pattern = &plane.pattern;
+      const Eigen::Vector2d& a = plane.pattern.extent_min();
+      const Eigen::Vector2d& b = plane.pattern.extent_max();
+      std::vector<Eigen::Vector3d> corners;
+      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
+                                       Eigen::Vector2d(a.x(), b.y())}) {
+        corners.push_back(camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0));
+      }
+      p.has_bounds = NormalizedBounds(corners, p.lo, p.hi);
       // Only the visible (+z) side is drawn: the camera must be in front of the plane.
       if (p.normal.dot(p.origin) < 0.0) planes_.push_back(p);
     }
     for (const auto& part : scene.parts) {
       const Pose camera_from_object = camera_from_world * part.world_from_object;
       const Pose object_from_camera = camera_from_object.inverse();
-      parts_.push_back({object_from_camera.rotation(), object_from_camera.translation(),
-                        camera_from_object.rotation(), part.real_mesh.get(), part.reflectance});
+      PartInCamera pc{object_from_camera.rotation(), object_from_camera.translation(),
+                      camera_from_object.rotation(), part.real_mesh.get(), part.reflectance,
+                      {}, false, {}, {}};
+      const Eigen::Vector3d lo = part.real_mesh->BoundsMin();
+      const Eigen::Vector3d hi = part.real_mesh->BoundsMax();
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(),
+                                     (c & 4) ? hi.z() : lo.z());
+        pc.box_corners.push_back(camera_from_object * corner);
+      }
+      pc.has_bounds = NormalizedBounds(pc.box_corners, pc.lo, pc.hi);
+      parts_.push_back(std::move(pc));
     }
     for (const auto& light : scene.lights) {
       LightInCamera l;
@@ -84,6 +135,23 @@ class View {
       l.direction = camera_from_world.rotation() * light.direction.normalized();
       l.position = camera_from_world * light.position_m;
       l.intensity = light.intensity;
+      if (l.kind == LightKind::kDirectional) {
+        const Eigen::Vector3d helper =
+            std::abs(l.direction.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+        l.axis_a = l.direction.cross(helper).normalized();
+        l.axis_b = l.direction.cross(l.axis_a);
+        for (const auto& part : parts_) {
+          Eigen::Vector4d b(1e300, -1e300, 1e300, -1e300);
+          for (const auto& c : part.box_corners) {
+            const double pa = l.axis_a.dot(c);
+            const double pb = l.axis_b.dot(c);
+            b = Eigen::Vector4d(std::min(b[0], pa), std::max(b[1], pa), std::min(b[2], pb),
+                                std::max(b[3], pb));
+          }
+          const double m = 1e-9;
+          l.part_bounds.push_back(b + Eigen::Vector4d(-m, m, -m, m));
+        }
+      }
       lights_.push_back(l);
     }
     BuildGrid();
@@ -105,10 +173,11 @@ class View {
     if (!valid_[i00] || !valid_[i10] || !valid_[i01] || !valid_[i11]) return false;
     Eigen::Vector2d n = (1 - ax) * (1 - ay) * grid_[i00] + ax * (1 - ay) * grid_[i10] +
                         (1 - ax) * ay * grid_[i01] + ax * ay * grid_[i11];
-    // One Newton step on Distort(n) = target refines the interpolated guess to ~1e-9 px.
+    // One Newton step on Distort(n) = target refines the interpolated guess (~1e-3 px off) to
+    // ~1e-8 px.
     const double yd = (v - cy_) / fy_;
     const double xd = (u - cx_ - skew_ * yd) / fx_;
-    for (int it = 0; it < 2; ++it) {
+    for (int it = 0; it < 1; ++it) {
       const double x = n.x();
       const double y = n.y();
       const double r2 = x * x + y * y;
@@ -137,6 +206,10 @@ class View {
     std::uint64_t key = kMissKey;
     for (std::size_t i = 0; i < planes_.size(); ++i) {
       const PlaneInCamera& p = planes_[i];
+      if (p.has_bounds && (dir.x() < p.lo.x() || dir.x() > p.hi.x() || dir.y() < p.lo.y() ||
+                           dir.y() > p.hi.y())) {
+        continue;
+      }
       const double denom = p.normal.dot(dir);
       if (denom >= 0.0) continue;
       const double t = p.normal.dot(p.origin) / denom;
@@ -152,6 +225,10 @@ class View {
     }
     for (std::size_t i = 0; i < parts_.size(); ++i) {
       const PartInCamera& part = parts_[i];
+      if (part.has_bounds && (dir.x() < part.lo.x() || dir.x() > part.hi.x() ||
+                              dir.y() < part.lo.y() || dir.y() > part.hi.y())) {
+        continue;
+      }
       const Eigen::Vector3d d_obj = part.object_from_camera_r * dir;
       const auto hit = part.mesh->Intersect(part.object_from_camera_t, d_obj, 1e-9, best_t);
       if (!hit) continue;
@@ -185,7 +262,7 @@ class View {
       }
       const double cos_theta = normal.dot(l);
       if (cos_theta <= 0.0) continue;
-      if (options_.shadows && Shadowed(point + 1e-7 * normal, l, max_t)) continue;
+      if (options_.shadows && Shadowed(point + 1e-7 * normal, l, max_t, light)) continue;
       irradiance += e * cos_theta;
       lit |= 1ULL << (li & 15);
     }
@@ -199,8 +276,16 @@ class View {
   int height() const { return camera_.height(); }
 
  private:
-  bool Shadowed(const Eigen::Vector3d& point, const Eigen::Vector3d& l, double max_t) const {
-    for (const auto& part : parts_) {
+  bool Shadowed(const Eigen::Vector3d& point, const Eigen::Vector3d& l, double max_t,
+                const LightInCamera& light) const {
+    for (std::size_t i = 0; i < parts_.size(); ++i) {
+      const PartInCamera& part = parts_[i];
+      if (light.kind == LightKind::kDirectional) {
+        const Eigen::Vector4d& b = light.part_bounds[i];
+        const double pa = light.axis_a.dot(point);
+        const double pb = light.axis_b.dot(point);
+        if (pa < b[0] || pa > b[1] || pb < b[2] || pb > b[3]) continue;
+      }
       const Eigen::Vector3d o = part.object_from_camera_r * point + part.object_from_camera_t;
       if (part.mesh->Occluded(o, part.object_from_camera_r * l, 1e-7, max_t)) return true;
     }
@@ -280,7 +365,7 @@ Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[
   double total = 0.0;
   double depth_sum = 0.0;
   int depth_count = 0;
-  std::vector<Sample> line(static_cast<std::size_t>(n) + 1);
+  std::array<Sample, 17> line;  // n <= 16 (RenderOptions)
   for (int k = 0; k < n; ++k) {
     const double across = (k + 0.5) / n;
     for (int i = 0; i <= n; ++i) line[static_cast<std::size_t>(i)] = trace(static_cast<double>(i) / n, across);
@@ -443,7 +528,8 @@ struct BlurKernel {
 BlurKernel MakeBlurKernel(double radius) {
   constexpr int kSteps = 24;  // quadrature points across the diameter
   BlurKernel k;
-  k.reach = static_cast<int>(std::ceil(radius)) + 1;
+  // Quadrature points lie strictly inside the disc, so their splats reach ceil(radius) at most.
+  k.reach = std::max(1, static_cast<int>(std::ceil(radius)));
   const int size = 2 * k.reach + 1;
   k.weights.assign(static_cast<std::size_t>(size) * size, 0.0);
   double total = 0.0;

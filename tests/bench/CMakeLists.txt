@@ -6,3 +6,10 @@ target_link_libraries(geometry_bench PRIVATE waymark::geometry benchmark::benchm
 waymark_set_warnings(geometry_bench)
 add_test(NAME bench.geometry COMMAND geometry_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.geometry PROPERTIES LABELS "bench")
+
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE waymark::sim benchmark::benchmark)
+waymark_set_warnings(render_bench)
+# Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
+add_test(NAME bench.render COMMAND render_bench --benchmark_filter=/320/ --benchmark_min_time=0.01)
+set_tests_properties(bench.render PROPERTIES LABELS "bench")
