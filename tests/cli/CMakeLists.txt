@@ -15,3 +15,9 @@ set_tests_properties(cli.demo PROPERTIES LABELS "cli"
 add_test(NAME cli.exit_codes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/exit_codes.sh $<TARGET_FILE:waymark-cli>)
 set_tests_properties(cli.exit_codes PROPERTIES LABELS "cli")
+
+# The simulator's render command at a small resolution (images, ground truth, scenario used).
+add_test(NAME cli.sim_render
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_render.sh $<TARGET_FILE:waymark-cli>
+          ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
+set_tests_properties(cli.sim_render PROPERTIES LABELS "cli")

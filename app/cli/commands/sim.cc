@@ -106,6 +106,14 @@ int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
     world_from_left = Pose::FromXyzMmEulerDeg(p);
   }
   scenario.world_from_camera_view = world_from_left;
+  // The scenario written next to the images must render on its own: model paths absolute.
+  for (auto& part : scenario.workstation.parts) {
+    for (std::string* model : {&part.cad_model, &part.real_model}) {
+      if (model->rfind("builtin:", 0) != 0) {
+        *model = std::filesystem::absolute(scenario.ResolvePath(*model)).string();
+      }
+    }
+  }
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) {
