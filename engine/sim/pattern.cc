@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "engine/core/errors.h"
@@ -190,6 +191,33 @@ PlanarPattern PlanarPattern::MakeManufactured(double tolerance_m, std::uint64_t 
                              : p.nominal;
   }
   return out;
+}
+
+double PlanarPattern::MinFeatureSizeM() const {
+  double size = std::numeric_limits<double>::infinity();
+  for (const auto& shape : shapes_) {
+    switch (shape.kind) {
+      case ShapeKind::kPolygon: {
+        Eigen::Vector2d lo, hi;
+        shape.Bounds(lo, hi);
+        size = std::min(size, (hi - lo).minCoeff());
+        break;
+      }
+      case ShapeKind::kCircle:
+        size = std::min(size, 2.0 * shape.radius_m);
+        break;
+      case ShapeKind::kRing:
+        size = std::min(size, shape.radius_m - shape.inner_radius_m);
+        break;
+      case ShapeKind::kSector: {
+        const double span = WrapAngle(shape.end_angle_rad - shape.start_angle_rad);
+        size = std::min({size, shape.radius_m - shape.inner_radius_m,
+                         shape.radius_m * (span == 0.0 ? kTwoPi : span)});
+        break;
+      }
+    }
+  }
+  return size;
 }
 
 void PlanarPattern::Prepare() {

@@ -94,6 +94,9 @@ class PlanarPattern {
   const std::vector<FeaturePoint>& feature_points() const { return points_; }
   std::optional<FeaturePoint> FindFeaturePoint(const std::string& name) const;
   double tolerance_m() const { return tolerance_m_; }
+  // Smallest dimension of any shape (polygon bounding box side, disc diameter, ring or sector
+  // width), metres; +inf without shapes. The renderer's coarse sampling must resolve it.
+  double MinFeatureSizeM() const;
 
   // Builds the acceleration grid (Add() invalidates it). Call before sharing the pattern between
   // rendering threads; Evaluate() falls back to a linear scan while it is not built.

@@ -155,7 +155,13 @@ class View {
       lights_.push_back(l);
     }
     BuildGrid();
+    min_feature_px_ = MinFeaturePx(scene, camera_from_world);
   }
+
+  // Smallest image size (px) of any pattern shape or part in front of the camera, estimated at
+  // its farthest extent with foreshortening; parts count with a quarter of their smallest box
+  // side (holes, steps). The coarse corner lattice is used only when this is comfortably large.
+  double min_feature_px() const { return min_feature_px_; }
 
   // The undistorted viewing direction (x, y, 1) of a distorted pixel; false outside the region
   // where the lens model is invertible.
@@ -292,6 +298,41 @@ class View {
     return false;
   }
 
+  double MinFeaturePx(const Scene& scene, const Pose& camera_from_world) const {
+    double best = std::numeric_limits<double>::infinity();
+    const auto image_size = [&](double size_m, const std::vector<Eigen::Vector3d>& extent,
+                                double cos_factor) {
+      double far_z = 0.0;
+      for (const auto& p : extent) {
+        if (p.z() <= 0.0) return;  // partly behind the camera: ignore (cannot be resolved)
+        far_z = std::max(far_z, p.z());
+      }
+      best = std::min(best, fx_ * size_m * cos_factor / far_z);
+    };
+    for (const auto& plane : scene.planes) {
+      const double size = plane.pattern.MinFeatureSizeM();
+      if (!std::isfinite(size)) continue;
+      const Pose camera_from_plane = camera_from_world * plane.world_from_plane;
+      const Eigen::Vector2d& a = plane.pattern.extent_min();
+      const Eigen::Vector2d& b = plane.pattern.extent_max();
+      std::vector<Eigen::Vector3d> corners;
+      double cos_factor = 1.0;
+      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
+                                       Eigen::Vector2d(a.x(), b.y())}) {
+        const Eigen::Vector3d p = camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0);
+        corners.push_back(p);
+        cos_factor = std::min(
+            cos_factor, std::abs(camera_from_plane.rotation().col(2).dot(p.normalized())));
+      }
+      image_size(size, corners, cos_factor);
+    }
+    for (const auto& part : parts_) {
+      Eigen::Vector3d lo = part.mesh->BoundsMin(), hi = part.mesh->BoundsMax();
+      image_size(0.25 * (hi - lo).minCoeff(), part.box_corners, 1.0);
+    }
+    return best;
+  }
+
   void BuildGrid() {
     // Nodes at u = (ix - 1) * step - 0.5, covering one step beyond the image on each side.
     grid_w_ = camera_.width() / kGridStepPx + 3;
@@ -321,6 +362,7 @@ class View {
   int grid_h_ = 0;
   std::vector<Eigen::Vector2d> grid_;
   std::vector<unsigned char> valid_;
+  double min_feature_px_ = 0.0;
 };
 
 // Runs body(block) for row blocks [0, blocks) on `threads` threads.
@@ -409,6 +451,8 @@ Renderer::Renderer(const Scene& scene, const RenderOptions& options)
   Require(options.edge_samples_per_axis >= 2 && options.edge_samples_per_axis <= 16,
           "render.edge_samples_per_axis must be in [2, 16], got " +
               std::to_string(options.edge_samples_per_axis));
+  Require(options.coarse_step_px == 1 || options.coarse_step_px == 2,
+          "render.coarse_step_px must be 1 or 2, got " + std::to_string(options.coarse_step_px));
   const int hw = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   threads_ = options.threads > 0 ? options.threads : hw;
 }
@@ -428,34 +472,98 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
   std::atomic<std::int64_t> refined{0};
   std::atomic<std::int64_t> samples{0};
   const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  // Interpolating inside 2 x 2 cells can miss a feature that fits between their corners: use
+  // the coarse lattice only when the smallest feature spans at least 4 px.
+  constexpr double kCoarseMinFeaturePx = 4.0;
+  const int step = view.min_feature_px() >= kCoarseMinFeaturePx ? options_.coarse_step_px : 1;
+  const auto agrees = [agreement](const Sample& a, const Sample& b, const Sample& c,
+                                  const Sample& d) {
+    if (a.key != b.key || a.key != c.key || a.key != d.key) return false;
+    const float lo = std::min(std::min(a.radiance, b.radiance), std::min(c.radiance, d.radiance));
+    const float hi = std::max(std::max(a.radiance, b.radiance), std::max(c.radiance, d.radiance));
+    return hi - lo <= agreement;
+  };
   ParallelBlocks(blocks, threads_, [&](int block) {
     const int y0 = block * kRowsPerBlock;
     const int y1 = std::min(h, y0 + kRowsPerBlock);
-    std::vector<Sample> upper(static_cast<std::size_t>(w) + 1);
-    std::vector<Sample> lower(upper.size());
-    const auto corner_row = [&](int y, std::vector<Sample>& row) {
-      for (int x = 0; x <= w; ++x) row[static_cast<std::size_t>(x)] = view.Trace(x - 0.5, y - 0.5);
+    const int rows = y1 - y0 + 1;  // corner rows of this block
+    const int cols = w + 1;
+    // Corner samples of the block: corner (x, y) is the pixel corner (x - 0.5, y - 0.5).
+    std::vector<Sample> grid(static_cast<std::size_t>(rows) * cols);
+    std::vector<unsigned char> done(grid.size(), 0);
+    const auto at = [&](int x, int ry) -> Sample& {
+      return grid[static_cast<std::size_t>(ry) * cols + x];
     };
-    corner_row(y0, upper);
-    std::int64_t local_refined = 0;
-    std::int64_t local_samples = static_cast<std::int64_t>(w + 1) * (y1 - y0 + 1);
-    for (int y = y0; y < y1; ++y) {
-      corner_row(y + 1, lower);
-      for (int x = 0; x < w; ++x) {
-        const Sample* c[4] = {&upper[static_cast<std::size_t>(x)],
-                              &upper[static_cast<std::size_t>(x) + 1],
-                              &lower[static_cast<std::size_t>(x)],
-                              &lower[static_cast<std::size_t>(x) + 1]};
-        float lo = c[0]->radiance;
-        float hi = lo;
-        bool same = true;
-        for (int k = 1; k < 4; ++k) {
-          lo = std::min(lo, c[k]->radiance);
-          hi = std::max(hi, c[k]->radiance);
-          same = same && c[k]->key == c[0]->key;
+    std::int64_t local_samples = 0;
+    const auto trace = [&](int x, int ry) {
+      const std::size_t i = static_cast<std::size_t>(ry) * cols + x;
+      if (done[i]) return;
+      grid[i] = view.Trace(x - 0.5, y0 + ry - 0.5);
+      done[i] = 1;
+      ++local_samples;
+    };
+    // Coarse lattice every `step` corners (plus the last row/column); a coarse cell whose four
+    // corners agree gets its inner corners by interpolation, any other cell traces them all.
+    std::vector<int> xs, ys;
+    for (int x = 0; x < cols - 1; x += step) xs.push_back(x);
+    xs.push_back(cols - 1);
+    for (int ry = 0; ry < rows - 1; ry += step) ys.push_back(ry);
+    ys.push_back(rows - 1);
+    for (const int ry : ys) {
+      for (const int x : xs) trace(x, ry);
+    }
+    const std::size_t ncx = xs.size() - 1;
+    const std::size_t ncy = ys.size() - 1;
+    std::vector<unsigned char> cell_agrees(ncx * ncy, 1);
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        cell_agrees[cy * ncx + cx] =
+            agrees(at(xs[cx], ys[cy]), at(xs[cx + 1], ys[cy]), at(xs[cx], ys[cy + 1]),
+                   at(xs[cx + 1], ys[cy + 1]));
+      }
+    }
+    // Trace the inner corners of disagreeing cells first (shared corners stay traced) ...
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        if (cell_agrees[cy * ncx + cx]) continue;
+        for (int ry = ys[cy]; ry <= ys[cy + 1]; ++ry) {
+          for (int x = xs[cx]; x <= xs[cx + 1]; ++x) trace(x, ry);
         }
+      }
+    }
+    // ... then interpolate what is left inside agreeing cells.
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        if (!cell_agrees[cy * ncx + cx]) continue;
+        const int xa = xs[cx], xb = xs[cx + 1], ya = ys[cy], yb = ys[cy + 1];
+        const Sample& s00 = at(xa, ya);
+        const Sample& s10 = at(xb, ya);
+        const Sample& s01 = at(xa, yb);
+        const Sample& s11 = at(xb, yb);
+        for (int ry = ya; ry <= yb; ++ry) {
+          for (int x = xa; x <= xb; ++x) {
+            const std::size_t i = static_cast<std::size_t>(ry) * cols + x;
+            if (done[i]) continue;
+            const float fx = static_cast<float>(x - xa) / static_cast<float>(xb - xa);
+            const float fy = static_cast<float>(ry - ya) / static_cast<float>(yb - ya);
+            Sample& t = grid[i];
+            t.key = s00.key;
+            t.radiance = (1 - fx) * (1 - fy) * s00.radiance + fx * (1 - fy) * s10.radiance +
+                         (1 - fx) * fy * s01.radiance + fx * fy * s11.radiance;
+            t.depth = (1 - fx) * (1 - fy) * s00.depth + fx * (1 - fy) * s10.depth +
+                      (1 - fx) * fy * s01.depth + fx * fy * s11.depth;
+            done[i] = 1;
+          }
+        }
+      }
+    }
+    std::int64_t local_refined = 0;
+    for (int y = y0; y < y1; ++y) {
+      const int ry = y - y0;
+      for (int x = 0; x < w; ++x) {
+        const Sample* c[4] = {&at(x, ry), &at(x + 1, ry), &at(x, ry + 1), &at(x + 1, ry + 1)};
         const std::size_t index = static_cast<std::size_t>(y) * w + x;
-        if (same && hi - lo <= agreement) {
+        if (agrees(*c[0], *c[1], *c[2], *c[3])) {
           image.radiance[index] = 0.25f * (c[0]->radiance + c[1]->radiance + c[2]->radiance +
                                            c[3]->radiance);
           image.depth_m[index] = 0.25f * (c[0]->depth + c[1]->depth + c[2]->depth + c[3]->depth);
@@ -467,12 +575,12 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
         image.radiance[index] = r.radiance;
         image.depth_m[index] = r.depth;
       }
-      std::swap(upper, lower);
     }
     refined += local_refined;
     samples += local_samples;
   });
   if (stats != nullptr) {
+    stats->coarse_step_px = step;
     stats->pixels += static_cast<std::int64_t>(w) * h;
     stats->refined_pixels += refined;
     stats->samples += samples;
@@ -558,22 +666,22 @@ BlurKernel MakeBlurKernel(double radius) {
 
 }  // namespace
 
-RadianceImage Renderer::ApplyDefocus(const RadianceImage& in, const CameraOptions& optics,
+RadianceImage Renderer::ApplyDefocus(RadianceImage in, const CameraOptions& optics,
                                      RenderStats* stats) const {
   constexpr double kLevelPx = 0.01;  // blur radii are quantised to this
   constexpr double kMinRadiusPx = 0.025;
-  RadianceImage out = in;
+  std::vector<float> blurred_radiance = in.radiance;
   const int w = in.width;
   const int h = in.height;
   // Blur radius level per pixel (-1: sharp), and one kernel per level that occurs.
-  std::vector<int> level(in.radiance.size(), -1);
+  std::vector<std::int16_t> level(in.radiance.size(), -1);
   int max_level = -1;
   for (std::size_t i = 0; i < level.size(); ++i) {
     if (in.depth_m[i] <= 0.0f) continue;
     const double radius = 0.5 * optics.BlurDiameterPx(in.depth_m[i]);
     if (radius < kMinRadiusPx) continue;
-    level[i] = static_cast<int>(std::lround(std::min(radius, 50.0) / kLevelPx));
-    max_level = std::max(max_level, level[i]);
+    level[i] = static_cast<std::int16_t>(std::lround(std::min(radius, 50.0) / kLevelPx));
+    max_level = std::max(max_level, static_cast<int>(level[i]));
   }
   std::vector<BlurKernel> kernels(static_cast<std::size_t>(max_level + 1));
   for (std::size_t i = 0; i < level.size(); ++i) {
@@ -603,19 +711,20 @@ RadianceImage Renderer::ApplyDefocus(const RadianceImage& in, const CameraOption
             sum += weight * in.radiance[static_cast<std::size_t>(yy) * w + xx];
           }
         }
-        out.radiance[index] = static_cast<float>(sum);
+        blurred_radiance[index] = static_cast<float>(sum);
       }
     }
     blurred += local;
   });
   if (stats != nullptr) stats->blurred_pixels += blurred;
-  return out;
+  in.radiance.swap(blurred_radiance);
+  return in;
 }
 
 RadianceImage Renderer::RenderOptics(const CameraModel& camera, const CameraOptions& optics,
                                      const Pose& world_from_camera, RenderStats* stats) const {
   RadianceImage image = RenderRadiance(camera, world_from_camera, stats);
-  if (options_.defocus) image = ApplyDefocus(image, optics, stats);
+  if (options_.defocus) image = ApplyDefocus(std::move(image), optics, stats);
   return image;
 }
 
@@ -652,23 +761,25 @@ Image8 ExposeImage(const RadianceImage& image, const NoiseOptions& noise, double
       for (int x = 0; x < w; ++x) {
         const std::size_t index = static_cast<std::size_t>(y) * w + x;
         double electrons = std::max(0.0f, image.radiance[index]) * e_per_radiance;
-        if (noise.enabled && noise.shot_noise) {
-          if (electrons > 30.0) {
-            electrons += std::sqrt(electrons) * rng.Normal();
-          } else {
-            // Poisson by inversion for small counts.
-            const double limit = std::exp(-electrons);
-            double p = 1.0;
-            int k = -1;
-            do {
-              ++k;
-              p *= rng.Uniform();
-            } while (p > limit);
-            electrons = k;
-          }
+        double dn;
+        if (!noise.enabled) {
+          dn = noise.black_level_dn + electrons * dn_per_e;
+        } else if (!noise.shot_noise || electrons > 30.0) {
+          // Shot noise (Gaussian limit of Poisson) and read noise as one normal draw.
+          const double shot = noise.shot_noise ? dn_per_e * dn_per_e * electrons : 0.0;
+          dn = noise.black_level_dn + electrons * dn_per_e +
+               std::sqrt(shot + read_dn * read_dn) * rng.Normal();
+        } else {
+          // Poisson by inversion for small counts, then read noise.
+          const double limit = std::exp(-electrons);
+          double p = 1.0;
+          int k = -1;
+          do {
+            ++k;
+            p *= rng.Uniform();
+          } while (p > limit);
+          dn = noise.black_level_dn + k * dn_per_e + read_dn * rng.Normal();
         }
-        double dn = noise.black_level_dn + electrons * dn_per_e;
-        if (noise.enabled && read_dn > 0.0) dn += read_dn * rng.Normal();
         out.pixels[index] = static_cast<std::uint8_t>(std::clamp(std::lround(dn), 0L, 255L));
       }
     }

@@ -6,9 +6,11 @@
 // pixel -> ray, the inverse of CameraModel::Project), hits the nearest plane or mesh, evaluates
 // the plane's vector pattern analytically (no texture resampling), and is shaded (Lambert +
 // ambient, directional and point lights, cast shadows of meshes). Sampling is edge-adaptive:
-// samples at the pixel corners are shared between neighbours; a pixel whose four corners hit the
-// same region with (nearly) the same radiance is their mean, any other pixel gets N x N
-// stratified samples. Defocus is a thin-lens circle of confusion per pixel depth (a gather blur
+// samples at the pixel corners are shared between neighbours (traced on a 2-px lattice and
+// interpolated inside uniform 2 x 2 cells when every feature in view spans >= 4 px); a pixel
+// whose four corners hit the same region with (nearly) the same radiance is their mean, any
+// other pixel is integrated along N scanlines whose region transitions are found by bisection
+// (exact coverage for straight edges). Defocus is a thin-lens circle of confusion per pixel depth (a gather blur
 // with the receiver's blur disc), then noise (shot + read, scaled by gain) and 8-bit
 // quantisation. Rows are rendered by all hardware threads; the result does not depend on the
 // thread count.
@@ -40,6 +42,7 @@ struct RenderStats {
   std::int64_t refined_pixels = 0;  // pixels that got N x N samples
   std::int64_t samples = 0;         // rays traced from the camera (corners + refinement)
   std::int64_t blurred_pixels = 0;  // pixels with a blur disc > 0.05 px
+  int coarse_step_px = 1;           // corner lattice step used by the last render
 };
 
 class Renderer {
@@ -50,7 +53,7 @@ class Renderer {
   RadianceImage RenderRadiance(const CameraModel& camera, const Pose& world_from_camera,
                                RenderStats* stats = nullptr) const;
   // Thin-lens blur of `image` by its per-pixel depth (receiver's circle of confusion).
-  RadianceImage ApplyDefocus(const RadianceImage& image, const CameraOptions& optics,
+  RadianceImage ApplyDefocus(RadianceImage image, const CameraOptions& optics,
                              RenderStats* stats = nullptr) const;
   // RenderRadiance, then ApplyDefocus when options.defocus.
   RadianceImage RenderOptics(const CameraModel& camera, const CameraOptions& optics,

@@ -352,3 +352,55 @@ TEST(RendererTest, PartIsDrawnAndCastsAShadow) {
 
 }  // namespace
 }  // namespace waymark::sim
+
+namespace waymark::sim {
+namespace {
+
+TEST(RendererTest, CoarseLatticeMatchesFullCornerSamplingWhenFeaturesAreLarge) {
+  Scenario s = DefaultScenario();
+  // Full-resolution pixels on a 320 x 256 crop looking at the part's hole and a corner.
+  s.rig.left.width_px = 320;
+  s.rig.left.height_px = 256;
+  s.rig.left.principal_offset_x_px = 0.0;
+  s.rig.left.principal_offset_y_px = 0.0;
+  s.rig.right = s.rig.left;
+  const Scene scene = BuildScene(s);
+  const Pose world_from_camera =
+      s.workstation.parts[0].world_from_object *
+      Pose::FromXyzMmEulerDeg((Vector6d() << 10.0, 5.0, 450.0, 180.0, 0.0, 0.0).finished());
+  RenderOptions coarse = s.render;
+  coarse.coarse_step_px = 2;
+  RenderOptions fine = s.render;
+  fine.coarse_step_px = 1;
+  const CameraModel camera = s.rig.left.Model();
+  RenderStats coarse_stats, fine_stats;
+  const RadianceImage a =
+      Renderer(scene, coarse).RenderRadiance(camera, world_from_camera, &coarse_stats);
+  const RadianceImage b = Renderer(scene, fine).RenderRadiance(camera, world_from_camera,
+                                                               &fine_stats);
+  EXPECT_EQ(coarse_stats.coarse_step_px, 2);
+  EXPECT_EQ(fine_stats.coarse_step_px, 1);
+  EXPECT_LT(coarse_stats.samples, 0.7 * fine_stats.samples);
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < a.radiance.size(); ++i) {
+    max_diff = std::max(max_diff, static_cast<double>(std::abs(a.radiance[i] - b.radiance[i])));
+  }
+  // Inside agreeing cells the interpolation error is bounded by the agreement threshold.
+  EXPECT_LE(max_diff, s.render.agreement);
+  std::printf("[ measured ] coarse lattice: %.2f vs %.2f rays/px, max |diff| %.5f\n",
+              static_cast<double>(coarse_stats.samples) / coarse_stats.pixels,
+              static_cast<double>(fine_stats.samples) / fine_stats.pixels, max_diff);
+}
+
+TEST(RendererTest, CoarseLatticeIsNotUsedWhenFeaturesAreSmall) {
+  Scenario s = DefaultScenario();
+  SetResolution(s, 160, 128);  // plate marks ~2 px: a 2 px lattice could miss them
+  const Scene scene = BuildScene(s);
+  RenderStats stats;
+  (void)Renderer(scene, s.render).RenderRadiance(s.rig.left.Model(), s.world_from_camera_view,
+                                                 &stats);
+  EXPECT_EQ(stats.coarse_step_px, 1);
+}
+
+}  // namespace
+}  // namespace waymark::sim

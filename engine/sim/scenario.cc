@@ -463,8 +463,12 @@ void WalkScenario(Walker& w, Scenario& s) {
              "photo-electrons per µs from a white Lambertian surface under unit irradiance");
   });
   w.Object("render", "renderer settings", [&](Walker& r) {
+    r.Integer("coarse_step_px", s.render.coarse_step_px, Range(1, 2), "px",
+              "corner samples are traced every N px where a 2 x 2 cell is uniform and "
+              "interpolated inside it; 2 may miss features narrower than ~3 px");
     r.Integer("edge_samples_per_axis", s.render.edge_samples_per_axis, Range(2, 16), "",
-              "pixels whose corner samples disagree get N x N samples");
+              "pixels whose corner samples disagree get N scanlines of N segments, each "
+              "region transition located by bisection");
     r.Number("agreement", s.render.agreement, Range(0, 1), "",
              "corner samples closer than this (radiance) count as agreeing");
     r.Bool("defocus", s.render.defocus, "thin-lens defocus blur per depth");

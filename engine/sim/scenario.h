@@ -64,7 +64,9 @@ struct ExposureOptions {
 };
 
 struct RenderOptions {
-  int edge_samples_per_axis = 6;    // refined pixels get N x N samples
+  int coarse_step_px = 2;           // corner lattice spacing where regions are uniform (1 or 2);
+                                    // 2 may miss features narrower than ~3 px
+  int edge_samples_per_axis = 6;    // refined pixels: N scanlines of N segments
   double agreement = 0.002;         // corner samples closer than this (radiance) skip refinement
   bool defocus = true;              // thin-lens blur per depth
   bool shadows = true;              // cast shadows of meshes

@@ -49,7 +49,7 @@ void RenderPair(benchmark::State& state) {
                             const Pose& pose) {
       RadianceImage image = kAdaptive ? renderer.RenderRadiance(camera, pose, &stats)
                                       : renderer.RenderRadianceFixed(camera, pose, 4);
-      image = renderer.ApplyDefocus(image, optics);
+      image = renderer.ApplyDefocus(std::move(image), optics);
       return ExposeImage(image, s.noise, s.exposure.exposure_us, s.exposure.gain_db,
                          s.exposure.electrons_per_us, ++frame);
     };
