@@ -3,4 +3,7 @@
 # (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(geometry)
+add_subdirectory(robot)
 add_subdirectory(camera)
+add_subdirectory(calibration)
+add_subdirectory(sim)

@@ -7,6 +7,12 @@ waymark_set_warnings(geometry_bench)
 add_test(NAME bench.geometry COMMAND geometry_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.geometry PROPERTIES LABELS "bench")
 
+add_executable(robot_bench robot_bench.cc)
+target_link_libraries(robot_bench PRIVATE waymark::robot benchmark::benchmark)
+waymark_set_warnings(robot_bench)
+add_test(NAME bench.robot COMMAND robot_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.robot PROPERTIES LABELS "bench")
+
 add_executable(render_bench render_bench.cc)
 target_link_libraries(render_bench PRIVATE waymark::sim benchmark::benchmark)
 waymark_set_warnings(render_bench)
