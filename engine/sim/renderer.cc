@@ -2,6 +2,7 @@
 #include "engine/sim/renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -29,7 +30,30 @@ struct PlaneInCamera {
   Eigen::Matrix<double, 2, 3> to_local_r;  // first two rows of plane_from_camera rotation
   Eigen::Vector2d to_local_t;
   const PlanarPattern* pattern;
+  // Bounds of the pattern's extent in undistorted normalized coordinates (x/z, y/z); rays
+  // outside cannot hit it. Valid only when the extent lies in front of the camera.
+  bool has_bounds = false;
+  Eigen::Vector2d lo = Eigen::Vector2d::Zero();
+  Eigen::Vector2d hi = Eigen::Vector2d::Zero();
 };
+
+// Bounds in normalized coordinates of the perspective image of the convex hull of `points`
+// (camera frame); false when a point is not in front of the camera (no bounds then).
+bool NormalizedBounds(const std::vector<Eigen::Vector3d>& points, Eigen::Vector2d& lo,
+                      Eigen::Vector2d& hi) {
+  lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  hi = -lo;
+  for (const auto& p : points) {
+    if (!(p.z() > 1e-6)) return false;
+    const Eigen::Vector2d n = p.head<2>() / p.z();
+    lo = lo.cwiseMin(n);
+    hi = hi.cwiseMax(n);
+  }
+  const Eigen::Vector2d margin = 1e-9 * (hi - lo).cwiseAbs() + Eigen::Vector2d::Constant(1e-12);
+  lo -= margin;
+  hi += margin;
+  return true;
+}
 
 struct PartInCamera {
   Eigen::Matrix3d object_from_camera_r;
@@ -37,6 +61,10 @@ struct PartInCamera {
   Eigen::Matrix3d camera_from_object_r;
   const Mesh* mesh;
   double reflectance;
+  std::vector<Eigen::Vector3d> box_corners;  // the mesh's bounding box, camera frame
+  bool has_bounds = false;                   // normalized-coordinate bounds of the box
+  Eigen::Vector2d lo = Eigen::Vector2d::Zero();
+  Eigen::Vector2d hi = Eigen::Vector2d::Zero();
 };
 
 struct LightInCamera {
@@ -44,6 +72,11 @@ struct LightInCamera {
   Eigen::Vector3d direction;  // towards the light (directional)
   Eigen::Vector3d position;   // point light
   double intensity;
+  // Directional lights: per part, the bounds of its box projected along the light onto two
+  // axes perpendicular to it; a point outside them is not shadowed by that part.
+  Eigen::Vector3d axis_a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis_b = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector4d> part_bounds;  // (min a, max a, min b, max b) per part
 };
 
 // Everything one camera pose needs, precomputed once per image.
@@ -69,14 +102,32 @@ class View {
       p.to_local_r = plane_from_camera.rotation().topRows<2>();
       p.to_local_t = plane_from_camera.translation().head<2>();
       p.pattern = &plane.pattern;
+      const Eigen::Vector2d& a = plane.pattern.extent_min();
+      const Eigen::Vector2d& b = plane.pattern.extent_max();
+      std::vector<Eigen::Vector3d> corners;
+      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
+                                       Eigen::Vector2d(a.x(), b.y())}) {
+        corners.push_back(camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0));
+      }
+      p.has_bounds = NormalizedBounds(corners, p.lo, p.hi);
       // Only the visible (+z) side is drawn: the camera must be in front of the plane.
       if (p.normal.dot(p.origin) < 0.0) planes_.push_back(p);
     }
     for (const auto& part : scene.parts) {
       const Pose camera_from_object = camera_from_world * part.world_from_object;
       const Pose object_from_camera = camera_from_object.inverse();
-      parts_.push_back({object_from_camera.rotation(), object_from_camera.translation(),
-                        camera_from_object.rotation(), part.real_mesh.get(), part.reflectance});
+      PartInCamera pc{object_from_camera.rotation(), object_from_camera.translation(),
+                      camera_from_object.rotation(), part.real_mesh.get(), part.reflectance,
+                      {}, false, {}, {}};
+      const Eigen::Vector3d lo = part.real_mesh->BoundsMin();
+      const Eigen::Vector3d hi = part.real_mesh->BoundsMax();
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(),
+                                     (c & 4) ? hi.z() : lo.z());
+        pc.box_corners.push_back(camera_from_object * corner);
+      }
+      pc.has_bounds = NormalizedBounds(pc.box_corners, pc.lo, pc.hi);
+      parts_.push_back(std::move(pc));
     }
     for (const auto& light : scene.lights) {
       LightInCamera l;
@@ -84,10 +135,33 @@ class View {
       l.direction = camera_from_world.rotation() * light.direction.normalized();
       l.position = camera_from_world * light.position_m;
       l.intensity = light.intensity;
+      if (l.kind == LightKind::kDirectional) {
+        const Eigen::Vector3d helper =
+            std::abs(l.direction.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+        l.axis_a = l.direction.cross(helper).normalized();
+        l.axis_b = l.direction.cross(l.axis_a);
+        for (const auto& part : parts_) {
+          Eigen::Vector4d b(1e300, -1e300, 1e300, -1e300);
+          for (const auto& c : part.box_corners) {
+            const double pa = l.axis_a.dot(c);
+            const double pb = l.axis_b.dot(c);
+            b = Eigen::Vector4d(std::min(b[0], pa), std::max(b[1], pa), std::min(b[2], pb),
+                                std::max(b[3], pb));
+          }
+          const double m = 1e-9;
+          l.part_bounds.push_back(b + Eigen::Vector4d(-m, m, -m, m));
+        }
+      }
       lights_.push_back(l);
     }
     BuildGrid();
+    min_feature_px_ = MinFeaturePx(scene, camera_from_world);
   }
+
+  // Smallest image size (px) of any pattern shape or part in front of the camera, estimated at
+  // its farthest extent with foreshortening; parts count with a quarter of their smallest box
+  // side (holes, steps). The coarse corner lattice is used only when this is comfortably large.
+  double min_feature_px() const { return min_feature_px_; }
 
   // The undistorted viewing direction (x, y, 1) of a distorted pixel; false outside the region
   // where the lens model is invertible.
@@ -105,10 +179,11 @@ class View {
     if (!valid_[i00] || !valid_[i10] || !valid_[i01] || !valid_[i11]) return false;
     Eigen::Vector2d n = (1 - ax) * (1 - ay) * grid_[i00] + ax * (1 - ay) * grid_[i10] +
                         (1 - ax) * ay * grid_[i01] + ax * ay * grid_[i11];
-    // One Newton step on Distort(n) = target refines the interpolated guess to ~1e-9 px.
+    // One Newton step on Distort(n) = target refines the interpolated guess (~1e-3 px off) to
+    // ~1e-8 px.
     const double yd = (v - cy_) / fy_;
     const double xd = (u - cx_ - skew_ * yd) / fx_;
-    for (int it = 0; it < 2; ++it) {
+    for (int it = 0; it < 1; ++it) {
       const double x = n.x();
       const double y = n.y();
       const double r2 = x * x + y * y;
@@ -137,6 +212,10 @@ class View {
     std::uint64_t key = kMissKey;
     for (std::size_t i = 0; i < planes_.size(); ++i) {
       const PlaneInCamera& p = planes_[i];
+      if (p.has_bounds && (dir.x() < p.lo.x() || dir.x() > p.hi.x() || dir.y() < p.lo.y() ||
+                           dir.y() > p.hi.y())) {
+        continue;
+      }
       const double denom = p.normal.dot(dir);
       if (denom >= 0.0) continue;
       const double t = p.normal.dot(p.origin) / denom;
@@ -152,6 +231,10 @@ class View {
     }
     for (std::size_t i = 0; i < parts_.size(); ++i) {
       const PartInCamera& part = parts_[i];
+      if (part.has_bounds && (dir.x() < part.lo.x() || dir.x() > part.hi.x() ||
+                              dir.y() < part.lo.y() || dir.y() > part.hi.y())) {
+        continue;
+      }
       const Eigen::Vector3d d_obj = part.object_from_camera_r * dir;
       const auto hit = part.mesh->Intersect(part.object_from_camera_t, d_obj, 1e-9, best_t);
       if (!hit) continue;
@@ -185,7 +268,7 @@ class View {
       }
       const double cos_theta = normal.dot(l);
       if (cos_theta <= 0.0) continue;
-      if (options_.shadows && Shadowed(point + 1e-7 * normal, l, max_t)) continue;
+      if (options_.shadows && Shadowed(point + 1e-7 * normal, l, max_t, light)) continue;
       irradiance += e * cos_theta;
       lit |= 1ULL << (li & 15);
     }
@@ -199,12 +282,55 @@ class View {
   int height() const { return camera_.height(); }
 
  private:
-  bool Shadowed(const Eigen::Vector3d& point, const Eigen::Vector3d& l, double max_t) const {
-    for (const auto& part : parts_) {
+  bool Shadowed(const Eigen::Vector3d& point, const Eigen::Vector3d& l, double max_t,
+                const LightInCamera& light) const {
+    for (std::size_t i = 0; i < parts_.size(); ++i) {
+      const PartInCamera& part = parts_[i];
+      if (light.kind == LightKind::kDirectional) {
+        const Eigen::Vector4d& b = light.part_bounds[i];
+        const double pa = light.axis_a.dot(point);
+        const double pb = light.axis_b.dot(point);
+        if (pa < b[0] || pa > b[1] || pb < b[2] || pb > b[3]) continue;
+      }
       const Eigen::Vector3d o = part.object_from_camera_r * point + part.object_from_camera_t;
       if (part.mesh->Occluded(o, part.object_from_camera_r * l, 1e-7, max_t)) return true;
     }
     return false;
+  }
+
+  double MinFeaturePx(const Scene& scene, const Pose& camera_from_world) const {
+    double best = std::numeric_limits<double>::infinity();
+    const auto image_size = [&](double size_m, const std::vector<Eigen::Vector3d>& extent,
+                                double cos_factor) {
+      double far_z = 0.0;
+      for (const auto& p : extent) {
+        if (p.z() <= 0.0) return;  // partly behind the camera: ignore (cannot be resolved)
+        far_z = std::max(far_z, p.z());
+      }
+      best = std::min(best, fx_ * size_m * cos_factor / far_z);
+    };
+    for (const auto& plane : scene.planes) {
+      const double size = plane.pattern.MinFeatureSizeM();
+      if (!std::isfinite(size)) continue;
+      const Pose camera_from_plane = camera_from_world * plane.world_from_plane;
+      const Eigen::Vector2d& a = plane.pattern.extent_min();
+      const Eigen::Vector2d& b = plane.pattern.extent_max();
+      std::vector<Eigen::Vector3d> corners;
+      double cos_factor = 1.0;
+      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
+                                       Eigen::Vector2d(a.x(), b.y())}) {
+        const Eigen::Vector3d p = camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0);
+        corners.push_back(p);
+        cos_factor = std::min(
+            cos_factor, std::abs(camera_from_plane.rotation().col(2).dot(p.normalized())));
+      }
+      image_size(size, corners, cos_factor);
+    }
+    for (const auto& part : parts_) {
+      Eigen::Vector3d lo = part.mesh->BoundsMin(), hi = part.mesh->BoundsMax();
+      image_size(0.25 * (hi - lo).minCoeff(), part.box_corners, 1.0);
+    }
+    return best;
   }
 
   void BuildGrid() {
@@ -236,6 +362,7 @@ class View {
   int grid_h_ = 0;
   std::vector<Eigen::Vector2d> grid_;
   std::vector<unsigned char> valid_;
+  double min_feature_px_ = 0.0;
 };
 
 // Runs body(block) for row blocks [0, blocks) on `threads` threads.
@@ -280,7 +407,7 @@ Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[
   double total = 0.0;
   double depth_sum = 0.0;
   int depth_count = 0;
-  std::vector<Sample> line(static_cast<std::size_t>(n) + 1);
+  std::array<Sample, 17> line;  // n <= 16 (RenderOptions)
   for (int k = 0; k < n; ++k) {
     const double across = (k + 0.5) / n;
     for (int i = 0; i <= n; ++i) line[static_cast<std::size_t>(i)] = trace(static_cast<double>(i) / n, across);
@@ -324,6 +451,8 @@ Renderer::Renderer(const Scene& scene, const RenderOptions& options)
   Require(options.edge_samples_per_axis >= 2 && options.edge_samples_per_axis <= 16,
           "render.edge_samples_per_axis must be in [2, 16], got " +
               std::to_string(options.edge_samples_per_axis));
+  Require(options.coarse_step_px == 1 || options.coarse_step_px == 2,
+          "render.coarse_step_px must be 1 or 2, got " + std::to_string(options.coarse_step_px));
   const int hw = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   threads_ = options.threads > 0 ? options.threads : hw;
 }
@@ -343,34 +472,98 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
   std::atomic<std::int64_t> refined{0};
   std::atomic<std::int64_t> samples{0};
   const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  // Interpolating inside 2 x 2 cells can miss a feature that fits between their corners: use
+  // the coarse lattice only when the smallest feature spans at least 4 px.
+  constexpr double kCoarseMinFeaturePx = 4.0;
+  const int step = view.min_feature_px() >= kCoarseMinFeaturePx ? options_.coarse_step_px : 1;
+  const auto agrees = [agreement](const Sample& a, const Sample& b, const Sample& c,
+                                  const Sample& d) {
+    if (a.key != b.key || a.key != c.key || a.key != d.key) return false;
+    const float lo = std::min(std::min(a.radiance, b.radiance), std::min(c.radiance, d.radiance));
+    const float hi = std::max(std::max(a.radiance, b.radiance), std::max(c.radiance, d.radiance));
+    return hi - lo <= agreement;
+  };
   ParallelBlocks(blocks, threads_, [&](int block) {
     const int y0 = block * kRowsPerBlock;
     const int y1 = std::min(h, y0 + kRowsPerBlock);
-    std::vector<Sample> upper(static_cast<std::size_t>(w) + 1);
-    std::vector<Sample> lower(upper.size());
-    const auto corner_row = [&](int y, std::vector<Sample>& row) {
-      for (int x = 0; x <= w; ++x) row[static_cast<std::size_t>(x)] = view.Trace(x - 0.5, y - 0.5);
+    const int rows = y1 - y0 + 1;  // corner rows of this block
+    const int cols = w + 1;
+    // Corner samples of the block: corner (x, y) is the pixel corner (x - 0.5, y - 0.5).
+    std::vector<Sample> grid(static_cast<std::size_t>(rows) * cols);
+    std::vector<unsigned char> done(grid.size(), 0);
+    const auto at = [&](int x, int ry) -> Sample& {
+      return grid[static_cast<std::size_t>(ry) * cols + x];
     };
-    corner_row(y0, upper);
-    std::int64_t local_refined = 0;
-    std::int64_t local_samples = static_cast<std::int64_t>(w + 1) * (y1 - y0 + 1);
-    for (int y = y0; y < y1; ++y) {
-      corner_row(y + 1, lower);
-      for (int x = 0; x < w; ++x) {
-        const Sample* c[4] = {&upper[static_cast<std::size_t>(x)],
-                              &upper[static_cast<std::size_t>(x) + 1],
-                              &lower[static_cast<std::size_t>(x)],
-                              &lower[static_cast<std::size_t>(x) + 1]};
-        float lo = c[0]->radiance;
-        float hi = lo;
-        bool same = true;
-        for (int k = 1; k < 4; ++k) {
-          lo = std::min(lo, c[k]->radiance);
-          hi = std::max(hi, c[k]->radiance);
-          same = same && c[k]->key == c[0]->key;
+    std::int64_t local_samples = 0;
+    const auto trace = [&](int x, int ry) {
+      const std::size_t i = static_cast<std::size_t>(ry) * cols + x;
+      if (done[i]) return;
+      grid[i] = view.Trace(x - 0.5, y0 + ry - 0.5);
+      done[i] = 1;
+      ++local_samples;
+    };
+    // Coarse lattice every `step` corners (plus the last row/column); a coarse cell whose four
+    // corners agree gets its inner corners by interpolation, any other cell traces them all.
+    std::vector<int> xs, ys;
+    for (int x = 0; x < cols - 1; x += step) xs.push_back(x);
+    xs.push_back(cols - 1);
+    for (int ry = 0; ry < rows - 1; ry += step) ys.push_back(ry);
+    ys.push_back(rows - 1);
+    for (const int ry : ys) {
+      for (const int x : xs) trace(x, ry);
+    }
+    const std::size_t ncx = xs.size() - 1;
+    const std::size_t ncy = ys.size() - 1;
+    std::vector<unsigned char> cell_agrees(ncx * ncy, 1);
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        cell_agrees[cy * ncx + cx] =
+            agrees(at(xs[cx], ys[cy]), at(xs[cx + 1], ys[cy]), at(xs[cx], ys[cy + 1]),
+                   at(xs[cx + 1], ys[cy + 1]));
+      }
+    }
+    // Trace the inner corners of disagreeing cells first (shared corners stay traced) ...
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        if (cell_agrees[cy * ncx + cx]) continue;
+        for (int ry = ys[cy]; ry <= ys[cy + 1]; ++ry) {
+          for (int x = xs[cx]; x <= xs[cx + 1]; ++x) trace(x, ry);
         }
+      }
+    }
+    // ... then interpolate what is left inside agreeing cells.
+    for (std::size_t cy = 0; cy < ncy; ++cy) {
+      for (std::size_t cx = 0; cx < ncx; ++cx) {
+        if (!cell_agrees[cy * ncx + cx]) continue;
+        const int xa = xs[cx], xb = xs[cx + 1], ya = ys[cy], yb = ys[cy + 1];
+        const Sample& s00 = at(xa, ya);
+        const Sample& s10 = at(xb, ya);
+        const Sample& s01 = at(xa, yb);
+        const Sample& s11 = at(xb, yb);
+        for (int ry = ya; ry <= yb; ++ry) {
+          for (int x = xa; x <= xb; ++x) {
+            const std::size_t i = static_cast<std::size_t>(ry) * cols + x;
+            if (done[i]) continue;
+            const float fx = static_cast<float>(x - xa) / static_cast<float>(xb - xa);
+            const float fy = static_cast<float>(ry - ya) / static_cast<float>(yb - ya);
+            Sample& t = grid[i];
+            t.key = s00.key;
+            t.radiance = (1 - fx) * (1 - fy) * s00.radiance + fx * (1 - fy) * s10.radiance +
+                         (1 - fx) * fy * s01.radiance + fx * fy * s11.radiance;
+            t.depth = (1 - fx) * (1 - fy) * s00.depth + fx * (1 - fy) * s10.depth +
+                      (1 - fx) * fy * s01.depth + fx * fy * s11.depth;
+            done[i] = 1;
+          }
+        }
+      }
+    }
+    std::int64_t local_refined = 0;
+    for (int y = y0; y < y1; ++y) {
+      const int ry = y - y0;
+      for (int x = 0; x < w; ++x) {
+        const Sample* c[4] = {&at(x, ry), &at(x + 1, ry), &at(x, ry + 1), &at(x + 1, ry + 1)};
         const std::size_t index = static_cast<std::size_t>(y) * w + x;
-        if (same && hi - lo <= agreement) {
+        if (agrees(*c[0], *c[1], *c[2], *c[3])) {
           image.radiance[index] = 0.25f * (c[0]->radiance + c[1]->radiance + c[2]->radiance +
                                            c[3]->radiance);
           image.depth_m[index] = 0.25f * (c[0]->depth + c[1]->depth + c[2]->depth + c[3]->depth);
@@ -382,12 +575,12 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
         image.radiance[index] = r.radiance;
         image.depth_m[index] = r.depth;
       }
-      std::swap(upper, lower);
     }
     refined += local_refined;
     samples += local_samples;
   });
   if (stats != nullptr) {
+    stats->coarse_step_px = step;
     stats->pixels += static_cast<std::int64_t>(w) * h;
     stats->refined_pixels += refined;
     stats->samples += samples;
@@ -443,7 +636,8 @@ struct BlurKernel {
 BlurKernel MakeBlurKernel(double radius) {
   constexpr int kSteps = 24;  // quadrature points across the diameter
   BlurKernel k;
-  k.reach = static_cast<int>(std::ceil(radius)) + 1;
+  // Quadrature points lie strictly inside the disc, so their splats reach ceil(radius) at most.
+  k.reach = std::max(1, static_cast<int>(std::ceil(radius)));
   const int size = 2 * k.reach + 1;
   k.weights.assign(static_cast<std::size_t>(size) * size, 0.0);
   double total = 0.0;
@@ -472,22 +666,22 @@ BlurKernel MakeBlurKernel(double radius) {
 
 }  // namespace
 
-RadianceImage Renderer::ApplyDefocus(const RadianceImage& in, const CameraOptions& optics,
+RadianceImage Renderer::ApplyDefocus(RadianceImage in, const CameraOptions& optics,
                                      RenderStats* stats) const {
   constexpr double kLevelPx = 0.01;  // blur radii are quantised to this
   constexpr double kMinRadiusPx = 0.025;
-  RadianceImage out = in;
+  std::vector<float> blurred_radiance = in.radiance;
   const int w = in.width;
   const int h = in.height;
   // Blur radius level per pixel (-1: sharp), and one kernel per level that occurs.
-  std::vector<int> level(in.radiance.size(), -1);
+  std::vector<std::int16_t> level(in.radiance.size(), -1);
   int max_level = -1;
   for (std::size_t i = 0; i < level.size(); ++i) {
     if (in.depth_m[i] <= 0.0f) continue;
     const double radius = 0.5 * optics.BlurDiameterPx(in.depth_m[i]);
     if (radius < kMinRadiusPx) continue;
-    level[i] = static_cast<int>(std::lround(std::min(radius, 50.0) / kLevelPx));
-    max_level = std::max(max_level, level[i]);
+    level[i] = static_cast<std::int16_t>(std::lround(std::min(radius, 50.0) / kLevelPx));
+    max_level = std::max(max_level, static_cast<int>(level[i]));
   }
   std::vector<BlurKernel> kernels(static_cast<std::size_t>(max_level + 1));
   for (std::size_t i = 0; i < level.size(); ++i) {
@@ -517,19 +711,20 @@ RadianceImage Renderer::ApplyDefocus(const RadianceImage& in, const CameraOption
             sum += weight * in.radiance[static_cast<std::size_t>(yy) * w + xx];
           }
         }
-        out.radiance[index] = static_cast<float>(sum);
+        blurred_radiance[index] = static_cast<float>(sum);
       }
     }
     blurred += local;
   });
   if (stats != nullptr) stats->blurred_pixels += blurred;
-  return out;
+  in.radiance.swap(blurred_radiance);
+  return in;
 }
 
 RadianceImage Renderer::RenderOptics(const CameraModel& camera, const CameraOptions& optics,
                                      const Pose& world_from_camera, RenderStats* stats) const {
   RadianceImage image = RenderRadiance(camera, world_from_camera, stats);
-  if (options_.defocus) image = ApplyDefocus(image, optics, stats);
+  if (options_.defocus) image = ApplyDefocus(std::move(image), optics, stats);
   return image;
 }
 
@@ -566,23 +761,25 @@ Image8 ExposeImage(const RadianceImage& image, const NoiseOptions& noise, double
       for (int x = 0; x < w; ++x) {
         const std::size_t index = static_cast<std::size_t>(y) * w + x;
         double electrons = std::max(0.0f, image.radiance[index]) * e_per_radiance;
-        if (noise.enabled && noise.shot_noise) {
-          if (electrons > 30.0) {
-            electrons += std::sqrt(electrons) * rng.Normal();
-          } else {
-            // Poisson by inversion for small counts.
-            const double limit = std::exp(-electrons);
-            double p = 1.0;
-            int k = -1;
-            do {
-              ++k;
-              p *= rng.Uniform();
-            } while (p > limit);
-            electrons = k;
-          }
+        double dn;
+        if (!noise.enabled) {
+          dn = noise.black_level_dn + electrons * dn_per_e;
+        } else if (!noise.shot_noise || electrons > 30.0) {
+          // Shot noise (Gaussian limit of Poisson) and read noise as one normal draw.
+          const double shot = noise.shot_noise ? dn_per_e * dn_per_e * electrons : 0.0;
+          dn = noise.black_level_dn + electrons * dn_per_e +
+               std::sqrt(shot + read_dn * read_dn) * rng.Normal();
+        } else {
+          // Poisson by inversion for small counts, then read noise.
+          const double limit = std::exp(-electrons);
+          double p = 1.0;
+          int k = -1;
+          do {
+            ++k;
+            p *= rng.Uniform();
+          } while (p > limit);
+          dn = noise.black_level_dn + k * dn_per_e + read_dn * rng.Normal();
         }
-        double dn = noise.black_level_dn + electrons * dn_per_e;
-        if (noise.enabled && read_dn > 0.0) dn += read_dn * rng.Normal();
         out.pixels[index] = static_cast<std::uint8_t>(std::clamp(std::lround(dn), 0L, 255L));
       }
     }
