@@ -4,3 +4,7 @@ waymark_add_gtest(NAME plate_detection_sim_test
   SOURCES plate_detection_sim_test.cc
   DEPS waymark::calibration waymark::sim
   LABELS integration TIMEOUT 600)
+waymark_add_gtest(NAME hand_eye_session_sim_test
+  SOURCES hand_eye_session_sim_test.cc
+  DEPS waymark::workflows waymark::sim
+  LABELS integration TIMEOUT 900)
