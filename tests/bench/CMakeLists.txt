@@ -19,3 +19,8 @@ waymark_set_warnings(render_bench)
 # Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
 add_test(NAME bench.render COMMAND render_bench --benchmark_filter=/320/ --benchmark_min_time=0.01)
 set_tests_properties(bench.render PROPERTIES LABELS "bench")
+add_executable(store_bench store_bench.cc)
+target_link_libraries(store_bench PRIVATE waymark::store SQLite::SQLite3 benchmark::benchmark)
+waymark_set_warnings(store_bench)
+add_test(NAME bench.store COMMAND store_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.store PROPERTIES LABELS "bench")

@@ -21,3 +21,8 @@ add_test(NAME cli.sim_render
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_render.sh $<TARGET_FILE:waymark-cli>
           ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
 set_tests_properties(cli.sim_render PROPERTIES LABELS "cli")
+# `waymark-cli db`: success, bad input and outside-world failures with their exit codes.
+add_test(NAME cli.db_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/db_contract.sh $<TARGET_FILE:waymark-cli>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.db_contract PROPERTIES LABELS "cli")
