@@ -497,30 +497,50 @@ void WalkScenario(Walker& w, Scenario& s) {
   w.Object("robot", "true-vs-nominal robot (engine/sim/robot_options.h)", [&](Walker& r) {
     RobotErrorOptions& o = s.robot;
     r.Number("joint_zero_offset_sigma_deg", o.joint_zero_offset_sigma_deg, NonNegative(), "deg",
-             "encoder zero offset per joint, σ");
+             "encoder zero offset of joints 1-3, σ");
+    r.Number("wrist_zero_offset_sigma_deg", o.wrist_zero_offset_sigma_deg, NonNegative(), "deg",
+             "encoder zero offset of joints 4-6, σ");
     r.Number("link_length_sigma_mm", o.link_length_sigma_mm, NonNegative(), "mm",
              "DH a and d errors per link, σ");
     r.Number("link_twist_sigma_deg", o.link_twist_sigma_deg, NonNegative(), "deg",
              "DH alpha error per link, σ");
+    r.Number("wrist_axis_tilt_sigma_deg", o.wrist_axis_tilt_sigma_deg, NonNegative(), "deg",
+             "tilt of the joint-6 axis about the flange origin, σ");
     r.Number("joint_elasticity_deg_per_nm", o.joint_elasticity_deg_per_nm, NonNegative(),
              "deg/Nm", "joint 2-4 deflection under gravity torque");
+    r.Number("payload_kg", o.payload_kg, Range(0, 10), "kg",
+             "camera pair, mount and gripper at the flange");
+    r.Number("payload_com_mm", o.payload_com_mm, NonNegative(), "mm",
+             "payload centre of mass along flange z");
     r.Number("repeatability_mm", o.repeatability_mm, NonNegative(), "mm",
              "± bound of the per-move random error");
+    r.Number("repeatability_deg", o.repeatability_deg, NonNegative(), "deg",
+             "± bound of the per-move random rotation");
     r.Number("min_increment_mm", o.min_increment_mm, NonNegative(), "mm",
              "smaller Cartesian moves are ignored");
     r.Number("min_increment_deg", o.min_increment_deg, NonNegative(), "deg",
              "smaller rotations are ignored");
     r.Number("max_speed_m_s", o.max_speed_m_s, Positive(), "m/s", "Cartesian speed");
     r.Number("max_accel_m_s2", o.max_accel_m_s2, Positive(), "m/s^2", "Cartesian acceleration");
+    r.Number("max_angular_speed_deg_s", o.max_angular_speed_deg_s, Positive(), "deg/s",
+             "tool rotation speed of linear moves");
+    r.Number("max_angular_accel_deg_s2", o.max_angular_accel_deg_s2, Positive(), "deg/s^2",
+             "tool rotation acceleration");
+    r.Number("max_joint_speed_deg_s", o.max_joint_speed_deg_s, Positive(), "deg/s",
+             "joint speed of joint moves");
+    r.Number("max_joint_accel_deg_s2", o.max_joint_accel_deg_s2, Positive(), "deg/s^2",
+             "joint acceleration of joint moves");
     r.Number("settle_overhead_s", o.settle_overhead_s, NonNegative(), "s",
              "controller overhead per move");
     r.Number("vibration_amplitude_mm", o.vibration_amplitude_mm, NonNegative(), "mm",
              "flange vibration right after a move");
+    r.Number("vibration_amplitude_deg", o.vibration_amplitude_deg, NonNegative(), "deg",
+             "flange rotation vibration right after a move");
     r.Number("vibration_decay_s", o.vibration_decay_s, Positive(), "s",
              "vibration decay time constant");
     r.Number("vibration_frequency_hz", o.vibration_frequency_hz, Positive(), "Hz",
              "vibration frequency");
-    r.Bool("perfect", o.perfect, "true: no geometry error, no noise");
+    r.Bool("perfect", o.perfect, "true: no geometry error, no noise, no vibration");
   });
   w.Object("docking", "mobile platform docking spread", [&](Walker& d) {
     d.Number("translation_spread_mm", s.docking.translation_spread_mm, NonNegative(), "mm",
@@ -581,6 +601,9 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
                          p.name + "\" twice");
     }
   }
+  // The robot and docking options check themselves too (rules shared with their users).
+  for (const auto& problem : s.robot.Validate()) problems.push_back("robot." + problem);
+  for (const auto& problem : s.docking.Validate()) problems.push_back("docking." + problem);
   for (std::size_t i = 0; i < s.lights.size(); ++i) {
     if (s.lights[i].kind == LightKind::kDirectional && s.lights[i].direction.norm() < 1e-9) {
       problems.push_back("lights[" + std::to_string(i) + "].direction: must not be zero");

@@ -83,6 +83,26 @@ TEST(ScenarioTest, PartialObjectsKeepTheOtherDefaults) {
   EXPECT_EQ(s.seed, 5U);
 }
 
+TEST(ScenarioTest, RobotAndDockingSectionsParseIntoTheirOptions) {
+  const Scenario s = ParseScenario(
+      R"({"robot": {"repeatability_mm": 0.2, "wrist_axis_tilt_sigma_deg": 0.5, "perfect": true},
+          "docking": {"rotation_spread_deg": 3}})",
+      "r.json", {});
+  EXPECT_DOUBLE_EQ(s.robot.repeatability_mm, 0.2);
+  EXPECT_DOUBLE_EQ(s.robot.wrist_axis_tilt_sigma_deg, 0.5);
+  EXPECT_TRUE(s.robot.perfect);
+  EXPECT_DOUBLE_EQ(s.robot.max_speed_m_s, RobotErrorOptions{}.max_speed_m_s);
+  EXPECT_DOUBLE_EQ(s.docking.rotation_spread_deg, 3.0);
+  EXPECT_NE(ParseError(R"({"robot": {"max_speed_m_s": 0}})")
+                .find("robot.max_speed_m_s: must be > 0, got 0"),
+            std::string::npos);
+  EXPECT_NE(ParseError(R"({"robot": {"payload_kg": 12}})").find("robot.payload_kg: must be in [0, 10]"),
+            std::string::npos);
+  EXPECT_NE(ParseError(R"({"docking": {"tilt_spread_deg": -1}})")
+                .find("docking.tilt_spread_deg: must be >= 0, got -1"),
+            std::string::npos);
+}
+
 TEST(ScenarioBadInputTest, OutOfRangeValueNamesTheField) {
   const std::string e = ParseError(R"({"cameras": {"left": {"focal_length_mm": -3}}})");
   EXPECT_NE(e.find("test.json: cameras.left.focal_length_mm: must be > 0, got -3"),
