@@ -489,8 +489,12 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
     const int rows = y1 - y0 + 1;  // corner rows of this block
     const int cols = w + 1;
     // Corner samples of the block: corner (x, y) is the pixel corner (x - 0.5, y - 0.5).
-    std::vector<Sample> grid(static_cast<std::size_t>(rows) * cols);
-    std::vector<unsigned char> done(grid.size(), 0);
+    // Per-thread scratch reused across blocks and images (allocation and zeroing of a fresh
+    // buffer per block cost more than the tracing of uniform regions).
+    thread_local std::vector<Sample> grid;
+    thread_local std::vector<unsigned char> done;
+    grid.resize(static_cast<std::size_t>(rows) * cols);
+    done.assign(grid.size(), 0);
     const auto at = [&](int x, int ry) -> Sample& {
       return grid[static_cast<std::size_t>(ry) * cols + x];
     };
@@ -674,15 +678,24 @@ RadianceImage Renderer::ApplyDefocus(RadianceImage in, const CameraOptions& opti
   const int w = in.width;
   const int h = in.height;
   // Blur radius level per pixel (-1: sharp), and one kernel per level that occurs.
-  std::vector<std::int16_t> level(in.radiance.size(), -1);
-  int max_level = -1;
-  for (std::size_t i = 0; i < level.size(); ++i) {
-    if (in.depth_m[i] <= 0.0f) continue;
-    const double radius = 0.5 * optics.BlurDiameterPx(in.depth_m[i]);
-    if (radius < kMinRadiusPx) continue;
-    level[i] = static_cast<std::int16_t>(std::lround(std::min(radius, 50.0) / kLevelPx));
-    max_level = std::max(max_level, static_cast<int>(level[i]));
-  }
+  std::vector<std::int16_t> level(in.radiance.size());
+  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
+  std::vector<int> block_max_level(static_cast<std::size_t>(blocks), -1);
+  ParallelBlocks(blocks, threads_, [&](int block) {
+    int local_max = -1;
+    const std::size_t begin = static_cast<std::size_t>(block) * kRowsPerBlock * w;
+    const std::size_t end = std::min(level.size(), begin + static_cast<std::size_t>(kRowsPerBlock) * w);
+    for (std::size_t i = begin; i < end; ++i) {
+      level[i] = -1;
+      if (in.depth_m[i] <= 0.0f) continue;
+      const double radius = 0.5 * optics.BlurDiameterPx(in.depth_m[i]);
+      if (radius < kMinRadiusPx) continue;
+      level[i] = static_cast<std::int16_t>(std::min(radius, 50.0) / kLevelPx + 0.5);
+      local_max = std::max(local_max, static_cast<int>(level[i]));
+    }
+    block_max_level[static_cast<std::size_t>(block)] = local_max;
+  });
+  const int max_level = *std::max_element(block_max_level.begin(), block_max_level.end());
   std::vector<BlurKernel> kernels(static_cast<std::size_t>(max_level + 1));
   for (std::size_t i = 0; i < level.size(); ++i) {
     if (level[i] >= 0 && kernels[static_cast<std::size_t>(level[i])].weights.empty()) {
@@ -690,7 +703,6 @@ RadianceImage Renderer::ApplyDefocus(RadianceImage in, const CameraOptions& opti
     }
   }
   std::atomic<std::int64_t> blurred{0};
-  const int blocks = (h + kRowsPerBlock - 1) / kRowsPerBlock;
   ParallelBlocks(blocks, threads_, [&](int block) {
     std::int64_t local = 0;
     for (int y = block * kRowsPerBlock; y < std::min(h, (block + 1) * kRowsPerBlock); ++y) {
@@ -780,7 +792,7 @@ Image8 ExposeImage(const RadianceImage& image, const NoiseOptions& noise, double
           } while (p > limit);
           dn = noise.black_level_dn + k * dn_per_e + read_dn * rng.Normal();
         }
-        out.pixels[index] = static_cast<std::uint8_t>(std::clamp(std::lround(dn), 0L, 255L));
+        out.pixels[index] = static_cast<std::uint8_t>(std::clamp(dn, 0.0, 255.0) + 0.5);
       }
     }
   });
