@@ -132,3 +132,37 @@ TEST(SimulatedCameraPairTest, PoseProviderMovesTheRig) {
 
 }  // namespace
 }  // namespace waymark::sim
+
+#include "engine/sim/sim_robot.h"
+
+namespace waymark::sim {
+namespace {
+
+// The camera rides on the simulated robot: the provider composes the TRUE flange pose (robot
+// errors, vibration) with the hand-eye, while the controller reports the nominal pose.
+TEST(SimulatedCameraPairTest, RigFollowsTheSimulatedRobotsTruePose) {
+  Scenario s = SmallScenario();
+  s.noise.enabled = false;
+  SimulatedRobot robot(s.robot, s.seed);
+  const auto world_from_left = [&] {
+    return s.world_from_base * robot.TrueBaseFromFlange() * s.rig.flange_from_camera;
+  };
+  SimulatedCameraPair pair(s, world_from_left);
+  pair.Open();
+  const Pose before = pair.Truth().world_from_left;
+  Vector6d step;
+  step << 0.0, 0.0, 50.0, 0.0, 0.0, 0.0;  // 50 mm along the flange z axis
+  const auto result = robot.MoveL(robot.BaseFromFlange() * Pose::FromXyzMmEulerDeg(step));
+  ASSERT_EQ(result.status, robot::MoveStatus::kDone) << result.message;
+  robot.AdvanceClock(2.0);  // let the vibration die out
+  (void)pair.Grab();
+  const Pose after = pair.Truth().world_from_left;
+  // The camera moved by the commanded 50 mm, up to the robot's error (about a millimetre).
+  EXPECT_NEAR((after.translation() - before.translation()).norm(), 0.05, 0.003);
+  // And the truth is the true robot pose, not the reported one.
+  const Pose reported = s.world_from_base * robot.BaseFromFlange() * s.rig.flange_from_camera;
+  EXPECT_GT((reported.translation() - after.translation()).norm(), 1e-5);
+}
+
+}  // namespace
+}  // namespace waymark::sim
