@@ -30,7 +30,8 @@ if(BUILD_GUI)
       CommonCore CommonDataModel CommonTransforms CommonExecutionModel
       FiltersCore FiltersGeneral FiltersSources FiltersModeling
       RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation
-      InteractionStyle InteractionWidgets IOGeometry)
+      InteractionStyle InteractionWidgets IOGeometry
+      RenderingUI)  # vtkGenericRenderWindowInteractor (the Qt6 3D view's interactor)
   find_package(VTK 9.1 REQUIRED COMPONENTS ${WAYMARK_VTK_COMPONENTS})
 endif()
 

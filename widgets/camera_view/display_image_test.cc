@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Display scaling: the reduction factor fits the view, the box filter averages blocks exactly,
+// and a wrapped QImage shares (and keeps alive) the camera image's pixels.
+#include "widgets/camera_view/display_image.h"
+
+#include <random>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+namespace waymark::widgets {
+namespace {
+
+TEST(DisplayReductionFactor, FitsTheMaximumSize) {
+  EXPECT_EQ(DisplayReductionFactor(2560, 2048, QSize(640, 512)), 4);
+  EXPECT_EQ(DisplayReductionFactor(2560, 2048, QSize(641, 2000)), 4);
+  EXPECT_EQ(DisplayReductionFactor(2560, 2048, QSize(639, 2000)), 5);
+  EXPECT_EQ(DisplayReductionFactor(2560, 2048, QSize(4000, 4000)), 1);
+  EXPECT_EQ(DisplayReductionFactor(2560, 2048, QSize()), 1);
+}
+
+TEST(DownscaleForDisplay, AveragesEachBlock) {
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<int> value(0, 255);
+  Image8 image(96, 64);
+  for (auto& p : image.pixels) p = static_cast<std::uint8_t>(value(rng));
+  const QImage out = DownscaleForDisplay(image, QSize(32, 32));  // k = 3 -> 32 x 21
+  ASSERT_EQ(out.format(), QImage::Format_Grayscale8);
+  ASSERT_EQ(out.width(), 32);
+  ASSERT_EQ(out.height(), 21);
+  for (int oy = 0; oy < out.height(); ++oy) {
+    for (int ox = 0; ox < out.width(); ++ox) {
+      int sum = 0;
+      for (int dy = 0; dy < 3; ++dy) {
+        for (int dx = 0; dx < 3; ++dx) sum += image.at(ox * 3 + dx, oy * 3 + dy);
+      }
+      const int expected = (sum + 4) / 9;  // rounded mean
+      ASSERT_EQ(out.constScanLine(oy)[ox], expected) << ox << ", " << oy;
+    }
+  }
+}
+
+TEST(DownscaleForDisplay, RejectsInconsistentImages) {
+  Image8 image(10, 10);
+  image.pixels.resize(50);
+  EXPECT_THROW(DownscaleForDisplay(image, QSize(5, 5)), std::invalid_argument);
+  EXPECT_THROW(DownscaleForDisplay(Image8(), QSize(5, 5)), std::invalid_argument);
+}
+
+TEST(WrapImage, SharesPixelsAndKeepsThemAlive) {
+  auto image = std::make_shared<Image8>(20, 10, 7);
+  image->at(3, 4) = 200;
+  const std::uint8_t* pixels = image->pixels.data();
+  QImage wrapped = WrapImage(image);
+  std::weak_ptr<Image8> weak = image;
+  image.reset();
+  ASSERT_FALSE(weak.expired());  // the QImage holds it
+  EXPECT_EQ(wrapped.constBits(), pixels);
+  EXPECT_EQ(qGray(wrapped.pixel(3, 4)), 200);
+  EXPECT_EQ(qGray(wrapped.pixel(0, 0)), 7);
+  wrapped = QImage();
+  EXPECT_TRUE(weak.expired());
+}
+
+}  // namespace
+}  // namespace waymark::widgets
