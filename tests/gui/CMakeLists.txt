@@ -3,17 +3,19 @@
 # Debian's VTK renders only through X. run-with-display starts Xvfb when no DISPLAY is set.
 set(CMAKE_AUTOMOC ON)
 
-# waymark_add_gui_test(NAME name SOURCES ... DEPS ...)
+# waymark_add_gui_test(NAME name SOURCES ... DEPS ... [LABELS ...] [ENVIRONMENT ...])
 function(waymark_add_gui_test)
-  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS;LABELS;ENVIRONMENT" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE Qt6::Test ${ARG_DEPS})
   waymark_set_warnings(${ARG_NAME})
   add_test(NAME gui.${ARG_NAME}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-with-display $<TARGET_FILE:${ARG_NAME}>)
   set_tests_properties(gui.${ARG_NAME} PROPERTIES
-    LABELS "gui" TIMEOUT 300
-    ENVIRONMENT "QT_QPA_PLATFORM=xcb;WAYMARK_ARTIFACTS_DIR=${PROJECT_BINARY_DIR}/artifacts")
+    LABELS "gui;${ARG_LABELS}" TIMEOUT 300
+    ENVIRONMENT "QT_QPA_PLATFORM=xcb;WAYMARK_ARTIFACTS_DIR=${PROJECT_BINARY_DIR}/artifacts;${ARG_ENVIRONMENT}")
 endfunction()
 
-waymark_add_gui_test(NAME main_window_test SOURCES main_window_test.cc DEPS waymark_gui)
+waymark_add_gui_test(NAME main_window_test SOURCES main_window_test.cc gui_test_support.h
+                     DEPS waymark_gui)
+waymark_add_gui_test(NAME view3d_test SOURCES view3d_test.cc gui_test_support.h DEPS waymark_gui)

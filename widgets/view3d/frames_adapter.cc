@@ -14,6 +14,11 @@
 #include "widgets/view3d/scene_adapters.h"
 
 namespace waymark::widgets::view3d {
+namespace {
+
+constexpr double kLabelLiftM = 0.07;  // label height above its frame's origin (world z), m
+
+}  // namespace
 
 FramesAdapter::FramesAdapter(vtkRenderer* renderer) : SceneAdapter(renderer) {}
 
@@ -51,11 +56,14 @@ void FramesAdapter::Update(const FramesSnapshot& snapshot) {
     if (!frame.label.empty()) {
       auto label = vtkSmartPointer<vtkBillboardTextActor3D>::New();
       label->SetInput(frame.label.c_str());
-      const Eigen::Vector3d origin = frame.world_from_frame.translation();
+      // Slightly above the origin, so the joint spheres and parts drawn there do not hide it.
+      const Eigen::Vector3d origin =
+          frame.world_from_frame.translation() + Eigen::Vector3d(0.0, 0.0, kLabelLiftM);
       label->SetPosition(origin.x(), origin.y(), origin.z());
       label->GetTextProperty()->SetFontSize(14);
       label->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
       label->GetTextProperty()->SetJustificationToLeft();
+      label->SetDisplayOffset(6, 6);  // beside the origin, not on the axes
       AddProp(label);
     }
   }

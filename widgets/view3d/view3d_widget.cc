@@ -2,6 +2,7 @@
 #include "widgets/view3d/view3d_widget.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include <QMouseEvent>
@@ -36,6 +37,9 @@ bool IsSoftwareRenderer(const QString& renderer) {
   return r.contains(QStringLiteral("llvmpipe")) || r.contains(QStringLiteral("softpipe")) ||
          r.contains(QStringLiteral("swrast"));
 }
+
+// How far below z = 0 the reset view still frames the scene (m).
+constexpr double kTableContextDepthM = 0.15;
 
 QSurfaceFormat VtkSurfaceFormat() {
   QSurfaceFormat format;
@@ -98,9 +102,16 @@ View3dWidget::View3dWidget(QWidget* parent) : QOpenGLWidget(parent), impl_(std::
                                     void* call_data) {
     auto* self = static_cast<View3dWidget*>(client_data);
     switch (event_id) {
-      case vtkCommand::WindowMakeCurrentEvent:
-        self->makeCurrent();
+      case vtkCommand::WindowMakeCurrentEvent: {
+        // VTK calls MakeCurrent() in the middle of its own framebuffer work: only switch the
+        // context, never QOpenGLWidget::makeCurrent(), which would also bind the widget's
+        // framebuffer behind VTK's back (VTK then attaches its textures to Qt's framebuffer).
+        QOpenGLContext* context = self->context();
+        if (context != nullptr && QOpenGLContext::currentContext() != context) {
+          context->makeCurrent(context->surface());
+        }
         break;
+      }
       case vtkCommand::WindowIsCurrentEvent: {
         const QOpenGLContext* current = QOpenGLContext::currentContext();
         *static_cast<bool*>(call_data) = current != nullptr && current == self->context();
@@ -160,9 +171,17 @@ void View3dWidget::resetView() {
   camera->SetPosition(1.6, -2.2, 1.5);
   camera->SetViewUp(0.0, 0.0, 1.0);
   camera->SetViewAngle(30.0);
-  impl_->renderer->ResetCamera();
-  // ResetCamera fits the bounding sphere, which leaves much empty space around a flat cell.
-  camera->Dolly(1.25);
+  // Frame what happens above the table top: the table's body below it is context, not content.
+  double bounds[6];
+  impl_->renderer->ComputeVisiblePropBounds(bounds);
+  if (bounds[0] <= bounds[1]) {
+    bounds[4] = std::max(bounds[4], std::min(bounds[5], -kTableContextDepthM));
+    impl_->renderer->ResetCamera(bounds);
+    // ResetCamera fits the bounding sphere, which leaves much empty space around a flat cell.
+    camera->Dolly(1.3);
+  } else {
+    impl_->renderer->ResetCamera();
+  }
   impl_->renderer->ResetCameraClippingRange();
   requestRender();
 }
@@ -228,7 +247,7 @@ void View3dWidget::initializeGL() {
             releaseGraphics();
             doneCurrent();
           },
-          static_cast<Qt::ConnectionType>(Qt::DirectConnection | Qt::UniqueConnection));
+          Qt::DirectConnection);
 
   QOpenGLFunctions* f = context()->functions();
   d.gl_renderer = QString::fromLatin1(reinterpret_cast<const char*>(f->glGetString(GL_RENDERER)));
@@ -241,6 +260,7 @@ void View3dWidget::initializeGL() {
   d.window->OpenGLInitContext();
   vtkOpenGLState* state = d.window->GetState();
   state->Reset();
+  state->ResetFramebufferBindings();
   state->vtkglDepthFunc(GL_LEQUAL);  // Qt leaves GL_LESS; VTK expects GL_LEQUAL
   d.graphics_ready = true;
   d.render_pending = true;
@@ -283,7 +303,8 @@ void View3dWidget::paintGL() {
     return;
   }
   vtkOpenGLState* state = d.window->GetState();
-  state->Reset();  // Qt changed GL state behind VTK's cache
+  state->Reset();  // Qt changed GL state behind VTK's cache, including the bound framebuffer
+  state->ResetFramebufferBindings();
   state->Push();
   state->vtkglDepthFunc(GL_LEQUAL);
   if (d.render_pending) {
