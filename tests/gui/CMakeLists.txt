@@ -19,3 +19,5 @@ endfunction()
 waymark_add_gui_test(NAME main_window_test SOURCES main_window_test.cc gui_test_support.h
                      DEPS waymark_gui)
 waymark_add_gui_test(NAME view3d_test SOURCES view3d_test.cc gui_test_support.h DEPS waymark_gui)
+waymark_add_gui_test(NAME camera_view_test SOURCES camera_view_test.cc gui_test_support.h
+                     DEPS waymark_gui)
