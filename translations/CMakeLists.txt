@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Qt Linguist translations. `cmake --build build/default --target update_translations` refreshes
-# the .ts files from the sources (lupdate); the build compiles them to .qm (lrelease) and embeds
-# them under :/i18n.
+# Qt Linguist translations. `translations/update-translations` refreshes the .ts files from the
+# sources (lupdate, plus a fix for C++17 nested namespaces that lupdate 6.4 does not parse; the
+# plain `update_translations` target would file messages under unqualified contexts). The build
+# compiles them to .qm (lrelease) and embeds them under :/i18n.
 set(WAYMARK_TS_FILES
     ${CMAKE_CURRENT_SOURCE_DIR}/waymark_de.ts
     ${CMAKE_CURRENT_SOURCE_DIR}/waymark_en.ts

@@ -179,7 +179,7 @@ void MainWindow::loadDemoWorkstation() {
                    .arg(ws.part_size_mm[0])
                    .arg(ws.part_size_mm[1])
                    .arg(ws.part_size_mm[2]);
-    details += QStringLiteral("\n") + tr("Markers: %n", nullptr, static_cast<int>(ws.markers.size()));
+    details += QStringLiteral("\n") + tr("%n marker(s)", nullptr, static_cast<int>(ws.markers.size()));
     workstations_->setWorkstation(QString::fromStdString(ws.name), details);
     const widgets::view3d::CellSnapshot cell = BuildDemoCellSnapshot(ws);
     workstations_->cellView()->scene().SetCell(cell);

@@ -21,3 +21,5 @@ waymark_add_gui_test(NAME main_window_test SOURCES main_window_test.cc gui_test_
 waymark_add_gui_test(NAME view3d_test SOURCES view3d_test.cc gui_test_support.h DEPS waymark_gui)
 waymark_add_gui_test(NAME camera_view_test SOURCES camera_view_test.cc gui_test_support.h
                      DEPS waymark_gui)
+waymark_add_gui_test(NAME translation_test SOURCES translation_test.cc gui_test_support.h
+                     DEPS waymark_gui)

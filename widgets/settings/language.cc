@@ -20,12 +20,15 @@ void LanguageInstaller::Remove() {
 
 bool LanguageInstaller::Install(UiLanguage language) {
   Remove();
-  if (language == UiLanguage::kEnglish) return true;
   const QString code = LanguageCode(language);
   auto waymark = std::make_unique<QTranslator>();
-  if (!waymark->load(QStringLiteral(":/i18n/waymark_%1.qm").arg(code))) return false;
+  // English is the source language; its file only adds plural forms ("1 marker", "4 markers").
+  if (!waymark->load(QStringLiteral(":/i18n/waymark_%1.qm").arg(code))) {
+    return language == UiLanguage::kEnglish;
+  }
   QCoreApplication::installTranslator(waymark.get());
   waymark_ = std::move(waymark);
+  if (language == UiLanguage::kEnglish) return true;
   // Qt's own strings (standard buttons); optional, as the qttranslations package may be absent.
   auto qt = std::make_unique<QTranslator>();
   if (qt->load(QStringLiteral("qtbase_%1").arg(code),

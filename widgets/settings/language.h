@@ -21,7 +21,7 @@ class LanguageInstaller {
   LanguageInstaller& operator=(const LanguageInstaller&) = delete;
 
   // Replaces the installed translations; returns false when Waymark's translation for the
-  // language is missing (English needs none and always succeeds).
+  // language is missing (English, the source language, succeeds without one).
   bool Install(UiLanguage language);
   // Removes the translations (back to the English source texts).
   void Remove();
