@@ -23,3 +23,12 @@ waymark_add_gui_test(NAME camera_view_test SOURCES camera_view_test.cc gui_test_
                      DEPS waymark_gui)
 waymark_add_gui_test(NAME translation_test SOURCES translation_test.cc gui_test_support.h
                      DEPS waymark_gui)
+# Measured targets of issue 8 (3D view fps, 5 MP camera view); logs "MEASURED ..." lines.
+waymark_add_gui_test(NAME gui_performance_test SOURCES gui_performance_test.cc
+                     gui_test_support.h DEPS waymark_gui LABELS perf)
+# The 3D view again at device pixel ratio 2 (HiDPI): VTK must render at device resolution.
+add_test(NAME gui.view3d_test_hidpi
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run-with-display $<TARGET_FILE:view3d_test>)
+set_tests_properties(gui.view3d_test_hidpi PROPERTIES
+  LABELS "gui" TIMEOUT 300
+  ENVIRONMENT "QT_QPA_PLATFORM=xcb;QT_SCALE_FACTOR=2;WAYMARK_ARTIFACTS_DIR=${PROJECT_BINARY_DIR}/artifacts")

@@ -76,7 +76,8 @@ class View3dTest : public QObject {
     WaitForRender(view, 0);
     const QImage image = view.grabFramebuffer();
     QVERIFY(!image.isNull());
-    waymark::gui_test::SaveArtifact(image, QStringLiteral("view3d_demo_cell.png"));
+    waymark::gui_test::SaveArtifact(
+        image, QStringLiteral("view3d_demo_cell_dpr%1.png").arg(view.devicePixelRatioF()));
     qInfo("GL renderer: %s, multisampling %s, last VTK render %.1f ms",
           qPrintable(view.glRenderer()), view.multisampling() ? "on" : "off",
           view.lastRenderMs());
@@ -90,6 +91,8 @@ class View3dTest : public QObject {
     const int near = CountPartPixels(image, centre_px, 15.0 * dpr);
     qInfo("part pixels within 15 px of the projected centre: %d", near);
     QVERIFY2(near >= 40, qPrintable(QStringLiteral("only %1 part-coloured pixels").arg(near)));
+    // HiDPI (QT_SCALE_FACTOR=2 run): VTK renders at device resolution, not upscaled.
+    QCOMPARE(image.size(), view.size() * dpr);
     // Nowhere near the corners (the part is small and in the middle).
     for (const QPointF& corner : {QPointF(40, 40), QPointF(image.width() - 40.0, 40),
                                   QPointF(40, image.height() - 40.0),
