@@ -17,7 +17,7 @@ using widgets::view3d::MarkerQuad;
 // Nominal UR10 DH parameters (Universal Robots, "DH parameters for calculations of kinematics").
 constexpr std::array<double, 6> kUr10D = {0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922};
 constexpr std::array<double, 6> kUr10A = {0.0, -0.612, -0.5723, 0.0, 0.0, 0.0};
-constexpr std::array<double, 6> kUr10Alpha = {std::numbers::pi / 2, 0.0, 0.0, std::numbers::pi / 2,
+constexpr std::array<double, 6> kUr10Alpha = {std::numbers::pi / 2,  0.0, 0.0, std::numbers::pi / 2,
                                               -std::numbers::pi / 2, 0.0};
 
 // Joint angles of the demo pose: flange pointing down, 0.59 m above the base plane, 0.79 m in
@@ -126,10 +126,11 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
     const double sign = side == 0 ? -1.0 : 1.0;
     Eigen::Isometry3d flange_from_camera = Eigen::Isometry3d::Identity();
     flange_from_camera.translate(Eigen::Vector3d(sign * 0.057, 0.0, 0.08));
-    flange_from_camera.rotate(Eigen::AngleAxisd(-sign * half_convergence, Eigen::Vector3d::UnitY()));
+    flange_from_camera.rotate(
+        Eigen::AngleAxisd(-sign * half_convergence, Eigen::Vector3d::UnitY()));
     CameraFrustum camera;
     camera.world_from_camera = Pose(world_from_flange.isometry() * flange_from_camera);
-    camera.far_m = 0.45;  // the focus distance
+    camera.far_m = 0.45;                               // the focus distance
     if (side == 1) camera.color = {0.95, 0.45, 0.85};  // left yellow, right pink
     cell.cameras.cameras.push_back(camera);
   }

@@ -11,7 +11,6 @@
 #include <QStackedWidget>
 #include <QStatusBar>
 #include <QTimer>
-
 #include <exception>
 
 #include "app/common/demo_workstation.h"
@@ -90,7 +89,9 @@ void MainWindow::createPages() {
   auto* splitter = new QSplitter(this);
   splitter->addWidget(navigation_);
   splitter->addWidget(stack_);
+  splitter->setStretchFactor(0, 0);
   splitter->setStretchFactor(1, 1);
+  splitter->setSizes({180, 1100});
   setCentralWidget(splitter);
 }
 
@@ -154,8 +155,7 @@ void MainWindow::updateStatusBar() {
   // selected in the settings.
   camera_status_->setText(
       real ? tr("Cameras: real pair selected (%1, %2) but not implemented yet — simulated (%3), %4")
-                 .arg(options_.settings.left_camera_address,
-                      options_.settings.right_camera_address,
+                 .arg(options_.settings.left_camera_address, options_.settings.right_camera_address,
                       QString::fromStdString(status.description), state)
            : tr("Cameras: simulated (%1), %2")
                  .arg(QString::fromStdString(status.description), state));
@@ -170,16 +170,16 @@ void MainWindow::updateStatusBar() {
 void MainWindow::loadDemoWorkstation() {
   try {
     const app::DemoWorkstation ws = app::LoadDemoWorkstation(options_.demo_workstation);
-    QString details = tr("Simulated demo workstation: %1\n\n%2")
-                          .arg(QString::fromStdString(ws.name),
-                               QString::fromStdString(ws.description));
-    details += QStringLiteral("\n\n") +
-               tr("Part: %1 (%2 × %3 × %4 mm)")
-                   .arg(QString::fromStdString(ws.part_name))
-                   .arg(ws.part_size_mm[0])
-                   .arg(ws.part_size_mm[1])
-                   .arg(ws.part_size_mm[2]);
-    details += QStringLiteral("\n") + tr("%n marker(s)", nullptr, static_cast<int>(ws.markers.size()));
+    QString details =
+        tr("Simulated demo workstation: %1\n\n%2")
+            .arg(QString::fromStdString(ws.name), QString::fromStdString(ws.description));
+    details += QStringLiteral("\n\n") + tr("Part: %1 (%2 × %3 × %4 mm)")
+                                            .arg(QString::fromStdString(ws.part_name))
+                                            .arg(ws.part_size_mm[0])
+                                            .arg(ws.part_size_mm[1])
+                                            .arg(ws.part_size_mm[2]);
+    details +=
+        QStringLiteral("\n") + tr("%n marker(s)", nullptr, static_cast<int>(ws.markers.size()));
     workstations_->setWorkstation(QString::fromStdString(ws.name), details);
     const widgets::view3d::CellSnapshot cell = BuildDemoCellSnapshot(ws);
     workstations_->cellView()->scene().SetCell(cell);
@@ -187,9 +187,8 @@ void MainWindow::loadDemoWorkstation() {
     jobs_->cellView()->scene().SetCell(cell);
     jobs_->cellView()->resetView();
   } catch (const std::exception& error) {
-    workstations_->setWorkstation(tr("(none)"),
-                                  tr("The demo workstation could not be loaded: %1")
-                                      .arg(QString::fromLocal8Bit(error.what())));
+    workstations_->setWorkstation(tr("(none)"), tr("The demo workstation could not be loaded: %1")
+                                                    .arg(QString::fromLocal8Bit(error.what())));
   }
 }
 

@@ -4,10 +4,9 @@
 // History), menus, the status bar (camera pair, robot, database) and the settings dialog. It only
 // wires: every page is its own class in widgets/pages/, the views are widgets/ too.
 
+#include <QMainWindow>
 #include <filesystem>
 #include <memory>
-
-#include <QMainWindow>
 
 #include "engine/camera/camera_pair.h"
 #include "widgets/settings/app_settings.h"
@@ -29,10 +28,10 @@ class WorkstationsPage;
 namespace waymark::gui {
 
 struct MainWindowOptions {
-  widgets::AppSettings settings;             // as loaded at start
-  std::shared_ptr<CameraPair> camera_pair;   // the pair the live views show (never null)
-  std::filesystem::path demo_workstation;    // resources/demo/workstation.json
-  bool save_settings = true;                 // write accepted settings to QSettings
+  widgets::AppSettings settings;            // as loaded at start
+  std::shared_ptr<CameraPair> camera_pair;  // the pair the live views show (never null)
+  std::filesystem::path demo_workstation;   // resources/demo/workstation.json
+  bool save_settings = true;                // write accepted settings to QSettings
 };
 
 // Options for the application's start: settings from QSettings, the stand-in test-pattern

@@ -54,8 +54,7 @@ int CountNear(const QImage& image, QPointF centre, int radius, bool (*test)(QRgb
 
 struct Rig {
   Rig()
-      : pair(std::make_shared<PatternCameraPair>(waymark::gui_test::SmallPattern())),
-        source(pair) {
+      : pair(std::make_shared<PatternCameraPair>(waymark::gui_test::SmallPattern())), source(pair) {
     view.resize(1000, 480);
     view.setSource(&source);
     view.show();
@@ -109,7 +108,9 @@ class CameraViewTest : public QObject {
     epipolar.width_px = 2.0;
     overlay.epipolar_lines.push_back(epipolar);
     overlay.polylines.push_back({{QPointF(400, 100), QPointF(500, 100), QPointF(500, 200)},
-                                 true, QColor(0, 255, 255), 2.0});
+                                 true,
+                                 QColor(0, 255, 255),
+                                 2.0});
     overlay.points.push_back({QPointF(300.0, 300.0), QColor(255, 0, 255), 4.0});
     overlay.texts.push_back({QPointF(20.0, 480.0), QStringLiteral("overlay"), Qt::yellow});
     rig.view.setOverlay(StereoCameraView::Side::kRight, overlay);
@@ -125,8 +126,8 @@ class CameraViewTest : public QObject {
     QVERIFY(CountNear(shot, on_screen(right, {300, 300}), 2, IsMagenta) >= 5);  // the point
     QVERIFY(CountNear(shot, on_screen(right, {20, 400}), 2, IsCyan) >= 1);      // epipolar line
     QVERIFY(CountNear(shot, on_screen(right, {600, 400}), 2, IsCyan) >= 1);
-    QVERIFY(CountNear(shot, on_screen(right, {450, 100}), 2, IsCyan) >= 1);     // polyline edge
-    QVERIFY(CountNear(shot, on_screen(right, {450, 150}), 2, IsCyan) >= 1);     // closing edge
+    QVERIFY(CountNear(shot, on_screen(right, {450, 100}), 2, IsCyan) >= 1);  // polyline edge
+    QVERIFY(CountNear(shot, on_screen(right, {450, 150}), 2, IsCyan) >= 1);  // closing edge
     // Nothing where nothing was asked, and nothing on the other image.
     QCOMPARE(CountNear(shot, on_screen(right, {150, 300}), 6, IsMagenta), 0);
     QCOMPARE(CountNear(shot, on_screen(right, {300, 200}), 6, IsCyan), 0);
@@ -156,7 +157,8 @@ class CameraViewTest : public QObject {
       QVERIFY(!spy.isEmpty());
       const QList<QVariant> args = spy.takeLast();
       const QPointF reported = args.at(0).toPointF();
-      QVERIFY(std::abs(reported.x() - pixel.x()) < 0.51 && std::abs(reported.y() - pixel.y()) < 0.51);
+      QVERIFY(std::abs(reported.x() - pixel.x()) < 0.51 &&
+              std::abs(reported.y() - pixel.y()) < 0.51);
       QCOMPARE(args.at(1).toInt(), static_cast<int>(expected.left.at(pixel.x(), pixel.y())));
       QVERIFY2(rig.view.statusText().contains(QStringLiteral("grey %1").arg(args.at(1).toInt())),
                qPrintable(rig.view.statusText()));

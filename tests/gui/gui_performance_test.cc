@@ -82,10 +82,11 @@ class GuiPerformanceTest : public QObject {
     const double seconds = clock.nsecsElapsed() / 1e9;
     Drag(&view, QEvent::MouseButtonRelease, p, Qt::LeftButton, Qt::NoButton);
     const double fps = kFrames / seconds;
-    qInfo("MEASURED view3d orbit: %d frames in %.2f s = %.1f fps at %dx%d px (VTK render %.1f ms "
-          "mean of the frame), renderer %s, multisampling %s",
-          kFrames, seconds, fps, view.width(), view.height(), vtk_ms / kFrames,
-          qPrintable(view.glRenderer()), view.multisampling() ? "on" : "off");
+    qInfo(
+        "MEASURED view3d orbit: %d frames in %.2f s = %.1f fps at %dx%d px (VTK render %.1f ms "
+        "mean of the frame), renderer %s, multisampling %s",
+        kFrames, seconds, fps, view.width(), view.height(), vtk_ms / kFrames,
+        qPrintable(view.glRenderer()), view.multisampling() ? "on" : "off");
     QVERIFY(fps > 0.0);
   }
 
@@ -126,14 +127,15 @@ class GuiPerformanceTest : public QObject {
     const double seconds = clock.nsecsElapsed() / 1e9;
     const auto counters = source.counters();
     const double fps = (view.framesShown() - shown_before) / seconds;
-    qInfo("MEASURED camera view 2 x %dx%d: %.1f pairs/s shown over %.1f s; grabbed %.1f/s, "
-          "dropped %llu; grab %.1f ms, display scaling %.1f ms per pair (worker threads); longest "
-          "GUI-thread stall %.1f ms",
-          options.width, options.height, fps, seconds,
-          (counters.grabbed - counters_before.grabbed) / seconds,
-          static_cast<unsigned long long>(counters.dropped - counters_before.dropped),
-          samples > 0 ? grab_ms / samples : 0.0, samples > 0 ? scale_ms / samples : 0.0,
-          stall.MaxGapMs());
+    qInfo(
+        "MEASURED camera view 2 x %dx%d: %.1f pairs/s shown over %.1f s; grabbed %.1f/s, "
+        "dropped %llu; grab %.1f ms, display scaling %.1f ms per pair (worker threads); longest "
+        "GUI-thread stall %.1f ms",
+        options.width, options.height, fps, seconds,
+        (counters.grabbed - counters_before.grabbed) / seconds,
+        static_cast<unsigned long long>(counters.dropped - counters_before.dropped),
+        samples > 0 ? grab_ms / samples : 0.0, samples > 0 ? scale_ms / samples : 0.0,
+        stall.MaxGapMs());
     QVERIFY(view.framesShown() > shown_before);
   }
 };

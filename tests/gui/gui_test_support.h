@@ -50,14 +50,14 @@ inline gui::MainWindowOptions TestWindowOptions() {
 }  // namespace waymark::gui_test
 
 // Like QTEST_MAIN, plus the VTK surface format and isolated settings.
-#define WAYMARK_GUI_TEST_MAIN(TestClass)                            \
-  int main(int argc, char** argv) {                                 \
-    waymark::widgets::view3d::SetDefaultSurfaceFormat();            \
-    QStandardPaths::setTestModeEnabled(true);                       \
-    QApplication application(argc, argv);                           \
+#define WAYMARK_GUI_TEST_MAIN(TestClass)                              \
+  int main(int argc, char** argv) {                                   \
+    waymark::widgets::view3d::SetDefaultSurfaceFormat();              \
+    QStandardPaths::setTestModeEnabled(true);                         \
+    QApplication application(argc, argv);                             \
     QApplication::setOrganizationName(QStringLiteral("WaymarkTest")); \
-    QApplication::setApplicationName(QStringLiteral(#TestClass));   \
-    TestClass test;                                                 \
-    QTEST_SET_MAIN_SOURCE_PATH                                      \
-    return QTest::qExec(&test, argc, argv);                         \
+    QApplication::setApplicationName(QStringLiteral(#TestClass));     \
+    TestClass test;                                                   \
+    QTEST_SET_MAIN_SOURCE_PATH                                        \
+    return QTest::qExec(&test, argc, argv);                           \
   }

@@ -51,9 +51,9 @@ class MainWindowTest : public QObject {
     QVERIFY2(window.cameraStatusLabel()->text().contains(QStringLiteral("simulated")),
              qPrintable(window.cameraStatusLabel()->text()));
     QVERIFY(window.robotStatusLabel()->text().contains(QStringLiteral("simulated")));
-    QVERIFY2(window.databaseStatusLabel()->text().contains(
-                 window.settings().EffectiveDatabasePath()),
-             qPrintable(window.databaseStatusLabel()->text()));
+    QVERIFY2(
+        window.databaseStatusLabel()->text().contains(window.settings().EffectiveDatabasePath()),
+        qPrintable(window.databaseStatusLabel()->text()));
   }
 
   void everyNavigationEntryShowsItsPage() {

@@ -35,7 +35,8 @@ class TranslationTest : public QObject {
     QVERIFY2(label->text().contains(QStringLiteral("4 Marker")), qPrintable(label->text()));
     window.show();
     QVERIFY(QTest::qWaitForWindowExposed(&window));
-    waymark::gui_test::SaveArtifact(window.grab().toImage(), QStringLiteral("page_workstations_de.png"));
+    waymark::gui_test::SaveArtifact(window.grab().toImage(),
+                                    QStringLiteral("page_workstations_de.png"));
 
     waymark::widgets::SettingsDialog dialog{waymark::widgets::AppSettings{}};
     QCOMPARE(dialog.windowTitle(), QStringLiteral("Einstellungen"));

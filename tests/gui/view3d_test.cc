@@ -52,9 +52,8 @@ void WaitForRender(View3dWidget& view, int after_count) {
 double Distance(const View3dWidget::CameraState& s) { return (s.position - s.focal_point).norm(); }
 
 void SendMouse(QWidget* target, QEvent::Type type, QPointF position, Qt::MouseButton button,
-               Qt::MouseButtons buttons) {
-  QMouseEvent event(type, position, target->mapToGlobal(position), button, buttons,
-                    Qt::NoModifier);
+               Qt::MouseButtons buttons, Qt::KeyboardModifiers modifiers = Qt::NoModifier) {
+  QMouseEvent event(type, position, target->mapToGlobal(position), button, buttons, modifiers);
   QApplication::sendEvent(target, &event);
 }
 
@@ -79,8 +78,7 @@ class View3dTest : public QObject {
     waymark::gui_test::SaveArtifact(
         image, QStringLiteral("view3d_demo_cell_dpr%1.png").arg(view.devicePixelRatioF()));
     qInfo("GL renderer: %s, multisampling %s, last VTK render %.1f ms",
-          qPrintable(view.glRenderer()), view.multisampling() ? "on" : "off",
-          view.lastRenderMs());
+          qPrintable(view.glRenderer()), view.multisampling() ? "on" : "off", view.lastRenderMs());
     if (view.glRenderer().contains(QStringLiteral("llvmpipe"))) QVERIFY(!view.multisampling());
 
     const auto centre = view.projectToWidget(waymark::gui::DemoPartCentreInWorld(ws));
@@ -94,9 +92,9 @@ class View3dTest : public QObject {
     // HiDPI (QT_SCALE_FACTOR=2 run): VTK renders at device resolution, not upscaled.
     QCOMPARE(image.size(), view.size() * dpr);
     // Nowhere near the corners (the part is small and in the middle).
-    for (const QPointF& corner : {QPointF(40, 40), QPointF(image.width() - 40.0, 40),
-                                  QPointF(40, image.height() - 40.0),
-                                  QPointF(image.width() - 40.0, image.height() - 40.0)}) {
+    for (const QPointF& corner :
+         {QPointF(40, 40), QPointF(image.width() - 40.0, 40), QPointF(40, image.height() - 40.0),
+          QPointF(image.width() - 40.0, image.height() - 40.0)}) {
       QCOMPARE(CountPartPixels(image, corner, 30.0), 0);
     }
     const auto counts = view.scene().Counts();
@@ -154,6 +152,68 @@ class View3dTest : public QObject {
     QVERIFY((after.focal_point - before.focal_point).norm() < 1e-9);
     QVERIFY(std::abs(Distance(after) - Distance(before)) < 1e-6 * Distance(before));
     QVERIFY(view.grabFramebuffer() != image_before);
+  }
+
+  void shiftDragPansAndResetRestores() {
+    View3dWidget view;
+    view.resize(640, 480);
+    view.scene().SetCell(waymark::gui::BuildDemoCellSnapshot(Demo()));
+    view.resetView();
+    view.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&view));
+    const View3dWidget::CameraState home = view.cameraState();
+    QPointF p(320, 240);
+    SendMouse(&view, QEvent::MouseButtonPress, p, Qt::LeftButton, Qt::LeftButton,
+              Qt::ShiftModifier);
+    for (int i = 0; i < 5; ++i) {
+      p += QPointF(15, 0);
+      SendMouse(&view, QEvent::MouseMove, p, Qt::NoButton, Qt::LeftButton, Qt::ShiftModifier);
+    }
+    SendMouse(&view, QEvent::MouseButtonRelease, p, Qt::LeftButton, Qt::NoButton,
+              Qt::ShiftModifier);
+    const View3dWidget::CameraState panned = view.cameraState();
+    // A pan moves focal point and position together.
+    const Eigen::Vector3d shift = panned.focal_point - home.focal_point;
+    QVERIFY(shift.norm() > 0.01);
+    QVERIFY(((panned.position - home.position) - shift).norm() < 1e-6);
+    view.resetView();
+    const View3dWidget::CameraState reset = view.cameraState();
+    QVERIFY((reset.position - home.position).norm() < 1e-9);
+    QVERIFY((reset.focal_point - home.focal_point).norm() < 1e-9);
+  }
+
+  void markerShowsItsPatternTheRightWayUp() {
+    // One 0.4 m marker seen from straight above, image top = +y: the pattern's top-left quadrant
+    // is black, the rest white (Image8 row 0 = the marker's +y edge, column 0 = its -x edge).
+    View3dWidget view;
+    view.resize(400, 400);
+    waymark::widgets::view3d::MarkersSnapshot markers;
+    waymark::widgets::view3d::MarkerQuad marker;
+    marker.size_m = 0.4;
+    marker.pattern = waymark::Image8(32, 32, 255);
+    for (int y = 0; y < 16; ++y) {
+      for (int x = 0; x < 16; ++x) marker.pattern.at(x, y) = 0;
+    }
+    markers.markers.push_back(marker);
+    view.scene().SetMarkers(markers);
+    View3dWidget::CameraState top;
+    top.position = Eigen::Vector3d(0.0, 0.0, 1.5);
+    top.focal_point = Eigen::Vector3d::Zero();
+    top.view_up = Eigen::Vector3d::UnitY();
+    view.setCameraState(top);
+    view.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&view));
+    WaitForRender(view, 0);
+    const QImage image = view.grabFramebuffer();
+    const double dpr = view.devicePixelRatioF();
+    const auto grey_at = [&](double x, double y) {
+      const auto p = view.projectToWidget(Eigen::Vector3d(x, y, 0.0));
+      return qGray(image.pixel((*p * dpr).toPoint()));
+    };
+    QVERIFY(grey_at(-0.1, 0.1) < 30);    // top-left: black
+    QVERIFY(grey_at(0.1, 0.1) > 225);    // top-right: white
+    QVERIFY(grey_at(-0.1, -0.1) > 225);  // bottom-left: white
+    QVERIFY(grey_at(0.1, -0.1) > 225);   // bottom-right: white
   }
 
   void wheelZoomsIn() {

@@ -3,10 +3,9 @@
 // Turning camera images into something a widget can paint: a box-filtered downscale for display
 // (run on a worker thread, never on the GUI thread) and a zero-copy QImage view of a full image.
 
-#include <memory>
-
 #include <QImage>
 #include <QSize>
+#include <memory>
 
 #include "engine/camera/frame_pair.h"
 

@@ -3,10 +3,10 @@
 // and a wrapped QImage shares (and keeps alive) the camera image's pixels.
 #include "widgets/camera_view/display_image.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace waymark::widgets {
 namespace {

@@ -5,38 +5,37 @@
 // convention of engine/camera/camera_model.h (centre of the top-left pixel at (0, 0)). Later
 // issues fill it with detections and projected CAD contours.
 
-#include <optional>
-#include <vector>
-
 #include <QColor>
 #include <QLineF>
 #include <QPointF>
 #include <QString>
+#include <optional>
+#include <vector>
 
 namespace waymark::widgets {
 
 struct OverlayPoint {
-  QPointF pixel;                   // image pixels
+  QPointF pixel;  // image pixels
   QColor color = Qt::green;
-  double radius_px = 3.0;          // screen pixels (does not scale with zoom)
+  double radius_px = 3.0;  // screen pixels (does not scale with zoom)
 };
 
 struct OverlayCross {
-  QPointF pixel;                   // image pixels
-  int id = -1;                     // drawn next to the cross when >= 0
+  QPointF pixel;  // image pixels
+  int id = -1;    // drawn next to the cross when >= 0
   QColor color = Qt::red;
-  double half_size_px = 7.0;       // screen pixels
+  double half_size_px = 7.0;  // screen pixels
 };
 
 struct OverlayPolyline {
-  std::vector<QPointF> pixels;     // image pixels
-  bool closed = false;             // true: contour (last point joins the first)
+  std::vector<QPointF> pixels;  // image pixels
+  bool closed = false;          // true: contour (last point joins the first)
   QColor color = Qt::cyan;
-  double width_px = 1.5;           // screen pixels
+  double width_px = 1.5;  // screen pixels
 };
 
 struct OverlayText {
-  QPointF pixel;                   // image pixels, baseline start
+  QPointF pixel;  // image pixels, baseline start
   QString text;
   QColor color = Qt::yellow;
 };
@@ -47,7 +46,7 @@ struct OverlayEpipolarLine {
   double b = 1.0;
   double c = 0.0;
   QColor color = QColor(255, 128, 255);
-  double width_px = 1.0;           // screen pixels
+  double width_px = 1.0;  // screen pixels
 };
 
 struct ImageOverlay {

@@ -31,7 +31,7 @@ TEST(ClipLineToImage, DiagonalEndpointsLieOnTheLineAndBorders) {
 }
 
 TEST(ClipLineToImage, LineOutsideTheImageIsRejected) {
-  EXPECT_FALSE(ClipLineToImage({0.0, 1.0, 100.0}, 100, 50).has_value());  // v = -100
+  EXPECT_FALSE(ClipLineToImage({0.0, 1.0, 100.0}, 100, 50).has_value());   // v = -100
   EXPECT_FALSE(ClipLineToImage({1.0, 0.0, -200.0}, 100, 50).has_value());  // u = 200
 }
 

@@ -1,13 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/camera_view/image_view.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <QMouseEvent>
 #include <QPainter>
 #include <QPainterPath>
 #include <QWheelEvent>
+#include <algorithm>
+#include <cmath>
 
 #include "widgets/camera_view/display_image.h"
 
@@ -66,7 +65,8 @@ void ImageView::fitToWindow() {
   if (size.isEmpty()) return;
   zoom_ = std::min(width() / static_cast<double>(size.width()),
                    height() / static_cast<double>(size.height()));
-  offset_ = QPointF((width() - size.width() * zoom_) / 2.0, (height() - size.height() * zoom_) / 2.0);
+  offset_ =
+      QPointF((width() - size.width() * zoom_) / 2.0, (height() - size.height() * zoom_) / 2.0);
   update();
 }
 
@@ -102,9 +102,9 @@ void ImageView::paintEvent(QPaintEvent* /*event*/) {
   const bool use_display = !display_.isNull() && zoom_ <= 1.0 / display_factor_ + 1e-9;
   if (use_display || raw_view_.isNull()) {
     // The display image covers whole k x k blocks only (a partial last block is dropped).
-    const QRectF display_rect(
-        image_rect.topLeft(),
-        QSizeF(display_.width() * display_factor_ * zoom_, display_.height() * display_factor_ * zoom_));
+    const QRectF display_rect(image_rect.topLeft(),
+                              QSizeF(display_.width() * display_factor_ * zoom_,
+                                     display_.height() * display_factor_ * zoom_));
     painter.setRenderHint(QPainter::SmoothPixmapTransform, true);
     painter.drawImage(raw_view_.isNull() ? image_rect : display_rect, display_);
   } else {

@@ -9,12 +9,11 @@
 // Coordinates: image pixels as in engine/camera/camera_model.h (pixel (i, j) covers
 // [i - 0.5, i + 0.5] x [j - 0.5, j + 0.5]); widget = offset + (image + 0.5) * zoom.
 
-#include <memory>
-#include <optional>
-
 #include <QImage>
 #include <QPointF>
 #include <QWidget>
+#include <memory>
+#include <optional>
 
 #include "engine/camera/frame_pair.h"
 #include "widgets/camera_view/image_overlay.h"

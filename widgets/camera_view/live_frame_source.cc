@@ -92,8 +92,8 @@ void LiveFrameSource::grabLoop() {
       }
       const QString message = QString::fromLocal8Bit(error.what());
       LogWarning("widgets", std::string("camera grab failed: ") + error.what());
-      QMetaObject::invokeMethod(this, [this, message] { emit grabFailed(message); },
-                                Qt::QueuedConnection);
+      QMetaObject::invokeMethod(
+          this, [this, message] { emit grabFailed(message); }, Qt::QueuedConnection);
       // Do not spin on a broken device.
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
@@ -138,7 +138,9 @@ void LiveFrameSource::scaleLoop() {
       queue = !delivery_queued_;
       delivery_queued_ = true;
     }
-    if (queue) QMetaObject::invokeMethod(this, [this] { deliver(); }, Qt::QueuedConnection);
+    if (queue)
+      QMetaObject::invokeMethod(
+          this, [this] { deliver(); }, Qt::QueuedConnection);
   }
 }
 

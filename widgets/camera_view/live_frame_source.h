@@ -6,18 +6,17 @@
 // queued call (newer frames replace older ones that were not shown yet, and are counted as
 // dropped). Views acquire() the source while they are visible; it streams while anyone holds it.
 
+#include <QImage>
+#include <QMetaType>
+#include <QObject>
+#include <QSize>
+#include <QString>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <thread>
-
-#include <QImage>
-#include <QMetaType>
-#include <QObject>
-#include <QSize>
-#include <QString>
 
 #include "engine/camera/camera_pair.h"
 

@@ -16,11 +16,11 @@
 namespace waymark::widgets {
 
 struct PatternCameraPairOptions {
-  int width = 2560;            // pixels per image (thesis camera: 2560 x 2048)
-  int height = 2048;           // pixels
-  double max_rate_hz = 0.0;    // grabs per second at most; 0 = as fast as the pattern is drawn
-  int disparity_px = 48;       // the right image shows the scene this many pixels further left
-  int motion_px_per_frame = 6; // how far the grating and the disk move per grabbed pair
+  int width = 2560;             // pixels per image (thesis camera: 2560 x 2048)
+  int height = 2048;            // pixels
+  double max_rate_hz = 0.0;     // grabs per second at most; 0 = as fast as the pattern is drawn
+  int disparity_px = 48;        // the right image shows the scene this many pixels further left
+  int motion_px_per_frame = 6;  // how far the grating and the disk move per grabbed pair
 
   // Every problem at once, each naming the field, its value and the rule.
   std::vector<std::string> Validate() const;

@@ -4,9 +4,9 @@
 // named.
 #include "widgets/camera_view/pattern_camera_pair.h"
 
-#include <stdexcept>
-
 #include <gtest/gtest.h>
+
+#include <stdexcept>
 
 #include "engine/core/errors.h"
 

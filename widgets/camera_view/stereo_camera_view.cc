@@ -122,8 +122,8 @@ void StereoCameraView::resizeEvent(QResizeEvent* event) {
 void StereoCameraView::updateDisplaySize() {
   if (source_ == nullptr) return;
   const double dpr = devicePixelRatioF();
-  source_->setDisplaySize(QSize(static_cast<int>(left_->width() * dpr),
-                                static_cast<int>(left_->height() * dpr)));
+  source_->setDisplaySize(
+      QSize(static_cast<int>(left_->width() * dpr), static_cast<int>(left_->height() * dpr)));
 }
 
 void StereoCameraView::onFrame(const DisplayFramePair& frame) {

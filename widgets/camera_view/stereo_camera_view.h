@@ -5,12 +5,11 @@
 // pixel coordinates and grey value under the cursor. Each side has its own ImageOverlay. The
 // view holds the source (streams) only while it is visible.
 
-#include <cstdint>
-#include <deque>
-#include <chrono>
-
 #include <QPointer>
 #include <QWidget>
+#include <chrono>
+#include <cstdint>
+#include <deque>
 
 #include "widgets/camera_view/image_overlay.h"
 #include "widgets/camera_view/live_frame_source.h"

@@ -79,8 +79,8 @@ QString LanguageCode(UiLanguage language) {
 AppSettings LoadSettings(QSettings& settings) {
   AppSettings s;
   const QString backend = settings.value(kBackend, QStringLiteral("simulated")).toString();
-  s.backend = backend == QStringLiteral("real") ? HardwareBackend::kReal
-                                                : HardwareBackend::kSimulatedDemo;
+  s.backend =
+      backend == QStringLiteral("real") ? HardwareBackend::kReal : HardwareBackend::kSimulatedDemo;
   s.left_camera_address = settings.value(kLeftCamera, s.left_camera_address).toString();
   s.right_camera_address = settings.value(kRightCamera, s.right_camera_address).toString();
   s.robot_address = settings.value(kRobot, s.robot_address).toString();

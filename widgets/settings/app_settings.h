@@ -24,10 +24,10 @@ struct AppSettings {
   QString left_camera_address = QStringLiteral("192.168.10.11");   // GigE Vision IPv4, kReal only
   QString right_camera_address = QStringLiteral("192.168.10.12");  // GigE Vision IPv4, kReal only
   QString robot_address = QStringLiteral("192.168.10.2");          // UR controller IPv4, kReal only
-  QString database_path;  // SQLite file; empty = DefaultDatabasePath()
-  UiLanguage language = UiLanguage::kEnglish;                 // applied at start
-  LengthUnit length_unit = LengthUnit::kMillimetre;           // lengths shown in the UI
-  AngleUnit angle_unit = AngleUnit::kDegree;                  // angles shown in the UI
+  QString database_path;                             // SQLite file; empty = DefaultDatabasePath()
+  UiLanguage language = UiLanguage::kEnglish;        // applied at start
+  LengthUnit length_unit = LengthUnit::kMillimetre;  // lengths shown in the UI
+  AngleUnit angle_unit = AngleUnit::kDegree;         // angles shown in the UI
 
   // Every problem at once; each entry names the field (the QSettings key), its value and the rule.
   // English, for logs; the settings dialog shows its own translated messages per field.

@@ -3,9 +3,9 @@
 // Validate() naming every bad field.
 #include "widgets/settings/app_settings.h"
 
-#include <QTemporaryDir>
-
 #include <gtest/gtest.h>
+
+#include <QTemporaryDir>
 
 namespace waymark::widgets {
 namespace {

@@ -3,9 +3,8 @@
 // Applying the UI language: loads Waymark's compiled translation (embedded under :/i18n) and
 // Qt's own for standard dialogs, and installs them in the application.
 
-#include <memory>
-
 #include <QString>
+#include <memory>
 
 #include "widgets/settings/app_settings.h"
 

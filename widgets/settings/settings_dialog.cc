@@ -81,8 +81,8 @@ SettingsDialog::SettingsDialog(const AppSettings& settings, QWidget* parent) : Q
   display_form->addRow(tr("Language:"), language_);
   display_form->addRow(tr("Lengths:"), length_unit_);
   display_form->addRow(tr("Angles:"), angle_unit_);
-  auto* restart_note = new QLabel(tr("A new language takes effect when Waymark is restarted."),
-                                  display);
+  auto* restart_note =
+      new QLabel(tr("A new language takes effect when Waymark is restarted."), display);
   restart_note->setWordWrap(true);
   display_form->addRow(restart_note);
 

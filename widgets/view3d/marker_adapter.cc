@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Markers: textured squares in their frame's x-y plane, with the marker's grey pattern.
-#include <cstring>
-
 #include <vtkActor.h>
 #include <vtkImageData.h>
 #include <vtkPlaneSource.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkTexture.h>
+
+#include <cstring>
 
 #include "widgets/view3d/scene_adapters.h"
 

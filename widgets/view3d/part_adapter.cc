@@ -30,8 +30,7 @@ void PartAdapter::Update(const PartSnapshot& snapshot) {
     return;
   }
   // A pose change only moves the actor; new geometry rebuilds it.
-  const bool same_mesh = actor_ != nullptr &&
-                         vertices_in_object_ == snapshot.vertices_in_object &&
+  const bool same_mesh = actor_ != nullptr && vertices_in_object_ == snapshot.vertices_in_object &&
                          triangles_ == snapshot.triangles;
   if (!same_mesh) {
     RemoveAllProps();

@@ -4,12 +4,12 @@
 // scene data (table, robot, frustums, markers, part, TCP path, frames), adds them to a renderer
 // and rebuilds or moves them when it receives a new snapshot. Only view3d/*.cc include this.
 
-#include <vector>
-
 #include <vtkMatrix4x4.h>
 #include <vtkProp.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
+
+#include <vector>
 
 #include "engine/geometry/pose.h"
 #include "widgets/view3d/scene_snapshots.h"

@@ -8,12 +8,11 @@
 // scene is drawn in (the workstation/simulator world frame, z up). Colours are linear RGB in
 // [0, 1].
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/frame_pair.h"
 #include "engine/geometry/pose.h"
@@ -53,7 +52,7 @@ struct CameraFrustum {
   double fy_px = 2500.0;
   double cx_px = 1279.5;  // principal point, pixels
   double cy_px = 1023.5;
-  double far_m = 0.45;    // the pyramid is drawn up to this depth (e.g. the focus distance)
+  double far_m = 0.45;  // the pyramid is drawn up to this depth (e.g. the focus distance)
   Rgb color{1.0, 0.85, 0.2};
 };
 

@@ -1,18 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/view3d/view3d_widget.h"
 
-#include <chrono>
-#include <algorithm>
-#include <cmath>
-
-#include <QMouseEvent>
-#include <QOpenGLContext>
-#include <QOpenGLExtraFunctions>
-#include <QOpenGLFunctions>
-#include <QScreen>
-#include <QSurfaceFormat>
-#include <QWheelEvent>
-
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCommand.h>
@@ -24,6 +12,17 @@
 #include <vtkOpenGLState.h>
 #include <vtkRenderer.h>
 #include <vtkSmartPointer.h>
+
+#include <QMouseEvent>
+#include <QOpenGLContext>
+#include <QOpenGLExtraFunctions>
+#include <QOpenGLFunctions>
+#include <QScreen>
+#include <QSurfaceFormat>
+#include <QWheelEvent>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 
 #include "widgets/view3d/cell_scene.h"
 
@@ -79,7 +78,8 @@ struct View3dWidget::Impl {
   QString gl_renderer;
 };
 
-View3dWidget::View3dWidget(QWidget* parent) : QOpenGLWidget(parent), impl_(std::make_unique<Impl>()) {
+View3dWidget::View3dWidget(QWidget* parent)
+    : QOpenGLWidget(parent), impl_(std::make_unique<Impl>()) {
   setFormat(VtkSurfaceFormat());
   setUpdateBehavior(QOpenGLWidget::NoPartialUpdate);
   setFocusPolicy(Qt::StrongFocus);
@@ -98,32 +98,32 @@ View3dWidget::View3dWidget(QWidget* parent) : QOpenGLWidget(parent), impl_(std::
   // The generic window asks its host to make the context current, to say whether it is, and
   // reports finished frames; renders outside paintGL (rare) only schedule a repaint.
   d.window_callback->SetClientData(this);
-  d.window_callback->SetCallback([](vtkObject*, unsigned long event_id, void* client_data,
-                                    void* call_data) {
-    auto* self = static_cast<View3dWidget*>(client_data);
-    switch (event_id) {
-      case vtkCommand::WindowMakeCurrentEvent: {
-        // VTK calls MakeCurrent() in the middle of its own framebuffer work: only switch the
-        // context, never QOpenGLWidget::makeCurrent(), which would also bind the widget's
-        // framebuffer behind VTK's back (VTK then attaches its textures to Qt's framebuffer).
-        QOpenGLContext* context = self->context();
-        if (context != nullptr && QOpenGLContext::currentContext() != context) {
-          context->makeCurrent(context->surface());
+  d.window_callback->SetCallback(
+      [](vtkObject*, unsigned long event_id, void* client_data, void* call_data) {
+        auto* self = static_cast<View3dWidget*>(client_data);
+        switch (event_id) {
+          case vtkCommand::WindowMakeCurrentEvent: {
+            // VTK calls MakeCurrent() in the middle of its own framebuffer work: only switch the
+            // context, never QOpenGLWidget::makeCurrent(), which would also bind the widget's
+            // framebuffer behind VTK's back (VTK then attaches its textures to Qt's framebuffer).
+            QOpenGLContext* context = self->context();
+            if (context != nullptr && QOpenGLContext::currentContext() != context) {
+              context->makeCurrent(context->surface());
+            }
+            break;
+          }
+          case vtkCommand::WindowIsCurrentEvent: {
+            const QOpenGLContext* current = QOpenGLContext::currentContext();
+            *static_cast<bool*>(call_data) = current != nullptr && current == self->context();
+            break;
+          }
+          case vtkCommand::WindowFrameEvent:
+            if (!self->impl_->in_paint) self->update();
+            break;
+          default:
+            break;
         }
-        break;
-      }
-      case vtkCommand::WindowIsCurrentEvent: {
-        const QOpenGLContext* current = QOpenGLContext::currentContext();
-        *static_cast<bool*>(call_data) = current != nullptr && current == self->context();
-        break;
-      }
-      case vtkCommand::WindowFrameEvent:
-        if (!self->impl_->in_paint) self->update();
-        break;
-      default:
-        break;
-    }
-  });
+      });
   d.window->AddObserver(vtkCommand::WindowMakeCurrentEvent, d.window_callback);
   d.window->AddObserver(vtkCommand::WindowIsCurrentEvent, d.window_callback);
   d.window->AddObserver(vtkCommand::WindowFrameEvent, d.window_callback);
@@ -134,10 +134,9 @@ View3dWidget::View3dWidget(QWidget* parent) : QOpenGLWidget(parent), impl_(std::
   d.interactor->SetRenderWindow(d.window);
   d.interactor->SetInteractorStyle(d.style);
   d.render_request_callback->SetClientData(this);
-  d.render_request_callback->SetCallback(
-      [](vtkObject*, unsigned long, void* client_data, void*) {
-        static_cast<View3dWidget*>(client_data)->requestRender();
-      });
+  d.render_request_callback->SetCallback([](vtkObject*, unsigned long, void* client_data, void*) {
+    static_cast<View3dWidget*>(client_data)->requestRender();
+  });
   d.interactor->AddObserver(vtkCommand::RenderEvent, d.render_request_callback);
   d.interactor->Initialize();
 
@@ -241,13 +240,14 @@ void View3dWidget::initializeGL() {
   Impl& d = *impl_;
   // A QOpenGLWidget gets a new context when it moves to another top-level window; the old one
   // announces its end first, and VTK must drop everything it created in it.
-  connect(context(), &QOpenGLContext::aboutToBeDestroyed, this,
-          [this] {
-            makeCurrent();
-            releaseGraphics();
-            doneCurrent();
-          },
-          Qt::DirectConnection);
+  connect(
+      context(), &QOpenGLContext::aboutToBeDestroyed, this,
+      [this] {
+        makeCurrent();
+        releaseGraphics();
+        doneCurrent();
+      },
+      Qt::DirectConnection);
 
   QOpenGLFunctions* f = context()->functions();
   d.gl_renderer = QString::fromLatin1(reinterpret_cast<const char*>(f->glGetString(GL_RENDERER)));
@@ -312,8 +312,7 @@ void View3dWidget::paintGL() {
     const auto start = std::chrono::steady_clock::now();
     d.window->Render();
     d.last_render_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-            .count();
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     d.in_paint = false;
     d.render_pending = false;
     ++d.render_count;

@@ -10,14 +10,12 @@
 // (re-parenting into another window) by releasing and re-creating VTK's GL resources.
 // Scene content lives in scene(); VTK types stay behind the pimpl.
 
-#include <memory>
-#include <optional>
-
+#include <Eigen/Core>
 #include <QOpenGLWidget>
 #include <QPointF>
 #include <QString>
-
-#include <Eigen/Core>
+#include <memory>
+#include <optional>
 
 namespace waymark::widgets::view3d {
 
