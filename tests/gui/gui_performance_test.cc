@@ -13,6 +13,7 @@
 #include "app/common/demo_workstation.h"
 #include "app/gui/demo_cell_scene.h"
 #include "gui_test_support.h"
+#include "widgets/camera_view/image_view.h"
 #include "widgets/camera_view/live_frame_source.h"
 #include "widgets/camera_view/pattern_camera_pair.h"
 #include "widgets/camera_view/stereo_camera_view.h"
@@ -20,6 +21,7 @@
 #include "widgets/view3d/view3d_widget.h"
 
 using waymark::widgets::view3d::View3dWidget;
+using StereoCameraViewSide = waymark::widgets::StereoCameraView::Side;
 
 namespace {
 
@@ -120,6 +122,10 @@ class GuiPerformanceTest : public QObject {
                      });
     const auto counters_before = source.counters();
     const std::uint64_t shown_before = view.framesShown();
+    waymark::widgets::ImageView* views[2] = {view.imageView(StereoCameraViewSide::kLeft),
+                                             view.imageView(StereoCameraViewSide::kRight)};
+    double paint_ms_before = views[0]->totalPaintMs() + views[1]->totalPaintMs();
+    const int paints_before = views[0]->paintCount() + views[1]->paintCount();
     StallMeter stall;
     QElapsedTimer clock;
     clock.start();
@@ -127,6 +133,12 @@ class GuiPerformanceTest : public QObject {
     const double seconds = clock.nsecsElapsed() / 1e9;
     const auto counters = source.counters();
     const double fps = (view.framesShown() - shown_before) / seconds;
+    const double paint_ms = views[0]->totalPaintMs() + views[1]->totalPaintMs() - paint_ms_before;
+    const int paints = views[0]->paintCount() + views[1]->paintCount() - paints_before;
+    qInfo(
+        "MEASURED camera view GUI-thread painting: %d image paints, %.1f ms each on average, "
+        "%.1f %% of the wall time",
+        paints, paints > 0 ? paint_ms / paints : 0.0, 100.0 * paint_ms / (seconds * 1000.0));
     qInfo(
         "MEASURED camera view 2 x %dx%d: %.1f pairs/s shown over %.1f s; grabbed %.1f/s, "
         "dropped %llu; grab %.1f ms, display scaling %.1f ms per pair (worker threads); longest "

@@ -46,6 +46,17 @@ QImage DownscaleForDisplay(const Image8& image, const QSize& max_size) {
   return out;
 }
 
+QImage PrepareForDisplay(const Image8& image, const QSize& target_size, QSize* covered_px) {
+  QImage reduced = DownscaleForDisplay(image, target_size);
+  const int k = DisplayReductionFactor(image.width, image.height, target_size);
+  if (covered_px != nullptr) *covered_px = QSize(reduced.width() * k, reduced.height() * k);
+  if (target_size.width() > 0 && target_size.height() > 0 &&
+      reduced.size() != reduced.size().scaled(target_size, Qt::KeepAspectRatio)) {
+    reduced = reduced.scaled(target_size, Qt::KeepAspectRatio, Qt::SmoothTransformation);
+  }
+  return reduced.convertToFormat(QImage::Format_RGB32);
+}
+
 QImage WrapImage(std::shared_ptr<const Image8> image) {
   if (image == nullptr || image->empty()) return {};
   // QImage's cleanup function owns a copy of the shared pointer until the QImage goes away.

@@ -20,6 +20,12 @@ int DisplayReductionFactor(int width, int height, const QSize& max_size);
 // std::invalid_argument when the image's pixel count does not match its size.
 QImage DownscaleForDisplay(const Image8& image, const QSize& max_size);
 
+// What the worker thread hands to the GUI: `image` box-filtered (DownscaleForDisplay), then
+// smoothly scaled to fit `target_size` exactly (aspect ratio kept) and converted to
+// Format_RGB32, so that painting a fitted view is a plain copy. `covered_px` receives the part of
+// the raw image the result shows, from its top-left corner (whole k x k blocks).
+QImage PrepareForDisplay(const Image8& image, const QSize& target_size, QSize* covered_px);
+
 // A QImage that shares `image`'s pixels (no copy) and keeps them alive.
 QImage WrapImage(std::shared_ptr<const Image8> image);
 

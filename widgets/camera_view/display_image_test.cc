@@ -47,6 +47,25 @@ TEST(DownscaleForDisplay, RejectsInconsistentImages) {
   EXPECT_THROW(DownscaleForDisplay(Image8(), QSize(5, 5)), std::invalid_argument);
 }
 
+TEST(PrepareForDisplay, FitsTheTargetExactlyAndKeepsBrightness) {
+  Image8 image(2560, 2048, 0);
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x)
+      image.at(x, y) = static_cast<std::uint8_t>(x * 255 / 2559);
+  }
+  QSize covered;
+  const QImage out = PrepareForDisplay(image, QSize(700, 500), &covered);
+  EXPECT_EQ(out.format(), QImage::Format_RGB32);
+  // k = 5 -> 512 x 409 blocks covering 2560 x 2045 raw pixels, then scaled to fit 700 x 500.
+  EXPECT_EQ(covered, QSize(2560, 2045));
+  EXPECT_EQ(out.height(), 500);
+  EXPECT_NEAR(out.width(), 500.0 * 2560 / 2045, 1.0);
+  // The ramp survives: left edge dark, middle mid-grey, right edge bright.
+  EXPECT_LT(qGray(out.pixel(2, 250)), 10);
+  EXPECT_NEAR(qGray(out.pixel(out.width() / 2, 250)), 128, 4);
+  EXPECT_GT(qGray(out.pixel(out.width() - 3, 250)), 245);
+}
+
 TEST(WrapImage, SharesPixelsAndKeepsThemAlive) {
   auto image = std::make_shared<Image8>(20, 10, 7);
   image->at(3, 4) = 200;

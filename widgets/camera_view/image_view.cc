@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/camera_view/image_view.h"
 
+#include <QElapsedTimer>
 #include <QMouseEvent>
 #include <QPainter>
 #include <QPainterPath>
@@ -25,11 +26,11 @@ ImageView::ImageView(QWidget* parent) : QWidget(parent) {
   setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Expanding);
 }
 
-void ImageView::setImage(const QImage& display, int display_factor,
+void ImageView::setImage(const QImage& display, const QSize& covered_px,
                          std::shared_ptr<const Image8> raw) {
   const QSize old_size = imageSize();
   display_ = display;
-  display_factor_ = std::max(1, display_factor);
+  covered_px_ = covered_px.isEmpty() ? display.size() : covered_px;
   raw_ = std::move(raw);
   raw_view_ = WrapImage(raw_);
   if (fitted_ || imageSize() != old_size) fitToWindow();
@@ -65,8 +66,9 @@ void ImageView::fitToWindow() {
   if (size.isEmpty()) return;
   zoom_ = std::min(width() / static_cast<double>(size.width()),
                    height() / static_cast<double>(size.height()));
-  offset_ =
-      QPointF((width() - size.width() * zoom_) / 2.0, (height() - size.height() * zoom_) / 2.0);
+  // Whole pixels, so a display image made for this size is painted without resampling.
+  offset_ = QPointF(std::round((width() - size.width() * zoom_) / 2.0),
+                    std::round((height() - size.height() * zoom_) / 2.0));
   update();
 }
 
@@ -87,6 +89,14 @@ std::optional<int> ImageView::greyValueAt(const QPointF& image_px) const {
 }
 
 void ImageView::paintEvent(QPaintEvent* /*event*/) {
+  QElapsedTimer clock;
+  clock.start();
+  paintImage();
+  ++paint_count_;
+  total_paint_ms_ += clock.nsecsElapsed() / 1e6;
+}
+
+void ImageView::paintImage() {
   QPainter painter(this);
   painter.fillRect(rect(), QColor(24, 24, 28));
   const QSize size = imageSize();
@@ -99,14 +109,26 @@ void ImageView::paintEvent(QPaintEvent* /*event*/) {
                           QSizeF(size.width() * zoom_, size.height() * zoom_));
   // Zoomed out: the worker's display image has enough resolution. Zoomed in further: paint the
   // visible part of the raw image, pixel-exact.
-  const bool use_display = !display_.isNull() && zoom_ <= 1.0 / display_factor_ + 1e-9;
+  const double dpr = devicePixelRatioF();
+  const double display_px_per_image_px =
+      covered_px_.width() > 0 ? display_.width() / static_cast<double>(covered_px_.width()) : 0.0;
+  const bool use_display =
+      !display_.isNull() && zoom_ * dpr <= display_px_per_image_px * (1.0 + 1e-6);
   if (use_display || raw_view_.isNull()) {
-    // The display image covers whole k x k blocks only (a partial last block is dropped).
     const QRectF display_rect(image_rect.topLeft(),
-                              QSizeF(display_.width() * display_factor_ * zoom_,
-                                     display_.height() * display_factor_ * zoom_));
-    painter.setRenderHint(QPainter::SmoothPixmapTransform, true);
-    painter.drawImage(raw_view_.isNull() ? image_rect : display_rect, display_);
+                              QSizeF(covered_px_.width() * zoom_, covered_px_.height() * zoom_));
+    const QSizeF device_size = display_rect.size() * dpr;
+    const QPointF top_left = display_rect.topLeft();
+    const bool one_to_one = dpr == 1.0 && std::abs(device_size.width() - display_.width()) < 1.0 &&
+                            std::abs(device_size.height() - display_.height()) < 1.0 &&
+                            top_left == QPointF(std::round(top_left.x()), std::round(top_left.y()));
+    if (one_to_one) {
+      // Fitted view: the worker already scaled to this size, so painting is a plain copy.
+      painter.drawImage(top_left.toPoint(), display_);
+    } else {
+      painter.setRenderHint(QPainter::SmoothPixmapTransform, true);
+      painter.drawImage(display_rect, display_);
+    }
   } else {
     const QRectF visible_widget = image_rect.intersected(QRectF(rect()));
     if (!visible_widget.isEmpty()) {

@@ -26,8 +26,8 @@ class ImageView : public QWidget {
  public:
   explicit ImageView(QWidget* parent = nullptr);
 
-  // `display` is `raw` reduced by the integer factor `display_factor` (see display_image.h).
-  void setImage(const QImage& display, int display_factor, std::shared_ptr<const Image8> raw);
+  // `display` shows the raw pixels [0, covered_px) of `raw`, scaled down (PrepareForDisplay).
+  void setImage(const QImage& display, const QSize& covered_px, std::shared_ptr<const Image8> raw);
   void setOverlay(ImageOverlay overlay);
   const ImageOverlay& overlay() const { return overlay_; }
 
@@ -45,6 +45,10 @@ class ImageView : public QWidget {
   // Grey value of the raw pixel containing `image_px`; nullopt outside the image.
   std::optional<int> greyValueAt(const QPointF& image_px) const;
 
+  // Diagnostics: paint events handled and the GUI-thread time they took in total (ms).
+  int paintCount() const { return paint_count_; }
+  double totalPaintMs() const { return total_paint_ms_; }
+
  signals:
   void cursorMoved(QPointF image_px, int grey_value);  // grey_value -1 outside the image
   void cursorLeft();
@@ -60,10 +64,11 @@ class ImageView : public QWidget {
   void leaveEvent(QEvent* event) override;
 
  private:
+  void paintImage();
   void paintOverlay(class QPainter& painter) const;
 
   QImage display_;
-  int display_factor_ = 1;
+  QSize covered_px_;
   std::shared_ptr<const Image8> raw_;
   QImage raw_view_;  // shares raw_'s pixels
   ImageOverlay overlay_;
@@ -72,6 +77,8 @@ class ImageView : public QWidget {
   bool fitted_ = true;
   bool panning_ = false;
   QPointF pan_last_;
+  int paint_count_ = 0;
+  double total_paint_ms_ = 0.0;
 };
 
 }  // namespace waymark::widgets

@@ -118,13 +118,12 @@ void LiveFrameSource::scaleLoop() {
     const auto start = std::chrono::steady_clock::now();
     auto frame = std::make_unique<DisplayFramePair>();
     try {
-      frame->left = DownscaleForDisplay(pair->left, size);
-      frame->right = DownscaleForDisplay(pair->right, size);
+      frame->left = PrepareForDisplay(pair->left, size, &frame->covered_px);
+      frame->right = PrepareForDisplay(pair->right, size, nullptr);
     } catch (const std::exception& error) {
       LogWarning("widgets", std::string("camera frame cannot be displayed: ") + error.what());
       continue;
     }
-    frame->display_factor = DisplayReductionFactor(pair->left.width, pair->left.height, size);
     frame->pair_id = pair->pair_id;
     frame->grab_ms = grab_ms;
     frame->scale_ms = MsSince(start);

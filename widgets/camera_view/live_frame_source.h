@@ -23,12 +23,12 @@
 namespace waymark::widgets {
 
 // One pair ready for display: the raw images (for grey values and zoomed-in painting) and their
-// display-scaled versions. `display_factor` is raw pixels per display pixel (an integer k >= 1).
+// display-scaled versions (PrepareForDisplay), which show the raw pixels [0, covered_px).
 struct DisplayFramePair {
   std::shared_ptr<const FramePair> raw;
   QImage left;
   QImage right;
-  int display_factor = 1;
+  QSize covered_px;
   std::uint64_t pair_id = 0;
   double grab_ms = 0.0;   // time CameraPair::Grab() took
   double scale_ms = 0.0;  // time the display scaling of both images took

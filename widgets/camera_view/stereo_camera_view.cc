@@ -129,9 +129,9 @@ void StereoCameraView::updateDisplaySize() {
 void StereoCameraView::onFrame(const DisplayFramePair& frame) {
   if (frame.raw == nullptr) return;
   // Aliasing pointers: each side keeps the whole pair alive.
-  left_->setImage(frame.left, frame.display_factor,
+  left_->setImage(frame.left, frame.covered_px,
                   std::shared_ptr<const Image8>(frame.raw, &frame.raw->left));
-  right_->setImage(frame.right, frame.display_factor,
+  right_->setImage(frame.right, frame.covered_px,
                    std::shared_ptr<const Image8>(frame.raw, &frame.raw->right));
   image_size_ = QSize(frame.raw->left.width, frame.raw->left.height);
   const auto now = std::chrono::steady_clock::now();
