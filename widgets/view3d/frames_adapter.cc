@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Coordinate frames: x/y/z axes in red/green/blue with a label that always faces the viewer.
+// Coordinate frames: x/y/z axes in red/green/blue, labelled at the tip of the x axis.
 #include <vtkActor.h>
-#include <vtkBillboardTextActor3D.h>
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
+#include <vtkCoordinate.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
+#include <vtkTextActor.h>
 #include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
 
@@ -16,7 +17,7 @@
 namespace waymark::widgets::view3d {
 namespace {
 
-constexpr double kLabelLiftM = 0.07;  // label height above its frame's origin (world z), m
+constexpr double kLabelLiftM = 0.02;  // label height above its frame's origin (world z), m
 
 }  // namespace
 
@@ -54,16 +55,18 @@ void FramesAdapter::Update(const FramesSnapshot& snapshot) {
     actor->SetUserMatrix(ToVtkMatrix(frame.world_from_frame));
     AddProp(actor);
     if (!frame.label.empty()) {
-      auto label = vtkSmartPointer<vtkBillboardTextActor3D>::New();
+      // A 2D text anchored at a world point: its texture is made once and it is drawn on top,
+      // so no part hides it (a 3D billboard text cost ~12 ms per frame on llvmpipe).
+      auto label = vtkSmartPointer<vtkTextActor>::New();
       label->SetInput(frame.label.c_str());
-      // Slightly above the origin, so the joint spheres and parts drawn there do not hide it.
-      const Eigen::Vector3d origin =
-          frame.world_from_frame.translation() + Eigen::Vector3d(0.0, 0.0, kLabelLiftM);
-      label->SetPosition(origin.x(), origin.y(), origin.z());
+      // At the tip of the x axis: frames that share an origin region keep apart labels.
+      const Eigen::Vector3d origin = frame.world_from_frame * Eigen::Vector3d(l, 0.0, 0.0) +
+                                     Eigen::Vector3d(0.0, 0.0, kLabelLiftM);
+      label->GetPositionCoordinate()->SetCoordinateSystemToWorld();
+      label->GetPositionCoordinate()->SetValue(origin.x(), origin.y(), origin.z());
       label->GetTextProperty()->SetFontSize(14);
       label->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
       label->GetTextProperty()->SetJustificationToLeft();
-      label->SetDisplayOffset(6, 6);  // beside the origin, not on the axes
       AddProp(label);
     }
   }

@@ -90,7 +90,7 @@ struct TcpPathSnapshot {
 
 // Coordinate frames drawn as x (red), y (green), z (blue) axes with a label.
 struct LabelledFrame {
-  std::string label;  // shown next to the origin; may be empty
+  std::string label;  // shown at the tip of the x axis; may be empty
   Pose world_from_frame;
   double axis_length_m = 0.1;
 };
