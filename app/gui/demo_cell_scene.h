@@ -3,13 +3,10 @@
 // The 3D scene of the simulated demo workstation, built from its summary
 // (resources/demo/workstation.json): table, part, markers, robot, camera frustums, frames.
 //
-// STAND-INS until the engine provides the real data (each is marked below):
-//  - robot links come from the nominal UR10 DH parameters computed here, until engine/robot's
-//    LinkFrames(joints) exists;
-//  - the camera mounting (flange_from_camera) is the thesis's nominal geometry (114 mm baseline,
-//    13.7 deg convergence), until a hand-eye calibration or the simulator scenario supplies it;
-//  - the part is a box of the summary's size, until the CAD mesh is loaded;
-//  - marker textures are generated placeholder patterns, until engine/markers draws the real ones.
+// Robot links come from engine/robot's nominal UR10 kinematics, the part is the demo part's CAD
+// mesh, the camera mounting is the simulator's demo rig (Table 34 hand-eye, Table 9 stereo), and
+// the markers show the simulator's marker patterns (placeholders until engine/markers defines
+// the real 3D markers).
 // World frame = workstation (table) frame, z up, table top at z = 0. Metres.
 
 #include <array>
@@ -21,8 +18,8 @@
 
 namespace waymark::gui {
 
-// base_from_link for the nominal UR10 (standard DH, Universal Robots' published values): the
-// base, then the frame after each of the six joints (the last one is the flange). Radians.
+// base_from_link for the nominal UR10 (engine/robot): the base, then the frame after each of the
+// six joints (the last one is the flange). Radians.
 std::vector<Pose> NominalUr10LinkFrames(const std::array<double, 6>& joints_rad);
 
 // The demo cell: robot docked beside the table, looking down at the part.

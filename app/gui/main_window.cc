@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "app/gui/main_window.h"
 
+#include "engine/core/log.h"
+#include "engine/sim/simulated_camera_pair.h"
+
 #include <QAction>
 #include <QApplication>
 #include <QLabel>
@@ -36,9 +39,16 @@ MainWindowOptions DefaultMainWindowOptions() {
   MainWindowOptions options;
   QSettings settings;
   options.settings = widgets::LoadSettings(settings);
-  widgets::PatternCameraPairOptions pattern;  // thesis resolution, 2560 x 2048
-  pattern.max_rate_hz = 25.0;                 // a GigE camera's rate, not the CPU's
-  options.camera_pair = std::make_shared<widgets::PatternCameraPair>(pattern);
+  // The simulated stereo pair of the demo workstation (resources/demo/scenario.json; the
+  // built-in thesis scenario when the file is missing), rendered at the thesis resolution.
+  sim::Scenario scenario = sim::DefaultScenario();
+  try {
+    scenario = sim::LoadScenario(app::ResourceDirectory() / "demo" / "scenario.json");
+  } catch (const std::exception& error) {
+    LogWarning("gui", std::string("demo scenario not loaded, using the built-in one: ") + error.what());
+  }
+  scenario.render.threads = 1;  // leave the other core to the GUI
+  options.camera_pair = std::make_shared<sim::SimulatedCameraPair>(std::move(scenario));
   try {
     options.demo_workstation = app::ResourceDirectory() / "demo" / "workstation.json";
   } catch (const std::exception&) {

@@ -11,6 +11,8 @@
 #include "widgets/camera_view/live_frame_source.h"
 #include "widgets/camera_view/pattern_camera_pair.h"
 #include "widgets/camera_view/stereo_camera_view.h"
+#include "engine/sim/scenario.h"
+#include "engine/sim/simulated_camera_pair.h"
 
 using waymark::widgets::ImageOverlay;
 using waymark::widgets::ImageView;
@@ -92,6 +94,31 @@ class CameraViewTest : public QObject {
     // Hidden: the view lets go of the source, which stops grabbing.
     rig.view.hide();
     QVERIFY(!rig.source.isStreaming());
+  }
+
+  void showsTheSimulatedPair() {
+    // The app's default source: the simulator's stereo pair of the demo cell (small here).
+    waymark::sim::Scenario scenario = waymark::sim::DefaultScenario();
+    waymark::sim::SetResolution(scenario, 320, 256);
+    auto pair = std::make_shared<waymark::sim::SimulatedCameraPair>(scenario);
+    LiveFrameSource source(pair);
+    StereoCameraView view;
+    view.resize(1000, 480);
+    view.setSource(&source);
+    view.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&view));
+    QTRY_VERIFY_WITH_TIMEOUT(view.framesShown() >= 2, 30000);
+    const QImage shot = view.grab().toImage();
+    waymark::gui_test::SaveArtifact(shot, QStringLiteral("camera_view_simulated_pair.png"));
+    for (const auto side : {StereoCameraView::Side::kLeft, StereoCameraView::Side::kRight}) {
+      ImageView* image_view = view.imageView(side);
+      QCOMPARE(image_view->imageSize(), QSize(320, 256));
+      const QRect area(image_view->mapTo(&view, QPoint(0, 0)), image_view->size());
+      const double spread = GreyStdDev(shot, area.adjusted(10, 10, -10, -10));
+      qInfo("simulated pair, grey standard deviation on screen: %.1f", spread);
+      QVERIFY2(spread > 10.0, qPrintable(QString::number(spread)));
+    }
+    view.hide();
   }
 
   void overlayIsDrawnWhereAsked() {
