@@ -23,7 +23,7 @@ add_library(waymark_widgets STATIC
 add_library(waymark::widgets ALIAS waymark_widgets)
 target_include_directories(waymark_widgets PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(waymark_widgets PUBLIC Qt6::Widgets waymark::view3d waymark::geometry
-                      Threads::Threads PRIVATE waymark::core)
+                      Threads::Threads PRIVATE waymark::core waymark::store)
 waymark_set_warnings(waymark_widgets)
 # The compiled translations (:/i18n/waymark_<lang>.qm) travel with the widgets, so the app and
 # every GUI test that links them can switch language.

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/settings/app_settings.h"
 
+#include "engine/store/sqlite_store.h"
+
 #include <QDir>
 #include <QFileInfo>
 #include <QStandardPaths>
@@ -63,9 +65,8 @@ QStringList AppSettings::Validate() const {
 }
 
 QString DefaultDatabasePath() {
-  QString directory = QStandardPaths::writableLocation(QStandardPaths::AppDataLocation);
-  if (directory.isEmpty()) directory = QDir::homePath() + QStringLiteral("/.local/share/waymark");
-  return QDir(directory).filePath(QStringLiteral("waymark.sqlite"));
+  // The same file waymark-cli uses by default (engine/store: XDG data directory).
+  return QString::fromStdString(store::DefaultDatabasePath().string());
 }
 
 QString AppSettings::EffectiveDatabasePath() const {

@@ -36,7 +36,8 @@ struct AppSettings {
   QString EffectiveDatabasePath() const;
 };
 
-// <user data directory>/waymark.sqlite
+// The store's default file, shared with waymark-cli: $XDG_DATA_HOME/waymark/waymark.db (or
+// ~/.local/share/waymark/waymark.db).
 QString DefaultDatabasePath();
 // Whether `text` is a dotted IPv4 address (four numbers 0..255).
 bool IsIpv4Address(const QString& text);

@@ -17,7 +17,8 @@ TEST(AppSettings, DefaultsAreTheSimulatedDemoInEnglishMmDeg) {
   EXPECT_EQ(s.length_unit, LengthUnit::kMillimetre);
   EXPECT_EQ(s.angle_unit, AngleUnit::kDegree);
   EXPECT_TRUE(s.Validate().isEmpty());
-  EXPECT_TRUE(s.EffectiveDatabasePath().endsWith(QStringLiteral("waymark.sqlite")));
+  EXPECT_TRUE(s.EffectiveDatabasePath().endsWith(QStringLiteral("waymark/waymark.db")))
+      << s.EffectiveDatabasePath().toStdString();
 }
 
 TEST(AppSettings, RoundTripsThroughQSettings) {
