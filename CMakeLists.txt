@@ -35,6 +35,9 @@ if(BUILD_GUI)
   add_subdirectory(translations)
   add_subdirectory(widgets)
 endif()
+# Experiments live under tests/ (they use the simulator's ground truth) but waymark-cli runs
+# them, so they are built with or without BUILD_TESTING.
+add_subdirectory(tests/experiments)
 add_subdirectory(app)
 if(BUILD_TESTING)
   add_subdirectory(tests)

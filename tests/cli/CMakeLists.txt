@@ -27,3 +27,9 @@ add_test(NAME cli.sim_render
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_render.sh $<TARGET_FILE:waymark-cli>
           ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
 set_tests_properties(cli.sim_render PROPERTIES LABELS "cli")
+# A tiny hand-eye experiment (640 x 512, 4 poses, perfect robot): the table and the JSON file.
+add_test(NAME cli.experiment_handeye
+  COMMAND waymark-cli experiment handeye --poses 4 --robot perfect --width 640 --height 512
+          --out ${CMAKE_CURRENT_BINARY_DIR}/handeye_experiment.json)
+set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "\\| perfect \\| 4 \\| 4 \\| 0\\.0")

@@ -29,4 +29,9 @@ tmp=$(mktemp); echo '{"name": 1}' > "$tmp"
 expect 2 demo --workstation "$tmp"
 rm -f "$tmp"
 expect 1 demo --workstation /nonexistent/dir/workstation.json
+expect 2 experiment
+expect 2 experiment no-such-experiment
+expect 2 experiment handeye --robot bogus
+expect 2 experiment handeye --poses 2
+expect 2 experiment handeye --width 10
 exit $fail

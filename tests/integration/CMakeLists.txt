@@ -6,5 +6,5 @@ waymark_add_gtest(NAME plate_detection_sim_test
   LABELS integration TIMEOUT 600)
 waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
-  DEPS waymark::workflows waymark::sim
+  DEPS waymark::workflows waymark::sim waymark_experiments
   LABELS integration TIMEOUT 900)

@@ -14,72 +14,24 @@
 #include "engine/sim/sim_robot.h"
 #include "engine/sim/simulated_camera_pair.h"
 #include "engine/workflows/hand_eye_session.h"
+#include "tests/experiments/sim_cell.h"
 
 namespace waymark {
 namespace {
 
-sim::Scenario PlateOnlyScenario() {
-  sim::Scenario s = sim::DefaultScenario();
-  for (sim::CameraOptions* cam : {&s.rig.left, &s.rig.right}) {
-    cam->width_px = 1280;
-    cam->height_px = 1024;
-    cam->pixel_size_um = 10.0;
-    cam->principal_offset_x_px /= 2.0;
-    cam->principal_offset_y_px /= 2.0;
-  }
-  s.workstation.parts.clear();
-  std::vector<sim::PatternPlacement> plates;
-  for (const auto& p : s.workstation.patterns) {
-    if (p.kind == sim::PatternKind::kCalibrationPlate) plates.push_back(p);
-  }
-  plates.at(0).world_from_plane = Pose(RotationFromEuler({0, 0, RadFromDeg(10)}), Eigen::Vector3d(0.0, -0.05, 0.001));
-  s.workstation.patterns = plates;
-  return s;
+using experiments::MakePlateCell;
+using experiments::SimCell;
+using experiments::SimCellOptions;
+
+SimCell MakeCell(bool perfect_robot) {
+  SimCellOptions options;
+  options.width_px = 1280;  // half resolution, the thesis field of view
+  options.height_px = 1024;
+  options.perfect_robot = perfect_robot;
+  return MakePlateCell(options);
 }
 
-struct Cell {
-  sim::Scenario scenario = PlateOnlyScenario();
-  std::unique_ptr<sim::SimulatedRobot> robot;
-  std::unique_ptr<sim::SimulatedCameraPair> cameras;
-  StereoRig rig;  // the calibrated rig (here: the true one)
-};
-
-Cell MakeCell(bool perfect_robot) {
-  Cell cell;
-  const sim::Scenario& s = cell.scenario;
-  const Pose base_from_world = s.world_from_base.inverse();
-  const Pose x_true = s.rig.flange_from_camera;
-  // Start: the left camera 450 mm above the plate, looking down, aimed half a baseline left.
-  const Pose world_from_plate = s.workstation.patterns[0].world_from_plane;
-  const Pose world_from_camera =
-      world_from_plate * Pose(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix(),
-                              Eigen::Vector3d(-0.057, 0.0, 0.45));
-  const Pose base_from_flange = base_from_world * world_from_camera * x_true.inverse();
-  const robot::Ur10Kinematics kin;
-  const auto ik = kin.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
-  robot::JointVector start = ik.solutions.at(0).joints;
-  for (const auto& sol : ik.solutions) {
-    if (sol.shoulder == robot::ShoulderBranch::kPlus && sol.elbow == robot::ElbowBranch::kPlus &&
-        sol.wrist == robot::WristBranch::kPlus) {
-      start = sol.joints;
-    }
-  }
-  sim::RobotErrorOptions errors = s.robot;
-  errors.perfect = perfect_robot;
-  cell.robot = std::make_unique<sim::SimulatedRobot>(errors, s.seed, start);
-  sim::SimulatedRobot* robot = cell.robot.get();
-  const Pose world_from_base = s.world_from_base;
-  cell.cameras = std::make_unique<sim::SimulatedCameraPair>(
-      s, [robot, world_from_base, x_true] {
-        return world_from_base.WithFrames({}, {}) * robot->TrueBaseFromFlange().WithFrames({}, {}) *
-               x_true.WithFrames({}, {});
-      });
-  cell.cameras->Open();
-  cell.rig = StereoRig(s.rig.left.Model(), s.rig.right.Model(), s.right_from_left());
-  return cell;
-}
-
-HandEyeSessionResult RunSession(Cell& cell, int poses) {
+HandEyeSessionResult RunSession(SimCell& cell, int poses) {
   HandEyeSessionOptions options;
   options.plan.pose_count = poses;
   Vector6d nominal;  // the mechanical drawing's hand-eye: a few mm / degrees off the truth
@@ -91,7 +43,7 @@ HandEyeSessionResult RunSession(Cell& cell, int poses) {
 }
 
 TEST(HandEyeSessionSim, PerfectRobotTwentyAutomaticPoses) {
-  Cell cell = MakeCell(true);
+  SimCell cell = MakeCell(true);
   const HandEyeSessionResult r = RunSession(cell, 20);
   ASSERT_EQ(r.status, HandEyeSessionStatus::kOk) << r.message;
   const PoseDifference dx = Difference(r.calibration.flange_from_camera, cell.scenario.rig.flange_from_camera);
@@ -103,7 +55,7 @@ TEST(HandEyeSessionSim, PerfectRobotTwentyAutomaticPoses) {
 }
 
 TEST(HandEyeSessionSim, DefaultRobotErrorsShowInTheChain) {
-  Cell cell = MakeCell(false);
+  SimCell cell = MakeCell(false);
   const HandEyeSessionResult r = RunSession(cell, 20);
   ASSERT_EQ(r.status, HandEyeSessionStatus::kOk) << r.message;
   const PoseDifference dx = Difference(r.calibration.flange_from_camera, cell.scenario.rig.flange_from_camera);
@@ -118,7 +70,7 @@ TEST(HandEyeSessionSim, DefaultRobotErrorsShowInTheChain) {
 }
 
 TEST(HandEyeSessionSim, CancelledSessionStopsTheRobot) {
-  Cell cell = MakeCell(true);
+  SimCell cell = MakeCell(true);
   const CancellationToken token;
   token.Cancel();
   HandEyeSession session(*cell.robot, *cell.cameras, cell.rig, CirclePlate{},
