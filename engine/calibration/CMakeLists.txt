@@ -8,5 +8,7 @@ waymark_add_gtest(NAME calibration_test
   SOURCES camera_calibration_test.cc calibration_io_test.cc calibration_quality_test.cc
           hand_eye_test.cc plate_test.cc plate_detection_test.cc
   DEPS waymark::calibration opencv_core)
-target_compile_definitions(calibration_test PRIVATE
-  WAYMARK_TEST_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+if(TARGET calibration_test)  # tests are not built with BUILD_TESTING=OFF
+  target_compile_definitions(calibration_test PRIVATE
+    WAYMARK_TEST_RESOURCES="${PROJECT_SOURCE_DIR}/resources")
+endif()

@@ -12,8 +12,10 @@ waymark_add_gtest(NAME store_test
   SOURCES content_hash_test.cc records_test.cc store_test.cc map_exchange_test.cc
           store_fault_test.cc store_concurrency_test.cc migration_test.cc store_test_util.cc
   DEPS waymark::store SQLite::SQLite3)
-target_compile_definitions(store_test PRIVATE
-  WAYMARK_STORE_FIXTURE_DIR="${PROJECT_SOURCE_DIR}/tests/store/fixtures")
+if(TARGET store_test)  # tests are not built with BUILD_TESTING=OFF
+  target_compile_definitions(store_test PRIVATE
+    WAYMARK_STORE_FIXTURE_DIR="${PROJECT_SOURCE_DIR}/tests/store/fixtures")
+endif()
 
 # The crash test: 200 SIGKILLs of a writer child; its own executable so it runs alone.
 waymark_add_gtest(NAME store_crash_test
