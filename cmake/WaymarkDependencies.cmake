@@ -25,7 +25,8 @@ pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 if(BUILD_GUI)
   find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Test
                LinguistTools)
-  # Debian's VTK Qt modules are built for Qt5: never GUISupportQt, RenderingQt or ViewsQt.
+  # Only the components below: Debian's VTK Qt integration is built for Qt5 and must not be
+  # listed (the 3D view hosts a generic OpenGL render window in a Qt6 widget instead).
   set(WAYMARK_VTK_COMPONENTS
       CommonCore CommonDataModel CommonTransforms CommonExecutionModel
       FiltersCore FiltersGeneral FiltersSources FiltersModeling

@@ -21,6 +21,18 @@ void TransformPoint(const T* pose, const T* p, T* out) {
   out[2] += pose[5];
 }
 
+// residual = projection of p_cam through the camera parameters - measured pixel; false when the
+// point is behind the camera.
+template <typename T>
+bool ReprojectionResidual(const T* intrinsics, const T* p_cam, const Eigen::Vector2d& pixel,
+                          T* residual) {
+  T projected[2];
+  if (!CameraModel::ProjectWithParameters(intrinsics, p_cam, projected)) return false;
+  residual[0] = projected[0] - T(pixel.x());
+  residual[1] = projected[1] - T(pixel.y());
+  return true;
+}
+
 // Reprojection of one plate point seen by one camera: camera_from_plate * P.
 struct PlatePointCost {
   PlatePointCost(const Eigen::Vector3d& p_in_plate, const Eigen::Vector2d& pixel)
@@ -31,11 +43,7 @@ struct PlatePointCost {
     const T point[3] = {T(p_.x()), T(p_.y()), T(p_.z())};
     T p_cam[3];
     TransformPoint(camera_from_plate, point, p_cam);
-    T projected[2];
-    if (!CameraModel::ProjectWithParameters(intrinsics, p_cam, projected)) return false;
-    residual[0] = projected[0] - T(pixel_.x());
-    residual[1] = projected[1] - T(pixel_.y());
-    return true;
+    return ReprojectionResidual(intrinsics, p_cam, pixel_, residual);
   }
 
   Eigen::Vector3d p_;
@@ -55,11 +63,7 @@ struct StereoRightPointCost {
     TransformPoint(left_from_plate, point, p_left);
     T p_right[3];
     TransformPoint(right_from_left, p_left, p_right);
-    T projected[2];
-    if (!CameraModel::ProjectWithParameters(intrinsics, p_right, projected)) return false;
-    residual[0] = projected[0] - T(pixel_.x());
-    residual[1] = projected[1] - T(pixel_.y());
-    return true;
+    return ReprojectionResidual(intrinsics, p_right, pixel_, residual);
   }
 
   Eigen::Vector3d p_;
@@ -105,11 +109,7 @@ struct HandEyePointCost {
       }
       for (int i = 0; i < 3; ++i) p_cam[i] = p_right[i];
     }
-    T projected[2];
-    if (!CameraModel::ProjectWithParameters(intrinsics, p_cam, projected)) return false;
-    residual[0] = projected[0] - T(pixel_.x());
-    residual[1] = projected[1] - T(pixel_.y());
-    return true;
+    return ReprojectionResidual(intrinsics, p_cam, pixel_, residual);
   }
 
   Eigen::Vector3d p_;

@@ -29,20 +29,17 @@ TEST(Cancellation, IndependentTokensDoNotInterfere) {
 
 TEST(Cancellation, WorkerStopsWhenCancelledFromAnotherThread) {
   const CancellationToken token;
-  int steps = 0;
   std::thread worker([&] {
     try {
       while (true) {
         token.ThrowIfCancelled();
-        ++steps;
         std::this_thread::yield();
       }
     } catch (const Cancelled&) {
     }
   });
   token.Cancel();
-  worker.join();
-  EXPECT_GE(steps, 0);
+  worker.join();  // hangs (and times out) if the worker never sees the cancellation
   EXPECT_TRUE(token.IsCancelled());
 }
 
