@@ -3,6 +3,7 @@
 # (see docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(geometry)
+add_subdirectory(pattern)
 add_subdirectory(store)
 add_subdirectory(robot)
 add_subdirectory(camera)

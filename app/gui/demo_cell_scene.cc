@@ -7,7 +7,7 @@
 #include "engine/core/units.h"
 #include "engine/robot/kinematics.h"
 #include "engine/sim/mesh.h"
-#include "engine/sim/pattern.h"
+#include "engine/pattern/planar_pattern.h"
 #include "engine/sim/scenario.h"
 
 namespace waymark::gui {
@@ -29,7 +29,7 @@ const Eigen::Vector3d kBaseInWorld(-0.792, -0.164, 0.0);
 // at 96 x 96. Row 0 is the marker's +y edge (the view's texture convention).
 Image8 MarkerTexture(int id, double size_mm) {
   constexpr int kSize = 96;
-  const sim::PlanarPattern pattern = sim::MakeSquareMarker(id, size_mm, 0.0, 0);
+  const pattern::PlanarPattern pattern = pattern::MakeSquareMarker(id, size_mm, 0.0, 0);
   const double half = MFromMm(size_mm) / 2.0;
   Image8 image(kSize, kSize, 255);
   for (int row = 0; row < kSize; ++row) {

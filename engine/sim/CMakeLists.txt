@@ -7,6 +7,6 @@ list(FILTER WAYMARK_SIM_SOURCES EXCLUDE REGEX "_test\\.cc$")
 file(GLOB WAYMARK_SIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 waymark_add_module(NAME sim
   SOURCES ${WAYMARK_SIM_SOURCES}
-  PUBLIC_DEPS waymark::camera waymark::robot
+  PUBLIC_DEPS waymark::camera waymark::robot waymark::pattern
   PRIVATE_DEPS nlohmann_json::nlohmann_json assimp::assimp opencv_core opencv_imgcodecs)
 waymark_add_gtest(NAME sim_test SOURCES ${WAYMARK_SIM_TESTS} DEPS waymark::sim TIMEOUT 600)

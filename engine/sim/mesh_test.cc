@@ -10,7 +10,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
-#include "engine/sim/random.h"
+#include "engine/core/random.h"
 
 namespace waymark::sim {
 namespace {

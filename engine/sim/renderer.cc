@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "engine/core/errors.h"
-#include "engine/sim/random.h"
+#include "engine/core/random.h"
 
 namespace waymark::sim {
 namespace {
@@ -29,7 +29,7 @@ struct PlaneInCamera {
   Eigen::Vector3d origin;          // camera frame
   Eigen::Matrix<double, 2, 3> to_local_r;  // first two rows of plane_from_camera rotation
   Eigen::Vector2d to_local_t;
-  const PlanarPattern* pattern;
+  const pattern::PlanarPattern* pattern;
   // Bounds of the pattern's extent in undistorted normalized coordinates (x/z, y/z); rays
   // outside cannot hit it. Valid only when the extent lies in front of the camera.
   bool has_bounds = false;

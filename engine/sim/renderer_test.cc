@@ -24,7 +24,7 @@ Pose TiltedPlane(double ax_deg, double ay_deg, const Eigen::Vector3d& centre_m) 
   return Pose::FromXyzMmEulerDeg(p);
 }
 
-Scene PlaneScene(PlanarPattern pattern, const Pose& world_from_plane) {
+Scene PlaneScene(pattern::PlanarPattern pattern, const Pose& world_from_plane) {
   Scene scene;
   pattern.Prepare();
   scene.planes.push_back({"target", world_from_plane, std::move(pattern)});
@@ -79,8 +79,8 @@ TEST(RendererTest, DiscCentroidsMatchTheExactProjectedCentroid) {
   const double radius = 0.015;
   std::vector<Eigen::Vector2d> centres = {{0.0, 0.0}, {0.09, 0.07}, {-0.09, 0.07},
                                           {0.09, -0.07}, {-0.09, -0.07}};
-  PlanarPattern pattern("discs", {-0.16, -0.13}, {0.16, 0.13}, kBackground);
-  for (const auto& c : centres) pattern.Add(Circle(c, radius, 0.0));
+  pattern::PlanarPattern pattern("discs", {-0.16, -0.13}, {0.16, 0.13}, kBackground);
+  for (const auto& c : centres) pattern.Add(pattern::Circle(c, radius, 0.0));
   const Scene scene = PlaneScene(pattern, world_from_plane);
   const Renderer renderer(scene, NoDefocus());
   RenderStats stats;
@@ -138,8 +138,8 @@ TEST(RendererTest, StraightEdgeLiesWhereTheProjectionPutsIt) {
   const CameraModel camera = optics.Model();
   // Edge along the plane's y axis at x = 0.03; dark for x < 0.03.
   const Pose world_from_plane = TiltedPlane(-20.0, 18.0, {-0.02, 0.01, 0.46});
-  PlanarPattern pattern("edge", {-0.2, -0.15}, {0.2, 0.15}, kBackground);
-  pattern.Add(Rectangle({-0.2, -0.15}, {0.03, 0.15}, 0.0));
+  pattern::PlanarPattern pattern("edge", {-0.2, -0.15}, {0.2, 0.15}, kBackground);
+  pattern.Add(pattern::Rectangle({-0.2, -0.15}, {0.03, 0.15}, 0.0));
   const Scene scene = PlaneScene(pattern, world_from_plane);
   const Renderer renderer(scene, NoDefocus());
   const RadianceImage image = renderer.RenderRadiance(camera, Pose());
@@ -208,8 +208,8 @@ TEST(RendererTest, DefocusGrowsOutsideTheDepthOfField) {
   const CameraModel camera = optics.Model();
   std::vector<double> widths;
   for (const double z : {0.45, 0.48, 0.40, 0.33, 0.62}) {
-    PlanarPattern pattern("edge", {-0.2, -0.2}, {0.2, 0.2}, kBackground);
-    pattern.Add(Rectangle({-0.2, -0.2}, {0.0, 0.2}, 0.0));
+    pattern::PlanarPattern pattern("edge", {-0.2, -0.2}, {0.2, 0.2}, kBackground);
+    pattern.Add(pattern::Rectangle({-0.2, -0.2}, {0.0, 0.2}, 0.0));
     Vector6d p;
     p << 0.0, 0.0, MmFromM(z), 180.0, 0.0, 180.0;  // plane x along camera x... flipped twice
     const Scene scene = PlaneScene(pattern, Pose::FromXyzMmEulerDeg(p));
@@ -235,7 +235,7 @@ TEST(RendererTest, DefocusGrowsOutsideTheDepthOfField) {
 TEST(RendererTest, NoiseStatisticsMatchTheSensorModel) {
   const CameraOptions optics = SmallCamera();
   const CameraModel camera = optics.Model();
-  PlanarPattern pattern("grey", {-0.4, -0.4}, {0.4, 0.4}, 0.5);
+  pattern::PlanarPattern pattern("grey", {-0.4, -0.4}, {0.4, 0.4}, 0.5);
   Vector6d p;
   p << 0.0, 0.0, 450.0, 180.0, 0.0, 0.0;
   const Scene scene = PlaneScene(pattern, Pose::FromXyzMmEulerDeg(p));

@@ -374,7 +374,7 @@ void WalkCamera(Walker& w, CameraOptions& c) {
            [&](Walker& d) { WalkDistortion(d, c.distortion); });
 }
 
-void WalkPlate(Walker& w, CalibrationPlateOptions& p) {
+void WalkPlate(Walker& w, pattern::CalibrationPlateOptions& p) {
   w.Integer("rows", p.rows, Range(2, 100), "", "mark rows");
   w.Integer("cols", p.cols, Range(2, 100), "", "mark columns");
   w.Number("pitch_mm", p.pitch_mm, Positive(), "mm", "distance between mark centres");

@@ -23,7 +23,7 @@
 
 #include "engine/camera/camera_model.h"
 #include "engine/geometry/pose.h"
-#include "engine/sim/pattern.h"
+#include "engine/pattern/planar_pattern.h"
 #include "engine/sim/robot_options.h"
 
 namespace waymark::sim {
@@ -88,7 +88,7 @@ struct PatternPlacement {
   std::string name = "pattern";     // unique within the scenario
   PatternKind kind = PatternKind::kUniform;
   Pose world_from_plane;            // plane frame: pattern in z = 0, visible towards +z
-  CalibrationPlateOptions plate;    // kind calibration_plate
+  pattern::CalibrationPlateOptions plate;    // kind calibration_plate
   int marker_id = 0;                // kind square_marker
   double marker_size_mm = 60.0;     // kind square_marker: outer side, mm
   double marker_tolerance_mm = 0.1; // kind square_marker: ± print tolerance, mm

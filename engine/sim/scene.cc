@@ -2,7 +2,7 @@
 #include "engine/sim/scene.h"
 
 #include "engine/core/errors.h"
-#include "engine/sim/random.h"
+#include "engine/core/random.h"
 
 namespace waymark::sim {
 
@@ -36,27 +36,27 @@ Scene BuildScene(const Scenario& s) {
   scene.lights = s.lights;
   scene.ambient = s.ambient;
   scene.planes.push_back({"table", Pose(),
-                          MakeUniformPlane("table", s.workstation.table_size_x_mm,
+                          pattern::MakeUniformPlane("table", s.workstation.table_size_x_mm,
                                            s.workstation.table_size_y_mm,
                                            s.workstation.table_reflectance)});
   for (const auto& p : s.workstation.patterns) {
     const std::uint64_t seed = MixSeed(s.seed, HashName("pattern:" + p.name));
-    PlanarPattern pattern;
+    pattern::PlanarPattern built;
     switch (p.kind) {
       case PatternKind::kCalibrationPlate:
-        pattern = MakeCalibrationPlate(p.plate, seed, p.name);
+        built = pattern::MakeCalibrationPlate(p.plate, seed, p.name);
         break;
       case PatternKind::kSquareMarker:
-        pattern = MakeSquareMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
+        built = pattern::MakeSquareMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
         break;
       case PatternKind::kTestPattern:
-        pattern = MakeTestPattern(p.test_size_mm);
+        built = pattern::MakeTestPattern(p.test_size_mm);
         break;
       case PatternKind::kUniform:
-        pattern = MakeUniformPlane(p.name, p.size_x_mm, p.size_y_mm, p.reflectance);
+        built = pattern::MakeUniformPlane(p.name, p.size_x_mm, p.size_y_mm, p.reflectance);
         break;
     }
-    scene.planes.push_back({p.name, p.world_from_plane, std::move(pattern)});
+    scene.planes.push_back({p.name, p.world_from_plane, std::move(built)});
   }
   for (const auto& part : s.workstation.parts) {
     scene.parts.push_back({part.name, part.world_from_object,

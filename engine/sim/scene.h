@@ -11,7 +11,7 @@
 
 #include "engine/geometry/pose.h"
 #include "engine/sim/mesh.h"
-#include "engine/sim/pattern.h"
+#include "engine/pattern/planar_pattern.h"
 #include "engine/sim/scenario.h"
 
 namespace waymark::sim {
@@ -19,7 +19,7 @@ namespace waymark::sim {
 struct ScenePlane {
   std::string name;
   Pose world_from_plane;
-  PlanarPattern pattern;  // as built (true geometry), acceleration grid prepared
+  pattern::PlanarPattern pattern;  // as built (true geometry), acceleration grid prepared
 };
 
 struct ScenePart {

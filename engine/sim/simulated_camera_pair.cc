@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "engine/core/errors.h"
-#include "engine/sim/random.h"
+#include "engine/core/random.h"
 
 namespace waymark::sim {
 

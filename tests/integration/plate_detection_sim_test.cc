@@ -23,7 +23,7 @@ struct Shot {
   Image8 image;
   CameraModel camera;
   Pose camera_from_plate;
-  sim::PlanarPattern plate;
+  pattern::PlanarPattern plate;
 };
 
 sim::CameraOptions HalfResolutionCamera() {
@@ -37,17 +37,17 @@ sim::CameraOptions HalfResolutionCamera() {
 
 // The plate seen from `tilt_deg` about its x axis and `spin_deg` about its normal, 450 mm away.
 Shot Render(double tilt_deg, double spin_deg, double offset_x_m, bool noise, std::uint64_t seed) {
-  sim::CalibrationPlateOptions plate_options;
+  pattern::CalibrationPlateOptions plate_options;
   sim::Scene scene;
   sim::ScenePlane plane;
   plane.name = "plate";
   plane.world_from_plane = Pose::Identity();
-  plane.pattern = sim::MakeCalibrationPlate(plate_options, seed);
+  plane.pattern = pattern::MakeCalibrationPlate(plate_options, seed);
   scene.planes.push_back(plane);
   sim::ScenePlane table;
   table.name = "table";
   table.world_from_plane = Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.002));
-  table.pattern = sim::MakeUniformPlane("table", 1000, 1000, 0.35);
+  table.pattern = pattern::MakeUniformPlane("table", 1000, 1000, 0.35);
   scene.planes.push_back(table);
   scene.lights.push_back(sim::LightOptions{});
   const sim::CameraOptions optics = HalfResolutionCamera();

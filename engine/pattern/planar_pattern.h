@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Planar patterns of the simulator: vector shapes (polygons, circles, rings, sectors) with a
-// reflectance, drawn on a rigid plane (calibration plates, printed markers, test targets). The
+// Planar patterns: vector shapes (polygons, circles, rings, sectors) with a reflectance, drawn on a
+// rigid plane (calibration plates, printed markers, test targets). One definition serves the
+// simulator's renderer, the detectors (which expect the same geometry) and the sheet printer. The
 // renderer asks for the reflectance at a point of the plane and gets it exactly (point-in-shape
 // tests), so rendered edges carry no texture-resampling bias.
 //
@@ -20,7 +21,7 @@
 
 #include <Eigen/Geometry>
 
-namespace waymark::sim {
+namespace waymark::pattern {
 
 enum class ShapeKind {
   kPolygon,  // simple polygon (convex or not), vertices counter-clockwise or clockwise
@@ -157,4 +158,4 @@ PlanarPattern MakeSquareMarker(int id, double size_mm, double tolerance_mm, std:
 PlanarPattern MakeUniformPlane(const std::string& name, double size_x_mm, double size_y_mm,
                                double reflectance);
 
-}  // namespace waymark::sim
+}  // namespace waymark::pattern

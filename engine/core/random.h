@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Small deterministic random numbers for the simulator: SplitMix64 streams keyed by
+// Small deterministic random numbers (simulator, manufacturing tolerances, experiments): SplitMix64 streams keyed by
 // (seed, purpose, index), so a result does not depend on thread scheduling or call order and is
 // the same on every platform (the standard distributions are implementation-defined).
 
@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string_view>
 
-namespace waymark::sim {
+namespace waymark {
 
 inline std::uint64_t SplitMix64(std::uint64_t x) {
   x += 0x9E3779B97F4A7C15ULL;
@@ -69,4 +69,4 @@ class Random {
   bool has_spare_ = false;
 };
 
-}  // namespace waymark::sim
+}  // namespace waymark

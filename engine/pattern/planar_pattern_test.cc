@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "engine/sim/pattern.h"
+#include "engine/pattern/planar_pattern.h"
 
 #include <cmath>
 
@@ -7,7 +7,7 @@
 
 #include "engine/core/units.h"
 
-namespace waymark::sim {
+namespace waymark::pattern {
 namespace {
 
 TEST(ShapeTest, ContainmentOfEveryKind) {
@@ -143,4 +143,4 @@ TEST(SquareMarkerTest, HasCornersAndIdDependentCell) {
 }
 
 }  // namespace
-}  // namespace waymark::sim
+}  // namespace waymark::pattern

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "engine/sim/pattern.h"
+#include "engine/pattern/planar_pattern.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,9 +8,9 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
-#include "engine/sim/random.h"
+#include "engine/core/random.h"
 
-namespace waymark::sim {
+namespace waymark::pattern {
 namespace {
 
 constexpr double kTwoPi = 2.0 * kPi;
@@ -407,4 +407,4 @@ PlanarPattern MakeUniformPlane(const std::string& name, double size_x_mm, double
   return p;
 }
 
-}  // namespace waymark::sim
+}  // namespace waymark::pattern
