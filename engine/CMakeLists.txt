@@ -8,6 +8,7 @@ add_subdirectory(store)
 add_subdirectory(robot)
 add_subdirectory(camera)
 add_subdirectory(calibration)
+add_subdirectory(markers)
 add_subdirectory(sim)
 add_subdirectory(workflows)
 

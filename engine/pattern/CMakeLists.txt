@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # engine/pattern: vector definitions of everything printed (calibration plates, markers, test
 # targets), below the simulator, the calibration and the marker detectors so that all of them
-# use one geometry.
+# use one geometry. Every *.cc is part of the module and every *_test.cc a unit test.
+file(GLOB WAYMARK_PATTERN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+list(FILTER WAYMARK_PATTERN_SOURCES EXCLUDE REGEX "_test\\.cc$")
+file(GLOB WAYMARK_PATTERN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 waymark_add_module(NAME pattern
-  SOURCES planar_pattern.cc
+  SOURCES ${WAYMARK_PATTERN_SOURCES}
   PUBLIC_DEPS waymark::core Eigen3::Eigen)
-waymark_add_gtest(NAME pattern_test SOURCES planar_pattern_test.cc DEPS waymark::pattern)
+waymark_add_gtest(NAME pattern_test SOURCES ${WAYMARK_PATTERN_TESTS} DEPS waymark::pattern)
