@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Marker poses from the stereo pair (thesis 4.4.2–4.4.4) and, for ARTM-M, from the left image
+// alone (4.4.1): detect in both raw images, match by id, undistort only the feature points,
+// triangulate each layout point and build camera_from_marker either with the thesis's frame
+// construction (Eq. 66–69) or with a least-squares rigid fit of the nominal layout to all
+// triangulated points.
+//
+// Frames: camera_from_marker maps MCS_i to the left camera frame CCS (Frame::Camera() from
+// Frame::Marker(id)); points in metres.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/camera/frame_pair.h"
+#include "engine/camera/stereo_rig.h"
+#include "engine/geometry/pose.h"
+#include "engine/markers/marker.h"
+
+namespace waymark::markers {
+
+enum class FrameMethod {
+  kThesisFrame,  // origin and axes from the triangulated points as in Eq. 66–69
+  kRigidFit,     // least-squares rigid fit of the nominal layout to every triangulated point
+};
+
+struct StereoPoseOptions {
+  FrameMethod method = FrameMethod::kRigidFit;
+  double max_epipolar_px = 2.0;       // a matched point further from its epipolar line is dropped
+  double max_fit_rms_mm = 1.0;        // a marker whose layout fit is worse is rejected
+  int min_points = 3;                 // fewest triangulated layout points for a pose
+
+  std::vector<std::string> Validate() const;  // "field: rule, got value"
+};
+
+struct MarkerPose3d {
+  MarkerType type = MarkerType::kFpm;
+  int id = 0;
+  Pose camera_from_marker;  // CCS from MCS_id
+  FrameMethod method = FrameMethod::kRigidFit;
+  // Per layout point, in layout order: triangulated position in CCS (nullopt when not seen in
+  // both images or dropped) and the triangulation's reprojection RMS, px.
+  std::vector<std::optional<Eigen::Vector3d>> points_camera_m;
+  std::vector<double> triangulation_rms_px;
+  double fit_rms_m = 0.0;  // RMS distance between the fitted layout and the triangulated points
+};
+
+struct StereoDetections {
+  std::vector<MarkerPose3d> markers;  // sorted by id
+  ImageDetections left;
+  ImageDetections right;
+  // Stereo-level rejections ("id 7 seen only in the left image", "fit RMS 1.4 mm above 1.0").
+  std::vector<RejectedCandidate> rejected;
+};
+
+// Detects with `detector` in both images and builds one pose per marker seen in both.
+StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& frames,
+                              const StereoRig& rig, const StereoPoseOptions& options = {});
+
+// ARTM-M (4.4.1): pose of each marker from its four corners in one image (PnP, Eq. 61–64).
+std::vector<MarkerPose3d> DetectMono(const MarkerDetector& detector, const Image8& image,
+                                     const CameraModel& camera);
+
+}  // namespace waymark::markers
