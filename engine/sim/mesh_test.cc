@@ -15,9 +15,8 @@
 namespace waymark::sim {
 namespace {
 
-std::filesystem::path SourceRoot() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
-}
+// The source tree (given by CMake: __FILE__ is relative when ccache rewrites paths).
+std::filesystem::path SourceRoot() { return std::filesystem::path(WAYMARK_SOURCE_DIR); }
 
 std::string ReadText(const std::filesystem::path& path) {
   std::ifstream in(path);

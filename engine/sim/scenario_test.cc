@@ -191,8 +191,7 @@ TEST(ScenarioTest, SetResolutionKeepsTheFieldOfView) {
 
 TEST(ScenarioTest, SchemaDocumentIsInSyncWithTheCode) {
   const std::filesystem::path doc =
-      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "docs" /
-      "scenario.md";
+      std::filesystem::path(WAYMARK_SOURCE_DIR) / "docs" / "scenario.md";
   std::ifstream in(doc);
   ASSERT_TRUE(in) << doc;
   std::stringstream text;
