@@ -10,3 +10,6 @@ waymark_add_module(NAME markers
   PUBLIC_DEPS waymark::camera waymark::pattern
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d)
 waymark_add_gtest(NAME markers_test SOURCES ${WAYMARK_MARKERS_TESTS} DEPS waymark::markers)
+# QRCM: QR decoding with ZBar (Debian's OpenCV objdetect has no QUIRC decoder).
+pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
+target_link_libraries(waymark_markers PRIVATE PkgConfig::ZBAR)

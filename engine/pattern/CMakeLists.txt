@@ -9,3 +9,4 @@ waymark_add_module(NAME pattern
   SOURCES ${WAYMARK_PATTERN_SOURCES}
   PUBLIC_DEPS waymark::core Eigen3::Eigen)
 waymark_add_gtest(NAME pattern_test SOURCES ${WAYMARK_PATTERN_TESTS} DEPS waymark::pattern)
+target_link_libraries(waymark_pattern PRIVATE opencv_core opencv_objdetect)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/planar_pattern.h"
 
+#include "engine/pattern/artm_marker.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -368,34 +370,10 @@ PlanarPattern MakeTestPattern(double size_mm) {
 }
 
 PlanarPattern MakeSquareMarker(int id, double size_mm, double tolerance_mm, std::uint64_t seed) {
-  Require(size_mm > 0.0, "marker size_mm must be > 0, got " + std::to_string(size_mm));
-  Require(id >= 0, "marker id must be >= 0, got " + std::to_string(id));
-  const double h = MFromMm(size_mm) / 2.0;
-  const double margin = 0.15 * h;
-  PlanarPattern p("marker_" + std::to_string(id), {-h - margin, -h - margin},
-                  {h + margin, h + margin}, 0.85);
-  p.Add(Rectangle({-h, -h}, {h, h}, 0.05, 0));
-  const double inner = 0.6 * h;
-  p.Add(Rectangle({-inner, -inner}, {inner, inner}, 0.85, 1));
-  // An id-dependent dark cell inside the light square (3 x 3 cells) plus a fixed dark cell at
-  // (-,-) that fixes the orientation.
-  const double cell = 2.0 * inner / 3.0;
-  const auto cell_rect = [&](int cx, int cy, int feature) {
-    const Eigen::Vector2d lo(-inner + cx * cell, -inner + cy * cell);
-    return Rectangle(lo, lo + Eigen::Vector2d(cell, cell), 0.05, feature);
-  };
-  p.Add(cell_rect(0, 0, 2));
-  const int code = 1 + id % 8;  // cells 1..8 of the 3 x 3 grid, row-major
-  p.Add(cell_rect(code % 3, code / 3, 3));
-  p.AddFeaturePoint("corner_0", {-h, -h}, 0);
-  p.AddFeaturePoint("corner_1", {h, -h}, 0);
-  p.AddFeaturePoint("corner_2", {h, h}, 0);
-  p.AddFeaturePoint("corner_3", {-h, h}, 0);
-  // Outer square, inner square and the two cells are separate features, each printed with its
-  // own position error.
-  PlanarPattern built = p.MakeManufactured(MFromMm(tolerance_mm), seed);
-  built.Prepare();
-  return built;
+  ArtmMarkerOptions options;
+  options.size_mm = size_mm;
+  options.tolerance_mm = tolerance_mm;
+  return MakeArtmMarker(id, options, seed);
 }
 
 PlanarPattern MakeUniformPlane(const std::string& name, double size_x_mm, double size_y_mm,

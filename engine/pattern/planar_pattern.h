@@ -149,9 +149,9 @@ PlanarPattern MakeCalibrationPlate(const CalibrationPlateOptions& options, std::
 // on a size_mm x size_mm light square centred on the origin; exact, no tolerance.
 PlanarPattern MakeTestPattern(double size_mm = 100.0);
 
-// Placeholder square marker (until the markers issue defines the real ones): a dark square of
-// side size_mm with a light inner square and an id-dependent light cell that fixes orientation.
-// Feature points "corner_0".."corner_3" (outer corners, counter-clockwise from (-,-)).
+// The square marker of the scenarios: the 3D ARToolKit marker (artm_marker.h, MakeArtmMarker)
+// of outer side size_mm, ids 0..kArtmMaxId. Feature points "corner_0".."corner_3" (outer
+// corners, counter-clockwise from (-,-)).
 PlanarPattern MakeSquareMarker(int id, double size_mm, double tolerance_mm, std::uint64_t seed);
 
 // Uniform plane (a table top), size in mm, centred on the origin.

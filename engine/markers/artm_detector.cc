@@ -1,0 +1,569 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/markers/artm_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+#include "engine/pattern/artm_marker.h"
+
+namespace waymark::markers {
+namespace {
+
+using pattern::kArtmBorderFraction;
+using pattern::kArtmCodeCells;
+
+std::string Fixed(double value, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << value;
+  return s.str();
+}
+
+double Bilinear(const Image8& image, const Eigen::Vector2d& p) {
+  const double x = std::clamp(p.x(), 0.0, image.width - 1.001);
+  const double y = std::clamp(p.y(), 0.0, image.height - 1.001);
+  const int x0 = static_cast<int>(x);
+  const int y0 = static_cast<int>(y);
+  const double fx = x - x0;
+  const double fy = y - y0;
+  return (1 - fy) * ((1 - fx) * image.at(x0, y0) + fx * image.at(x0 + 1, y0)) +
+         fy * ((1 - fx) * image.at(x0, y0 + 1) + fx * image.at(x0 + 1, y0 + 1));
+}
+
+double PolygonArea(const std::vector<Eigen::Vector2d>& v) {  // signed, image (u, v) axes
+  double a = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const Eigen::Vector2d& p = v[i];
+    const Eigen::Vector2d& q = v[(i + 1) % v.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * a;
+}
+
+bool InsideConvex(const std::vector<Eigen::Vector2d>& quad, const Eigen::Vector2d& p) {
+  int sign = 0;
+  for (std::size_t i = 0; i < quad.size(); ++i) {
+    const Eigen::Vector2d e = quad[(i + 1) % quad.size()] - quad[i];
+    const Eigen::Vector2d d = p - quad[i];
+    const double c = e.x() * d.y() - e.y() * d.x();
+    const int s = c > 0 ? 1 : (c < 0 ? -1 : 0);
+    if (s == 0) continue;
+    if (sign == 0) sign = s;
+    if (s != sign) return false;
+  }
+  return true;
+}
+
+double Correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  const double n = static_cast<double>(a.size());
+  const double ma = std::accumulate(a.begin(), a.end(), 0.0) / n;
+  const double mb = std::accumulate(b.begin(), b.end(), 0.0) / n;
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  if (saa <= 0.0 || sbb <= 0.0) return 0.0;
+  return sab / std::sqrt(saa * sbb);
+}
+
+// Line a·x = c with unit normal a, fitted by total least squares; RMS distance of the points.
+struct Line {
+  Eigen::Vector2d normal = Eigen::Vector2d::UnitX();
+  double offset = 0.0;
+  double rms = 0.0;
+};
+
+Line FitLine(const std::vector<Eigen::Vector2d>& pts) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  Line line;
+  line.normal = eig.eigenvectors().col(0);
+  line.offset = line.normal.dot(mean);
+  line.rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / static_cast<double>(pts.size()));
+  return line;
+}
+
+std::optional<Eigen::Vector2d> Intersect(const Line& a, const Line& b) {
+  Eigen::Matrix2d m;
+  m.row(0) = a.normal.transpose();
+  m.row(1) = b.normal.transpose();
+  if (std::abs(m.determinant()) < 1e-6) return std::nullopt;
+  return Eigen::Vector2d(m.inverse() * Eigen::Vector2d(a.offset, b.offset));
+}
+
+// A 4-corner candidate before identification: raw corners in image order (negative signed
+// area, i.e. counter-clockwise in a marker frame seen from its front), its undistorted
+// normalized corners, and the contour outline.
+struct Quad {
+  std::vector<Eigen::Vector2d> corners_px;
+  std::vector<Eigen::Vector2d> outline_px;
+  double area_px = 0.0;
+};
+
+}  // namespace
+
+ArtmDetectorOptions ArtmDetectorOptions::ForType(MarkerType type) {
+  ArtmDetectorOptions o;
+  o.type = type;
+  // ARTM-M is ARToolKit's own pose from its line-fit corners; ARTM-B refines them (4.4.2).
+  o.refine_corners = type == MarkerType::kArtmBinocular;
+  return o;
+}
+
+std::vector<std::string> ArtmDetectorOptions::Validate() const {
+  std::vector<std::string> problems;
+  const auto check = [&](bool ok, const std::string& field, double value, const char* rule) {
+    if (!ok) {
+      std::ostringstream s;
+      s << field << ": " << rule << ", got " << value;
+      problems.push_back(s.str());
+    }
+  };
+  check(type == MarkerType::kArtmMono || type == MarkerType::kArtmBinocular, "type",
+        static_cast<int>(type), "must be kArtmMono or kArtmBinocular");
+  check(marker_size_mm > 0.0, "marker_size_mm", marker_size_mm, "must be > 0");
+  for (const int id : ids) check(id >= 0 && id <= pattern::kArtmMaxId, "ids", id, "must be in [0, 999]");
+  check(min_side_px >= 8.0, "min_side_px", min_side_px, "must be >= 8");
+  check(threshold_window_px == 0 || (threshold_window_px >= 3 && threshold_window_px % 2 == 1),
+        "threshold_window_px", threshold_window_px, "must be 0 or odd and >= 3");
+  check(threshold_offset_dn >= 0.0, "threshold_offset_dn", threshold_offset_dn, "must be >= 0");
+  check(max_line_fit_rms_px > 0.0, "max_line_fit_rms_px", max_line_fit_rms_px, "must be > 0");
+  check(min_fill_ratio > 0.0 && min_fill_ratio <= 1.0, "min_fill_ratio", min_fill_ratio,
+        "must be in (0, 1]");
+  check(min_rect_ratio > 0.0 && min_rect_ratio <= 1.0, "min_rect_ratio", min_rect_ratio,
+        "must be in (0, 1]");
+  check(refine_half_window_px >= 2, "refine_half_window_px", refine_half_window_px, "must be >= 2");
+  check(max_refine_shift_px > 0.0, "max_refine_shift_px", max_refine_shift_px, "must be > 0");
+  check(min_template_score > 0.0 && min_template_score <= 1.0, "min_template_score",
+        min_template_score, "must be in (0, 1]");
+  check(min_score_margin >= 0.0, "min_score_margin", min_score_margin, "must be >= 0");
+  check(min_contrast_dn > 0.0, "min_contrast_dn", min_contrast_dn, "must be > 0");
+  return problems;
+}
+
+ArtmDetector::ArtmDetector(ArtmDetectorOptions options) : options_(std::move(options)) {
+  const auto problems = options_.Validate();
+  if (!problems.empty()) {
+    std::string all;
+    for (const auto& p : problems) all += (all.empty() ? "" : "; ") + p;
+    ThrowInvalidArgument("ArtmDetectorOptions: " + all);
+  }
+  ids_ = options_.ids;
+  if (ids_.empty()) {
+    for (int id = 0; id <= pattern::kArtmMaxId; ++id) ids_.push_back(id);
+  }
+  std::sort(ids_.begin(), ids_.end());
+  ids_.erase(std::unique(ids_.begin(), ids_.end()), ids_.end());
+  for (const int id : ids_) {
+    const std::uint32_t code = pattern::ArtmCode(id);
+    std::vector<double> t(kArtmCodeCells * kArtmCodeCells);
+    for (int k = 0; k < kArtmCodeCells * kArtmCodeCells; ++k) t[static_cast<std::size_t>(k)] = ((code >> k) & 1u) ? 0.0 : 1.0;
+    templates_.push_back(std::move(t));
+  }
+}
+
+MarkerLayout ArtmDetector::Layout(int id) const {
+  MarkerLayout l;
+  l.type = options_.type;
+  l.id = id;
+  l.size_m = MFromMm(options_.marker_size_mm);
+  const double h = l.size_m / 2.0;
+  l.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}}, {"corner_3", {-h, h}}};
+  return l;
+}
+
+std::optional<Eigen::Vector2d> RefineCornerSubpixel(const Image8& image,
+                                                    const Eigen::Vector2d& start_px,
+                                                    int half_window_px) {
+  Eigen::Vector2d q = start_px;
+  const double sigma = 1.0 * half_window_px;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    const int cx = static_cast<int>(std::lround(q.x()));
+    const int cy = static_cast<int>(std::lround(q.y()));
+    if (cx - half_window_px - 1 < 0 || cy - half_window_px - 1 < 0 ||
+        cx + half_window_px + 1 >= image.width || cy + half_window_px + 1 >= image.height) {
+      return std::nullopt;
+    }
+    // Sum over p of g gᵀ (q - p) = 0  =>  (Σ g gᵀ) q = Σ g gᵀ p   (Eq. 65 for every p).
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d b = Eigen::Vector2d::Zero();
+    for (int y = cy - half_window_px; y <= cy + half_window_px; ++y) {
+      for (int x = cx - half_window_px; x <= cx + half_window_px; ++x) {
+        const Eigen::Vector2d g(0.5 * (image.at(x + 1, y) - image.at(x - 1, y)),
+                                0.5 * (image.at(x, y + 1) - image.at(x, y - 1)));
+        const Eigen::Vector2d p(x, y);
+        const double magnitude = g.norm();
+        if (magnitude <= 0.0) continue;
+        // Each equation is divided by |∇I|: pixels then weigh by their edge strength, not its
+        // square, and the solution along an edge's normal is the gradient-magnitude centroid,
+        // which is the edge itself for a pixel-integrated (or symmetrically blurred) edge.
+        const double w = std::exp(-(p - q).squaredNorm() / (2.0 * sigma * sigma)) / magnitude;
+        const Eigen::Matrix2d ggt = w * g * g.transpose();
+        a += ggt;
+        b += ggt * p;
+      }
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(a);
+    // Both edge directions must be present: the smaller eigenvalue of Σ g gᵀ must not vanish.
+    if (!(eig.eigenvalues()(0) > 1e-3 * eig.eigenvalues()(1)) || !(eig.eigenvalues()(1) > 0.0)) {
+      return std::nullopt;
+    }
+    const Eigen::Vector2d next = a.ldlt().solve(b);
+    const double moved = (next - q).norm();
+    q = next;
+    if (moved < 1e-3) break;
+  }
+  return q;
+}
+
+ImageDetections ArtmDetector::Detect(const Image8& image, const CameraModel& camera) const {
+  Require(!image.empty() && image.width == camera.width() && image.height == camera.height(),
+          "ArtmDetector::Detect: image " + std::to_string(image.width) + "x" +
+              std::to_string(image.height) + " does not match the camera " +
+              std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+  ImageDetections out;
+  const cv::Mat gray(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  int window = options_.threshold_window_px;
+  if (window == 0) window = std::max(15, std::min(image.width, image.height) / 8) | 1;
+  cv::Mat dark;
+  cv::adaptiveThreshold(gray, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, window,
+                        options_.threshold_offset_dn);
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;
+  cv::findContours(dark, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+
+  const double fx = camera.intrinsics().fx;
+  // Undistorted "ideal" pixels: undistorted normalized coordinates scaled by fx.
+  const auto ideal = [&](const Eigen::Vector2d& raw) -> std::optional<Eigen::Vector2d> {
+    const auto n = camera.UndistortPixel(raw);
+    if (!n) return std::nullopt;
+    return Eigen::Vector2d(*n * fx);
+  };
+  const auto raw_from_ideal = [&](const Eigen::Vector2d& i) {
+    return camera.PixelFromNormalized(camera.Distort(i / fx));
+  };
+  const auto reject = [&](const std::vector<Eigen::Vector2d>& outline, std::string reason) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : outline) c += p;
+    if (!outline.empty()) c /= static_cast<double>(outline.size());
+    out.rejected.push_back({c, outline, std::move(reason)});
+  };
+
+  // Candidates, largest first, so that the code cells inside an accepted marker are skipped.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < contours.size(); ++i) {
+    if (hierarchy[i][3] != -1) continue;  // a hole, not a dark region's outer boundary
+    if (cv::arcLength(contours[i], true) < 4.0 * options_.min_side_px) continue;
+    order.push_back(i);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return cv::contourArea(contours[a]) > cv::contourArea(contours[b]);
+  });
+
+  struct Accepted {
+    Detection2d detection;
+    std::vector<Eigen::Vector2d> quad;
+  };
+  std::vector<Accepted> accepted;
+  const double min_area = options_.min_side_px * options_.min_side_px;
+  for (const std::size_t ci : order) {
+    const std::vector<cv::Point>& contour = contours[ci];
+    std::vector<Eigen::Vector2d> outline;
+    const std::size_t stride = std::max<std::size_t>(1, contour.size() / 64);
+    for (std::size_t k = 0; k < contour.size(); k += stride) outline.emplace_back(contour[k].x, contour[k].y);
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    for (const auto& p : outline) centre += p;
+    centre /= static_cast<double>(outline.size());
+    bool inside_marker = false;
+    for (const Accepted& a : accepted) inside_marker = inside_marker || InsideConvex(a.quad, centre);
+    if (inside_marker) continue;  // a code cell of a marker already found
+    const double region_area = cv::contourArea(contour);
+    if (region_area < min_area) continue;
+
+    std::vector<cv::Point> approx;
+    cv::approxPolyDP(contour, approx, 0.04 * cv::arcLength(contour, true), true);
+    if (approx.size() != 4) {
+      reject(outline, std::to_string(approx.size()) + " vertices, not a quadrilateral");
+      continue;
+    }
+    if (!cv::isContourConvex(approx)) {
+      reject(outline, "quadrilateral not convex");
+      continue;
+    }
+    // Contour indices of the four vertices.
+    std::vector<std::size_t> vertex_index;
+    for (const cv::Point& v : approx) {
+      const auto it = std::find(contour.begin(), contour.end(), v);
+      vertex_index.push_back(static_cast<std::size_t>(it - contour.begin()));
+    }
+    // Four lines fitted to the undistorted contour points of each side (corners excluded).
+    std::vector<Line> lines;
+    std::string line_problem;
+    const std::size_t n = contour.size();
+    for (int s = 0; s < 4 && line_problem.empty(); ++s) {
+      const std::size_t a = vertex_index[static_cast<std::size_t>(s)];
+      const std::size_t b = vertex_index[static_cast<std::size_t>((s + 1) % 4)];
+      const std::size_t length = (b + n - a) % n;
+      const std::size_t skip = std::max<std::size_t>(2, length / 10);
+      std::vector<Eigen::Vector2d> pts;
+      for (std::size_t k = skip; k + skip < length; ++k) {
+        const cv::Point& c = contour[(a + k) % n];
+        const auto i = ideal(Eigen::Vector2d(c.x, c.y));
+        if (i) pts.push_back(*i);
+      }
+      if (pts.size() < 4) {
+        line_problem = "side " + std::to_string(s) + " too short for a line fit";
+        break;
+      }
+      Line line = FitLine(pts);
+      if (line.rms > options_.max_line_fit_rms_px) {
+        line_problem = "side " + std::to_string(s) + " line fit RMS " + Fixed(line.rms, 2) +
+                       " px above " + Fixed(options_.max_line_fit_rms_px, 2);
+        break;
+      }
+      lines.push_back(line);
+    }
+    if (!line_problem.empty()) {
+      reject(outline, line_problem);
+      continue;
+    }
+    // Contour points are the centres of the boundary's dark pixels, half a pixel inside the
+    // edge: move every line half a pixel outwards (away from the region's centre).
+    Eigen::Vector2d centre_ideal = Eigen::Vector2d::Zero();
+    {
+      const auto c = ideal(centre);
+      if (c) centre_ideal = *c;
+    }
+    for (Line& line : lines) {
+      const double side = line.normal.dot(centre_ideal) - line.offset;
+      line.offset += side > 0 ? -0.5 : 0.5;
+    }
+    std::vector<Eigen::Vector2d> corners;
+    bool intersect_ok = true;
+    for (int s = 0; s < 4; ++s) {
+      // Corner s lies between side s-1 and side s.
+      const auto c = Intersect(lines[static_cast<std::size_t>((s + 3) % 4)], lines[static_cast<std::size_t>(s)]);
+      if (!c) {
+        intersect_ok = false;
+        break;
+      }
+      corners.push_back(raw_from_ideal(*c));
+    }
+    if (!intersect_ok) {
+      reject(outline, "adjacent sides parallel");
+      continue;
+    }
+    const double quad_area = std::abs(PolygonArea(corners));
+    const double fill = region_area / std::max(quad_area, 1e-9);
+    if (fill < options_.min_fill_ratio || fill > 1.0 / options_.min_fill_ratio) {
+      reject(corners, "region fills " + Fixed(fill, 2) + " of its quadrilateral (limit " +
+                          Fixed(options_.min_fill_ratio, 2) + ")");
+      continue;
+    }
+    const cv::RotatedRect box = cv::minAreaRect(contour);
+    const double rect_ratio = quad_area / std::max(1e-9, static_cast<double>(box.size.area()));
+    if (rect_ratio < options_.min_rect_ratio) {
+      reject(corners, "quadrilateral covers " + Fixed(rect_ratio, 2) +
+                          " of its bounding rectangle, below " + Fixed(options_.min_rect_ratio, 2));
+      continue;
+    }
+    if (PolygonArea(corners) > 0) std::reverse(corners.begin(), corners.end());
+    double shortest = 1e300;
+    for (int s = 0; s < 4; ++s) shortest = std::min(shortest, (corners[static_cast<std::size_t>((s + 1) % 4)] - corners[static_cast<std::size_t>(s)]).norm());
+    if (shortest < options_.min_side_px) {
+      reject(corners, "side " + Fixed(shortest, 1) + " px below " + Fixed(options_.min_side_px, 1));
+      continue;
+    }
+    if (options_.refine_corners) {
+      const int half = std::max(2, std::min(options_.refine_half_window_px,
+                                            static_cast<int>(0.12 * shortest)));
+      std::string refine_problem;
+      for (std::size_t k = 0; k < 4 && refine_problem.empty(); ++k) {
+        const auto refined = RefineCornerSubpixel(image, corners[k], half);
+        if (!refined) {
+          refine_problem = "corner " + std::to_string(k) + " refinement failed (window off the image or one edge only)";
+        } else if ((*refined - corners[k]).norm() > options_.max_refine_shift_px) {
+          refine_problem = "corner " + std::to_string(k) + " refinement moved it " +
+                           Fixed((*refined - corners[k]).norm(), 2) + " px";
+        } else {
+          corners[k] = *refined;
+        }
+      }
+      if (!refine_problem.empty()) {
+        reject(corners, refine_problem);
+        continue;
+      }
+    }
+    bool in_image = true;
+    for (const auto& c : corners) in_image = in_image && c.x() >= 1 && c.y() >= 1 && c.x() <= image.width - 2 && c.y() <= image.height - 2;
+    if (!in_image) {
+      reject(corners, "touches the image border");
+      continue;
+    }
+
+    // Identification: the inner pattern rectified by the homography (Eq. 60) from the marker
+    // plane (in units of the side, corners at ±0.5) to undistorted normalized coordinates, for
+    // each of the four corner assignments.
+    std::vector<cv::Point2f> image_n;
+    bool undistorted = true;
+    for (const auto& c : corners) {
+      const auto nrm = camera.UndistortPixel(c);
+      if (!nrm) undistorted = false; else image_n.emplace_back(static_cast<float>(nrm->x()), static_cast<float>(nrm->y()));
+    }
+    if (!undistorted) {
+      reject(corners, "corner outside the invertible lens region");
+      continue;
+    }
+    const std::vector<cv::Point2f> plane = {{-0.5f, -0.5f}, {0.5f, -0.5f}, {0.5f, 0.5f}, {-0.5f, 0.5f}};
+    const double inner = 0.5 - kArtmBorderFraction;
+    const double cell = 2.0 * inner / kArtmCodeCells;
+    double best_score = -2.0, second_score = -2.0;
+    int best_rotation = 0;
+    std::size_t best_id = 0;
+    int second_id = -1;
+    std::vector<double> best_values;
+    double border_mean = 0.0;
+    for (int r = 0; r < 4; ++r) {
+      std::vector<cv::Point2f> assigned(4);
+      for (int k = 0; k < 4; ++k) assigned[static_cast<std::size_t>(k)] = image_n[static_cast<std::size_t>((k + r) % 4)];
+      const cv::Matx33d h = cv::getPerspectiveTransform(plane, assigned);
+      const auto sample = [&](double x, double y) {
+        const cv::Vec3d v = h * cv::Vec3d(x, y, 1.0);
+        const Eigen::Vector2d nrm(v[0] / v[2], v[1] / v[2]);
+        return Bilinear(image, camera.PixelFromNormalized(camera.Distort(nrm)));
+      };
+      std::vector<double> values(static_cast<std::size_t>(kArtmCodeCells * kArtmCodeCells));
+      for (int j = 0; j < kArtmCodeCells; ++j) {
+        for (int i = 0; i < kArtmCodeCells; ++i) {
+          double sum = 0.0;
+          for (int sy = 0; sy < 3; ++sy) {
+            for (int sx = 0; sx < 3; ++sx) {
+              sum += sample(-inner + (i + 0.3 + 0.2 * sx) * cell, -inner + (j + 0.3 + 0.2 * sy) * cell);
+            }
+          }
+          values[static_cast<std::size_t>(j * kArtmCodeCells + i)] = sum / 9.0;
+        }
+      }
+      if (r == 0) {
+        // The border's middle line, 16 samples per side.
+        const double mid = 0.5 - 0.5 * kArtmBorderFraction;
+        double sum = 0.0;
+        for (int k = 0; k < 16; ++k) {
+          const double t = -mid + 2.0 * mid * (k + 0.5) / 16.0;
+          sum += sample(t, -mid) + sample(t, mid) + sample(-mid, t) + sample(mid, t);
+        }
+        border_mean = sum / 64.0;
+      }
+      for (std::size_t t = 0; t < templates_.size(); ++t) {
+        const double score = Correlation(values, templates_[t]);
+        if (score > best_score) {
+          if (best_score > second_score) {
+            second_score = best_score;
+            second_id = ids_[best_id];
+          }
+          best_score = score;
+          best_id = t;
+          best_rotation = r;
+          best_values = values;
+        } else if (score > second_score) {
+          second_score = score;
+          second_id = ids_[t];
+        }
+      }
+    }
+    {
+      // A code needs light and dark cells: without contrast every correlation is noise.
+      const double mean = std::accumulate(best_values.begin(), best_values.end(), 0.0) / best_values.size();
+      double var = 0.0;
+      for (const double v : best_values) var += (v - mean) * (v - mean);
+      const double sigma = std::sqrt(var / best_values.size());
+      if (sigma < 0.25 * options_.min_contrast_dn) {
+        reject(corners, "inner pattern has no contrast (σ " + Fixed(sigma, 1) + " DN)");
+        continue;
+      }
+    }
+    const int id = ids_[best_id];
+    double light = 0.0, dark_cells = 0.0;
+    int n_light = 0, n_dark = 0;
+    for (std::size_t k = 0; k < best_values.size(); ++k) {
+      if (templates_[best_id][k] > 0.5) {
+        light += best_values[k];
+        ++n_light;
+      } else {
+        dark_cells += best_values[k];
+        ++n_dark;
+      }
+    }
+    light /= std::max(1, n_light);
+    dark_cells /= std::max(1, n_dark);
+    if (best_score < options_.min_template_score) {
+      reject(corners, "best template score " + Fixed(best_score, 2) + " (id " + std::to_string(id) +
+                          ") below " + Fixed(options_.min_template_score, 2) +
+                          ": id unreadable or not trained");
+      continue;
+    }
+    if (best_score - second_score < options_.min_score_margin) {
+      reject(corners, "ambiguous: id " + std::to_string(id) + " score " + Fixed(best_score, 2) +
+                          ", id " + std::to_string(second_id) + " score " + Fixed(second_score, 2));
+      continue;
+    }
+    if (light - dark_cells < options_.min_contrast_dn || light - border_mean < options_.min_contrast_dn) {
+      reject(corners, "contrast: light cells " + Fixed(light, 0) + " DN, dark cells " +
+                          Fixed(dark_cells, 0) + " DN, border " + Fixed(border_mean, 0) +
+                          " DN (need " + Fixed(options_.min_contrast_dn, 0) + " DN)");
+      continue;
+    }
+    Accepted a;
+    a.quad = corners;
+    a.detection.type = options_.type;
+    a.detection.id = id;
+    for (int k = 0; k < 4; ++k) a.detection.points_px.emplace_back(corners[static_cast<std::size_t>((k + best_rotation) % 4)]);
+    for (const auto& p : a.detection.points_px) a.detection.outline_px.push_back(*p);
+    a.detection.confidence = std::clamp(best_score, 0.0, 1.0);
+    accepted.push_back(std::move(a));
+  }
+
+  // One detection per id: the best score wins, the others are rejected as duplicates.
+  std::map<int, std::size_t> best_by_id;
+  for (std::size_t k = 0; k < accepted.size(); ++k) {
+    const auto it = best_by_id.find(accepted[k].detection.id);
+    if (it == best_by_id.end()) {
+      best_by_id[accepted[k].detection.id] = k;
+      continue;
+    }
+    std::size_t keep = it->second;
+    std::size_t drop = k;
+    if (accepted[k].detection.confidence > accepted[keep].detection.confidence) std::swap(keep, drop);
+    it->second = keep;
+    reject(accepted[drop].quad, "duplicate id " + std::to_string(accepted[drop].detection.id) +
+                                    " (another candidate scored higher)");
+  }
+  for (const auto& [id, k] : best_by_id) out.markers.push_back(accepted[k].detection);
+  // Rejections inside an accepted marker are its own parts (code cells), not candidates.
+  std::vector<RejectedCandidate> kept;
+  for (RejectedCandidate& r : out.rejected) {
+    bool inside = false;
+    for (const auto& [id, k] : best_by_id) inside = inside || InsideConvex(accepted[k].quad, r.position_px);
+    if (!inside) kept.push_back(std::move(r));
+  }
+  out.rejected = std::move(kept);
+  return out;
+}
+
+}  // namespace waymark::markers
