@@ -2,6 +2,7 @@
 #include "engine/markers/detector_factory.h"
 
 #include "engine/markers/artm_detector.h"
+#include "engine/markers/qrcm_detector.h"
 
 namespace waymark::markers {
 
@@ -16,7 +17,13 @@ DetectorResult MakeDetector(const DetectorRequest& request) {
       r.detector = std::make_unique<ArtmDetector>(o);
       return r;
     }
-    case MarkerType::kQrcm:
+    case MarkerType::kQrcm: {
+      QrcmDetectorOptions o;
+      o.marker_size_mm = request.size_mm;
+      o.ids = request.ids;
+      r.detector = std::make_unique<QrcmDetector>(o);
+      return r;
+    }
     case MarkerType::kFpm:
     case MarkerType::kAprilTag:
     case MarkerType::kAruco:

@@ -9,6 +9,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/pattern/artm_marker.h"
+#include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::markers {
 namespace {
@@ -128,7 +129,12 @@ MarkerPatternResult MarkerPattern(MarkerType type, int id, double size_mm) {
       r.pattern = pattern::MakeArtmMarker(id, o, 0);
       return r;
     }
-    case MarkerType::kQrcm:
+    case MarkerType::kQrcm: {
+      pattern::QrcmMarkerOptions o;
+      o.size_mm = size_mm;
+      r.pattern = pattern::MakeQrcmMarker(id, o, 0);
+      return r;
+    }
     case MarkerType::kFpm:
     case MarkerType::kAprilTag:
     case MarkerType::kAruco:
@@ -224,7 +230,7 @@ std::string SheetPageSvg(const SheetPage& page) {
   svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Num(page.width_mm) << "mm\" height=\""
       << Num(page.height_mm) << "mm\" viewBox=\"0 0 " << Num(page.width_mm) << " " << Num(page.height_mm)
-      << "\">\n"
+      << "\" stroke=\"none\">\n"
       << "<rect x=\"0\" y=\"0\" width=\"" << Num(page.width_mm) << "\" height=\"" << Num(page.height_mm)
       << "\" fill=\"#ffffff\"/>\n";
   for (const PlacedMarker& m : page.markers) {

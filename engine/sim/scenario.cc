@@ -401,7 +401,8 @@ void WalkPattern(Walker& w, PatternPlacement& p) {
               "true pose of the pattern plane (pattern in z = 0, visible side +z)");
   w.Object("plate", "kind calibration_plate: HALCON-style circle-mark plate",
            [&](Walker& c) { WalkPlate(c, p.plate); });
-  w.Integer("marker_id", p.marker_id, Range(0, 1000000), "", "kind square_marker: id");
+  w.Integer("marker_id", p.marker_id, Range(0, 999), "",
+            "kind square_marker: id of the ARToolKit marker (thesis 4.4.1, code table 0..999)");
   w.Number("marker_size_mm", p.marker_size_mm, Positive(), "mm",
            "kind square_marker: side of the dark square");
   w.Number("marker_tolerance_mm", p.marker_tolerance_mm, NonNegative(), "mm",

@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// `waymark-cli markers`: marker sheets and marker detection.
+//   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg
+//   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
+//   markers detect --type artm-m --image I.png --calib calib.json (monocular, left camera)
+
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "app/cli/args.h"
+#include "app/cli/command.h"
+#include "engine/calibration/calibration_io.h"
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+#include "engine/markers/detector_factory.h"
+#include "engine/markers/marker_sheet.h"
+#include "engine/markers/stereo_pose.h"
+
+namespace waymark::cli {
+namespace {
+
+markers::MarkerType TypeArg(const ParsedArgs& args) {
+  const std::string name = args.Required("type");
+  const auto type = markers::ParseMarkerType(name);
+  if (!type) {
+    std::string known;
+    for (const auto t : markers::AllMarkerTypes()) known += (known.empty() ? "" : ", ") + std::string(markers::MarkerTypeName(t));
+    ThrowInvalidArgument("--type: unknown marker type '" + name + "' (one of " + known + ")");
+  }
+  return *type;
+}
+
+double SizeArg(const ParsedArgs& args) {
+  const std::string text = args.Value("size-mm").value_or("60");
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(v > 0.0)) ThrowInvalidArgument("--size-mm: must be a number > 0, got '" + text + "'");
+  return v;
+}
+
+int RunSheet(const ParsedArgs& args, CommandContext& context) {
+  markers::MarkerSheetOptions o;
+  o.type = TypeArg(args);
+  o.ids = markers::ParseIdList(args.Required("ids"));
+  o.size_mm = SizeArg(args);
+  const std::filesystem::path out = args.Required("out");
+  if (out.extension() != ".svg") {
+    ThrowInvalidArgument("--out: '" + out.string() +
+                         "' must end in .svg (PDF output is not implemented yet; print the SVG at 100 %)");
+  }
+  const std::vector<markers::SheetPage> pages = markers::BuildMarkerSheet(o);
+  for (std::size_t k = 0; k < pages.size(); ++k) {
+    std::filesystem::path path = out;
+    if (k > 0) path.replace_filename(out.stem().string() + "-" + std::to_string(k + 1) + ".svg");
+    std::ofstream file(path);
+    file << markers::SheetPageSvg(pages[k]);
+    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
+    context.out << "wrote " << path.string() << " (" << pages[k].markers.size() << " markers)\n";
+  }
+  return kExitOk;
+}
+
+Image8 ReadGray(const std::string& path) {
+  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (m.empty()) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read image '" + path + "'");
+  Image8 image(m.cols, m.rows);
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x) image.at(x, y) = m.at<std::uint8_t>(y, x);
+  }
+  return image;
+}
+
+nlohmann::json PoseJson(const markers::MarkerPose3d& m) {
+  const Vector6d p = m.camera_from_marker.ToXyzMmEulerDeg();
+  nlohmann::json j;
+  j["id"] = m.id;
+  j["type"] = std::string(markers::MarkerTypeName(m.type));
+  j["camera_from_marker_xyz_mm_abg_deg"] = {p[0], p[1], p[2], p[3], p[4], p[5]};
+  j["fit_rms_mm"] = MmFromM(m.fit_rms_m);
+  j["reprojection_rms_px"] = m.reprojection_rms_px;
+  return j;
+}
+
+nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejected) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rejected) a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
+  return a;
+}
+
+int RunDetect(const ParsedArgs& args, CommandContext& context) {
+  markers::DetectorRequest request;
+  request.type = TypeArg(args);
+  request.size_mm = SizeArg(args);
+  if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
+  markers::DetectorResult made = markers::MakeDetector(request);
+  if (!made.detector) ThrowInvalidArgument("--type: " + made.failure);
+  const StereoCalibrationFile calib = LoadStereoCalibration(args.Required("calib"));
+  nlohmann::json out;
+  out["markers"] = nlohmann::json::array();
+  if (const auto image_path = args.Value("image")) {
+    const Image8 image = ReadGray(*image_path);
+    for (const auto& m : markers::DetectMono(*made.detector, image, calib.rig.left())) out["markers"].push_back(PoseJson(m));
+    out["rejected"] = RejectedJson(made.detector->Detect(image, calib.rig.left()).rejected);
+  } else {
+    FramePair frames;
+    frames.left = ReadGray(args.Required("left"));
+    frames.right = ReadGray(args.Required("right"));
+    const markers::StereoDetections d = markers::DetectStereo(*made.detector, frames, calib.rig);
+    for (const auto& m : d.markers) out["markers"].push_back(PoseJson(m));
+    out["rejected_left"] = RejectedJson(d.left.rejected);
+    out["rejected_right"] = RejectedJson(d.right.rejected);
+    out["rejected_stereo"] = RejectedJson(d.rejected);
+  }
+  context.out << out.dump(2) << "\n";
+  return kExitOk;
+}
+
+int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
+  const ParsedArgs args(raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
+  if (args.positionals().size() != 1) {
+    ThrowInvalidArgument("markers needs one action (sheet or detect), got " + std::to_string(args.positionals().size()));
+  }
+  const std::string& action = args.positionals()[0];
+  if (action == "sheet") return RunSheet(args, context);
+  if (action == "detect") return RunDetect(args, context);
+  ThrowInvalidArgument("markers: unknown action '" + action + "' (sheet or detect)");
+}
+
+[[maybe_unused]] const bool kRegistered = RegisterCommand(
+    {"markers", "print marker sheets and detect 3D markers",
+     "Usage:\n"
+     "  waymark-cli markers sheet --type T --ids 5-8 [--size-mm 60] --out sheet.svg\n"
+     "      Vector sheet at exact scale (print at 100 %) with a 100 mm scale-check ruler and\n"
+     "      the id beside each marker; more pages go to sheet-2.svg, ...\n"
+     "  waymark-cli markers detect --type T --left L.png --right R.png --calib calib.json\n"
+     "                             [--size-mm 60] [--ids 5-8]\n"
+     "  waymark-cli markers detect --type artm-m --image L.png --calib calib.json\n"
+     "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
+     "      candidates with their reasons as JSON.\n"
+     "  Types: artm-m, artm-b, qrcm (others once their generators/detectors exist).",
+     RunMarkers});
+
+}  // namespace
+}  // namespace waymark::cli
