@@ -8,7 +8,7 @@ waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
   DEPS waymark::workflows waymark::sim waymark_experiments
   LABELS integration TIMEOUT 900)
-waymark_add_gtest(NAME artm_sim_test
-  SOURCES artm_sim_test.cc
+waymark_add_gtest(NAME marker_sim_test
+  SOURCES marker_sim_test.cc
   DEPS waymark::markers waymark::sim
   LABELS integration TIMEOUT 600)

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// ARTM-M / ARTM-B on simulated stereo images against ground truth: the thesis rig and lenses at a
-// quarter of the resolution (640 x 512 with 20 µm pixels, same field of view), an ARToolKit
-// marker of 60 mm at about 450 mm (~80 px across), sensor noise and defocus on. The true corners
-// are the as-built corners of the rendered pattern projected through the true cameras.
+// ARTM-M / ARTM-B and QRCM on simulated stereo images against ground truth: the thesis rig and
+// lenses at a quarter of the resolution for ARTM (640 x 512 with 20 µm pixels, same field of
+// view; a 60 mm marker at about 450 mm is ~80 px across) and at half of it for QRCM (1280 x 1024:
+// its QR modules need >= 2.5 px), sensor noise and defocus on. The true feature points are the
+// as-built points of the rendered pattern projected through the true cameras.
 
 #include <gtest/gtest.h>
 
@@ -15,7 +16,9 @@
 #include "engine/geometry/rotation.h"
 #include "engine/markers/artm_detector.h"
 #include "engine/markers/stereo_pose.h"
+#include "engine/markers/qrcm_detector.h"
 #include "engine/pattern/artm_marker.h"
+#include "engine/pattern/qrcm_marker.h"
 #include "engine/sim/renderer.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/scene.h"
@@ -30,16 +33,17 @@ struct StereoShot {
   pattern::PlanarPattern marker;
 };
 
-sim::Scenario QuarterResolution() {
+sim::Scenario Resolution(int width) {
   sim::Scenario s = sim::DefaultScenario();
-  sim::SetResolution(s, 640, 512);
+  sim::SetResolution(s, width, width * 4 / 5);
   return s;
 }
 
 // The marker lies in the world's z = 0 plane; the left camera looks at a point half a baseline
 // beside it (so both cameras see it), tilted by tilt_deg about x and spun by spin_deg.
-StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_deg, std::uint64_t seed) {
-  const sim::Scenario s = QuarterResolution();
+StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_deg, std::uint64_t seed,
+                  int width = 640) {
+  const sim::Scenario s = Resolution(width);
   sim::Scene scene;
   scene.planes.push_back({"marker", Pose::Identity(), marker});
   scene.planes.push_back({"table", Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.001)),
@@ -231,6 +235,46 @@ TEST(ArtmSim, NoDetectionInClutterWithoutMarkers) {
     const StereoShot shot = Render(pattern::MakeTestPattern(120.0), 10.0 * k, 40.0 * k, 70 + k);
     EXPECT_TRUE(detector.Detect(shot.frames.left, shot.rig.left()).markers.empty());
     EXPECT_TRUE(detector.Detect(shot.frames.right, shot.rig.right()).markers.empty());
+  }
+}
+
+// QRCM: tile centres from fitted tile outlines. Bound 0.3 px per centre (the drawn-image unit test
+// gets ~0.1 px; blur and noise add a little); the pose bound follows as for ARTM-B with the
+// five centres at ±24 mm.
+TEST(QrcmSim, CentresAndStereoPoseMatchTheTruth) {
+  QrcmDetectorOptions o;
+  o.marker_size_mm = 80.0;
+  o.ids = {5, 6};
+  const QrcmDetector detector(o);
+  const MarkerLayout layout = detector.Layout(6);
+  for (int c = 0; c < 2; ++c) {
+    pattern::QrcmMarkerOptions mo;
+    mo.size_mm = 80.0;
+    mo.tolerance_mm = 0.1;
+    const pattern::PlanarPattern marker = pattern::MakeQrcmMarker(6, mo, 80 + c);
+    const StereoShot shot = Render(marker, kCases[c].tilt_deg, kCases[c].spin_deg, 90 + c, 1280);
+    const ImageDetections left = detector.Detect(shot.frames.left, shot.rig.left());
+    ASSERT_EQ(left.markers.size(), 1u) << (left.rejected.empty() ? "" : left.rejected[0].reason);
+    EXPECT_EQ(left.markers[0].id, 6);
+    std::vector<double> errors;
+    for (std::size_t k = 0; k < 5; ++k) {
+      if (!left.markers[0].points_px[k]) continue;
+      const auto truth2d = marker.FindFeaturePoint(layout.points[k].name);
+      const Eigen::Vector2d px =
+          *shot.rig.left().Project(shot.camera_from_marker * Eigen::Vector3d(truth2d->truth.x(), truth2d->truth.y(), 0.0));
+      errors.push_back((*left.markers[0].points_px[k] - px).norm());
+      EXPECT_LT(errors.back(), 0.3) << layout.points[k].name;
+    }
+    EXPECT_GE(errors.size(), 4u);
+    const StereoDetections d = DetectStereo(detector, shot.frames, shot.rig);
+    ASSERT_EQ(d.markers.size(), 1u) << (d.rejected.empty() ? "" : d.rejected[0].reason);
+    const PoseDifference e = Difference(shot.camera_from_marker, d.markers[0].camera_from_marker);
+    const double z = shot.camera_from_marker.translation().z();
+    const double bound_m = 2.0 * (shot.rig.DepthResolutionM(z, 0.3 * std::sqrt(2.0)) / 2.0 + 1e-4);
+    std::cout << "QRCM case " << c << ": centres RMS " << Rms(errors) << " px, pose " << MmFromM(e.translation_m)
+              << " mm, " << DegFromRad(e.rotation_rad) << " deg (bound " << MmFromM(bound_m) << " mm)\n";
+    EXPECT_LT(e.translation_m, bound_m);
+    EXPECT_LT(e.rotation_rad, 2.0 * bound_m / 0.048);
   }
 }
 
