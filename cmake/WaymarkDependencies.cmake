@@ -21,6 +21,7 @@ foreach(module IN LISTS WAYMARK_OPENCV_MODULES)
 endforeach()
 
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)  # AprilTag 3 marker baseline
 
 if(BUILD_GUI)
   find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Test

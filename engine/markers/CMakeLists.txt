@@ -10,3 +10,5 @@ waymark_add_module(NAME markers
   PUBLIC_DEPS waymark::camera waymark::pattern
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_calib3d)
 waymark_add_gtest(NAME markers_test SOURCES ${WAYMARK_MARKERS_TESTS} DEPS waymark::markers)
+# Baseline detectors: OpenCV ArUco and AprilTag 3 (libapriltag).
+target_link_libraries(waymark_markers PRIVATE opencv_aruco PkgConfig::APRILTAG)

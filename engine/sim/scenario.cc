@@ -14,6 +14,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/pattern/fpm_pattern.h"
 
 namespace waymark::sim {
 namespace {
@@ -395,17 +396,19 @@ void WalkPattern(Walker& w, PatternPlacement& p) {
                       {{"calibration_plate", PatternKind::kCalibrationPlate},
                        {"square_marker", PatternKind::kSquareMarker},
                        {"test_pattern", PatternKind::kTestPattern},
-                       {"uniform", PatternKind::kUniform}},
+                       {"uniform", PatternKind::kUniform},
+                       {"fpm", PatternKind::kFpm}},
                       "what is printed on the plane");
   w.PoseField("world_from_plane", p.world_from_plane,
               "true pose of the pattern plane (pattern in z = 0, visible side +z)");
   w.Object("plate", "kind calibration_plate: HALCON-style circle-mark plate",
            [&](Walker& c) { WalkPlate(c, p.plate); });
-  w.Integer("marker_id", p.marker_id, Range(0, 1000000), "", "kind square_marker: id");
+  w.Integer("marker_id", p.marker_id, Range(0, 1000000), "",
+            "kind square_marker, fpm: id (fpm: 5..43, the centre sub-marker)");
   w.Number("marker_size_mm", p.marker_size_mm, Positive(), "mm",
-           "kind square_marker: side of the dark square");
+           "kind square_marker, fpm: side of the dark square");
   w.Number("marker_tolerance_mm", p.marker_tolerance_mm, NonNegative(), "mm",
-           "kind square_marker: ± print tolerance between two features");
+           "kind square_marker, fpm: ± print tolerance between two features");
   w.Number("test_size_mm", p.test_size_mm, Positive(), "mm", "kind test_pattern: side");
   w.Number("size_x_mm", p.size_x_mm, Positive(), "mm", "kind uniform: size along x");
   w.Number("size_y_mm", p.size_y_mm, Positive(), "mm", "kind uniform: size along y");
@@ -592,6 +595,14 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
     }
     if (p.kind == PatternKind::kCalibrationPlate) {
       for (const auto& problem : p.plate.Validate()) problems.push_back(path + ".plate." + problem);
+    }
+    if (p.kind == PatternKind::kFpm &&
+        (p.marker_id < pattern::FpmGeometry::kFirstMarkerId ||
+         p.marker_id > pattern::FpmMaxMarkerId())) {
+      problems.push_back(path + ".marker_id: kind fpm needs " +
+                         std::to_string(pattern::FpmGeometry::kFirstMarkerId) + ".." +
+                         std::to_string(pattern::FpmMaxMarkerId()) + ", got " +
+                         std::to_string(p.marker_id));
     }
   }
   for (std::size_t i = 0; i < s.workstation.parts.size(); ++i) {

@@ -82,16 +82,16 @@ struct LightOptions {
   double intensity = 0.8;           // irradiance on a surface facing the light (point: at 1 m)
 };
 
-enum class PatternKind { kCalibrationPlate, kSquareMarker, kTestPattern, kUniform };
+enum class PatternKind { kCalibrationPlate, kSquareMarker, kTestPattern, kUniform, kFpm };
 
 struct PatternPlacement {
   std::string name = "pattern";     // unique within the scenario
   PatternKind kind = PatternKind::kUniform;
   Pose world_from_plane;            // plane frame: pattern in z = 0, visible towards +z
   pattern::CalibrationPlateOptions plate;    // kind calibration_plate
-  int marker_id = 0;                // kind square_marker
-  double marker_size_mm = 60.0;     // kind square_marker: outer side, mm
-  double marker_tolerance_mm = 0.1; // kind square_marker: ± print tolerance, mm
+  int marker_id = 0;                // kind square_marker, fpm (fpm: 5..max id of the code table)
+  double marker_size_mm = 60.0;     // kind square_marker, fpm: outer side, mm
+  double marker_tolerance_mm = 0.1; // kind square_marker, fpm: ± print tolerance, mm
   double test_size_mm = 100.0;      // kind test_pattern: side, mm
   double size_x_mm = 100.0;         // kind uniform: size, mm
   double size_y_mm = 100.0;

@@ -3,6 +3,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
+#include "engine/pattern/fpm_pattern.h"
 
 namespace waymark::sim {
 
@@ -54,6 +55,9 @@ Scene BuildScene(const Scenario& s) {
         break;
       case PatternKind::kUniform:
         built = pattern::MakeUniformPlane(p.name, p.size_x_mm, p.size_y_mm, p.reflectance);
+        break;
+      case PatternKind::kFpm:
+        built = pattern::MakeFpmMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
         break;
     }
     scene.planes.push_back({p.name, p.world_from_plane, std::move(built)});
