@@ -8,7 +8,6 @@
 extern "C" {
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
-#include <apriltag/common/image_u8.h>
 }
 
 #include "engine/core/errors.h"
@@ -140,13 +139,33 @@ pattern::PlanarPattern MakeAprilTagPattern(int id, double size_mm, double tolera
           "AprilTag 36h11 id must be 0.." + std::to_string(family->ncodes - 1) + ", got " +
               std::to_string(id));
   Require(size_mm > 0.0, "AprilTag size_mm must be > 0, got " + std::to_string(size_mm));
-  image_u8_t* cells = apriltag_to_image(const_cast<apriltag_family_t*>(family), id);
+  // The cells as libapriltag's apriltag_to_image() lays them out (its image functions are not
+  // exported): black everywhere, a one-cell white ring of side width_at_border + 2 (inside the
+  // border for reversed-border families), and the code's bits (MSB first) white where set, at
+  // (bit_x, bit_y) inside the black border.
   pattern::BitGrid grid;
-  grid.cells = cells->width;
-  for (int y = 0; y < cells->height; ++y) {
-    for (int x = 0; x < cells->width; ++x) grid.black.push_back(cells->buf[y * cells->stride + x] < 128);
+  const int n = static_cast<int>(family->total_width);
+  grid.cells = n;
+  grid.black.assign(static_cast<std::size_t>(n * n), true);
+  const int ring = static_cast<int>(family->width_at_border) + (family->reversed_border ? 0 : 2);
+  const int ring_start = (n - ring) / 2;
+  const auto set_white = [&](int row, int col) {
+    grid.black[static_cast<std::size_t>(row * n + col)] = false;
+  };
+  for (int i = 0; i < ring - 1; ++i) {
+    set_white(ring_start, ring_start + i);
+    set_white(ring_start + i, ring_start + ring - 1);
+    set_white(ring_start + ring - 1, ring_start + ring - 1 - i);
+    set_white(ring_start + ring - 1 - i, ring_start);
   }
-  image_u8_destroy(cells);
+  const int border_start = (n - static_cast<int>(family->width_at_border)) / 2;
+  const std::uint64_t code = family->codes[id];
+  for (unsigned i = 0; i < family->nbits; ++i) {
+    if ((code >> (family->nbits - i - 1)) & 1u) {
+      set_white(static_cast<int>(family->bit_y[i]) + border_start,
+                static_cast<int>(family->bit_x[i]) + border_start);
+    }
+  }
   // tag36h11: 10 cells, the black border spans the inner 8 (width_at_border).
   const int border_offset = (family->total_width - family->width_at_border) / 2;
   const double grid_side_mm = size_mm * family->total_width / family->width_at_border;

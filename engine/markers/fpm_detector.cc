@@ -225,7 +225,10 @@ SaddleResult FindSaddle(const Image8& image, const Eigen::Vector2d& guess, doubl
       // Stationary point of the quadratic: H d = -grad.
       const double dx = -(d.lyy * d.lx - d.lxy * d.ly) / det;
       const double dy = -(-d.lxy * d.lx + d.lxx * d.ly) / det;
-      if (std::abs(dx) > 0.5 || std::abs(dy) > 0.5) continue;
+      // The Gaussian-smoothed step is not exactly quadratic: half a pixel away the model's
+      // stationary point can land just past 0.5 from both neighbours. Accept up to 0.7 (the
+      // clustering below merges neighbours).
+      if (std::abs(dx) > 0.7 || std::abs(dy) > 0.7) continue;
       hits.push_back({Eigen::Vector2d(px0 + r + x + dx, py0 + r + y + dy), det});
     }
   }
@@ -553,11 +556,30 @@ std::vector<Candidate> FindCandidates(const Image8& image, const FpmDetectorOpti
     // Semi-axes of the ellipse with the same second moments (solid ellipse: lambda = a^2 / 4).
     const double mu20 = m.mu20 / m.m00, mu02 = m.mu02 / m.m00, mu11 = m.mu11 / m.m00;
     const double tr = 0.5 * (mu20 + mu02);
-    const double disc = std::sqrt(std::max(0.0, 0.25 * (mu20 - mu02) * (mu20 - mu02) + mu11 * mu11));
+    const double disc =
+        std::sqrt(std::max(0.0, 0.25 * (mu20 - mu02) * (mu20 - mu02) + mu11 * mu11));
+    const double ea = 2.0 * std::sqrt(tr + disc);
+    const double eb = 2.0 * std::sqrt(std::max(tr - disc, 1e-9));
+    const double angle = 0.5 * std::atan2(2.0 * mu11, mu20 - mu02);
+    // The outline must follow that ellipse (a square has C = 0.64, but its corners lie 22 %
+    // outside its moment ellipse).
+    double worst = 0.0;
+    for (const auto& p : contour) {
+      const double dx = p.x - centroid.x(), dy = p.y - centroid.y();
+      const double u = dx * std::cos(angle) + dy * std::sin(angle);
+      const double v = -dx * std::sin(angle) + dy * std::cos(angle);
+      worst = std::max(worst, std::abs(std::sqrt(u * u / (ea * ea) + v * v / (eb * eb)) - 1.0));
+    }
+    if (worst > 0.15) {
+      rejected.push_back({c.centroid_px, c.outline_px,
+                          "outline is not an ellipse (off by " + Fixed(100.0 * worst, 0) +
+                              " % of the radius)"});
+      continue;
+    }
     // Border pixel centres lie half a pixel inside the region's edge.
-    c.a_px = (2.0 * std::sqrt(tr + disc) + 0.5) * factor;
-    c.b_px = (2.0 * std::sqrt(std::max(tr - disc, 1e-9)) + 0.5) * factor;
-    c.angle_rad = 0.5 * std::atan2(2.0 * mu11, mu20 - mu02);
+    c.a_px = (ea + 0.5) * factor;
+    c.b_px = (eb + 0.5) * factor;
+    c.angle_rad = angle;
     c.circularity = circularity;
     out.push_back(std::move(c));
   }
@@ -663,6 +685,12 @@ FpmDetections FpmDetector::DetectWithSubmarkers(const Image8& image) const {
     const auto reject = [&](const std::string& reason) {
       rejected.push_back({c.centroid_px, c.outline_px, reason});
     };
+    // A light region enclosed by a ring of black bits can repeat a sub-marker already read.
+    bool repeated = false;
+    for (const auto& m : out.submarkers) {
+      repeated = repeated || (m.ellipse_centre_px - c.centroid_px).norm() < 0.3 * m.ellipse_b_px;
+    }
+    if (repeated) continue;
     const double sigma = std::clamp(o.saddle_sigma_fraction * c.b_px, 0.8, 6.0);
     // The propeller reaches 0.38 R; the search stays inside it (the blade ends are junctions).
     const SaddleResult saddle = FindSaddle(image, c.centroid_px, 0.2 * c.b_px + 1.5, sigma);

@@ -285,7 +285,7 @@ TEST(FpmDetectionSim, FourMarkersOnAPlate) {
 TEST(FpmDetectionSim, MarkerCutByTheImageBorderIsNotReported) {
   const auto p = pattern::MakeFpmMarker(9, 60.0, 0.0, 100);
   // Shifted so that the marker's right part leaves the image.
-  const Shot shot = Render(p, View{0.45, 0.0, 0.0, 0.16, 0.0}, true, 101);
+  const Shot shot = Render(p, View{0.45, 0.0, 0.0, 0.10, 0.0}, true, 101);
   const auto d = FpmDetector(SmallImageOptions()).Detect(shot.image, shot.camera);
   for (const auto& m : d.markers) {
     // Whatever is reported must be right.
