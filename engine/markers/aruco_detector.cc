@@ -147,7 +147,10 @@ pattern::PlanarPattern MakeArucoPattern(ArucoDictionary dictionary, int id, doub
       grid.black.push_back(border || bits.at<unsigned char>(row - 1, col - 1) == 0);
     }
   }
-  return pattern::MakeBitGridMarker("aruco_" + std::to_string(id), grid, size_mm, 0, 1.0,
+  // Two cells of white quiet zone: with one, the sheet's own edge on a darker table is a square
+  // so close to the marker's border that OpenCV keeps only the outer one of the two candidates
+  // (minMarkerDistanceRate) and then fails to decode it.
+  return pattern::MakeBitGridMarker("aruco_" + std::to_string(id), grid, size_mm, 0, 2.0,
                                     tolerance_mm, seed);
 }
 

@@ -49,7 +49,7 @@ class ArucoDetector : public MarkerDetector {
 // Number of ids of a dictionary (valid ids 0..count-1).
 int ArucoDictionarySize(ArucoDictionary dictionary);
 // The printed ArUco marker `id`: black border of side size_mm (one border cell around the code
-// cells), on a white quiet zone of one cell. Feature points corner_0..3 (border corners).
+// cells), on a white quiet zone of two cells. Feature points corner_0..3 (border corners).
 pattern::PlanarPattern MakeArucoPattern(ArucoDictionary dictionary, int id, double size_mm,
                                         double tolerance_mm, std::uint64_t seed);
 
