@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -311,13 +313,24 @@ TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
   const auto t1 = std::chrono::steady_clock::now();
   const FpmDetector detector;  // defaults (full-size camera)
   ImageDetections d;
-  const int repeats = 20;
-  for (int r = 0; r < repeats; ++r) d = detector.Detect(shot.image, shot.camera);
-  const auto t2 = std::chrono::steady_clock::now();
-  const double per_image_ms =
-      std::chrono::duration<double, std::milli>(t2 - t1).count() / repeats;
-  std::cout << "render " << std::chrono::duration<double>(t1 - t0).count() << " s; detect "
-            << per_image_ms << " ms per 2560x2048 image, " << d.markers.size() << " markers\n";
+  // Wall time per call (min and median: the machine is shared, the minimum is the unloaded
+  // figure) and process CPU time (all threads, no waiting).
+  const int repeats = 30;
+  std::vector<double> wall_ms;
+  const std::clock_t cpu0 = std::clock();
+  for (int r = 0; r < repeats; ++r) {
+    const auto a = std::chrono::steady_clock::now();
+    d = detector.Detect(shot.image, shot.camera);
+    wall_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+  }
+  const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC / repeats;
+  std::sort(wall_ms.begin(), wall_ms.end());
+  const double per_image_ms = wall_ms.front();
+  std::cout << "render " << std::chrono::duration<double>(t1 - t0).count()
+            << " s; detect per 2560x2048 image: wall min " << wall_ms.front() << " ms, median "
+            << wall_ms[wall_ms.size() / 2] << " ms, CPU " << cpu_ms << " ms; " << d.markers.size()
+            << " markers\n";
   ASSERT_EQ(d.markers.size(), 4u) << Reasons(d);
   for (int i = 0; i < 4; ++i) {
     const Eigen::Vector2d truth_centre =
