@@ -19,6 +19,8 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 #include "engine/markers/fpm_detector.h"
+#include "engine/markers/stereo_pose.h"
+#include "engine/sim/scenario.h"
 #include "engine/pattern/fpm_pattern.h"
 #include "engine/sim/renderer.h"
 #include "engine/sim/scene.h"
@@ -294,6 +296,52 @@ TEST(FpmDetectionSim, MarkerCutByTheImageBorderIsNotReported) {
     EXPECT_EQ(m.id, 9);
   }
   EXPECT_FALSE(d.rejected.empty());
+}
+
+
+TEST(FpmDetectionSim, StereoPoseOfAnFpmAgainstTheTruth) {
+  // The thesis rig (Table 9 baseline and convergence) with the small cameras; the marker sits
+  // where the optical axes cross, 450 mm away, tilted by 15°.
+  const sim::Scenario scenario = sim::DefaultScenario();
+  const Pose left_from_right = scenario.rig.left_from_right;
+  const auto p = pattern::MakeFpmMarker(5, 60.0, 0.0, 120);
+  const View view{0.45, 15.0, 30.0, 0.0, 0.0};
+  const Pose world_from_left = WorldFromCamera(view);
+  // Shift the rig so that the marker lies between the two optical axes.
+  const Eigen::Vector3d half_baseline = 0.5 * left_from_right.translation();
+  const Pose world_from_left_shifted(world_from_left.rotation(),
+                                     world_from_left * (-half_baseline));
+  const Pose world_from_right = world_from_left_shifted * left_from_right;
+  const Shot left = RenderFrom(p, world_from_left_shifted, true, 121);
+  const Shot right = RenderFrom(p, world_from_right, true, 122);
+  const StereoRig rig(left.camera, right.camera, left_from_right.inverse());
+  FramePair frames;
+  frames.left = left.image;
+  frames.right = right.image;
+  const FpmDetector detector(SmallImageOptions());
+  for (const auto method : {markers::FrameMethod::kRigidFit, markers::FrameMethod::kThesisFrame}) {
+    markers::StereoPoseOptions options;
+    options.method = method;
+    const markers::StereoDetections d = markers::DetectStereo(detector, frames, rig, options);
+    std::string reasons = Reasons(d.left) + Reasons(d.right);
+    for (const auto& r : d.rejected) reasons += "  stereo: " + r.reason + "\n";
+    ASSERT_EQ(d.markers.size(), 1u) << reasons;
+    EXPECT_EQ(d.markers[0].id, 5);
+    const Pose truth = left.camera_from_plane;
+    const Eigen::Vector3d dt = d.markers[0].camera_from_marker.translation() - truth.translation();
+    const double angle_deg = DegFromRad(Eigen::AngleAxisd(d.markers[0].camera_from_marker.rotation() *
+                                                          truth.rotation().transpose())
+                                            .angle());
+    // Noise: sub-marker centres to ~0.02 px per axis (tests above); depth resolution
+    // z^2 / (f b) = 1.4 µm per 0.001 px of disparity at 450 mm, 1250 px, 114 mm: ~0.04 mm per
+    // point, ~0.02 mm for the centre of 5 points; the tilt from points 18 mm apart: ~0.1°.
+    // Bounds at 4 sigma.
+    std::cout << (method == markers::FrameMethod::kRigidFit ? "rigid fit" : "thesis frame")
+              << ": translation error " << 1000.0 * dt.norm() << " mm, rotation error "
+              << angle_deg << " deg, fit rms " << 1000.0 * d.markers[0].fit_rms_m << " mm\n";
+    EXPECT_LT(dt.norm(), 0.00016);
+    EXPECT_LT(angle_deg, 0.5);
+  }
 }
 
 // Full-size timing (thesis camera, 2560 x 2048, four markers): run on request with

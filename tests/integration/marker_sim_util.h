@@ -43,8 +43,10 @@ inline sim::NoiseOptions Sensor(bool noise) {
   return sensor;
 }
 
-inline Shot Render(const pattern::PlanarPattern& pattern, const View& view, bool noise,
-            std::uint64_t seed, const sim::CameraOptions& optics = SmallCamera()) {
+// The pattern (plane frame = world) seen from `world_from_camera`.
+inline Shot RenderFrom(const pattern::PlanarPattern& pattern, const Pose& world_from_camera,
+                       bool noise, std::uint64_t seed,
+                       const sim::CameraOptions& optics = SmallCamera()) {
   sim::Scene scene;
   sim::ScenePlane plane;
   plane.name = "marker";
@@ -61,13 +63,6 @@ inline Shot Render(const pattern::PlanarPattern& pattern, const View& view, bool
   sim::RenderOptions render;
   render.defocus = noise;
   sim::Renderer renderer(scene, render);
-  const Eigen::Matrix3d plane_from_camera_r =
-      RotationFromEuler({RadFromDeg(view.tilt_deg), 0.0, RadFromDeg(view.spin_deg)}) *
-      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Vector3d position =
-      Eigen::Vector3d(view.offset_x_m, view.offset_y_m, 0.0) +
-      plane_from_camera_r * Eigen::Vector3d(0, 0, -view.distance_m);
-  const Pose world_from_camera(plane_from_camera_r, position);
   Shot shot;
   shot.camera = optics.Model();
   shot.camera_from_plane = world_from_camera.inverse();
@@ -80,6 +75,23 @@ inline Shot Render(const pattern::PlanarPattern& pattern, const View& view, bool
               static_cast<std::streamsize>(shot.image.pixels.size()));
   }
   return shot;
+}
+
+// Camera pose of a view: looking down the pattern's -z from `distance_m`, tilted about the
+// pattern's x axis and spun about its normal, shifted by the offsets in the pattern plane.
+inline Pose WorldFromCamera(const View& view) {
+  const Eigen::Matrix3d plane_from_camera_r =
+      RotationFromEuler({RadFromDeg(view.tilt_deg), 0.0, RadFromDeg(view.spin_deg)}) *
+      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d position =
+      Eigen::Vector3d(view.offset_x_m, view.offset_y_m, 0.0) +
+      plane_from_camera_r * Eigen::Vector3d(0, 0, -view.distance_m);
+  return Pose(plane_from_camera_r, position);
+}
+
+inline Shot Render(const pattern::PlanarPattern& pattern, const View& view, bool noise,
+                   std::uint64_t seed, const sim::CameraOptions& optics = SmallCamera()) {
+  return RenderFrom(pattern, WorldFromCamera(view), noise, seed, optics);
 }
 
 }  // namespace waymark
