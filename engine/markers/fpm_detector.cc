@@ -229,14 +229,16 @@ SaddleResult FindSaddle(const Image8& image, const Eigen::Vector2d& guess, doubl
       // stationary point can land just past 0.5 from both neighbours. Accept up to 0.7 (the
       // clustering below merges neighbours).
       if (std::abs(dx) > 0.7 || std::abs(dy) > 0.7) continue;
-      hits.push_back({Eigen::Vector2d(px0 + r + x + dx, py0 + r + y + dy), det});
+      const Eigen::Vector2d at(px0 + r + x + dx, py0 + r + y + dy);
+      if ((at - guess).norm() > radius) continue;
+      hits.push_back({at, det});
     }
   }
   if (hits.empty()) {
     result.failure = "no saddle point at the centre (propeller not found)";
     return result;
   }
-  // Distinct saddles: hits further apart than 1.5 px, at least a fifth as strong as the
+  // Distinct saddles: hits further apart than max(1.5 px, 2 sigma), at least a fifth as strong as the
   // strongest (weak junction-like responses where a blade ends are not saddles of the pattern).
   std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) { return a.det < b.det; });
   int distinct = 0;
@@ -244,7 +246,7 @@ SaddleResult FindSaddle(const Image8& image, const Eigen::Vector2d& guess, doubl
   for (const Hit& h : hits) {
     if (h.det > 0.2 * hits.front().det) continue;
     bool near = false;
-    for (const auto& rep : reps) near = near || (rep - h.p).norm() < 1.5;
+    for (const auto& rep : reps) near = near || (rep - h.p).norm() < std::max(1.5, 2.0 * sigma);
     if (!near) {
       reps.push_back(h.p);
       ++distinct;
@@ -691,9 +693,11 @@ FpmDetections FpmDetector::DetectWithSubmarkers(const Image8& image) const {
       repeated = repeated || (m.ellipse_centre_px - c.centroid_px).norm() < 0.3 * m.ellipse_b_px;
     }
     if (repeated) continue;
-    const double sigma = std::clamp(o.saddle_sigma_fraction * c.b_px, 0.8, 6.0);
-    // The propeller reaches 0.38 R; the search stays inside it (the blade ends are junctions).
-    const SaddleResult saddle = FindSaddle(image, c.centroid_px, 0.2 * c.b_px + 1.5, sigma);
+    // Below 1.2 px the second-derivative filters pick up pixel noise as saddles.
+    const double sigma = std::clamp(o.saddle_sigma_fraction * c.b_px, 1.2, 6.0);
+    // The propeller reaches 0.38 R; the search stays well inside it (where a blade ends, the
+    // blurred junction of its edges responds like a weaker saddle).
+    const SaddleResult saddle = FindSaddle(image, c.centroid_px, 0.15 * c.b_px + 1.0, sigma);
     if (!saddle.position) {
       reject(saddle.failure);
       continue;

@@ -344,6 +344,24 @@ TEST(FpmDetectionSim, StereoPoseOfAnFpmAgainstTheTruth) {
   }
 }
 
+TEST(FpmDetectionSim, DetectedFromCloseAndFarDiscSizes) {
+  // Discs of ~100 px (close) and ~26 px (far, near the smallest the options allow).
+  const auto p = pattern::MakeFpmMarker(14, 60.0, 0.0, 130);
+  const FpmDetector detector(SmallImageOptions());
+  for (const double distance : {0.22, 0.80}) {
+    const Shot shot = Render(p, View{distance, 20.0, 75.0, 0.0, 0.0}, true, 131);
+    const auto d = detector.Detect(shot.image, shot.camera);
+    ASSERT_EQ(d.markers.size(), 1u) << "distance " << distance << "\n" << Reasons(d);
+    EXPECT_EQ(d.markers[0].id, 14);
+    double rms = 0.0;
+    const double max = MaxError(d.markers[0], shot, p, &rms);
+    std::cout << "distance " << distance << " m: rms " << rms << " px, max " << max << " px\n";
+    // Defocus blur outside the depth of field widens the saddle (s_t grows): looser than at
+    // 450 mm but still well below a tenth of a pixel.
+    EXPECT_LT(max, 0.1) << "distance " << distance;
+  }
+}
+
 // Full-size timing (thesis camera, 2560 x 2048, four markers): run on request with
 //   fpm_detection_sim_test --gtest_also_run_disabled_tests --gtest_filter=*FullSize*
 TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
