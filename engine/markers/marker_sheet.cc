@@ -42,8 +42,7 @@ std::string Label(MarkerType type) {
   return "marker";
 }
 
-// Printed colour: ink (black) for dark reflectances, paper (white) for light ones.
-const char* Fill(double reflectance) { return reflectance <= 0.5 ? "#000000" : "#ffffff"; }
+const char* Fill(double reflectance) { return PrintsInk(reflectance) ? "#000000" : "#ffffff"; }
 
 std::string XmlEscape(const std::string& text) {
   std::string out;
@@ -59,10 +58,8 @@ std::string XmlEscape(const std::string& text) {
   return out;
 }
 
-void ShapeSvg(const pattern::Shape& s, const Eigen::Vector2d& centre_mm, std::ostringstream& svg) {
-  const auto page = [&](const Eigen::Vector2d& m) {
-    return Eigen::Vector2d(centre_mm.x() + MmFromM(m.x()), centre_mm.y() - MmFromM(m.y()));
-  };
+void ShapeSvg(const pattern::Shape& s, const PlacedMarker& marker, std::ostringstream& svg) {
+  const auto page = [&](const Eigen::Vector2d& m) { return MarkerToPageMm(marker, m); };
   const auto point = [&](const Eigen::Vector2d& m) {
     const Eigen::Vector2d p = page(m);
     return Num(p.x()) + "," + Num(p.y());
@@ -225,6 +222,36 @@ std::vector<SheetPage> BuildMarkerSheet(const MarkerSheetOptions& o) {
   return pages;
 }
 
+Eigen::Vector2d MarkerToPageMm(const PlacedMarker& marker, const Eigen::Vector2d& marker_m) {
+  return {marker.centre_mm.x() + MmFromM(marker_m.x()), marker.centre_mm.y() - MmFromM(marker_m.y())};
+}
+
+bool PrintsInk(double reflectance) { return reflectance <= 0.5; }
+
+std::vector<SheetLine> SheetRulerLines(const SheetPage& page) {
+  // Scale-check ruler: 1 mm ticks, longer every 5 and 10 mm (numbered every 10 mm, SheetTexts).
+  const Eigen::Vector2d r = page.ruler_start_mm;
+  std::vector<SheetLine> lines{{r, r + Eigen::Vector2d(page.ruler_length_mm, 0.0)}};
+  const int ticks = static_cast<int>(std::floor(page.ruler_length_mm + 1e-9));
+  for (int t = 0; t <= ticks; ++t) {
+    const double len = t % 10 == 0 ? 3.0 : (t % 5 == 0 ? 2.0 : 1.0);
+    lines.push_back({r + Eigen::Vector2d(t, 0.0), r + Eigen::Vector2d(t, -len)});
+  }
+  return lines;
+}
+
+std::vector<SheetText> SheetTexts(const SheetPage& page) {
+  std::vector<SheetText> texts;
+  for (const PlacedMarker& m : page.markers) texts.push_back({m.label_mm, 3.5, true, m.label});
+  const Eigen::Vector2d r = page.ruler_start_mm;
+  const int ticks = static_cast<int>(std::floor(page.ruler_length_mm + 1e-9));
+  for (int t = 0; t <= ticks; t += 10) {
+    texts.push_back({r + Eigen::Vector2d(t, -3.6), 2.2, true, std::to_string(t)});
+  }
+  texts.push_back({r + Eigen::Vector2d(0.0, 4.0), 3.0, false, page.footer});
+  return texts;
+}
+
 std::string SheetPageSvg(const SheetPage& page) {
   std::ostringstream svg;
   svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -237,33 +264,25 @@ std::string SheetPageSvg(const SheetPage& page) {
     svg << "<g id=\"marker_" << m.id << "\">\n";
     const Eigen::Vector2d lo = m.pattern.extent_min();
     const Eigen::Vector2d hi = m.pattern.extent_max();
-    svg << "<rect x=\"" << Num(m.centre_mm.x() + MmFromM(lo.x())) << "\" y=\""
-        << Num(m.centre_mm.y() - MmFromM(hi.y())) << "\" width=\"" << Num(MmFromM(hi.x() - lo.x()))
-        << "\" height=\"" << Num(MmFromM(hi.y() - lo.y())) << "\" fill=\"" << Fill(m.pattern.background())
-        << "\"/>\n";
-    for (const pattern::Shape& s : m.pattern.nominal_shapes()) ShapeSvg(s, m.centre_mm, svg);
-    svg << "</g>\n<text x=\"" << Num(m.label_mm.x()) << "\" y=\"" << Num(m.label_mm.y())
-        << "\" font-family=\"sans-serif\" font-size=\"3.5\" text-anchor=\"middle\" fill=\"#000000\">"
-        << XmlEscape(m.label) << "</text>\n";
+    const Eigen::Vector2d top_left = MarkerToPageMm(m, {lo.x(), hi.y()});
+    svg << "<rect x=\"" << Num(top_left.x()) << "\" y=\"" << Num(top_left.y()) << "\" width=\""
+        << Num(MmFromM(hi.x() - lo.x())) << "\" height=\"" << Num(MmFromM(hi.y() - lo.y()))
+        << "\" fill=\"" << Fill(m.pattern.background()) << "\"/>\n";
+    for (const pattern::Shape& s : m.pattern.nominal_shapes()) ShapeSvg(s, m, svg);
+    svg << "</g>\n";
   }
-  // Scale-check ruler: 1 mm ticks, longer every 5 and 10 mm, numbered every 10 mm.
-  const Eigen::Vector2d r = page.ruler_start_mm;
-  svg << "<g id=\"ruler\" stroke=\"#000000\" stroke-width=\"0.15\">\n"
-      << "<line x1=\"" << Num(r.x()) << "\" y1=\"" << Num(r.y()) << "\" x2=\""
-      << Num(r.x() + page.ruler_length_mm) << "\" y2=\"" << Num(r.y()) << "\"/>\n";
-  const int ticks = static_cast<int>(std::floor(page.ruler_length_mm + 1e-9));
-  for (int t = 0; t <= ticks; ++t) {
-    const double len = t % 10 == 0 ? 3.0 : (t % 5 == 0 ? 2.0 : 1.0);
-    svg << "<line x1=\"" << Num(r.x() + t) << "\" y1=\"" << Num(r.y()) << "\" x2=\"" << Num(r.x() + t)
-        << "\" y2=\"" << Num(r.y() - len) << "\"/>\n";
+  svg << "<g id=\"ruler\" stroke=\"#000000\" stroke-width=\"" << Num(kSheetStrokeMm) << "\">\n";
+  for (const SheetLine& l : SheetRulerLines(page)) {
+    svg << "<line x1=\"" << Num(l.from_mm.x()) << "\" y1=\"" << Num(l.from_mm.y()) << "\" x2=\""
+        << Num(l.to_mm.x()) << "\" y2=\"" << Num(l.to_mm.y()) << "\"/>\n";
   }
   svg << "</g>\n";
-  for (int t = 0; t <= ticks; t += 10) {
-    svg << "<text x=\"" << Num(r.x() + t) << "\" y=\"" << Num(r.y() - 3.6)
-        << "\" font-family=\"sans-serif\" font-size=\"2.2\" text-anchor=\"middle\">" << t << "</text>\n";
+  for (const SheetText& t : SheetTexts(page)) {
+    svg << "<text x=\"" << Num(t.anchor_mm.x()) << "\" y=\"" << Num(t.anchor_mm.y())
+        << "\" font-family=\"sans-serif\" font-size=\"" << Num(t.size_mm) << "\""
+        << (t.centred ? " text-anchor=\"middle\"" : "") << " fill=\"#000000\">" << XmlEscape(t.text)
+        << "</text>\n";
   }
-  svg << "<text x=\"" << Num(r.x()) << "\" y=\"" << Num(r.y() + 4.0)
-      << "\" font-family=\"sans-serif\" font-size=\"3\">" << XmlEscape(page.footer) << "</text>\n";
   svg << "</svg>\n";
   return svg.str();
 }

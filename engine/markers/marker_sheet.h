@@ -3,7 +3,8 @@
 // Print-ready marker sheets: the vector pattern of each marker (the design geometry from
 // engine/pattern, the one the detectors expect and the simulator renders) laid out on pages at
 // exact scale, the id printed beside each marker and a scale-check ruler, written as SVG in
-// millimetres. PDF is written by app/ code from the same page geometry.
+// millimetres. PDF (sheet_pdf.h) is written from the same page geometry: both writers draw what
+// the page-space helpers below (MarkerToPageMm, SheetRulerLines, SheetTexts) return.
 //
 // Units: page coordinates in mm, origin at the page's top-left corner, y down (SVG's); the
 // marker frame (y up) is flipped when placed.
@@ -58,6 +59,29 @@ struct SheetPage {
 
 // Throws std::invalid_argument naming the field (options) or the type without a generator.
 std::vector<SheetPage> BuildMarkerSheet(const MarkerSheetOptions& options);
+
+// Page-space geometry shared by the SVG and PDF writers (so neither repeats the layout).
+// A point of a placed marker's frame (metres, y up) on its page (mm, y down).
+Eigen::Vector2d MarkerToPageMm(const PlacedMarker& marker, const Eigen::Vector2d& marker_m);
+// Printed colour of a reflectance: ink (true) for dark ones (<= 0.5), paper for light ones.
+bool PrintsInk(double reflectance);
+
+struct SheetLine {  // a stroked segment, page mm
+  Eigen::Vector2d from_mm = Eigen::Vector2d::Zero();
+  Eigen::Vector2d to_mm = Eigen::Vector2d::Zero();
+};
+inline constexpr double kSheetStrokeMm = 0.15;  // ruler line width
+// The ruler: its line first, then one tick per mm (3 mm every 10, 2 mm every 5, else 1 mm).
+std::vector<SheetLine> SheetRulerLines(const SheetPage& page);
+
+struct SheetText {  // black sans-serif text, page mm
+  Eigen::Vector2d anchor_mm = Eigen::Vector2d::Zero();  // baseline point
+  double size_mm = 0.0;                                 // font size (em height)
+  bool centred = false;                                 // anchor at the baseline's centre, else left
+  std::string text;                                     // UTF-8
+};
+// Marker labels, ruler numbers (every 10 mm) and the footer, in this order.
+std::vector<SheetText> SheetTexts(const SheetPage& page);
 
 // One page as a standalone SVG document (width/height in mm, viewBox in mm).
 std::string SheetPageSvg(const SheetPage& page);

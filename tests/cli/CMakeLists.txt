@@ -33,3 +33,9 @@ add_test(NAME cli.experiment_handeye
           --out ${CMAKE_CURRENT_BINARY_DIR}/handeye_experiment.json)
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| perfect \\| 4 \\| 4 \\| 0\\.0")
+# Marker sheet as PDF (engine/markers/sheet_pdf.h; the file's structure is unit-tested there).
+add_test(NAME cli.markers_sheet_pdf
+  COMMAND waymark-cli markers sheet --type artm-b --ids 5-8 --size-mm 60
+          --out ${CMAKE_CURRENT_BINARY_DIR}/markers_sheet.pdf)
+set_tests_properties(cli.markers_sheet_pdf PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "wrote .*markers_sheet\\.pdf \\(1 page, 4 markers\\)")

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `waymark-cli markers`: marker sheets and marker detection.
-//   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg
+//   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf
 //   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
 //   markers detect --type artm-m --image I.png --calib calib.json (monocular, left camera)
 
@@ -18,6 +18,7 @@
 #include "engine/core/units.h"
 #include "engine/markers/detector_factory.h"
 #include "engine/markers/marker_sheet.h"
+#include "engine/markers/sheet_pdf.h"
 #include "engine/markers/stereo_pose.h"
 
 namespace waymark::cli {
@@ -53,11 +54,19 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   o.ids = markers::ParseIdList(args.Required("ids"));
   o.size_mm = SizeArg(args);
   const std::filesystem::path out = args.Required("out");
-  if (out.extension() != ".svg") {
-    ThrowInvalidArgument("--out: '" + out.string() +
-                         "' must end in .svg (PDF output is not implemented yet; print the SVG at 100 %)");
+  if (out.extension() != ".svg" && out.extension() != ".pdf") {
+    ThrowInvalidArgument("--out: '" + out.string() + "' must end in .svg or .pdf");
   }
   const std::vector<markers::SheetPage> pages = markers::BuildMarkerSheet(o);
+  if (out.extension() == ".pdf") {
+    std::ofstream file(out, std::ios::binary);
+    file << markers::SheetPdf(pages);
+    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + out.string() + "'");
+    std::size_t count = 0;
+    for (const auto& page : pages) count += page.markers.size();
+    context.out << "wrote " << out.string() << " (" << pages.size() << (pages.size() == 1 ? " page, " : " pages, ") << count << " markers)\n";
+    return kExitOk;
+  }
   for (std::size_t k = 0; k < pages.size(); ++k) {
     std::filesystem::path path = out;
     if (k > 0) path.replace_filename(out.stem().string() + "-" + std::to_string(k + 1) + ".svg");
@@ -138,9 +147,10 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
     {"markers", "print marker sheets and detect 3D markers",
      "Usage:\n"
-     "  waymark-cli markers sheet --type T --ids 5-8 [--size-mm 60] --out sheet.svg\n"
+     "  waymark-cli markers sheet --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf\n"
      "      Vector sheet at exact scale (print at 100 %) with a 100 mm scale-check ruler and\n"
-     "      the id beside each marker; more pages go to sheet-2.svg, ...\n"
+     "      the id beside each marker; SVG: more pages go to sheet-2.svg, ...; PDF: one file,\n"
+     "      one A4 page per sheet page (Helvetica text, no embedded fonts).\n"
      "  waymark-cli markers detect --type T --left L.png --right R.png --calib calib.json\n"
      "                             [--size-mm 60] [--ids 5-8]\n"
      "  waymark-cli markers detect --type artm-m --image L.png --calib calib.json\n"
