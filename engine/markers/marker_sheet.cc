@@ -8,7 +8,10 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/markers/apriltag_detector.h"
+#include "engine/markers/aruco_detector.h"
 #include "engine/pattern/artm_marker.h"
+#include "engine/pattern/fpm_pattern.h"
 #include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::markers {
@@ -133,9 +136,14 @@ MarkerPatternResult MarkerPattern(MarkerType type, int id, double size_mm) {
       return r;
     }
     case MarkerType::kFpm:
+      r.pattern = pattern::MakeFpmMarker(id, size_mm, 0.0, 0);
+      return r;
     case MarkerType::kAprilTag:
-    case MarkerType::kAruco:
-      break;
+      r.pattern = MakeAprilTagPattern(id, size_mm, 0.0, 0);
+      return r;
+    case MarkerType::kAruco:  // the dictionary the ArUco detector reads by default
+      r.pattern = MakeArucoPattern(ArucoDetectorOptions{}.dictionary, id, size_mm, 0.0, 0);
+      return r;
   }
   r.failure = "no vector pattern generator for " + std::string(MarkerTypeName(type)) + " yet";
   return r;

@@ -76,6 +76,8 @@ TEST(MarkerSheetTest, ManyIdsSpillOntoMorePages) {
 TEST(MarkerSheetTest, EveryTypeEitherHasItsGeneratorOrSaysItHasNone) {
   for (const MarkerType type : AllMarkerTypes()) {
     const MarkerPatternResult r = MarkerPattern(type, 5, 60.0);
+    // Every type the detectors read can be printed.
+    EXPECT_TRUE(r.pattern.has_value()) << MarkerTypeName(type) << ": " << r.failure;
     MarkerSheetOptions o;
     o.type = type;
     o.ids = {5};
