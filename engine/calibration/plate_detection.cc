@@ -210,6 +210,253 @@ PlateObservation PlateDetection::ToObservation() const {
   return obs;
 }
 
+namespace {
+
+// A mark candidate from one dark contour: area, roundness, subpixel rim and ellipse fit.
+// nullopt (and the reason in `rejected`) when it is not a usable mark; blobs smaller than a mark
+// are only reported when `report_small` (inside the frame; elsewhere they are just texture).
+std::optional<DetectedMark> FitMark(const Image8& image, const std::vector<cv::Point>& c,
+                                    const PlateDetectionOptions& options, bool report_small,
+                                    std::vector<RejectedCandidate>& rejected) {
+  const cv::Moments m = cv::moments(c);
+  if (m.m00 <= 0.0) return std::nullopt;
+  Blob blob;
+  blob.centroid = Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
+  blob.area = m.m00;
+  const double perimeter = cv::arcLength(c, true);
+  blob.circularity = perimeter > 0.0 ? 4.0 * kPi * blob.area / (perimeter * perimeter) : 0.0;
+  if (blob.area < options.min_mark_area_px) {
+    if (report_small) {
+      rejected.push_back({blob.centroid, "blob of " + std::to_string(static_cast<int>(blob.area)) +
+                                             " px is smaller than a mark (noise or dirt)"});
+    }
+    return std::nullopt;
+  }
+  const cv::Rect box = cv::boundingRect(c);
+  if (box.x <= 1 || box.y <= 1 || box.x + box.width >= image.width - 1 ||
+      box.y + box.height >= image.height - 1) {
+    if (blob.circularity >= 0.3 * options.min_circularity) {
+      rejected.push_back({blob.centroid, "blob at " + Position(blob.centroid) +
+                                             " is cut by the image border"});
+    }
+    return std::nullopt;
+  }
+  if (blob.circularity < options.min_circularity) {
+    if (report_small) {
+      std::ostringstream reason;
+      reason.precision(2);
+      reason << "not round enough to be a mark (circularity " << blob.circularity << ", need "
+             << options.min_circularity << ")";
+      rejected.push_back({blob.centroid, reason.str()});
+    }
+    return std::nullopt;
+  }
+  const std::vector<Eigen::Vector2d> rim = RimPoints(image, blob, options.rays);
+  if (static_cast<int>(rim.size()) < options.rays / 2) {
+    rejected.push_back({blob.centroid, "edge found on only " + std::to_string(rim.size()) + " of " +
+                                           std::to_string(options.rays) +
+                                           " rays (low contrast or touching another shape)"});
+    return std::nullopt;
+  }
+  const auto ellipse = FitEllipse(rim);
+  if (!ellipse || ellipse->rms > options.max_ellipse_rms_px) {
+    std::ostringstream reason;
+    reason.precision(3);
+    reason << "edge is not an ellipse";
+    if (ellipse) {
+      reason << " (fit RMS " << ellipse->rms << " px, allowed " << options.max_ellipse_rms_px
+             << ")";
+    }
+    rejected.push_back({blob.centroid, reason.str()});
+    return std::nullopt;
+  }
+  DetectedMark mark;
+  mark.ellipse_centre_px = ellipse->centre;
+  mark.centre_px = ellipse->centre;
+  mark.semi_major_px = ellipse->semi_major;
+  mark.semi_minor_px = ellipse->semi_minor;
+  mark.angle_rad = ellipse->angle_rad;
+  mark.edge_points = static_cast<int>(rim.size());
+  mark.ellipse_rms_px = ellipse->rms;
+  return mark;
+}
+
+cv::Mat FitHomography(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to) {
+  if (from.size() < 4) return {};
+  return cv::findHomography(from, to, 0);
+}
+
+// The marks seen as a lattice: integer coordinates (i, j) per candidate, grown from a seed by
+// local prediction (so perspective is followed), without knowing yet which mark is which.
+struct Lattice {
+  std::vector<std::optional<std::pair<int, int>>> coordinate;  // per candidate
+  int assigned = 0;
+};
+
+Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
+  Lattice lattice;
+  lattice.coordinate.assign(marks.size(), std::nullopt);
+  if (marks.size() < 4) return lattice;
+  const auto radius = [&](std::size_t k) {
+    return std::sqrt(marks[k].semi_major_px * marks[k].semi_minor_px);
+  };
+  // Neighbours: the pitch is twice the mark diameter, four radii; foreshortening up to ~60°
+  // keeps it within [2.5, 6] mean radii.
+  std::vector<std::vector<std::size_t>> neighbours(marks.size());
+  for (std::size_t a = 0; a < marks.size(); ++a) {
+    for (std::size_t b = 0; b < marks.size(); ++b) {
+      if (a == b) continue;
+      const double d = (marks[a].ellipse_centre_px - marks[b].ellipse_centre_px).norm();
+      if (d > 2.5 * radius(a) && d < 6.0 * radius(a)) neighbours[a].push_back(b);
+    }
+  }
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& m : marks) centroid += m.ellipse_centre_px;
+  centroid /= static_cast<double>(marks.size());
+  std::size_t seed = 0;
+  for (std::size_t k = 1; k < marks.size(); ++k) {
+    const bool more = neighbours[k].size() > neighbours[seed].size();
+    const bool tie_closer = neighbours[k].size() == neighbours[seed].size() &&
+                            (marks[k].ellipse_centre_px - centroid).norm() <
+                                (marks[seed].ellipse_centre_px - centroid).norm();
+    if (more || tie_closer) seed = k;
+  }
+  if (neighbours[seed].size() < 2) return lattice;
+  const Eigen::Vector2d p_seed = marks[seed].ellipse_centre_px;
+  Eigen::Vector2d u(0, 0);
+  for (const std::size_t n : neighbours[seed]) {
+    const Eigen::Vector2d d = marks[n].ellipse_centre_px - p_seed;
+    if (u.isZero() || d.norm() < u.norm()) u = d;
+  }
+  Eigen::Vector2d v(0, 0);
+  double best_sine = 0.5;
+  for (const std::size_t n : neighbours[seed]) {
+    const Eigen::Vector2d d = marks[n].ellipse_centre_px - p_seed;
+    const double sine = std::abs(u.x() * d.y() - u.y() * d.x()) / (u.norm() * d.norm());
+    if (sine > best_sine + 1e-9 || (std::abs(sine - best_sine) < 1e-9 && d.norm() < v.norm())) {
+      best_sine = sine;
+      v = d;
+    }
+  }
+  if (v.isZero()) return lattice;
+  std::map<std::pair<int, int>, std::size_t> grid;
+  std::vector<std::pair<int, int>> queue = {{0, 0}};
+  grid[{0, 0}] = seed;
+  lattice.coordinate[seed] = std::make_pair(0, 0);
+  const auto position = [&](int i, int j) -> std::optional<Eigen::Vector2d> {
+    const auto it = grid.find({i, j});
+    if (it == grid.end()) return std::nullopt;
+    return marks[it->second].ellipse_centre_px;
+  };
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const auto [i, j] = queue[q];
+    const Eigen::Vector2d p = *position(i, j);
+    for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+      if (grid.count({i + di, j + dj}) != 0) continue;
+      // Step: continue the line through the node when its back neighbour is known, else the
+      // same step of a neighbouring parallel line, else the seed's basis.
+      Eigen::Vector2d step = di != 0 ? double(di) * u : double(dj) * v;
+      if (const auto back = position(i - di, j - dj)) {
+        step = p - *back;
+      } else {
+        for (const int side : {1, -1}) {
+          const int si = i + (di == 0 ? side : 0);
+          const int sj = j + (dj == 0 ? side : 0);
+          const auto a = position(si, sj);
+          const auto b = position(si + di, sj + dj);
+          if (a && b) {
+            step = *b - *a;
+            break;
+          }
+        }
+      }
+      const Eigen::Vector2d predicted = p + step;
+      std::size_t best = marks.size();
+      double best_distance = 0.3 * step.norm();
+      for (std::size_t k = 0; k < marks.size(); ++k) {
+        if (lattice.coordinate[k]) continue;
+        const double d = (marks[k].ellipse_centre_px - predicted).norm();
+        if (d < best_distance) {
+          best_distance = d;
+          best = k;
+        }
+      }
+      if (best == marks.size()) continue;
+      const double area_ratio = (marks[best].semi_major_px * marks[best].semi_minor_px) /
+                                (marks[grid[{i, j}]].semi_major_px * marks[grid[{i, j}]].semi_minor_px);
+      if (area_ratio < 0.4 || area_ratio > 2.5) continue;
+      grid[{i + di, j + dj}] = best;
+      lattice.coordinate[best] = std::make_pair(i + di, j + dj);
+      queue.push_back({i + di, j + dj});
+    }
+  }
+  lattice.assigned = static_cast<int>(grid.size());
+  return lattice;
+}
+
+// Evidence of the frame and the orientation triangle for one identification hypothesis:
+// sampled in the dark/light mask where the plate says dark or light. Returns matched and total
+// weight of the samples that fall inside the image.
+struct FrameEvidence {
+  double matched = 0.0;
+  double total = 0.0;
+  double Score() const { return total > 0.0 ? matched / total : 0.0; }
+};
+
+struct PlateSample {
+  Eigen::Vector2d xy;
+  bool dark = false;
+  double weight = 1.0;
+};
+
+std::vector<PlateSample> FrameSamples(const CirclePlate& plate) {
+  std::vector<PlateSample> samples;
+  const double h = plate.frame_size_m / 2.0;
+  const double w = plate.frame_width_m;
+  const double r = plate.mark_diameter_m / 2.0;
+  constexpr int kPerSide = 24;
+  const double bar = h - w / 2.0;
+  const double band_x = 0.5 * ((h - w) + (plate.cols - 1) / 2.0 * plate.pitch_m + r);
+  const double band_y = 0.5 * ((h - w) + (plate.rows - 1) / 2.0 * plate.pitch_m + r);
+  for (int k = 0; k < kPerSide; ++k) {
+    const double f = -1.0 + 2.0 * (k + 0.5) / kPerSide;
+    for (const double sign : {-1.0, 1.0}) {
+      samples.push_back({{f * (h - w), sign * bar}, true, 1.0});
+      samples.push_back({{sign * bar, f * (h - w)}, true, 1.0});
+      samples.push_back({{0.8 * f * band_x, sign * band_y}, false, 1.0});
+      samples.push_back({{sign * band_x, 0.8 * f * band_y}, false, 1.0});
+    }
+  }
+  // The orientation triangle (legs 2.5 frame widths, plate.h) at P0's inner corner; the other
+  // inner corners are light. Each counts as much as half a side of the frame.
+  const double t = 2.5 * w;
+  const double inner = h - w - t / 3.0;
+  samples.push_back({{-inner, -inner}, true, 12.0});
+  samples.push_back({{inner, -inner}, false, 12.0});
+  samples.push_back({{-inner, inner}, false, 12.0});
+  samples.push_back({{inner, inner}, false, 12.0});
+  return samples;
+}
+
+FrameEvidence ScoreHypothesis(const cv::Mat& dark_mask, const cv::Mat& plate_to_image,
+                              const std::vector<PlateSample>& samples) {
+  FrameEvidence e;
+  for (const PlateSample& s : samples) {
+    const Eigen::Vector2d p = Apply(plate_to_image, s.xy);
+    const int x = static_cast<int>(std::lround(p.x()));
+    const int y = static_cast<int>(std::lround(p.y()));
+    if (!p.allFinite() || x < 3 || y < 3 || x >= dark_mask.cols - 3 || y >= dark_mask.rows - 3) {
+      continue;
+    }
+    const bool is_dark = dark_mask.at<std::uint8_t>(y, x) != 0;
+    e.total += s.weight;
+    if (is_dark == s.dark) e.matched += s.weight;
+  }
+  return e;
+}
+
+}  // namespace
+
 PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
                                  const PlateDetectionOptions& options) {
   PlateDetection result;
@@ -230,7 +477,7 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
   cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block, 12);
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;
-  cv::findContours(dark, contours, hierarchy, cv::RETR_TREE, cv::CHAIN_APPROX_NONE);
+  cv::findContours(dark.clone(), contours, hierarchy, cv::RETR_TREE, cv::CHAIN_APPROX_NONE);
 
   // The frame: a dark convex quadrilateral whose hole holds the most blobs.
   int best_frame = -1;
@@ -255,102 +502,157 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
       }
     }
   }
-  if (best_frame < 0 || best_count < options.min_marks) {
-    result.message = best_frame < 0
-                         ? "plate not found: no dark square frame with marks inside it. Make "
-                           "sure the whole plate, including its frame, is in the image."
-                         : "plate not found: the frame holds only " + std::to_string(best_count) +
-                               " dark blobs (need " + std::to_string(options.min_marks) + ")";
-    return result;
-  }
-
-  // Orientation: the triangle pushes the hole away from the outer corner P0.
-  const std::vector<cv::Point>& hole = contours[best_hole];
-  std::array<double, 4> gap{};
-  for (int k = 0; k < 4; ++k) {
-    double nearest = 1e300;
-    for (const cv::Point& p : hole) nearest = std::min(nearest, (Eigen::Vector2d(p.x, p.y) - corners[k]).norm());
-    gap[k] = nearest;
-  }
-  const int p0 = static_cast<int>(std::max_element(gap.begin(), gap.end()) - gap.begin());
-  std::array<Eigen::Vector2d, 4> ordered{};  // P0, P1, P2, P3
-  for (const int direction : {1, 3}) {
-    const std::array<Eigen::Vector2d, 4> cycle = {corners[p0], corners[(p0 + direction) % 4],
-                                                  corners[(p0 + 2 * direction) % 4],
-                                                  corners[(p0 + 3 * direction) % 4]};
-    // P0 -> P1 -> P3 -> P2 runs with negative image-space (y down) area for the visible face.
-    if (Shoelace(cycle) < 0.0) {
-      ordered = {cycle[0], cycle[1], cycle[3], cycle[2]};
-      break;
-    }
-  }
-  result.frame_corners_px = ordered;
-
-  // Blobs inside the hole: filter, fit, identify.
-  std::vector<DetectedMark> candidates;
-  std::vector<Eigen::Vector2d> candidate_positions;
-  for (int child = hierarchy[best_hole][2]; child >= 0; child = hierarchy[child][0]) {
-    const std::vector<cv::Point>& c = contours[child];
-    const cv::Moments m = cv::moments(c);
-    if (m.m00 <= 0.0) continue;
-    Blob blob;
-    blob.centroid = Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00);
-    blob.area = m.m00;
-    const double perimeter = cv::arcLength(c, true);
-    blob.circularity = perimeter > 0.0 ? 4.0 * kPi * blob.area / (perimeter * perimeter) : 0.0;
-    if (blob.area < options.min_mark_area_px) {
-      result.rejected.push_back({blob.centroid, "blob of " + std::to_string(static_cast<int>(blob.area)) +
-                                                    " px is smaller than a mark (noise or dirt)"});
-      continue;
-    }
-    if (blob.circularity < options.min_circularity) {
-      std::ostringstream reason;
-      reason.precision(2);
-      reason << "not round enough to be a mark (circularity " << blob.circularity << ", need "
-             << options.min_circularity << ")";
-      result.rejected.push_back({blob.centroid, reason.str()});
-      continue;
-    }
-    const std::vector<Eigen::Vector2d> rim = RimPoints(image, blob, options.rays);
-    if (static_cast<int>(rim.size()) < options.rays / 2) {
-      result.rejected.push_back({blob.centroid, "edge found on only " + std::to_string(rim.size()) +
-                                                    " of " + std::to_string(options.rays) +
-                                                    " rays (low contrast or touching another shape)"});
-      continue;
-    }
-    const auto ellipse = FitEllipse(rim);
-    if (!ellipse || ellipse->rms > options.max_ellipse_rms_px) {
-      std::ostringstream reason;
-      reason.precision(3);
-      reason << "edge is not an ellipse";
-      if (ellipse) reason << " (fit RMS " << ellipse->rms << " px, allowed " << options.max_ellipse_rms_px << ")";
-      result.rejected.push_back({blob.centroid, reason.str()});
-      continue;
-    }
-    DetectedMark mark;
-    mark.ellipse_centre_px = ellipse->centre;
-    mark.centre_px = ellipse->centre;
-    mark.semi_major_px = ellipse->semi_major;
-    mark.semi_minor_px = ellipse->semi_minor;
-    mark.angle_rad = ellipse->angle_rad;
-    mark.edge_points = static_cast<int>(rim.size());
-    mark.ellipse_rms_px = ellipse->rms;
-    candidates.push_back(mark);
-  }
 
   const std::vector<Eigen::Vector3d> centres = plate.MarkCentres();
   const auto measurement = plate.MeasurementPoints();
-  std::vector<cv::Point2d> plate_xy;
-  std::vector<cv::Point2d> image_xy;
-  for (int k = 0; k < 4; ++k) {
-    plate_xy.emplace_back(measurement[k].x(), measurement[k].y());
-    image_xy.emplace_back(ordered[k].x(), ordered[k].y());
+  std::vector<DetectedMark> candidates;
+  cv::Mat homography;  // plate xy (m) -> image
+  if (best_frame >= 0 && best_count >= options.min_marks) {
+    // Whole frame in view. Orientation: the triangle pushes the hole away from P0.
+    const std::vector<cv::Point>& hole = contours[best_hole];
+    std::array<double, 4> gap{};
+    for (int k = 0; k < 4; ++k) {
+      double nearest = 1e300;
+      for (const cv::Point& p : hole) {
+        nearest = std::min(nearest, (Eigen::Vector2d(p.x, p.y) - corners[k]).norm());
+      }
+      gap[k] = nearest;
+    }
+    const int p0 = static_cast<int>(std::max_element(gap.begin(), gap.end()) - gap.begin());
+    std::array<Eigen::Vector2d, 4> ordered{};  // P0, P1, P2, P3
+    for (const int direction : {1, 3}) {
+      const std::array<Eigen::Vector2d, 4> cycle = {corners[p0], corners[(p0 + direction) % 4],
+                                                    corners[(p0 + 2 * direction) % 4],
+                                                    corners[(p0 + 3 * direction) % 4]};
+      // P0 -> P1 -> P3 -> P2 runs with negative image-space (y down) area for the visible face.
+      if (Shoelace(cycle) < 0.0) {
+        ordered = {cycle[0], cycle[1], cycle[3], cycle[2]};
+        break;
+      }
+    }
+    result.frame_corners_px = ordered;
+    for (int child = hierarchy[best_hole][2]; child >= 0; child = hierarchy[child][0]) {
+      if (auto mark = FitMark(image, contours[child], options, true, result.rejected)) {
+        candidates.push_back(*mark);
+      }
+    }
+    std::vector<cv::Point2d> plate_xy;
+    std::vector<cv::Point2d> image_xy;
+    for (int k = 0; k < 4; ++k) {
+      plate_xy.emplace_back(measurement[k].x(), measurement[k].y());
+      image_xy.emplace_back(ordered[k].x(), ordered[k].y());
+    }
+    homography = FitHomography(plate_xy, image_xy);
+    if (homography.empty()) {
+      result.message = "plate not found: its frame corners are degenerate";
+      return result;
+    }
+  } else {
+    // Partial view: the frame leaves the image. Every round dark blob is a candidate; the marks
+    // are found as a lattice, and which mark is which from the visible frame and triangle.
+    result.partial = true;
+    for (std::size_t i = 0; i < contours.size(); ++i) {
+      int depth = 0;
+      for (int parent = hierarchy[i][3]; parent >= 0; parent = hierarchy[parent][3]) ++depth;
+      if (depth % 2 != 0) continue;  // holes (light regions inside dark ones)
+      if (auto mark = FitMark(image, contours[i], options, false, result.rejected)) {
+        candidates.push_back(*mark);
+      }
+    }
+    const Lattice lattice = GrowLattice(candidates);
+    if (lattice.assigned < options.min_marks) {
+      result.message =
+          "plate not found: no complete frame, and only " + std::to_string(lattice.assigned) +
+          " marks form a regular grid (need " + std::to_string(options.min_marks) +
+          "). Bring more of the plate, including part of its frame, into the image.";
+      return result;
+    }
+    std::vector<DetectedMark> on_lattice;
+    std::vector<std::pair<int, int>> ij;
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (lattice.coordinate[k]) {
+        on_lattice.push_back(candidates[k]);
+        ij.push_back(*lattice.coordinate[k]);
+      } else {
+        result.rejected.push_back({candidates[k].ellipse_centre_px,
+                                   "blob at " + Position(candidates[k].ellipse_centre_px) +
+                                       " is round but not on the plate's mark grid"});
+      }
+    }
+    candidates = on_lattice;
+    // Hypotheses: the 8 symmetries of the lattice and every offset that keeps the marks on the
+    // plate; the printed face's handedness removes half, the frame and triangle pick one.
+    const std::vector<PlateSample> samples = FrameSamples(plate);
+    struct Scored {
+      cv::Mat h;
+      FrameEvidence evidence;
+    };
+    std::vector<Scored> scored;
+    const int symmetries[8][4] = {{1, 0, 0, 1},  {0, -1, 1, 0}, {-1, 0, 0, -1}, {0, 1, -1, 0},
+                                  {1, 0, 0, -1}, {-1, 0, 0, 1}, {0, 1, 1, 0},   {0, -1, -1, 0}};
+    for (const auto& m : symmetries) {
+      std::vector<std::pair<int, int>> cr;
+      int min_c = 1 << 20, max_c = -(1 << 20), min_r = 1 << 20, max_r = -(1 << 20);
+      for (const auto& [i, j] : ij) {
+        const int c = m[0] * i + m[1] * j;
+        const int r = m[2] * i + m[3] * j;
+        cr.emplace_back(c, r);
+        min_c = std::min(min_c, c);
+        max_c = std::max(max_c, c);
+        min_r = std::min(min_r, r);
+        max_r = std::max(max_r, r);
+      }
+      for (int oc = -min_c; oc + max_c < plate.cols; ++oc) {
+        for (int orow = -min_r; orow + max_r < plate.rows; ++orow) {
+          std::vector<cv::Point2d> from;
+          std::vector<cv::Point2d> to;
+          for (std::size_t k = 0; k < cr.size(); ++k) {
+            const Eigen::Vector3d& centre = centres[(cr[k].second + orow) * plate.cols + cr[k].first + oc];
+            from.emplace_back(centre.x(), centre.y());
+            to.emplace_back(candidates[k].ellipse_centre_px.x(), candidates[k].ellipse_centre_px.y());
+          }
+          const cv::Mat h = FitHomography(from, to);
+          if (h.empty()) continue;
+          const Eigen::Vector2d o = Apply(h, {0.0, 0.0});
+          const Eigen::Vector2d ex = Apply(h, {plate.pitch_m, 0.0}) - o;
+          const Eigen::Vector2d ey = Apply(h, {0.0, plate.pitch_m}) - o;
+          if (ex.x() * ey.y() - ex.y() * ey.x() >= 0.0) continue;  // seen from behind
+          scored.push_back({h, ScoreHypothesis(dark, h, samples)});
+        }
+      }
+    }
+    std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) {
+      return a.evidence.matched - (a.evidence.total - a.evidence.matched) >
+             b.evidence.matched - (b.evidence.total - b.evidence.matched);
+    });
+    const auto net = [](const FrameEvidence& e) { return e.matched - (e.total - e.matched); };
+    if (scored.empty() || scored[0].evidence.Score() < 0.85 ||
+        (scored.size() > 1 && net(scored[0].evidence) - net(scored[1].evidence) < 12.0)) {
+      std::ostringstream message;
+      message.precision(2);
+      message << "plate not identified: " << candidates.size()
+              << " marks form a grid, but too little of the frame and orientation triangle is "
+                 "visible to tell which marks they are";
+      if (!scored.empty()) {
+        message << " (best match " << scored[0].evidence.Score() << " of the frame evidence";
+        if (scored.size() > 1) message << ", runner-up " << scored[1].evidence.Score();
+        message << ")";
+      }
+      message << ". Bring the plate corner with the triangle, or two frame sides, into view.";
+      for (const auto& c : candidates) {
+        result.rejected.push_back({c.ellipse_centre_px, "blob at " + Position(c.ellipse_centre_px) +
+                                                            " could not be identified (ambiguous "
+                                                            "plate orientation)"});
+      }
+      result.message = message.str();
+      return result;
+    }
+    homography = scored[0].h;
+    for (int k = 0; k < 4; ++k) {
+      result.frame_corners_px[k] = Apply(homography, measurement[k].head<2>());
+    }
   }
-  cv::Mat homography = cv::findHomography(plate_xy, image_xy, 0);
-  if (homography.empty()) {
-    result.message = "plate not found: its frame corners are degenerate";
-    return result;
-  }
+
   std::map<int, std::size_t> assigned;  // mark id -> candidate
   std::vector<std::string> reasons(candidates.size());
   for (int pass = 0; pass < 2; ++pass) {
@@ -394,7 +696,7 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
         from.emplace_back(centres[id].x(), centres[id].y());
         to.emplace_back(candidates[i].ellipse_centre_px.x(), candidates[i].ellipse_centre_px.y());
       }
-      const cv::Mat refined = cv::findHomography(from, to, 0);
+      const cv::Mat refined = FitHomography(from, to);
       if (!refined.empty()) homography = refined;
     }
   }
@@ -406,7 +708,8 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
   }
   for (const auto& [id, i] : assigned) result.marks.push_back(candidates[i]);
   if (static_cast<int>(result.marks.size()) < options.min_marks) {
-    result.message = "plate frame found, but only " + std::to_string(result.marks.size()) + " of " +
+    result.message = "plate " + std::string(result.partial ? "partly visible" : "frame found") +
+                     ", but only " + std::to_string(result.marks.size()) + " of " +
                      std::to_string(plate.MarkCount()) + " marks were identified (need " +
                      std::to_string(options.min_marks) + "); see the rejected candidates";
     result.marks.clear();
@@ -414,7 +717,10 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
   }
   result.found = true;
   result.message = "plate found: " + std::to_string(result.marks.size()) + " of " +
-                   std::to_string(plate.MarkCount()) + " marks";
+                   std::to_string(plate.MarkCount()) + " marks" +
+                   (result.partial ? " (partly outside the image; identified from the visible "
+                                     "frame and orientation triangle)"
+                                   : "");
   return result;
 }
 

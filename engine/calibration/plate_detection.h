@@ -15,6 +15,13 @@
 //    ellipse (the known failure of OpenCV's circle-grid detector, OpenCV issue 7312). Given a
 //    camera model and the plate pose, CorrectMarkCentres() predicts each mark's ellipse-centre
 //    offset by projecting the mark's rim through the full lens model and removes it.
+// Partial visibility: when no complete frame is found, every round dark blob becomes a candidate;
+// the candidates are grown into a lattice from a seed (local prediction follows perspective),
+// and each way of placing that lattice on the plate (8 symmetries, every offset that fits; the
+// printed face's handedness removes 4) is scored by sampling where the plate must be dark
+// (frame sides, orientation triangle) and light (the band between marks and frame, the three
+// other inner corners). A clear winner identifies the marks; a tie is reported as ambiguous.
+// Marks cut by the image border are rejected.
 // Every detection reports what it rejected and why.
 
 #include <array>
@@ -61,7 +68,10 @@ struct PlateDetection {
   bool found = false;
   std::string message;  // plain English: what was found, or what is missing and what to do
   std::vector<DetectedMark> marks;  // sorted by id
-  std::array<Eigen::Vector2d, 4> frame_corners_px{};  // P0..P3, pixel accuracy
+  std::array<Eigen::Vector2d, 4> frame_corners_px{};  // P0..P3, pixel accuracy (may lie
+                                                      // outside the image when partial)
+  bool partial = false;  // the frame was not wholly visible: marks identified as a grid, then
+                         // placed on the plate by the visible frame sides and the triangle
   std::vector<RejectedCandidate> rejected;
 
   PlateObservation ToObservation() const;

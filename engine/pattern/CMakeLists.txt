@@ -7,5 +7,6 @@ list(FILTER WAYMARK_PATTERN_SOURCES EXCLUDE REGEX "_test\\.cc$")
 file(GLOB WAYMARK_PATTERN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 waymark_add_module(NAME pattern
   SOURCES ${WAYMARK_PATTERN_SOURCES}
-  PUBLIC_DEPS waymark::core Eigen3::Eigen)
+  PUBLIC_DEPS waymark::core Eigen3::Eigen
+  PRIVATE_DEPS opencv_core opencv_aruco)
 waymark_add_gtest(NAME pattern_test SOURCES ${WAYMARK_PATTERN_TESTS} DEPS waymark::pattern)

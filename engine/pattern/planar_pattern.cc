@@ -193,6 +193,24 @@ PlanarPattern PlanarPattern::MakeManufactured(double tolerance_m, std::uint64_t 
   return out;
 }
 
+PlanarPattern PlanarPattern::MakeWarped(
+    double tolerance_m,
+    const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>& true_from_nominal) const {
+  Require(std::isfinite(tolerance_m) && tolerance_m >= 0.0,
+          "tolerance must be >= 0, got " + std::to_string(tolerance_m));
+  PlanarPattern out = *this;
+  out.tolerance_m_ = tolerance_m;
+  out.grid_.clear();
+  for (std::size_t i = 0; i < nominal_.size(); ++i) {
+    Shape s = nominal_[i];
+    for (auto& v : s.vertices) v = true_from_nominal(v);
+    if (s.kind != ShapeKind::kPolygon) s.center = true_from_nominal(s.center);
+    out.shapes_[i] = s;
+  }
+  for (auto& p : out.points_) p.truth = true_from_nominal(p.nominal);
+  return out;
+}
+
 double PlanarPattern::MinFeatureSizeM() const {
   double size = std::numeric_limits<double>::infinity();
   for (const auto& shape : shapes_) {

@@ -15,6 +15,7 @@
 // (the way the thesis states plate tolerances: ±0.03 mm between two points, 5.2).
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,6 +80,12 @@ class PlanarPattern {
   // Moves each feature index >= 0 by a seeded random offset of at most tolerance_m / 2 (uniform
   // in a disc), keeping the nominal shapes. Deterministic for a given seed.
   PlanarPattern MakeManufactured(double tolerance_m, std::uint64_t seed) const;
+  // As-built geometry from a continuous map of nominal to true plane positions (for patterns
+  // whose features share vertices, like a chessboard's corners): polygon vertices, disc centres
+  // and feature points are mapped; `tolerance_m` is recorded as the pattern's tolerance.
+  PlanarPattern MakeWarped(double tolerance_m,
+                           const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>&
+                               true_from_nominal) const;
 
   // Reflectance at a point of the plane (true geometry); nullopt outside the extent.
   std::optional<double> Reflectance(const Eigen::Vector2d& p) const;

@@ -389,18 +389,50 @@ void WalkPlate(Walker& w, pattern::CalibrationPlateOptions& p) {
            "± manufacturing tolerance between two features");
 }
 
+void WalkChessboard(Walker& w, pattern::ChessboardOptions& b) {
+  w.Integer("squares_x", b.squares_x, Range(3, 100), "", "squares along x");
+  w.Integer("squares_y", b.squares_y, Range(3, 100), "",
+            "squares along y (parity must differ from squares_x)");
+  w.Number("square_mm", b.square_mm, Positive(), "mm", "side of one square");
+  w.Number("margin_mm", b.margin_mm, NonNegative(), "mm", "light border around the squares");
+  w.Number("light_reflectance", b.light_reflectance, Range(0, 1), "", "light squares and border");
+  w.Number("dark_reflectance", b.dark_reflectance, Range(0, 1), "", "dark squares");
+  w.Number("tolerance_mm", b.tolerance_mm, NonNegative(), "mm",
+           "± print tolerance between two corners");
+}
+
+void WalkCharuco(Walker& w, pattern::CharucoOptions& b) {
+  w.Integer("squares_x", b.squares_x, Range(3, 100), "", "squares along x");
+  w.Integer("squares_y", b.squares_y, Range(3, 100), "", "squares along y");
+  w.Number("square_mm", b.square_mm, Positive(), "mm", "side of one square");
+  w.Number("marker_mm", b.marker_mm, Positive(), "mm",
+           "side of each ArUco marker (smaller than square_mm)");
+  w.String("dictionary", b.dictionary, true, "OpenCV predefined dictionary, e.g. DICT_4X4_50");
+  w.Number("margin_mm", b.margin_mm, NonNegative(), "mm", "light border around the squares");
+  w.Number("light_reflectance", b.light_reflectance, Range(0, 1), "", "light squares and border");
+  w.Number("dark_reflectance", b.dark_reflectance, Range(0, 1), "", "dark squares and markers");
+  w.Number("tolerance_mm", b.tolerance_mm, NonNegative(), "mm",
+           "± print tolerance between two corners");
+}
+
 void WalkPattern(Walker& w, PatternPlacement& p) {
   w.String("name", p.name, true, "unique name (ground truth key)");
   w.Enum<PatternKind>("kind", p.kind,
                       {{"calibration_plate", PatternKind::kCalibrationPlate},
                        {"square_marker", PatternKind::kSquareMarker},
                        {"test_pattern", PatternKind::kTestPattern},
-                       {"uniform", PatternKind::kUniform}},
+                       {"uniform", PatternKind::kUniform},
+                       {"chessboard", PatternKind::kChessboard},
+                       {"charuco", PatternKind::kCharuco}},
                       "what is printed on the plane");
   w.PoseField("world_from_plane", p.world_from_plane,
               "true pose of the pattern plane (pattern in z = 0, visible side +z)");
   w.Object("plate", "kind calibration_plate: HALCON-style circle-mark plate",
            [&](Walker& c) { WalkPlate(c, p.plate); });
+  w.Object("chessboard", "kind chessboard: chessboard calibration board",
+           [&](Walker& c) { WalkChessboard(c, p.chessboard); });
+  w.Object("charuco", "kind charuco: ChArUco calibration board (OpenCV 4.6 aruco layout)",
+           [&](Walker& c) { WalkCharuco(c, p.charuco); });
   w.Integer("marker_id", p.marker_id, Range(0, 1000000), "", "kind square_marker: id");
   w.Number("marker_size_mm", p.marker_size_mm, Positive(), "mm",
            "kind square_marker: side of the dark square");
@@ -592,6 +624,16 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
     }
     if (p.kind == PatternKind::kCalibrationPlate) {
       for (const auto& problem : p.plate.Validate()) problems.push_back(path + ".plate." + problem);
+    }
+    if (p.kind == PatternKind::kChessboard) {
+      for (const auto& problem : p.chessboard.Validate()) {
+        problems.push_back(path + ".chessboard." + problem);
+      }
+    }
+    if (p.kind == PatternKind::kCharuco) {
+      for (const auto& problem : p.charuco.Validate()) {
+        problems.push_back(path + ".charuco." + problem);
+      }
     }
   }
   for (std::size_t i = 0; i < s.workstation.parts.size(); ++i) {

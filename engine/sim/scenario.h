@@ -23,6 +23,7 @@
 
 #include "engine/camera/camera_model.h"
 #include "engine/geometry/pose.h"
+#include "engine/pattern/boards.h"
 #include "engine/pattern/planar_pattern.h"
 #include "engine/sim/robot_options.h"
 
@@ -82,13 +83,22 @@ struct LightOptions {
   double intensity = 0.8;           // irradiance on a surface facing the light (point: at 1 m)
 };
 
-enum class PatternKind { kCalibrationPlate, kSquareMarker, kTestPattern, kUniform };
+enum class PatternKind {
+  kCalibrationPlate,
+  kSquareMarker,
+  kTestPattern,
+  kUniform,
+  kChessboard,
+  kCharuco,
+};
 
 struct PatternPlacement {
   std::string name = "pattern";     // unique within the scenario
   PatternKind kind = PatternKind::kUniform;
   Pose world_from_plane;            // plane frame: pattern in z = 0, visible towards +z
   pattern::CalibrationPlateOptions plate;    // kind calibration_plate
+  pattern::ChessboardOptions chessboard;     // kind chessboard
+  pattern::CharucoOptions charuco;           // kind charuco
   int marker_id = 0;                // kind square_marker
   double marker_size_mm = 60.0;     // kind square_marker: outer side, mm
   double marker_tolerance_mm = 0.1; // kind square_marker: ± print tolerance, mm

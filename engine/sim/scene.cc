@@ -52,6 +52,12 @@ Scene BuildScene(const Scenario& s) {
       case PatternKind::kTestPattern:
         built = pattern::MakeTestPattern(p.test_size_mm);
         break;
+      case PatternKind::kChessboard:
+        built = pattern::MakeChessboard(p.chessboard, seed, p.name);
+        break;
+      case PatternKind::kCharuco:
+        built = pattern::MakeCharucoBoard(p.charuco, seed, p.name);
+        break;
       case PatternKind::kUniform:
         built = pattern::MakeUniformPlane(p.name, p.size_x_mm, p.size_y_mm, p.reflectance);
         break;

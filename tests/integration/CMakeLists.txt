@@ -8,3 +8,7 @@ waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
   DEPS waymark::workflows waymark::sim waymark_experiments
   LABELS integration TIMEOUT 900)
+waymark_add_gtest(NAME plate_boards_sim_test
+  SOURCES plate_boards_sim_test.cc
+  DEPS waymark::calibration waymark::sim
+  LABELS integration TIMEOUT 600)

@@ -149,11 +149,64 @@ TEST(PlateDetectionSim, OrientationIsFoundWhateverTheSpin) {
   }
 }
 
-TEST(PlateDetectionSim, PlateLeavingTheImageIsReported) {
-  const Shot shot = Render(0.0, 0.0, 0.20, false, 5);  // shifted half out of the image
+bool HasReason(const PlateDetection& d, const std::string& text) {
+  for (const auto& r : d.rejected) {
+    if (r.reason.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// Partial visibility: the plate shifted 200 mm to the right of the optical axis at 450 mm, so its
+// right third (frame side and marks) lies outside the 1280-px image.
+TEST(PlateDetectionSim, PlateCutByTheImageBorderIsIdentifiedFromFrameAndTriangle) {
+  const Shot shot = Render(0.0, 0.0, 0.20, false, 5);  // P0 (triangle) at the visible bottom-left
+  PlateDetection d = DetectCirclePlate(shot.image, CirclePlate{});
+  ASSERT_TRUE(d.found) << d.message;
+  EXPECT_TRUE(d.partial);
+  EXPECT_LT(d.marks.size(), 49u);
+  EXPECT_GE(d.marks.size(), 21u);  // at least three full columns
+  const Errors raw = Compare(d, shot, false);
+  EXPECT_LT(raw.max, 1.0);  // every mark is the one it claims to be
+  CorrectMarkCentres(d, CirclePlate{}, shot.camera, shot.camera_from_plate);
+  const Errors corrected = Compare(d, shot, true);
+  std::cout << "cut by the border: " << d.marks.size() << " marks, corrected rms " << corrected.rms
+            << " px, " << d.rejected.size() << " rejected\n";
+  EXPECT_LT(corrected.rms, 0.05);
+  EXPECT_TRUE(HasReason(d, "cut by the image border")) << d.rejected.size();
+}
+
+TEST(PlateDetectionSim, CutPlateIsNeverMisidentifiedWhateverTheSpin) {
+  int found = 0;
+  for (const double spin : {0.0, 90.0, 180.0, 270.0, 30.0}) {
+    const Shot shot = Render(15.0, spin, 0.20, false, 6);
+    const PlateDetection d = DetectCirclePlate(shot.image, CirclePlate{});
+    if (d.found) {
+      ++found;
+      EXPECT_LT(Compare(d, shot, false).max, 1.0) << "spin " << spin;
+    } else {
+      // Only an honest "cannot tell" is acceptable: the triangle's corner is out of view.
+      EXPECT_NE(d.message.find("not identified"), std::string::npos) << "spin " << spin << ": " << d.message;
+      EXPECT_TRUE(HasReason(d, "ambiguous")) << "spin " << spin;
+    }
+    if (spin == 0.0) EXPECT_TRUE(d.found) << d.message;
+  }
+  EXPECT_GE(found, 2);
+}
+
+TEST(PlateDetectionSim, SymmetricPlateWithoutItsTriangleInViewIsAmbiguous) {
+  const Shot shot = Render(0.0, 180.0, 0.20, false, 7);  // P0 in the cut-off top-right corner
+  const PlateDetection d = DetectCirclePlate(shot.image, CirclePlate{});
+  EXPECT_FALSE(d.found);
+  EXPECT_NE(d.message.find("not identified"), std::string::npos) << d.message;
+  EXPECT_TRUE(d.marks.empty());
+}
+
+TEST(PlateDetectionSim, PlateMostlyOutsideTheImageIsReported) {
+  const Shot shot = Render(0.0, 0.0, 0.29, false, 8);  // only a sliver of the plate in view
   const PlateDetection d = DetectCirclePlate(shot.image, CirclePlate{});
   EXPECT_FALSE(d.found);
   EXPECT_FALSE(d.message.empty());
+  EXPECT_TRUE(d.marks.empty());
 }
 
 }  // namespace
