@@ -10,3 +10,4 @@ waymark_add_gtest(NAME cli_args_test SOURCES args.cc args_test.cc DEPS waymark::
 target_link_libraries(waymark-cli PRIVATE waymark::store nlohmann_json::nlohmann_json)
 target_link_libraries(waymark-cli PRIVATE waymark::sim opencv_core opencv_imgcodecs)
 target_link_libraries(waymark-cli PRIVATE waymark_experiments)
+target_link_libraries(waymark-cli PRIVATE waymark::calibration waymark::workflows nlohmann_json::nlohmann_json)

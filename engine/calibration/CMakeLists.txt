@@ -9,6 +9,7 @@ target_link_libraries(waymark_calibration PRIVATE waymark::pattern opencv_aruco 
 waymark_add_gtest(NAME calibration_test
   SOURCES camera_calibration_test.cc calibration_io_test.cc calibration_quality_test.cc
           hand_eye_test.cc plate_test.cc plate_detection_test.cc plate_description_test.cc
+          capture_test.cc
   DEPS waymark::calibration opencv_core)
 if(TARGET calibration_test)  # tests are not built with BUILD_TESTING=OFF
   target_compile_definitions(calibration_test PRIVATE

@@ -112,10 +112,26 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
     return result;
   }
   if (options.corner_subpix) {
-    cv::cornerSubPix(grey, corners,
-                     cv::Size(options.subpix_half_window_px, options.subpix_half_window_px),
-                     cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+    // Window: a quarter of the local square size (distance to the nearest grid neighbour), so
+    // that it never reaches a neighbouring corner.
+    std::vector<cv::Point2f> refined = corners;
+    for (int i = 0; i < h; ++i) {
+      for (int j = 0; j < w; ++j) {
+        const cv::Point2f p = corners[static_cast<std::size_t>(i * w + j)];
+        double square = 1e300;
+        for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+          if (i + di < 0 || i + di >= h || j + dj < 0 || j + dj >= w) continue;
+          square = std::min(square, static_cast<double>(cv::norm(
+                                        corners[static_cast<std::size_t>((i + di) * w + j + dj)] - p)));
+        }
+        const int half = std::clamp(static_cast<int>(0.25 * square), 2, options.subpix_half_window_px);
+        std::vector<cv::Point2f> one = {p};
+        cv::cornerSubPix(grey, one, cv::Size(half, half), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+        refined[static_cast<std::size_t>(i * w + j)] = one[0];
+      }
+    }
+    corners = refined;
   }
   // OpenCV's grid (i along its rows of w points, j along them) to board ids. Keep the
   // hypotheses with the printed face's handedness, then pick the one with the dark square at
@@ -254,6 +270,23 @@ BoardDetection DetectCharuco(const Image8& image, const CharucoPlate& plate,
   cv::aruco::interpolateCornersCharuco(kept_corners, kept_ids, grey, board, charuco_corners,
                                        charuco_ids, cv::noArray(), cv::noArray(),
                                        options.min_charuco_markers);
+  // OpenCV 4.6's interpolateCornersCharuco shifts its cornerSubPix result by +0.5 px in x and y
+  // (opencv_contrib PR 3024; opencv issue 25539, fixed upstream in PR 28380). cornerSubPix
+  // converges to the saddle point in absolute coordinates, so the corners are refined again
+  // here, each with a window that stays clear of the nearest marker corner (also a corner).
+  for (std::size_t i = 0; i < charuco_corners.size(); ++i) {
+    double nearest = 1e300;
+    for (const auto& quad : kept_corners) {
+      for (const cv::Point2f& q : quad) {
+        nearest = std::min(nearest, static_cast<double>(cv::norm(q - charuco_corners[i])));
+      }
+    }
+    const int half = std::clamp(static_cast<int>(0.5 * nearest), 2, options.subpix_half_window_px);
+    std::vector<cv::Point2f> one = {charuco_corners[i]};
+    cv::cornerSubPix(grey, one, cv::Size(half, half), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+    charuco_corners[i] = one[0];
+  }
   for (std::size_t i = 0; i < charuco_ids.size(); ++i) {
     result.observation.point_ids.push_back(charuco_ids[i]);
     result.observation.pixels.emplace_back(charuco_corners[i].x, charuco_corners[i].y);

@@ -5,12 +5,13 @@
 // why. DetectPlate() dispatches on the plate kind so callers can take any plate file.
 //
 // Chessboard: OpenCV's findChessboardCornersSB (Duda & Frese's localised Radon transform, with
-// its accuracy mode), then optional cornerSubPix refinement. OpenCV orders the inner corners row
+// its accuracy mode), then cornerSubPix refinement (window a quarter of the local square). OpenCV orders the inner corners row
 // by row but may start from any corner: the order is fixed here by the handedness of the printed
 // face (its +z faces the camera, so board x and y appear mirrored in the image, y down) and by
 // the dark square at the board's (-x, -y) corner (boards.h).
 // ChArUco: OpenCV 4.6 aruco (contrib): detectMarkers, then interpolateCornersCharuco (local
-// homographies and cornerSubPix). Partial views are fine: each corner carries its own id.
+// homographies and cornerSubPix), then cornerSubPix again (4.6 returns the corners shifted by
+// +0.5 px, OpenCV issue 25539). Partial views are fine: each corner carries its own id.
 // Units: pixels (raw, distorted, pixel centres at integers), ids index PlateDescription::Points().
 
 #include <string>
@@ -25,8 +26,10 @@ namespace waymark {
 
 struct BoardDetectionOptions {
   int min_corners = 6;            // fewer identified corners: board not found
-  bool corner_subpix = false;     // chessboard: refine the SB corners with cornerSubPix as well
-  int subpix_half_window_px = 4;  // cornerSubPix half window, px
+  bool corner_subpix = true;      // chessboard: refine the SB corners with cornerSubPix as well
+                                  // (halves the SB error on tilted boards in the simulator)
+  int subpix_half_window_px = 4;  // largest cornerSubPix half window, px (smaller where squares
+                                  // are small)
   int min_charuco_markers = 2;    // ChArUco: a corner needs this many neighbouring markers
 
   // Every problem at once, each naming the field, its value and the rule.

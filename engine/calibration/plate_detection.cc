@@ -5,6 +5,8 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -401,6 +403,12 @@ struct FrameEvidence {
   double matched = 0.0;
   double total = 0.0;
   double Score() const { return total > 0.0 ? matched / total : 0.0; }
+  // Log-likelihood ratio of "this placement is right" (each sample agrees with probability
+  // 0.95) against "no information" (0.5): agreement +0.64, disagreement -2.3 per unit weight.
+  // A placement cannot win by pushing more samples into the image, only by not contradicting it.
+  double LogLikelihoodRatio() const {
+    return matched * std::log(2.0 * 0.95) + (total - matched) * std::log(2.0 * 0.05);
+  }
 };
 
 struct PlateSample {
@@ -562,7 +570,8 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     const Lattice lattice = GrowLattice(candidates);
     if (lattice.assigned < options.min_marks) {
       result.message =
-          "plate not found: no complete frame, and only " + std::to_string(lattice.assigned) +
+          "plate not found: no dark square frame with marks inside it, and only " +
+          std::to_string(lattice.assigned) +
           " marks form a regular grid (need " + std::to_string(options.min_marks) +
           "). Bring more of the plate, including part of its frame, into the image.";
       return result;
@@ -622,12 +631,16 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
       }
     }
     std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) {
-      return a.evidence.matched - (a.evidence.total - a.evidence.matched) >
-             b.evidence.matched - (b.evidence.total - b.evidence.matched);
+      return a.evidence.LogLikelihoodRatio() > b.evidence.LogLikelihoodRatio();
     });
-    const auto net = [](const FrameEvidence& e) { return e.matched - (e.total - e.matched); };
-    if (scored.empty() || scored[0].evidence.Score() < 0.85 ||
-        (scored.size() > 1 && net(scored[0].evidence) - net(scored[1].evidence) < 12.0)) {
+    // A clear winner: it agrees with at least 85 % of its samples and is e^10 times likelier
+    // than the runner-up (more than one orientation-triangle sample's worth).
+    constexpr double kMinScore = 0.85;
+    constexpr double kMinMargin = 10.0;
+    if (scored.empty() || scored[0].evidence.Score() < kMinScore ||
+        (scored.size() > 1 && scored[0].evidence.LogLikelihoodRatio() -
+                                      scored[1].evidence.LogLikelihoodRatio() <
+                                  kMinMargin)) {
       std::ostringstream message;
       message.precision(2);
       message << "plate not identified: " << candidates.size()

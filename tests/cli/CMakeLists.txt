@@ -33,3 +33,13 @@ add_test(NAME cli.experiment_handeye
           --out ${CMAKE_CURRENT_BINARY_DIR}/handeye_experiment.json)
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| perfect \\| 4 \\| 4 \\| 0\\.0")
+# `waymark-cli sim capture` + `calibrate mono|stereo|handeye` (640 x 512): results against the
+# ground truth beside the images, bad input with exit 2.
+add_executable(capture_truth_check capture_truth_check.cc)
+target_link_libraries(capture_truth_check PRIVATE waymark::calibration nlohmann_json::nlohmann_json)
+waymark_set_warnings(capture_truth_check)
+add_test(NAME cli.calibrate_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data
+          ${PROJECT_SOURCE_DIR}/resources/plates)
+set_tests_properties(cli.calibrate_contract PROPERTIES LABELS "cli" TIMEOUT 600)

@@ -76,6 +76,7 @@ Shot Render(const pattern::PlanarPattern& board, double tilt_deg, double spin_de
 }
 
 struct Errors {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();  // bias
   double rms = 0.0;
   double max = 0.0;
   bool identified = true;  // every corner within 2 px of its own truth
@@ -91,11 +92,15 @@ Errors Compare(const BoardDetection& d, const Shot& shot, int corners_per_row) {
     const Eigen::Vector3d truth(truth2d->truth.x(), truth2d->truth.y(), 0.0);
     const Eigen::Vector2d projected = *shot.camera.Project(shot.camera_from_plate * truth);
     const double error = (d.observation.pixels[i] - projected).norm();
+    e.mean += d.observation.pixels[i] - projected;
     sum2 += error * error;
     e.max = std::max(e.max, error);
     if (error > 2.0) e.identified = false;
   }
-  e.rms = d.observation.point_ids.empty() ? 0.0 : std::sqrt(sum2 / d.observation.point_ids.size());
+  if (!d.observation.point_ids.empty()) {
+    e.mean /= static_cast<double>(d.observation.point_ids.size());
+    e.rms = std::sqrt(sum2 / d.observation.point_ids.size());
+  }
   return e;
 }
 
@@ -139,12 +144,13 @@ TEST(ChessboardSim, TiltedNoisyDefocusedCornersStayWithinTheNoiseBound) {
   ASSERT_TRUE(dn.found) << dn.message;
   const Errors ec = Compare(dc, clean, 8);
   const Errors en = Compare(dn, noisy, 8);
-  BoardDetectionOptions subpix;
-  subpix.corner_subpix = true;
-  const Errors es = Compare(DetectChessboard(noisy.image, Chessboard(), subpix), noisy, 8);
+  BoardDetectionOptions sb_only;
+  sb_only.corner_subpix = false;
+  const Errors es = Compare(DetectChessboard(noisy.image, Chessboard(), sb_only), noisy, 8);
   std::cout << "chessboard tilted 30 deg: noiseless rms " << ec.rms << " px (max " << ec.max
             << "), noise + defocus rms " << en.rms << " px (max " << en.max
-            << "), with cornerSubPix " << es.rms << " px\n";
+            << "), findChessboardCornersSB alone " << es.rms << " px\n";
+  EXPECT_LT(en.rms, es.rms);  // the refinement is worth its time
   EXPECT_LT(ec.rms, kNoiselessBoundPx);
   EXPECT_LT(en.rms, kNoiselessBoundPx + kNoiseAllowancePx);
 }
@@ -169,7 +175,8 @@ TEST(CharucoSim, FrontalNoiselessCornersAreSubpixelAndIdentified) {
   EXPECT_EQ(d.markers, 17);
   EXPECT_EQ(d.observation.point_ids.size(), 24u);
   const Errors e = Compare(d, shot, 4);
-  std::cout << "charuco frontal, noiseless: rms " << e.rms << " px, max " << e.max << "\n";
+  std::cout << "charuco frontal, noiseless: rms " << e.rms << " px, max " << e.max << ", bias ("
+            << e.mean.x() << ", " << e.mean.y() << ")\n";
   EXPECT_TRUE(e.identified);
   EXPECT_LT(e.rms, kNoiselessBoundPx);
 }

@@ -178,8 +178,12 @@ TEST(PlateDetectionSim, PlateCutByTheImageBorderIsIdentifiedFromFrameAndTriangle
 TEST(PlateDetectionSim, CutPlateIsNeverMisidentifiedWhateverTheSpin) {
   int found = 0;
   for (const double spin : {0.0, 90.0, 180.0, 270.0, 30.0}) {
-    const Shot shot = Render(15.0, spin, 0.20, false, 6);
+    // Half the plate (frame side and three mark columns) outside the image.
+    const Shot shot = Render(15.0, spin, 0.23, false, 6);
     const PlateDetection d = DetectCirclePlate(shot.image, CirclePlate{});
+    std::cout << "cut plate, spin " << spin << ": "
+              << (d.found ? std::to_string(d.marks.size()) + " marks identified" : d.message)
+              << "\n";
     if (d.found) {
       ++found;
       EXPECT_LT(Compare(d, shot, false).max, 1.0) << "spin " << spin;
@@ -188,7 +192,9 @@ TEST(PlateDetectionSim, CutPlateIsNeverMisidentifiedWhateverTheSpin) {
       EXPECT_NE(d.message.find("not identified"), std::string::npos) << "spin " << spin << ": " << d.message;
       EXPECT_TRUE(HasReason(d, "ambiguous")) << "spin " << spin;
     }
-    if (spin == 0.0) EXPECT_TRUE(d.found) << d.message;
+    if (spin == 0.0) {
+      EXPECT_TRUE(d.found) << d.message;
+    }
   }
   EXPECT_GE(found, 2);
 }

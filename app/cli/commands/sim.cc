@@ -6,6 +6,7 @@
 //     scenario used, every field resolved) into DIR.
 //   sim schema            prints the scenario field table (docs/scenario.md embeds it)
 //   sim demo-part --out DIR   writes the generated demo part (CAD and real part) as OBJ files
+//   sim capture ...       renders a capture directory (sim_capture.cc)
 
 #include <chrono>
 #include <filesystem>
@@ -18,6 +19,7 @@
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/sim_capture.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/ground_truth.h"
@@ -157,16 +159,19 @@ int RunDemoPart(const std::vector<std::string>& raw, CommandContext& context) {
 }
 
 int RunSim(const std::vector<std::string>& args, CommandContext& context) {
-  if (args.empty()) ThrowInvalidArgument("sim needs a subcommand: render, schema or demo-part");
+  if (args.empty()) {
+    ThrowInvalidArgument("sim needs a subcommand: render, capture, schema or demo-part");
+  }
   if (args[0] == "render") return RunRender(args, context);
   if (args[0] == "demo-part") return RunDemoPart(args, context);
+  if (args[0] == "capture") return RunSimCapture(args, context);
   if (args[0] == "schema") {
     if (args.size() != 1) ThrowInvalidArgument("sim schema takes no arguments");
     context.out << sim::ScenarioSchemaMarkdown();
     return kExitOk;
   }
   ThrowInvalidArgument("unknown sim subcommand '" + args[0] +
-                       "' (expected render, schema or demo-part)");
+                       "' (expected render, capture, schema or demo-part)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
@@ -179,10 +184,13 @@ int RunSim(const std::vector<std::string>& args, CommandContext& context) {
      "                    the camera follows through the scenario's hand-eye (perfect robot)\n"
      "      --view        left camera pose in the world, mm and thesis Euler angles (deg)\n"
      "      --width/--height  smaller images of the same view (pixel size scaled)\n"
+     "  waymark-cli sim capture ... (see below)\n"
      "  waymark-cli sim schema\n"
      "      Prints the scenario file's field table (see docs/scenario.md).\n"
      "  waymark-cli sim demo-part --out DIR\n"
-     "      Writes the generated demo part (demo_part_cad.obj, demo_part_real.obj).",
+     "      Writes the generated demo part (demo_part_cad.obj, demo_part_real.obj).\n"
+     "sim capture:\n"
+     + std::string(kSimCaptureUsage),
      RunSim});
 
 }  // namespace
