@@ -37,9 +37,11 @@ check 'grep -q "detecting the plate in view" "$tmp/last.err"' "no progress on st
 for f in calib.json stereo.yaml ros/left.yaml ros/right.yaml; do
   check '[[ -s "$tmp/$f" ]]' "calibrate stereo did not write $f"
 done
-# Bounds at 640 x 512 (fx = 625 px) from 10 views: focal length 0.5 %, principal point 3 px,
-# right_from_left 1 mm / 0.1 deg (the full-size experiment has the accuracy targets).
-"$checker" stereo "$tmp/calib.json" "$tmp/stereo/ground_truth.json" 0.005 3.0 1.0 0.1 || {
+# Bounds at 640 x 512 (fx = 625 px), 10 views: the stereo file carries no per-parameter sigma,
+# so these are about five times what this seed gives (fx 0.02 %, cx/cy 0.23 px, right_from_left
+# 0.11 mm / 0.01 deg): focal length 0.2 %, principal point 1.5 px, 0.5 mm / 0.05 deg. The
+# full-size accuracy targets belong to the stereo-accuracy experiment.
+"$checker" stereo "$tmp/calib.json" "$tmp/stereo/ground_truth.json" 0.002 1.5 0.5 0.05 || {
   echo "FAIL: stereo calibration is not close to the ground truth" >&2; fail=1; }
 
 # 2. Mono calibration of each camera: within 4 sigma of the solver's own uncertainty.
@@ -58,8 +60,9 @@ run "$cli" calibrate handeye --images "$tmp/handeye" --plate "$tmp/handeye/plate
   --stereo "$tmp/calib.json" --out "$tmp/handeye.json"
 cat "$tmp/last.out"
 check 'grep -q "Chain error (Eq. 87)" "$tmp/last.out"' "hand-eye report lacks the chain error"
-# Bound: the stereo calibration's own error (step 1: up to ~1 mm at this size) carries into X.
-"$checker" handeye "$tmp/handeye.json" "$tmp/handeye/ground_truth.json" 3.0 0.3 || {
+# Perfect robot: X inherits the stereo calibration's error (step 1: 0.1 mm, 0.01 deg) and the
+# plate detection noise over 6 poses; this seed gives 0.09 mm / 0.02 deg. Bound 0.5 mm / 0.15 deg.
+"$checker" handeye "$tmp/handeye.json" "$tmp/handeye/ground_truth.json" 0.5 0.15 || {
   echo "FAIL: hand-eye is not close to the ground truth" >&2; fail=1; }
 
 # 4. ChArUco board, partly visible views allowed: mono calibration of the left camera.

@@ -158,12 +158,17 @@ std::vector<std::string> CoverageVerdict(const CameraModel& camera,
   return lines;
 }
 
-void PrintVerdict(std::ostream& out, bool good, const std::vector<std::string>& lines) {
+void PrintVerdict(std::ostream& out, bool good, const std::vector<std::string>& lines,
+                  bool camera_rules = true) {
   out << "\nVerdict: " << (good ? "GOOD" : "NOT GOOD ENOUGH") << "\n";
   for (const auto& l : lines) out << "  - " << l << "\n";
-  out << "  (rules: RMS <= " << kGoodRmsPx << " px, rectification error <= "
-      << kGoodRectificationPx << " px, >= " << kRecommendedViews << " views used, coverage >= "
-      << kGoodCoverage << ")\n";
+  if (camera_rules) {
+    out << "  (rules: RMS <= " << kGoodRmsPx << " px, rectification error <= "
+        << kGoodRectificationPx << " px, >= " << kRecommendedViews
+        << " views used, coverage >= " << kGoodCoverage << ")\n";
+  } else {
+    out << "  (rules of engine/calibration/hand_eye.h: poses, motion spread, chain errors)\n";
+  }
 }
 
 int RunStereo(const ParsedArgs& args, CommandContext& context) {
@@ -191,8 +196,10 @@ int RunStereo(const ParsedArgs& args, CommandContext& context) {
   PrintViews(out, r.left_views, &r.right_views);
   const StereoRig& rig = *r.rig;
   out << "\n";
-  PrintCamera(out, "Left camera", rig.left(), r.left_initial.parameter_std);
-  PrintCamera(out, "Right camera", rig.right(), r.right_initial.parameter_std);
+  // The joint solve reports only right_from_left's deviations; the ± here are the mono
+  // initialisations' (the joint solve shares the plate poses, so they are upper bounds).
+  PrintCamera(out, "Left camera (± of the mono solve)", rig.left(), r.left_initial.parameter_std);
+  PrintCamera(out, "Right camera (± of the mono solve)", rig.right(), r.right_initial.parameter_std);
   const Vector6d e = rig.right_from_left().ToXyzMmEulerDeg();
   out << "right_from_left: x/y/z " << Fixed(e[0], 3) << " / " << Fixed(e[1], 3) << " / "
       << Fixed(e[2], 3) << " mm, a/b/g " << Fixed(e[3], 4) << " / " << Fixed(e[4], 4) << " / "
@@ -397,7 +404,7 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   }
   for (const int p : r.unusable_poses) out << "pose " << p << ": plate not seen well enough, not used\n";
   std::vector<std::string> lines = r.verdict;
-  PrintVerdict(out, r.good_enough, lines);
+  PrintVerdict(out, r.good_enough, lines, false);
   nlohmann::json chain = nlohmann::json::array();
   for (const ChainError& e : r.chain_errors) {
     chain.push_back({{"pose", e.pose}, {"translation_mm", e.translation_mm},

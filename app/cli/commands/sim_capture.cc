@@ -7,7 +7,7 @@
 // them for tests and experiments only, ground_truth.json and scenario.json.
 //   stereo:  the plate moved and tilted in front of a still camera pair (as the thesis's 5.2: a
 //            third of the views flat, the rest tilted up to ±35°), plate centre spread over the
-//            image, distances 420–480 mm.
+//            image (partly outside it for circle and ChArUco plates), distances 420–480 mm.
 //   handeye: the simulated UR10 (with the scenario's robot errors) drives the automatic hand-eye
 //            poses of engine/workflows/hand_eye_poses.h; the manifest holds the poses the
 //            controller reports, the images show the true ones.
@@ -110,7 +110,12 @@ void WriteText(const std::filesystem::path& path, const std::string& text) {
 // Left camera poses in the plate frame for the stereo capture (thesis 5.2: flat and tilted
 // placements). The left camera aims half a baseline beside the plate centre so that both
 // cameras see the plate.
-std::vector<Pose> StereoPlateFromCamera(int views, std::uint64_t seed, double half_baseline_m) {
+// Plates whose detector takes partly visible plates (circle marks, ChArUco) are spread over the
+// whole image, as the coverage advice asks; a chessboard must stay wholly in view.
+std::vector<Pose> StereoPlateFromCamera(int views, std::uint64_t seed, double half_baseline_m,
+                                        bool partial_views_ok) {
+  const double spread_x = partial_views_ok ? 0.15 : 0.06;
+  const double spread_y = partial_views_ok ? 0.11 : 0.04;
   Random rng(MixSeed(seed, HashName("sim capture stereo")));
   std::vector<Pose> poses;
   for (int k = 0; k < views; ++k) {
@@ -118,8 +123,8 @@ std::vector<Pose> StereoPlateFromCamera(int views, std::uint64_t seed, double ha
     const double tilt_x = flat ? 0.0 : rng.Uniform(-35.0, 35.0);
     const double tilt_y = flat ? 0.0 : rng.Uniform(-35.0, 35.0);
     const double spin = rng.Uniform(-180.0, 180.0);
-    const double x = rng.Uniform(-0.07, 0.07);
-    const double y = rng.Uniform(-0.05, 0.05);
+    const double x = rng.Uniform(-spread_x, spread_x);
+    const double y = rng.Uniform(-spread_y, spread_y);
     const double distance = rng.Uniform(0.42, 0.48);
     const Eigen::Matrix3d r =
         RotationFromEuler({RadFromDeg(tilt_x), RadFromDeg(tilt_y), RadFromDeg(spin)}) *
@@ -222,7 +227,8 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
     for (const PlannedPose& p : plan.poses) joints.push_back(p.joints);
   } else {
     const double half_baseline = 0.5 * scenario.rig.left_from_right.translation().norm();
-    stereo_poses = StereoPlateFromCamera(static_cast<int>(views), scenario.seed, half_baseline);
+    stereo_poses = StereoPlateFromCamera(static_cast<int>(views), scenario.seed, half_baseline,
+                                         plate.kind != PlateKind::kChessboard);
   }
   sim::SimulatedRobot* robot_ptr = robot.get();
   sim::SimulatedCameraPair pair(scenario, [&]() {
