@@ -85,8 +85,7 @@ struct CaptureCalibrationOptions {
   bool correct_perspective = true;  // circle plate: second solve with corrected mark centres
 };
 
-// Observations of one camera, perspective-corrected when poses are given (circle plate only;
-// views without a pose keep their raw centres).
+// The observations of one camera, one per view (empty where the plate was not found).
 std::vector<PlateObservation> Observations(const std::vector<BoardDetection>& detections);
 
 MonoCalibrationResult CalibrateMonoCapture(const CaptureDetections& detections,

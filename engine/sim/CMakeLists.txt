@@ -10,3 +10,6 @@ waymark_add_module(NAME sim
   PUBLIC_DEPS waymark::camera waymark::robot waymark::pattern
   PRIVATE_DEPS nlohmann_json::nlohmann_json assimp::assimp opencv_core opencv_imgcodecs)
 waymark_add_gtest(NAME sim_test SOURCES ${WAYMARK_SIM_TESTS} DEPS waymark::sim TIMEOUT 600)
+if(TARGET sim_test)
+  target_compile_definitions(sim_test PRIVATE WAYMARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -190,9 +190,9 @@ TEST(ScenarioTest, SetResolutionKeepsTheFieldOfView) {
 }
 
 TEST(ScenarioTest, SchemaDocumentIsInSyncWithTheCode) {
-  const std::filesystem::path doc =
-      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "docs" /
-      "scenario.md";
+  // Not __FILE__: with ccache's base_dir it is relative to the build folder, not to ctest's
+  // working directory.
+  const std::filesystem::path doc = std::filesystem::path(WAYMARK_SOURCE_DIR) / "docs" / "scenario.md";
   std::ifstream in(doc);
   ASSERT_TRUE(in) << doc;
   std::stringstream text;

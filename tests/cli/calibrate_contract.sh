@@ -110,4 +110,13 @@ expect_bad "view_005_left.png: image file missing" calibrate stereo --images "$t
 expect_bad "--camera: expected left or right" calibrate mono --camera middle --images "$tmp/stereo" --plate "$plate" --out "$tmp/x.json"
 expect_bad "--kind: expected stereo or handeye" sim capture --scenario "$data/capture_circle.json" --out "$tmp/y" --kind mono
 expect_bad "unknown calibrate subcommand" calibrate triple --images "$tmp/stereo"
+# 6. A calibration that fails (a chessboard file for images of the circle plate): exit 1, the
+# report says why per view and overall.
+"$cli" calibrate mono --camera left --images "$tmp/stereo" --plate "$plates/chessboard_9x6.json" \
+  --out "$tmp/never.json" >"$tmp/fail.out" 2>"$tmp/fail.err"
+got=$?
+check '[[ $got -eq 1 ]]' "calibrating with the wrong plate exited $got, expected 1"
+check 'grep -q "chessboard not found" "$tmp/fail.out"' "the report does not say the chessboard was not found"
+check 'grep -q "Calibration failed (" "$tmp/fail.out"' "the report does not say the calibration failed"
+check '[[ ! -e "$tmp/never.json" ]]' "a failed calibration wrote its output file"
 exit $fail
