@@ -16,7 +16,7 @@ namespace waymark::sim {
 namespace {
 
 std::filesystem::path SourceRoot() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
+  return std::filesystem::path(WAYMARK_SOURCE_DIR);  // not __FILE__: relative under ccache base_dir
 }
 
 std::string ReadText(const std::filesystem::path& path) {
