@@ -17,7 +17,8 @@ namespace waymark {
 namespace {
 
 cv::Mat Wrap(const Image8& image) {
-  return cv::Mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  return cv::Mat(image.height, image.width, CV_8UC1,
+                 const_cast<std::uint8_t*>(image.pixels.data()));
 }
 
 bool UsableImage(const Image8& image, BoardDetection& result) {
@@ -42,7 +43,9 @@ double MeanGrey(const cv::Mat& grey, const cv::Point2d& p, double radius) {
       if (x0 < 0 || y0 < 0 || x0 + 1 >= grey.cols || y0 + 1 >= grey.rows) continue;
       const double fx = x - x0;
       const double fy = y - y0;
-      const auto at = [&](int u, int v) { return static_cast<double>(grey.at<std::uint8_t>(v, u)); };
+      const auto at = [&](int u, int v) {
+        return static_cast<double>(grey.at<std::uint8_t>(v, u));
+      };
       sum += (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) +
              fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
       ++n;
@@ -107,7 +110,8 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
       grey, cv::Size(w, h), corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
   if (!found || static_cast<int>(corners.size()) != w * h) {
     result.message = "chessboard not found: OpenCV found no " + std::to_string(w) + " x " +
-                     std::to_string(h) + " grid of inner corners. Make sure the whole board is "
+                     std::to_string(h) +
+                     " grid of inner corners. Make sure the whole board is "
                      "in the image, sharp and evenly lit.";
     return result;
   }
@@ -119,15 +123,19 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
       for (int j = 0; j < w; ++j) {
         const cv::Point2f p = corners[static_cast<std::size_t>(i * w + j)];
         double square = 1e300;
-        for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        for (const auto& [di, dj] :
+             {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
           if (i + di < 0 || i + di >= h || j + dj < 0 || j + dj >= w) continue;
-          square = std::min(square, static_cast<double>(cv::norm(
-                                        corners[static_cast<std::size_t>((i + di) * w + j + dj)] - p)));
+          square = std::min(
+              square, static_cast<double>(
+                          cv::norm(corners[static_cast<std::size_t>((i + di) * w + j + dj)] - p)));
         }
-        const int half = std::clamp(static_cast<int>(0.25 * square), 2, options.subpix_half_window_px);
+        const int half =
+            std::clamp(static_cast<int>(0.25 * square), 2, options.subpix_half_window_px);
         std::vector<cv::Point2f> one = {p};
-        cv::cornerSubPix(grey, one, cv::Size(half, half), cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+        cv::cornerSubPix(
+            grey, one, cv::Size(half, half), cv::Size(-1, -1),
+            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
         refined[static_cast<std::size_t>(i * w + j)] = one[0];
       }
     }
@@ -186,8 +194,9 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
     }
   }
   if (chosen < 0) {
-    result.message = "chessboard grid found, but its orientation is ambiguous (the corner squares "
-                     "are not visible or show no contrast); keep the board's border in the image";
+    result.message =
+        "chessboard grid found, but its orientation is ambiguous (the corner squares "
+        "are not visible or show no contrast); keep the board's border in the image";
     result.rejected.push_back({Eigen::Vector2d(corners[0].x, corners[0].y),
                                "corner grid whose dark (-x, -y) square was not found"});
     return result;
@@ -238,9 +247,9 @@ BoardDetection DetectCharuco(const Image8& image, const CharucoPlate& plate,
   cv::aruco::detectMarkers(grey, dictionary, marker_corners, marker_ids, parameters, not_markers);
   for (const auto& quad : not_markers) {
     const cv::Point2f c = 0.25f * (quad[0] + quad[1] + quad[2] + quad[3]);
-    result.rejected.push_back({Eigen::Vector2d(c.x, c.y),
-                               "square at " + Position(c) + " whose bits match no marker of " +
-                                   plate.dictionary});
+    result.rejected.push_back(
+        {Eigen::Vector2d(c.x, c.y),
+         "square at " + Position(c) + " whose bits match no marker of " + plate.dictionary});
   }
   // Markers of the dictionary that this board does not carry (another board, a stray marker).
   std::vector<std::vector<cv::Point2f>> kept_corners;
@@ -252,10 +261,10 @@ BoardDetection DetectCharuco(const Image8& image, const CharucoPlate& plate,
     } else {
       const auto& q = marker_corners[i];
       const cv::Point2f c = 0.25f * (q[0] + q[1] + q[2] + q[3]);
-      result.rejected.push_back({Eigen::Vector2d(c.x, c.y),
-                                 "marker " + std::to_string(marker_ids[i]) + " at " + Position(c) +
-                                     " is not on this board (ids 0.." +
-                                     std::to_string(board_markers - 1) + ")"});
+      result.rejected.push_back(
+          {Eigen::Vector2d(c.x, c.y), "marker " + std::to_string(marker_ids[i]) + " at " +
+                                          Position(c) + " is not on this board (ids 0.." +
+                                          std::to_string(board_markers - 1) + ")"});
     }
   }
   result.markers = static_cast<int>(kept_ids.size());

@@ -5,14 +5,14 @@
 // why. DetectPlate() dispatches on the plate kind so callers can take any plate file.
 //
 // Chessboard: OpenCV's findChessboardCornersSB (Duda & Frese's localised Radon transform, with
-// its accuracy mode), then cornerSubPix refinement (window a quarter of the local square). OpenCV orders the inner corners row
-// by row but may start from any corner: the order is fixed here by the handedness of the printed
-// face (its +z faces the camera, so board x and y appear mirrored in the image, y down) and by
-// the dark square at the board's (-x, -y) corner (boards.h).
-// ChArUco: OpenCV 4.6 aruco (contrib): detectMarkers, then interpolateCornersCharuco (local
-// homographies and cornerSubPix), then cornerSubPix again (4.6 returns the corners shifted by
-// +0.5 px, OpenCV issue 25539). Partial views are fine: each corner carries its own id.
-// Units: pixels (raw, distorted, pixel centres at integers), ids index PlateDescription::Points().
+// its accuracy mode), then cornerSubPix refinement (window a quarter of the local square). OpenCV
+// orders the inner corners row by row but may start from any corner: the order is fixed here by the
+// handedness of the printed face (its +z faces the camera, so board x and y appear mirrored in the
+// image, y down) and by the dark square at the board's (-x, -y) corner (boards.h). ChArUco:
+// OpenCV 4.6 aruco (contrib): detectMarkers, then interpolateCornersCharuco (local homographies and
+// cornerSubPix), then cornerSubPix again (4.6 returns the corners shifted by +0.5 px, OpenCV issue
+// 25539). Partial views are fine: each corner carries its own id. Units: pixels (raw, distorted,
+// pixel centres at integers), ids index PlateDescription::Points().
 
 #include <string>
 #include <vector>
@@ -38,10 +38,10 @@ struct BoardDetectionOptions {
 
 struct BoardDetection {
   bool found = false;
-  std::string message;                  // plain English: what was found, or what to do
-  PlateObservation observation;         // identified points, sorted by id
+  std::string message;           // plain English: what was found, or what to do
+  PlateObservation observation;  // identified points, sorted by id
   std::vector<RejectedCandidate> rejected;
-  int markers = 0;                      // ChArUco: ArUco markers of this board identified
+  int markers = 0;  // ChArUco: ArUco markers of this board identified
 };
 
 BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plate,

@@ -27,7 +27,8 @@ Eigen::Vector3d ReadVector3(const nlohmann::json& v, const std::string& where) {
 }
 
 std::string ReadFileName(const nlohmann::json& view, const char* key, const std::string& where) {
-  if (!view.contains(key)) ThrowInvalidArgument(where + "." + key + ": missing (expected a file name)");
+  if (!view.contains(key))
+    ThrowInvalidArgument(where + "." + key + ": missing (expected a file name)");
   if (!view[key].is_string() || view[key].get<std::string>().empty()) {
     ThrowInvalidArgument(where + "." + key + ": expected a non-empty file name");
   }
@@ -76,13 +77,16 @@ std::string ToString(CaptureKind kind) {
 
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   if (!std::filesystem::is_directory(directory)) {
-    ThrowInvalidArgument(directory.string() + ": not a directory (expected a capture directory "
-                         "with " + kCaptureManifestName + ")");
+    ThrowInvalidArgument(directory.string() +
+                         ": not a directory (expected a capture directory "
+                         "with " +
+                         kCaptureManifestName + ")");
   }
   const std::filesystem::path file = directory / kCaptureManifestName;
   const std::string where = file.string();
   if (!std::filesystem::exists(file)) {
-    ThrowInvalidArgument(where + ": missing; a capture directory needs a manifest listing its "
+    ThrowInvalidArgument(where +
+                         ": missing; a capture directory needs a manifest listing its "
                          "views (see docs/capture.md)");
   }
   std::ifstream in(file);
@@ -106,8 +110,10 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   }
   const int version = root["version"].get<int>();
   if (version < 1 || version > kCaptureFormatVersion) {
-    ThrowInvalidArgument(where + ": version: " + std::to_string(version) + " is not supported (this "
-                         "build reads version " + std::to_string(kCaptureFormatVersion) + ")");
+    ThrowInvalidArgument(where + ": version: " + std::to_string(version) +
+                         " is not supported (this "
+                         "build reads version " +
+                         std::to_string(kCaptureFormatVersion) + ")");
   }
   CaptureManifest manifest;
   const std::string kind = root.value("kind", "");
@@ -116,7 +122,8 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   } else if (kind == "handeye") {
     manifest.kind = CaptureKind::kHandEye;
   } else {
-    ThrowInvalidArgument(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind + "\"");
+    ThrowInvalidArgument(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind +
+                         "\"");
   }
   if (root.contains("source")) {
     if (!root["source"].is_string()) ThrowInvalidArgument(where + ": source: expected a string");
@@ -144,13 +151,15 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
       const nlohmann::json& p = v["base_from_flange"];
       const std::string pose_at = at + ".base_from_flange";
       if (!p.is_object() || !p.contains("xyz_mm") || !p.contains("rotvec_rad") || p.size() != 2) {
-        ThrowInvalidArgument(pose_at + ": expected {\"xyz_mm\": [x, y, z], \"rotvec_rad\": [rx, ry, rz]}");
+        ThrowInvalidArgument(pose_at +
+                             ": expected {\"xyz_mm\": [x, y, z], \"rotvec_rad\": [rx, ry, rz]}");
       }
       const Eigen::Vector3d t = ReadVector3(p["xyz_mm"], pose_at + ".xyz_mm");
       const Eigen::Vector3d r = ReadVector3(p["rotvec_rad"], pose_at + ".rotvec_rad");
       view.base_from_flange = Pose::FromTranslationRotationVector(t / 1000.0, r);
     } else if (manifest.kind == CaptureKind::kHandEye) {
-      ThrowInvalidArgument(at + ".base_from_flange: missing (a hand-eye capture needs the robot "
+      ThrowInvalidArgument(at +
+                           ".base_from_flange: missing (a hand-eye capture needs the robot "
                            "pose of every view)");
     }
     manifest.views.push_back(view);
@@ -188,13 +197,15 @@ Image8 LoadGreyImage(const std::filesystem::path& file) {
   Image8 image(mat.cols, mat.rows);
   for (int y = 0; y < mat.rows; ++y) {
     const std::uint8_t* row = mat.ptr<std::uint8_t>(y);
-    std::copy(row, row + mat.cols, image.pixels.begin() + static_cast<std::ptrdiff_t>(y) * mat.cols);
+    std::copy(row, row + mat.cols,
+              image.pixels.begin() + static_cast<std::ptrdiff_t>(y) * mat.cols);
   }
   return image;
 }
 
 void SaveGreyImage(const std::filesystem::path& file, const Image8& image) {
-  const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  const cv::Mat mat(image.height, image.width, CV_8UC1,
+                    const_cast<std::uint8_t*>(image.pixels.data()));
   if (!cv::imwrite(file.string(), mat)) {
     throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + file.string());
   }
@@ -238,9 +249,9 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
   };
   for (std::size_t i = 0; i < n; ++i) {
     cancel.ThrowIfCancelled();
-    progress.Report(static_cast<double>(i) / n,
-                    "detecting the plate in view " + std::to_string(i + 1) + " of " +
-                        std::to_string(n));
+    progress.Report(
+        static_cast<double>(i) / n,
+        "detecting the plate in view " + std::to_string(i + 1) + " of " + std::to_string(n));
     const bool circle = plate.kind == PlateKind::kCircleMarks;
     if (cameras != CaptureCameras::kRight) {
       detect(manifest.views[i].left, out.left[i], circle ? &out.left_circle[i] : nullptr);
@@ -255,7 +266,8 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
 
 std::vector<PlateObservation> Observations(const std::vector<BoardDetection>& detections) {
   std::vector<PlateObservation> obs;
-  for (const BoardDetection& d : detections) obs.push_back(d.found ? d.observation : PlateObservation{});
+  for (const BoardDetection& d : detections)
+    obs.push_back(d.found ? d.observation : PlateObservation{});
   return obs;
 }
 
@@ -267,17 +279,17 @@ MonoCalibrationResult CalibrateMonoCapture(const CaptureDetections& detections,
   const auto& views = left_camera ? detections.left : detections.right;
   const auto points = plate.Points();
   SubProgress first(progress, 0.0, 0.5);
-  MonoCalibrationResult result = CalibrateMono(detections.width, detections.height, points,
-                                               Observations(views), options.calibration, cancel,
-                                               first);
+  MonoCalibrationResult result =
+      CalibrateMono(detections.width, detections.height, points, Observations(views),
+                    options.calibration, cancel, first);
   if (plate.kind == PlateKind::kCircleMarks && options.correct_perspective && result.IsUsable()) {
     const auto& circles = left_camera ? detections.left_circle : detections.right_circle;
     const auto corrected =
         Corrected(views, circles, plate.circle, result.camera, ViewPoses(result.views));
     SubProgress second(progress, 0.5, 1.0);
-    MonoCalibrationResult again = CalibrateMono(detections.width, detections.height, points,
-                                                Observations(corrected), options.calibration,
-                                                cancel, second);
+    MonoCalibrationResult again =
+        CalibrateMono(detections.width, detections.height, points, Observations(corrected),
+                      options.calibration, cancel, second);
     if (again.IsUsable()) result = std::move(again);
   }
   return result;
@@ -290,9 +302,9 @@ StereoCalibrationResult CalibrateStereoCapture(const CaptureDetections& detectio
                                                ProgressSink& progress) {
   const auto points = plate.Points();
   SubProgress first(progress, 0.0, 0.5);
-  StereoCalibrationResult result = CalibrateStereo(
-      detections.width, detections.height, points, Observations(detections.left),
-      Observations(detections.right), options.calibration, cancel, first);
+  StereoCalibrationResult result =
+      CalibrateStereo(detections.width, detections.height, points, Observations(detections.left),
+                      Observations(detections.right), options.calibration, cancel, first);
   if (plate.kind == PlateKind::kCircleMarks && options.correct_perspective && result.IsUsable()) {
     const StereoRig& rig = *result.rig;
     const auto left = Corrected(detections.left, detections.left_circle, plate.circle, rig.left(),
@@ -325,12 +337,14 @@ HandEyeResult CalibrateHandEyeCapture(const CaptureDetections& detections,
       pose.right = detections.right[i].observation;
       if (plate.kind == PlateKind::kCircleMarks && correct_perspective) {
         // The plate pose from the uncorrected marks predicts the bias well enough.
-        if (const auto camera_from_plate = PlatePoseFromStereo(rig, points, pose.left, pose.right)) {
+        if (const auto camera_from_plate =
+                PlatePoseFromStereo(rig, points, pose.left, pose.right)) {
           PlateDetection l = detections.left_circle[i];
           PlateDetection r = detections.right_circle[i];
           const Pose p = camera_from_plate->WithFrames({}, {});
           CorrectMarkCentres(l, plate.circle, rig.left(), p);
-          CorrectMarkCentres(r, plate.circle, rig.right(), rig.right_from_left().WithFrames({}, {}) * p);
+          CorrectMarkCentres(r, plate.circle, rig.right(),
+                             rig.right_from_left().WithFrames({}, {}) * p);
           pose.left = l.ToObservation();
           pose.right = r.ToObservation();
         }

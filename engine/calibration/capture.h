@@ -34,15 +34,15 @@ enum class CaptureKind { kStereo, kHandEye };
 std::string ToString(CaptureKind kind);  // "stereo", "handeye"
 
 struct CaptureView {
-  std::string left;                       // file name of the left image, relative to the directory
-  std::string right;                      // and of the right image
-  std::optional<Pose> base_from_flange;   // hand-eye captures: the robot's reported pose
+  std::string left;                      // file name of the left image, relative to the directory
+  std::string right;                     // and of the right image
+  std::optional<Pose> base_from_flange;  // hand-eye captures: the robot's reported pose
 };
 
 struct CaptureManifest {
   CaptureKind kind = CaptureKind::kStereo;
   std::vector<CaptureView> views;
-  std::string source;                     // free text: "simulator", camera serials, ...
+  std::string source;  // free text: "simulator", camera serials, ...
 };
 
 // Reads DIR/capture.json. Throws std::invalid_argument naming the file and field
@@ -59,16 +59,16 @@ void SaveGreyImage(const std::filesystem::path& file, const Image8& image);
 enum class CaptureCameras { kBoth, kLeft, kRight };
 
 struct CaptureDetectionOptions {
-  BoardDetectionOptions board;        // chessboard / ChArUco
-  PlateDetectionOptions circle;       // circle-mark plate
+  BoardDetectionOptions board;   // chessboard / ChArUco
+  PlateDetectionOptions circle;  // circle-mark plate
 };
 
 struct CaptureDetections {
-  int width = 0;                      // common image size
+  int width = 0;  // common image size
   int height = 0;
-  std::vector<BoardDetection> left;   // per view (empty detections for cameras not loaded)
+  std::vector<BoardDetection> left;  // per view (empty detections for cameras not loaded)
   std::vector<BoardDetection> right;
-  std::vector<PlateDetection> left_circle;   // circle plate only: the full detections
+  std::vector<PlateDetection> left_circle;  // circle plate only: the full detections
   std::vector<PlateDetection> right_circle;
 };
 

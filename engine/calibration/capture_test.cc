@@ -47,7 +47,8 @@ TEST(CaptureManifest, RoundTripsViewsAndRobotPoses) {
   EXPECT_EQ(back.views[1].left, "b_left.png");
   EXPECT_EQ(back.views[1].right, "b_right.png");
   ASSERT_TRUE(back.views[1].base_from_flange.has_value());
-  const PoseDifference d = Difference(*back.views[1].base_from_flange, *m.views[1].base_from_flange);
+  const PoseDifference d =
+      Difference(*back.views[1].base_from_flange, *m.views[1].base_from_flange);
   EXPECT_LT(d.translation_m, 1e-9);
   EXPECT_LT(d.rotation_rad, 1e-9);
 }
@@ -63,15 +64,18 @@ TEST(CaptureManifestBadInput, EachProblemNamesFileAndField) {
   EXPECT_NE(LoadError(dir).find("kind: expected \"stereo\" or \"handeye\""), std::string::npos);
   WriteManifest(dir, head + R"("kind": "stereo", "views": [{"left": "l.png"}]})");
   EXPECT_NE(LoadError(dir).find("views[0].right: missing"), std::string::npos) << LoadError(dir);
-  WriteManifest(dir, head + R"("kind": "stereo", "views": [{"left": "/abs/l.png", "right": "r.png"}]})");
+  WriteManifest(dir,
+                head + R"("kind": "stereo", "views": [{"left": "/abs/l.png", "right": "r.png"}]})");
   EXPECT_NE(LoadError(dir).find("views[0].left: must be relative"), std::string::npos);
-  WriteManifest(dir, head + R"("kind": "handeye", "views": [{"left": "l.png", "right": "r.png"}]})");
+  WriteManifest(dir,
+                head + R"("kind": "handeye", "views": [{"left": "l.png", "right": "r.png"}]})");
   EXPECT_NE(LoadError(dir).find("views[0].base_from_flange: missing"), std::string::npos);
   WriteManifest(dir, head + R"("kind": "handeye", "views": [{"left": "l.png", "right": "r.png",
       "base_from_flange": {"xyz_mm": [1, 2], "rotvec_rad": [0, 0, 0]}}]})");
   EXPECT_NE(LoadError(dir).find("views[0].base_from_flange.xyz_mm: expected [x, y, z]"),
             std::string::npos);
-  WriteManifest(dir, R"({"format": "waymark-capture", "version": 7, "kind": "stereo", "views": []})");
+  WriteManifest(dir,
+                R"({"format": "waymark-capture", "version": 7, "kind": "stereo", "views": []})");
   EXPECT_NE(LoadError(dir).find("version: 7 is not supported"), std::string::npos);
   WriteManifest(dir, R"({"format": "other", "version": 1, "kind": "stereo", "views": []})");
   EXPECT_NE(LoadError(dir).find("format: expected \"waymark-capture\""), std::string::npos);

@@ -92,9 +92,12 @@ class FieldReader {
 
 std::string ToString(PlateKind kind) {
   switch (kind) {
-    case PlateKind::kCircleMarks: return "circle_marks";
-    case PlateKind::kChessboard: return "chessboard";
-    case PlateKind::kCharuco: return "charuco";
+    case PlateKind::kCircleMarks:
+      return "circle_marks";
+    case PlateKind::kChessboard:
+      return "chessboard";
+    case PlateKind::kCharuco:
+      return "charuco";
   }
   return "unknown";
 }
@@ -113,27 +116,36 @@ std::vector<Eigen::Vector3d> CharucoPlate::CornerPoints() const {
 
 const std::string& PlateDescription::name() const {
   switch (kind) {
-    case PlateKind::kChessboard: return chessboard.name;
-    case PlateKind::kCharuco: return charuco.name;
-    case PlateKind::kCircleMarks: break;
+    case PlateKind::kChessboard:
+      return chessboard.name;
+    case PlateKind::kCharuco:
+      return charuco.name;
+    case PlateKind::kCircleMarks:
+      break;
   }
   return circle.name;
 }
 
 std::vector<Eigen::Vector3d> PlateDescription::Points() const {
   switch (kind) {
-    case PlateKind::kChessboard: return chessboard.CornerPoints();
-    case PlateKind::kCharuco: return charuco.CornerPoints();
-    case PlateKind::kCircleMarks: break;
+    case PlateKind::kChessboard:
+      return chessboard.CornerPoints();
+    case PlateKind::kCharuco:
+      return charuco.CornerPoints();
+    case PlateKind::kCircleMarks:
+      break;
   }
   return circle.MarkCentres();
 }
 
 double PlateDescription::tolerance_m() const {
   switch (kind) {
-    case PlateKind::kChessboard: return chessboard.tolerance_m;
-    case PlateKind::kCharuco: return charuco.tolerance_m;
-    case PlateKind::kCircleMarks: break;
+    case PlateKind::kChessboard:
+      return chessboard.tolerance_m;
+    case PlateKind::kCharuco:
+      return charuco.tolerance_m;
+    case PlateKind::kCircleMarks:
+      break;
   }
   return circle.tolerance_m;
 }

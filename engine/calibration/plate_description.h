@@ -9,11 +9,10 @@
 // Frames and units: plate frame as in boards.h and plate.h (origin at the centre of the grid,
 // printed face towards +z), metres; files in mm.
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/calibration/plate.h"
 
@@ -24,10 +23,10 @@ std::string ToString(PlateKind kind);  // "circle_marks", "chessboard", "charuco
 
 struct ChessboardPlate {
   std::string name = "chessboard_9x6";
-  int squares_x = 9;            // squares along x; inner corners (squares_x - 1) x (squares_y - 1)
-  int squares_y = 6;            // squares along y; parity must differ from squares_x
-  double square_m = 0.02;       // side of one square, m
-  double tolerance_m = 0.00003; // ± between two corners, m
+  int squares_x = 9;             // squares along x; inner corners (squares_x - 1) x (squares_y - 1)
+  int squares_y = 6;             // squares along y; parity must differ from squares_x
+  double square_m = 0.02;        // side of one square, m
+  double tolerance_m = 0.00003;  // ± between two corners, m
 
   std::vector<std::string> Validate() const;  // every problem, each naming its file field
   int CornerCount() const { return (squares_x - 1) * (squares_y - 1); }

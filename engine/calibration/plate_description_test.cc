@@ -35,7 +35,7 @@ TEST(PlateDescription, TheShippedFilesLoad) {
   ASSERT_EQ(corners.size(), 40u);
   EXPECT_NEAR(corners[1].x() - corners[0].x(), 0.02, 1e-12);  // ids run along x first
   EXPECT_NEAR(corners[8].y() - corners[0].y(), 0.02, 1e-12);
-  EXPECT_NEAR(corners[0].x(), -0.07, 1e-12);                   // centred on the squares
+  EXPECT_NEAR(corners[0].x(), -0.07, 1e-12);  // centred on the squares
   EXPECT_NEAR(corners[0].y(), -0.04, 1e-12);
 
   const PlateDescription charuco = LoadPlateDescription(kPlates / "charuco_5x7.json");

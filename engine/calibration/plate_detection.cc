@@ -57,11 +57,13 @@ std::vector<Eigen::Vector2d> RimPoints(const Image8& image, const Blob& blob, in
     const double a = 2.0 * kPi * k / rays;
     const Eigen::Vector2d u(std::cos(a), std::sin(a));
     for (double t = 0.0; t <= 0.35 * r; t += 0.5) {
-      const double v = Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
+      const double v =
+          Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
       if (v >= 0.0) inside = std::min(inside, v);
     }
     for (const double t : {1.6 * r, 1.75 * r, 1.9 * r}) {
-      const double v = Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
+      const double v =
+          Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
       if (v >= 0.0) outside.push_back(v);
     }
   }
@@ -79,7 +81,8 @@ std::vector<Eigen::Vector2d> RimPoints(const Image8& image, const Blob& blob, in
     double previous_v = Bilinear(image, blob.centroid.x() + previous_t * u.x(),
                                  blob.centroid.y() + previous_t * u.y());
     for (double t = previous_t + step; t <= 2.0 * r; t += step) {
-      const double v = Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
+      const double v =
+          Bilinear(image, blob.centroid.x() + t * u.x(), blob.centroid.y() + t * u.y());
       if (v < 0.0 || previous_v < 0.0) break;
       if (previous_v < mid && v >= mid) {
         const double crossing = previous_t + step * (mid - previous_v) / (v - previous_v);
@@ -110,9 +113,11 @@ std::string Position(const Eigen::Vector2d& p) {
 
 std::vector<std::string> PlateDetectionOptions::Validate() const {
   std::vector<std::string> problems;
-  if (min_marks < 4) problems.push_back("min_marks = " + std::to_string(min_marks) + ": must be >= 4");
+  if (min_marks < 4)
+    problems.push_back("min_marks = " + std::to_string(min_marks) + ": must be >= 4");
   if (!(min_circularity > 0.0 && min_circularity <= 1.0)) {
-    problems.push_back("min_circularity = " + std::to_string(min_circularity) + ": must be in (0, 1]");
+    problems.push_back("min_circularity = " + std::to_string(min_circularity) +
+                       ": must be in (0, 1]");
   }
   if (min_mark_area_px < 4) {
     problems.push_back("min_mark_area_px = " + std::to_string(min_mark_area_px) + ": must be >= 4");
@@ -186,14 +191,15 @@ std::optional<Ellipse> FitEllipse(const std::vector<Eigen::Vector2d>& points) {
   const double axis1 = std::sqrt(-f_centre / l1);
   ellipse.semi_major = scale * std::max(axis0, axis1);
   ellipse.semi_minor = scale * std::min(axis0, axis1);
-  const Eigen::Vector2d major = (axis0 >= axis1 ? qs.eigenvectors().col(0) : qs.eigenvectors().col(1));
+  const Eigen::Vector2d major =
+      (axis0 >= axis1 ? qs.eigenvectors().col(0) : qs.eigenvectors().col(1));
   ellipse.angle_rad = std::atan2(major.y(), major.x());
   // Sampson distance as the geometric residual.
   double sum2 = 0.0;
   for (const auto& p : points) {
     const Eigen::Vector2d r = (p - mean) / scale;
-    const double value = a * r.x() * r.x() + b * r.x() * r.y() + c * r.y() * r.y() + d * r.x() +
-                         e * r.y() + f;
+    const double value =
+        a * r.x() * r.x() + b * r.x() * r.y() + c * r.y() * r.y() + d * r.x() + e * r.y() + f;
     const Eigen::Vector2d grad(2.0 * a * r.x() + b * r.y() + d, b * r.x() + 2.0 * c * r.y() + e);
     const double distance = grad.norm() > 0.0 ? value / grad.norm() : 0.0;
     sum2 += distance * distance;
@@ -238,8 +244,8 @@ std::optional<DetectedMark> FitMark(const Image8& image, const std::vector<cv::P
   if (box.x <= 1 || box.y <= 1 || box.x + box.width >= image.width - 1 ||
       box.y + box.height >= image.height - 1) {
     if (blob.circularity >= 0.3 * options.min_circularity) {
-      rejected.push_back({blob.centroid, "blob at " + Position(blob.centroid) +
-                                             " is cut by the image border"});
+      rejected.push_back(
+          {blob.centroid, "blob at " + Position(blob.centroid) + " is cut by the image border"});
     }
     return std::nullopt;
   }
@@ -353,7 +359,8 @@ Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
   for (std::size_t q = 0; q < queue.size(); ++q) {
     const auto [i, j] = queue[q];
     const Eigen::Vector2d p = *position(i, j);
-    for (const auto& [di, dj] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+    for (const auto& [di, dj] :
+         {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
       if (grid.count({i + di, j + dj}) != 0) continue;
       // Step: continue the line through the node when its back neighbour is known, else the
       // same step of a neighbouring parallel line, else the seed's basis.
@@ -384,8 +391,9 @@ Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
         }
       }
       if (best == marks.size()) continue;
-      const double area_ratio = (marks[best].semi_major_px * marks[best].semi_minor_px) /
-                                (marks[grid[{i, j}]].semi_major_px * marks[grid[{i, j}]].semi_minor_px);
+      const double area_ratio =
+          (marks[best].semi_major_px * marks[best].semi_minor_px) /
+          (marks[grid[{i, j}]].semi_major_px * marks[grid[{i, j}]].semi_minor_px);
       if (area_ratio < 0.4 || area_ratio > 2.5) continue;
       grid[{i + di, j + dj}] = best;
       lattice.coordinate[best] = std::make_pair(i + di, j + dj);
@@ -479,10 +487,12 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     result.message = "the image is empty or its size does not match its pixel buffer";
     return result;
   }
-  const cv::Mat grey(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  const cv::Mat grey(image.height, image.width, CV_8UC1,
+                     const_cast<std::uint8_t*>(image.pixels.data()));
   cv::Mat dark;
   const int block = std::max(31, (std::min(image.width, image.height) / 12) | 1);
-  cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block, 12);
+  cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block,
+                        12);
   std::vector<std::vector<cv::Point>> contours;
   std::vector<cv::Vec4i> hierarchy;
   cv::findContours(dark.clone(), contours, hierarchy, cv::RETR_TREE, cv::CHAIN_APPROX_NONE);
@@ -569,11 +579,10 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     }
     const Lattice lattice = GrowLattice(candidates);
     if (lattice.assigned < options.min_marks) {
-      result.message =
-          "plate not found: no dark square frame with marks inside it, and only " +
-          std::to_string(lattice.assigned) +
-          " marks form a regular grid (need " + std::to_string(options.min_marks) +
-          "). Bring more of the plate, including part of its frame, into the image.";
+      result.message = "plate not found: no dark square frame with marks inside it, and only " +
+                       std::to_string(lattice.assigned) + " marks form a regular grid (need " +
+                       std::to_string(options.min_marks) +
+                       "). Bring more of the plate, including part of its frame, into the image.";
       return result;
     }
     std::vector<DetectedMark> on_lattice;
@@ -616,9 +625,11 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
           std::vector<cv::Point2d> from;
           std::vector<cv::Point2d> to;
           for (std::size_t k = 0; k < cr.size(); ++k) {
-            const Eigen::Vector3d& centre = centres[(cr[k].second + orow) * plate.cols + cr[k].first + oc];
+            const Eigen::Vector3d& centre =
+                centres[(cr[k].second + orow) * plate.cols + cr[k].first + oc];
             from.emplace_back(centre.x(), centre.y());
-            to.emplace_back(candidates[k].ellipse_centre_px.x(), candidates[k].ellipse_centre_px.y());
+            to.emplace_back(candidates[k].ellipse_centre_px.x(),
+                            candidates[k].ellipse_centre_px.y());
           }
           const cv::Mat h = FitHomography(from, to);
           if (h.empty()) continue;
@@ -638,9 +649,9 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     constexpr double kMinScore = 0.85;
     constexpr double kMinMargin = 10.0;
     if (scored.empty() || scored[0].evidence.Score() < kMinScore ||
-        (scored.size() > 1 && scored[0].evidence.LogLikelihoodRatio() -
-                                      scored[1].evidence.LogLikelihoodRatio() <
-                                  kMinMargin)) {
+        (scored.size() > 1 &&
+         scored[0].evidence.LogLikelihoodRatio() - scored[1].evidence.LogLikelihoodRatio() <
+             kMinMargin)) {
       std::ostringstream message;
       message.precision(2);
       message << "plate not identified: " << candidates.size()
@@ -675,8 +686,10 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     std::vector<double> errors(candidates.size(), 1e300);
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       const Eigen::Vector2d xy = Apply(inverse, candidates[i].ellipse_centre_px);
-      const int col = static_cast<int>(std::lround(xy.x() / plate.pitch_m + (plate.cols - 1) / 2.0));
-      const int row = static_cast<int>(std::lround(xy.y() / plate.pitch_m + (plate.rows - 1) / 2.0));
+      const int col =
+          static_cast<int>(std::lround(xy.x() / plate.pitch_m + (plate.cols - 1) / 2.0));
+      const int row =
+          static_cast<int>(std::lround(xy.y() / plate.pitch_m + (plate.rows - 1) / 2.0));
       if (col < 0 || row < 0 || col >= plate.cols || row >= plate.rows) {
         reasons[i] = "lies inside the frame but outside the mark grid";
         continue;
@@ -715,8 +728,9 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
   }
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (!reasons[i].empty()) {
-      result.rejected.push_back({candidates[i].ellipse_centre_px, "blob at " +
-                                 Position(candidates[i].ellipse_centre_px) + " " + reasons[i]});
+      result.rejected.push_back(
+          {candidates[i].ellipse_centre_px,
+           "blob at " + Position(candidates[i].ellipse_centre_px) + " " + reasons[i]});
     }
   }
   for (const auto& [id, i] : assigned) result.marks.push_back(candidates[i]);
@@ -749,7 +763,8 @@ void CorrectMarkCentres(PlateDetection& detection, const CirclePlate& plate,
     std::vector<Eigen::Vector2d> rim;
     for (int k = 0; k < kRimSamples; ++k) {
       const double a = 2.0 * kPi * k / kRimSamples;
-      const auto q = camera.Project(camera_from_plate * (c + radius * Eigen::Vector3d(std::cos(a), std::sin(a), 0)));
+      const auto q = camera.Project(camera_from_plate *
+                                    (c + radius * Eigen::Vector3d(std::cos(a), std::sin(a), 0)));
       if (q) rim.push_back(*q);
     }
     const auto ellipse = FitEllipse(rim);

@@ -52,9 +52,9 @@ struct Checker {
 // whose (-x, -y) corner is `origin`, interpolated bilinearly inside each square (clamped to the
 // nearest square outside the grid), so shared corners stay shared.
 std::function<Eigen::Vector2d(const Eigen::Vector2d&)> GridWarp(int nx, int ny, double square,
-                                                                 const Eigen::Vector2d& origin,
-                                                                 double tolerance_m,
-                                                                 std::uint64_t seed) {
+                                                                const Eigen::Vector2d& origin,
+                                                                double tolerance_m,
+                                                                std::uint64_t seed) {
   std::vector<Eigen::Vector2d> offsets(static_cast<std::size_t>((nx + 1) * (ny + 1)));
   for (std::size_t i = 0; i < offsets.size(); ++i) {
     Random rng(MixSeed(seed, i));
@@ -68,7 +68,9 @@ std::function<Eigen::Vector2d(const Eigen::Vector2d&)> GridWarp(int nx, int ny, 
     const int cy = std::clamp(static_cast<int>(std::floor(g.y())), 0, ny - 1);
     const double fx = std::clamp(g.x() - cx, 0.0, 1.0);
     const double fy = std::clamp(g.y() - cy, 0.0, 1.0);
-    const auto at = [&](int x, int y) { return offsets[static_cast<std::size_t>(y * (nx + 1) + x)]; };
+    const auto at = [&](int x, int y) {
+      return offsets[static_cast<std::size_t>(y * (nx + 1) + x)];
+    };
     const Eigen::Vector2d o = (1 - fy) * ((1 - fx) * at(cx, cy) + fx * at(cx + 1, cy)) +
                               fy * ((1 - fx) * at(cx, cy + 1) + fx * at(cx + 1, cy + 1));
     return p + o;
@@ -104,8 +106,7 @@ std::vector<std::string> ChessboardOptions::Validate() const {
   return check.problems;
 }
 
-std::vector<Eigen::Vector3d> ChessboardCornerPoints(int squares_x, int squares_y,
-                                                    double square_m) {
+std::vector<Eigen::Vector3d> ChessboardCornerPoints(int squares_x, int squares_y, double square_m) {
   std::vector<Eigen::Vector3d> points;
   const double x0 = -0.5 * squares_x * square_m;
   const double y0 = -0.5 * squares_y * square_m;

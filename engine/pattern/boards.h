@@ -50,15 +50,15 @@ PlanarPattern MakeChessboard(const ChessboardOptions& options, std::uint64_t see
                              const std::string& name = "chessboard");
 
 struct CharucoOptions {
-  int squares_x = 5;                      // squares along x
-  int squares_y = 7;                      // squares along y
-  double square_mm = 30.0;                // side of one square, mm
-  double marker_mm = 22.0;                // side of the ArUco marker (with its black border), mm
-  std::string dictionary = "DICT_4X4_50"; // OpenCV predefined dictionary name
-  double margin_mm = 10.0;                // light border around the squares, mm
+  int squares_x = 5;                       // squares along x
+  int squares_y = 7;                       // squares along y
+  double square_mm = 30.0;                 // side of one square, mm
+  double marker_mm = 22.0;                 // side of the ArUco marker (with its black border), mm
+  std::string dictionary = "DICT_4X4_50";  // OpenCV predefined dictionary name
+  double margin_mm = 10.0;                 // light border around the squares, mm
   double light_reflectance = 0.85;
   double dark_reflectance = 0.04;
-  double tolerance_mm = 0.03;             // ± between two corners (print), mm
+  double tolerance_mm = 0.03;  // ± between two corners (print), mm
 
   std::vector<std::string> Validate() const;
 };

@@ -103,7 +103,8 @@ TEST(Charuco, MarkersSitInTheLightSquaresAndCornersAreShared) {
       // Between the marker and the square edge: dark square or light surround of a marker.
       const double ring = *b.Reflectance(lo + Eigen::Vector2d(0.25 * (sq - ml), 0.5 * sq));
       // The marker's black border.
-      const double border = *b.Reflectance(lo + Eigen::Vector2d(0.5 * (sq - ml) + 0.3 * ml / 6, 0.5 * sq));
+      const double border =
+          *b.Reflectance(lo + Eigen::Vector2d(0.5 * (sq - ml) + 0.3 * ml / 6, 0.5 * sq));
       if (ring == o.dark_reflectance) {
         ++dark_squares;
         EXPECT_EQ(border, o.dark_reflectance);

@@ -45,10 +45,14 @@ bool Check(const std::string& what, double error, double bound) {
 bool CheckCamera(const std::string& side, const waymark::CameraModel& c, const json& truth,
                  double max_f_rel, double max_c_px) {
   bool ok = true;
-  ok &= Check(side + " fx relative error", std::abs(c.intrinsics().fx / truth["fx"].get<double>() - 1.0), max_f_rel);
-  ok &= Check(side + " fy relative error", std::abs(c.intrinsics().fy / truth["fy"].get<double>() - 1.0), max_f_rel);
-  ok &= Check(side + " cx error [px]", std::abs(c.intrinsics().cx - truth["cx"].get<double>()), max_c_px);
-  ok &= Check(side + " cy error [px]", std::abs(c.intrinsics().cy - truth["cy"].get<double>()), max_c_px);
+  ok &= Check(side + " fx relative error",
+              std::abs(c.intrinsics().fx / truth["fx"].get<double>() - 1.0), max_f_rel);
+  ok &= Check(side + " fy relative error",
+              std::abs(c.intrinsics().fy / truth["fy"].get<double>() - 1.0), max_f_rel);
+  ok &= Check(side + " cx error [px]", std::abs(c.intrinsics().cx - truth["cx"].get<double>()),
+              max_c_px);
+  ok &= Check(side + " cy error [px]", std::abs(c.intrinsics().cy - truth["cy"].get<double>()),
+              max_c_px);
   return ok;
 }
 
@@ -82,23 +86,24 @@ int main(int argc, char** argv) {
       const json truth = Read(argv[3])[std::string(argv[4])];
       const double sigmas = std::stod(argv[5]);
       const auto& std = m["parameter_std"];
-      if (!std.is_array() || std.size() != 10) throw std::runtime_error("mono file lacks parameter_std");
+      if (!std.is_array() || std.size() != 10)
+        throw std::runtime_error("mono file lacks parameter_std");
       bool ok = true;
       const char* names[] = {"fx", "fy", "cx", "cy"};
       for (int k = 0; k < 4; ++k) {
         const double s = std[static_cast<std::size_t>(k)].get<double>();
-        ok &= Check(std::string(names[k]) + " error [px]",
-                    std::abs(m[names[k]].get<double>() - truth[names[k]].get<double>()),
-                    sigmas * s);
+        ok &=
+            Check(std::string(names[k]) + " error [px]",
+                  std::abs(m[names[k]].get<double>() - truth[names[k]].get<double>()), sigmas * s);
       }
       return ok ? 0 : 1;
     }
     if (mode == "handeye" && argc == 6) {
       const json h = Read(argv[2]);
       const json truth = Read(argv[3]);
-      const bool ok = CheckPose("flange_from_camera", PoseOf(h["flange_from_camera"]),
-                                PoseOf(truth["flange_from_camera"]), std::stod(argv[4]),
-                                std::stod(argv[5]));
+      const bool ok =
+          CheckPose("flange_from_camera", PoseOf(h["flange_from_camera"]),
+                    PoseOf(truth["flange_from_camera"]), std::stod(argv[4]), std::stod(argv[5]));
       return ok ? 0 : 1;
     }
     std::cerr << "usage: capture_truth_check stereo|mono|handeye ... (see the source)\n";

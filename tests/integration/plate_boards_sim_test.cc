@@ -87,8 +87,9 @@ Errors Compare(const BoardDetection& d, const Shot& shot, int corners_per_row) {
   double sum2 = 0.0;
   for (std::size_t i = 0; i < d.observation.point_ids.size(); ++i) {
     const int id = d.observation.point_ids[i];
-    const auto truth2d = shot.board.FindFeaturePoint(
-        "corner_" + std::to_string(id / corners_per_row) + "_" + std::to_string(id % corners_per_row));
+    const auto truth2d =
+        shot.board.FindFeaturePoint("corner_" + std::to_string(id / corners_per_row) + "_" +
+                                    std::to_string(id % corners_per_row));
     const Eigen::Vector3d truth(truth2d->truth.x(), truth2d->truth.y(), 0.0);
     const Eigen::Vector2d projected = *shot.camera.Project(shot.camera_from_plate * truth);
     const double error = (d.observation.pixels[i] - projected).norm();
@@ -112,8 +113,8 @@ pattern::ChessboardOptions ChessboardPattern() {
 }
 
 TEST(ChessboardSim, FrontalNoiselessCornersAreSubpixel) {
-  const Shot shot = Render(pattern::MakeChessboard(ChessboardPattern(), 1), 0.0, 10.0, {0, 0},
-                           false, 1);
+  const Shot shot =
+      Render(pattern::MakeChessboard(ChessboardPattern(), 1), 0.0, 10.0, {0, 0}, false, 1);
   const BoardDetection d = DetectChessboard(shot.image, Chessboard());
   ASSERT_TRUE(d.found) << d.message;
   EXPECT_EQ(d.observation.point_ids.size(), 40u);
@@ -125,8 +126,8 @@ TEST(ChessboardSim, FrontalNoiselessCornersAreSubpixel) {
 
 TEST(ChessboardSim, OrientationIsFoundWhateverTheSpin) {
   for (const double spin : {0.0, 90.0, 180.0, 270.0, 200.0}) {
-    const Shot shot = Render(pattern::MakeChessboard(ChessboardPattern(), 2), 20.0, spin, {0, 0},
-                             false, 2);
+    const Shot shot =
+        Render(pattern::MakeChessboard(ChessboardPattern(), 2), 20.0, spin, {0, 0}, false, 2);
     const BoardDetection d = DetectChessboard(shot.image, Chessboard());
     ASSERT_TRUE(d.found) << "spin " << spin << ": " << d.message;
     EXPECT_TRUE(Compare(d, shot, 8).identified) << "spin " << spin;
@@ -134,10 +135,10 @@ TEST(ChessboardSim, OrientationIsFoundWhateverTheSpin) {
 }
 
 TEST(ChessboardSim, TiltedNoisyDefocusedCornersStayWithinTheNoiseBound) {
-  const Shot clean = Render(pattern::MakeChessboard(ChessboardPattern(), 3), 30.0, -25.0,
-                            {0.03, 0.02}, false, 3);
-  const Shot noisy = Render(pattern::MakeChessboard(ChessboardPattern(), 3), 30.0, -25.0,
-                            {0.03, 0.02}, true, 3);
+  const Shot clean =
+      Render(pattern::MakeChessboard(ChessboardPattern(), 3), 30.0, -25.0, {0.03, 0.02}, false, 3);
+  const Shot noisy =
+      Render(pattern::MakeChessboard(ChessboardPattern(), 3), 30.0, -25.0, {0.03, 0.02}, true, 3);
   const BoardDetection dc = DetectChessboard(clean.image, Chessboard());
   const BoardDetection dn = DetectChessboard(noisy.image, Chessboard());
   ASSERT_TRUE(dc.found) << dc.message;
@@ -168,8 +169,8 @@ TEST(ChessboardSim, NoBoardIsReportedNotCrashed) {
 CharucoPlate Charuco() { return CharucoPlate{}; }  // 5 x 7 squares of 30 mm, 22 mm DICT_4X4_50
 
 TEST(CharucoSim, FrontalNoiselessCornersAreSubpixelAndIdentified) {
-  const Shot shot = Render(pattern::MakeCharucoBoard(pattern::CharucoOptions{}, 1), 0.0, 15.0,
-                           {0, 0}, false, 1);
+  const Shot shot =
+      Render(pattern::MakeCharucoBoard(pattern::CharucoOptions{}, 1), 0.0, 15.0, {0, 0}, false, 1);
   const BoardDetection d = DetectCharuco(shot.image, Charuco());
   ASSERT_TRUE(d.found) << d.message;
   EXPECT_EQ(d.markers, 17);
@@ -212,8 +213,8 @@ TEST(CharucoSim, TiltedNoisyAndPartlyOutsideTheImage) {
 }
 
 TEST(CharucoSim, WrongDictionaryFindsNothingAndSaysSo) {
-  const Shot shot = Render(pattern::MakeCharucoBoard(pattern::CharucoOptions{}, 3), 0.0, 0.0,
-                           {0, 0}, false, 3);
+  const Shot shot =
+      Render(pattern::MakeCharucoBoard(pattern::CharucoOptions{}, 3), 0.0, 0.0, {0, 0}, false, 3);
   CharucoPlate wrong = Charuco();
   wrong.dictionary = "DICT_6X6_250";
   const BoardDetection d = DetectCharuco(shot.image, wrong);

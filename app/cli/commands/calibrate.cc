@@ -86,7 +86,8 @@ void PrintCamera(std::ostream& out, const std::string& title, const CameraModel&
   for (int k = 0; k < CameraModel::kParameterCount; ++k) {
     if (k == 4) continue;  // skew is fixed at 0
     out << " " << names[k] << " " << Fixed(p[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
-    if (static_cast<int>(std.size()) == CameraModel::kParameterCount && std[static_cast<std::size_t>(k)] > 0.0) {
+    if (static_cast<int>(std.size()) == CameraModel::kParameterCount &&
+        std[static_cast<std::size_t>(k)] > 0.0) {
       out << " ±" << Fixed(std[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
     }
   }
@@ -94,8 +95,8 @@ void PrintCamera(std::ostream& out, const std::string& title, const CameraModel&
 }
 
 // Detection failures per view and camera, in plain words.
-void PrintDetections(std::ostream& out, const CaptureManifest& manifest,
-                     const CaptureDetections& d, CaptureCameras cameras) {
+void PrintDetections(std::ostream& out, const CaptureManifest& manifest, const CaptureDetections& d,
+                     CaptureCameras cameras) {
   int missing = 0;
   for (std::size_t i = 0; i < manifest.views.size(); ++i) {
     const auto note = [&](const BoardDetection& b, const std::string& file) {
@@ -111,13 +112,16 @@ void PrintDetections(std::ostream& out, const CaptureManifest& manifest,
 
 void PrintViews(std::ostream& out, const std::vector<ViewReport>& left,
                 const std::vector<ViewReport>* right) {
-  out << "| view | " << (right ? "left points | left RMS [px] | right points | right RMS [px]"
-                                : "points | RMS [px]")
+  out << "| view | "
+      << (right ? "left points | left RMS [px] | right points | right RMS [px]"
+                : "points | RMS [px]")
       << " | status |\n|---|---|---|" << (right ? "---|---|" : "") << "---|\n";
   for (std::size_t i = 0; i < left.size(); ++i) {
     const ViewReport& l = left[i];
     out << "| " << i << " | " << l.points << " | " << (l.used ? Fixed(l.rms_px, 3) : "-");
-    std::string status = !l.used ? "not used: " + l.reason : l.outlier ? "OUTLIER: " + l.reason : "ok";
+    std::string status = !l.used     ? "not used: " + l.reason
+                         : l.outlier ? "OUTLIER: " + l.reason
+                                     : "ok";
     if (right) {
       const ViewReport& r = (*right)[i];
       out << " | " << r.points << " | " << (r.used ? Fixed(r.rms_px, 3) : "-");
@@ -163,8 +167,8 @@ void PrintVerdict(std::ostream& out, bool good, const std::vector<std::string>& 
   out << "\nVerdict: " << (good ? "GOOD" : "NOT GOOD ENOUGH") << "\n";
   for (const auto& l : lines) out << "  - " << l << "\n";
   if (camera_rules) {
-    out << "  (rules: RMS <= " << kGoodRmsPx << " px, rectification error <= "
-        << kGoodRectificationPx << " px, >= " << kRecommendedViews
+    out << "  (rules: RMS <= " << kGoodRmsPx
+        << " px, rectification error <= " << kGoodRectificationPx << " px, >= " << kRecommendedViews
         << " views used, coverage >= " << kGoodCoverage << ")\n";
   } else {
     out << "  (rules of engine/calibration/hand_eye.h: poses, motion spread, chain errors)\n";
@@ -177,11 +181,12 @@ int RunStereo(const ParsedArgs& args, CommandContext& context) {
   StderrProgress progress(context.err);
   const auto start = std::chrono::steady_clock::now();
   SubProgress detect_progress(progress, 0.0, 0.4);
-  const CaptureDetections d = DetectCapture(c.images, c.manifest, c.plate, CaptureCameras::kBoth,
-                                            {}, {}, detect_progress);
+  const CaptureDetections d =
+      DetectCapture(c.images, c.manifest, c.plate, CaptureCameras::kBoth, {}, {}, detect_progress);
   SubProgress solve_progress(progress, 0.4, 1.0);
   const StereoCalibrationResult r = CalibrateStereoCapture(d, c.plate, {}, {}, solve_progress);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::ostream& out = context.out;
   out << "Stereo calibration: " << c.manifest.views.size() << " views (" << d.width << " x "
       << d.height << "), plate " << c.plate.name() << " (" << ToString(c.plate.kind) << ")\n"
@@ -199,7 +204,8 @@ int RunStereo(const ParsedArgs& args, CommandContext& context) {
   // The joint solve reports only right_from_left's deviations; the ± here are the mono
   // initialisations' (the joint solve shares the plate poses, so they are upper bounds).
   PrintCamera(out, "Left camera (± of the mono solve)", rig.left(), r.left_initial.parameter_std);
-  PrintCamera(out, "Right camera (± of the mono solve)", rig.right(), r.right_initial.parameter_std);
+  PrintCamera(out, "Right camera (± of the mono solve)", rig.right(),
+              r.right_initial.parameter_std);
   const Vector6d e = rig.right_from_left().ToXyzMmEulerDeg();
   out << "right_from_left: x/y/z " << Fixed(e[0], 3) << " / " << Fixed(e[1], 3) << " / "
       << Fixed(e[2], 3) << " mm, a/b/g " << Fixed(e[3], 4) << " / " << Fixed(e[4], 4) << " / "
@@ -238,10 +244,12 @@ int RunStereo(const ParsedArgs& args, CommandContext& context) {
                     std::to_string(kRecommendedViews));
   }
   const auto points = c.plate.Points();
-  for (const auto& l : CoverageVerdict(rig.left(), points, Observations(d.left), "left", good, out)) {
+  for (const auto& l :
+       CoverageVerdict(rig.left(), points, Observations(d.left), "left", good, out)) {
     lines.push_back(l);
   }
-  for (const auto& l : CoverageVerdict(rig.right(), points, Observations(d.right), "right", good, out)) {
+  for (const auto& l :
+       CoverageVerdict(rig.right(), points, Observations(d.right), "right", good, out)) {
     lines.push_back(l);
   }
   PrintVerdict(out, good && outliers == 0, lines);
@@ -284,7 +292,8 @@ int RunMono(const ParsedArgs& args, CommandContext& context) {
   StderrProgress progress(context.err);
   SubProgress detect_progress(progress, 0.0, 0.4);
   const CaptureCameras which = left ? CaptureCameras::kLeft : CaptureCameras::kRight;
-  const CaptureDetections d = DetectCapture(c.images, c.manifest, c.plate, which, {}, {}, detect_progress);
+  const CaptureDetections d =
+      DetectCapture(c.images, c.manifest, c.plate, which, {}, {}, detect_progress);
   SubProgress solve_progress(progress, 0.4, 1.0);
   const MonoCalibrationResult r = CalibrateMonoCapture(d, c.plate, left, {}, {}, solve_progress);
   std::ostream& out = context.out;
@@ -315,14 +324,17 @@ int RunMono(const ParsedArgs& args, CommandContext& context) {
   }
   if (r.rms_px > kGoodRmsPx) {
     good = false;
-    lines.push_back("reprojection RMS " + Fixed(r.rms_px, 3) + " px is above " + Fixed(kGoodRmsPx, 1) + " px");
+    lines.push_back("reprojection RMS " + Fixed(r.rms_px, 3) + " px is above " +
+                    Fixed(kGoodRmsPx, 1) + " px");
   }
   if (used < kRecommendedViews) {
     good = false;
-    lines.push_back(std::to_string(used) + " views used; capture at least " + std::to_string(kRecommendedViews));
+    lines.push_back(std::to_string(used) + " views used; capture at least " +
+                    std::to_string(kRecommendedViews));
   }
   const auto points = c.plate.Points();
-  for (const auto& l : CoverageVerdict(r.camera, points, Observations(left ? d.left : d.right), camera, good, out)) {
+  for (const auto& l : CoverageVerdict(r.camera, points, Observations(left ? d.left : d.right),
+                                       camera, good, out)) {
     lines.push_back(l);
   }
   PrintVerdict(out, good, lines);
@@ -330,16 +342,27 @@ int RunMono(const ParsedArgs& args, CommandContext& context) {
   const Distortion& dist = r.camera.distortion();
   nlohmann::json views = nlohmann::json::array();
   for (const ViewReport& v : r.views) {
-    views.push_back({{"view", v.view}, {"used", v.used}, {"outlier", v.outlier},
-                     {"reason", v.reason}, {"points", v.points}, {"rms_px", v.rms_px}});
+    views.push_back({{"view", v.view},
+                     {"used", v.used},
+                     {"outlier", v.outlier},
+                     {"reason", v.reason},
+                     {"points", v.points},
+                     {"rms_px", v.rms_px}});
   }
   WriteJson(out_file, {{"schema_version", 1},
                        {"kind", "mono"},
                        {"camera", camera},
                        {"width_px", r.camera.width()},
                        {"height_px", r.camera.height()},
-                       {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}, {"skew", k.skew},
-                       {"k1", dist.k1}, {"k2", dist.k2}, {"k3", dist.k3}, {"p1", dist.p1},
+                       {"fx", k.fx},
+                       {"fy", k.fy},
+                       {"cx", k.cx},
+                       {"cy", k.cy},
+                       {"skew", k.skew},
+                       {"k1", dist.k1},
+                       {"k2", dist.k2},
+                       {"k3", dist.k3},
+                       {"p1", dist.p1},
                        {"p2", dist.p2},
                        {"parameter_std", r.parameter_std},
                        {"rms_px", r.rms_px},
@@ -365,17 +388,19 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   const std::filesystem::path out_file = args.Required("out");
   StderrProgress progress(context.err);
   SubProgress detect_progress(progress, 0.0, 0.5);
-  const CaptureDetections d = DetectCapture(c.images, c.manifest, c.plate, CaptureCameras::kBoth,
-                                            {}, {}, detect_progress);
+  const CaptureDetections d =
+      DetectCapture(c.images, c.manifest, c.plate, CaptureCameras::kBoth, {}, {}, detect_progress);
   if (d.width != stereo.rig.left().width() || d.height != stereo.rig.left().height()) {
     ThrowInvalidArgument(args.Required("stereo") + ": calibrated for " +
                          std::to_string(stereo.rig.left().width()) + " x " +
-                         std::to_string(stereo.rig.left().height()) + " images, but the capture's "
-                         "images are " + std::to_string(d.width) + " x " + std::to_string(d.height));
+                         std::to_string(stereo.rig.left().height()) +
+                         " images, but the capture's "
+                         "images are " +
+                         std::to_string(d.width) + " x " + std::to_string(d.height));
   }
   SubProgress solve_progress(progress, 0.5, 1.0);
-  const HandEyeResult r = CalibrateHandEyeCapture(d, c.manifest, c.plate, stereo.rig, true, {}, {},
-                                                  solve_progress);
+  const HandEyeResult r =
+      CalibrateHandEyeCapture(d, c.manifest, c.plate, stereo.rig, true, {}, {}, solve_progress);
   std::ostream& out = context.out;
   out << "Hand-eye calibration: " << c.manifest.views.size() << " robot poses, plate "
       << c.plate.name() << "\nDetection:\n";
@@ -399,16 +424,19 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
       << Fixed(r.rms_px, 3) << " px\n";
   out << "| pose | chain [mm] | chain [deg] | status |\n|---|---|---|---|\n";
   for (const ChainError& e : r.chain_errors) {
-    out << "| " << e.pose << " | " << Fixed(e.translation_mm, 3) << " | " << Fixed(e.rotation_deg, 4)
-        << " | " << (e.outlier ? "OUTLIER" : "ok") << " |\n";
+    out << "| " << e.pose << " | " << Fixed(e.translation_mm, 3) << " | "
+        << Fixed(e.rotation_deg, 4) << " | " << (e.outlier ? "OUTLIER" : "ok") << " |\n";
   }
-  for (const int p : r.unusable_poses) out << "pose " << p << ": plate not seen well enough, not used\n";
+  for (const int p : r.unusable_poses)
+    out << "pose " << p << ": plate not seen well enough, not used\n";
   std::vector<std::string> lines = r.verdict;
   PrintVerdict(out, r.good_enough, lines, false);
   nlohmann::json chain = nlohmann::json::array();
   for (const ChainError& e : r.chain_errors) {
-    chain.push_back({{"pose", e.pose}, {"translation_mm", e.translation_mm},
-                     {"rotation_deg", e.rotation_deg}, {"outlier", e.outlier}});
+    chain.push_back({{"pose", e.pose},
+                     {"translation_mm", e.translation_mm},
+                     {"rotation_deg", e.rotation_deg},
+                     {"outlier", e.outlier}});
   }
   WriteJson(out_file, {{"schema_version", 1},
                        {"kind", "handeye"},
@@ -432,21 +460,26 @@ int RunCalibrate(const std::vector<std::string>& raw, CommandContext& context) {
   if (raw.empty()) ThrowInvalidArgument("calibrate needs a subcommand: mono, stereo or handeye");
   const std::string& what = raw[0];
   if (what == "stereo") {
-    const ParsedArgs args(raw, OptionSpec{{"images", "plate", "out", "opencv-yaml", "ros-dir"}, {}});
-    if (args.positionals().size() != 1) ThrowInvalidArgument("calibrate stereo takes no extra arguments");
+    const ParsedArgs args(raw,
+                          OptionSpec{{"images", "plate", "out", "opencv-yaml", "ros-dir"}, {}});
+    if (args.positionals().size() != 1)
+      ThrowInvalidArgument("calibrate stereo takes no extra arguments");
     return RunStereo(args, context);
   }
   if (what == "mono") {
     const ParsedArgs args(raw, OptionSpec{{"images", "plate", "out", "camera", "opencv-yaml"}, {}});
-    if (args.positionals().size() != 1) ThrowInvalidArgument("calibrate mono takes no extra arguments");
+    if (args.positionals().size() != 1)
+      ThrowInvalidArgument("calibrate mono takes no extra arguments");
     return RunMono(args, context);
   }
   if (what == "handeye") {
     const ParsedArgs args(raw, OptionSpec{{"images", "plate", "out", "stereo"}, {}});
-    if (args.positionals().size() != 1) ThrowInvalidArgument("calibrate handeye takes no extra arguments");
+    if (args.positionals().size() != 1)
+      ThrowInvalidArgument("calibrate handeye takes no extra arguments");
     return RunHandEye(args, context);
   }
-  ThrowInvalidArgument("unknown calibrate subcommand '" + what + "' (expected mono, stereo or handeye)");
+  ThrowInvalidArgument("unknown calibrate subcommand '" + what +
+                       "' (expected mono, stereo or handeye)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(

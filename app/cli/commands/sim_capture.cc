@@ -57,9 +57,17 @@ nlohmann::json PoseJson(const Pose& pose) {
 nlohmann::json CameraJson(const CameraModel& c) {
   const Intrinsics& k = c.intrinsics();
   const Distortion& d = c.distortion();
-  return {{"width_px", c.width()}, {"height_px", c.height()}, {"fx", k.fx},   {"fy", k.fy},
-          {"cx", k.cx},            {"cy", k.cy},              {"k1", d.k1},   {"k2", d.k2},
-          {"k3", d.k3},            {"p1", d.p1},              {"p2", d.p2}};
+  return {{"width_px", c.width()},
+          {"height_px", c.height()},
+          {"fx", k.fx},
+          {"fy", k.fy},
+          {"cx", k.cx},
+          {"cy", k.cy},
+          {"k1", d.k1},
+          {"k2", d.k2},
+          {"k3", d.k3},
+          {"p1", d.p1},
+          {"p2", d.p2}};
 }
 
 // The plate description a detector needs for the rendered pattern.
@@ -137,9 +145,8 @@ std::vector<Pose> StereoPlateFromCamera(int views, std::uint64_t seed, double ha
 }  // namespace
 
 int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(raw, OptionSpec{{"scenario", "out", "kind", "views", "width", "height",
-                                         "seed"},
-                                        {}});
+  const ParsedArgs args(
+      raw, OptionSpec{{"scenario", "out", "kind", "views", "width", "height", "seed"}, {}});
   if (args.positionals().size() != 1) ThrowInvalidArgument("sim capture takes no extra arguments");
   const std::string kind = args.Required("kind");
   if (kind != "stereo" && kind != "handeye") {
@@ -220,9 +227,9 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
     plan_options.pose_count = static_cast<int>(views);
     plan_options.seed = scenario.seed;
     plan_options.candidates = std::max(800, 10 * static_cast<int>(views));
-    const HandEyePosePlan plan = PlanHandEyePoses(kinematics, start,
-                                                  world_from_base.inverse() * world_from_plate,
-                                                  flange_from_camera, plan_options);
+    const HandEyePosePlan plan =
+        PlanHandEyePoses(kinematics, start, world_from_base.inverse() * world_from_plate,
+                         flange_from_camera, plan_options);
     if (!plan.ok) throw std::runtime_error("hand-eye pose planning failed: " + plan.message);
     for (const PlannedPose& p : plan.poses) joints.push_back(p.joints);
   } else {
@@ -242,7 +249,8 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
 
   CaptureManifest manifest;
   manifest.kind = handeye ? CaptureKind::kHandEye : CaptureKind::kStereo;
-  manifest.source = "waymark-cli sim capture (simulator, seed " + std::to_string(scenario.seed) + ")";
+  manifest.source =
+      "waymark-cli sim capture (simulator, seed " + std::to_string(scenario.seed) + ")";
   nlohmann::json truth_views = nlohmann::json::array();
   const int n = handeye ? static_cast<int>(joints.size()) : static_cast<int>(stereo_poses.size());
   for (int k = 0; k < n; ++k) {
@@ -258,9 +266,10 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
       robot->AdvanceClock(1.0);  // let the vibration settle
       view.base_from_flange = robot->BaseFromFlange().WithFrames({}, {});
       truth_view["base_from_flange_reported"] = PoseJson(*view.base_from_flange);
-      truth_view["base_from_flange_true"] = PoseJson(robot->TrueBaseFromFlange().WithFrames({}, {}));
-      world_from_left = world_from_base * robot->TrueBaseFromFlange().WithFrames({}, {}) *
-                        flange_from_camera;
+      truth_view["base_from_flange_true"] =
+          PoseJson(robot->TrueBaseFromFlange().WithFrames({}, {}));
+      world_from_left =
+          world_from_base * robot->TrueBaseFromFlange().WithFrames({}, {}) * flange_from_camera;
     } else {
       world_from_left = world_from_plate * stereo_poses[static_cast<std::size_t>(k)];
     }
@@ -284,9 +293,10 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
   for (const auto& plane : truth.planes) {
     if (plane.name != plate_pattern->name) continue;
     for (const auto& f : plane.features) {
-      features.push_back({{"name", f.name},
-                          {"nominal_mm", {MmFromM(f.nominal_in_plane.x()), MmFromM(f.nominal_in_plane.y())}},
-                          {"true_mm", {MmFromM(f.true_in_plane.x()), MmFromM(f.true_in_plane.y())}}});
+      features.push_back(
+          {{"name", f.name},
+           {"nominal_mm", {MmFromM(f.nominal_in_plane.x()), MmFromM(f.nominal_in_plane.y())}},
+           {"true_mm", {MmFromM(f.true_in_plane.x()), MmFromM(f.true_in_plane.y())}}});
     }
   }
   const nlohmann::json root = {
