@@ -11,3 +11,4 @@ target_link_libraries(waymark-cli PRIVATE waymark::store nlohmann_json::nlohmann
 target_link_libraries(waymark-cli PRIVATE waymark::sim opencv_core opencv_imgcodecs)
 target_link_libraries(waymark-cli PRIVATE waymark_experiments)
 target_link_libraries(waymark-cli PRIVATE waymark::markers waymark::calibration)
+target_link_libraries(waymark-cli PRIVATE waymark::calibration waymark::workflows nlohmann_json::nlohmann_json)
