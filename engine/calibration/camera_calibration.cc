@@ -588,7 +588,9 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
     covariance_options.null_space_rank = -1;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks = {
-        {extrinsic.data(), extrinsic.data()}};
+        {extrinsic.data(), extrinsic.data()},
+        {left_intr.data(), left_intr.data()},
+        {right_intr.data(), right_intr.data()}};
     const int free_parameters =
         2 * (CameraModel::kParameterCount - static_cast<int>(FixedIntrinsicIndices(options).size())) +
         6 + 6 * static_cast<int>(result.left_initial.views.size());
@@ -599,6 +601,13 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
       const double scale = 2.0 * summary.final_cost / dof;
       result.extrinsic_std.resize(6);
       for (int i = 0; i < 6; ++i) result.extrinsic_std[i] = std::sqrt(std::max(0.0, scale * c(i, i)));
+      Eigen::Matrix<double, 10, 10, Eigen::RowMajor> ci;
+      for (auto [block, out] : {std::pair{left_intr.data(), &result.left_parameter_std},
+                                std::pair{right_intr.data(), &result.right_parameter_std}}) {
+        covariance.GetCovarianceBlock(block, block, ci.data());
+        out->resize(10);
+        for (int i = 0; i < 10; ++i) (*out)[i] = std::sqrt(std::max(0.0, scale * ci(i, i)));
+      }
     }
   }
 

@@ -109,6 +109,10 @@ struct StereoCalibrationResult {
   double best_single_view_rectification_error_px = 0.0;
   // Standard deviations of right_from_left: [rx, ry, rz (rad), tx, ty, tz (m)].
   std::vector<double> extrinsic_std;
+  // Standard deviations of each camera's 10 intrinsic parameters (CameraModel::Parameters order)
+  // from the joint solve; 0 for fixed parameters, empty when the covariance was not computed.
+  std::vector<double> left_parameter_std;
+  std::vector<double> right_parameter_std;
   int iterations = 0;
 
   bool IsUsable() const { return status == CalibrationStatus::kOk; }

@@ -163,6 +163,20 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
     EXPECT_GT(r.extrinsic_std[3 + i], 0.0);
     EXPECT_LT(std::abs(t_err[i]), 4.5 * r.extrinsic_std[3 + i]) << "axis " << i;
   }
+  // The joint solve's intrinsic standard deviations: fx, fy, cx, cy, k1, k2 within 4.5 sigma.
+  ASSERT_EQ(r.left_parameter_std.size(), 10u);
+  ASSERT_EQ(r.right_parameter_std.size(), 10u);
+  for (const bool is_left : {true, false}) {
+    const std::vector<double> truth = (is_left ? left : right).Parameters();
+    const std::vector<double> estimate = (is_left ? r.rig->left() : r.rig->right()).Parameters();
+    const std::vector<double>& std_dev = is_left ? r.left_parameter_std : r.right_parameter_std;
+    EXPECT_EQ(std_dev[4], 0.0);  // skew is fixed
+    for (const int i : {0, 1, 2, 3, 5, 6}) {
+      EXPECT_GT(std_dev[i], 0.0) << "parameter " << i;
+      EXPECT_LT(std::abs(estimate[i] - truth[i]), 4.5 * std_dev[i])
+          << (is_left ? "left" : "right") << " parameter " << i;
+    }
+  }
   EXPECT_NEAR(r.mean_error_left_px, kSigmaPx * std::sqrt(kPi / 2.0), 0.15 * kSigmaPx);
   EXPECT_NEAR(r.mean_error_right_px, kSigmaPx * std::sqrt(kPi / 2.0), 0.15 * kSigmaPx);
   // Eq. 39: the rectified vertical offsets are pure detection noise (|N(0, sqrt(2) sigma)|).

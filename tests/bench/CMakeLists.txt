@@ -25,3 +25,12 @@ waymark_set_warnings(render_bench)
 # Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
 add_test(NAME bench.render COMMAND render_bench --benchmark_filter=/320/ --benchmark_min_time=0.01)
 set_tests_properties(bench.render PROPERTIES LABELS "bench")
+
+add_executable(stereo_calibration_bench stereo_calibration_bench.cc)
+target_link_libraries(stereo_calibration_bench PRIVATE waymark_experiments opencv_core
+                      opencv_calib3d opencv_features2d)
+waymark_set_warnings(stereo_calibration_bench)
+# Smoke run only (1280 x 1024, 8 views); the full-size comparison is run by hand (see the file).
+add_test(NAME bench.stereo_calibration
+  COMMAND stereo_calibration_bench --width 1280 --height 1024 --views 8)
+set_tests_properties(bench.stereo_calibration PROPERTIES LABELS "bench" TIMEOUT 300)

@@ -34,4 +34,12 @@ expect 2 experiment no-such-experiment
 expect 2 experiment handeye --robot bogus
 expect 2 experiment handeye --poses 2
 expect 2 experiment handeye --width 10
+expect 2 experiment handeye --views 10
+expect 2 experiment stereo-accuracy --views 0
+expect 2 experiment stereo-accuracy --views 3
+expect 2 experiment stereo-accuracy --robot perfect
+expect 2 experiment stereo-accuracy --width 100
+tmp=$(mktemp); echo '{"no_such_field": 1}' > "$tmp"
+expect 2 experiment stereo-accuracy --scenario "$tmp"
+rm -f "$tmp"
 exit $fail

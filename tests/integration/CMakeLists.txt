@@ -8,3 +8,7 @@ waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
   DEPS waymark::workflows waymark::sim waymark_experiments
   LABELS integration TIMEOUT 900)
+waymark_add_gtest(NAME stereo_accuracy_experiment_test
+  SOURCES stereo_accuracy_experiment_test.cc
+  DEPS waymark_experiments nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 600)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `waymark-cli experiment NAME`: re-runs a thesis experiment on the simulator and prints its
-// table (Markdown), optionally writing it as JSON. Implemented so far: handeye (5.7.2).
+// table (Markdown), optionally writing it as JSON. Implemented so far: stereo-accuracy (5.2–5.3)
+// and handeye (5.7.2).
 
 #include <fstream>
 #include <ostream>
@@ -9,7 +10,9 @@
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
+#include "engine/sim/scenario.h"
 #include "tests/experiments/handeye_experiment.h"
+#include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::cli {
 namespace {
@@ -33,15 +36,70 @@ std::vector<int> ParseList(const std::string& text, const std::string& option) {
   return values;
 }
 
-int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
-  const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed"}, {}});
-  if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("experiment needs exactly one NAME (available: handeye)");
+void WriteReport(const ParsedArgs& args, const experiments::ExperimentReport& report,
+                 CommandContext& context) {
+  context.out << report.markdown;
+  if (const auto out = args.Value("out")) {
+    std::ofstream file(*out);
+    if (!file || !(file << report.json)) {
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + *out);
+    }
   }
-  const std::string name = args.positionals()[0];
-  if (name != "handeye") {
-    ThrowInvalidArgument("unknown experiment '" + name + "' (available: handeye)");
+}
+
+// Options that belong to one experiment only are refused for the others.
+void RefuseOptions(const ParsedArgs& args, const std::string& name,
+                   const std::vector<std::string>& options) {
+  for (const auto& option : options) {
+    if (args.Has(option)) {
+      ThrowInvalidArgument("option --" + option + " does not apply to experiment " + name);
+    }
   }
+}
+
+std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int default_height) {
+  const long long width = args.Integer("width").value_or(default_width);
+  const long long height = args.Integer("height").value_or(default_height);
+  if (width < 320 || height < 256 || width > 8192 || height > 8192) {
+    ThrowInvalidArgument("options --width/--height must be within 320x256 .. 8192x8192");
+  }
+  return {static_cast<int>(width), static_cast<int>(height)};
+}
+
+int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
+  RefuseOptions(args, "stereo-accuracy", {"poses", "robot"});
+  experiments::StereoAccuracyOptions options;
+  if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
+  if (const auto seed = args.Integer("seed")) {
+    options.seed = static_cast<std::uint64_t>(*seed);
+    options.scenario.seed = options.seed;
+  } else {
+    options.seed = options.scenario.seed;
+  }
+  const auto [width, height] =
+      Resolution(args, options.scenario.rig.left.width_px, options.scenario.rig.left.height_px);
+  if (width != options.scenario.rig.left.width_px || height != options.scenario.rig.left.height_px) {
+    sim::SetResolution(options.scenario, width, height);
+  }
+  auto count = [&](const char* option, int& value) {
+    if (const auto v = args.Integer(option)) {
+      if (*v < 1 || *v > 1000) {
+        ThrowInvalidArgument(std::string("option --") + option + " must be within 1..1000, got " +
+                             std::to_string(*v));
+      }
+      value = static_cast<int>(*v);
+    }
+  };
+  count("views", options.views);
+  count("static", options.static_measurements);
+  count("placements", options.placements);
+  WriteReport(args, experiments::StereoAccuracyReport(experiments::RunStereoAccuracyExperiment(options)),
+              context);
+  return kExitOk;
+}
+
+int RunHandEye(const ParsedArgs& args, CommandContext& context) {
+  RefuseOptions(args, "handeye", {"scenario", "views", "static", "placements"});
   experiments::HandEyeExperimentOptions options;
   if (const auto poses = args.Value("poses")) options.pose_counts = ParseList(*poses, "poses");
   if (const auto robot = args.Value("robot")) {
@@ -50,27 +108,37 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
     else if (*robot == "both") options.perfect_robot = {true, false};
     else ThrowInvalidArgument("option --robot expects perfect, default or both, got '" + *robot + "'");
   }
-  const long long width = args.Integer("width").value_or(2560);
-  const long long height = args.Integer("height").value_or(2048);
-  if (width < 320 || height < 256 || width > 8192 || height > 8192) {
-    ThrowInvalidArgument("options --width/--height must be within 320x256 .. 8192x8192");
-  }
-  options.width_px = static_cast<int>(width);
-  options.height_px = static_cast<int>(height);
+  const auto [width, height] = Resolution(args, 2560, 2048);
+  options.width_px = width;
+  options.height_px = height;
   options.seed = static_cast<std::uint64_t>(args.Integer("seed").value_or(1));
-  const experiments::ExperimentReport report = experiments::RunHandEyeExperiment(options);
-  context.out << report.markdown;
-  if (const auto out = args.Value("out")) {
-    std::ofstream file(*out);
-    if (!file || !(file << report.json)) {
-      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + *out);
-    }
-  }
+  WriteReport(args, experiments::RunHandEyeExperiment(options), context);
   return kExitOk;
 }
 
+int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
+  const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed",
+                                              "scenario", "views", "static", "placements"},
+                                             {}});
+  if (args.positionals().size() != 1) {
+    ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye)");
+  }
+  const std::string name = args.positionals()[0];
+  if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
+  if (name == "handeye") return RunHandEye(args, context);
+  ThrowInvalidArgument("unknown experiment '" + name + "' (available: stereo-accuracy, handeye)");
+}
+
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
-    {"experiment", "re-run a thesis experiment on the simulator (handeye)",
+    {"experiment", "re-run a thesis experiment on the simulator (stereo-accuracy, handeye)",
+     "Usage: waymark-cli experiment stereo-accuracy [--scenario S.json] [--seed N]\n"
+     "                                  [--width W --height H] [--views 60] [--static 70]\n"
+     "                                  [--placements 70] [--out R.json]\n"
+     "Thesis 5.2-5.3 on the simulator: stereo calibration from rendered plate views (a third\n"
+     "flat, the rest tilted), then Table 7, Eq. 39, Table 10 (static plate), Figure 77 (P0-P3\n"
+     "distances over placements in a plane), Figure 79 (tol_Z), Eq. 98-101, and the ground-truth\n"
+     "errors of every parameter beside its reported sigma. --seed sets the scenario seed too.\n"
+     "\n"
      "Usage: waymark-cli experiment handeye [--poses 10,20,60] [--robot perfect|default|both]\n"
      "                                  [--width W --height H] [--seed N] [--out R.json]\n"
      "Thesis 5.7.2 on the simulator: automatic hand-eye calibration, true error of\n"

@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The stereo-accuracy experiment (thesis 5.2–5.3) at a small size: 1280 x 1024 with 10 µm pixels
+// (the thesis cameras' field of view at half the resolution), 12 calibration views, 4 static
+// grabs and 6 placements in a plane. Checks that the pipeline runs end to end and that its
+// numbers agree with the ground truth and with the uncertainties it reports; the full-size run
+// lives in `waymark-cli experiment stereo-accuracy`.
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "engine/camera/stereo_rig.h"
+#include "tests/experiments/stereo_accuracy_experiment.h"
+
+namespace waymark::experiments {
+namespace {
+
+StereoAccuracyOptions SmallOptions() {
+  StereoAccuracyOptions options;
+  sim::SetResolution(options.scenario, 1280, 1024);
+  options.views = 12;
+  options.static_measurements = 4;
+  options.placements = 6;
+  options.seed = 3;
+  options.scenario.seed = 3;
+  return options;
+}
+
+const StereoAccuracyResult& SmallRun() {
+  static const StereoAccuracyResult result = [] {
+    const StereoAccuracyResult r = RunStereoAccuracyExperiment(SmallOptions());
+    std::cout << StereoAccuracyMarkdown(r);
+    return r;
+  }();
+  return result;
+}
+
+TEST(StereoAccuracyExperiment, CalibrationMatchesGroundTruthWithinItsReportedUncertainty) {
+  const StereoAccuracyResult& r = SmallRun();
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(r.views_rendered, 12);
+  EXPECT_EQ(r.views_detected, 12);  // every placement is fully inside both images
+  // HALCON's criterion the thesis uses (Table 7): mean calibration error below 0.1 px.
+  EXPECT_LT(r.mean_error_left_px, 0.1);
+  EXPECT_LT(r.mean_error_right_px, 0.1);
+  // Eq. 39 of the calibrated rig stays near the noise floor the true rig gives on the same
+  // detections (the joint solve fits the noise a little, so it may even be lower).
+  EXPECT_LT(r.rectification_error_px, 1.25 * r.rectification_error_truth_px);
+  EXPECT_LT(r.rectification_error_px, 0.1);
+  // Every estimated parameter within 4 reported sigma of the truth (24 parameters: a correct
+  // covariance fails this with probability ~0.2 %; a biased solve or an overconfident one fails).
+  ASSERT_EQ(r.parameters.size(), 24u);
+  for (const ParameterCheck& p : r.parameters) {
+    EXPECT_GT(p.std_dev, 0.0) << p.name;
+    EXPECT_LT(std::abs(p.error), 4.0 * p.std_dev) << p.name << ": truth " << p.truth << ", ours "
+                                                  << p.estimate;
+  }
+}
+
+TEST(StereoAccuracyExperiment, ThesisFiguresAgreeWithTheTrue3dErrors) {
+  const StereoAccuracyResult& r = SmallRun();
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(r.static_used, 4);
+  EXPECT_EQ(r.placements_used, 6);
+  ASSERT_EQ(r.distances.size(), 4u);
+  ASSERT_EQ(r.static_axes.size(), 3u);
+  // The plate's frame is one printed part: its true corner distances are the nominal 112.5 mm.
+  for (const MeasurementStats& d : r.distances) EXPECT_DOUBLE_EQ(d.truth, 112.5);
+  // Figure 79 (deviation from a best-fit plane, a thesis figure without truth) cannot exceed what
+  // the true errors allow: the plane's spread is at most the true 3D error of the points (the
+  // fitted plane removes the common part).
+  EXPECT_LE(r.tol_z_mm / 5.01, 1.05 * r.mark_error_rms_mm);
+  // The true triangulation error is what the depth resolution predicts for a disparity error of
+  // at most 0.1 px at this size (Eq. 42), not more.
+  const sim::Scenario s = SmallOptions().scenario;
+  const StereoRig true_rig(s.rig.left.Model(), s.rig.right.Model(), s.right_from_left());
+  EXPECT_LT(r.mark_error_rms_mm, 1000.0 * true_rig.DepthResolutionM(0.45, 0.1));
+  // Figure 77: the mean distances deviate from the truth by no more than the true corner errors
+  // of the reconstruction allow (two corners per distance), and the thesis's worst case (Eq. 98)
+  // bounds the best case (Eq. 99).
+  EXPECT_LE(r.max_abs_mean_deviation_mm, 2.0 * r.corner_error_max_mm);
+  EXPECT_GE(r.tol_xy_worst_mm, r.tol_xy_best_mm);
+  EXPECT_GE(r.tol_stereo_worst_mm, r.tol_z_mm);
+  // Table 10: a static plate repeats far better than the placements in the plane vary.
+  for (const MeasurementStats& axis : r.static_axes) EXPECT_LT(axis.range, 0.05) << axis.name;
+}
+
+TEST(StereoAccuracyExperiment, JsonCarriesTheThesisTablesBesideOurs) {
+  const StereoAccuracyResult& r = SmallRun();
+  const nlohmann::json j = nlohmann::json::parse(StereoAccuracyJson(r));
+  EXPECT_EQ(j["experiment"], "stereo-accuracy");
+  EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["thesis"].get<double>(), 0.0968);
+  EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["left"].get<double>(), r.mean_error_left_px);
+  EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["ours"].get<double>(), r.tol_stereo_worst_mm);
+  EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["thesis"].get<double>(), 0.17);
+  EXPECT_EQ(j["ground_truth"]["parameters"].size(), 24u);
+  EXPECT_EQ(j["figure77_distances"]["distances"].size(), 4u);
+  const std::string md = StereoAccuracyMarkdown(r);
+  EXPECT_NE(md.find("Eq. 100 tol_Stereo_w"), std::string::npos);
+  EXPECT_NE(md.find("| left.fx [px] |"), std::string::npos);
+}
+
+TEST(StereoAccuracyExperiment, BadOptionsNameTheirField) {
+  StereoAccuracyOptions options = SmallOptions();
+  options.views = 2;
+  options.placements = 1;
+  options.max_tilt_deg = 80.0;
+  const std::vector<std::string> problems = options.Validate();
+  ASSERT_EQ(problems.size(), 3u);
+  EXPECT_EQ(problems[0].rfind("views:", 0), 0u) << problems[0];
+  EXPECT_EQ(problems[1].rfind("placements:", 0), 0u) << problems[1];
+  EXPECT_EQ(problems[2].rfind("max_tilt_deg:", 0), 0u) << problems[2];
+  EXPECT_THROW(RunStereoAccuracyExperiment(options), std::invalid_argument);
+
+  StereoAccuracyOptions no_plate = SmallOptions();
+  no_plate.scenario.workstation.patterns.clear();
+  const std::vector<std::string> plate_problems = no_plate.Validate();
+  ASSERT_EQ(plate_problems.size(), 1u);
+  EXPECT_NE(plate_problems[0].find("calibration_plate"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace waymark::experiments
