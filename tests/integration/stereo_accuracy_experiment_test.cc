@@ -27,18 +27,8 @@ StereoAccuracyOptions SmallOptions() {
   return options;
 }
 
-const StereoAccuracyResult& SmallRun() {
-  static const StereoAccuracyResult result = [] {
-    const StereoAccuracyResult r = RunStereoAccuracyExperiment(SmallOptions());
-    std::cout << StereoAccuracyMarkdown(r);
-    return r;
-  }();
-  return result;
-}
-
-TEST(StereoAccuracyExperiment, CalibrationMatchesGroundTruthWithinItsReportedUncertainty) {
-  const StereoAccuracyResult& r = SmallRun();
-  ASSERT_TRUE(r.ok) << r.message;
+// Calibration against the truth and the uncertainties it reports.
+void CheckCalibration(const StereoAccuracyResult& r) {
   EXPECT_EQ(r.views_rendered, 12);
   EXPECT_EQ(r.views_detected, 12);  // every placement is fully inside both images
   // HALCON's criterion the thesis uses (Table 7): mean calibration error below 0.1 px.
@@ -50,7 +40,7 @@ TEST(StereoAccuracyExperiment, CalibrationMatchesGroundTruthWithinItsReportedUnc
   EXPECT_LT(r.rectification_error_px, 0.1);
   // Every estimated parameter within 4 reported sigma of the truth (24 parameters: a correct
   // covariance fails this with probability ~0.2 %; a biased solve or an overconfident one fails).
-  ASSERT_EQ(r.parameters.size(), 24u);
+  EXPECT_EQ(r.parameters.size(), 24u);
   for (const ParameterCheck& p : r.parameters) {
     EXPECT_GT(p.std_dev, 0.0) << p.name;
     EXPECT_LT(std::abs(p.error), 4.0 * p.std_dev) << p.name << ": truth " << p.truth << ", ours "
@@ -58,13 +48,12 @@ TEST(StereoAccuracyExperiment, CalibrationMatchesGroundTruthWithinItsReportedUnc
   }
 }
 
-TEST(StereoAccuracyExperiment, ThesisFiguresAgreeWithTheTrue3dErrors) {
-  const StereoAccuracyResult& r = SmallRun();
-  ASSERT_TRUE(r.ok) << r.message;
+// The thesis's figures (no truth of their own) against the true 3D errors.
+void CheckThesisFigures(const StereoAccuracyResult& r) {
   EXPECT_EQ(r.static_used, 4);
   EXPECT_EQ(r.placements_used, 6);
-  ASSERT_EQ(r.distances.size(), 4u);
-  ASSERT_EQ(r.static_axes.size(), 3u);
+  EXPECT_EQ(r.distances.size(), 4u);
+  EXPECT_EQ(r.static_axes.size(), 3u);
   // The plate's frame is one printed part: its true corner distances are the nominal 112.5 mm.
   for (const MeasurementStats& d : r.distances) EXPECT_DOUBLE_EQ(d.truth, 112.5);
   // Figure 79 (deviation from a best-fit plane, a thesis figure without truth) cannot exceed what
@@ -86,8 +75,7 @@ TEST(StereoAccuracyExperiment, ThesisFiguresAgreeWithTheTrue3dErrors) {
   for (const MeasurementStats& axis : r.static_axes) EXPECT_LT(axis.range, 0.05) << axis.name;
 }
 
-TEST(StereoAccuracyExperiment, JsonCarriesTheThesisTablesBesideOurs) {
-  const StereoAccuracyResult& r = SmallRun();
+void CheckReport(const StereoAccuracyResult& r) {
   const nlohmann::json j = nlohmann::json::parse(StereoAccuracyJson(r));
   EXPECT_EQ(j["experiment"], "stereo-accuracy");
   EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["thesis"].get<double>(), 0.0968);
@@ -99,6 +87,16 @@ TEST(StereoAccuracyExperiment, JsonCarriesTheThesisTablesBesideOurs) {
   const std::string md = StereoAccuracyMarkdown(r);
   EXPECT_NE(md.find("Eq. 100 tol_Stereo_w"), std::string::npos);
   EXPECT_NE(md.find("| left.fx [px] |"), std::string::npos);
+}
+
+// One run (rendering is the cost), three groups of checks.
+TEST(StereoAccuracyExperiment, SmallRunAgreesWithGroundTruthAndReportsTheThesisTables) {
+  const StereoAccuracyResult r = RunStereoAccuracyExperiment(SmallOptions());
+  std::cout << StereoAccuracyMarkdown(r);
+  ASSERT_TRUE(r.ok) << r.message;
+  CheckCalibration(r);
+  CheckThesisFigures(r);
+  CheckReport(r);
 }
 
 TEST(StereoAccuracyExperiment, BadOptionsNameTheirField) {
