@@ -7,10 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "engine/camera/stereo_rig.h"
+#include "engine/core/units.h"
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::experiments {
@@ -56,21 +58,27 @@ void CheckThesisFigures(const StereoAccuracyResult& r) {
   EXPECT_EQ(r.static_axes.size(), 3u);
   // The plate's frame is one printed part: its true corner distances are the nominal 112.5 mm.
   for (const MeasurementStats& d : r.distances) EXPECT_DOUBLE_EQ(d.truth, 112.5);
-  // Figure 79 (deviation from a best-fit plane, a thesis figure without truth) cannot exceed what
-  // the true errors allow: the plane's spread is at most the true 3D error of the points (the
-  // fitted plane removes the common part).
-  EXPECT_LE(r.tol_z_mm / 5.01, 1.05 * r.mark_error_rms_mm);
-  // The true triangulation error is what the depth resolution predicts for a disparity error of
-  // at most 0.1 px at this size (Eq. 42), not more.
+  // Figure 79 against Eq. 39: both see the same detection noise. Eq. 39's mean |dv| gives the
+  // noise of a rectified coordinate difference, sigma = e * sqrt(pi / 2); through Eq. 42 the depth
+  // noise of one triangulated mark is z^2 / (B f) * sigma, the spread Figure 79 should show
+  // (the plate is frontal, so the plane normal is the depth). Within a factor of 2 either way:
+  // the calibration views (Eq. 39) include tilted, defocused ones.
   const sim::Scenario s = SmallOptions().scenario;
   const StereoRig true_rig(s.rig.left.Model(), s.rig.right.Model(), s.right_from_left());
+  const double sigma_d_px = r.rectification_error_truth_px * std::sqrt(kPi / 2.0);
+  const double sigma_z_mm = 1000.0 * true_rig.DepthResolutionM(0.45, sigma_d_px);
+  EXPECT_GT(r.tol_z_mm / 5.01, 0.5 * sigma_z_mm);
+  EXPECT_LT(r.tol_z_mm / 5.01, 2.0 * sigma_z_mm);
+  // The true triangulation error is what the depth resolution predicts for a disparity error of
+  // at most 0.1 px at this size (Eq. 42), not more.
   EXPECT_LT(r.mark_error_rms_mm, 1000.0 * true_rig.DepthResolutionM(0.45, 0.1));
-  // Figure 77: the mean distances deviate from the truth by no more than the true corner errors
-  // of the reconstruction allow (two corners per distance), and the thesis's worst case (Eq. 98)
-  // bounds the best case (Eq. 99).
-  EXPECT_LE(r.max_abs_mean_deviation_mm, 2.0 * r.corner_error_max_mm);
-  EXPECT_GE(r.tol_xy_worst_mm, r.tol_xy_best_mm);
-  EXPECT_GE(r.tol_stereo_worst_mm, r.tol_z_mm);
+  // Figure 77: the distances P0..P3 are true to the plate's manufacturing tolerance (±0.03 mm).
+  EXPECT_LT(r.distance_error_rms_mm, 0.03);
+  // Eq. 98 / 99 take full widths: (max deviation + mtol + tol) / 2 and tol / 2 in half-widths.
+  EXPECT_NEAR(r.tol_xy_worst_mm,
+              (r.max_abs_mean_deviation_mm + r.manufacturer_tol_mm + r.distance_tol_mm) / 2.0, 1e-12);
+  EXPECT_NEAR(r.tol_xy_best_mm, r.distance_tol_mm / 2.0, 1e-12);
+  EXPECT_DOUBLE_EQ(r.manufacturer_tol_mm, 0.03);
   // Table 10: a static plate repeats far better than the placements in the plane vary.
   for (const MeasurementStats& axis : r.static_axes) EXPECT_LT(axis.range, 0.05) << axis.name;
 }
