@@ -378,8 +378,12 @@ StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height
     for (const PlateDetection& d : detections) obs.push_back(d.ToObservation());
     return obs;
   };
+  // Only the last solve's covariance is reported; the earlier ones only feed the correction.
+  CalibrationOptions intermediate;
+  intermediate.compute_covariance = false;
   StereoCalibrationResult calib =
-      CalibrateStereo(width, height, nominal, observations(left), observations(right));
+      CalibrateStereo(width, height, nominal, observations(left), observations(right),
+                      iterations > 0 ? intermediate : CalibrationOptions{});
   for (int it = 0; it < iterations && calib.IsUsable(); ++it) {
     for (std::size_t v = 0; v < left.size(); ++v) {
       if (!calib.left_views[v].used) continue;
@@ -388,7 +392,8 @@ StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height
       CorrectMarkCentres(right[v], plate, calib.rig->right(),
                          calib.rig->right_from_left().WithFrames({}, {}) * left_from_plate);
     }
-    calib = CalibrateStereo(width, height, nominal, observations(left), observations(right));
+    calib = CalibrateStereo(width, height, nominal, observations(left), observations(right),
+                            it + 1 < iterations ? intermediate : CalibrationOptions{});
   }
   return calib;
 }
