@@ -593,7 +593,10 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
         {right_intr.data(), right_intr.data()}};
     const int free_parameters =
         2 * (CameraModel::kParameterCount - static_cast<int>(FixedIntrinsicIndices(options).size())) +
-        6 + 6 * static_cast<int>(result.left_initial.views.size());
+        6 + 6 * static_cast<int>(std::count_if(result.left_initial.views.begin(),
+                                               result.left_initial.views.end(),
+                                               [](const ViewReport& v) { return v.used; }));
+    // Only the used placements have a plate pose in the problem (unused views add no dof).
     const int dof = 2 * n - free_parameters;
     if (dof > 0 && covariance.Compute(blocks, &problem)) {
       Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;

@@ -189,6 +189,37 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
             << " px\n";
 }
 
+// The covariance's degrees of freedom count only the placements that entered the solve: unusable
+// placements (no marks) change nothing, so the reported sigmas equal those without them (a dof
+// that counted every view would inflate them here by about 1.4 %).
+TEST(StereoCalibration, UnusedViewsDoNotChangeTheReportedUncertainty) {
+  const auto plate = PlatePoints();
+  const CameraModel left = TrueLeft();
+  const CameraModel right = TrueRight();
+  const Pose right_from_left = TrueRightFromLeft();
+  std::mt19937_64 rng(15);
+  std::vector<PlateObservation> left_views;
+  std::vector<PlateObservation> right_views;
+  for (const Pose& left_from_plate : PlatePoses(8, 6)) {
+    left_views.push_back(Observe(left, left_from_plate, plate, kSigmaPx, rng));
+    right_views.push_back(Observe(right, right_from_left * left_from_plate, plate, kSigmaPx, rng));
+  }
+  const StereoCalibrationResult base = CalibrateStereo(2560, 2048, plate, left_views, right_views);
+  ASSERT_TRUE(base.IsUsable()) << base.message;
+  left_views.resize(left_views.size() + 10);  // ten placements where the plate was not found
+  right_views.resize(right_views.size() + 10);
+  const StereoCalibrationResult padded = CalibrateStereo(2560, 2048, plate, left_views, right_views);
+  ASSERT_TRUE(padded.IsUsable()) << padded.message;
+  ASSERT_EQ(base.extrinsic_std.size(), 6u);
+  ASSERT_EQ(padded.extrinsic_std.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_GT(base.extrinsic_std[i], 0.0);
+    EXPECT_NEAR(padded.extrinsic_std[i] / base.extrinsic_std[i], 1.0, 1e-4) << "extrinsic " << i;
+  }
+  ASSERT_EQ(padded.left_parameter_std.size(), 10u);
+  EXPECT_NEAR(padded.left_parameter_std[0] / base.left_parameter_std[0], 1.0, 1e-4);
+}
+
 TEST(StereoCalibration, MismatchedViewListsAreRejected) {
   const auto plate = PlatePoints();
   const StereoCalibrationResult r =

@@ -183,12 +183,18 @@ std::optional<Pose> PlatePoseFromStereo(const StereoRig& rig,
     }
   }
   // PnP in the left camera on undistorted coordinates.
+  return PlatePoseFromMono(rig.left(), plate_points, left);
+}
+
+std::optional<Pose> PlatePoseFromMono(const CameraModel& camera,
+                                      const std::vector<Eigen::Vector3d>& plate_points,
+                                      const PlateObservation& view) {
   std::vector<cv::Point3d> obj;
   std::vector<cv::Point2d> img;
-  for (std::size_t i = 0; i < left.point_ids.size(); ++i) {
-    const auto n = rig.left().UndistortPixel(left.pixels[i]);
+  for (std::size_t i = 0; i < view.point_ids.size() && i < view.pixels.size(); ++i) {
+    const auto n = camera.UndistortPixel(view.pixels[i]);
     if (!n) continue;
-    const Eigen::Vector3d& p = plate_points.at(left.point_ids[i]);
+    const Eigen::Vector3d& p = plate_points.at(view.point_ids[i]);
     obj.emplace_back(p.x(), p.y(), p.z());
     img.emplace_back(n->x(), n->y());
   }
@@ -198,6 +204,7 @@ std::optional<Pose> PlatePoseFromStereo(const StereoRig& rig,
                     cv::SOLVEPNP_IPPE)) {
     return std::nullopt;
   }
+  cv::solvePnPRefineLM(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec);
   cv::Mat rmat;
   cv::Rodrigues(rvec, rmat);
   return PoseFromCv(rmat, tvec);

@@ -105,4 +105,11 @@ std::optional<Pose> PlatePoseFromStereo(const StereoRig& rig,
                                         const PlateObservation& left,
                                         const PlateObservation& right);
 
+// camera_from_plate from the marks one camera sees (thesis 5.2, Table 8): PnP (IPPE) on the
+// undistorted normalised coordinates, refined by Levenberg-Marquardt on the same coordinates.
+// nullopt with fewer than 4 usable marks or when the solver fails.
+std::optional<Pose> PlatePoseFromMono(const CameraModel& camera,
+                                      const std::vector<Eigen::Vector3d>& plate_points,
+                                      const PlateObservation& view);
+
 }  // namespace waymark

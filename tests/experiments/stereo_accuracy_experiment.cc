@@ -2,6 +2,7 @@
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
 #include <Eigen/SVD>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +43,10 @@ constexpr double kThesisPlaneRangeMm = 0.203;         // Figure 79
 constexpr double kThesisTolZMm = 0.155;
 constexpr double kThesisTolStereoWorstMm = 0.17;      // Eq. 100
 constexpr double kThesisTolStereoBestMm = 0.16;       // Eq. 101
+// Table 8 (c1, c2; P0/P1, P2/P3, P0/P2, P1/P3) and Eq. 97.
+constexpr double kThesisTable8[2][4] = {{112.457, 112.505, 112.51, 112.537},
+                                        {112.497, 112.471, 112.493, 112.543}};
+constexpr double kThesisTable8TolMm = 0.072;
 const double kThesisLeftFromRight[6] = {113.68, 0.18, 13.70, 359.63, 346.31, 359.71};  // Table 9
 
 const char* const kPairNames[4] = {"P0/P1", "P2/P3", "P0/P2", "P1/P3"};
@@ -236,6 +241,45 @@ std::optional<Measurement> Measure(const StereoRig& rig, const CirclePlate& plat
     m.distances_m[k] = (m.corners_in_left[kPairs[k][0]] - m.corners_in_left[kPairs[k][1]]).norm();
   }
   return m;
+}
+
+// Table 8: the four P0..P3 distances (m) from one camera alone (see MonoPlaneMeasurement).
+std::optional<std::array<double, 4>> MeasureMono(const CameraModel& camera, const CirclePlate& plate,
+                                                 PlateDetection d, std::string& why) {
+  const std::vector<Eigen::Vector3d> nominal = plate.MarkCentres();
+  std::optional<Pose> pose = PlatePoseFromMono(camera, nominal, d.ToObservation());
+  if (pose) {
+    CorrectMarkCentres(d, plate, camera, *pose);
+    pose = PlatePoseFromMono(camera, nominal, d.ToObservation());
+  }
+  if (!pose) {
+    why = "PnP failed";
+    return std::nullopt;
+  }
+  const Pose plate_from_camera = pose->inverse();
+  const Eigen::Vector3d centre = plate_from_camera * Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector2d> from;
+  std::vector<Eigen::Vector2d> to;
+  for (const DetectedMark& mark : d.marks) {
+    const auto ray = camera.Unproject(mark.centre_px);
+    if (!ray) continue;
+    const Eigen::Vector3d dir = plate_from_camera * *ray - centre;
+    if (std::abs(dir.z()) < 1e-12) continue;
+    const Eigen::Vector3d q = centre - centre.z() / dir.z() * dir;  // on the plate plane z = 0
+    from.push_back(nominal[mark.id].head<2>());
+    to.push_back(q.head<2>());
+  }
+  if (from.size() < 12) {
+    why = std::to_string(from.size()) + " marks in the plate plane (need 12)";
+    return std::nullopt;
+  }
+  const Eigen::Matrix3d h = FitHomography(from, to);
+  const auto corners = plate.MeasurementPoints();
+  std::array<Eigen::Vector2d, 4> p{};
+  for (int k = 0; k < 4; ++k) p[k] = (h * corners[k].head<2>().homogeneous()).hnormalized();
+  std::array<double, 4> out{};
+  for (int k = 0; k < 4; ++k) out[k] = (p[kPairs[k][0]] - p[kPairs[k][1]]).norm();
+  return out;
 }
 
 MeasurementStats Stats(const std::string& name, const std::vector<double>& values_mm,
@@ -534,9 +578,22 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
         CameraFromPlate(0.0, 0.0, 10.0, Eigen::Vector3d(0.03, 0.0, options.working_distance_m));
     std::vector<double> coords[4][3];
     std::vector<double> dists[4];
+    std::vector<double> mono_dists[2][4];
     for (int i = 0; i < options.static_measurements; ++i) {
       const FramePair pair = grab(left_from_plate);
       Detected d = DetectBoth(pair, plate);
+      // Table 8: each camera alone, from its uncorrected detection (Measure corrects in place).
+      for (int c = 0; c < 2 && d.found; ++c) {
+        std::string mono_why;
+        const auto mono = MeasureMono(c == 0 ? rig.left() : rig.right(), plate,
+                                      c == 0 ? d.left : d.right, mono_why);
+        if (!mono) {
+          r.rejected_measurements.push_back("static " + std::to_string(i) + " c" +
+                                            std::to_string(c + 1) + " alone: " + mono_why);
+          continue;
+        }
+        for (int k = 0; k < 4; ++k) mono_dists[c][k].push_back(MmFromM((*mono)[k]));
+      }
       std::string why = d.why;
       std::optional<Measurement> m;
       if (d.found) m = Measure(rig, plate, d, why);
@@ -563,6 +620,27 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
       for (int k = 0; k < 4; ++k) {
         r.static_distances.push_back(Stats(kPairNames[k], dists[k], MmFromM(plate.frame_size_m)));
       }
+    }
+    const double nominal_mm = MmFromM(plate.frame_size_m);
+    for (int c = 0; c < 2; ++c) {
+      MonoPlaneMeasurement t;
+      t.camera = c == 0 ? "c1" : "c2";
+      t.used = static_cast<int>(mono_dists[c][0].size());
+      const CameraModel& camera = c == 0 ? rig.left() : rig.right();
+      t.err_calib_px = c == 0 ? calib.mean_error_left_px : calib.mean_error_right_px;
+      t.active_area_px = camera.height();
+      t.fov_mm = camera.height() * MmFromM(options.working_distance_m) / camera.intrinsics().fy;
+      t.err_meas_mm = t.fov_mm / t.active_area_px * t.err_calib_px;              // Eq. 96
+      t.tolerance_mm = MmFromM(plate.tolerance_m) + 2.0 * t.err_meas_mm;      // Eq. 97
+      if (t.used >= 2) {
+        for (int k = 0; k < 4; ++k) {
+          t.distances.push_back(Stats(kPairNames[k], mono_dists[c][k], nominal_mm));
+          t.max_abs_deviation_mm =
+              std::max(t.max_abs_deviation_mm, std::abs(nominal_mm - t.distances.back().mean));
+        }
+        t.within_tolerance = t.max_abs_deviation_mm <= t.tolerance_mm;
+      }
+      r.table8.push_back(t);
     }
   }
 
@@ -663,6 +741,20 @@ std::string StereoAccuracyJson(const StereoAccuracyResult& r) {
                           {"estimate", p.estimate}, {"error", p.error}, {"std", p.std_dev},
                           {"within_3_sigma", p.within_3_sigma}});
   }
+  json table8 = {{"method", "mean over the static grabs (thesis: one measurement); per camera "
+                             "PnP of its own perspective-corrected marks, marks' rays on the plate "
+                             "plane, plane homography to P0..P3"},
+                  {"thesis_tol_mm", kThesisTable8TolMm}, {"cameras", json::array()}};
+  for (std::size_t c = 0; c < r.table8.size(); ++c) {
+    const MonoPlaneMeasurement& t = r.table8[c];
+    table8["cameras"].push_back(
+        {{"camera", t.camera}, {"used", t.used}, {"distances", stats(t.distances)},
+         {"thesis_mm", std::vector<double>(kThesisTable8[c], kThesisTable8[c] + 4)},
+         {"err_calib_px", t.err_calib_px}, {"active_area_px", t.active_area_px},
+         {"fov_mm", t.fov_mm}, {"eq96_err_meas_mm", t.err_meas_mm},
+         {"eq97_tol_mm", t.tolerance_mm}, {"max_abs_deviation_mm", t.max_abs_deviation_mm},
+         {"within_tolerance", t.within_tolerance}});
+  }
   json root = {
       {"experiment", "stereo-accuracy"},
       {"thesis_section", "5.2-5.3"},
@@ -699,6 +791,7 @@ std::string StereoAccuracyJson(const StereoAccuracyResult& r) {
                                          {"mean_xyz", r.mark_error_mean_xyz_mm}}},
         {"p0_p3_error_mm", {{"rms", r.corner_error_rms_mm}, {"max", r.corner_error_max_mm}}},
         {"distance_error_rms_mm", r.distance_error_rms_mm}}},
+      {"table8_mono_static", table8},
       {"table10_static",
        {{"used", r.static_used}, {"axes", stats(r.static_axes)},
         {"distances", stats(r.static_distances)},
@@ -764,6 +857,30 @@ std::string StereoAccuracyMarkdown(const StereoAccuracyResult& r) {
       r.distortion_rms_left_px, r.distortion_max_left_px, r.distortion_rms_right_px, r.distortion_max_right_px);
   row("right_from_left error: %.4f mm, %.5f deg.\n", r.right_from_left_translation_error_mm,
       r.right_from_left_rotation_error_deg);
+  if (r.table8.size() == 2) {
+    md << "\nTable 8, each camera alone on the static plate (mean over the grabs; the thesis took one "
+          "measurement), nominal 112.5 mm:\n\n"
+          "| [mm] | P0/P1 | P2/P3 | P0/P2 | P1/P3 | Eq. 96 err_meas | Eq. 97 tol | max dev | verdict |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+    for (int c = 0; c < 2; ++c) {
+      const MonoPlaneMeasurement& t = r.table8[c];
+      row("| %s thesis | %.3f | %.3f | %.3f | %.3f | 0.021 | ±%.3f | %.3f | within |\n", t.camera.c_str(),
+          kThesisTable8[c][0], kThesisTable8[c][1], kThesisTable8[c][2], kThesisTable8[c][3],
+          kThesisTable8TolMm, 0.043);  // 112.5 - 112.457 (c1), 112.543 - 112.5 (c2)
+      if (t.distances.size() == 4) {
+        row("| %s ours (%d grabs) | %.4f | %.4f | %.4f | %.4f | %.4f | ±%.4f | %.4f | %s |\n",
+            t.camera.c_str(), t.used, t.distances[0].mean, t.distances[1].mean, t.distances[2].mean,
+            t.distances[3].mean, t.err_meas_mm, t.tolerance_mm, t.max_abs_deviation_mm,
+            t.within_tolerance ? "within" : "OUTSIDE");
+        row("| %s ours std | %.4f | %.4f | %.4f | %.4f | | | | |\n", t.camera.c_str(),
+            t.distances[0].std_dev, t.distances[1].std_dev, t.distances[2].std_dev, t.distances[3].std_dev);
+      }
+    }
+    row("\nEq. 96 inputs (thesis: 450 mm / 2048 px, 0.0968 px): FOV c1 %.1f mm, c2 %.1f mm (image "
+        "height at the working distance, calibrated fy) over %d px; err_calib c1 %.4f px, c2 %.4f px.\n",
+        r.table8[0].fov_mm, r.table8[1].fov_mm, r.table8[0].active_area_px, r.table8[0].err_calib_px,
+        r.table8[1].err_calib_px);
+  }
   if (!r.static_axes.empty()) {
     row("\nTable 10, static plate (%d measurements; worst of P0..P3 per axis, left camera frame):\n\n",
         r.static_used);

@@ -10,6 +10,9 @@
 //    `perspective_iterations` rounds of perspective correction of the mark centres
 //    (CorrectMarkCentres with the calibrated cameras and plate poses) and recalibration.
 // 2. Checks (5.3) with the calibrated rig:
+//    - Table 8 (5.2): on the same static grabs, each camera alone: plate pose by PnP of its own
+//      perspective-corrected marks with its calibrated intrinsics, P0..P3 in the plate plane of
+//      that pose, the four distances (mean over the grabs), Eq. 96–97 tolerance and verdict.
 //    - Table 10: `static_measurements` grabs of one static plate (new sensor noise each grab):
 //      range and tol of the X, Y, Z coordinates of P0..P3 (left camera frame).
 //    - Figure 77 / Eq. 98–99: `placements` random placements of the plate in one plane (moved and
@@ -80,6 +83,24 @@ struct MeasurementStats {
   double truth = 0.0;        // true value where one exists (distances)
 };
 
+// Table 8: monocular measurement in the calibration plane, one camera, over the static grabs.
+// Each grab: PnP of the ellipse centres, perspective correction with that pose, PnP again
+// (PlatePoseFromMono); every corrected mark's ray intersected with the plate plane of the pose; a
+// plane homography from the nominal marks to those points maps the nominal P0..P3 (a rigid pose
+// alone would give exactly the nominal distances).
+struct MonoPlaneMeasurement {
+  std::string camera;                       // "c1" (left), "c2" (right)
+  int used = 0;                             // static grabs measured
+  std::vector<MeasurementStats> distances;  // P0/P1, P2/P3, P0/P2, P1/P3 (mean over the grabs)
+  double err_calib_px = 0.0;                // Table 7 mean calibration error of this camera
+  int active_area_px = 0;                   // image height (the thesis's 2048)
+  double fov_mm = 0.0;                      // image height at the working distance (fy calibrated)
+  double err_meas_mm = 0.0;                 // Eq. 96: fov / active area * err_calib
+  double tolerance_mm = 0.0;                // Eq. 97: ± (mtol + 2 err_meas)
+  double max_abs_deviation_mm = 0.0;        // max |nominal - mean| over the four distances
+  bool within_tolerance = false;
+};
+
 struct StereoAccuracyResult {
   bool ok = false;
   std::string message;
@@ -112,6 +133,9 @@ struct StereoAccuracyResult {
   double distortion_max_right_px = 0.0;
   double right_from_left_translation_error_mm = 0.0;
   double right_from_left_rotation_error_deg = 0.0;
+
+  // Table 8 (static plate, each camera alone): c1, c2.
+  std::vector<MonoPlaneMeasurement> table8;
 
   // Table 10 (static plate): P0..P3 coordinates (worst point per axis) and the distances.
   int static_used = 0;

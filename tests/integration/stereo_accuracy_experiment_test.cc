@@ -83,6 +83,35 @@ void CheckThesisFigures(const StereoAccuracyResult& r) {
   for (const MeasurementStats& axis : r.static_axes) EXPECT_LT(axis.range, 0.05) << axis.name;
 }
 
+// Table 8: each camera alone on the static plate. The frame's true P0..P3 distances are the
+// nominal 112.5 mm. Bound from the noise at this size: the per-coordinate detection noise
+// sigma_px = err_calib / sqrt(pi / 2) (mean of a 2D Gaussian norm), in the plate plane
+// sigma_px * FOV / ActiveArea (Eq. 96); an extrapolated corner distance from the 7 x 7 marks
+// carries at most that (about 0.7 of it for an affine fit), averaged over the grabs; the marks'
+// as-built offsets (uniform in a disc of radius mtol / 2, sigma mtol / 4 per axis) are the same in
+// every grab. 4 sigma of both.
+void CheckTable8(const StereoAccuracyResult& r) {
+  ASSERT_EQ(r.table8.size(), 2u);
+  for (const MonoPlaneMeasurement& t : r.table8) {
+    EXPECT_EQ(t.used, 4) << t.camera;
+    ASSERT_EQ(t.distances.size(), 4u) << t.camera;
+    EXPECT_EQ(t.active_area_px, 1024);
+    EXPECT_NEAR(t.err_meas_mm, t.fov_mm / t.active_area_px * t.err_calib_px, 1e-12);
+    EXPECT_NEAR(t.tolerance_mm, 0.03 + 2.0 * t.err_meas_mm, 1e-12);
+    const double sigma_plane_mm = t.err_calib_px / std::sqrt(kPi / 2.0) * t.fov_mm / t.active_area_px;
+    const double sigma_mfg_mm = 0.03 / 4.0;
+    const double bound_mm =
+        4.0 * std::sqrt(sigma_plane_mm * sigma_plane_mm / t.used + sigma_mfg_mm * sigma_mfg_mm);
+    for (const MeasurementStats& d : t.distances) {
+      EXPECT_DOUBLE_EQ(d.truth, 112.5);
+      EXPECT_LT(std::abs(d.mean - d.truth), bound_mm) << t.camera << " " << d.name;
+    }
+    // The thesis's verdict (Eq. 97) follows.
+    EXPECT_TRUE(t.within_tolerance) << t.camera << ": max deviation " << t.max_abs_deviation_mm
+                                    << " mm, tolerance ±" << t.tolerance_mm << " mm";
+  }
+}
+
 void CheckReport(const StereoAccuracyResult& r) {
   const nlohmann::json j = nlohmann::json::parse(StereoAccuracyJson(r));
   EXPECT_EQ(j["experiment"], "stereo-accuracy");
@@ -92,7 +121,12 @@ void CheckReport(const StereoAccuracyResult& r) {
   EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["thesis"].get<double>(), 0.17);
   EXPECT_EQ(j["ground_truth"]["parameters"].size(), 24u);
   EXPECT_EQ(j["figure77_distances"]["distances"].size(), 4u);
+  ASSERT_EQ(j["table8_mono_static"]["cameras"].size(), 2u);
+  EXPECT_DOUBLE_EQ(j["table8_mono_static"]["cameras"][1]["thesis_mm"][3].get<double>(), 112.543);
+  EXPECT_DOUBLE_EQ(j["table8_mono_static"]["cameras"][0]["distances"][0]["mean_mm"].get<double>(),
+                   r.table8[0].distances[0].mean);
   const std::string md = StereoAccuracyMarkdown(r);
+  EXPECT_NE(md.find("Table 8"), std::string::npos);
   EXPECT_NE(md.find("Eq. 100 tol_Stereo_w"), std::string::npos);
   EXPECT_NE(md.find("| left.fx [px] |"), std::string::npos);
 }
@@ -104,6 +138,7 @@ TEST(StereoAccuracyExperiment, SmallRunAgreesWithGroundTruthAndReportsTheThesisT
   ASSERT_TRUE(r.ok) << r.message;
   CheckCalibration(r);
   CheckThesisFigures(r);
+  CheckTable8(r);
   CheckReport(r);
 }
 
