@@ -191,7 +191,7 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
 
 // The covariance's degrees of freedom count only the placements that entered the solve: unusable
 // placements (no marks) change nothing, so the reported sigmas equal those without them (a dof
-// that counted every view would inflate them here by about 1.4 %).
+// that counted every view inflates them here by 2.1 %).
 TEST(StereoCalibration, UnusedViewsDoNotChangeTheReportedUncertainty) {
   const auto plate = PlatePoints();
   const CameraModel left = TrueLeft();
