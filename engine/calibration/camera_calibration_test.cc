@@ -163,6 +163,20 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
     EXPECT_GT(r.extrinsic_std[3 + i], 0.0);
     EXPECT_LT(std::abs(t_err[i]), 4.5 * r.extrinsic_std[3 + i]) << "axis " << i;
   }
+  // The joint solve's intrinsic standard deviations: fx, fy, cx, cy, k1, k2 within 4.5 sigma.
+  ASSERT_EQ(r.left_parameter_std.size(), 10u);
+  ASSERT_EQ(r.right_parameter_std.size(), 10u);
+  for (const bool is_left : {true, false}) {
+    const std::vector<double> truth = (is_left ? left : right).Parameters();
+    const std::vector<double> estimate = (is_left ? r.rig->left() : r.rig->right()).Parameters();
+    const std::vector<double>& std_dev = is_left ? r.left_parameter_std : r.right_parameter_std;
+    EXPECT_EQ(std_dev[4], 0.0);  // skew is fixed
+    for (const int i : {0, 1, 2, 3, 5, 6}) {
+      EXPECT_GT(std_dev[i], 0.0) << "parameter " << i;
+      EXPECT_LT(std::abs(estimate[i] - truth[i]), 4.5 * std_dev[i])
+          << (is_left ? "left" : "right") << " parameter " << i;
+    }
+  }
   EXPECT_NEAR(r.mean_error_left_px, kSigmaPx * std::sqrt(kPi / 2.0), 0.15 * kSigmaPx);
   EXPECT_NEAR(r.mean_error_right_px, kSigmaPx * std::sqrt(kPi / 2.0), 0.15 * kSigmaPx);
   // Eq. 39: the rectified vertical offsets are pure detection noise (|N(0, sqrt(2) sigma)|).
@@ -173,6 +187,37 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
             << DegFromRad(d.rotation_rad) << " deg, Eq. 39 joint " << r.rectification_error_px
             << " px vs best single view (Eq. 40) " << r.best_single_view_rectification_error_px
             << " px\n";
+}
+
+// The covariance's degrees of freedom count only the placements that entered the solve: unusable
+// placements (no marks) change nothing, so the reported sigmas equal those without them (a dof
+// that counted every view inflates them here by 2.1 %).
+TEST(StereoCalibration, UnusedViewsDoNotChangeTheReportedUncertainty) {
+  const auto plate = PlatePoints();
+  const CameraModel left = TrueLeft();
+  const CameraModel right = TrueRight();
+  const Pose right_from_left = TrueRightFromLeft();
+  std::mt19937_64 rng(15);
+  std::vector<PlateObservation> left_views;
+  std::vector<PlateObservation> right_views;
+  for (const Pose& left_from_plate : PlatePoses(8, 6)) {
+    left_views.push_back(Observe(left, left_from_plate, plate, kSigmaPx, rng));
+    right_views.push_back(Observe(right, right_from_left * left_from_plate, plate, kSigmaPx, rng));
+  }
+  const StereoCalibrationResult base = CalibrateStereo(2560, 2048, plate, left_views, right_views);
+  ASSERT_TRUE(base.IsUsable()) << base.message;
+  left_views.resize(left_views.size() + 10);  // ten placements where the plate was not found
+  right_views.resize(right_views.size() + 10);
+  const StereoCalibrationResult padded = CalibrateStereo(2560, 2048, plate, left_views, right_views);
+  ASSERT_TRUE(padded.IsUsable()) << padded.message;
+  ASSERT_EQ(base.extrinsic_std.size(), 6u);
+  ASSERT_EQ(padded.extrinsic_std.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_GT(base.extrinsic_std[i], 0.0);
+    EXPECT_NEAR(padded.extrinsic_std[i] / base.extrinsic_std[i], 1.0, 1e-4) << "extrinsic " << i;
+  }
+  ASSERT_EQ(padded.left_parameter_std.size(), 10u);
+  EXPECT_NEAR(padded.left_parameter_std[0] / base.left_parameter_std[0], 1.0, 1e-4);
 }
 
 TEST(StereoCalibration, MismatchedViewListsAreRejected) {

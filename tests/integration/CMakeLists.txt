@@ -20,3 +20,7 @@ waymark_add_gtest(NAME plate_boards_sim_test
   SOURCES plate_boards_sim_test.cc
   DEPS waymark::calibration waymark::sim
   LABELS integration TIMEOUT 600)
+waymark_add_gtest(NAME stereo_accuracy_experiment_test
+  SOURCES stereo_accuracy_experiment_test.cc
+  DEPS waymark_experiments nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 600)
