@@ -68,6 +68,10 @@ ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& p
     e.y_mm = t.y();
     e.z_mm = t.z();
     e.rotation_deg = DegFromRad(RotationAngle(loop.rotation()));
+    const Vector6d xyz_abg = loop.ToXyzMmEulerDeg();
+    e.alpha_deg = xyz_abg[3];
+    e.beta_deg = xyz_abg[4];
+    e.gamma_deg = xyz_abg[5];
     s.errors.push_back(e);
     s.mean_t_mm += e.translation_mm;
     s.mean_r_deg += e.rotation_deg;
@@ -95,6 +99,71 @@ ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& p
     }
   }
   return s;
+}
+
+// Eq. 85 in pose space: the flange-frame robot error E = base_from_flange^-1 * Z *
+// camera_from_plate^-1 * X^-1 that would close the loop, rotation (angle-axis) over
+// sigma_rad and translation over sigma_m. Blocks: X, Z as [rotation vector, translation].
+struct LoopCost {
+  LoopCost(const Pose& flange_from_base, const Pose& plate_from_camera, double sigma_rad,
+           double sigma_m)
+      : fb_r(flange_from_base.rotation()), fb_t(flange_from_base.translation()),
+        pc_r(plate_from_camera.rotation()), pc_t(plate_from_camera.translation()),
+        inv_sigma_rad(1.0 / sigma_rad), inv_sigma_m(1.0 / sigma_m) {}
+
+  template <typename T>
+  bool operator()(const T* x, const T* z, T* residual) const {
+    using M3 = Eigen::Matrix<T, 3, 3>;
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    M3 xr, zr;
+    ceres::AngleAxisToRotationMatrix(x, xr.data());
+    ceres::AngleAxisToRotationMatrix(z, zr.data());
+    const V3 xt(x[3], x[4], x[5]);
+    const V3 zt(z[3], z[4], z[5]);
+    // A = flange_from_base * Z * plate_from_camera
+    const M3 ar = fb_r.cast<T>() * zr * pc_r.cast<T>();
+    const V3 at = fb_r.cast<T>() * (zr * pc_t.cast<T>() + zt) + fb_t.cast<T>();
+    // E = A * X^-1
+    const M3 er = ar * xr.transpose();
+    const V3 et = at - er * xt;
+    T aa[3];
+    ceres::RotationMatrixToAngleAxis(er.data(), aa);
+    for (int k = 0; k < 3; ++k) {
+      residual[k] = aa[k] * T(inv_sigma_rad);
+      residual[3 + k] = et[k] * T(inv_sigma_m);
+    }
+    return true;
+  }
+
+  Eigen::Matrix3d fb_r;
+  Eigen::Vector3d fb_t;
+  Eigen::Matrix3d pc_r;
+  Eigen::Vector3d pc_t;
+  double inv_sigma_rad;
+  double inv_sigma_m;
+};
+
+// Reprojection RMS (px) of the plate marks in both cameras for X and Z.
+double ReprojectionRmsPx(const StereoRig& rig, const std::vector<Eigen::Vector3d>& plate_points,
+                         const std::vector<HandEyePose>& poses, const std::vector<int>& index,
+                         const std::vector<Pose>& base_from_flange, const Pose& x, const Pose& z) {
+  double sum2 = 0.0;
+  int count = 0;
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    const Pose camera_from_plate = (base_from_flange[k] * x).inverse() * z;
+    for (const bool right : {false, true}) {
+      const PlateObservation& obs = right ? poses[index[k]].right : poses[index[k]].left;
+      const Pose c = right ? Bare(rig.right_from_left()) * camera_from_plate : camera_from_plate;
+      const CameraModel& camera = right ? rig.right() : rig.left();
+      for (std::size_t i = 0; i < obs.point_ids.size(); ++i) {
+        const auto pixel = camera.Project(c * plate_points.at(obs.point_ids[i]));
+        if (!pixel) continue;
+        sum2 += (*pixel - obs.pixels[i]).squaredNorm();
+        ++count;
+      }
+    }
+  }
+  return count > 0 ? std::sqrt(sum2 / count) : 0.0;
 }
 
 // Largest angle between the rotation axes of the relative motions between consecutive poses
@@ -142,7 +211,28 @@ std::vector<std::string> HandEyeOptions::Validate() const {
     problems.push_back("max_iterations = " + std::to_string(max_iterations) + ": must be >= 1");
   }
   if (!std::isfinite(huber_loss_px)) problems.push_back("huber_loss_px: must be finite");
+  if (!(max_image_rms_px > 0.0 && std::isfinite(max_image_rms_px))) {
+    problems.push_back("max_image_rms_px = " + std::to_string(max_image_rms_px) + ": must be > 0");
+  }
+  if (!(robot_sigma_mm > 0.0 && std::isfinite(robot_sigma_mm))) {
+    problems.push_back("robot_sigma_mm = " + std::to_string(robot_sigma_mm) + ": must be > 0");
+  }
+  if (!(robot_sigma_deg > 0.0 && std::isfinite(robot_sigma_deg))) {
+    problems.push_back("robot_sigma_deg = " + std::to_string(robot_sigma_deg) + ": must be > 0");
+  }
   return problems;
+}
+
+std::string ToString(HandEyeRefinement refinement) {
+  switch (refinement) {
+    case HandEyeRefinement::kAuto:
+      return "auto";
+    case HandEyeRefinement::kImageSpace:
+      return "image space";
+    case HandEyeRefinement::kRobotPose:
+      return "robot pose";
+  }
+  return "unknown";
 }
 
 std::string ToString(HandEyeStatus status) {
@@ -354,8 +444,10 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
   Pose x = best->x;
   Pose z = best->z;
 
-  // 3. Image-space refinement of X and Z.
-  if (options.refine) {
+  // 3a. Image-space refinement of X and Z.
+  const Pose x_closed_form = x;
+  const Pose z_closed_form = z;
+  if (options.refine && options.refinement != HandEyeRefinement::kRobotPose) {
     std::vector<double> left_intr = rig.left().Parameters();
     std::vector<double> right_intr = rig.right().Parameters();
     PoseBlock xb = ToBlock(x);
@@ -423,6 +515,59 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
       for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
     }
   }
+  // 3b. Pose-space refinement of X and Z, weighted by the robot's error (Eq. 85).
+  const bool robot_dominates = options.refinement == HandEyeRefinement::kAuto &&
+                               result.rms_px > options.max_image_rms_px;
+  if (options.refine && (options.refinement == HandEyeRefinement::kRobotPose || robot_dominates)) {
+    result.refinement_used = HandEyeRefinement::kRobotPose;
+    result.flange_from_camera_std.clear();
+    result.base_from_plate_std.clear();
+    // From the closed form: the image-space optimum is pulled by the robot's errors.
+    PoseBlock xb = ToBlock(x_closed_form);
+    PoseBlock zb = ToBlock(z_closed_form);
+    ceres::Problem problem;
+    for (std::size_t k = 0; k < index.size(); ++k) {
+      auto* cost = new ceres::AutoDiffCostFunction<LoopCost, 6, 6, 6>(
+          new LoopCost(base_from_flange[k].inverse(), camera_from_plate[k].inverse(),
+                       RadFromDeg(options.robot_sigma_deg), MFromMm(options.robot_sigma_mm)));
+      // A pose whose loop misses by more than 3 sigma of the robot counts less.
+      problem.AddResidualBlock(cost, new ceres::HuberLoss(3.0), xb.data(), zb.data());
+    }
+    ceres::Solver::Options solver;
+    solver.linear_solver_type = ceres::DENSE_QR;
+    solver.max_num_iterations = options.max_iterations;
+    solver.function_tolerance = 1e-14;
+    solver.parameter_tolerance = 1e-14;
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    cancel.ThrowIfCancelled();
+    if (!summary.IsSolutionUsable()) {
+      result.status = HandEyeStatus::kNoConvergence;
+      result.message = "the hand-eye refinement failed: " + summary.message;
+      return result;
+    }
+    x = FromBlock(xb);
+    z = FromBlock(zb);
+    const int dof = 6 * static_cast<int>(index.size()) - 12;
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks = {{xb.data(), xb.data()},
+                                                                   {zb.data(), zb.data()}};
+    if (dof > 0 && covariance.Compute(blocks, &problem)) {
+      // Scaled by the observed loop residual: the robot's real error, not the assumed sigma.
+      const double scale = 2.0 * summary.final_cost / dof;
+      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+      covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
+      for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+      covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
+      for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+    }
+    result.rms_px = ReprojectionRmsPx(rig, plate_points, poses, index, base_from_flange, x, z);
+  }
+
   progress.Report(0.9, "refined");
 
   result.flange_from_camera = x.WithFrames(Frame::Flange(), Frame::Camera());
@@ -467,7 +612,36 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
                              ") do not fit the others: their robot pose may not belong to the "
                              "image, or the robot moved while grabbing. Repeat or remove them.");
   }
-  if (options.refine && result.rms_px > 0.5) {
+  if (options.refine && result.refinement_used == HandEyeRefinement::kRobotPose) {
+    // The robot's share: the flange-frame error E_i each pose would need (Eq. 85 residual).
+    double sum_r2 = 0.0, sum_t2 = 0.0;
+    for (std::size_t k = 0; k < index.size(); ++k) {
+      const Pose e = base_from_flange[k].inverse() * z * camera_from_plate[k].inverse() * x.inverse();
+      sum_r2 += std::pow(DegFromRad(RotationAngle(e.rotation())), 2);
+      sum_t2 += std::pow(MmFromM(e.translation().norm()), 2);
+    }
+    const double rms_deg = std::sqrt(sum_r2 / index.size());
+    const double rms_mm = std::sqrt(sum_t2 / index.size());
+    std::ostringstream r;
+    r.precision(3);
+    r << "The robot poses miss the closed loop by " << rms_mm << " mm / " << rms_deg
+      << " deg RMS at the flange";
+    // sqrt(3) sigma per axis is the expected norm; 3 times that is implausible for the robot.
+    if (rms_mm > 3.0 * std::sqrt(3.0) * options.robot_sigma_mm ||
+        rms_deg > 3.0 * std::sqrt(3.0) * options.robot_sigma_deg) {
+      result.good_enough = false;
+      r << ": far more than the robot's expected accuracy (" << options.robot_sigma_mm << " mm / "
+        << options.robot_sigma_deg
+        << " deg per axis). Check that each robot pose belongs to its image and that the stereo "
+           "calibration is valid.";
+    } else {
+      r << ": consistent with the robot's absolute accuracy; that error, not the cameras, limits "
+           "the hand-eye result.";
+    }
+    result.verdict.push_back(r.str());
+  }
+  if (options.refine && result.refinement_used == HandEyeRefinement::kImageSpace &&
+      result.rms_px > options.max_image_rms_px) {
     result.good_enough = false;
     std::ostringstream r;
     r.precision(3);

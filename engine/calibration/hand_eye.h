@@ -34,13 +34,33 @@ struct HandEyePose {
   PlateObservation right;        // and by the right camera
 };
 
+// What the refinement minimises (step 3 above).
+//  * kImageSpace: reprojection error of the plate marks in both cameras — the maximum-likelihood
+//    solution when the robot poses are exact (the perfect robot).
+//  * kRobotPose: the closed loop of Eq. 85 in pose space, expressed as the flange-frame error
+//    E_i = base_from_flange_i^-1 * Z * camera_from_plate_i^-1 * X^-1 that the robot would have to
+//    make for pose i, weighted by the robot's error (robot_sigma_mm / robot_sigma_deg). This is
+//    the maximum-likelihood solution when the robot's absolute error dominates (a real UR10:
+//    ~1 mm / several 0.1°, against ~0.01 mm / 0.01° of the stereo plate pose): an image-space
+//    fit barely sees the plate's orientation (a 75 mm plate at 450 mm) and lets the robot's
+//    orientation errors leak into X through the lever arm (measured: 5.0 mm / 0.38° X error
+//    for 60 poses with the image-space fit vs the numbers in docs/architecture.md with this one).
+//  * kAuto (default): image space first; when its residual exceeds max_image_rms_px (the
+//    stereo noise cannot explain it: the robot's error dominates), kRobotPose instead.
+enum class HandEyeRefinement { kAuto, kImageSpace, kRobotPose };
+std::string ToString(HandEyeRefinement refinement);
+
 struct HandEyeOptions {
   int min_poses = 3;                 // fewer: status kTooFewPoses
   int recommended_poses = 10;        // fewer: verdict asks for more
   double min_axis_spread_deg = 10.0; // rotation axes of relative motions must spread this much
   double huber_loss_px = 1.0;        // robust loss of the refinement; <= 0: none
   bool refine = true;                // image-space refinement after the closed form
-  bool refine_intrinsics = false;    // also adjust the stereo intrinsics (default: fixed)
+  bool refine_intrinsics = false;    // also adjust the stereo intrinsics (image space only)
+  HandEyeRefinement refinement = HandEyeRefinement::kAuto;
+  double max_image_rms_px = 0.5;     // kAuto: image-space residual the stereo noise explains
+  double robot_sigma_mm = 0.5;       // kRobotPose: expected flange position error of the robot
+  double robot_sigma_deg = 0.1;      // and its orientation error (1 sigma, per axis)
   double outlier_factor = 3.0;       // chain error above factor * median (and 1 mm / 0.2 deg)
   int max_iterations = 100;
 
@@ -57,6 +77,9 @@ struct ChainError {
   double x_mm = 0.0;            // components of the translation error, as Table 35 lists them
   double y_mm = 0.0;
   double z_mm = 0.0;
+  double alpha_deg = 0.0;       // Euler angles of the loop's rotation (Rx·Ry·Rz), as Table 35
+  double beta_deg = 0.0;
+  double gamma_deg = 0.0;
   bool outlier = false;
 };
 
@@ -74,6 +97,7 @@ struct HandEyeResult {
   Pose flange_from_camera;      // X
   Pose base_from_plate;         // Z
   std::string initial_method;   // the closed-form candidate chosen
+  HandEyeRefinement refinement_used = HandEyeRefinement::kImageSpace;  // kAuto resolved
   std::vector<HandEyeCandidate> candidates;
   std::vector<ChainError> chain_errors;
   double mean_chain_translation_mm = 0.0;

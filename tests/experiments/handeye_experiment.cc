@@ -1,84 +1,525 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tests/experiments/handeye_experiment.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
+#include "engine/calibration/plate_detection.h"
+#include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/geometry/line_fit.h"
+#include "engine/geometry/statistics.h"
 #include "engine/workflows/hand_eye_session.h"
 #include "tests/experiments/sim_cell.h"
 
 namespace waymark::experiments {
+namespace {
 
-ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
-  nlohmann::json rows = nlohmann::json::array();
-  std::ostringstream md;
-  md << "| robot | poses | used | X err [mm] | X err [deg] | chain mean X/Y/Z [mm] | chain mean rot "
-        "[deg] | chain max [mm] | chain max rot [deg] |\n"
-     << "|---|---|---|---|---|---|---|---|---|\n";
-  for (const bool perfect : options.perfect_robot) {
-    for (const int poses : options.pose_counts) {
-      SimCellOptions cell_options;
-      cell_options.width_px = options.width_px;
-      cell_options.height_px = options.height_px;
-      cell_options.perfect_robot = perfect;
-      cell_options.seed = options.seed;
-      SimCell cell = MakePlateCell(cell_options);
-      HandEyeSessionOptions session_options;
-      session_options.plan.pose_count = poses;
-      session_options.plan.candidates = std::max(800, 10 * poses);
-      Vector6d nominal;  // a drawing's hand-eye, a few mm / degrees off the truth
-      nominal << 70.0, 122.0, -55.0, 12.0, -8.5, 3.0;
-      HandEyeSession session(*cell.robot, *cell.cameras, cell.rig, CirclePlate{},
-                             Pose::FromXyzMmEulerDeg(nominal).inverse(), robot::Ur10Kinematics{},
-                             [&cell](double s) { cell.robot->AdvanceClock(s); }, session_options);
-      const HandEyeSessionResult r = session.Run();
-      nlohmann::json row = {{"robot", perfect ? "perfect" : "default errors"},
-                            {"poses", poses},
-                            {"status", ToString(r.status)},
-                            {"message", r.message}};
-      if (r.status == HandEyeSessionStatus::kOk) {
-        const HandEyeResult& c = r.calibration;
-        const PoseDifference dx = Difference(c.flange_from_camera, cell.scenario.rig.flange_from_camera);
-        double mean_x = 0, mean_y = 0, mean_z = 0;
-        for (const ChainError& e : c.chain_errors) {
-          mean_x += std::abs(e.x_mm);
-          mean_y += std::abs(e.y_mm);
-          mean_z += std::abs(e.z_mm);
-        }
-        const double n = std::max<std::size_t>(1, c.chain_errors.size());
-        const Vector6d x6 = c.flange_from_camera.inverse().ToXyzMmEulerDeg();  // as Table 34: ^cT_f
-        row["poses_used"] = r.poses_with_plate;
-        row["camera_from_flange_mm_deg"] = {x6[0], x6[1], x6[2], x6[3], x6[4], x6[5]};
-        row["x_error_mm"] = MmFromM(dx.translation_m);
-        row["x_error_deg"] = DegFromRad(dx.rotation_rad);
-        row["chain_mean_abs_xyz_mm"] = {mean_x / n, mean_y / n, mean_z / n};
-        row["chain_mean_rotation_deg"] = c.mean_chain_rotation_deg;
-        row["chain_max_translation_mm"] = c.max_chain_translation_mm;
-        row["chain_max_rotation_deg"] = c.max_chain_rotation_deg;
-        char line[400];
-        std::snprintf(line, sizeof(line),
-                      "| %s | %d | %d | %.4f | %.4f | %.2f / %.2f / %.2f | %.3f | %.2f | %.3f |\n",
-                      perfect ? "perfect" : "default", poses, r.poses_with_plate,
-                      MmFromM(dx.translation_m), DegFromRad(dx.rotation_rad), mean_x / n,
-                      mean_y / n, mean_z / n, c.mean_chain_rotation_deg, c.max_chain_translation_mm,
-                      c.max_chain_rotation_deg);
-        md << line;
-      } else {
-        md << "| " << (perfect ? "perfect" : "default") << " | " << poses << " | - | "
-           << ToString(r.status) << " | | | | | |\n";
+using nlohmann::json;
+
+// The mechanical drawing's hand-eye: a few mm / degrees off the truth (^cT_f, Table 34 style).
+Pose NominalFlangeFromCamera() {
+  Vector6d nominal;
+  nominal << 70.0, 122.0, -55.0, 12.0, -8.5, 3.0;
+  return Pose::FromXyzMmEulerDeg(nominal).inverse();
+}
+
+std::string Fmt(const char* format, double a) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, a);
+  return text;
+}
+
+// Ground truth and observations of one simulated cell.
+class PlateObserver {
+ public:
+  PlateObserver(SimCell& cell, ObservationMode mode, double noise_px, std::uint64_t seed)
+      : cell_(cell), mode_(mode), noise_px_(noise_px), rng_(seed * 7919 + 17) {}
+
+  // The plate's true pose in the robot base frame.
+  Pose TrueBaseFromPlate() const {
+    return cell_.scenario.world_from_base.WithFrames({}, {}).inverse() *
+           cell_.scenario.workstation.patterns.front().world_from_plane.WithFrames({}, {});
+  }
+  // Where the left camera really is, relative to the plate, now.
+  Pose TrueCameraFromPlate() const {
+    const Pose base_from_camera = cell_.robot->TrueBaseFromFlange().WithFrames({}, {}) *
+                                  cell_.scenario.rig.flange_from_camera.WithFrames({}, {});
+    return base_from_camera.inverse() * TrueBaseFromPlate();
+  }
+
+  // Plate marks in both images (perspective-corrected when rendered). False with `why` when the
+  // plate is not seen in one of the images.
+  bool Observe(PlateObservation& left, PlateObservation& right, std::string& why) {
+    if (mode_ == ObservationMode::kProjected) {
+      const Pose c = TrueCameraFromPlate();
+      left = Project(cell_.rig.left(), c);
+      right = Project(cell_.rig.right(), cell_.rig.right_from_left().WithFrames({}, {}) * c);
+      const int all = plate_.MarkCount();
+      if (static_cast<int>(left.point_ids.size()) < all ||
+          static_cast<int>(right.point_ids.size()) < all) {
+        why = "plate not fully inside both images";
+        return false;
       }
-      rows.push_back(row);
+      return true;
+    }
+    const FramePair pair = cell_.cameras->Grab();
+    PlateDetection l = DetectCirclePlate(pair.left, plate_);
+    PlateDetection r = DetectCirclePlate(pair.right, plate_);
+    if (!l.found || !r.found) {
+      why = !l.found ? "left image: " + l.message : "right image: " + r.message;
+      return false;
+    }
+    // Same correction as HandEyeSession: the ellipse-centre bias predicted from a first pose.
+    if (const auto pose = PlatePoseFromStereo(cell_.rig, plate_.MarkCentres(), l.ToObservation(),
+                                              r.ToObservation())) {
+      CorrectMarkCentres(l, plate_, cell_.rig.left(), *pose);
+      CorrectMarkCentres(r, plate_, cell_.rig.right(),
+                         cell_.rig.right_from_left().WithFrames({}, {}) * *pose);
+    }
+    left = l.ToObservation();
+    right = r.ToObservation();
+    return true;
+  }
+
+  const CirclePlate& plate() const { return plate_; }
+
+ private:
+  PlateObservation Project(const CameraModel& camera, const Pose& camera_from_plate) {
+    std::normal_distribution<double> noise(0.0, noise_px_);
+    PlateObservation obs;
+    const auto marks = plate_.MarkCentres();
+    for (std::size_t i = 0; i < marks.size(); ++i) {
+      const auto pixel = camera.Project(camera_from_plate * marks[i]);
+      if (!pixel || !camera.Contains(*pixel)) continue;
+      obs.point_ids.push_back(static_cast<int>(i));
+      obs.pixels.push_back(*pixel + Eigen::Vector2d(noise(rng_), noise(rng_)));
+    }
+    return obs;
+  }
+
+  SimCell& cell_;
+  ObservationMode mode_;
+  double noise_px_;
+  std::mt19937_64 rng_;
+  CirclePlate plate_;
+};
+
+HandEyeSessionOptions SessionOptions(const HandEyeExperimentOptions& o, int poses) {
+  HandEyeSessionOptions s;
+  s.plan.pose_count = poses;
+  s.plan.candidates = std::max(800, 10 * poses);
+  s.plan.max_roll_deg = o.max_roll_deg;
+  return s;
+}
+
+// Projected mode: the HandEyeSession's steps (detect at the start, plan, drive, settle, observe,
+// solve) without rendering.
+HandEyeSessionResult RunProjectedSession(SimCell& cell, PlateObserver& observer,
+                                         const HandEyeSessionOptions& options) {
+  HandEyeSessionResult result;
+  PlateObservation left, right;
+  std::string why;
+  const auto marks = observer.plate().MarkCentres();
+  if (!observer.Observe(left, right, why)) {
+    result.status = HandEyeSessionStatus::kPlateNotFoundAtStart;
+    result.message = why;
+    return result;
+  }
+  const auto camera_from_plate = PlatePoseFromStereo(cell.rig, marks, left, right);
+  Require(camera_from_plate.has_value(), "projected plate pose at the start");
+  const Pose nominal_x = NominalFlangeFromCamera();
+  const Pose base_from_plate =
+      cell.robot->BaseFromFlange().WithFrames({}, {}) * nominal_x * *camera_from_plate;
+  result.plan = PlanHandEyePoses(robot::Ur10Kinematics{}, cell.robot->Joints(), base_from_plate,
+                                 nominal_x, options.plan);
+  if (!result.plan.ok) {
+    result.status = HandEyeSessionStatus::kPlanFailed;
+    result.message = result.plan.message;
+    return result;
+  }
+  std::vector<HandEyePose> samples;
+  for (const PlannedPose& p : result.plan.poses) {
+    const robot::MoveResult move = cell.robot->MoveJ(p.joints);
+    ++result.poses_visited;
+    if (!move.Moved()) {
+      result.skipped.push_back(move.message);
+      continue;
+    }
+    cell.robot->AdvanceClock(options.settle_s);
+    HandEyePose sample;
+    sample.base_from_flange = cell.robot->BaseFromFlange();
+    if (!observer.Observe(sample.left, sample.right, why)) {
+      result.skipped.push_back(why);
+      continue;
+    }
+    ++result.poses_with_plate;
+    samples.push_back(std::move(sample));
+  }
+  result.calibration = CalibrateHandEye(cell.rig, marks, samples, options.solve);
+  result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
+                                                : HandEyeSessionStatus::kSolveFailed;
+  result.message = result.calibration.message;
+  return result;
+}
+
+HandEyeSessionResult Calibrate(SimCell& cell, PlateObserver& observer,
+                               const HandEyeExperimentOptions& o, int poses) {
+  const HandEyeSessionOptions session_options = SessionOptions(o, poses);
+  if (o.images == ObservationMode::kProjected) {
+    return RunProjectedSession(cell, observer, session_options);
+  }
+  HandEyeSession session(*cell.robot, *cell.cameras, cell.rig, CirclePlate{},
+                         NominalFlangeFromCamera(), robot::Ur10Kinematics{},
+                         [&cell](double s) { cell.robot->AdvanceClock(s); }, session_options);
+  return session.Run();
+}
+
+SimCell MakeCell(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed) {
+  SimCellOptions cell_options;
+  cell_options.width_px = o.width_px;
+  cell_options.height_px = o.height_px;
+  cell_options.perfect_robot = perfect;
+  cell_options.seed = seed;
+  return MakePlateCell(cell_options);
+}
+
+const char* RobotName(bool perfect) { return perfect ? "perfect" : "default"; }
+
+// ---------------------------------------------------------------------------------------------
+// Chain study (5.7.2, Tables 34/35).
+
+json ChainRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed, int poses,
+              std::ostringstream& md) {
+  SimCell cell = MakeCell(o, perfect, seed);
+  PlateObserver observer(cell, o.images, o.projected_noise_px, seed);
+  const HandEyeSessionResult r = Calibrate(cell, observer, o, poses);
+  json row = {{"robot", perfect ? "perfect" : "default errors"},
+              {"seed", seed},
+              {"poses", poses},
+              {"status", ToString(r.status)},
+              {"message", r.message}};
+  if (r.status != HandEyeSessionStatus::kOk) {
+    md << "| " << RobotName(perfect) << " | " << seed << " | " << poses << " | - | "
+       << ToString(r.status) << " | | | | | | |\n";
+    return row;
+  }
+  const HandEyeResult& c = r.calibration;
+  const PoseDifference dx = Difference(c.flange_from_camera, cell.scenario.rig.flange_from_camera);
+  const PoseDifference dz =
+      Difference(c.base_from_plate.WithFrames({}, {}), observer.TrueBaseFromPlate());
+  std::array<double, 6> mean_abs{};
+  std::array<double, 6> max_abs{};
+  for (const ChainError& e : c.chain_errors) {
+    const std::array<double, 6> v{e.x_mm, e.y_mm, e.z_mm, e.alpha_deg, e.beta_deg, e.gamma_deg};
+    for (int k = 0; k < 6; ++k) {
+      mean_abs[k] += std::abs(v[k]);
+      max_abs[k] = std::max(max_abs[k], std::abs(v[k]));
     }
   }
-  md << "\nThesis Table 35 (60 poses, real UR10): chain mean 0.91 / 0.51 / 1.71 mm, "
-        "0.13-0.14 deg; max 3.03 / 1.43 / 4.97 mm, 0.45-0.58 deg.\n";
-  const nlohmann::json root = {{"experiment", "handeye"},
-                               {"thesis_section", "5.7.2"},
-                               {"resolution_px", {options.width_px, options.height_px}},
-                               {"seed", options.seed},
-                               {"rows", rows}};
+  for (double& m : mean_abs) m /= std::max<std::size_t>(1, c.chain_errors.size());
+  const Vector6d x6 = c.flange_from_camera.inverse().ToXyzMmEulerDeg();  // as Table 34: ^cT_f
+  row["poses_used"] = r.poses_with_plate;
+  row["camera_from_flange_mm_deg"] = {x6[0], x6[1], x6[2], x6[3], x6[4], x6[5]};
+  row["x_error_mm"] = MmFromM(dx.translation_m);
+  row["x_error_deg"] = DegFromRad(dx.rotation_rad);
+  row["z_error_mm"] = MmFromM(dz.translation_m);
+  row["z_error_deg"] = DegFromRad(dz.rotation_rad);
+  row["chain_mean_abs_xyz_mm_abg_deg"] = mean_abs;
+  row["chain_max_abs_xyz_mm_abg_deg"] = max_abs;
+  row["chain_mean_rotation_deg"] = c.mean_chain_rotation_deg;
+  row["chain_max_translation_mm"] = c.max_chain_translation_mm;
+  row["chain_max_rotation_deg"] = c.max_chain_rotation_deg;
+  row["rms_px"] = c.rms_px;
+  char line[600];
+  std::snprintf(line, sizeof(line),
+                "| %s | %llu | %d | %d | %.4f | %.4f | %.3f / %.3f | %.2f / %.2f / %.2f | "
+                "%.3f / %.3f / %.3f | %.2f / %.2f / %.2f | %.2f / %.2f / %.2f |\n",
+                RobotName(perfect), static_cast<unsigned long long>(seed), poses,
+                r.poses_with_plate, MmFromM(dx.translation_m), DegFromRad(dx.rotation_rad),
+                MmFromM(dz.translation_m), DegFromRad(dz.rotation_rad), mean_abs[0], mean_abs[1],
+                mean_abs[2], mean_abs[3], mean_abs[4], mean_abs[5], max_abs[0], max_abs[1],
+                max_abs[2], max_abs[3], max_abs[4], max_abs[5]);
+  md << line;
+  return row;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drift study (5.7.3, Table 36).
+
+// Table 36's columns of a series of poses: X, Y, Z (mm), alpha, beta, gamma (deg; unwrapped to
+// the first sample so that 179.9 and -179.9 do not make a 360° range).
+std::array<std::vector<double>, 6> Components(const std::vector<Pose>& poses) {
+  std::array<std::vector<double>, 6> c;
+  Vector6d first = Vector6d::Zero();
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Vector6d v = poses[i].ToXyzMmEulerDeg();
+    if (i == 0) first = v;
+    for (int k = 3; k < 6; ++k) v[k] -= 360.0 * std::round((v[k] - first[k]) / 360.0);
+    for (int k = 0; k < 6; ++k) c[k].push_back(v[k]);
+  }
+  return c;
+}
+
+const char* kComponent[6] = {"X [mm]", "Y [mm]", "Z [mm]", "alpha [deg]", "beta [deg]",
+                             "gamma [deg]"};
+const char* kKey[6] = {"x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"};
+
+// Line fits of each component over the grid: against the flange's offset along base x (grid
+// columns) and along base y (grid rows). The grid is a full factorial, so the two slopes are
+// those of the joint affine fit; its residual says how linear the drift is.
+struct DriftLinearity {
+  std::array<double, 6> slope_per_100mm_x{};
+  std::array<double, 6> slope_per_100mm_y{};
+  std::array<double, 6> affine_rms{};   // RMS residual of the affine fit, component units
+  std::array<double, 6> nonlinearity{}; // affine_rms / range (0 = perfectly linear)
+};
+
+DriftLinearity FitDrift(const std::array<std::vector<double>, 6>& c,
+                        const std::vector<double>& offset_x_mm,
+                        const std::vector<double>& offset_y_mm) {
+  DriftLinearity d;
+  for (int k = 0; k < 6; ++k) {
+    const LineFit fx = FitLine(offset_x_mm, c[k]);
+    const LineFit fy = FitLine(offset_y_mm, c[k]);
+    d.slope_per_100mm_x[k] = 100.0 * fx.slope;
+    d.slope_per_100mm_y[k] = 100.0 * fy.slope;
+    double mean = 0.0;
+    for (double v : c[k]) mean += v;
+    mean /= c[k].size();
+    double sum2 = 0.0;
+    double lo = c[k].front(), hi = c[k].front();
+    for (std::size_t i = 0; i < c[k].size(); ++i) {
+      // offsets are centred, so the joint affine model is mean + kx x + ky y
+      const double r = c[k][i] - mean - fx.slope * offset_x_mm[i] - fy.slope * offset_y_mm[i];
+      sum2 += r * r;
+      lo = std::min(lo, c[k][i]);
+      hi = std::max(hi, c[k][i]);
+    }
+    d.affine_rms[k] = std::sqrt(sum2 / c[k].size());
+    d.nonlinearity[k] = hi > lo ? d.affine_rms[k] / (hi - lo) : 0.0;
+  }
+  return d;
+}
+
+json StatsJson(const SampleStats& s) {
+  return {{"mean", s.mean}, {"std_dev", s.std_dev}, {"min", s.min}, {"max", s.max},
+          {"range", s.range}};
+}
+
+void Table36(std::ostringstream& md, const std::string& title,
+             const std::array<std::vector<double>, 6>& c, const DriftLinearity& lin,
+             json& out) {
+  std::array<SampleStats, 6> s;
+  for (int k = 0; k < 6; ++k) s[k] = Describe(c[k]);
+  md << "\n" << title << "\n\n| | X [mm] | Y [mm] | Z [mm] | alpha [deg] | beta [deg] | gamma [deg] |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  auto line = [&](const char* name, auto value, const char* format) {
+    md << "| " << name;
+    for (int k = 0; k < 6; ++k) md << " | " << Fmt(format, value(k));
+    md << " |\n";
+  };
+  line("mean", [&](int k) { return s[k].mean; }, "%.2f");
+  line("Std. Dev", [&](int k) { return s[k].std_dev; }, "%.3f");
+  line("Min", [&](int k) { return s[k].min; }, "%.2f");
+  line("Max", [&](int k) { return s[k].max; }, "%.2f");
+  line("R", [&](int k) { return s[k].range; }, "%.3f");
+  line("slope / 100 mm flange x", [&](int k) { return lin.slope_per_100mm_x[k]; }, "%.3f");
+  line("slope / 100 mm flange y", [&](int k) { return lin.slope_per_100mm_y[k]; }, "%.3f");
+  line("affine-fit RMS residual", [&](int k) { return lin.affine_rms[k]; }, "%.3f");
+  line("residual / R", [&](int k) { return lin.nonlinearity[k]; }, "%.2f");
+  for (int k = 0; k < 6; ++k) {
+    json j = StatsJson(s[k]);
+    j["slope_per_100mm_flange_x"] = lin.slope_per_100mm_x[k];
+    j["slope_per_100mm_flange_y"] = lin.slope_per_100mm_y[k];
+    j["affine_fit_rms"] = lin.affine_rms[k];
+    j["nonlinearity"] = lin.nonlinearity[k];
+    out[kKey[k]] = j;
+  }
+}
+
+json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed,
+              std::ostringstream& md) {
+  SimCell cell = MakeCell(o, perfect, seed);
+  PlateObserver observer(cell, o.images, o.projected_noise_px, seed);
+  json row = {{"robot", perfect ? "perfect" : "default errors"},
+              {"seed", seed},
+              {"observed_object", "calibration plate (PlateDetection + PlatePoseFromStereo); the "
+                                  "thesis observed the Fiducial Propeller marker ID5"},
+              {"calibration_poses", o.drift_calibration_poses}};
+  md << "\n### Drift study (Table 36), " << RobotName(perfect) << " robot, seed " << seed
+     << "\n\nObserved object: the calibration plate (PlateDetection + PlatePoseFromStereo), "
+        "standing in for the thesis's marker ID5 (real markers are not available yet).\n";
+  const robot::JointVector start = cell.robot->Joints();
+  const Pose start_flange = cell.robot->BaseFromFlange();
+  const HandEyeSessionResult calibration = Calibrate(cell, observer, o, o.drift_calibration_poses);
+  row["calibration_status"] = ToString(calibration.status);
+  if (calibration.status != HandEyeSessionStatus::kOk) {
+    row["message"] = calibration.message;
+    md << "\nhand-eye calibration failed: " << calibration.message << "\n";
+    return row;
+  }
+  const Pose x_est = calibration.calibration.flange_from_camera.WithFrames({}, {});
+  const Pose x_true = cell.scenario.rig.flange_from_camera.WithFrames({}, {});
+  const PoseDifference dx = Difference(x_est, x_true);
+  row["x_error_mm"] = MmFromM(dx.translation_m);
+  row["x_error_deg"] = DegFromRad(dx.rotation_rad);
+  md << "\nHand-eye from " << calibration.poses_with_plate << " poses: X error "
+     << Fmt("%.3f", MmFromM(dx.translation_m)) << " mm / " << Fmt("%.4f", DegFromRad(dx.rotation_rad))
+     << " deg.\n";
+  // Back to the start, then the grid (serpentine rows, linear moves, constant orientation).
+  cell.robot->MoveJ(start);
+  std::vector<Pose> measured, robot_only;
+  std::vector<double> offset_x_mm, offset_y_mm;
+  std::vector<std::string> skipped;
+  const Pose truth = observer.TrueBaseFromPlate();
+  for (int r = 0; r < o.drift_rows; ++r) {
+    for (int i = 0; i < o.drift_cols; ++i) {
+      const int c = (r % 2 == 0) ? i : o.drift_cols - 1 - i;
+      const Eigen::Vector3d offset((c - 0.5 * (o.drift_cols - 1)) * o.drift_spacing_m,
+                                   (r - 0.5 * (o.drift_rows - 1)) * o.drift_spacing_m, 0.0);
+      const Pose target(start_flange.rotation(), start_flange.translation() + offset,
+                        Frame::Base(), Frame::Flange());
+      const robot::MoveResult move = cell.robot->MoveL(target);
+      if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
+        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": " + move.message);
+        continue;
+      }
+      cell.robot->AdvanceClock(0.6);  // let the vibration die out, as the session does
+      PlateObservation left, right;
+      std::string why;
+      if (!observer.Observe(left, right, why)) {
+        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": " + why);
+        continue;
+      }
+      const auto camera_from_plate =
+          PlatePoseFromStereo(cell.rig, observer.plate().MarkCentres(), left, right);
+      if (!camera_from_plate) {
+        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": no plate pose");
+        continue;
+      }
+      const Pose reported = cell.robot->BaseFromFlange().WithFrames({}, {});
+      measured.push_back(reported * x_est * *camera_from_plate);
+      // The robot's share alone: perfect hand-eye, exact plate pose.
+      robot_only.push_back(reported * x_true * observer.TrueCameraFromPlate());
+      offset_x_mm.push_back(MmFromM(offset.x()));
+      offset_y_mm.push_back(MmFromM(offset.y()));
+    }
+  }
+  row["grid"] = {{"rows", o.drift_rows}, {"cols", o.drift_cols},
+                 {"spacing_mm", MmFromM(o.drift_spacing_m)},
+                 {"points_used", measured.size()}, {"skipped", skipped}};
+  md << "Grid " << o.drift_rows << " x " << o.drift_cols << ", pitch "
+     << Fmt("%.0f", MmFromM(o.drift_spacing_m)) << " mm, constant orientation: "
+     << measured.size() << " points observed";
+  if (!skipped.empty()) md << " (" << skipped.size() << " skipped: " << skipped.front() << ")";
+  md << ".\n";
+  if (measured.size() < 3) {
+    row["message"] = "too few grid points observed";
+    return row;
+  }
+  const auto mc = Components(measured);
+  const auto rc = Components(robot_only);
+  json measured_json, robot_json;
+  Table36(md, "Measured base_from_plate over the grid (as Table 36):", mc,
+          FitDrift(mc, offset_x_mm, offset_y_mm), measured_json);
+  Table36(md, "Robot share alone (true hand-eye, exact plate pose):", rc,
+          FitDrift(rc, offset_x_mm, offset_y_mm), robot_json);
+  const Vector6d t = truth.ToXyzMmEulerDeg();
+  std::array<double, 6> mean_error{};
+  md << "\nGround truth base_from_plate:";
+  for (int k = 0; k < 6; ++k) {
+    double mean = 0.0;
+    for (double v : mc[k]) mean += v;
+    mean /= mc[k].size();
+    double truth_k = t[k];
+    if (k >= 3) truth_k += 360.0 * std::round((mean - truth_k) / 360.0);
+    mean_error[k] = mean - truth_k;
+    md << " " << kComponent[k] << " " << Fmt("%.2f", truth_k);
+  }
+  md << "\nMean measured minus truth:";
+  for (int k = 0; k < 6; ++k) md << " " << Fmt("%.3f", mean_error[k]);
+  md << "\n";
+  row["measured"] = measured_json;
+  row["robot_share"] = robot_json;
+  row["truth_base_from_plate_mm_deg"] = {t[0], t[1], t[2], t[3], t[4], t[5]};
+  row["mean_minus_truth_mm_deg"] = mean_error;
+  return row;
+}
+
+std::string Join(const std::vector<std::string>& parts) {
+  std::string text;
+  for (std::size_t i = 0; i < parts.size(); ++i) text += (i ? "; " : "") + parts[i];
+  return text;
+}
+
+}  // namespace
+
+std::vector<std::string> HandEyeExperimentOptions::Validate() const {
+  std::vector<std::string> p;
+  if (pose_counts.empty()) p.push_back("pose_counts: empty");
+  for (int n : pose_counts) {
+    if (n < 3) p.push_back("pose_counts: " + std::to_string(n) + " is below 3");
+  }
+  if (perfect_robot.empty()) p.push_back("perfect_robot: empty");
+  if (seeds.empty()) p.push_back("seeds: empty");
+  if (width_px < 320 || height_px < 256) p.push_back("width_px/height_px: below 320 x 256");
+  if (!(projected_noise_px >= 0.0)) p.push_back("projected_noise_px: must be >= 0");
+  if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0)) p.push_back("max_roll_deg: must be within [0, 180]");
+  if (drift_calibration_poses < 3) p.push_back("drift_calibration_poses: must be >= 3");
+  if (drift_rows < 2 || drift_cols < 2) p.push_back("drift_rows/drift_cols: must be >= 2");
+  if (!(drift_spacing_m > 0.0 && drift_spacing_m < 0.2)) {
+    p.push_back("drift_spacing_m: must be within (0, 0.2) m");
+  }
+  return p;
+}
+
+ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
+  if (const auto problems = options.Validate(); !problems.empty()) {
+    ThrowInvalidArgument("hand-eye experiment options: " + Join(problems));
+  }
+  const bool projected = options.images == ObservationMode::kProjected;
+  std::ostringstream md;
+  json root = {{"experiment", "handeye"},
+               {"thesis_sections", "5.7.2, 5.7.3"},
+               {"images", projected ? "projected (no rendering; marks projected with noise)"
+                                    : "rendered and detected"},
+               {"resolution_px", {options.width_px, options.height_px}},
+               {"max_roll_deg", options.max_roll_deg}};
+  if (projected) root["projected_noise_px"] = options.projected_noise_px;
+  if (options.study != HandEyeStudy::kDrift) {
+    json rows = json::array();
+    md << "### Chain study (5.7.2, Tables 34/35): "
+       << (projected ? "projected marks" : "rendered images") << "\n\n"
+       << "| robot | seed | poses | used | X err [mm] | X err [deg] | Z err [mm / deg] | chain "
+          "mean X/Y/Z [mm] | chain mean a/b/g [deg] | chain max X/Y/Z [mm] | chain max a/b/g "
+          "[deg] |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const bool perfect : options.perfect_robot) {
+      for (const std::uint64_t seed : options.seeds) {
+        for (const int poses : options.pose_counts) {
+          rows.push_back(ChainRow(options, perfect, seed, poses, md));
+        }
+      }
+    }
+    md << "\nThesis Table 35 (60 poses, real UR10): chain mean 0.91 / 0.51 / 1.71 mm, "
+          "0.14 / 0.13 / 0.13 deg; max 3.03 / 1.43 / 4.97 mm, 0.55 / 0.45 / 0.58 deg.\n";
+    root["chain"] = rows;
+  }
+  if (options.study != HandEyeStudy::kChain) {
+    json rows = json::array();
+    for (const bool perfect : options.perfect_robot) {
+      for (const std::uint64_t seed : options.seeds) rows.push_back(DriftRow(options, perfect, seed, md));
+    }
+    md << "\nThesis Table 36 (marker ID5, 100 grid points): mean 40.83 / -660.01 / 0.93 mm, "
+          "178.89 / 0.23 / 178.93 deg; Std. Dev 1.80 / 1.06 / 0.86 mm, 0.10 / 0.16 / 0.02 deg; "
+          "R 6.50 / 3.83 / 3.63 mm, 0.52 / 0.75 / 0.10 deg; X, Y, Z change almost linearly.\n";
+    root["drift"] = rows;
+  }
   return {root.dump(2) + "\n", md.str()};
 }
 

@@ -1,28 +1,57 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Experiment `handeye` (thesis 5.7.2): the automatic hand-eye calibration on the simulator with
-// a perfect and with the default (erroneous) robot, for several pose counts. Reports the thesis's
-// Table 34 (X = flange_from_camera) and Table 35 (chain errors, Eq. 87) figures, and what the
-// thesis could not measure: the true error of X against ground truth.
+// Experiment `handeye` (thesis 5.7.2 and 5.7.3) on the simulator, with a perfect and with the
+// default (erroneous) robot, for several pose counts and robots (seeds).
+//  * chain study (5.7.2): the automatic hand-eye calibration; the thesis's Table 34
+//    (X = flange_from_camera) and Table 35 (chain errors, Eq. 87) figures, and what the thesis
+//    could not measure: the true error of X (and Z) against ground truth.
+//  * drift study (5.7.3, Table 36): after a hand-eye calibration, a static object is seen from a
+//    rows × cols grid of flange positions at constant orientation; its pose in the robot base
+//    frame, base_from_flange_reported · flange_from_camera · camera_from_object, drifts over the
+//    grid. The thesis observed four Fiducial Propeller markers; real markers are not available
+//    in this build yet, so the observed object is the calibration plate (its pose from
+//    PlateDetection + PlatePoseFromStereo). The drift is reported as Table 36 (mean, std, min,
+//    max, range of X, Y, Z, alpha, beta, gamma), with line fits over the grid (line_fit.h) that
+//    show how linear it is, and against ground truth: the true base_from_plate and the drift a
+//    perfect hand-eye and perfect plate pose would show (the robot's share alone).
+// Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
+// studies, the plate marks projected through the true rig with Gaussian pixel noise (no
+// rendering, no detector; labelled "projected" in the output).
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace waymark::experiments {
 
+enum class HandEyeStudy { kChain, kDrift, kBoth };
+enum class ObservationMode { kRendered, kProjected };
+
 struct HandEyeExperimentOptions {
-  std::vector<int> pose_counts = {10, 20, 60};
+  std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
   std::vector<bool> perfect_robot = {true, false};
+  std::vector<std::uint64_t> seeds = {1};       // one simulated robot (and scene noise) per seed
   int width_px = 2560;
   int height_px = 2048;
-  std::uint64_t seed = 1;
+  HandEyeStudy study = HandEyeStudy::kChain;
+  ObservationMode images = ObservationMode::kRendered;
+  double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
+  double max_roll_deg = 45.0;        // automatic poses: ± rotation about the optical axis
+  // Drift study (Table 36).
+  int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
+  int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
+  int drift_cols = 10;
+  double drift_spacing_m = 0.02;     // grid pitch; the plate stays in both images
+
+  std::vector<std::string> Validate() const;
 };
 
 struct ExperimentReport {
-  std::string json;      // rows of the table, mm and degrees
-  std::string markdown;  // the same table for the terminal
+  std::string json;      // rows of the tables, mm and degrees
+  std::string markdown;  // the same tables for the terminal
 };
 
+// Throws std::invalid_argument listing every problem of `options`.
 ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options);
 
 }  // namespace waymark::experiments

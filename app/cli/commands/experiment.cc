@@ -9,12 +9,13 @@
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
+#include "engine/core/units.h"
 #include "tests/experiments/handeye_experiment.h"
 
 namespace waymark::cli {
 namespace {
 
-std::vector<int> ParseList(const std::string& text, const std::string& option) {
+std::vector<int> ParseList(const std::string& text, const std::string& option, int min = 3) {
   std::vector<int> values;
   std::stringstream in(text);
   std::string item;
@@ -22,11 +23,11 @@ std::vector<int> ParseList(const std::string& text, const std::string& option) {
     try {
       std::size_t used = 0;
       const int v = std::stoi(item, &used);
-      if (used != item.size() || v < 3) throw std::invalid_argument("bad");
+      if (used != item.size() || v < min) throw std::invalid_argument("bad");
       values.push_back(v);
     } catch (const std::exception&) {
-      ThrowInvalidArgument("option --" + option + " expects comma-separated counts >= 3, got '" +
-                           text + "'");
+      ThrowInvalidArgument("option --" + option + " expects comma-separated integers >= " +
+                           std::to_string(min) + ", got '" + text + "'");
     }
   }
   if (values.empty()) ThrowInvalidArgument("option --" + option + " is empty");
@@ -34,7 +35,9 @@ std::vector<int> ParseList(const std::string& text, const std::string& option) {
 }
 
 int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
-  const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed"}, {}});
+  const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed", "study", "images",
+                                                 "roll", "drift-poses", "grid", "spacing"},
+                                                {}});
   if (args.positionals().size() != 1) {
     ThrowInvalidArgument("experiment needs exactly one NAME (available: handeye)");
   }
@@ -57,7 +60,30 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   }
   options.width_px = static_cast<int>(width);
   options.height_px = static_cast<int>(height);
-  options.seed = static_cast<std::uint64_t>(args.Integer("seed").value_or(1));
+  if (const auto seeds = args.Value("seed")) {
+    options.seeds.clear();
+    for (const int s : ParseList(*seeds, "seed", 0)) options.seeds.push_back(static_cast<std::uint64_t>(s));
+  }
+  if (const auto study = args.Value("study")) {
+    if (*study == "chain") options.study = experiments::HandEyeStudy::kChain;
+    else if (*study == "drift") options.study = experiments::HandEyeStudy::kDrift;
+    else if (*study == "both") options.study = experiments::HandEyeStudy::kBoth;
+    else ThrowInvalidArgument("option --study expects chain, drift or both, got '" + *study + "'");
+  }
+  if (const auto images = args.Value("images")) {
+    if (*images == "rendered") options.images = experiments::ObservationMode::kRendered;
+    else if (*images == "projected") options.images = experiments::ObservationMode::kProjected;
+    else ThrowInvalidArgument("option --images expects rendered or projected, got '" + *images + "'");
+  }
+  if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
+  if (const auto poses = args.Integer("drift-poses")) options.drift_calibration_poses = static_cast<int>(*poses);
+  if (const auto grid = args.Value("grid")) {
+    const std::vector<int> n = ParseList(*grid, "grid", 2);
+    if (n.size() != 2) ThrowInvalidArgument("option --grid expects ROWS,COLS, got '" + *grid + "'");
+    options.drift_rows = n[0];
+    options.drift_cols = n[1];
+  }
+  if (const auto spacing = args.Integer("spacing")) options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
   const experiments::ExperimentReport report = experiments::RunHandEyeExperiment(options);
   context.out << report.markdown;
   if (const auto out = args.Value("out")) {
@@ -71,11 +97,16 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
     {"experiment", "re-run a thesis experiment on the simulator (handeye)",
-     "Usage: waymark-cli experiment handeye [--poses 10,20,60] [--robot perfect|default|both]\n"
-     "                                  [--width W --height H] [--seed N] [--out R.json]\n"
-     "Thesis 5.7.2 on the simulator: automatic hand-eye calibration, true error of\n"
-     "flange_from_camera and the chain errors of Eq. 87 (Table 35). Full resolution by default\n"
-     "(2560x2048); smaller sizes keep the field of view and run faster.",
+     "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
+     "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
+     "         [--roll DEG] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
+     "         [--width W --height H] [--out R.json]\n"
+     "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
+     "flange_from_camera and the chain errors of Eq. 87 (Table 35). Thesis 5.7.3 (drift study):\n"
+     "the calibration plate (standing in for the thesis's markers) seen from a grid of flange\n"
+     "positions, its drift in the robot base frame (Table 36) with line fits and ground truth.\n"
+     "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
+     "faster; --images projected skips rendering (marks projected with 0.05 px noise).",
      RunExperiment});
 
 }  // namespace
