@@ -24,6 +24,26 @@
 //    while its vertical component stays constant — exactly Table 36's pattern (alpha, beta vary
 //    0.5–0.75°, gamma only 0.10°). Table 36's large marker position ranges follow from those
 //    0.5–0.75° times the ≈ 0.5 m camera-to-marker lever arm, not from flange position error.
+// Recalibration of the wrist-axis tilt against Tables 35 and 36 (session 2). Session 1 used a
+// tilt sigma of 0.8° per axis, reading DESIGN.md's "±1.5°" as an amplitude; Table 33's
+// 0.8/1.45/1.0° are ranges (±0.4–0.7°), and UR rotation-vector components near 180° exaggerate
+// orientation changes. The two direct measurements, on six simulated robots (seeds 1–6, median;
+// `waymark-cli experiment handeye --study both --poses 60 --images projected --seed 1,...,6`):
+//   tilt sigma            0°                   0.4° (default)        0.8° (session 1)
+//   Table 35 chain mean   0.16/0.18/0.12 mm    1.38/1.90/0.98 mm     2.48/3.75/1.75 mm
+//   (thesis 0.91/0.51/1.71 mm, 0.14/0.13/0.13°)
+//                         0.02/0.02/0.01°      0.20/0.11/0.10°       0.39/0.22/0.20°
+//   Table 36 range, 10 × 10 grid of 20 mm pitch (180 mm, the plate stays in view)
+//   (thesis 6.5/3.83/3.63 mm, 0.52/0.75/0.10°)
+//                         0.3/0.3/0.3 mm       2.3/1.2/2.5 mm        4.4/2.3/4.7 mm
+//                         0.01/0.02/0.01°      0.10/0.29/0.05°       0.20/0.54/0.10°
+// Table 35's rotation residuals are the cleanest measure of the orientation error a hand-eye
+// cannot absorb, and 0.4° matches them (0.8° is 1.5–3× too strong). Table 36 then comes out at
+// about half the thesis's drift for a 180 mm grid; the thesis does not give the grid's extent
+// (Figure 126), and the drift grows with it (with the 360 mm grid above the rotation ranges
+// roughly double), so Table 36 does not contradict 0.4°. Our chain translations in x/y stay
+// above Table 35 while its z (1.71 mm) is above ours: the thesis's stereo plate pose was noisier
+// in depth than our simulated one, which the robot model cannot and should not mimic.
 // Elasticity: joints 2–4 deflect by compliance × gravity torque, with the torque computed from
 // approximate UR10 link masses (Universal Robots' published URDF values) and the payload;
 // Table 3 attributes 3–8 % of the kinematic error to joint elasticity.
@@ -33,8 +53,8 @@
 // plate at (40, -660) mm as in 5.7.3):
 //  * |position error|: median over robots of the grid mean 0.78 mm, of the grid max 0.85 mm
 //    (robots range 0.37–1.75 mm max) — "about ±1 mm";
-//  * |rotation error|: median of the grid max 1.09° (robots 0.23–2.3°); per-axis variation over
-//    the grid 0.1–1.6° for alpha/beta and ≤ 0.01° for gamma (Table 36: 0.52/0.75/0.10°);
+//  * |rotation error|: median of the grid max 0.55° (robots 0.12–1.12°); per-axis variation over
+//    the 360 mm grid 0.03–0.78° for alpha/beta and ≤ 0.01° for gamma (Table 36: 0.52/0.75/0.10°);
 //  * smooth: neighbouring grid points differ by ≤ 0.09 mm and ≤ 0.2° (ranges 0.25–0.6 mm and
 //    0.1–1.6°); an affine fit over the grid leaves ≤ 20 % (position) / 24 % (rotation) of the
 //    range as RMS residual — "nearly linear", as the thesis's extrapolation assumes (4.5.3);

@@ -61,17 +61,20 @@ TEST(RobotErrorModel, DefaultErrorFieldHasTheThesisMagnitude) {
     rot_max.push_back(s.rotation_error_deg.max);
     // No robot of the population is wildly off the thesis's ±1 mm / ±1.5°.
     EXPECT_LT(s.position_error_mm.max, 2.5) << "seed " << i + 1;
-    EXPECT_LT(s.rotation_error_deg.max, 3.5) << "seed " << i + 1;
+    EXPECT_LT(s.rotation_error_deg.max, 2.0) << "seed " << i + 1;
   }
   std::printf(
       "median over 20 robots: position mean %.2f max %.2f mm, rotation mean %.2f max %.2f "
       "deg\n",
       Median(pos_mean), Median(pos_max), Median(rot_mean), Median(rot_max));
-  // The typical robot: about 1 mm and 1–1.5°.
+  // The typical robot: about 1 mm; orientation error a few tenths of a degree. (Session 1 asked
+  // for 0.8–1.8° here, reading DESIGN.md's "±1.5°" as an amplitude; Table 33's 0.8/1.45/1.0° are
+  // ranges, i.e. ±0.4–0.7°, and with a 0.8° tilt sigma the hand-eye chain errors were 1.5–3×
+  // Table 35's. The model is now calibrated to Table 35, see robot_error_model.h.)
   EXPECT_GT(Median(pos_max), 0.5);
   EXPECT_LT(Median(pos_max), 1.5);
-  EXPECT_GT(Median(rot_max), 0.8);
-  EXPECT_LT(Median(rot_max), 1.8);
+  EXPECT_GT(Median(rot_max), 0.35);
+  EXPECT_LT(Median(rot_max), 0.9);
 }
 
 TEST(RobotErrorModel, ErrorFieldIsSmoothAndNearlyLinear) {

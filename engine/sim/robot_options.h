@@ -2,8 +2,9 @@
 #pragma once
 // Options of the simulated robot and mobile platform (DESIGN.md "Simulator"; thesis 5.7.1,
 // Table 37). Shared by the scenario file (scenario.h) and the simulated robot (sim_robot.h).
-// Defaults reproduce the thesis's UR10: about ±1 mm / ±1.5° absolute error that varies smoothly
-// over the workspace, ±0.1 mm repeatability, minimum motion increment 0.15 mm / 0.17°.
+// Defaults reproduce the thesis's UR10: about ±1 mm position and a few tenths of a degree
+// orientation absolute error (DESIGN.md's "±1.5°" is Table 33's range; the tilt was calibrated
+// to Table 35, see robot_error_model.h) that varies smoothly over the workspace, ±0.1 mm repeatability, minimum motion increment 0.15 mm / 0.17°.
 // The geometry sigmas were calibrated by measuring the error field of 20 simulated robots on the
 // thesis's 100-point grid (numbers in robot_error_model.h); the motion-time defaults give
 // 0.79 s for the thesis's 10.7 mm support-point step, 1.29 s with the 0.5 s vibration wait
@@ -24,7 +25,7 @@ struct RobotErrorOptions {
   double wrist_zero_offset_sigma_deg = 0.02;  // encoder zero offset of joints 4-6, degrees
   double link_length_sigma_mm = 0.2;          // DH a and d errors per link, mm
   double link_twist_sigma_deg = 0.01;         // DH alpha error per link, degrees
-  double wrist_axis_tilt_sigma_deg = 0.8;     // tilt of the joint-6 axis about the flange
+  double wrist_axis_tilt_sigma_deg = 0.4;     // tilt of the joint-6 axis about the flange
                                               // origin (x and y of link 5), degrees
   double joint_elasticity_deg_per_nm = 4e-5;  // joint 2-4 deflection under gravity, deg/Nm
   double payload_kg = 1.0;                    // camera pair, mount and gripper at the flange, kg
