@@ -39,9 +39,12 @@
 //                         0.01/0.02/0.01°      0.10/0.29/0.05°       0.20/0.54/0.10°
 // Table 35's rotation residuals are the cleanest measure of the orientation error a hand-eye
 // cannot absorb, and 0.4° matches them (0.8° is 1.5–3× too strong). Table 36 then comes out at
-// about half the thesis's drift for a 180 mm grid; the thesis does not give the grid's extent
-// (Figure 126), and the drift grows with it (with the 360 mm grid above the rotation ranges
-// roughly double), so Table 36 does not contradict 0.4°. Our chain translations in x/y stay
+// about half the thesis's drift at the median robot for a 180 mm grid (on the 360 mm grid of
+// the error-field numbers above the larger alpha/beta range is 0.36° median, 0.78° for the
+// worst of 20 robots), so the thesis's robot sits at the strong end of the population for
+// Table 36 and in its middle for Table 35. One tilt parameter cannot match both medians; the
+// thesis does not give the grid's extent (Figure 126), which scales Table 36, while Table 35's
+// pose spread (tilts, rolls) is standard, so Table 35 sets the default. Our chain translations in x/y stay
 // above Table 35 while its z (1.71 mm) is above ours: the thesis's stereo plate pose was noisier
 // in depth than our simulated one, which the robot model cannot and should not mimic.
 // Elasticity: joints 2–4 deflect by compliance × gravity torque, with the torque computed from
