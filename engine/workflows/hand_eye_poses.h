@@ -2,9 +2,9 @@
 #pragma once
 // Automatic hand-eye calibration poses (issue 6): from a rough plate position (one detection at
 // the start pose) generate N flange poses that look at the plate from varied directions — tilts
-// of 15–35° from the plate normal, rotations about the optical axis, distances inside the depth
-// of field — each reachable by the UR10 (analytic IK within joint limits), on the start pose's
-// shoulder/elbow/wrist branches (no wrist flip between neighbours), keeping the flange and the
+// of 15–35° from the plate normal, rotations about the optical axis (a full turn by default),
+// distances inside the depth of field — each reachable by the UR10 (analytic IK within joint
+// limits), on the start pose's shoulder/elbow/wrist branches (no wrist flip between neighbours), keeping the flange and the
 // camera a margin above the table, ordered for short joint travel.
 //
 // Frames: base (RCS), plate (z up, out of its printed face), flange, camera (left). Metres.
@@ -25,7 +25,12 @@ struct HandEyePosePlanOptions {
   int pose_count = 20;              // poses to plan
   double min_tilt_deg = 15.0;       // angle between optical axis and plate normal, degrees
   double max_tilt_deg = 35.0;
-  double max_roll_deg = 45.0;       // rotation about the optical axis, ± degrees
+  double max_roll_deg = 180.0;      // rotation about the optical axis, ± degrees. A full turn
+                                    // (the farthest-point selection spreads the rolls evenly)
+                                    // averages out orientation errors fixed in the wrist before
+                                    // joint 6 — a reversal measurement: with the simulated UR10
+                                    // the true X error drops from 0.99 mm / 0.27° (±45°) to
+                                    // 0.36 mm / 0.10° (60 poses, median of 6 robots)
   double min_distance_m = 0.425;    // camera to plate centre, inside the depth of field (m)
   double max_distance_m = 0.475;
   double aim_offset_x_m = 0.057;    // aim the left camera this far left of the plate centre

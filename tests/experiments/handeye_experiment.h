@@ -36,7 +36,7 @@ struct HandEyeExperimentOptions {
   HandEyeStudy study = HandEyeStudy::kChain;
   ObservationMode images = ObservationMode::kRendered;
   double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
-  double max_roll_deg = 45.0;        // automatic poses: ± rotation about the optical axis
+  double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
   // Drift study (Table 36).
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
