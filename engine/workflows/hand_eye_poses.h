@@ -4,8 +4,9 @@
 // the start pose) generate N flange poses that look at the plate from varied directions — tilts
 // of 15–35° from the plate normal, rotations about the optical axis (a full turn by default),
 // distances inside the depth of field — each reachable by the UR10 (analytic IK within joint
-// limits), on the start pose's shoulder/elbow/wrist branches (no wrist flip between neighbours), keeping the flange and the
-// camera a margin above the table, ordered for short joint travel.
+// limits), on the start pose's shoulder/elbow/wrist branches (no wrist flip between
+// neighbours), keeping the flange and the camera a margin above the table, ordered for short
+// joint travel.
 //
 // Frames: base (RCS), plate (z up, out of its printed face), flange, camera (left). Metres.
 
