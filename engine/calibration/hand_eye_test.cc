@@ -130,6 +130,54 @@ TEST(HandEye, RobotErrorsShowInTheChainAndAnOutlierPoseIsNamed) {
   EXPECT_TRUE(named);
 }
 
+// Robot errors larger than the stereo noise: the automatic refinement switches from image space
+// to the robot-weighted loop (Eq. 85), which keeps the robot's orientation errors out of X.
+TEST(HandEye, RobotPoseRefinementKeepsRobotErrorsOutOfX) {
+  Scene s = MakeScene(24, 7);
+  std::mt19937_64 rng(8);
+  const double sigma_m = 0.0005;              // 0.5 mm per axis at the flange
+  const double sigma_rad = RadFromDeg(0.1);   // 0.1° per axis
+  std::normal_distribution<double> t_noise(0.0, sigma_m);
+  std::normal_distribution<double> r_noise(0.0, sigma_rad);
+  for (std::size_t i = 0; i < s.poses.size(); ++i) {
+    const Pose error = Pose::FromTranslationRotationVector(
+        {t_noise(rng), t_noise(rng), t_noise(rng)}, {r_noise(rng), r_noise(rng), r_noise(rng)});
+    s.poses[i].base_from_flange = s.true_base_from_flange[i] * error;
+  }
+  HandEyeOptions image;
+  image.refinement = HandEyeRefinement::kImageSpace;
+  const HandEyeResult by_image = CalibrateHandEye(s.rig, s.plate, s.poses, image);
+  const HandEyeResult by_auto = CalibrateHandEye(s.rig, s.plate, s.poses);
+  ASSERT_TRUE(by_image.IsUsable()) << by_image.message;
+  ASSERT_TRUE(by_auto.IsUsable()) << by_auto.message;
+  EXPECT_EQ(by_image.refinement_used, HandEyeRefinement::kImageSpace);
+  EXPECT_EQ(by_auto.refinement_used, HandEyeRefinement::kRobotPose);
+  const PoseDifference di = Difference(by_image.flange_from_camera, TrueX());
+  const PoseDifference da = Difference(by_auto.flange_from_camera, TrueX());
+  std::cout << "robot errors 0.5 mm / 0.1 deg, 24 poses: X error image space "
+            << MmFromM(di.translation_m) << " mm / " << DegFromRad(di.rotation_rad)
+            << " deg; robot pose " << MmFromM(da.translation_m) << " mm / "
+            << DegFromRad(da.rotation_rad) << " deg\n";
+  // Least squares over 24 poses: rotation about sigma / sqrt(24) per axis (0.02°, norm 0.035°);
+  // translation sigma * sqrt(3) / (sqrt(24) * sin(tilt spread ~30°)) = 0.35 mm plus the
+  // rotation error's 0.5 m lever arm (0.15 mm). Bounds: about three and 2.5 times that.
+  EXPECT_LT(DegFromRad(da.rotation_rad), 0.1);
+  EXPECT_LT(MmFromM(da.translation_m), 1.2);
+  EXPECT_LT(da.rotation_rad, di.rotation_rad);
+  EXPECT_LT(da.translation_m, di.translation_m);
+  // The verdict says the robot, not the cameras, limits the result.
+  bool robot_named = false;
+  for (const std::string& line : by_auto.verdict) {
+    robot_named |= line.find("robot's absolute accuracy") != std::string::npos;
+  }
+  EXPECT_TRUE(robot_named);
+
+  // A perfect robot: the image-space optimum is kept.
+  const Scene perfect = MakeScene(20, 1);
+  EXPECT_EQ(CalibrateHandEye(perfect.rig, perfect.plate, perfect.poses).refinement_used,
+            HandEyeRefinement::kImageSpace);
+}
+
 TEST(HandEye, BadInputGivesAClearStatus) {
   Scene s = MakeScene(12, 4);
   // Fewer than 3 poses.
@@ -166,6 +214,15 @@ TEST(HandEye, BadInputGivesAClearStatus) {
   bad.min_poses = 1;
   bad.outlier_factor = 0.5;
   EXPECT_EQ(bad.Validate().size(), 2u);
+  HandEyeOptions bad_sigma;
+  bad_sigma.robot_sigma_mm = 0.0;
+  bad_sigma.robot_sigma_deg = -1.0;
+  bad_sigma.max_image_rms_px = 0.0;
+  const auto sigma_problems = bad_sigma.Validate();
+  ASSERT_EQ(sigma_problems.size(), 3u);
+  EXPECT_NE(sigma_problems[0].find("max_image_rms_px"), std::string::npos);
+  EXPECT_NE(sigma_problems[1].find("robot_sigma_mm"), std::string::npos);
+  EXPECT_NE(sigma_problems[2].find("robot_sigma_deg"), std::string::npos);
   EXPECT_EQ(CalibrateHandEye(s.rig, s.plate, s.poses, bad).status, HandEyeStatus::kInvalidInput);
 }
 
