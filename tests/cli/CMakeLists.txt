@@ -31,5 +31,11 @@ set_tests_properties(cli.sim_render PROPERTIES LABELS "cli")
 add_test(NAME cli.experiment_handeye
   COMMAND waymark-cli experiment handeye --poses 4 --robot perfect --width 640 --height 512
           --out ${CMAKE_CURRENT_BINARY_DIR}/handeye_experiment.json)
+# The drift study (Table 36) at tiny size: 6-pose hand-eye, 3 x 3 grid, rendered and detected.
+add_test(NAME cli.experiment_handeye_drift
+  COMMAND waymark-cli experiment handeye --study drift --robot default --drift-poses 6
+          --grid 3,3 --width 640 --height 512)
+set_tests_properties(cli.experiment_handeye_drift PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "Grid 3 x 3, pitch 20 mm, constant orientation: 9 points observed")
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
-  PASS_REGULAR_EXPRESSION "\\| perfect \\| 4 \\| 4 \\| 0\\.0")
+  PASS_REGULAR_EXPRESSION "\\| perfect \\| 1 \\| 4 \\| 4 \\| 0\\.0")

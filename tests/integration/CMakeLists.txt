@@ -8,3 +8,7 @@ waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
   DEPS waymark::workflows waymark::sim waymark_experiments
   LABELS integration TIMEOUT 900)
+waymark_add_gtest(NAME handeye_experiment_test
+  SOURCES handeye_experiment_test.cc
+  DEPS waymark_experiments nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 300)
