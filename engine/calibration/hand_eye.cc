@@ -105,32 +105,40 @@ ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& p
 // camera_from_plate^-1 * X^-1 that would close the loop, rotation (angle-axis) over
 // sigma_rad and translation over sigma_m. Blocks: X, Z as [rotation vector, translation].
 struct LoopCost {
-  LoopCost(const Pose& flange_from_base, const Pose& plate_from_camera, double sigma_rad,
-           double sigma_m)
+  LoopCost(const Pose& flange_from_base, const Pose& plate_from_camera, double joint6_rad,
+           double sigma_rad, double sigma_m)
       : fb_r(flange_from_base.rotation()), fb_t(flange_from_base.translation()),
         pc_r(plate_from_camera.rotation()), pc_t(plate_from_camera.translation()),
+        rz6(Eigen::AngleAxisd(joint6_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix()),
         inv_sigma_rad(1.0 / sigma_rad), inv_sigma_m(1.0 / sigma_m) {}
 
+  // tilt: wrist-3 axis tilt (link-5 x, y; radians), held at zero unless estimated.
   template <typename T>
-  bool operator()(const T* x, const T* z, T* residual) const {
+  bool operator()(const T* x, const T* z, const T* tilt, T* residual) const {
     using M3 = Eigen::Matrix<T, 3, 3>;
     using V3 = Eigen::Matrix<T, 3, 1>;
-    M3 xr, zr;
+    M3 xr, zr, tr;
     ceres::AngleAxisToRotationMatrix(x, xr.data());
     ceres::AngleAxisToRotationMatrix(z, zr.data());
+    const T tilt3[3] = {tilt[0], tilt[1], T(0)};
+    ceres::AngleAxisToRotationMatrix(tilt3, tr.data());
     const V3 xt(x[3], x[4], x[5]);
     const V3 zt(z[3], z[4], z[5]);
     // A = flange_from_base * Z * plate_from_camera
     const M3 ar = fb_r.cast<T>() * zr * pc_r.cast<T>();
     const V3 at = fb_r.cast<T>() * (zr * pc_t.cast<T>() + zt) + fb_t.cast<T>();
-    // E = A * X^-1
+    // E = A * X^-1: the flange-frame error the loop asks of the robot.
     const M3 er = ar * xr.transpose();
     const V3 et = at - er * xt;
+    // Minus the modelled part, a rotation about the flange origin: Rz(-q6) R(tilt) Rz(q6).
+    const M3 pr = rz6.transpose().cast<T>() * tr * rz6.cast<T>();
+    const M3 rr = pr.transpose() * er;
+    const V3 rt = pr.transpose() * et;
     T aa[3];
-    ceres::RotationMatrixToAngleAxis(er.data(), aa);
+    ceres::RotationMatrixToAngleAxis(rr.data(), aa);
     for (int k = 0; k < 3; ++k) {
       residual[k] = aa[k] * T(inv_sigma_rad);
-      residual[3 + k] = et[k] * T(inv_sigma_m);
+      residual[3 + k] = rt[k] * T(inv_sigma_m);
     }
     return true;
   }
@@ -139,6 +147,7 @@ struct LoopCost {
   Eigen::Vector3d fb_t;
   Eigen::Matrix3d pc_r;
   Eigen::Vector3d pc_t;
+  Eigen::Matrix3d rz6;
   double inv_sigma_rad;
   double inv_sigma_m;
 };
@@ -526,13 +535,19 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
     PoseBlock xb = ToBlock(x_closed_form);
     PoseBlock zb = ToBlock(z_closed_form);
     ceres::Problem problem;
+    std::array<double, 2> tilt{0.0, 0.0};
+    bool with_tilt = options.estimate_wrist_axis_tilt;
+    for (const int i : index) with_tilt = with_tilt && poses[i].joint6_rad.has_value();
     for (std::size_t k = 0; k < index.size(); ++k) {
-      auto* cost = new ceres::AutoDiffCostFunction<LoopCost, 6, 6, 6>(
+      auto* cost = new ceres::AutoDiffCostFunction<LoopCost, 6, 6, 6, 2>(
           new LoopCost(base_from_flange[k].inverse(), camera_from_plate[k].inverse(),
+                       poses[index[k]].joint6_rad.value_or(0.0),
                        RadFromDeg(options.robot_sigma_deg), MFromMm(options.robot_sigma_mm)));
       // A pose whose loop misses by more than 3 sigma of the robot counts less.
-      problem.AddResidualBlock(cost, new ceres::HuberLoss(3.0), xb.data(), zb.data());
+      problem.AddResidualBlock(cost, new ceres::HuberLoss(3.0), xb.data(), zb.data(),
+                               tilt.data());
     }
+    if (!with_tilt) problem.SetParameterBlockConstant(tilt.data());
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_QR;
     solver.max_num_iterations = options.max_iterations;
@@ -549,7 +564,13 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
     }
     x = FromBlock(xb);
     z = FromBlock(zb);
-    const int dof = 6 * static_cast<int>(index.size()) - 12;
+    if (with_tilt) {
+      result.wrist_axis_tilt_deg = Eigen::Vector2d(DegFromRad(tilt[0]), DegFromRad(tilt[1]));
+    } else if (options.estimate_wrist_axis_tilt) {
+      result.verdict.push_back("The wrist-axis tilt was not estimated: not every pose has its "
+                               "joint-6 angle.");
+    }
+    const int dof = 6 * static_cast<int>(index.size()) - 12 - (with_tilt ? 2 : 0);
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
     covariance_options.null_space_rank = -1;
@@ -616,7 +637,16 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
     // The robot's share: the flange-frame error E_i each pose would need (Eq. 85 residual).
     double sum_r2 = 0.0, sum_t2 = 0.0;
     for (std::size_t k = 0; k < index.size(); ++k) {
-      const Pose e = base_from_flange[k].inverse() * z * camera_from_plate[k].inverse() * x.inverse();
+      Pose e = base_from_flange[k].inverse() * z * camera_from_plate[k].inverse() * x.inverse();
+      if (result.wrist_axis_tilt_deg) {
+        const Eigen::Matrix3d rz6 =
+            Eigen::AngleAxisd(poses[index[k]].joint6_rad.value_or(0.0), Eigen::Vector3d::UnitZ())
+                .toRotationMatrix();
+        const Eigen::Vector3d t(RadFromDeg(result.wrist_axis_tilt_deg->x()),
+                                RadFromDeg(result.wrist_axis_tilt_deg->y()), 0.0);
+        e = Pose(rz6.transpose() * RotationFromRotationVector(t) * rz6, Eigen::Vector3d::Zero())
+                .inverse() * e;
+      }
       sum_r2 += std::pow(DegFromRad(RotationAngle(e.rotation())), 2);
       sum_t2 += std::pow(MmFromM(e.translation().norm()), 2);
     }

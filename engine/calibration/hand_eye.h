@@ -18,6 +18,7 @@
 //    plain-words verdict on whether the pose set was good enough.
 // Units: metres and radians inside; reports in mm and degrees.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@ struct HandEyePose {
   Pose base_from_flange;         // reported by the controller
   PlateObservation left;         // plate marks seen by the left camera (may be empty)
   PlateObservation right;        // and by the right camera
+  std::optional<double> joint6_rad;  // reported wrist-3 joint angle (estimate_wrist_axis_tilt)
 };
 
 // What the refinement minimises (step 3 above).
@@ -61,6 +63,13 @@ struct HandEyeOptions {
   double max_image_rms_px = 0.5;     // kAuto: image-space residual the stereo noise explains
   double robot_sigma_mm = 0.5;       // kRobotPose: expected flange position error of the robot
   double robot_sigma_deg = 0.1;      // and its orientation error (1 sigma, per axis)
+  // kRobotPose: also estimate a tilt of the wrist-3 (joint 6) axis about the flange origin, two
+  // angles in the link-5 frame — the kinematic error a factory calibration by position
+  // measurements leaves behind, and the dominant one of the simulated UR10. The flange then
+  // really sits at base_from_flange * Rz(-q6) R(tilt) Rz(q6). Identifiable when q6 varies
+  // (rolls about the optical axis); needs joint6_rad in every pose. Off by default: on the
+  // simulator it matches the injected error's form, so its gain there is an upper bound.
+  bool estimate_wrist_axis_tilt = false;
   double outlier_factor = 3.0;       // chain error above factor * median (and 1 mm / 0.2 deg)
   int max_iterations = 100;
 
@@ -98,6 +107,7 @@ struct HandEyeResult {
   Pose base_from_plate;         // Z
   std::string initial_method;   // the closed-form candidate chosen
   HandEyeRefinement refinement_used = HandEyeRefinement::kImageSpace;  // kAuto resolved
+  std::optional<Eigen::Vector2d> wrist_axis_tilt_deg;  // estimated (link-5 x, y), degrees
   std::vector<HandEyeCandidate> candidates;
   std::vector<ChainError> chain_errors;
   double mean_chain_translation_mm = 0.0;

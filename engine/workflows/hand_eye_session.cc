@@ -115,6 +115,7 @@ HandEyeSessionResult HandEyeSession::Run(const CancellationToken& cancel, Progre
       if (cancel.IsCancelled()) return cancelled();
       HandEyePose sample;
       sample.base_from_flange = robot_.BaseFromFlange();
+      sample.joint6_rad = robot_.Joints()[5];
       if (!GrabAndDetect(sample.left, sample.right, why)) {
         result.skipped.push_back("pose " + std::to_string(k + 1) + ": " + why);
         continue;

@@ -114,6 +114,7 @@ HandEyeSessionOptions SessionOptions(const HandEyeExperimentOptions& o, int pose
   s.plan.pose_count = poses;
   s.plan.candidates = std::max(800, 10 * poses);
   s.plan.max_roll_deg = o.max_roll_deg;
+  s.solve.estimate_wrist_axis_tilt = o.estimate_wrist_axis_tilt;
   return s;
 }
 
@@ -153,6 +154,7 @@ HandEyeSessionResult RunProjectedSession(SimCell& cell, PlateObserver& observer,
     cell.robot->AdvanceClock(options.settle_s);
     HandEyePose sample;
     sample.base_from_flange = cell.robot->BaseFromFlange();
+    sample.joint6_rad = cell.robot->Joints()[5];
     if (!observer.Observe(sample.left, sample.right, why)) {
       result.skipped.push_back(why);
       continue;
@@ -235,6 +237,13 @@ json ChainRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   row["chain_max_translation_mm"] = c.max_chain_translation_mm;
   row["chain_max_rotation_deg"] = c.max_chain_rotation_deg;
   row["rms_px"] = c.rms_px;
+  row["refinement"] = ToString(c.refinement_used);
+  if (c.wrist_axis_tilt_deg) {
+    const Eigen::Vector2d truth =
+        cell.robot->error_model().wrist_axis_tilt().head<2>() * (180.0 / kPi);
+    row["wrist_axis_tilt_deg"] = {c.wrist_axis_tilt_deg->x(), c.wrist_axis_tilt_deg->y()};
+    row["true_wrist_axis_tilt_deg"] = {truth.x(), truth.y()};
+  }
   char line[600];
   std::snprintf(line, sizeof(line),
                 "| %s | %llu | %d | %d | %.4f | %.4f | %.3f / %.3f | %.2f / %.2f / %.2f | "
@@ -489,7 +498,8 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
                {"images", projected ? "projected (no rendering; marks projected with noise)"
                                     : "rendered and detected"},
                {"resolution_px", {options.width_px, options.height_px}},
-               {"max_roll_deg", options.max_roll_deg}};
+               {"max_roll_deg", options.max_roll_deg},
+               {"estimate_wrist_axis_tilt", options.estimate_wrist_axis_tilt}};
   if (projected) root["projected_noise_px"] = options.projected_noise_px;
   if (options.study != HandEyeStudy::kDrift) {
     json rows = json::array();

@@ -37,6 +37,7 @@ struct HandEyeExperimentOptions {
   ObservationMode images = ObservationMode::kRendered;
   double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
   double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
+  bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
   // Drift study (Table 36).
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)

@@ -37,7 +37,7 @@ std::vector<int> ParseList(const std::string& text, const std::string& option, i
 int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed", "study", "images",
                                                  "roll", "drift-poses", "grid", "spacing"},
-                                                {}});
+                                                {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
     ThrowInvalidArgument("experiment needs exactly one NAME (available: handeye)");
   }
@@ -75,6 +75,7 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
     else if (*images == "projected") options.images = experiments::ObservationMode::kProjected;
     else ThrowInvalidArgument("option --images expects rendered or projected, got '" + *images + "'");
   }
+  options.estimate_wrist_axis_tilt = args.Has("wrist-tilt");
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
   if (const auto poses = args.Integer("drift-poses")) options.drift_calibration_poses = static_cast<int>(*poses);
   if (const auto grid = args.Value("grid")) {
@@ -99,14 +100,15 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
     {"experiment", "re-run a thesis experiment on the simulator (handeye)",
      "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
      "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
-     "         [--roll DEG] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
+     "         [--roll DEG] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
      "         [--width W --height H] [--out R.json]\n"
      "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
      "flange_from_camera and the chain errors of Eq. 87 (Table 35). Thesis 5.7.3 (drift study):\n"
      "the calibration plate (standing in for the thesis's markers) seen from a grid of flange\n"
      "positions, its drift in the robot base frame (Table 36) with line fits and ground truth.\n"
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
-     "faster; --images projected skips rendering (marks projected with 0.05 px noise).",
+     "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
+     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).",
      RunExperiment});
 
 }  // namespace
