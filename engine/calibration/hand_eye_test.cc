@@ -178,6 +178,55 @@ TEST(HandEye, RobotPoseRefinementKeepsRobotErrorsOutOfX) {
             HandEyeRefinement::kImageSpace);
 }
 
+// A tilted wrist-3 axis (the error the robot-pose refinement can model): the flange really sits
+// at reported * Rz(-q6) R(tilt) Rz(q6). Estimated jointly, it is recovered and kept out of X.
+TEST(HandEye, WristAxisTiltIsEstimatedWhenAsked) {
+  Scene s = MakeScene(24, 9);
+  const Eigen::Vector3d tilt(RadFromDeg(0.5), RadFromDeg(-0.3), 0.0);
+  std::mt19937_64 rng(10);
+  std::uniform_real_distribution<double> q6(-kPi, kPi);
+  std::normal_distribution<double> t_noise(0.0, 0.0002);  // 0.2 mm of other robot error
+  for (std::size_t i = 0; i < s.poses.size(); ++i) {
+    const double q = q6(rng);
+    const Eigen::Matrix3d rz = Eigen::AngleAxisd(q, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Pose e_f(rz.transpose() * RotationFromRotationVector(tilt) * rz, Eigen::Vector3d::Zero());
+    const Pose other(Eigen::Matrix3d::Identity(),
+                     Eigen::Vector3d(t_noise(rng), t_noise(rng), t_noise(rng)));
+    s.poses[i].base_from_flange = s.true_base_from_flange[i] * e_f.inverse() * other;
+    s.poses[i].joint6_rad = q;
+  }
+  HandEyeOptions with_tilt;
+  with_tilt.estimate_wrist_axis_tilt = true;
+  const HandEyeResult plain = CalibrateHandEye(s.rig, s.plate, s.poses);
+  const HandEyeResult tilted = CalibrateHandEye(s.rig, s.plate, s.poses, with_tilt);
+  ASSERT_TRUE(plain.IsUsable()) << plain.message;
+  ASSERT_TRUE(tilted.IsUsable()) << tilted.message;
+  ASSERT_TRUE(tilted.wrist_axis_tilt_deg.has_value());
+  EXPECT_FALSE(plain.wrist_axis_tilt_deg.has_value());
+  const PoseDifference dp = Difference(plain.flange_from_camera, TrueX());
+  const PoseDifference dt = Difference(tilted.flange_from_camera, TrueX());
+  std::cout << "wrist tilt 0.5/-0.3 deg: estimated " << tilted.wrist_axis_tilt_deg->transpose()
+            << " deg; X error without " << MmFromM(dp.translation_m) << " mm / "
+            << DegFromRad(dp.rotation_rad) << " deg, with " << MmFromM(dt.translation_m)
+            << " mm / " << DegFromRad(dt.rotation_rad) << " deg\n";
+  // The remaining robot error (0.2 mm per axis, no rotation) leaves the tilt to about
+  // 0.2 mm / (24^0.5 * 0.45 m lever) ~ 0.005°; bound 0.03°.
+  EXPECT_NEAR(tilted.wrist_axis_tilt_deg->x(), 0.5, 0.03);
+  EXPECT_NEAR(tilted.wrist_axis_tilt_deg->y(), -0.3, 0.03);
+  EXPECT_LT(DegFromRad(dt.rotation_rad), 0.05);
+  EXPECT_LT(dt.rotation_rad, dp.rotation_rad);
+
+  // Asked for, but the joints are missing: not estimated, and the verdict says why.
+  std::vector<HandEyePose> no_joints = s.poses;
+  no_joints[0].joint6_rad.reset();
+  const HandEyeResult missing = CalibrateHandEye(s.rig, s.plate, no_joints, with_tilt);
+  ASSERT_TRUE(missing.IsUsable()) << missing.message;
+  EXPECT_FALSE(missing.wrist_axis_tilt_deg.has_value());
+  bool said = false;
+  for (const std::string& line : missing.verdict) said |= line.find("joint-6") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
 TEST(HandEye, BadInputGivesAClearStatus) {
   Scene s = MakeScene(12, 4);
   // Fewer than 3 poses.
