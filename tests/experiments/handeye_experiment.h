@@ -17,6 +17,21 @@
 // Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
 // studies, the plate marks projected through the true rig with Gaussian pixel noise (no
 // rendering, no detector; labelled "projected" in the output).
+//
+// Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
+// refinement):
+//  * rendered, 2560 × 2048, seed 1, X error for 10 / 20 / 60 poses: perfect robot 0.0043 /
+//    0.0039 / 0.0035 mm, 0.0006 / 0.0002 / 0.0001°; default robot 0.295 / 0.366 / 0.343 mm,
+//    0.095 / 0.082 / 0.064°; chain mean (60) 0.94 / 1.01 / 1.01 mm, 0.10 / 0.10 / 0.10°, max
+//    2.21 / 2.60 / 2.26 mm, 0.23 / 0.21 / 0.25° (Table 35: 0.91 / 0.51 / 1.71 mm,
+//    0.14 / 0.13 / 0.13°; max 3.03 / 1.43 / 4.97 mm, 0.55 / 0.45 / 0.58°).
+//  * projected, seeds 1–6, median (max) X error, default robot: 10 poses 0.54 (1.32) mm /
+//    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
+//    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
+//    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * drift (projected, seeds 1–6, 20 mm grid), median range of the measured plate pose
+//    2.4 / 1.08 / 2.59 mm, 0.16 / 0.31 / 0.05° (Table 36: 6.50 / 3.83 / 3.63 mm,
+//    0.52 / 0.75 / 0.10°); affine-fit residual 3–12 % of the range (near-linear).
 
 #include <cstdint>
 #include <string>
