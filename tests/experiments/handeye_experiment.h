@@ -29,6 +29,10 @@
 //    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
 //    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
 //    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * drift, rendered 2560 × 2048, seed 1, 60-pose hand-eye, 10 × 10 grid of 20 mm: range of the
+//    measured plate pose 0.79 / 1.70 / 1.84 mm, 0.16 / 0.12 / 0.014°, std 0.18 / 0.41 / 0.42 mm,
+//    0.041 / 0.028 / 0.004°; affine-fit residual 3–12 % of the range; the robot's share alone
+//    0.88 / 1.61 / 1.74 mm, 0.17 / 0.12 / 0.014°; mean minus truth 3.1 / -1.8 / 1.0 mm.
 //  * drift (projected, seeds 1–6, 20 mm grid), median range of the measured plate pose
 //    2.4 / 1.08 / 2.59 mm, 0.16 / 0.31 / 0.05° (Table 36: 6.50 / 3.83 / 3.63 mm,
 //    0.52 / 0.75 / 0.10°); affine-fit residual 3–12 % of the range (near-linear).
