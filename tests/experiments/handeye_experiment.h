@@ -1,28 +1,77 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Experiment `handeye` (thesis 5.7.2): the automatic hand-eye calibration on the simulator with
-// a perfect and with the default (erroneous) robot, for several pose counts. Reports the thesis's
-// Table 34 (X = flange_from_camera) and Table 35 (chain errors, Eq. 87) figures, and what the
-// thesis could not measure: the true error of X against ground truth.
+// Experiment `handeye` (thesis 5.7.2 and 5.7.3) on the simulator, with a perfect and with the
+// default (erroneous) robot, for several pose counts and robots (seeds).
+//  * chain study (5.7.2): the automatic hand-eye calibration; the thesis's Table 34
+//    (X = flange_from_camera) and Table 35 (chain errors, Eq. 87) figures, and what the thesis
+//    could not measure: the true error of X (and Z) against ground truth.
+//  * drift study (5.7.3, Table 36): after a hand-eye calibration, a static object is seen from a
+//    rows × cols grid of flange positions at constant orientation; its pose in the robot base
+//    frame, base_from_flange_reported · flange_from_camera · camera_from_object, drifts over the
+//    grid. The thesis observed four Fiducial Propeller markers; real markers are not available
+//    in this build yet, so the observed object is the calibration plate (its pose from
+//    PlateDetection + PlatePoseFromStereo). The drift is reported as Table 36 (mean, std, min,
+//    max, range of X, Y, Z, alpha, beta, gamma), with line fits over the grid (line_fit.h) that
+//    show how linear it is, and against ground truth: the true base_from_plate and the drift a
+//    perfect hand-eye and perfect plate pose would show (the robot's share alone).
+// Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
+// studies, the plate marks projected through the true rig with Gaussian pixel noise (no
+// rendering, no detector; labelled "projected" in the output).
+//
+// Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
+// refinement):
+//  * rendered, 2560 × 2048, seed 1, X error for 10 / 20 / 60 poses: perfect robot 0.0043 /
+//    0.0039 / 0.0035 mm, 0.0006 / 0.0002 / 0.0001°; default robot 0.295 / 0.366 / 0.343 mm,
+//    0.095 / 0.082 / 0.064°; chain mean (60) 0.94 / 1.01 / 1.01 mm, 0.10 / 0.10 / 0.10°, max
+//    2.21 / 2.60 / 2.26 mm, 0.23 / 0.21 / 0.25° (Table 35: 0.91 / 0.51 / 1.71 mm,
+//    0.14 / 0.13 / 0.13°; max 3.03 / 1.43 / 4.97 mm, 0.55 / 0.45 / 0.58°).
+//  * projected, seeds 1–6, median (max) X error, default robot: 10 poses 0.54 (1.32) mm /
+//    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
+//    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
+//    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * drift, rendered 2560 × 2048, seed 1, 60-pose hand-eye, 10 × 10 grid of 20 mm: range of the
+//    measured plate pose 0.79 / 1.70 / 1.84 mm, 0.16 / 0.12 / 0.014°, std 0.18 / 0.41 / 0.42 mm,
+//    0.041 / 0.028 / 0.004°; affine-fit residual 3–12 % of the range; the robot's share alone
+//    0.88 / 1.61 / 1.74 mm, 0.17 / 0.12 / 0.014°; mean minus truth 3.1 / -1.8 / 1.0 mm.
+//  * drift (projected, seeds 1–6, 20 mm grid), median range of the measured plate pose
+//    2.4 / 1.08 / 2.59 mm, 0.16 / 0.31 / 0.05° (Table 36: 6.50 / 3.83 / 3.63 mm,
+//    0.52 / 0.75 / 0.10°); affine-fit residual 3–12 % of the range (near-linear).
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace waymark::experiments {
 
+enum class HandEyeStudy { kChain, kDrift, kBoth };
+enum class ObservationMode { kRendered, kProjected };
+
 struct HandEyeExperimentOptions {
-  std::vector<int> pose_counts = {10, 20, 60};
+  std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
   std::vector<bool> perfect_robot = {true, false};
+  std::vector<std::uint64_t> seeds = {1};       // one simulated robot (and scene noise) per seed
   int width_px = 2560;
   int height_px = 2048;
-  std::uint64_t seed = 1;
+  HandEyeStudy study = HandEyeStudy::kChain;
+  ObservationMode images = ObservationMode::kRendered;
+  double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
+  double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
+  bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
+  // Drift study (Table 36).
+  int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
+  int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
+  int drift_cols = 10;
+  double drift_spacing_m = 0.02;     // grid pitch; the plate stays in both images
+
+  std::vector<std::string> Validate() const;
 };
 
 struct ExperimentReport {
-  std::string json;      // rows of the table, mm and degrees
-  std::string markdown;  // the same table for the terminal
+  std::string json;      // rows of the tables, mm and degrees
+  std::string markdown;  // the same tables for the terminal
 };
 
+// Throws std::invalid_argument listing every problem of `options`.
 ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options);
 
 }  // namespace waymark::experiments

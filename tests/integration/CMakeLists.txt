@@ -24,3 +24,7 @@ waymark_add_gtest(NAME stereo_accuracy_experiment_test
   SOURCES stereo_accuracy_experiment_test.cc
   DEPS waymark_experiments nlohmann_json::nlohmann_json
   LABELS integration TIMEOUT 600)
+waymark_add_gtest(NAME handeye_experiment_test
+  SOURCES handeye_experiment_test.cc
+  DEPS waymark_experiments nlohmann_json::nlohmann_json
+  LABELS integration TIMEOUT 300)

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `waymark-cli experiment NAME`: re-runs a thesis experiment on the simulator and prints its
 // table (Markdown), optionally writing it as JSON. Implemented so far: stereo-accuracy (5.2–5.3)
-// and handeye (5.7.2).
+// and handeye (5.7.2 chain study, 5.7.3 drift study).
 
 #include <fstream>
 #include <ostream>
@@ -10,6 +10,7 @@
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
+#include "engine/core/units.h"
 #include "engine/sim/scenario.h"
 #include "tests/experiments/handeye_experiment.h"
 #include "tests/experiments/stereo_accuracy_experiment.h"
@@ -17,7 +18,7 @@
 namespace waymark::cli {
 namespace {
 
-std::vector<int> ParseList(const std::string& text, const std::string& option) {
+std::vector<int> ParseList(const std::string& text, const std::string& option, int min = 3) {
   std::vector<int> values;
   std::stringstream in(text);
   std::string item;
@@ -25,11 +26,11 @@ std::vector<int> ParseList(const std::string& text, const std::string& option) {
     try {
       std::size_t used = 0;
       const int v = std::stoi(item, &used);
-      if (used != item.size() || v < 3) throw std::invalid_argument("bad");
+      if (used != item.size() || v < min) throw std::invalid_argument("bad");
       values.push_back(v);
     } catch (const std::exception&) {
-      ThrowInvalidArgument("option --" + option + " expects comma-separated counts >= 3, got '" +
-                           text + "'");
+      ThrowInvalidArgument("option --" + option + " expects comma-separated integers >= " +
+                           std::to_string(min) + ", got '" + text + "'");
     }
   }
   if (values.empty()) ThrowInvalidArgument("option --" + option + " is empty");
@@ -67,7 +68,8 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
 }
 
 int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
-  RefuseOptions(args, "stereo-accuracy", {"poses", "robot"});
+  RefuseOptions(args, "stereo-accuracy", {"poses", "robot", "study", "images", "roll", "drift-poses",
+                                           "grid", "spacing", "wrist-tilt"});
   experiments::StereoAccuracyOptions options;
   if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
   if (const auto seed = args.Integer("seed")) {
@@ -111,15 +113,40 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   const auto [width, height] = Resolution(args, 2560, 2048);
   options.width_px = width;
   options.height_px = height;
-  options.seed = static_cast<std::uint64_t>(args.Integer("seed").value_or(1));
+  if (const auto seeds = args.Value("seed")) {
+    options.seeds.clear();
+    for (const int s : ParseList(*seeds, "seed", 0)) options.seeds.push_back(static_cast<std::uint64_t>(s));
+  }
+  if (const auto study = args.Value("study")) {
+    if (*study == "chain") options.study = experiments::HandEyeStudy::kChain;
+    else if (*study == "drift") options.study = experiments::HandEyeStudy::kDrift;
+    else if (*study == "both") options.study = experiments::HandEyeStudy::kBoth;
+    else ThrowInvalidArgument("option --study expects chain, drift or both, got '" + *study + "'");
+  }
+  if (const auto images = args.Value("images")) {
+    if (*images == "rendered") options.images = experiments::ObservationMode::kRendered;
+    else if (*images == "projected") options.images = experiments::ObservationMode::kProjected;
+    else ThrowInvalidArgument("option --images expects rendered or projected, got '" + *images + "'");
+  }
+  options.estimate_wrist_axis_tilt = args.Has("wrist-tilt");
+  if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
+  if (const auto poses = args.Integer("drift-poses")) options.drift_calibration_poses = static_cast<int>(*poses);
+  if (const auto grid = args.Value("grid")) {
+    const std::vector<int> n = ParseList(*grid, "grid", 2);
+    if (n.size() != 2) ThrowInvalidArgument("option --grid expects ROWS,COLS, got '" + *grid + "'");
+    options.drift_rows = n[0];
+    options.drift_cols = n[1];
+  }
+  if (const auto spacing = args.Integer("spacing")) options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
   WriteReport(args, experiments::RunHandEyeExperiment(options), context);
   return kExitOk;
 }
 
 int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed",
-                                              "scenario", "views", "static", "placements"},
-                                             {}});
+                                              "scenario", "views", "static", "placements", "study",
+                                              "images", "roll", "drift-poses", "grid", "spacing"},
+                                             {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
     ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye)");
   }
@@ -139,11 +166,17 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "distances over placements in a plane), Figure 79 (tol_Z), Eq. 98-101, and the ground-truth\n"
      "errors of every parameter beside its reported sigma. --seed sets the scenario seed too.\n"
      "\n"
-     "Usage: waymark-cli experiment handeye [--poses 10,20,60] [--robot perfect|default|both]\n"
-     "                                  [--width W --height H] [--seed N] [--out R.json]\n"
-     "Thesis 5.7.2 on the simulator: automatic hand-eye calibration, true error of\n"
-     "flange_from_camera and the chain errors of Eq. 87 (Table 35). Full resolution by default\n"
-     "(2560x2048); smaller sizes keep the field of view and run faster.",
+     "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
+     "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
+     "         [--roll DEG] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
+     "         [--width W --height H] [--out R.json]\n"
+     "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
+     "flange_from_camera and the chain errors of Eq. 87 (Table 35). Thesis 5.7.3 (drift study):\n"
+     "the calibration plate (standing in for the thesis's markers) seen from a grid of flange\n"
+     "positions, its drift in the robot base frame (Table 36) with line fits and ground truth.\n"
+     "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
+     "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
+     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).",
      RunExperiment});
 
 }  // namespace
