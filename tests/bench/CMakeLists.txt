@@ -25,3 +25,10 @@ waymark_set_warnings(render_bench)
 # Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
 add_test(NAME bench.render COMMAND render_bench --benchmark_filter=/320/ --benchmark_min_time=0.01)
 set_tests_properties(bench.render PROPERTIES LABELS "bench")
+
+add_executable(marker_bench marker_bench.cc)
+target_link_libraries(marker_bench PRIVATE waymark_experiments benchmark::benchmark)
+waymark_set_warnings(marker_bench)
+# Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
+add_test(NAME bench.marker COMMAND marker_bench --benchmark_filter=/320 --benchmark_min_time=0.01)
+set_tests_properties(bench.marker PROPERTIES LABELS "bench")

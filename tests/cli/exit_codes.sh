@@ -34,4 +34,11 @@ expect 2 experiment no-such-experiment
 expect 2 experiment handeye --robot bogus
 expect 2 experiment handeye --poses 2
 expect 2 experiment handeye --width 10
+expect 2 experiment marker-accuracy
+expect 2 experiment marker-accuracy --type bogus
+expect 2 experiment marker-accuracy --type fpm --static 1
+expect 2 experiment marker-accuracy --type fpm --heights 10
+expect 2 experiment marker-accuracy --type fpm --scenes 5
+expect 2 experiment marker-clutter --type fpm
+expect 2 experiment marker-clutter --scenes 0
 exit $fail

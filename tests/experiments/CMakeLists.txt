@@ -7,3 +7,9 @@ target_include_directories(waymark_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(waymark_experiments PUBLIC waymark::workflows waymark::sim
                       PRIVATE nlohmann_json::nlohmann_json)
 waymark_set_warnings(waymark_experiments)
+# Marker experiments (thesis 5.5): measurement plate, accuracy, clutter.
+target_sources(waymark_experiments PRIVATE marker_kits.cc marker_plate.cc
+               marker_accuracy_experiment.cc clutter_experiment.cc)
+target_link_libraries(waymark_experiments PUBLIC waymark::markers)
+waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.cc
+                  DEPS waymark_experiments)

@@ -9,6 +9,7 @@
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
+#include "app/cli/commands/marker_experiment.h"
 #include "tests/experiments/handeye_experiment.h"
 
 namespace waymark::cli {
@@ -34,6 +35,12 @@ std::vector<int> ParseList(const std::string& text, const std::string& option) {
 }
 
 int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
+  // The first argument that is not an option or an option's value names the experiment.
+  for (std::size_t i = 0; i < raw_args.size(); ++i) {
+    if (raw_args[i].rfind("--", 0) == 0) { ++i; continue; }
+    if (IsMarkerExperiment(raw_args[i])) return RunMarkerExperiment(raw_args, context);
+    break;
+  }
   const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed"}, {}});
   if (args.positionals().size() != 1) {
     ThrowInvalidArgument("experiment needs exactly one NAME (available: handeye)");
@@ -75,7 +82,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "                                  [--width W --height H] [--seed N] [--out R.json]\n"
      "Thesis 5.7.2 on the simulator: automatic hand-eye calibration, true error of\n"
      "flange_from_camera and the chain errors of Eq. 87 (Table 35). Full resolution by default\n"
-     "(2560x2048); smaller sizes keep the field of view and run faster.",
+     "(2560x2048); smaller sizes keep the field of view and run faster.\n\n" +
+         std::string(kMarkerExperimentUsage),
      RunExperiment});
 
 }  // namespace
