@@ -50,7 +50,7 @@ Prepared& Prepare(markers::MarkerType type, int width) {
   auto& slot = cache[{static_cast<int>(type), width}];
   if (!slot) {
     slot = std::make_unique<Prepared>();
-    slot->kit = *MakeMarkerKit(type);
+    slot->kit = *MakeMarkerKit(type, width);
     sim::Scenario scenario = sim::DefaultScenario();
     if (width != scenario.rig.left.width_px) sim::SetResolution(scenario, width, width * 2048 / 2560);
     const MarkerPlate plate = MakeMarkerPlate(slot->kit, MarkerPlateOptions{}, 7);

@@ -1,12 +1,70 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tests/experiments/marker_kits.h"
 
-namespace waymark::experiments {
+#include <algorithm>
 
-std::optional<MarkerKit> MakeMarkerKit(markers::MarkerType type) {
+#include "engine/markers/apriltag_detector.h"
+#include "engine/markers/aruco_detector.h"
+#include "engine/markers/fpm_detector.h"
+#include "engine/pattern/fpm_pattern.h"
+
+namespace waymark::experiments {
+namespace {
+
+constexpr double kMarkerSizeMm = 60.0;
+
+MarkerKit FpmKit(int image_width_px) {
+  markers::FpmDetectorOptions o;
+  o.marker_size_m = kMarkerSizeMm / 1000.0;
+  // A sub-marker disc is 0.28 S = 16.8 mm: ~93 px at 450 mm and ~47 px at 900 mm on the full
+  // sensor; the default 40 px lower bound is kept in proportion on smaller images.
+  o.min_submarker_diameter_px = std::max(12.0, o.min_submarker_diameter_px * image_width_px / 2560.0);
+  o.max_submarker_diameter_px *= image_width_px / 2560.0;
+  MarkerKit kit;
+  kit.type = markers::MarkerType::kFpm;
+  kit.detector = std::make_shared<markers::FpmDetector>(o);
+  kit.make_marker = [](int id) { return pattern::MakeFpmMarker(id, kMarkerSizeMm, 0.0, 0); };
+  kit.plate_ids = {5, 6, 7, 8};  // Figure 108
+  return kit;
+}
+
+MarkerKit AprilTagKit() {
+  markers::AprilTagDetectorOptions o;
+  o.marker_size_m = kMarkerSizeMm / 1000.0;
+  MarkerKit kit;
+  kit.type = markers::MarkerType::kAprilTag;
+  kit.detector = std::make_shared<markers::AprilTagDetector>(o);
+  kit.make_marker = [](int id) { return markers::MakeAprilTagPattern(id, kMarkerSizeMm, 0.0, 0); };
+  kit.plate_ids = {0, 1, 2, 3};
+  return kit;
+}
+
+MarkerKit ArucoKit() {
+  markers::ArucoDetectorOptions o;
+  o.marker_size_m = kMarkerSizeMm / 1000.0;
+  MarkerKit kit;
+  kit.type = markers::MarkerType::kAruco;
+  kit.detector = std::make_shared<markers::ArucoDetector>(o);
+  const markers::ArucoDictionary dictionary = o.dictionary;
+  kit.make_marker = [dictionary](int id) {
+    return markers::MakeArucoPattern(dictionary, id, kMarkerSizeMm, 0.0, 0);
+  };
+  kit.plate_ids = {0, 1, 2, 3};
+  return kit;
+}
+
+}  // namespace
+
+std::optional<MarkerKit> MakeMarkerKit(markers::MarkerType type, int image_width_px) {
   switch (type) {
+    case markers::MarkerType::kFpm:
+      return FpmKit(image_width_px);
+    case markers::MarkerType::kAprilTag:
+      return AprilTagKit();
+    case markers::MarkerType::kAruco:
+      return ArucoKit();
     default:
-      return std::nullopt;
+      return std::nullopt;  // ARTM-M/B and QRCM: detectors not merged yet
   }
 }
 

@@ -26,8 +26,11 @@ struct MarkerKit {
   bool binocular = true;       // false: pose from the left image alone (ARTM-M, DetectMono)
 };
 
-// The kit of `type` when its detector is part of this build, nullopt otherwise.
-std::optional<MarkerKit> MakeMarkerKit(markers::MarkerType type);
+// The kit of `type` when its detector is part of this build, nullopt otherwise. Pixel sizes in
+// the detectors' options (smallest feature expected) are scaled from the full 2560-px sensor to
+// `image_width_px` (experiments and tests at reduced resolution keep the field of view).
+// Markers are 60 mm (outer black square), printed exactly: the plate adds the print error.
+std::optional<MarkerKit> MakeMarkerKit(markers::MarkerType type, int image_width_px = 2560);
 // Types whose detectors are part of this build.
 std::vector<markers::MarkerType> AvailableMarkerTypes();
 

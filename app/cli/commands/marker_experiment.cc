@@ -113,7 +113,7 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
   if (*type != markers::MarkerType::kFpm) options.heights_mm = {450.0};
   if (const auto heights = args.Value("heights")) options.heights_mm = ParseHeights(*heights);
   options.max_placement_tries = std::max(options.max_placement_tries, 100 * options.placements);
-  const auto kit = experiments::MakeMarkerKit(*type);
+  const auto kit = experiments::MakeMarkerKit(*type, scenario.rig.left.width_px);
   if (!kit) {
     std::string available;
     for (const auto t : experiments::AvailableMarkerTypes()) {
@@ -146,7 +146,7 @@ int RunClutter(const ParsedArgs& args, CommandContext& context) {
   for (const auto t : experiments::AvailableMarkerTypes()) {
     // ARTM-M and ARTM-B share one detector; run it once.
     if (t == markers::MarkerType::kArtmMono) continue;
-    kits.push_back(*experiments::MakeMarkerKit(t));
+    kits.push_back(*experiments::MakeMarkerKit(t, options.width_px));
   }
   if (kits.empty()) {
     context.err << "no marker detector is part of this build\n";
