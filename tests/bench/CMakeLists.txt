@@ -29,6 +29,7 @@ set_tests_properties(bench.render PROPERTIES LABELS "bench")
 add_executable(marker_bench marker_bench.cc)
 target_link_libraries(marker_bench PRIVATE waymark_experiments benchmark::benchmark)
 waymark_set_warnings(marker_bench)
-# Smoke run only (320 x 256); the full-size pair is run by hand (see the file's comment).
-add_test(NAME bench.marker COMMAND marker_bench --benchmark_filter=/320 --benchmark_min_time=0.01)
+# Smoke run only (1280 x 1024: the FPM detector needs sub-marker discs of ~40 px); the full-size pair is run
+# by hand (see the file's comment). Fails when a detector misses one of the four plate markers.
+add_test(NAME bench.marker COMMAND marker_bench --benchmark_filter=/1280 --benchmark_min_time=0.01)
 set_tests_properties(bench.marker PROPERTIES LABELS "bench")

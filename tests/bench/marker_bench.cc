@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
   for (const auto type : AvailableMarkerTypes()) {
     if (type == markers::MarkerType::kArtmMono) continue;  // monocular: no stereo pair to time
     const std::string name(markers::MarkerTypeName(type));
-    for (const int width : {320, 2560}) {
+    for (const int width : {1280, 2560}) {
       benchmark::RegisterBenchmark(("DetectPair/" + name + "/" + std::to_string(width)).c_str(),
                                    DetectPair, type, width)
           ->Unit(benchmark::kMillisecond)

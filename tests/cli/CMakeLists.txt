@@ -33,3 +33,14 @@ add_test(NAME cli.experiment_handeye
           --out ${CMAKE_CURRENT_BINARY_DIR}/handeye_experiment.json)
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| perfect \\| 4 \\| 4 \\| 0\\.0")
+# Tiny marker experiments (640 x 512): the 5.5 tables with the thesis's rows, and clutter scenes
+# without a false detection (exit status 1 on any false marker).
+add_test(NAME cli.experiment_marker_accuracy
+  COMMAND waymark-cli experiment marker-accuracy --type aruco --width 640 --height 512
+          --static 2 --placements 3 --heights 450
+          --out ${CMAKE_CURRENT_BINARY_DIR}/marker_accuracy_experiment.json)
+set_tests_properties(cli.experiment_marker_accuracy PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "\\| sim \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|")
+add_test(NAME cli.experiment_marker_clutter
+  COMMAND waymark-cli experiment marker-clutter --scenes 3 --width 320 --height 256)
+set_tests_properties(cli.experiment_marker_clutter PROPERTIES LABELS "cli")
