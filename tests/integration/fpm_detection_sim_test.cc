@@ -7,7 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -17,6 +19,8 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 #include "engine/markers/fpm_detector.h"
+#include "engine/markers/stereo_pose.h"
+#include "engine/sim/scenario.h"
 #include "engine/pattern/fpm_pattern.h"
 #include "engine/sim/renderer.h"
 #include "engine/sim/scene.h"
@@ -285,13 +289,59 @@ TEST(FpmDetectionSim, FourMarkersOnAPlate) {
 TEST(FpmDetectionSim, MarkerCutByTheImageBorderIsNotReported) {
   const auto p = pattern::MakeFpmMarker(9, 60.0, 0.0, 100);
   // Shifted so that the marker's right part leaves the image.
-  const Shot shot = Render(p, View{0.45, 0.0, 0.0, 0.16, 0.0}, true, 101);
+  const Shot shot = Render(p, View{0.45, 0.0, 0.0, 0.10, 0.0}, true, 101);
   const auto d = FpmDetector(SmallImageOptions()).Detect(shot.image, shot.camera);
   for (const auto& m : d.markers) {
     // Whatever is reported must be right.
     EXPECT_EQ(m.id, 9);
   }
   EXPECT_FALSE(d.rejected.empty());
+}
+
+
+TEST(FpmDetectionSim, StereoPoseOfAnFpmAgainstTheTruth) {
+  // The thesis rig (Table 9 baseline and convergence) with the small cameras; the marker sits
+  // where the optical axes cross, 450 mm away, tilted by 15°.
+  const sim::Scenario scenario = sim::DefaultScenario();
+  const Pose left_from_right = scenario.rig.left_from_right;
+  const auto p = pattern::MakeFpmMarker(5, 60.0, 0.0, 120);
+  const View view{0.45, 15.0, 30.0, 0.0, 0.0};
+  const Pose world_from_left = WorldFromCamera(view);
+  // Shift the rig so that the marker lies between the two optical axes.
+  const Eigen::Vector3d half_baseline = 0.5 * left_from_right.translation();
+  const Pose world_from_left_shifted(world_from_left.rotation(),
+                                     world_from_left * (-half_baseline));
+  const Pose world_from_right = world_from_left_shifted * left_from_right;
+  const Shot left = RenderFrom(p, world_from_left_shifted, true, 121);
+  const Shot right = RenderFrom(p, world_from_right, true, 122);
+  const StereoRig rig(left.camera, right.camera, left_from_right.inverse());
+  FramePair frames;
+  frames.left = left.image;
+  frames.right = right.image;
+  const FpmDetector detector(SmallImageOptions());
+  for (const auto method : {markers::FrameMethod::kRigidFit, markers::FrameMethod::kThesisFrame}) {
+    markers::StereoPoseOptions options;
+    options.method = method;
+    const markers::StereoDetections d = markers::DetectStereo(detector, frames, rig, options);
+    std::string reasons = Reasons(d.left) + Reasons(d.right);
+    for (const auto& r : d.rejected) reasons += "  stereo: " + r.reason + "\n";
+    ASSERT_EQ(d.markers.size(), 1u) << reasons;
+    EXPECT_EQ(d.markers[0].id, 5);
+    const Pose truth = left.camera_from_plane;
+    const Eigen::Vector3d dt = d.markers[0].camera_from_marker.translation() - truth.translation();
+    const double angle_deg = DegFromRad(Eigen::AngleAxisd(d.markers[0].camera_from_marker.rotation() *
+                                                          truth.rotation().transpose())
+                                            .angle());
+    // Noise: sub-marker centres to ~0.02 px per axis (tests above); depth resolution
+    // z^2 / (f b) = 1.4 µm per 0.001 px of disparity at 450 mm, 1250 px, 114 mm: ~0.04 mm per
+    // point, ~0.02 mm for the centre of 5 points; the tilt from points 18 mm apart: ~0.1°.
+    // Bounds at 4 sigma.
+    std::cout << (method == markers::FrameMethod::kRigidFit ? "rigid fit" : "thesis frame")
+              << ": translation error " << 1000.0 * dt.norm() << " mm, rotation error "
+              << angle_deg << " deg, fit rms " << 1000.0 * d.markers[0].fit_rms_m << " mm\n";
+    EXPECT_LT(dt.norm(), 0.00016);
+    EXPECT_LT(angle_deg, 0.5);
+  }
 }
 
 // Full-size timing (thesis camera, 2560 x 2048, four markers): run on request with
@@ -311,13 +361,24 @@ TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
   const auto t1 = std::chrono::steady_clock::now();
   const FpmDetector detector;  // defaults (full-size camera)
   ImageDetections d;
-  const int repeats = 20;
-  for (int r = 0; r < repeats; ++r) d = detector.Detect(shot.image, shot.camera);
-  const auto t2 = std::chrono::steady_clock::now();
-  const double per_image_ms =
-      std::chrono::duration<double, std::milli>(t2 - t1).count() / repeats;
-  std::cout << "render " << std::chrono::duration<double>(t1 - t0).count() << " s; detect "
-            << per_image_ms << " ms per 2560x2048 image, " << d.markers.size() << " markers\n";
+  // Wall time per call (min and median: the machine is shared, the minimum is the unloaded
+  // figure) and process CPU time (all threads, no waiting).
+  const int repeats = 30;
+  std::vector<double> wall_ms;
+  const std::clock_t cpu0 = std::clock();
+  for (int r = 0; r < repeats; ++r) {
+    const auto a = std::chrono::steady_clock::now();
+    d = detector.Detect(shot.image, shot.camera);
+    wall_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+  }
+  const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC / repeats;
+  std::sort(wall_ms.begin(), wall_ms.end());
+  const double per_image_ms = wall_ms.front();
+  std::cout << "render " << std::chrono::duration<double>(t1 - t0).count()
+            << " s; detect per 2560x2048 image: wall min " << wall_ms.front() << " ms, median "
+            << wall_ms[wall_ms.size() / 2] << " ms, CPU " << cpu_ms << " ms; " << d.markers.size()
+            << " markers\n";
   ASSERT_EQ(d.markers.size(), 4u) << Reasons(d);
   for (int i = 0; i < 4; ++i) {
     const Eigen::Vector2d truth_centre =
