@@ -30,11 +30,12 @@ using namespace waymark::experiments;
 // ctest smoke run fails when a detector stops finding its markers.
 bool g_missed_markers = false;
 
+// The timing stays valid (it is the time to look at the whole pair), so it is reported anyway.
 void CheckFound(benchmark::State& state, std::size_t found) {
   state.counters["markers"] = static_cast<double>(found);
   if (found < 4) {
     g_missed_markers = true;
-    state.SkipWithError(("found " + std::to_string(found) + " of 4 plate markers").c_str());
+    state.SetLabel("found " + std::to_string(found) + " of 4 plate markers");
   }
 }
 
