@@ -12,3 +12,6 @@ waymark_add_module(NAME markers
 waymark_add_gtest(NAME markers_test SOURCES ${WAYMARK_MARKERS_TESTS} DEPS waymark::markers)
 # Baseline detectors: OpenCV ArUco and AprilTag 3 (libapriltag).
 target_link_libraries(waymark_markers PRIVATE opencv_aruco PkgConfig::APRILTAG)
+# QRCM: QR decoding with ZBar (Debian's OpenCV objdetect has no QUIRC decoder).
+pkg_check_modules(ZBAR REQUIRED IMPORTED_TARGET zbar)
+target_link_libraries(waymark_markers PRIVATE PkgConfig::ZBAR)

@@ -404,7 +404,7 @@ void WalkPattern(Walker& w, PatternPlacement& p) {
   w.Object("plate", "kind calibration_plate: HALCON-style circle-mark plate",
            [&](Walker& c) { WalkPlate(c, p.plate); });
   w.Integer("marker_id", p.marker_id, Range(0, 1000000), "",
-            "kind square_marker, fpm: id (fpm: 5..43, the centre sub-marker)");
+            "kind square_marker: ARToolKit id (code table 0..999); fpm: 5..43 (centre sub-marker)");
   w.Number("marker_size_mm", p.marker_size_mm, Positive(), "mm",
            "kind square_marker, fpm: side of the dark square");
   w.Number("marker_tolerance_mm", p.marker_tolerance_mm, NonNegative(), "mm",

@@ -12,3 +12,7 @@ waymark_add_gtest(NAME marker_detection_sim_test
   SOURCES fpm_detection_sim_test.cc baseline_markers_sim_test.cc
   DEPS waymark::markers waymark::sim
   LABELS integration TIMEOUT 600)
+waymark_add_gtest(NAME artm_sim_test
+  SOURCES artm_sim_test.cc
+  DEPS waymark::markers waymark::sim
+  LABELS integration TIMEOUT 600)
