@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -160,46 +161,54 @@ TEST(Clutter, PatternsAreDeterministicAndVaried) {
 // depth at 450 mm; corner/centre noise of a few hundredths to a tenth of a pixel keeps stereo
 // poses within ~0.5 mm, so 1.5 mm (binocular) flags a real failure; ARTM-M's depth comes from
 // the apparent size (a 0.1 px error on a 166 px side is 0.27 mm, more with the print error).
-TEST(MarkerAccuracy, EveryAvailableDetectorMeasuresThePlate) {
-  const auto types = AvailableMarkerTypes();
-  if (types.empty()) GTEST_SKIP() << "no marker detector in this build";
+class MarkerAccuracyTest : public ::testing::TestWithParam<markers::MarkerType> {};
+
+TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
+  const markers::MarkerType type = GetParam();
   sim::Scenario scenario = sim::DefaultScenario();
   sim::SetResolution(scenario, 1280, 1024);
   MarkerAccuracyOptions options;
   options.static_detections = 4;
   options.placements = 4;
   options.heights_mm = {450.0};
-  for (const auto type : types) {
-    SCOPED_TRACE(std::string(markers::MarkerTypeName(type)));
-    const MarkerKit kit = *MakeMarkerKit(type, 1280);
-    const MarkerAccuracyResult r = RunMarkerAccuracy(scenario, kit, options);
-    ASSERT_FALSE(r.methods.empty());
-    const HeightResult& h = r.methods.front().heights.front();
-    // Detection rates are the detectors' own tests' business (the experiment reports them);
-    // here the plate must be seen often enough to measure it.
-    EXPECT_EQ(h.expected_static, 16);
-    EXPECT_GE(h.detected_static, 8);
-    EXPECT_EQ(h.placements, 4);
-    EXPECT_TRUE(h.all_four_required);
-    EXPECT_EQ(h.expected_placement_markers, 16);
-    EXPECT_GE(h.detected_placement_markers, 8);
-    EXPECT_LT(h.true_plane_rms_mm, 1e-6);  // the truth lies in the table plane
-    const double bound_mm = kit.binocular ? 1.5 : 6.0;
-    EXPECT_LT(h.static_truth.max_translation_mm, bound_mm);
-    EXPECT_LT(h.placement_truth.max_translation_mm, bound_mm);
-    EXPECT_LT(h.placement_truth.max_rotation_deg, kit.binocular ? 1.0 : 3.0);
-    ASSERT_FALSE(h.distances.empty());
-    for (const auto& d : h.distances) {
-      EXPECT_NEAR(d.as_printed_mm, 170.0, 0.1 + 1e-9);
-      EXPECT_NEAR(d.measured_mm.mean, d.as_printed_mm, kit.binocular ? 1.0 : 6.0) << d.pair;
-    }
-    // Static grabs differ only by sensor noise: the spread is far below the pose error bound.
-    EXPECT_LT(h.repeatability.tol[2], bound_mm);
-    const ExperimentReport report = FormatMarkerAccuracy(r, options);
-    EXPECT_NE(report.json.find("\"thesis\""), std::string::npos);
-    EXPECT_NE(report.markdown.find("tol_w (Table 55)"), std::string::npos);
+  SCOPED_TRACE(std::string(markers::MarkerTypeName(type)));
+  const MarkerKit kit = *MakeMarkerKit(type, 1280);
+  const MarkerAccuracyResult r = RunMarkerAccuracy(scenario, kit, options);
+  ASSERT_FALSE(r.methods.empty());
+  const HeightResult& h = r.methods.front().heights.front();
+  // Detection rates are the detectors' own tests' business (the experiment reports them);
+  // here the plate must be seen often enough to measure it.
+  EXPECT_EQ(h.expected_static, 16);
+  EXPECT_GE(h.detected_static, 8);
+  EXPECT_EQ(h.placements, 4);
+  EXPECT_TRUE(h.all_four_required);
+  EXPECT_EQ(h.expected_placement_markers, 16);
+  EXPECT_GE(h.detected_placement_markers, 8);
+  EXPECT_LT(h.true_plane_rms_mm, 1e-6);  // the truth lies in the table plane
+  const double bound_mm = kit.binocular ? 1.5 : 6.0;
+  EXPECT_LT(h.static_truth.max_translation_mm, bound_mm);
+  EXPECT_LT(h.placement_truth.max_translation_mm, bound_mm);
+  EXPECT_LT(h.placement_truth.max_rotation_deg, kit.binocular ? 1.0 : 3.0);
+  ASSERT_FALSE(h.distances.empty());
+  for (const auto& d : h.distances) {
+    EXPECT_NEAR(d.as_printed_mm, 170.0, 0.1 + 1e-9);
+    EXPECT_NEAR(d.measured_mm.mean, d.as_printed_mm, kit.binocular ? 1.0 : 6.0) << d.pair;
   }
+  // Static grabs differ only by sensor noise: the spread is far below the pose error bound.
+  EXPECT_LT(h.repeatability.tol[2], bound_mm);
+  const ExperimentReport report = FormatMarkerAccuracy(r, options);
+  EXPECT_NE(report.json.find("\"thesis\""), std::string::npos);
+  EXPECT_NE(report.markdown.find("tol_w (Table 55)"), std::string::npos);
 }
+
+INSTANTIATE_TEST_SUITE_P(AvailableDetectors, MarkerAccuracyTest,
+                         ::testing::ValuesIn(AvailableMarkerTypes()),
+                         [](const ::testing::TestParamInfo<markers::MarkerType>& param_info) {
+                           std::string name(markers::MarkerTypeName(param_info.param));
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(MarkerAccuracyTest);
 
 // No false detection (issue 5): 50 marker-free clutter scenes at 480 x 384 (the CLI experiment
 // runs 1,000); every detector in the build must report zero markers.

@@ -57,7 +57,7 @@ MarkerKit QrcmKit(int image_width_px) {
   o.marker_size_mm = kMarkerSizeMm;
   o.ids = {1, 2, 3, 4};  // Code1..Code4 (Figure 104)
   const double scale = image_width_px / 2560.0;
-  o.min_area_px *= scale * scale;
+  o.min_area_px = std::max(100.0, o.min_area_px * scale * scale);
   MarkerKit kit;
   kit.type = markers::MarkerType::kQrcm;
   kit.detector = std::make_shared<markers::QrcmDetector>(o);

@@ -144,8 +144,6 @@ int RunClutter(const ParsedArgs& args, CommandContext& context) {
   options.height_px = scenario.rig.left.height_px;
   std::vector<experiments::MarkerKit> kits;
   for (const auto t : experiments::AvailableMarkerTypes()) {
-    // ARTM-M and ARTM-B share one detector; run it once.
-    if (t == markers::MarkerType::kArtmMono) continue;
     kits.push_back(*experiments::MakeMarkerKit(t, options.width_px));
   }
   if (kits.empty()) {
