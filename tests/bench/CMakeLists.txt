@@ -34,3 +34,10 @@ waymark_set_warnings(stereo_calibration_bench)
 add_test(NAME bench.stereo_calibration
   COMMAND stereo_calibration_bench --width 1280 --height 1024 --views 8)
 set_tests_properties(bench.stereo_calibration PROPERTIES LABELS "bench" TIMEOUT 300)
+add_executable(marker_bench marker_bench.cc)
+target_link_libraries(marker_bench PRIVATE waymark_experiments benchmark::benchmark)
+waymark_set_warnings(marker_bench)
+# Smoke run only (1280 x 1024: the FPM detector needs sub-marker discs of ~40 px); the full-size pair is run
+# by hand (see the file's comment). Fails when a detector misses one of the four plate markers.
+add_test(NAME bench.marker COMMAND marker_bench --benchmark_filter=/1280 --benchmark_min_time=0.01)
+set_tests_properties(bench.marker PROPERTIES LABELS "bench")

@@ -42,4 +42,11 @@ expect 2 experiment stereo-accuracy --width 100
 tmp=$(mktemp); echo '{"no_such_field": 1}' > "$tmp"
 expect 2 experiment stereo-accuracy --scenario "$tmp"
 rm -f "$tmp"
+expect 2 experiment marker-accuracy
+expect 2 experiment marker-accuracy --type bogus
+expect 2 experiment marker-accuracy --type fpm --static 1
+expect 2 experiment marker-accuracy --type fpm --heights 10
+expect 2 experiment marker-accuracy --type fpm --scenes 5
+expect 2 experiment marker-clutter --type fpm
+expect 2 experiment marker-clutter --scenes 0
 exit $fail

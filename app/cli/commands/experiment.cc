@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // `waymark-cli experiment NAME`: re-runs a thesis experiment on the simulator and prints its
 // table (Markdown), optionally writing it as JSON. Implemented so far: stereo-accuracy (5.2–5.3)
-// and handeye (5.7.2 chain study, 5.7.3 drift study).
+// handeye (5.7.2 chain study, 5.7.3 drift study), marker-accuracy (5.5) and marker-clutter
+// (marker_experiment.cc).
 
 #include <fstream>
 #include <ostream>
@@ -9,6 +10,7 @@
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/marker_experiment.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/scenario.h"
@@ -143,21 +145,31 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
+  // The first argument that is not an option or an option's value names the experiment; the
+  // marker experiments parse their own options.
+  for (std::size_t i = 0; i < raw_args.size(); ++i) {
+    if (raw_args[i].rfind("--", 0) == 0) {
+      if (raw_args[i] != "--wrist-tilt") ++i;  // the only flag without a value
+      continue;
+    }
+    if (IsMarkerExperiment(raw_args[i])) return RunMarkerExperiment(raw_args, context);
+    break;
+  }
   const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed",
                                               "scenario", "views", "static", "placements", "study",
                                               "images", "roll", "drift-poses", "grid", "spacing"},
                                              {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye)");
+    ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
   }
   const std::string name = args.positionals()[0];
   if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
   if (name == "handeye") return RunHandEye(args, context);
-  ThrowInvalidArgument("unknown experiment '" + name + "' (available: stereo-accuracy, handeye)");
+  ThrowInvalidArgument("unknown experiment '" + name + "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
-    {"experiment", "re-run a thesis experiment on the simulator (stereo-accuracy, handeye)",
+    {"experiment", "re-run a thesis experiment on the simulator (stereo-accuracy, handeye, marker-accuracy, marker-clutter)",
      "Usage: waymark-cli experiment stereo-accuracy [--scenario S.json] [--seed N]\n"
      "                                  [--width W --height H] [--views 60] [--static 70]\n"
      "                                  [--placements 70] [--out R.json]\n"
@@ -176,7 +188,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "positions, its drift in the robot base frame (Table 36) with line fits and ground truth.\n"
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
      "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
-     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).",
+     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n\n" +
+         std::string(kMarkerExperimentUsage),
      RunExperiment});
 
 }  // namespace
