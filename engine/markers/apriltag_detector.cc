@@ -12,6 +12,7 @@ extern "C" {
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/bit_grid_pattern.h"
 
 namespace waymark::markers {
@@ -35,13 +36,7 @@ const Family& SharedFamily() {
 
 std::vector<std::string> AprilTagDetectorOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const char* field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(marker_size_m > 0.0, "marker_size_m", marker_size_m, "must be > 0");
   check(quad_decimate >= 1.0, "quad_decimate", quad_decimate, "must be >= 1");
   check(quad_sigma >= 0.0, "quad_sigma", quad_sigma, "must be >= 0");
@@ -76,14 +71,7 @@ AprilTagDetector::AprilTagDetector(AprilTagDetectorOptions options)
 AprilTagDetector::~AprilTagDetector() = default;
 
 MarkerLayout AprilTagDetector::Layout(int id) const {
-  MarkerLayout layout;
-  layout.type = MarkerType::kAprilTag;
-  layout.id = id;
-  layout.size_m = options_.marker_size_m;
-  const double h = 0.5 * options_.marker_size_m;
-  layout.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}},
-                   {"corner_3", {-h, h}}};
-  return layout;
+  return SquareCornerLayout(MarkerType::kAprilTag, id, options_.marker_size_m);
 }
 
 ImageDetections AprilTagDetector::Detect(const Image8& image, const CameraModel& /*camera*/) const {

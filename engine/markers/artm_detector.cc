@@ -13,6 +13,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/artm_marker.h"
 
 namespace waymark::markers {
@@ -128,13 +129,7 @@ ArtmDetectorOptions ArtmDetectorOptions::ForType(MarkerType type) {
 
 std::vector<std::string> ArtmDetectorOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const std::string& field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(type == MarkerType::kArtmMono || type == MarkerType::kArtmBinocular, "type",
         static_cast<int>(type), "must be kArtmMono or kArtmBinocular");
   check(marker_size_mm > 0.0, "marker_size_mm", marker_size_mm, "must be > 0");
@@ -179,13 +174,7 @@ ArtmDetector::ArtmDetector(ArtmDetectorOptions options) : options_(std::move(opt
 }
 
 MarkerLayout ArtmDetector::Layout(int id) const {
-  MarkerLayout l;
-  l.type = options_.type;
-  l.id = id;
-  l.size_m = MFromMm(options_.marker_size_mm);
-  const double h = l.size_m / 2.0;
-  l.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}}, {"corner_3", {-h, h}}};
-  return l;
+  return SquareCornerLayout(options_.type, id, MFromMm(options_.marker_size_mm));
 }
 
 std::optional<Eigen::Vector2d> RefineCornerSubpixel(const Image8& image,

@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/bit_grid_pattern.h"
 
 namespace waymark::markers {
@@ -30,13 +31,7 @@ cv::Ptr<cv::aruco::Dictionary> OpenCvDictionary(ArucoDictionary d) {
 
 std::vector<std::string> ArucoDetectorOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const char* field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(marker_size_m > 0.0, "marker_size_m", marker_size_m, "must be > 0");
   const int max_bits = OpenCvDictionary(dictionary)->maxCorrectionBits;
   check(max_corrected_bits >= 0 && max_corrected_bits <= max_bits, "max_corrected_bits",
@@ -67,14 +62,7 @@ ArucoDetector::ArucoDetector(ArucoDetectorOptions options)
 ArucoDetector::~ArucoDetector() = default;
 
 MarkerLayout ArucoDetector::Layout(int id) const {
-  MarkerLayout layout;
-  layout.type = MarkerType::kAruco;
-  layout.id = id;
-  layout.size_m = options_.marker_size_m;
-  const double h = 0.5 * options_.marker_size_m;
-  layout.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}},
-                   {"corner_3", {-h, h}}};
-  return layout;
+  return SquareCornerLayout(MarkerType::kAruco, id, options_.marker_size_m);
 }
 
 ImageDetections ArucoDetector::Detect(const Image8& image, const CameraModel& /*camera*/) const {

@@ -13,6 +13,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/fpm_pattern.h"
 
 namespace waymark::markers {
@@ -617,13 +618,7 @@ Eigen::Vector2d Apply(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
 
 std::vector<std::string> FpmDetectorOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const char* field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(marker_size_m > 0.0, "marker_size_m", marker_size_m, "must be > 0");
   check(min_submarker_diameter_px >= 12.0, "min_submarker_diameter_px", min_submarker_diameter_px,
         "must be >= 12 (the ring code needs about 2 px per bit)");

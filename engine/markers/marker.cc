@@ -32,6 +32,17 @@ std::optional<MarkerType> ParseMarkerType(std::string_view name) {
   return std::nullopt;
 }
 
+MarkerLayout SquareCornerLayout(MarkerType type, int id, double size_m) {
+  MarkerLayout layout;
+  layout.type = type;
+  layout.id = id;
+  layout.size_m = size_m;
+  const double h = 0.5 * size_m;
+  layout.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}},
+                   {"corner_3", {-h, h}}};
+  return layout;
+}
+
 const std::vector<MarkerType>& AllMarkerTypes() {
   static const std::vector<MarkerType> types = [] {
     std::vector<MarkerType> v;

@@ -49,6 +49,10 @@ struct MarkerLayout {
   std::vector<LayoutPoint> points;  // the points whose image positions the detector reports
 };
 
+// The layout of a square marker whose four outer corners are its feature points: "corner_0".."3"
+// at (-s/2, -s/2), (+s/2, -s/2), (+s/2, +s/2), (-s/2, +s/2) (ARTM, AprilTag, ArUco).
+MarkerLayout SquareCornerLayout(MarkerType type, int id, double size_m);
+
 // One marker found in one image.
 struct Detection2d {
   MarkerType type = MarkerType::kFpm;

@@ -8,6 +8,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/markers/apriltag_detector.h"
 #include "engine/markers/aruco_detector.h"
 #include "engine/pattern/artm_marker.h"
@@ -151,13 +152,7 @@ MarkerPatternResult MarkerPattern(MarkerType type, int id, double size_mm) {
 
 std::vector<std::string> MarkerSheetOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const std::string& field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(!ids.empty(), "ids", static_cast<double>(ids.size()), "must name at least one id");
   check(size_mm > 0.0, "size_mm", size_mm, "must be > 0");
   check(page_width_mm > 0.0, "page_width_mm", page_width_mm, "must be > 0");

@@ -28,5 +28,19 @@ TEST(MarkerTypeTest, UnknownNameIsRejected) {
   EXPECT_FALSE(ParseMarkerType("artm").has_value());
 }
 
+TEST(MarkerLayoutTest, SquareCornersAreCounterClockwiseFromMinusMinus) {
+  const MarkerLayout l = SquareCornerLayout(MarkerType::kAruco, 7, 0.06);
+  EXPECT_EQ(l.type, MarkerType::kAruco);
+  EXPECT_EQ(l.id, 7);
+  EXPECT_DOUBLE_EQ(l.size_m, 0.06);
+  ASSERT_EQ(l.points.size(), 4u);
+  const double expected[4][2] = {{-0.03, -0.03}, {0.03, -0.03}, {0.03, 0.03}, {-0.03, 0.03}};
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(l.points[k].name, "corner_" + std::to_string(k));
+    EXPECT_DOUBLE_EQ(l.points[k].position_m.x(), expected[k][0]);
+    EXPECT_DOUBLE_EQ(l.points[k].position_m.y(), expected[k][1]);
+  }
+}
+
 }  // namespace
 }  // namespace waymark::markers

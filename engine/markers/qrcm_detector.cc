@@ -13,6 +13,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::markers {
@@ -267,13 +268,7 @@ double Rectangularity(const std::vector<Eigen::Vector2d>& outline) {
 
 std::vector<std::string> QrcmDetectorOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const std::string& field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(marker_size_mm > 0.0, "marker_size_mm", marker_size_mm, "must be > 0");
   for (const int id : ids) check(id >= 0 && id <= pattern::kQrcmMaxId, "ids", id, "must be in [0, 99999]");
   check(min_area_px >= 100.0, "min_area_px", min_area_px, "must be >= 100");

@@ -7,6 +7,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::pattern {
 namespace {
@@ -68,13 +69,7 @@ std::uint32_t ArtmCode(int id) {
 
 std::vector<std::string> ArtmMarkerOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const char* field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(size_mm > 0.0, "size_mm", size_mm, "must be > 0");
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
   check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,

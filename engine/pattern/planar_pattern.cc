@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/planar_pattern.h"
 
-#include "engine/pattern/artm_marker.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "engine/core/errors.h"
-#include "engine/core/units.h"
 #include "engine/core/random.h"
+#include "engine/core/units.h"
+#include "engine/core/validation.h"
+#include "engine/pattern/artm_marker.h"
 
 namespace waymark::pattern {
 namespace {
@@ -302,13 +302,7 @@ std::optional<double> PlanarPattern::Evaluate(const Eigen::Vector2d& p, int& reg
 
 std::vector<std::string> CalibrationPlateOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const std::string& field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(rows >= 2, "rows", rows, "must be >= 2");
   check(cols >= 2, "cols", cols, "must be >= 2");
   check(pitch_mm > 0.0, "pitch_mm", pitch_mm, "must be > 0");

@@ -8,6 +8,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::pattern {
 
@@ -61,13 +62,7 @@ QrModules EncodeQr(const std::string& text) {
 
 std::vector<std::string> QrcmMarkerOptions::Validate() const {
   std::vector<std::string> problems;
-  const auto check = [&](bool ok, const char* field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  };
+  const ProblemCollector check{problems};
   check(size_mm > 0.0, "size_mm", size_mm, "must be > 0");
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
   check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,

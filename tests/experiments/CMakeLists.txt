@@ -13,6 +13,3 @@ target_sources(waymark_experiments PRIVATE marker_kits.cc marker_plate.cc
 target_link_libraries(waymark_experiments PUBLIC waymark::markers)
 waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.cc
                   DEPS waymark_experiments)
-# image_u8_destroy (used by markers' MakeAprilTagPattern) lives in libapriltag-utils, which the
-# apriltag.pc of Debian does not list; until engine/markers links it, the experiments do.
-target_link_libraries(waymark_experiments PUBLIC apriltag-utils)
