@@ -134,12 +134,26 @@ TEST(StoreCrash, SigkillAtRandomMomentsLosesNothingCommitted) {
       WriterLoop(file, station, markers, model, fds[1], 1000 + kill_index);
     }
     ::close(fds[1]);
-    std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
+    // Even kills: at a random moment after the fork (open, image writes, the first maps). Odd
+    // kills: at a random moment after the child's first commit, so that half of the kills land
+    // in the middle of map writes however slow the machine is at the moment.
+    std::string reports;
+    if (kill_index % 2 == 1) {
+      char record[9];
+      while (::read(fds[0], record, sizeof record) == 9) {
+        reports.append(record, sizeof record);
+        if (record[0] != 'S' && record[0] != 'D') break;  // 'E': the writer failed
+        if (record[0] == 'S') break;
+      }
+      std::this_thread::sleep_for(
+          std::chrono::microseconds(delay_us(rng) % static_cast<int>(1000.0 * 4.0 * t_map_ms + 1)));
+    } else {
+      std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
+    }
     ASSERT_EQ(::kill(child, SIGKILL), 0);
     int status = 0;
     ASSERT_EQ(::waitpid(child, &status, 0), child);
 
-    std::string reports;
     char buffer[4096];
     for (ssize_t n; (n = ::read(fds[0], buffer, sizeof buffer)) > 0;) reports.append(buffer, n);
     ::close(fds[0]);
@@ -189,10 +203,11 @@ TEST(StoreCrash, SigkillAtRandomMomentsLosesNothingCommitted) {
       "%d SIGKILLs in %.1f s; %d maps committed in total; %d kills came before the "
       "child's first commit (during open, image writes or the first map)\n",
       kKills, seconds, total_commits, kills_before_first_commit);
-  // The kills must have interrupted real work, not only process start-up. (Loose bounds: the
-  // child's pace depends on fsync latency, which varies with the machine's load.)
-  EXPECT_GT(total_commits, kKills / 4);
-  EXPECT_LT(kills_before_first_commit, kKills * 3 / 4);
+  // The kills must have interrupted real work, not only process start-up: every odd kill comes
+  // after a commit (so a writer that never commits fails here), and the even ones, timed from the
+  // fork, still reach past the first commit sometimes unless the machine is very slow.
+  EXPECT_GE(total_commits, kKills / 2);
+  EXPECT_LE(kills_before_first_commit, kKills / 2);
 }
 
 }  // namespace
