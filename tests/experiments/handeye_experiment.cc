@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -14,6 +16,9 @@
 #include "engine/geometry/line_fit.h"
 #include "engine/geometry/statistics.h"
 #include "engine/workflows/hand_eye_session.h"
+#include "engine/markers/stereo_pose.h"
+#include "engine/sim/simulated_camera_pair.h"
+#include "tests/experiments/marker_kits.h"
 #include "tests/experiments/sim_cell.h"
 
 namespace waymark::experiments {
@@ -351,18 +356,165 @@ void Table36(std::ostringstream& md, const std::string& title,
   }
 }
 
+// The static object of the drift study: one or more rigid targets (the calibration plate, or
+// the four FPM markers of the measurement plate), with their true poses and an observation that
+// returns camera_from_target of each target seen (nullopt where not seen).
+class DriftObserver {
+ public:
+  virtual ~DriftObserver() = default;
+  virtual std::vector<std::string> Names() const = 0;
+  virtual std::vector<Pose> TrueBaseFromTargets() const = 0;
+  // False with `why` when the first target (the one of Table 36) is not seen.
+  virtual bool Observe(std::vector<std::optional<Pose>>& camera_from_target, std::string& why) = 0;
+  virtual std::string Description() const = 0;
+};
+
+class PlateDrift : public DriftObserver {
+ public:
+  PlateDrift(SimCell& cell, PlateObserver& observer) : cell_(cell), observer_(observer) {}
+  std::vector<std::string> Names() const override { return {"calibration plate"}; }
+  std::vector<Pose> TrueBaseFromTargets() const override { return {observer_.TrueBaseFromPlate()}; }
+  bool Observe(std::vector<std::optional<Pose>>& out, std::string& why) override {
+    PlateObservation left, right;
+    out.assign(1, std::nullopt);
+    if (!observer_.Observe(left, right, why)) return false;
+    out[0] = PlatePoseFromStereo(cell_.rig, observer_.plate().MarkCentres(), left, right);
+    if (!out[0]) why = "no plate pose";
+    return out[0].has_value();
+  }
+  std::string Description() const override {
+    return "calibration plate (PlateDetection + PlatePoseFromStereo), instead of the thesis's "
+           "FPM plate (--drift-object plate)";
+  }
+
+ private:
+  SimCell& cell_;
+  PlateObserver& observer_;
+};
+
+// The static four-FPM-marker plate (ids 5..8 = A, B, F, G, 60 mm, exactly printed), lying where
+// the calibration plate lay (which is taken away after the hand-eye calibration).
+class FpmDrift : public DriftObserver {
+ public:
+  FpmDrift(SimCell& cell, const HandEyeExperimentOptions& o, std::uint64_t seed)
+      : cell_(cell), mode_(o.images), noise_px_(o.projected_noise_px), rng_(seed * 6421 + 5) {
+    auto kit = MakeMarkerKit(markers::MarkerType::kFpm, o.width_px);
+    Require(kit.has_value(), "the FPM detector is not part of this build");
+    kit_ = std::move(*kit);
+    const Pose world_from_plate = cell.scenario.workstation.patterns.front().world_from_plane;
+    const double h = 0.5 * o.drift_marker_spacing_m;
+    // Plate order A, B, F, G: top-left, top-right, bottom-left, bottom-right (marker_plate.h).
+    const std::array<Eigen::Vector2d, 4> centres = {Eigen::Vector2d(-h, h), Eigen::Vector2d(h, h),
+                                                    Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h)};
+    sim::Scenario scenario = cell.scenario;
+    scenario.workstation.patterns.clear();
+    for (std::size_t k = 0; k < 4; ++k) {
+      sim::PatternPlacement p;
+      p.name = "fpm_" + std::to_string(kit_.plate_ids[k]);
+      p.kind = sim::PatternKind::kFpm;
+      p.marker_id = kit_.plate_ids[k];
+      p.marker_size_mm = MmFromM(kit_.detector->Layout(p.marker_id).size_m);
+      p.marker_tolerance_mm = 0.0;  // exactly printed: the truth is the placement
+      p.world_from_plane = world_from_plate.WithFrames({}, {}) *
+                           Pose(Eigen::Matrix3d::Identity(),
+                                Eigen::Vector3d(centres[k].x(), centres[k].y(), 0.0));
+      world_from_marker_.push_back(p.world_from_plane);
+      scenario.workstation.patterns.push_back(p);
+    }
+    if (mode_ == ObservationMode::kRendered) {
+      sim::SimulatedRobot* robot = cell.robot.get();
+      const Pose world_from_base = cell.scenario.world_from_base.WithFrames({}, {});
+      const Pose flange_from_camera = cell.scenario.rig.flange_from_camera.WithFrames({}, {});
+      cameras_ = std::make_unique<sim::SimulatedCameraPair>(scenario, [=] {
+        return world_from_base * robot->TrueBaseFromFlange().WithFrames({}, {}) *
+               flange_from_camera;
+      });
+      cameras_->Open();
+    }
+  }
+  std::vector<std::string> Names() const override {
+    return {"A (id 5)", "B (id 6)", "F (id 7)", "G (id 8)"};
+  }
+  std::vector<Pose> TrueBaseFromTargets() const override {
+    std::vector<Pose> t;
+    const Pose base_from_world = cell_.scenario.world_from_base.WithFrames({}, {}).inverse();
+    for (const Pose& m : world_from_marker_) t.push_back(base_from_world * m.WithFrames({}, {}));
+    return t;
+  }
+  bool Observe(std::vector<std::optional<Pose>>& out, std::string& why) override {
+    out.assign(4, std::nullopt);
+    if (mode_ == ObservationMode::kProjected) {
+      const Pose base_from_camera = cell_.robot->TrueBaseFromFlange().WithFrames({}, {}) *
+                                    cell_.scenario.rig.flange_from_camera.WithFrames({}, {});
+      const std::vector<Pose> truth = TrueBaseFromTargets();
+      for (std::size_t k = 0; k < 4; ++k) {
+        out[k] = ProjectAndTriangulate(kit_.plate_ids[k], base_from_camera.inverse() * truth[k]);
+      }
+    } else {
+      const FramePair pair = cameras_->Grab();
+      const markers::StereoDetections d = markers::DetectStereo(*kit_.detector, pair, cell_.rig);
+      for (const markers::MarkerPose3d& m : d.markers) {
+        for (std::size_t k = 0; k < 4; ++k) {
+          if (m.id == kit_.plate_ids[k]) out[k] = m.camera_from_marker.WithFrames({}, {});
+        }
+      }
+    }
+    if (!out[0]) why = "marker A (id 5) not seen in both images";
+    return out[0].has_value();
+  }
+  std::string Description() const override {
+    return "static plate of four Fiducial Propeller markers (ids 5..8 = A, B, F, G, 60 mm) at " +
+           Fmt("%.0f", MmFromM((world_from_marker_[1].translation() -
+                                 world_from_marker_[0].translation()).norm())) +
+           " mm spacing (thesis: 170 mm, too wide for the stereo overlap over the grid); " +
+           (mode_ == ObservationMode::kRendered
+                ? "poses from FpmDetector + DetectStereo (rigid fit); Table 36 of marker A (ID5)"
+                : "layout points (sub-marker centres) projected with noise, triangulated, rigid "
+                  "fit; Table 36 of marker A (ID5)");
+  }
+
+ private:
+  // Projected mode: the five layout points through the true rig with pixel noise, triangulated
+  // and fitted (as DetectStereo does after detection). nullopt unless every point is inside both
+  // images.
+  std::optional<Pose> ProjectAndTriangulate(int id, const Pose& camera_from_marker) {
+    std::normal_distribution<double> noise(0.0, noise_px_);
+    const markers::MarkerLayout layout = kit_.detector->Layout(id);
+    const Pose right_from_left = cell_.rig.right_from_left().WithFrames({}, {});
+    std::vector<std::optional<Eigen::Vector3d>> points;
+    for (const markers::LayoutPoint& lp : layout.points) {
+      const Eigen::Vector3d p = camera_from_marker * Eigen::Vector3d(lp.position_m.x(), lp.position_m.y(), 0.0);
+      const auto l = cell_.rig.left().Project(p);
+      const auto r = cell_.rig.right().Project(right_from_left * p);
+      if (!l || !r || !cell_.rig.left().Contains(*l) || !cell_.rig.right().Contains(*r)) {
+        return std::nullopt;
+      }
+      const auto t = cell_.rig.Triangulate(*l + Eigen::Vector2d(noise(rng_), noise(rng_)),
+                                           *r + Eigen::Vector2d(noise(rng_), noise(rng_)));
+      if (!t) return std::nullopt;
+      points.push_back(t->p_in_left);
+    }
+    return markers::EstimateMarkerFrame(layout, points, markers::FrameMethod::kRigidFit)
+        .camera_from_marker;
+  }
+
+  SimCell& cell_;
+  ObservationMode mode_;
+  double noise_px_;
+  std::mt19937_64 rng_;
+  MarkerKit kit_;
+  std::vector<Pose> world_from_marker_;
+  std::unique_ptr<sim::SimulatedCameraPair> cameras_;
+};
+
 json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed,
               std::ostringstream& md) {
   SimCell cell = MakeCell(o, perfect, seed);
   PlateObserver observer(cell, o.images, o.projected_noise_px, seed);
   json row = {{"robot", perfect ? "perfect" : "default errors"},
               {"seed", seed},
-              {"observed_object", "calibration plate (PlateDetection + PlatePoseFromStereo); the "
-                                  "thesis observed the Fiducial Propeller marker ID5"},
               {"calibration_poses", o.drift_calibration_poses}};
-  md << "\n### Drift study (Table 36), " << RobotName(perfect) << " robot, seed " << seed
-     << "\n\nObserved object: the calibration plate (PlateDetection + PlatePoseFromStereo), "
-        "standing in for the thesis's marker ID5 (real markers are not available yet).\n";
+  md << "\n### Drift study (Table 36), " << RobotName(perfect) << " robot, seed " << seed << "\n";
   const robot::JointVector start = cell.robot->Joints();
   const Pose start_flange = cell.robot->BaseFromFlange();
   const HandEyeSessionResult calibration = Calibrate(cell, observer, o, o.drift_calibration_poses);
@@ -377,15 +529,27 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   const PoseDifference dx = Difference(x_est, x_true);
   row["x_error_mm"] = MmFromM(dx.translation_m);
   row["x_error_deg"] = DegFromRad(dx.rotation_rad);
-  md << "\nHand-eye from " << calibration.poses_with_plate << " poses: X error "
-     << Fmt("%.3f", MmFromM(dx.translation_m)) << " mm / " << Fmt("%.4f", DegFromRad(dx.rotation_rad))
-     << " deg.\n";
+  md << "\nHand-eye (calibration plate) from " << calibration.poses_with_plate
+     << " poses: X error " << Fmt("%.3f", MmFromM(dx.translation_m)) << " mm / "
+     << Fmt("%.4f", DegFromRad(dx.rotation_rad)) << " deg.\n";
+  // After the calibration, the static object is placed in the cell.
+  std::unique_ptr<DriftObserver> object;
+  if (o.drift_object == DriftObject::kFpm) {
+    object = std::make_unique<FpmDrift>(cell, o, seed);
+  } else {
+    object = std::make_unique<PlateDrift>(cell, observer);
+  }
+  row["observed_object"] = object->Description();
+  md << "\nObserved object: " << object->Description() << ".\n";
+  const std::vector<std::string> names = object->Names();
+  const std::vector<Pose> truths = object->TrueBaseFromTargets();
+  const std::size_t n = names.size();
   // Back to the start, then the grid (serpentine rows, linear moves, constant orientation).
   cell.robot->MoveJ(start);
-  std::vector<Pose> measured, robot_only;
+  std::vector<Pose> measured, robot_only;                // target 0 (Table 36)
+  std::vector<std::vector<Pose>> others(n);              // every target, where seen
   std::vector<double> offset_x_mm, offset_y_mm;
   std::vector<std::string> skipped;
-  const Pose truth = observer.TrueBaseFromPlate();
   for (int r = 0; r < o.drift_rows; ++r) {
     for (int i = 0; i < o.drift_cols; ++i) {
       const int c = (r % 2 == 0) ? i : o.drift_cols - 1 - i;
@@ -393,28 +557,28 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
                                    (r - 0.5 * (o.drift_rows - 1)) * o.drift_spacing_m, 0.0);
       const Pose target(start_flange.rotation(), start_flange.translation() + offset,
                         Frame::Base(), Frame::Flange());
+      const std::string where = "grid " + std::to_string(r) + "," + std::to_string(c) + ": ";
       const robot::MoveResult move = cell.robot->MoveL(target);
       if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
-        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": " + move.message);
+        skipped.push_back(where + move.message);
         continue;
       }
       cell.robot->AdvanceClock(0.6);  // let the vibration die out, as the session does
-      PlateObservation left, right;
+      std::vector<std::optional<Pose>> seen;
       std::string why;
-      if (!observer.Observe(left, right, why)) {
-        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": " + why);
-        continue;
-      }
-      const auto camera_from_plate =
-          PlatePoseFromStereo(cell.rig, observer.plate().MarkCentres(), left, right);
-      if (!camera_from_plate) {
-        skipped.push_back("grid " + std::to_string(r) + "," + std::to_string(c) + ": no plate pose");
-        continue;
-      }
+      const bool first_seen = object->Observe(seen, why);
       const Pose reported = cell.robot->BaseFromFlange().WithFrames({}, {});
-      measured.push_back(reported * x_est * *camera_from_plate);
-      // The robot's share alone: perfect hand-eye, exact plate pose.
-      robot_only.push_back(reported * x_true * observer.TrueCameraFromPlate());
+      for (std::size_t k = 0; k < n; ++k) {
+        if (seen[k]) others[k].push_back(reported * x_est * *seen[k]);
+      }
+      if (!first_seen) {
+        skipped.push_back(where + why);
+        continue;
+      }
+      measured.push_back(reported * x_est * *seen[0]);
+      // The robot's share alone: perfect hand-eye, exact object pose (true camera_from_object).
+      const Pose true_base_from_camera = cell.robot->TrueBaseFromFlange().WithFrames({}, {}) * x_true;
+      robot_only.push_back(reported * x_true * true_base_from_camera.inverse() * truths[0]);
       offset_x_mm.push_back(MmFromM(offset.x()));
       offset_y_mm.push_back(MmFromM(offset.y()));
     }
@@ -424,7 +588,7 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
                  {"points_used", measured.size()}, {"skipped", skipped}};
   md << "Grid " << o.drift_rows << " x " << o.drift_cols << ", pitch "
      << Fmt("%.0f", MmFromM(o.drift_spacing_m)) << " mm, constant orientation: "
-     << measured.size() << " points observed";
+     << measured.size() << " points with " << names[0] << " observed";
   if (!skipped.empty()) md << " (" << skipped.size() << " skipped: " << skipped.front() << ")";
   md << ".\n";
   if (measured.size() < 3) {
@@ -434,13 +598,14 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   const auto mc = Components(measured);
   const auto rc = Components(robot_only);
   json measured_json, robot_json;
-  Table36(md, "Measured base_from_plate over the grid (as Table 36):", mc,
-          FitDrift(mc, offset_x_mm, offset_y_mm), measured_json);
-  Table36(md, "Robot share alone (true hand-eye, exact plate pose):", rc,
+  Table36(md, "Measured base_from_" + std::string(n > 1 ? "marker A" : "plate") +
+                  " over the grid (as Table 36):",
+          mc, FitDrift(mc, offset_x_mm, offset_y_mm), measured_json);
+  Table36(md, "Robot share alone (true hand-eye, exact object pose):", rc,
           FitDrift(rc, offset_x_mm, offset_y_mm), robot_json);
-  const Vector6d t = truth.ToXyzMmEulerDeg();
+  const Vector6d t = truths[0].ToXyzMmEulerDeg();
   std::array<double, 6> mean_error{};
-  md << "\nGround truth base_from_plate:";
+  md << "\nGround truth base_from_object:";
   for (int k = 0; k < 6; ++k) {
     double mean = 0.0;
     for (double v : mc[k]) mean += v;
@@ -453,10 +618,40 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   md << "\nMean measured minus truth:";
   for (int k = 0; k < 6; ++k) md << " " << Fmt("%.3f", mean_error[k]);
   md << "\n";
+  // Every target's range (the thesis reports marker A only).
+  json targets = json::array();
+  if (n > 1) md << "\nRange R of every marker (X / Y / Z mm, alpha / beta / gamma deg):\n";
+  for (std::size_t k = 0; k < n && n > 1; ++k) {
+    json tj = {{"name", names[k]}, {"points_seen", others[k].size()}};
+    md << "- " << names[k] << ", " << others[k].size() << " points:";
+    if (others[k].size() >= 2) {
+      const auto ck = Components(others[k]);
+      std::array<double, 6> range{};
+      for (int j = 0; j < 6; ++j) {
+        range[j] = Describe(ck[j]).range;
+        md << " " << Fmt(j < 3 ? "%.3f" : "%.4f", range[j]);
+      }
+      tj["range_mm_deg"] = range;
+      const Vector6d tk = truths[k].ToXyzMmEulerDeg();
+      std::array<double, 6> error{};
+      for (int j = 0; j < 6; ++j) {
+        double mean = 0.0;
+        for (double v : ck[j]) mean += v;
+        mean /= ck[j].size();
+        double truth_j = tk[j];
+        if (j >= 3) truth_j += 360.0 * std::round((mean - truth_j) / 360.0);
+        error[j] = mean - truth_j;
+      }
+      tj["mean_minus_truth_mm_deg"] = error;
+    }
+    md << "\n";
+    targets.push_back(tj);
+  }
   row["measured"] = measured_json;
   row["robot_share"] = robot_json;
-  row["truth_base_from_plate_mm_deg"] = {t[0], t[1], t[2], t[3], t[4], t[5]};
+  row["truth_base_from_object_mm_deg"] = {t[0], t[1], t[2], t[3], t[4], t[5]};
   row["mean_minus_truth_mm_deg"] = mean_error;
+  if (n > 1) row["targets"] = targets;
   return row;
 }
 
@@ -483,6 +678,9 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
   if (drift_rows < 2 || drift_cols < 2) p.push_back("drift_rows/drift_cols: must be >= 2");
   if (!(drift_spacing_m > 0.0 && drift_spacing_m < 0.2)) {
     p.push_back("drift_spacing_m: must be within (0, 0.2) m");
+  }
+  if (!(drift_marker_spacing_m >= 0.065 && drift_marker_spacing_m <= 0.3)) {
+    p.push_back("drift_marker_spacing_m: must be within [0.065, 0.3] m (60 mm markers)");
   }
   return p;
 }
@@ -525,6 +723,8 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
     for (const bool perfect : options.perfect_robot) {
       for (const std::uint64_t seed : options.seeds) rows.push_back(DriftRow(options, perfect, seed, md));
     }
+    if (options.drift_object == DriftObject::kPlate) root["drift_object"] = "plate";
+    else root["drift_object"] = "fpm";
     md << "\nThesis Table 36 (marker ID5, 100 grid points): mean 40.83 / -660.01 / 0.93 mm, "
           "178.89 / 0.23 / 178.93 deg; Std. Dev 1.80 / 1.06 / 0.86 mm, 0.10 / 0.16 / 0.02 deg; "
           "R 6.50 / 3.83 / 3.63 mm, 0.52 / 0.75 / 0.10 deg; X, Y, Z change almost linearly.\n";

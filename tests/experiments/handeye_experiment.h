@@ -5,18 +5,24 @@
 //  * chain study (5.7.2): the automatic hand-eye calibration; the thesis's Table 34
 //    (X = flange_from_camera) and Table 35 (chain errors, Eq. 87) figures, and what the thesis
 //    could not measure: the true error of X (and Z) against ground truth.
-//  * drift study (5.7.3, Table 36): after a hand-eye calibration, a static object is seen from a
-//    rows × cols grid of flange positions at constant orientation; its pose in the robot base
-//    frame, base_from_flange_reported · flange_from_camera · camera_from_object, drifts over the
-//    grid. The thesis observed four Fiducial Propeller markers; real markers are not available
-//    in this build yet, so the observed object is the calibration plate (its pose from
-//    PlateDetection + PlatePoseFromStereo). The drift is reported as Table 36 (mean, std, min,
-//    max, range of X, Y, Z, alpha, beta, gamma), with line fits over the grid (line_fit.h) that
-//    show how linear it is, and against ground truth: the true base_from_plate and the drift a
-//    perfect hand-eye and perfect plate pose would show (the robot's share alone).
+//  * drift study (5.7.3, Table 36): after a hand-eye calibration (from the calibration plate), a
+//    static object is seen from a rows × cols grid of flange positions at constant orientation;
+//    its pose in the robot base frame, base_from_flange_reported · flange_from_camera ·
+//    camera_from_object, drifts over the grid. By default (DriftObject::kFpm) the object is the
+//    thesis's static four-marker plate of Fiducial Propeller markers (ids 5..8 = A, B, F, G, 60 mm,
+//    placed where the calibration plate lay, which is taken away), each marker's pose from
+//    markers::DetectStereo with the FpmDetector; Table 36 is reported for marker A (the thesis's
+//    ID5), the ranges of B, F and G beside it. The thesis's 170 mm spacing does not fit into the
+//    stereo overlap at 450 mm over a 180 mm grid, so the markers are drift_marker_spacing_m
+//    apart (70 mm by default). DriftObject::kPlate observes the calibration plate instead
+//    (PlateDetection + PlatePoseFromStereo), as before real markers existed. The drift is
+//    reported as Table 36 (mean, std, min, max, range of X, Y, Z, alpha, beta, gamma), with line
+//    fits over the grid (line_fit.h) that show how linear it is, and against ground truth: the
+//    true base_from_object and the drift a perfect hand-eye and perfect object pose would show
+//    (the robot's share alone).
 // Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
-// studies, the plate marks projected through the true rig with Gaussian pixel noise (no
-// rendering, no detector; labelled "projected" in the output).
+// studies, the plate marks (or the FPM layout points, the sub-marker centres) projected through
+// the true rig with Gaussian pixel noise (no rendering, no detector; labelled "projected").
 //
 // Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
 // refinement):
@@ -29,6 +35,7 @@
 //    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
 //    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
 //    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * The drift figures below are of the calibration plate (DriftObject::kPlate, before markers):
 //  * drift, rendered 2560 × 2048, seed 1, 60-pose hand-eye, 10 × 10 grid of 20 mm: range of the
 //    measured plate pose 0.79 / 1.70 / 1.84 mm, 0.16 / 0.12 / 0.014°, std 0.18 / 0.41 / 0.42 mm,
 //    0.041 / 0.028 / 0.004°; affine-fit residual 3–12 % of the range; the robot's share alone
@@ -45,6 +52,7 @@ namespace waymark::experiments {
 
 enum class HandEyeStudy { kChain, kDrift, kBoth };
 enum class ObservationMode { kRendered, kProjected };
+enum class DriftObject { kFpm, kPlate };  // what the drift study observes over the grid
 
 struct HandEyeExperimentOptions {
   std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
@@ -61,7 +69,9 @@ struct HandEyeExperimentOptions {
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
   int drift_cols = 10;
-  double drift_spacing_m = 0.02;     // grid pitch; the plate stays in both images
+  double drift_spacing_m = 0.02;     // grid pitch; the object stays in both images
+  DriftObject drift_object = DriftObject::kFpm;
+  double drift_marker_spacing_m = 0.07;  // FPM plate: distance of neighbouring marker centres
 
   std::vector<std::string> Validate() const;
 };

@@ -70,7 +70,7 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
 }
 
 int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
-  RefuseOptions(args, "stereo-accuracy", {"poses", "robot", "study", "images", "roll", "drift-poses",
+  RefuseOptions(args, "stereo-accuracy", {"poses", "robot", "study", "images", "roll", "drift-poses", "drift-object",
                                            "grid", "spacing", "wrist-tilt"});
   experiments::StereoAccuracyOptions options;
   if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
@@ -139,6 +139,11 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
     options.drift_rows = n[0];
     options.drift_cols = n[1];
   }
+  if (const auto object = args.Value("drift-object")) {
+    if (*object == "fpm") options.drift_object = experiments::DriftObject::kFpm;
+    else if (*object == "plate") options.drift_object = experiments::DriftObject::kPlate;
+    else ThrowInvalidArgument("option --drift-object expects fpm or plate, got '" + *object + "'");
+  }
   if (const auto spacing = args.Integer("spacing")) options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
   WriteReport(args, experiments::RunHandEyeExperiment(options), context);
   return kExitOk;
@@ -157,7 +162,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   }
   const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed",
                                               "scenario", "views", "static", "placements", "study",
-                                              "images", "roll", "drift-poses", "grid", "spacing"},
+                                              "images", "roll", "drift-poses", "grid", "spacing",
+                                              "drift-object"},
                                              {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
     ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
@@ -181,11 +187,12 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
      "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
      "         [--roll DEG] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
-     "         [--width W --height H] [--out R.json]\n"
+     "         [--drift-object fpm|plate] [--width W --height H] [--out R.json]\n"
      "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
      "flange_from_camera and the chain errors of Eq. 87 (Table 35). Thesis 5.7.3 (drift study):\n"
-     "the calibration plate (standing in for the thesis's markers) seen from a grid of flange\n"
-     "positions, its drift in the robot base frame (Table 36) with line fits and ground truth.\n"
+     "after the hand-eye (calibration plate), a static plate of four FPM markers (70 mm spacing;\n"
+     "--drift-object plate: the calibration plate) seen from a grid of flange positions, marker\n"
+     "A's drift in the robot base frame (Table 36) with line fits and ground truth.\n"
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
      "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
      "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n\n" +
