@@ -36,7 +36,12 @@ add_test(NAME cli.experiment_handeye_drift
   COMMAND waymark-cli experiment handeye --study drift --robot default --drift-poses 6
           --grid 3,3 --width 640 --height 512)
 set_tests_properties(cli.experiment_handeye_drift PROPERTIES LABELS "cli"
-  PASS_REGULAR_EXPRESSION "Grid 3 x 3, pitch 20 mm, constant orientation: 9 points observed")
+  PASS_REGULAR_EXPRESSION "Grid 3 x 3, pitch 20 mm, constant orientation: 9 points with A \\(id 5\\) observed")
+add_test(NAME cli.experiment_handeye_drift_plate
+  COMMAND waymark-cli experiment handeye --study drift --robot perfect --drift-poses 6
+          --grid 3,3 --images projected --drift-object plate)
+set_tests_properties(cli.experiment_handeye_drift_plate PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "Observed object: calibration plate")
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| perfect \\| 1 \\| 4 \\| 4 \\| 0\\.0")
 # Marker sheet as PDF (engine/markers/sheet_pdf.h; the file's structure is unit-tested there).

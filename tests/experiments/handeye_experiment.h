@@ -35,6 +35,11 @@
 //    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
 //    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
 //    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * drift of FPM marker A (DriftObject::kFpm, 70 mm plate), projected, seeds 1–6, 60-pose
+//    hand-eye, 10 × 10 grid of 20 mm: marker A seen at all 100 points for every seed; median
+//    range 2.45 / 1.07 / 2.67 mm, 0.40 / 0.48 / 0.086° (Table 36: 6.50 / 3.83 / 3.63 mm,
+//    0.52 / 0.75 / 0.10°); one 60 mm marker's tilt alone scatters by about 0.08° (1 sigma) at
+//    0.05 px, so its alpha/beta ranges are mostly noise (robot share 0.03–0.17° / 0.12–0.57°).
 //  * The drift figures below are of the calibration plate (DriftObject::kPlate, before markers):
 //  * drift, rendered 2560 × 2048, seed 1, 60-pose hand-eye, 10 × 10 grid of 20 mm: range of the
 //    measured plate pose 0.79 / 1.70 / 1.84 mm, 0.16 / 0.12 / 0.014°, std 0.18 / 0.41 / 0.42 mm,
