@@ -35,6 +35,13 @@
 //    0.137 (0.286)°, 20 poses 0.45 (1.09) mm / 0.124 (0.258)°, 60 poses 0.36 (1.12) mm /
 //    0.097 (0.207)°; with --wrist-tilt (model-matched, an upper bound of what it gains)
 //    0.24 / 0.21 / 0.22 mm, 0.029 / 0.022 / 0.020°.
+//  * drift of FPM marker A (DriftObject::kFpm, 70 mm plate), rendered 2560 × 2048 and detected,
+//    seed 1, 60-pose hand-eye, 10 × 10 grid of 20 mm (about 9 min with a parallel load):
+//    marker A at all 100 points (B, G 98–99); default robot range 0.79 / 1.70 / 1.90 mm,
+//    0.21 / 0.19 / 0.019°, std 0.18 / 0.41 / 0.43 mm, 0.043 / 0.034 / 0.004°, affine-fit residual
+//    3–16 % of the range; robot share 0.88 / 1.61 / 1.81 mm, 0.17 / 0.12 / 0.014°; mean minus
+//    truth 3.15 / -1.80 / 1.07 mm; perfect robot range 0.005 / 0.007 / 0.031 mm,
+//    0.10 / 0.075 / 0.012°, mean minus truth below 0.004 mm / 0.003°.
 //  * drift of FPM marker A (DriftObject::kFpm, 70 mm plate), projected, seeds 1–6, 60-pose
 //    hand-eye, 10 × 10 grid of 20 mm: marker A seen at all 100 points for every seed; median
 //    range 2.45 / 1.07 / 2.67 mm, 0.40 / 0.48 / 0.086° (Table 36: 6.50 / 3.83 / 3.63 mm,
