@@ -7,6 +7,11 @@ function(waymark_set_warnings target)
     $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor
                               -Wcast-align -Woverloaded-virtual -Werror>)
   # -Wnull-dereference is left out: GCC 12 reports false positives inside libstdc++ streams.
+  # GCC 12 at -O3 (release preset) reports -Wrestrict inside libstdc++ for `"text" + std::string`
+  # (GCC bug 105329, a false positive fixed in GCC 13); it is kept as a warning there, not an error.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-error=restrict>)
+  endif()
 endfunction()
 
 # waymark_add_module(NAME name SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
