@@ -197,6 +197,40 @@ double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
   return spread;
 }
 
+// Runs one refinement problem quietly to the given tolerance; the summary says whether it is
+// usable.
+ceres::Solver::Summary SolveRefinement(ceres::Problem& problem, int max_iterations,
+                                       double tolerance) {
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = max_iterations;
+  solver.function_tolerance = tolerance;
+  solver.parameter_tolerance = tolerance;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  return summary;
+}
+
+// Standard deviations of the X and Z blocks, the covariance scaled by the observed residual
+// variance 2 * final_cost / dof; left empty when dof <= 0 or the covariance is rank deficient.
+void XzStandardDeviations(ceres::Problem& problem, const PoseBlock& xb, const PoseBlock& zb,
+                          double final_cost, int dof, HandEyeResult& result) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{xb.data(), xb.data()},
+                                                                       {zb.data(), zb.data()}};
+  if (dof <= 0 || !covariance.Compute(blocks, &problem)) return;
+  const double scale = 2.0 * final_cost / dof;
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+  covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
+  for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+  covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
+  for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+}
+
 }  // namespace
 
 std::vector<std::string> HandEyeOptions::Validate() const {
@@ -498,14 +532,8 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
         }
       }
     }
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::DENSE_QR;
-    solver.max_num_iterations = options.max_iterations;
-    solver.function_tolerance = 1e-12;
-    solver.parameter_tolerance = 1e-12;
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
+    const ceres::Solver::Summary summary =
+        SolveRefinement(problem, options.max_iterations, 1e-12);
     cancel.ThrowIfCancelled();
     if (!summary.IsSolutionUsable()) {
       result.status = HandEyeStatus::kNoConvergence;
@@ -515,21 +543,7 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
     x = FromBlock(xb);
     z = FromBlock(zb);
     result.rms_px = residuals > 0 ? std::sqrt(2.0 * summary.final_cost / (residuals / 2)) : 0.0;
-    const int dof = residuals - 12;
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {{xb.data(), xb.data()},
-                                                                   {zb.data(), zb.data()}};
-    if (dof > 0 && covariance.Compute(blocks, &problem)) {
-      const double scale = 2.0 * summary.final_cost / dof;
-      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
-      for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
-      covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
-      for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
-    }
+    XzStandardDeviations(problem, xb, zb, summary.final_cost, residuals - 12, result);
   }
   // 3b. Pose-space refinement of X and Z, weighted by the robot's error (Eq. 85).
   const bool robot_dominates = options.refinement == HandEyeRefinement::kAuto &&
@@ -555,14 +569,8 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
                                tilt.data());
     }
     if (!with_tilt) problem.SetParameterBlockConstant(tilt.data());
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::DENSE_QR;
-    solver.max_num_iterations = options.max_iterations;
-    solver.function_tolerance = 1e-14;
-    solver.parameter_tolerance = 1e-14;
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
+    const ceres::Solver::Summary summary =
+        SolveRefinement(problem, options.max_iterations, 1e-14);
     cancel.ThrowIfCancelled();
     if (!summary.IsSolutionUsable()) {
       result.status = HandEyeStatus::kNoConvergence;
@@ -578,21 +586,8 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
                                "joint-6 angle.");
     }
     const int dof = 6 * static_cast<int>(index.size()) - 12 - (with_tilt ? 2 : 0);
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {{xb.data(), xb.data()},
-                                                                   {zb.data(), zb.data()}};
-    if (dof > 0 && covariance.Compute(blocks, &problem)) {
-      // Scaled by the observed loop residual: the robot's real error, not the assumed sigma.
-      const double scale = 2.0 * summary.final_cost / dof;
-      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
-      for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
-      covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
-      for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
-    }
+    // Scaled by the observed loop residual: the robot's real error, not the assumed sigma.
+    XzStandardDeviations(problem, xb, zb, summary.final_cost, dof, result);
     result.rms_px = ReprojectionRmsPx(rig, plate_points, poses, index, base_from_flange, x, z);
   }
 

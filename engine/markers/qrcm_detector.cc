@@ -14,6 +14,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
+#include "engine/markers/dark_regions.h"
 #include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::markers {
@@ -303,20 +304,12 @@ MarkerLayout QrcmDetector::Layout(int id) const {
 }
 
 ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& camera) const {
-  Require(!image.empty() && image.width == camera.width() && image.height == camera.height(),
-          "QrcmDetector::Detect: image " + std::to_string(image.width) + "x" +
-              std::to_string(image.height) + " does not match the camera " +
-              std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+  const detail::DarkRegions regions = detail::FindDarkRegions(
+      image, camera, "QrcmDetector", options_.threshold_window_px, options_.threshold_offset_dn);
+  const cv::Mat& gray = regions.gray;
+  const std::vector<std::vector<cv::Point>>& contours = regions.contours;
+  const std::vector<cv::Vec4i>& hierarchy = regions.hierarchy;
   ImageDetections out;
-  const cv::Mat gray(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
-  int window = options_.threshold_window_px;
-  if (window == 0) window = std::max(15, std::min(image.width, image.height) / 8) | 1;
-  cv::Mat dark;
-  cv::adaptiveThreshold(gray, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, window,
-                        options_.threshold_offset_dn);
-  std::vector<std::vector<cv::Point>> contours;
-  std::vector<cv::Vec4i> hierarchy;
-  cv::findContours(dark, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
   const double max_area = options_.max_area_fraction * image.width * image.height;
   std::map<int, Detection2d> by_id;
 
