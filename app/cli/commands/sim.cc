@@ -28,6 +28,27 @@
 #include "engine/sim/simulated_camera_pair.h"
 
 namespace waymark::cli {
+
+void ApplyResolutionAndSeed(const ParsedArgs& args, int min_side_px, sim::Scenario& scenario) {
+  if (args.Has("width") != args.Has("height")) {
+    ThrowInvalidArgument("--width and --height must be given together");
+  }
+  if (args.Has("width")) {
+    const long long w = *args.Integer("width");
+    const long long h = *args.Integer("height");
+    if (w < min_side_px || h < min_side_px || w > 20000 || h > 20000) {
+      ThrowInvalidArgument("--width/--height must be in [" + std::to_string(min_side_px) +
+                           ", 20000], got " + std::to_string(w) + " x " + std::to_string(h));
+    }
+    sim::SetResolution(scenario, static_cast<int>(w), static_cast<int>(h));
+  }
+  if (args.Has("seed")) {
+    const long long seed = *args.Integer("seed");
+    if (seed < 0) ThrowInvalidArgument("--seed must be >= 0, got " + std::to_string(seed));
+    scenario.seed = static_cast<std::uint64_t>(seed);
+  }
+}
+
 namespace {
 
 std::vector<double> ParseNumbers(const std::string& option, const std::string& text,
@@ -73,23 +94,7 @@ int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
   if (args.positionals().size() != 1) ThrowInvalidArgument("sim render takes no extra arguments");
   sim::Scenario scenario = sim::LoadScenario(args.Required("scenario"));
   const std::filesystem::path out = args.Required("out");
-  if (args.Has("width") != args.Has("height")) {
-    ThrowInvalidArgument("--width and --height must be given together");
-  }
-  if (args.Has("width")) {
-    const long long w = *args.Integer("width");
-    const long long h = *args.Integer("height");
-    if (w < 16 || h < 16 || w > 20000 || h > 20000) {
-      ThrowInvalidArgument("--width/--height must be in [16, 20000], got " + std::to_string(w) +
-                           " x " + std::to_string(h));
-    }
-    sim::SetResolution(scenario, static_cast<int>(w), static_cast<int>(h));
-  }
-  if (args.Has("seed")) {
-    const long long seed = *args.Integer("seed");
-    if (seed < 0) ThrowInvalidArgument("--seed must be >= 0, got " + std::to_string(seed));
-    scenario.seed = static_cast<std::uint64_t>(seed);
-  }
+  ApplyResolutionAndSeed(args, 16, scenario);
   if (args.Has("robot-pose") && args.Has("view")) {
     ThrowInvalidArgument("give either --robot-pose or --view, not both");
   }

@@ -159,23 +159,7 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
   if (views < 3 || views > 500) {
     ThrowInvalidArgument("--views: must be in [3, 500], got " + std::to_string(views));
   }
-  if (args.Has("width") != args.Has("height")) {
-    ThrowInvalidArgument("--width and --height must be given together");
-  }
-  if (args.Has("width")) {
-    const long long w = *args.Integer("width");
-    const long long h = *args.Integer("height");
-    if (w < 64 || h < 64 || w > 20000 || h > 20000) {
-      ThrowInvalidArgument("--width/--height must be in [64, 20000], got " + std::to_string(w) +
-                           " x " + std::to_string(h));
-    }
-    sim::SetResolution(scenario, static_cast<int>(w), static_cast<int>(h));
-  }
-  if (args.Has("seed")) {
-    const long long seed = *args.Integer("seed");
-    if (seed < 0) ThrowInvalidArgument("--seed must be >= 0, got " + std::to_string(seed));
-    scenario.seed = static_cast<std::uint64_t>(seed);
-  }
+  ApplyResolutionAndSeed(args, 64, scenario);
   const sim::PatternPlacement* plate_pattern = nullptr;
   for (const auto& p : scenario.workstation.patterns) {
     if (p.kind == sim::PatternKind::kCalibrationPlate || p.kind == sim::PatternKind::kChessboard ||

@@ -6,11 +6,17 @@
 #include <string>
 #include <vector>
 
+#include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "engine/sim/scenario.h"
 
 namespace waymark::cli {
 
 int RunSimCapture(const std::vector<std::string>& args, CommandContext& context);
 extern const char* const kSimCaptureUsage;
+
+// --width/--height (together, each side in [min_side_px, 20000]: SetResolution keeps the field of
+// view) and --seed (>= 0) applied to a loaded scenario; shared by `sim render` and `sim capture`.
+void ApplyResolutionAndSeed(const ParsedArgs& args, int min_side_px, sim::Scenario& scenario);
 
 }  // namespace waymark::cli
