@@ -2,7 +2,7 @@
 # waymark-cli: every engine capability reachable headless. A subcommand is one file in
 # commands/ that registers itself; adding a command means adding a file.
 file(GLOB WAYMARK_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cc)
-add_executable(waymark-cli main.cc command.cc args.cc ${WAYMARK_CLI_COMMANDS})
+add_executable(waymark-cli main.cc command.cc args.cc cli_output.cc ${WAYMARK_CLI_COMMANDS})
 target_link_libraries(waymark-cli PRIVATE waymark_app_common waymark::core waymark::geometry)
 waymark_set_warnings(waymark-cli)
 install(TARGETS waymark-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -21,19 +21,19 @@ ParsedArgs::ParsedArgs(const std::vector<std::string>& args, const OptionSpec& s
       name = name.substr(0, eq);
     }
     if (spec.flags.count(name) != 0) {
-      if (inline_value) ThrowInvalidArgument("option --" + name + " takes no value");
+      if (inline_value) ThrowBadInput("option --" + name + " takes no value");
       flags_.insert(name);
     } else if (spec.with_value.count(name) != 0) {
-      if (values_.count(name) != 0) ThrowInvalidArgument("option --" + name + " given twice");
+      if (values_.count(name) != 0) ThrowBadInput("option --" + name + " given twice");
       if (inline_value) {
         values_[name] = *inline_value;
       } else if (i + 1 < args.size()) {
         values_[name] = args[++i];
       } else {
-        ThrowInvalidArgument("option --" + name + " needs a value");
+        ThrowBadInput("option --" + name + " needs a value");
       }
     } else {
-      ThrowInvalidArgument("unknown option --" + name);
+      ThrowBadInput("unknown option --" + name);
     }
   }
 }
@@ -50,7 +50,7 @@ std::optional<std::string> ParsedArgs::Value(const std::string& name) const {
 
 std::string ParsedArgs::Required(const std::string& name) const {
   const auto value = Value(name);
-  if (!value) ThrowInvalidArgument("option --" + name + " is required");
+  if (!value) ThrowBadInput("option --" + name + " is required");
   return *value;
 }
 
@@ -61,7 +61,7 @@ std::optional<long long> ParsedArgs::Integer(const std::string& name) const {
   const auto* end = value->data() + value->size();
   const auto [ptr, ec] = std::from_chars(value->data(), end, parsed);
   if (ec != std::errc() || ptr != end) {
-    ThrowInvalidArgument("option --" + name + " expects an integer, got '" + *value + "'");
+    ThrowBadInput("option --" + name + " expects an integer, got '" + *value + "'");
   }
   return parsed;
 }

@@ -9,6 +9,7 @@
 
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
+#include "engine/core/log.h"
 #include "engine/core/version.h"
 
 namespace {
@@ -54,6 +55,12 @@ int main(int argc, char** argv) {
   }
   try {
     return it->second.run(rest, context);
+  } catch (const waymark::BadInput& error) {
+    // The person reads the message; where it was raised goes to the log (debug level).
+    waymark::LogDebug("cli", error.where() + ": " + error.what());
+    std::cerr << "waymark-cli " << args[0] << ": " << error.what() << "\n"
+              << "Run `waymark-cli " << args[0] << " --help` for usage.\n";
+    return kExitBadInput;
   } catch (const std::invalid_argument& error) {
     std::cerr << "waymark-cli " << args[0] << ": " << error.what() << "\n"
               << "Run `waymark-cli " << args[0] << " --help` for usage.\n";

@@ -6,7 +6,7 @@
 
 #include "engine/core/units.h"
 #include "engine/robot/kinematics.h"
-#include "engine/sim/mesh.h"
+#include "engine/cad/mesh.h"
 #include "engine/pattern/planar_pattern.h"
 #include "engine/sim/scenario.h"
 
@@ -51,10 +51,10 @@ std::vector<Pose> NominalUr10LinkFrames(const std::array<double, 6>& joints_rad)
   return std::vector<Pose>(frames.begin(), frames.end());
 }
 
-sim::Mesh DemoPartMesh() { return sim::MakeDemoPart(sim::DemoCadPartOptions()); }
+cad::Mesh DemoPartMesh() { return cad::MakeDemoPart(cad::DemoCadPartOptions()); }
 
 Eigen::Vector3d DemoPartCentreInWorld(const app::DemoWorkstation& /*workstation*/) {
-  const sim::Mesh mesh = DemoPartMesh();
+  const cad::Mesh mesh = DemoPartMesh();
   return 0.5 * (mesh.BoundsMin() + mesh.BoundsMax());  // object frame = world at the demo pose
 }
 
@@ -66,11 +66,11 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
   cell.workstation.height_m = 0.75;
 
   // Part: the demo part's CAD mesh (the thesis's asymmetric part, chamfered hole at its origin).
-  const sim::Mesh mesh = DemoPartMesh();
+  const cad::Mesh mesh = DemoPartMesh();
   const double lz = mesh.BoundsMax().z();
   cell.part.world_from_object = Pose::Identity();
   cell.part.vertices_in_object = mesh.vertices();
-  for (const sim::Triangle& t : mesh.triangles()) {
+  for (const cad::Triangle& t : mesh.triangles()) {
     cell.part.triangles.push_back({static_cast<int>(t.a), static_cast<int>(t.b), static_cast<int>(t.c)});
   }
 

@@ -13,7 +13,7 @@
 #include "engine/core/errors.h"
 #include "engine/pattern/boards.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 cv::Mat Wrap(const Image8& image) {
@@ -336,4 +336,4 @@ BoardDetection DetectPlate(const Image8& image, const PlateDescription& plate,
   return result;
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -22,7 +22,7 @@
 #include "engine/calibration/plate_detection.h"
 #include "engine/camera/frame_pair.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 struct BoardDetectionOptions {
   int min_corners = 6;            // fewer identified corners: board not found
@@ -55,4 +55,4 @@ BoardDetection DetectPlate(const Image8& image, const PlateDescription& plate,
                            const BoardDetectionOptions& board_options = {},
                            const PlateDetectionOptions& circle_options = {});
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -10,7 +10,7 @@
 
 #include "engine/camera/camera_model.h"
 
-namespace waymark::calibration_detail {
+namespace waymark::calibration::detail {
 
 // out = pose * p for a 6-block pose [angle-axis, translation].
 template <typename T>
@@ -70,9 +70,9 @@ struct StereoRightPointCost {
   Eigen::Vector2d pixel_;
 };
 
-}  // namespace waymark::calibration_detail
+}  // namespace waymark::calibration::detail
 
-namespace waymark::calibration_detail {
+namespace waymark::calibration::detail {
 
 // Hand-eye closed loop in image space: the plate point P seen from robot pose i,
 //   camera_from_plate = X^-1 * base_from_flange_i^-1 * Z,
@@ -121,4 +121,4 @@ struct HandEyePointCost {
   Eigen::Vector3d rl_t_;
 };
 
-}  // namespace waymark::calibration_detail
+}  // namespace waymark::calibration::detail

@@ -7,7 +7,7 @@
 
 #include "engine/geometry/pose.h"
 
-namespace waymark::calibration_detail {
+namespace waymark::calibration::detail {
 
 using PoseBlock = std::array<double, 6>;
 
@@ -21,4 +21,4 @@ inline Pose FromBlock(const PoseBlock& b) {
   return Pose::FromTranslationRotationVector({b[3], b[4], b[5]}, {b[0], b[1], b[2]});
 }
 
-}  // namespace waymark::calibration_detail
+}  // namespace waymark::calibration::detail

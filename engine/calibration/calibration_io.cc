@@ -9,7 +9,7 @@
 
 #include "engine/core/errors.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 using nlohmann::json;
@@ -58,7 +58,7 @@ json CameraToJson(const CameraModel& cam) {
 
 double Number(const json& object, const char* key, const std::string& where) {
   if (!object.is_object() || !object.contains(key) || !object.at(key).is_number()) {
-    ThrowInvalidArgument(where + "." + key + ": missing or not a number");
+    ThrowBadInput(where + "." + key + ": missing or not a number");
   }
   return object.at(key).get<double>();
 }
@@ -117,27 +117,27 @@ StereoCalibrationFile LoadStereoCalibration(const std::filesystem::path& path) {
   try {
     in >> root;
   } catch (const json::parse_error& error) {
-    ThrowInvalidArgument(path.string() + ": not valid JSON (" + error.what() + ")");
+    ThrowBadInput(path.string() + ": not valid JSON (" + error.what() + ")");
   }
   const std::string where = path.string();
   const int version = static_cast<int>(Number(root, "schema_version", where));
   if (version > kCalibrationFileSchemaVersion) {
-    ThrowInvalidArgument(where + ": schema_version " + std::to_string(version) +
+    ThrowBadInput(where + ": schema_version " + std::to_string(version) +
                          " is newer than this Waymark understands (" +
                          std::to_string(kCalibrationFileSchemaVersion) +
                          "); update Waymark to read it");
   }
   if (!root.contains("kind") || root["kind"] != "waymark.stereo_calibration") {
-    ThrowInvalidArgument(where + ".kind: expected \"waymark.stereo_calibration\"");
+    ThrowBadInput(where + ".kind: expected \"waymark.stereo_calibration\"");
   }
   const json& rows = root.contains("right_from_left") ? root["right_from_left"] : json();
   if (!rows.is_array() || rows.size() != 4) {
-    ThrowInvalidArgument(where + ".right_from_left: expected a 4x4 matrix");
+    ThrowBadInput(where + ".right_from_left: expected a 4x4 matrix");
   }
   Eigen::Matrix4d m;
   for (int r = 0; r < 4; ++r) {
     if (!rows[r].is_array() || rows[r].size() != 4) {
-      ThrowInvalidArgument(where + ".right_from_left[" + std::to_string(r) + "]: expected 4 numbers");
+      ThrowBadInput(where + ".right_from_left[" + std::to_string(r) + "]: expected 4 numbers");
     }
     for (int c = 0; c < 4; ++c) m(r, c) = rows[r][c].get<double>();
   }
@@ -228,4 +228,4 @@ void ExportRosCameraInfo(const std::filesystem::path& path, const StereoRig& rig
   WriteAtomically(path, RosCameraInfoYaml(rig, left, camera_name));
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -10,7 +10,7 @@
 
 #include "engine/camera/stereo_rig.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 inline constexpr int kCalibrationFileSchemaVersion = 1;
 
@@ -42,4 +42,4 @@ std::string RosCameraInfoYaml(const StereoRig& rig, bool left, const std::string
 void ExportRosCameraInfo(const std::filesystem::path& path, const StereoRig& rig, bool left,
                          const std::string& camera_name);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

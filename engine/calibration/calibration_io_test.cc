@@ -9,7 +9,7 @@
 #include "engine/calibration/synthetic_views_test_util.h"
 #include "engine/core/errors.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::filesystem::path TempPath(const std::string& name) {
@@ -96,4 +96,4 @@ TEST(CalibrationIo, RosCameraInfoHasTheRequiredKeys) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

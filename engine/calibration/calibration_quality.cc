@@ -13,7 +13,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 // Grid point (i, j) of a columns x rows grid spanning the image corners to corners.
@@ -295,4 +295,4 @@ CoverageReport AssessCoverage(const CameraModel& camera,
   return report;
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

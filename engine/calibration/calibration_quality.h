@@ -19,7 +19,7 @@
 
 #include "engine/calibration/camera_calibration.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 struct UncertaintyMap {
   int columns = 0;  // grid cells across the image
@@ -72,4 +72,4 @@ CoverageReport AssessCoverage(const CameraModel& camera,
                               const std::vector<Eigen::Vector3d>& plate_points,
                               const std::vector<PlateObservation>& views);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -7,7 +7,7 @@
 
 #include "engine/calibration/synthetic_views_test_util.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::vector<PlateObservation> Views(int count, double sigma, std::uint64_t seed) {
@@ -120,4 +120,4 @@ TEST(Coverage, FlatCentredViewsGetAdviceToTiltAndMove) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

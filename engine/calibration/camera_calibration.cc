@@ -18,14 +18,14 @@
 #include "engine/geometry/pose_stats.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
-using calibration_detail::PlatePointCost;
-using calibration_detail::StereoRightPointCost;
-using calibration_detail::FromBlock;
-using calibration_detail::PoseBlock;
-using calibration_detail::ToBlock;
+using detail::PlatePointCost;
+using detail::StereoRightPointCost;
+using detail::FromBlock;
+using detail::PoseBlock;
+using detail::ToBlock;
 
 // Stops the solver when the token is cancelled and reports progress per iteration.
 class SolverMonitor final : public ceres::IterationCallback {
@@ -625,4 +625,4 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
   return result;
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -23,7 +23,7 @@
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 // The detected marks of one plate in one image.
 struct PlateObservation {
@@ -131,4 +131,4 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
 double RectificationError(const StereoRig& rig, const std::vector<PlateObservation>& left_views,
                           const std::vector<PlateObservation>& right_views);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -16,7 +16,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 constexpr double kSigmaPx = 0.05;
@@ -230,4 +230,4 @@ TEST(StereoCalibration, MismatchedViewListsAreRejected) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

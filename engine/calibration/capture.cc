@@ -11,16 +11,16 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::string Size(int w, int h) { return std::to_string(w) + " x " + std::to_string(h); }
 
 Eigen::Vector3d ReadVector3(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_array() || v.size() != 3) ThrowInvalidArgument(where + ": expected [x, y, z]");
+  if (!v.is_array() || v.size() != 3) ThrowBadInput(where + ": expected [x, y, z]");
   Eigen::Vector3d out;
   for (int k = 0; k < 3; ++k) {
-    if (!v[k].is_number()) ThrowInvalidArgument(where + ": expected numbers, got " + v[k].dump());
+    if (!v[k].is_number()) ThrowBadInput(where + ": expected numbers, got " + v[k].dump());
     out[k] = v[k].get<double>();
   }
   return out;
@@ -28,13 +28,13 @@ Eigen::Vector3d ReadVector3(const nlohmann::json& v, const std::string& where) {
 
 std::string ReadFileName(const nlohmann::json& view, const char* key, const std::string& where) {
   if (!view.contains(key))
-    ThrowInvalidArgument(where + "." + key + ": missing (expected a file name)");
+    ThrowBadInput(where + "." + key + ": missing (expected a file name)");
   if (!view[key].is_string() || view[key].get<std::string>().empty()) {
-    ThrowInvalidArgument(where + "." + key + ": expected a non-empty file name");
+    ThrowBadInput(where + "." + key + ": expected a non-empty file name");
   }
   const std::string name = view[key].get<std::string>();
   if (std::filesystem::path(name).is_absolute()) {
-    ThrowInvalidArgument(where + "." + key + ": must be relative to the capture directory, got \"" +
+    ThrowBadInput(where + "." + key + ": must be relative to the capture directory, got \"" +
                          name + "\"");
   }
   return name;
@@ -77,7 +77,7 @@ std::string ToString(CaptureKind kind) {
 
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   if (!std::filesystem::is_directory(directory)) {
-    ThrowInvalidArgument(directory.string() +
+    ThrowBadInput(directory.string() +
                          ": not a directory (expected a capture directory "
                          "with " +
                          kCaptureManifestName + ")");
@@ -85,7 +85,7 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   const std::filesystem::path file = directory / kCaptureManifestName;
   const std::string where = file.string();
   if (!std::filesystem::exists(file)) {
-    ThrowInvalidArgument(where +
+    ThrowBadInput(where +
                          ": missing; a capture directory needs a manifest listing its "
                          "views (see docs/capture.md)");
   }
@@ -95,22 +95,22 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   try {
     in >> root;
   } catch (const nlohmann::json::parse_error& e) {
-    ThrowInvalidArgument(where + ": not valid JSON (" + e.what() + ")");
+    ThrowBadInput(where + ": not valid JSON (" + e.what() + ")");
   }
-  if (!root.is_object()) ThrowInvalidArgument(where + ": expected a JSON object");
+  if (!root.is_object()) ThrowBadInput(where + ": expected a JSON object");
   static const std::set<std::string> kKnown = {"format", "version", "kind", "source", "views"};
   for (const auto& [key, value] : root.items()) {
-    if (kKnown.count(key) == 0) ThrowInvalidArgument(where + ": " + key + ": unknown field");
+    if (kKnown.count(key) == 0) ThrowBadInput(where + ": " + key + ": unknown field");
   }
   if (root.value("format", "") != "waymark-capture") {
-    ThrowInvalidArgument(where + ": format: expected \"waymark-capture\"");
+    ThrowBadInput(where + ": format: expected \"waymark-capture\"");
   }
   if (!root.contains("version") || !root["version"].is_number_integer()) {
-    ThrowInvalidArgument(where + ": version: missing or not an integer");
+    ThrowBadInput(where + ": version: missing or not an integer");
   }
   const int version = root["version"].get<int>();
   if (version < 1 || version > kCaptureFormatVersion) {
-    ThrowInvalidArgument(where + ": version: " + std::to_string(version) +
+    ThrowBadInput(where + ": version: " + std::to_string(version) +
                          " is not supported (this "
                          "build reads version " +
                          std::to_string(kCaptureFormatVersion) + ")");
@@ -122,26 +122,26 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   } else if (kind == "handeye") {
     manifest.kind = CaptureKind::kHandEye;
   } else {
-    ThrowInvalidArgument(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind +
+    ThrowBadInput(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind +
                          "\"");
   }
   if (root.contains("source")) {
-    if (!root["source"].is_string()) ThrowInvalidArgument(where + ": source: expected a string");
+    if (!root["source"].is_string()) ThrowBadInput(where + ": source: expected a string");
     manifest.source = root["source"].get<std::string>();
   }
   if (!root.contains("views") || !root["views"].is_array()) {
-    ThrowInvalidArgument(where + ": views: missing or not an array");
+    ThrowBadInput(where + ": views: missing or not an array");
   }
   if (root["views"].empty()) {
-    ThrowInvalidArgument(where + ": views: empty; the capture holds no image pairs");
+    ThrowBadInput(where + ": views: empty; the capture holds no image pairs");
   }
   for (std::size_t i = 0; i < root["views"].size(); ++i) {
     const nlohmann::json& v = root["views"][i];
     const std::string at = where + ": views[" + std::to_string(i) + "]";
-    if (!v.is_object()) ThrowInvalidArgument(at + ": expected an object");
+    if (!v.is_object()) ThrowBadInput(at + ": expected an object");
     for (const auto& [key, value] : v.items()) {
       if (key != "left" && key != "right" && key != "base_from_flange") {
-        ThrowInvalidArgument(at + "." + key + ": unknown field");
+        ThrowBadInput(at + "." + key + ": unknown field");
       }
     }
     CaptureView view;
@@ -151,14 +151,14 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
       const nlohmann::json& p = v["base_from_flange"];
       const std::string pose_at = at + ".base_from_flange";
       if (!p.is_object() || !p.contains("xyz_mm") || !p.contains("rotvec_rad") || p.size() != 2) {
-        ThrowInvalidArgument(pose_at +
+        ThrowBadInput(pose_at +
                              ": expected {\"xyz_mm\": [x, y, z], \"rotvec_rad\": [rx, ry, rz]}");
       }
       const Eigen::Vector3d t = ReadVector3(p["xyz_mm"], pose_at + ".xyz_mm");
       const Eigen::Vector3d r = ReadVector3(p["rotvec_rad"], pose_at + ".rotvec_rad");
       view.base_from_flange = Pose::FromTranslationRotationVector(t / 1000.0, r);
     } else if (manifest.kind == CaptureKind::kHandEye) {
-      ThrowInvalidArgument(at +
+      ThrowBadInput(at +
                            ".base_from_flange: missing (a hand-eye capture needs the robot "
                            "pose of every view)");
     }
@@ -191,9 +191,9 @@ void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureMa
 }
 
 Image8 LoadGreyImage(const std::filesystem::path& file) {
-  if (!std::filesystem::exists(file)) ThrowInvalidArgument(file.string() + ": image file missing");
+  if (!std::filesystem::exists(file)) ThrowBadInput(file.string() + ": image file missing");
   const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (mat.empty()) ThrowInvalidArgument(file.string() + ": not a readable image");
+  if (mat.empty()) ThrowBadInput(file.string() + ": not a readable image");
   Image8 image(mat.cols, mat.rows);
   for (int y = 0; y < mat.rows; ++y) {
     const std::uint8_t* row = mat.ptr<std::uint8_t>(y);
@@ -233,7 +233,7 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
       out.height = image.height;
       first_file = file.string();
     } else if (image.width != out.width || image.height != out.height) {
-      ThrowInvalidArgument(file.string() + ": image is " + Size(image.width, image.height) +
+      ThrowBadInput(file.string() + ": image is " + Size(image.width, image.height) +
                            ", but " + first_file + " is " + Size(out.width, out.height) +
                            "; every image of a capture must have the same size");
     }
@@ -355,4 +355,4 @@ HandEyeResult CalibrateHandEyeCapture(const CaptureDetections& detections,
   return CalibrateHandEye(rig, points, poses, options, cancel, progress);
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

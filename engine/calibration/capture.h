@@ -25,7 +25,7 @@
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 inline constexpr int kCaptureFormatVersion = 1;
 inline constexpr const char* kCaptureManifestName = "capture.json";
@@ -110,4 +110,4 @@ HandEyeResult CalibrateHandEyeCapture(const CaptureDetections& detections,
                                       const CancellationToken& cancel = {},
                                       ProgressSink& progress = NullProgress::Instance());
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -7,7 +7,7 @@
 
 #include "engine/core/errors.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::filesystem::path FreshDirectory(const std::string& name) {
@@ -116,4 +116,4 @@ TEST(CaptureImages, DifferentSizesAndMissingFilesAreBadInput) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -19,13 +19,13 @@
 #include "engine/geometry/rigid_fit.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
-using calibration_detail::HandEyePointCost;
-using calibration_detail::FromBlock;
-using calibration_detail::PoseBlock;
-using calibration_detail::ToBlock;
+using detail::HandEyePointCost;
+using detail::FromBlock;
+using detail::PoseBlock;
+using detail::ToBlock;
 
 // Plain isometries: the hand-eye algebra mixes frames in ways Pose's checks would reject.
 Pose Bare(const Pose& p) { return p.WithFrames({}, {}); }
@@ -697,4 +697,4 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
   return result;
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

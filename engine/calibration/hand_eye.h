@@ -27,7 +27,7 @@
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 struct HandEyePose {
   Pose base_from_flange;         // reported by the controller
@@ -146,4 +146,4 @@ std::optional<Pose> PlatePoseFromMono(const CameraModel& camera,
                                       const std::vector<Eigen::Vector3d>& plate_points,
                                       const PlateObservation& view);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

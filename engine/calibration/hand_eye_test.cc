@@ -11,7 +11,7 @@
 
 #include "engine/calibration/synthetic_views_test_util.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 Pose TrueX() {
@@ -286,4 +286,4 @@ TEST(HandEye, PlatePoseFromStereoMatchesTruth) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -10,7 +10,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 std::vector<std::string> CirclePlate::Validate() const {
   std::vector<std::string> problems;
@@ -58,22 +58,22 @@ CirclePlate LoadCirclePlate(const std::filesystem::path& path) {
   try {
     in >> root;
   } catch (const nlohmann::json::parse_error& e) {
-    ThrowInvalidArgument(path.string() + ": not valid JSON (" + e.what() + ")");
+    ThrowBadInput(path.string() + ": not valid JSON (" + e.what() + ")");
   }
   const std::string where = path.string();
-  if (!root.is_object()) ThrowInvalidArgument(where + ": expected a JSON object");
+  if (!root.is_object()) ThrowBadInput(where + ": expected a JSON object");
   static const std::set<std::string> kKnown = {"name",  "type",  "rows", "cols", "pitch_mm",
                                                "mark_diameter_mm", "frame_size_mm",
                                                "frame_width_mm", "tolerance_mm"};
   for (const auto& [key, value] : root.items()) {
-    if (kKnown.count(key) == 0) ThrowInvalidArgument(where + ": unknown field '" + key + "'");
+    if (kKnown.count(key) == 0) ThrowBadInput(where + ": unknown field '" + key + "'");
   }
   if (root.value("type", "") != "circle_marks") {
-    ThrowInvalidArgument(where + ".type: expected \"circle_marks\"");
+    ThrowBadInput(where + ".type: expected \"circle_marks\"");
   }
   auto number = [&](const char* key) {
     if (!root.contains(key) || !root[key].is_number()) {
-      ThrowInvalidArgument(where + "." + key + ": missing or not a number");
+      ThrowBadInput(where + "." + key + ": missing or not a number");
     }
     return root[key].get<double>();
   };
@@ -87,7 +87,7 @@ CirclePlate LoadCirclePlate(const std::filesystem::path& path) {
   plate.frame_width_m = MFromMm(number("frame_width_mm"));
   plate.tolerance_m = MFromMm(number("tolerance_mm"));
   if (const auto problems = plate.Validate(); !problems.empty()) {
-    ThrowInvalidArgument(where + ": " + problems.front());
+    ThrowBadInput(where + ": " + problems.front());
   }
   return plate;
 }
@@ -105,4 +105,4 @@ std::string ToJson(const CirclePlate& p) {
   return root.dump(2) + "\n";
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

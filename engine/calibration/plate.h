@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-namespace waymark {
+namespace waymark::calibration {
 
 struct CirclePlate {
   std::string name = "halcon_7x7";
@@ -43,4 +43,4 @@ struct CirclePlate {
 CirclePlate LoadCirclePlate(const std::filesystem::path& path);
 std::string ToJson(const CirclePlate& plate);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -11,7 +11,7 @@
 #include "engine/core/units.h"
 #include "engine/pattern/boards.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 pattern::ChessboardOptions ToPattern(const ChessboardPlate& p) {
@@ -155,9 +155,9 @@ PlateDescription ParsePlateDescription(const std::string& json_text, const std::
   try {
     root = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::parse_error& e) {
-    ThrowInvalidArgument(source + ": not valid JSON (" + e.what() + ")");
+    ThrowBadInput(source + ": not valid JSON (" + e.what() + ")");
   }
-  if (!root.is_object()) ThrowInvalidArgument(source + ": expected a JSON object");
+  if (!root.is_object()) ThrowBadInput(source + ": expected a JSON object");
   std::vector<std::string> problems;
   FieldReader read(root, problems);
   const std::string type = read.String("type", "", true);
@@ -204,7 +204,7 @@ PlateDescription ParsePlateDescription(const std::string& json_text, const std::
   if (!problems.empty()) {
     std::string message = source + ": " + problems.front();
     for (std::size_t i = 1; i < problems.size(); ++i) message += "; " + source + ": " + problems[i];
-    ThrowInvalidArgument(message);
+    ThrowBadInput(message);
   }
   return plate;
 }
@@ -252,4 +252,4 @@ std::string ToJson(const PlateDescription& plate) {
   return "{}\n";
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

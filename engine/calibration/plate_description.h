@@ -16,7 +16,7 @@
 
 #include "engine/calibration/plate.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 enum class PlateKind { kCircleMarks, kChessboard, kCharuco };
 std::string ToString(PlateKind kind);  // "circle_marks", "chessboard", "charuco"
@@ -66,4 +66,4 @@ PlateDescription LoadPlateDescription(const std::filesystem::path& path);
 PlateDescription ParsePlateDescription(const std::string& json_text, const std::string& source);
 std::string ToJson(const PlateDescription& plate);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -7,7 +7,7 @@
 
 #include "engine/core/errors.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 const std::filesystem::path kPlates = std::filesystem::path(WAYMARK_TEST_RESOURCES) / "plates";
@@ -106,4 +106,4 @@ TEST(PlateDescriptionBadInput, UnreadableFileIsAnEnvironmentError) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -15,7 +15,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 double Bilinear(const Image8& image, double x, double y) {
@@ -775,4 +775,4 @@ void CorrectMarkCentres(PlateDetection& detection, const CirclePlate& plate,
   }
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -34,7 +34,7 @@
 #include "engine/calibration/plate.h"
 #include "engine/camera/frame_pair.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 struct PlateDetectionOptions {
   int min_marks = 12;                 // fewer identified marks: plate not found
@@ -96,4 +96,4 @@ struct Ellipse {
 };
 std::optional<Ellipse> FitEllipse(const std::vector<Eigen::Vector2d>& points);
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -11,7 +11,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::vector<Eigen::Vector2d> EllipsePoints(const Ellipse& e, int n, double noise, std::uint64_t seed) {
@@ -112,4 +112,4 @@ TEST(PlateDetection, BlankImageIsNotAPlate) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -7,7 +7,7 @@
 
 #include "engine/core/errors.h"
 
-namespace waymark {
+namespace waymark::calibration {
 namespace {
 
 std::filesystem::path Write(const std::string& name, const std::string& text) {
@@ -67,4 +67,4 @@ TEST(CirclePlate, BadFilesNameTheField) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::calibration

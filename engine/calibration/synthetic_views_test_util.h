@@ -10,7 +10,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::calibration {
 
 // 7 x 7 marks at 18.75 mm: the outer marks are 112.5 mm apart, as P0–P3 of the thesis's plate.
 inline std::vector<Eigen::Vector3d> PlatePoints() {
@@ -69,4 +69,4 @@ inline PlateObservation Observe(const CameraModel& cam, const Pose& camera_from_
   return obs;
 }
 
-}  // namespace waymark
+}  // namespace waymark::calibration

@@ -2,6 +2,7 @@
 #include "engine/core/errors.h"
 
 #include <string>
+#include <utility>
 
 namespace waymark {
 namespace {
@@ -12,13 +13,24 @@ std::string_view BaseName(std::string_view path) {
   return slash == std::string_view::npos ? path : path.substr(slash + 1);
 }
 
-}  // namespace
-
-void ThrowInvalidArgument(std::string_view message, std::source_location where) {
-  std::string text;
-  text += BaseName(where.file_name());
+std::string Location(const std::source_location& where) {
+  std::string text(BaseName(where.file_name()));
   text += ':';
   text += std::to_string(where.line());
+  return text;
+}
+
+}  // namespace
+
+BadInput::BadInput(const std::string& message, std::string where)
+    : std::invalid_argument(message), where_(std::move(where)) {}
+
+void ThrowBadInput(std::string_view message, std::source_location where) {
+  throw BadInput(std::string(message), Location(where));
+}
+
+void ThrowInvalidArgument(std::string_view message, std::source_location where) {
+  std::string text = Location(where);
   text += ": ";
   text += message;
   throw std::invalid_argument(text);

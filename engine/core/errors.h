@@ -13,7 +13,25 @@
 
 namespace waymark {
 
-// Throws std::invalid_argument("file.cc:123: message (in Function)").
+// Bad input from a person or a file (an option, a scenario, plate, capture or calibration file):
+// what() is the plain message for the person ("capture.json: views[3].right: missing"); the
+// source location is kept apart, for the log. Derives from std::invalid_argument, so every
+// handler of bad input catches it.
+class BadInput : public std::invalid_argument {
+ public:
+  BadInput(const std::string& message, std::string where);
+  const std::string& where() const noexcept { return where_; }  // "file.cc:123"
+
+ private:
+  std::string where_;
+};
+
+// Throws BadInput(message) remembering where it was thrown.
+[[noreturn]] void ThrowBadInput(std::string_view message,
+                                std::source_location where = std::source_location::current());
+
+// A violated precondition (a programming error): throws std::invalid_argument("file.cc:123:
+// message"), the location in the message because it is meant for the log.
 [[noreturn]] void ThrowInvalidArgument(
     std::string_view message, std::source_location where = std::source_location::current());
 

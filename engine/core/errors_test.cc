@@ -20,6 +20,18 @@ TEST(Errors, InvalidArgumentCarriesFileAndLine) {
   }
 }
 
+TEST(Errors, BadInputKeepsTheLocationOutOfTheMessage) {
+  try {
+    ThrowBadInput("plate.json: rows: missing");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& error) {  // bad-input handlers catch it too
+    EXPECT_STREQ(error.what(), "plate.json: rows: missing");
+    const auto* bad = dynamic_cast<const BadInput*>(&error);
+    ASSERT_NE(bad, nullptr);
+    EXPECT_NE(bad->where().find("errors_test.cc:"), std::string::npos) << bad->where();
+  }
+}
+
 TEST(Errors, RequirePassesAndFails) {
   EXPECT_NO_THROW(Require(true, "never shown"));
   EXPECT_THROW(Require(false, "shown"), std::invalid_argument);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/core/errors.h"
+
 namespace waymark {
 namespace {
 
@@ -15,6 +17,18 @@ TEST(ProblemCollectorTest, CollectsOnlyFailedChecksInOrder) {
   ASSERT_EQ(problems.size(), 2u);
   EXPECT_EQ(problems[0], "size_mm: must be > 0, got -2.5");
   EXPECT_EQ(problems[1], "count: must be >= 4, got 3");
+}
+
+TEST(ThrowIfProblemsTest, QuietWithoutProblems) { EXPECT_NO_THROW(ThrowIfProblems("options", {})); }
+
+TEST(ThrowIfProblemsTest, JoinsEveryProblemAndKeepsTheLocationOutOfTheMessage) {
+  try {
+    ThrowIfProblems("detector options", {"a: must be > 0, got 0", "b: must be finite"});
+    FAIL() << "expected BadInput";
+  } catch (const BadInput& e) {
+    EXPECT_STREQ(e.what(), "detector options: a: must be > 0, got 0; b: must be finite");
+    EXPECT_NE(e.where().find("validation_test.cc:"), std::string::npos) << e.where();
+  }
 }
 
 }  // namespace

@@ -59,7 +59,7 @@ struct PartInCamera {
   Eigen::Matrix3d object_from_camera_r;
   Eigen::Vector3d object_from_camera_t;
   Eigen::Matrix3d camera_from_object_r;
-  const Mesh* mesh;
+  const cad::Mesh* mesh;
   double reflectance;
   std::vector<Eigen::Vector3d> box_corners;  // the mesh's bounding box, camera frame
   bool has_bounds = false;                   // normalized-coordinate bounds of the box

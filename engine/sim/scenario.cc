@@ -777,7 +777,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source_n
   try {
     j = Json::parse(json_text);
   } catch (const nlohmann::json::parse_error& e) {
-    ThrowInvalidArgument(source_name + ": not valid JSON: " + e.what());
+    ThrowBadInput(source_name + ": not valid JSON: " + e.what());
   }
   Scenario s = DefaultScenario();
   WalkContext ctx;
@@ -785,7 +785,7 @@ Scenario ParseScenario(const std::string& json_text, const std::string& source_n
   WalkScenario(w, s);
   w.Finish();
   if (ctx.problems.empty()) CrossChecks(s, ctx.problems);
-  if (!ctx.problems.empty()) ThrowInvalidArgument(JoinProblems(source_name, ctx.problems));
+  if (!ctx.problems.empty()) ThrowBadInput(JoinProblems(source_name, ctx.problems));
   s.base_directory = base_directory;
   return s;
 }

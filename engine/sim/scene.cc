@@ -21,13 +21,13 @@ const ScenePart* Scene::FindPart(const std::string& name) const {
   return nullptr;
 }
 
-std::shared_ptr<const Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
+std::shared_ptr<const cad::Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
                                           double metres_per_unit) {
-  if (model == "builtin:demo_cad") return std::make_shared<Mesh>(MakeDemoPart(DemoCadPartOptions()));
+  if (model == "builtin:demo_cad") return std::make_shared<cad::Mesh>(cad::MakeDemoPart(cad::DemoCadPartOptions()));
   if (model == "builtin:demo_real") {
-    return std::make_shared<Mesh>(MakeDemoPart(DemoRealPartOptions()));
+    return std::make_shared<cad::Mesh>(cad::MakeDemoPart(cad::DemoRealPartOptions()));
   }
-  return std::make_shared<Mesh>(LoadMesh(scenario.ResolvePath(model), metres_per_unit));
+  return std::make_shared<cad::Mesh>(cad::LoadMesh(scenario.ResolvePath(model), metres_per_unit));
 }
 
 Scene BuildScene(const Scenario& s) {

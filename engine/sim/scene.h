@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "engine/geometry/pose.h"
-#include "engine/sim/mesh.h"
+#include "engine/cad/mesh.h"
 #include "engine/pattern/planar_pattern.h"
 #include "engine/sim/scenario.h"
 
@@ -25,8 +25,8 @@ struct ScenePlane {
 struct ScenePart {
   std::string name;
   Pose world_from_object;
-  std::shared_ptr<const Mesh> real_mesh;  // drawn
-  std::shared_ptr<const Mesh> cad_mesh;   // the model algorithms are given
+  std::shared_ptr<const cad::Mesh> real_mesh;  // drawn
+  std::shared_ptr<const cad::Mesh> cad_mesh;   // the model algorithms are given
   double reflectance = 0.5;
 };
 
@@ -46,7 +46,7 @@ struct Scene {
 Scene BuildScene(const Scenario& scenario);
 
 // Loads a part model by scenario name (file or builtin).
-std::shared_ptr<const Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
+std::shared_ptr<const cad::Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
                                           double metres_per_unit);
 
 }  // namespace waymark::sim

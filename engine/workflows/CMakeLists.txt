@@ -2,8 +2,8 @@
 # engine/workflows: the sessions the GUI and the CLI drive (calibration, hand-eye, maps, jobs),
 # fully testable without Qt.
 waymark_add_module(NAME workflows
-  SOURCES hand_eye_poses.cc hand_eye_session.cc
+  SOURCES hand_eye_poses.cc hand_eye_session.cc verdict.cc
   PUBLIC_DEPS waymark::calibration waymark::robot)
 waymark_add_gtest(NAME workflows_test
-  SOURCES hand_eye_poses_test.cc
+  SOURCES hand_eye_poses_test.cc verdict_test.cc
   DEPS waymark::workflows)

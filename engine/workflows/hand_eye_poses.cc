@@ -10,7 +10,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::workflows {
 namespace {
 
 // plate_from_camera looking at the plate centre (shifted by the aim offset) from a tilt and
@@ -216,4 +216,4 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
   return plan;
 }
 
-}  // namespace waymark
+}  // namespace waymark::workflows

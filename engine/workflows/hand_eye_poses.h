@@ -17,7 +17,7 @@
 #include "engine/geometry/pose.h"
 #include "engine/robot/kinematics.h"
 
-namespace waymark {
+namespace waymark::workflows {
 
 using robot::JointVector;
 using robot::Ur10Kinematics;
@@ -65,4 +65,4 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
                                  const Pose& base_from_plate, const Pose& flange_from_camera,
                                  const HandEyePosePlanOptions& options = {});
 
-}  // namespace waymark
+}  // namespace waymark::workflows

@@ -9,7 +9,7 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
-namespace waymark {
+namespace waymark::workflows {
 namespace {
 
 using robot::ElbowBranch;
@@ -137,4 +137,4 @@ TEST(HandEyePoses, UnreachablePlateAndBadOptionsAreExplained) {
 }
 
 }  // namespace
-}  // namespace waymark
+}  // namespace waymark::workflows

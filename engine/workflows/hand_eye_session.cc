@@ -6,7 +6,8 @@
 #include "engine/core/errors.h"
 #include "engine/core/log.h"
 
-namespace waymark {
+namespace waymark::workflows {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 
 std::string ToString(HandEyeSessionStatus status) {
   switch (status) {
@@ -143,4 +144,4 @@ HandEyeSessionResult HandEyeSession::Run(const CancellationToken& cancel, Progre
   }
 }
 
-}  // namespace waymark
+}  // namespace waymark::workflows

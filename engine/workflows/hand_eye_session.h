@@ -20,12 +20,12 @@
 #include "engine/robot/robot.h"
 #include "engine/workflows/hand_eye_poses.h"
 
-namespace waymark {
+namespace waymark::workflows {
 
 struct HandEyeSessionOptions {
   HandEyePosePlanOptions plan;           // automatic poses
-  HandEyeOptions solve;                  // the solver
-  PlateDetectionOptions detection;       // plate detection in each image
+  calibration::HandEyeOptions solve;                  // the solver
+  calibration::PlateDetectionOptions detection;       // plate detection in each image
   double settle_s = 0.6;                 // wait after each move before grabbing (vibration)
   bool correct_perspective = true;       // remove the ellipse-centre bias before solving
 };
@@ -37,7 +37,7 @@ struct HandEyeSessionResult {
   HandEyeSessionStatus status = HandEyeSessionStatus::kSolveFailed;
   std::string message;
   HandEyePosePlan plan;
-  HandEyeResult calibration;
+  calibration::HandEyeResult calibration;
   int poses_visited = 0;
   int poses_with_plate = 0;           // plate found in both images
   std::vector<std::string> skipped;   // per skipped pose: why
@@ -46,7 +46,7 @@ struct HandEyeSessionResult {
 class HandEyeSession {
  public:
   // `wait(seconds)` lets time pass (a sleep on real hardware, the simulator's clock in tests).
-  HandEyeSession(robot::Robot& robot, CameraPair& cameras, StereoRig rig, CirclePlate plate,
+  HandEyeSession(robot::Robot& robot, CameraPair& cameras, StereoRig rig, calibration::CirclePlate plate,
                  Pose nominal_flange_from_camera, robot::Ur10Kinematics kinematics,
                  std::function<void(double)> wait, HandEyeSessionOptions options = {});
 
@@ -55,16 +55,16 @@ class HandEyeSession {
 
  private:
   // Detects the plate in a fresh pair; observations empty when not found in an image.
-  bool GrabAndDetect(PlateObservation& left, PlateObservation& right, std::string& why);
+  bool GrabAndDetect(calibration::PlateObservation& left, calibration::PlateObservation& right, std::string& why);
 
   robot::Robot& robot_;
   CameraPair& cameras_;
   StereoRig rig_;
-  CirclePlate plate_;
+  calibration::CirclePlate plate_;
   Pose nominal_flange_from_camera_;
   robot::Ur10Kinematics kinematics_;
   std::function<void(double)> wait_;
   HandEyeSessionOptions options_;
 };
 
-}  // namespace waymark
+}  // namespace waymark::workflows

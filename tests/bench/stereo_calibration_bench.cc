@@ -34,6 +34,7 @@
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 
 using namespace waymark;
 using Clock = std::chrono::steady_clock;

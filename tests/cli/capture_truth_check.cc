@@ -16,6 +16,7 @@
 #include "engine/core/units.h"
 
 namespace {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 
 using nlohmann::json;
 using waymark::Pose;

@@ -22,6 +22,8 @@
 #include "tests/experiments/sim_cell.h"
 
 namespace waymark::experiments {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
+using namespace waymark::workflows;  // HandEyeSession
 namespace {
 
 using nlohmann::json;

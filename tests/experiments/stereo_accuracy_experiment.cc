@@ -22,6 +22,7 @@
 #include "engine/sim/simulated_camera_pair.h"
 
 namespace waymark::experiments {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -181,7 +181,7 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
 struct PlateScene {
   sim::Scenario scenario;
   sim::PatternPlacement placement;
-  CirclePlate plate;
+  calibration::CirclePlate plate;
 };
 PlateScene MakePlateScene(const sim::Scenario& scenario);
 Pose WorldFromPlate();
@@ -189,10 +189,10 @@ Pose WorldFromPlate();
 std::vector<Pose> CalibrationPlacements(const StereoAccuracyOptions& options);
 // CalibrateStereo on the detections, then `iterations` rounds of CorrectMarkCentres with the
 // calibrated cameras and plate poses and recalibration. left[i], right[i]: one placement.
-StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height,
-                                                           const CirclePlate& plate,
-                                                           std::vector<PlateDetection>& left,
-                                                           std::vector<PlateDetection>& right,
+calibration::StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height,
+                                                           const calibration::CirclePlate& plate,
+                                                           std::vector<calibration::PlateDetection>& left,
+                                                           std::vector<calibration::PlateDetection>& right,
                                                            int iterations);
 // Effect of a distortion error in pixels over a 21 x 17 grid of the image: the true and the
 // estimated distortion applied to the same undistorted point, scaled by the true focal lengths.

@@ -17,6 +17,8 @@
 #include "tests/experiments/sim_cell.h"
 
 namespace waymark {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
+using namespace waymark::workflows;  // HandEyeSession
 namespace {
 
 using experiments::MakePlateCell;

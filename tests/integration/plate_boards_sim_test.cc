@@ -24,6 +24,7 @@
 #include "engine/sim/scene.h"
 
 namespace waymark {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 constexpr double kNoiselessBoundPx = 0.1;

@@ -17,6 +17,7 @@
 #include "engine/sim/scene.h"
 
 namespace waymark {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 struct Shot {

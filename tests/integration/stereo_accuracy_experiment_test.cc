@@ -16,6 +16,7 @@
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::experiments {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 StereoAccuracyOptions SmallOptions() {

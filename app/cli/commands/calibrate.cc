@@ -19,79 +19,27 @@
 #include <sstream>
 
 #include "app/cli/args.h"
+#include "app/cli/cli_output.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/calibrate_commands.h"
 #include "engine/calibration/calibration_io.h"
 #include "engine/calibration/calibration_quality.h"
 #include "engine/calibration/capture.h"
 #include "engine/calibration/hand_eye.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 
 namespace waymark::cli {
-namespace {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 
-// Verdict rules (the report prints them): reprojection RMS, rectification error (Eq. 39, the
-// thesis reached 0.071 px), views used, coverage score of calibration_quality.h.
-constexpr double kGoodRmsPx = 0.5;
-constexpr double kGoodRectificationPx = 0.1;
-constexpr int kRecommendedViews = 10;
-constexpr double kGoodCoverage = 0.8;
-
-// Progress on stderr, one line per stage.
-class StderrProgress final : public ProgressSink {
- public:
-  explicit StderrProgress(std::ostream& err) : err_(err) {}
-  void Report(double fraction, std::string_view stage) override {
-    if (stage == last_) return;
-    last_ = std::string(stage);
-    char percent[16];
-    std::snprintf(percent, sizeof(percent), "[%3d%%] ", static_cast<int>(100.0 * fraction + 0.5));
-    err_ << percent << stage << "\n";
-  }
-
- private:
-  std::ostream& err_;
-  std::string last_;
-};
-
-std::string Fixed(double v, int digits) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", digits, v);
-  return text;
-}
-
-nlohmann::json PoseJson(const Pose& pose) {
-  const Eigen::Vector3d t = pose.translation() * 1000.0;
-  const Eigen::Vector3d r = pose.RotationVector();
-  const Vector6d e = pose.ToXyzMmEulerDeg();
-  return {{"xyz_mm", {t.x(), t.y(), t.z()}},
-          {"rotvec_rad", {r.x(), r.y(), r.z()}},
-          {"abg_deg", {e[3], e[4], e[5]}}};
-}
-
-void WriteJson(const std::filesystem::path& path, const nlohmann::json& root) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  std::ofstream out(path);
-  out << root.dump(2) << "\n";
-  if (!out) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + path.string());
-}
-
-void PrintCamera(std::ostream& out, const std::string& title, const CameraModel& c,
-                 const std::vector<double>& std) {
-  const std::vector<double> p = c.Parameters();
-  const char* names[CameraModel::kParameterCount] = {"fx", "fy", "cx", "cy", "skew",
-                                                     "k1", "k2", "k3", "p1", "p2"};
-  out << title << ":";
-  for (int k = 0; k < CameraModel::kParameterCount; ++k) {
-    if (k == 4) continue;  // skew is fixed at 0
-    out << " " << names[k] << " " << Fixed(p[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
-    if (static_cast<int>(std.size()) == CameraModel::kParameterCount &&
-        std[static_cast<std::size_t>(k)] > 0.0) {
-      out << " ±" << Fixed(std[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
-    }
-  }
-  out << "\n";
+Common LoadCommon(const ParsedArgs& args) {
+  Common c;
+  c.images = args.Required("images");
+  c.plate = LoadPlateDescription(args.Required("plate"));
+  c.manifest = LoadCaptureManifest(c.images);
+  return c;
 }
 
 // Detection failures per view and camera, in plain words.
@@ -108,6 +56,32 @@ void PrintDetections(std::ostream& out, const CaptureManifest& manifest, const C
     if (cameras != CaptureCameras::kLeft) note(d.right[i], manifest.views[i].right);
   }
   if (missing == 0) out << "  plate found in every image\n";
+}
+
+namespace {
+
+// Verdict rules (the report prints them): reprojection RMS, rectification error (Eq. 39, the
+// thesis reached 0.071 px), views used, coverage score of calibration_quality.h.
+constexpr double kGoodRmsPx = 0.5;
+constexpr double kGoodRectificationPx = 0.1;
+constexpr int kRecommendedViews = 10;
+constexpr double kGoodCoverage = 0.8;
+
+void PrintCamera(std::ostream& out, const std::string& title, const CameraModel& c,
+                 const std::vector<double>& std) {
+  const std::vector<double> p = c.Parameters();
+  const char* names[CameraModel::kParameterCount] = {"fx", "fy", "cx", "cy", "skew",
+                                                     "k1", "k2", "k3", "p1", "p2"};
+  out << title << ":";
+  for (int k = 0; k < CameraModel::kParameterCount; ++k) {
+    if (k == 4) continue;  // skew is fixed at 0
+    out << " " << names[k] << " " << Fixed(p[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
+    if (static_cast<int>(std.size()) == CameraModel::kParameterCount &&
+        std[static_cast<std::size_t>(k)] > 0.0) {
+      out << " ±" << Fixed(std[static_cast<std::size_t>(k)], k < 4 ? 2 : 5);
+    }
+  }
+  out << "\n";
 }
 
 void PrintViews(std::ostream& out, const std::vector<ViewReport>& left,
@@ -129,20 +103,6 @@ void PrintViews(std::ostream& out, const std::vector<ViewReport>& left,
     }
     out << " | " << status << " |\n";
   }
-}
-
-struct Common {
-  std::filesystem::path images;
-  PlateDescription plate;
-  CaptureManifest manifest;
-};
-
-Common LoadCommon(const ParsedArgs& args) {
-  Common c;
-  c.images = args.Required("images");
-  c.plate = LoadPlateDescription(args.Required("plate"));
-  c.manifest = LoadCaptureManifest(c.images);
-  return c;
 }
 
 std::vector<std::string> CoverageVerdict(const CameraModel& camera,
@@ -284,7 +244,7 @@ int RunStereo(const ParsedArgs& args, CommandContext& context) {
 int RunMono(const ParsedArgs& args, CommandContext& context) {
   const std::string camera = args.Required("camera");
   if (camera != "left" && camera != "right") {
-    ThrowInvalidArgument("--camera: expected left or right, got '" + camera + "'");
+    ThrowBadInput("--camera: expected left or right, got '" + camera + "'");
   }
   const bool left = camera == "left";
   const Common c = LoadCommon(args);
@@ -377,108 +337,26 @@ int RunMono(const ParsedArgs& args, CommandContext& context) {
   return kExitOk;
 }
 
-int RunHandEye(const ParsedArgs& args, CommandContext& context) {
-  const Common c = LoadCommon(args);
-  if (c.manifest.kind != CaptureKind::kHandEye) {
-    ThrowInvalidArgument((c.images / kCaptureManifestName).string() +
-                         ": kind: expected \"handeye\" (views with robot poses), got \"" +
-                         ToString(c.manifest.kind) + "\"");
-  }
-  const StereoCalibrationFile stereo = LoadStereoCalibration(args.Required("stereo"));
-  const std::filesystem::path out_file = args.Required("out");
-  StderrProgress progress(context.err);
-  SubProgress detect_progress(progress, 0.0, 0.5);
-  const CaptureDetections d =
-      DetectCapture(c.images, c.manifest, c.plate, CaptureCameras::kBoth, {}, {}, detect_progress);
-  if (d.width != stereo.rig.left().width() || d.height != stereo.rig.left().height()) {
-    ThrowInvalidArgument(args.Required("stereo") + ": calibrated for " +
-                         std::to_string(stereo.rig.left().width()) + " x " +
-                         std::to_string(stereo.rig.left().height()) +
-                         " images, but the capture's "
-                         "images are " +
-                         std::to_string(d.width) + " x " + std::to_string(d.height));
-  }
-  SubProgress solve_progress(progress, 0.5, 1.0);
-  const HandEyeResult r =
-      CalibrateHandEyeCapture(d, c.manifest, c.plate, stereo.rig, true, {}, {}, solve_progress);
-  std::ostream& out = context.out;
-  out << "Hand-eye calibration: " << c.manifest.views.size() << " robot poses, plate "
-      << c.plate.name() << "\nDetection:\n";
-  PrintDetections(out, c.manifest, d, CaptureCameras::kBoth);
-  if (!r.IsUsable()) {
-    out << "\nHand-eye calibration failed (" << ToString(r.status) << "): " << r.message << "\n";
-    context.err << "waymark-cli calibrate handeye: " << r.message << "\n";
-    return kExitFailure;
-  }
-  const Vector6d x = r.flange_from_camera.ToXyzMmEulerDeg();
-  const Vector6d x_thesis = r.flange_from_camera.inverse().ToXyzMmEulerDeg();
-  out << "\nflange_from_camera: x/y/z " << Fixed(x[0], 3) << " / " << Fixed(x[1], 3) << " / "
-      << Fixed(x[2], 3) << " mm, a/b/g " << Fixed(x[3], 4) << " / " << Fixed(x[4], 4) << " / "
-      << Fixed(x[5], 4) << " deg (initial: " << r.initial_method << ")\n"
-      << "camera_from_flange (as Table 34): " << Fixed(x_thesis[0], 2) << ", "
-      << Fixed(x_thesis[1], 2) << ", " << Fixed(x_thesis[2], 2) << " mm, " << Fixed(x_thesis[3], 2)
-      << ", " << Fixed(x_thesis[4], 2) << ", " << Fixed(x_thesis[5], 2) << " deg\n"
-      << "Chain error (Eq. 87): mean " << Fixed(r.mean_chain_translation_mm, 3) << " mm / "
-      << Fixed(r.mean_chain_rotation_deg, 4) << " deg, max " << Fixed(r.max_chain_translation_mm, 3)
-      << " mm / " << Fixed(r.max_chain_rotation_deg, 4) << " deg; reprojection RMS "
-      << Fixed(r.rms_px, 3) << " px\n";
-  out << "| pose | chain [mm] | chain [deg] | status |\n|---|---|---|---|\n";
-  for (const ChainError& e : r.chain_errors) {
-    out << "| " << e.pose << " | " << Fixed(e.translation_mm, 3) << " | "
-        << Fixed(e.rotation_deg, 4) << " | " << (e.outlier ? "OUTLIER" : "ok") << " |\n";
-  }
-  for (const int p : r.unusable_poses)
-    out << "pose " << p << ": plate not seen well enough, not used\n";
-  std::vector<std::string> lines = r.verdict;
-  PrintVerdict(out, r.good_enough, lines, false);
-  nlohmann::json chain = nlohmann::json::array();
-  for (const ChainError& e : r.chain_errors) {
-    chain.push_back({{"pose", e.pose},
-                     {"translation_mm", e.translation_mm},
-                     {"rotation_deg", e.rotation_deg},
-                     {"outlier", e.outlier}});
-  }
-  WriteJson(out_file, {{"schema_version", 1},
-                       {"kind", "handeye"},
-                       {"flange_from_camera", PoseJson(r.flange_from_camera)},
-                       {"base_from_plate", PoseJson(r.base_from_plate)},
-                       {"flange_from_camera_std", r.flange_from_camera_std},
-                       {"initial_method", r.initial_method},
-                       {"mean_chain_translation_mm", r.mean_chain_translation_mm},
-                       {"max_chain_translation_mm", r.max_chain_translation_mm},
-                       {"mean_chain_rotation_deg", r.mean_chain_rotation_deg},
-                       {"max_chain_rotation_deg", r.max_chain_rotation_deg},
-                       {"rms_px", r.rms_px},
-                       {"good_enough", r.good_enough},
-                       {"verdict", r.verdict},
-                       {"chain_errors", chain}});
-  out << "\nwrote " << out_file.string() << "\n";
-  return kExitOk;
-}
-
 int RunCalibrate(const std::vector<std::string>& raw, CommandContext& context) {
-  if (raw.empty()) ThrowInvalidArgument("calibrate needs a subcommand: mono, stereo or handeye");
+  if (raw.empty()) ThrowBadInput("calibrate needs a subcommand: mono, stereo or handeye");
   const std::string& what = raw[0];
   if (what == "stereo") {
     const ParsedArgs args(raw,
                           OptionSpec{{"images", "plate", "out", "opencv-yaml", "ros-dir"}, {}});
     if (args.positionals().size() != 1)
-      ThrowInvalidArgument("calibrate stereo takes no extra arguments");
+      ThrowBadInput("calibrate stereo takes no extra arguments");
     return RunStereo(args, context);
   }
   if (what == "mono") {
     const ParsedArgs args(raw, OptionSpec{{"images", "plate", "out", "camera", "opencv-yaml"}, {}});
     if (args.positionals().size() != 1)
-      ThrowInvalidArgument("calibrate mono takes no extra arguments");
+      ThrowBadInput("calibrate mono takes no extra arguments");
     return RunMono(args, context);
   }
   if (what == "handeye") {
-    const ParsedArgs args(raw, OptionSpec{{"images", "plate", "out", "stereo"}, {}});
-    if (args.positionals().size() != 1)
-      ThrowInvalidArgument("calibrate handeye takes no extra arguments");
-    return RunHandEye(args, context);
+    return RunCalibrateHandEye(raw, context);
   }
-  ThrowInvalidArgument("unknown calibrate subcommand '" + what +
+  ThrowBadInput("unknown calibrate subcommand '" + what +
                        "' (expected mono, stereo or handeye)");
 }
 

@@ -38,7 +38,7 @@ std::int64_t ParseId(const std::string& text, const std::string& what) {
   const auto* end = text.data() + text.size();
   const auto [ptr, ec] = std::from_chars(text.data(), end, value);
   if (ec != std::errc() || ptr != end || value <= 0) {
-    ThrowInvalidArgument(what + " must be a positive integer, got '" + text + "'");
+    ThrowBadInput(what + " must be a positive integer, got '" + text + "'");
   }
   return value;
 }
@@ -46,7 +46,7 @@ std::int64_t ParseId(const std::string& text, const std::string& what) {
 void RequirePositionals(const std::vector<std::string>& positionals, std::size_t count,
                         const std::string& usage) {
   if (positionals.size() != count) {
-    ThrowInvalidArgument("expected `db " + usage + "`, got " +
+    ThrowBadInput("expected `db " + usage + "`, got " +
                          std::to_string(positionals.size() - 1) + " argument(s) after '" +
                          positionals[0] + "'");
   }
@@ -54,7 +54,7 @@ void RequirePositionals(const std::vector<std::string>& positionals, std::size_t
 
 std::unique_ptr<store::Store> OpenStore(const ParsedArgs& args, bool create) {
   const auto explicit_path = args.Value("db");
-  if (explicit_path && explicit_path->empty()) ThrowInvalidArgument("--db needs a path");
+  if (explicit_path && explicit_path->empty()) ThrowBadInput("--db needs a path");
   const std::filesystem::path path =
       explicit_path ? std::filesystem::path(*explicit_path) : store::DefaultDatabasePath();
   if (create && !explicit_path) {
@@ -171,7 +171,7 @@ int RunImportMap(const ParsedArgs& args, CommandContext& context) {
 
 int RunGcImages(const ParsedArgs& args, CommandContext& context) {
   const long long hours = args.Integer("min-age-hours").value_or(24);
-  if (hours < 0) ThrowInvalidArgument("--min-age-hours must be >= 0, got " + std::to_string(hours));
+  if (hours < 0) ThrowBadInput("--min-age-hours must be >= 0, got " + std::to_string(hours));
   auto store = OpenStore(args, false);
   const store::ImageGcReport report = store->CollectImageGarbage(std::chrono::hours(hours));
   context.out << "removed " << report.rows_removed << " unreferenced image record(s) and "
@@ -183,17 +183,17 @@ int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args,
                         OptionSpec{{"db", "out", "min-age-hours"}, {"json", "read-only"}});
   if (args.positionals().empty()) {
-    ThrowInvalidArgument(
+    ThrowBadInput(
         "db needs a subcommand: info, check, backup, export-map, import-map or "
         "gc-images");
   }
   const std::string& sub = args.positionals()[0];
   const bool takes_json = sub == "info" || sub == "export-map";
-  if (args.Has("json") && !takes_json) ThrowInvalidArgument("--json is not an option of db " + sub);
+  if (args.Has("json") && !takes_json) ThrowBadInput("--json is not an option of db " + sub);
   if (args.Has("out") && sub != "export-map")
-    ThrowInvalidArgument("--out is an option of db export-map only");
+    ThrowBadInput("--out is an option of db export-map only");
   if (args.Has("min-age-hours") && sub != "gc-images") {
-    ThrowInvalidArgument("--min-age-hours is an option of db gc-images only");
+    ThrowBadInput("--min-age-hours is an option of db gc-images only");
   }
   if (sub == "info" || sub == "check" || sub == "gc-images") {
     RequirePositionals(args.positionals(), 1, sub);
@@ -204,7 +204,7 @@ int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
   if (sub == "export-map") return RunExportMap(args, context);
   if (sub == "import-map") return RunImportMap(args, context);
   if (sub == "gc-images") return RunGcImages(args, context);
-  ThrowInvalidArgument("unknown db subcommand '" + sub +
+  ThrowBadInput("unknown db subcommand '" + sub +
                        "' (expected info, check, backup, export-map, import-map or gc-images)");
 }
 

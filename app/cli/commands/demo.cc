@@ -17,7 +17,7 @@ namespace {
 int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"workstation"}, {}});
   if (!args.positionals().empty()) {
-    ThrowInvalidArgument("demo takes no positional arguments, got '" + args.positionals()[0] +
+    ThrowBadInput("demo takes no positional arguments, got '" + args.positionals()[0] +
                          "'");
   }
   const auto file = args.Value("workstation").value_or(

@@ -18,6 +18,7 @@
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::cli {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 std::vector<int> ParseList(const std::string& text, const std::string& option, int min = 3) {
@@ -31,11 +32,11 @@ std::vector<int> ParseList(const std::string& text, const std::string& option, i
       if (used != item.size() || v < min) throw std::invalid_argument("bad");
       values.push_back(v);
     } catch (const std::exception&) {
-      ThrowInvalidArgument("option --" + option + " expects comma-separated integers >= " +
+      ThrowBadInput("option --" + option + " expects comma-separated integers >= " +
                            std::to_string(min) + ", got '" + text + "'");
     }
   }
-  if (values.empty()) ThrowInvalidArgument("option --" + option + " is empty");
+  if (values.empty()) ThrowBadInput("option --" + option + " is empty");
   return values;
 }
 
@@ -55,7 +56,7 @@ void RefuseOptions(const ParsedArgs& args, const std::string& name,
                    const std::vector<std::string>& options) {
   for (const auto& option : options) {
     if (args.Has(option)) {
-      ThrowInvalidArgument("option --" + option + " does not apply to experiment " + name);
+      ThrowBadInput("option --" + option + " does not apply to experiment " + name);
     }
   }
 }
@@ -64,7 +65,7 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
   const long long width = args.Integer("width").value_or(default_width);
   const long long height = args.Integer("height").value_or(default_height);
   if (width < 320 || height < 256 || width > 8192 || height > 8192) {
-    ThrowInvalidArgument("options --width/--height must be within 320x256 .. 8192x8192");
+    ThrowBadInput("options --width/--height must be within 320x256 .. 8192x8192");
   }
   return {static_cast<int>(width), static_cast<int>(height)};
 }
@@ -88,7 +89,7 @@ int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
   auto count = [&](const char* option, int& value) {
     if (const auto v = args.Integer(option)) {
       if (*v < 1 || *v > 1000) {
-        ThrowInvalidArgument(std::string("option --") + option + " must be within 1..1000, got " +
+        ThrowBadInput(std::string("option --") + option + " must be within 1..1000, got " +
                              std::to_string(*v));
       }
       value = static_cast<int>(*v);
@@ -110,7 +111,7 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
     if (*robot == "perfect") options.perfect_robot = {true};
     else if (*robot == "default") options.perfect_robot = {false};
     else if (*robot == "both") options.perfect_robot = {true, false};
-    else ThrowInvalidArgument("option --robot expects perfect, default or both, got '" + *robot + "'");
+    else ThrowBadInput("option --robot expects perfect, default or both, got '" + *robot + "'");
   }
   const auto [width, height] = Resolution(args, 2560, 2048);
   options.width_px = width;
@@ -123,26 +124,26 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
     if (*study == "chain") options.study = experiments::HandEyeStudy::kChain;
     else if (*study == "drift") options.study = experiments::HandEyeStudy::kDrift;
     else if (*study == "both") options.study = experiments::HandEyeStudy::kBoth;
-    else ThrowInvalidArgument("option --study expects chain, drift or both, got '" + *study + "'");
+    else ThrowBadInput("option --study expects chain, drift or both, got '" + *study + "'");
   }
   if (const auto images = args.Value("images")) {
     if (*images == "rendered") options.images = experiments::ObservationMode::kRendered;
     else if (*images == "projected") options.images = experiments::ObservationMode::kProjected;
-    else ThrowInvalidArgument("option --images expects rendered or projected, got '" + *images + "'");
+    else ThrowBadInput("option --images expects rendered or projected, got '" + *images + "'");
   }
   options.estimate_wrist_axis_tilt = args.Has("wrist-tilt");
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
   if (const auto poses = args.Integer("drift-poses")) options.drift_calibration_poses = static_cast<int>(*poses);
   if (const auto grid = args.Value("grid")) {
     const std::vector<int> n = ParseList(*grid, "grid", 2);
-    if (n.size() != 2) ThrowInvalidArgument("option --grid expects ROWS,COLS, got '" + *grid + "'");
+    if (n.size() != 2) ThrowBadInput("option --grid expects ROWS,COLS, got '" + *grid + "'");
     options.drift_rows = n[0];
     options.drift_cols = n[1];
   }
   if (const auto object = args.Value("drift-object")) {
     if (*object == "fpm") options.drift_object = experiments::DriftObject::kFpm;
     else if (*object == "plate") options.drift_object = experiments::DriftObject::kPlate;
-    else ThrowInvalidArgument("option --drift-object expects fpm or plate, got '" + *object + "'");
+    else ThrowBadInput("option --drift-object expects fpm or plate, got '" + *object + "'");
   }
   if (const auto spacing = args.Integer("spacing")) options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
   WriteReport(args, experiments::RunHandEyeExperiment(options), context);
@@ -166,12 +167,12 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
                                               "drift-object"},
                                              {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
+    ThrowBadInput("experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
   }
   const std::string name = args.positionals()[0];
   if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
   if (name == "handeye") return RunHandEye(args, context);
-  ThrowInvalidArgument("unknown experiment '" + name + "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
+  ThrowBadInput("unknown experiment '" + name + "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "app/cli/args.h"
+#include "app/cli/cli_output.h"
 #include "engine/core/errors.h"
 #include "engine/sim/scenario.h"
 #include "tests/experiments/clutter_experiment.h"
@@ -32,7 +33,7 @@ int CountOption(const ParsedArgs& args, const std::string& name, int fallback, i
   const auto v = args.Integer(name);
   if (!v) return fallback;
   if (*v < lo || *v > hi) {
-    ThrowInvalidArgument("option --" + name + " must be within " + std::to_string(lo) + ".." +
+    ThrowBadInput("option --" + name + " must be within " + std::to_string(lo) + ".." +
                          std::to_string(hi) + ", got " + std::to_string(*v));
   }
   return static_cast<int>(*v);
@@ -49,11 +50,11 @@ std::vector<double> ParseHeights(const std::string& text) {
       if (used != item.size() || !(v >= 150.0 && v <= 2000.0)) throw std::invalid_argument("bad");
       values.push_back(v);
     } catch (const std::exception&) {
-      ThrowInvalidArgument("option --heights expects comma-separated heights in mm within "
+      ThrowBadInput("option --heights expects comma-separated heights in mm within "
                            "150..2000, got '" + text + "'");
     }
   }
-  if (values.empty()) ThrowInvalidArgument("option --heights is empty");
+  if (values.empty()) ThrowBadInput("option --heights is empty");
   return values;
 }
 
@@ -67,7 +68,7 @@ sim::Scenario LoadScenarioOption(const ParsedArgs& args, int default_width, int 
   const long long width = args.Integer("width").value_or(w0);
   const long long height = args.Integer("height").value_or(h0);
   if (width < 320 || height < 256 || width > 8192 || height > 8192) {
-    ThrowInvalidArgument("options --width/--height must be within 320x256 .. 8192x8192");
+    ThrowBadInput("options --width/--height must be within 320x256 .. 8192x8192");
   }
   if (width != scenario.rig.left.width_px || height != scenario.rig.left.height_px) {
     sim::SetResolution(scenario, static_cast<int>(width), static_cast<int>(height));
@@ -75,33 +76,17 @@ sim::Scenario LoadScenarioOption(const ParsedArgs& args, int default_width, int 
   return scenario;
 }
 
-// Progress on stderr, at most every 5 %.
-class StderrProgress final : public ProgressSink {
- public:
-  explicit StderrProgress(std::ostream& err) : err_(err) {}
-  void Report(double fraction, std::string_view stage) override {
-    const int step = static_cast<int>(fraction * 20.0);
-    if (step == last_) return;
-    last_ = step;
-    err_ << "  " << static_cast<int>(fraction * 100.0) << " % (" << stage << ")\n";
-  }
-
- private:
-  std::ostream& err_;
-  int last_ = -1;
-};
-
 int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
   for (const char* option : {"scenes"}) {
     if (args.Has(option)) {
-      ThrowInvalidArgument(std::string("option --") + option +
+      ThrowBadInput(std::string("option --") + option +
                            " does not apply to experiment marker-accuracy");
     }
   }
   const std::string type_name = args.Required("type");
   const auto type = markers::ParseMarkerType(type_name);
   if (!type) {
-    ThrowInvalidArgument("option --type expects artm-m, artm-b, qrcm, fpm, apriltag or aruco, got '" +
+    ThrowBadInput("option --type expects artm-m, artm-b, qrcm, fpm, apriltag or aruco, got '" +
                          type_name + "'");
   }
   const sim::Scenario scenario = LoadScenarioOption(args, 2560, 2048, true);
@@ -132,7 +117,7 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
 int RunClutter(const ParsedArgs& args, CommandContext& context) {
   for (const char* option : {"type", "static", "placements", "heights"}) {
     if (args.Has(option)) {
-      ThrowInvalidArgument(std::string("option --") + option +
+      ThrowBadInput(std::string("option --") + option +
                            " does not apply to experiment marker-clutter");
     }
   }
@@ -171,12 +156,12 @@ int RunMarkerExperiment(const std::vector<std::string>& raw_args, CommandContext
                                               "static", "placements", "heights", "scenes"},
                                              {}});
   if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("experiment needs exactly one NAME");
+    ThrowBadInput("experiment needs exactly one NAME");
   }
   const std::string& name = args.positionals()[0];
   if (name == "marker-accuracy") return RunAccuracy(args, context);
   if (name == "marker-clutter") return RunClutter(args, context);
-  ThrowInvalidArgument("not a marker experiment: '" + name + "'");
+  ThrowBadInput("not a marker experiment: '" + name + "'");
 }
 
 }  // namespace waymark::cli

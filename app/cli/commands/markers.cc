@@ -22,6 +22,7 @@
 #include "engine/markers/stereo_pose.h"
 
 namespace waymark::cli {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
 markers::MarkerType TypeArg(const ParsedArgs& args) {
@@ -30,7 +31,7 @@ markers::MarkerType TypeArg(const ParsedArgs& args) {
   if (!type) {
     std::string known;
     for (const auto t : markers::AllMarkerTypes()) known += (known.empty() ? "" : ", ") + std::string(markers::MarkerTypeName(t));
-    ThrowInvalidArgument("--type: unknown marker type '" + name + "' (one of " + known + ")");
+    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + known + ")");
   }
   return *type;
 }
@@ -44,7 +45,7 @@ double SizeArg(const ParsedArgs& args) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !(v > 0.0)) ThrowInvalidArgument("--size-mm: must be a number > 0, got '" + text + "'");
+  if (used != text.size() || !(v > 0.0)) ThrowBadInput("--size-mm: must be a number > 0, got '" + text + "'");
   return v;
 }
 
@@ -55,7 +56,7 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   o.size_mm = SizeArg(args);
   const std::filesystem::path out = args.Required("out");
   if (out.extension() != ".svg" && out.extension() != ".pdf") {
-    ThrowInvalidArgument("--out: '" + out.string() + "' must end in .svg or .pdf");
+    ThrowBadInput("--out: '" + out.string() + "' must end in .svg or .pdf");
   }
   const std::vector<markers::SheetPage> pages = markers::BuildMarkerSheet(o);
   if (out.extension() == ".pdf") {
@@ -111,7 +112,7 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
   request.size_mm = SizeArg(args);
   if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
   markers::DetectorResult made = markers::MakeDetector(request);
-  if (!made.detector) ThrowInvalidArgument("--type: " + made.failure);
+  if (!made.detector) ThrowBadInput("--type: " + made.failure);
   const StereoCalibrationFile calib = LoadStereoCalibration(args.Required("calib"));
   nlohmann::json out;
   out["markers"] = nlohmann::json::array();
@@ -136,12 +137,12 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
 int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
   if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("markers needs one action (sheet or detect), got " + std::to_string(args.positionals().size()));
+    ThrowBadInput("markers needs one action (sheet or detect), got " + std::to_string(args.positionals().size()));
   }
   const std::string& action = args.positionals()[0];
   if (action == "sheet") return RunSheet(args, context);
   if (action == "detect") return RunDetect(args, context);
-  ThrowInvalidArgument("markers: unknown action '" + action + "' (sheet or detect)");
+  ThrowBadInput("markers: unknown action '" + action + "' (sheet or detect)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(

@@ -23,7 +23,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/ground_truth.h"
-#include "engine/sim/mesh.h"
+#include "engine/cad/mesh.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/simulated_camera_pair.h"
 
@@ -31,20 +31,20 @@ namespace waymark::cli {
 
 void ApplyResolutionAndSeed(const ParsedArgs& args, int min_side_px, sim::Scenario& scenario) {
   if (args.Has("width") != args.Has("height")) {
-    ThrowInvalidArgument("--width and --height must be given together");
+    ThrowBadInput("--width and --height must be given together");
   }
   if (args.Has("width")) {
     const long long w = *args.Integer("width");
     const long long h = *args.Integer("height");
     if (w < min_side_px || h < min_side_px || w > 20000 || h > 20000) {
-      ThrowInvalidArgument("--width/--height must be in [" + std::to_string(min_side_px) +
+      ThrowBadInput("--width/--height must be in [" + std::to_string(min_side_px) +
                            ", 20000], got " + std::to_string(w) + " x " + std::to_string(h));
     }
     sim::SetResolution(scenario, static_cast<int>(w), static_cast<int>(h));
   }
   if (args.Has("seed")) {
     const long long seed = *args.Integer("seed");
-    if (seed < 0) ThrowInvalidArgument("--seed must be >= 0, got " + std::to_string(seed));
+    if (seed < 0) ThrowBadInput("--seed must be >= 0, got " + std::to_string(seed));
     scenario.seed = static_cast<std::uint64_t>(seed);
   }
 }
@@ -62,11 +62,11 @@ std::vector<double> ParseNumbers(const std::string& option, const std::string& t
       values.push_back(std::stod(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      ThrowInvalidArgument("--" + option + ": '" + item + "' is not a number");
+      ThrowBadInput("--" + option + ": '" + item + "' is not a number");
     }
   }
   if (values.size() != count) {
-    ThrowInvalidArgument("--" + option + " expects " + std::to_string(count) +
+    ThrowBadInput("--" + option + " expects " + std::to_string(count) +
                          " comma-separated numbers, got " + std::to_string(values.size()));
   }
   return values;
@@ -91,12 +91,12 @@ int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(raw, OptionSpec{{"scenario", "out", "robot-pose", "view", "width",
                                          "height", "seed"},
                                         {}});
-  if (args.positionals().size() != 1) ThrowInvalidArgument("sim render takes no extra arguments");
+  if (args.positionals().size() != 1) ThrowBadInput("sim render takes no extra arguments");
   sim::Scenario scenario = sim::LoadScenario(args.Required("scenario"));
   const std::filesystem::path out = args.Required("out");
   ApplyResolutionAndSeed(args, 16, scenario);
   if (args.Has("robot-pose") && args.Has("view")) {
-    ThrowInvalidArgument("give either --robot-pose or --view, not both");
+    ThrowBadInput("give either --robot-pose or --view, not both");
   }
   Pose world_from_left = scenario.world_from_camera_view;
   if (const auto pose = args.Value("robot-pose")) {
@@ -148,14 +148,14 @@ int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
 int RunDemoPart(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(raw, OptionSpec{{"out"}, {}});
   if (args.positionals().size() != 1) {
-    ThrowInvalidArgument("sim demo-part takes no extra arguments");
+    ThrowBadInput("sim demo-part takes no extra arguments");
   }
   const std::filesystem::path out = args.Required("out");
   std::filesystem::create_directories(out);
-  const auto cad = sim::MakeDemoPart(sim::DemoCadPartOptions());
-  const auto real = sim::MakeDemoPart(sim::DemoRealPartOptions());
-  WriteFile(out / "demo_part_cad.obj", sim::ToObj(cad, sim::kDemoCadComment));
-  WriteFile(out / "demo_part_real.obj", sim::ToObj(real, sim::kDemoRealComment));
+  const auto cad = cad::MakeDemoPart(cad::DemoCadPartOptions());
+  const auto real = cad::MakeDemoPart(cad::DemoRealPartOptions());
+  WriteFile(out / "demo_part_cad.obj", cad::ToObj(cad, cad::kDemoCadComment));
+  WriteFile(out / "demo_part_real.obj", cad::ToObj(real, cad::kDemoRealComment));
   context.out << "wrote " << (out / "demo_part_cad.obj").string() << " ("
               << cad.triangles().size() << " triangles) and "
               << (out / "demo_part_real.obj").string() << " (" << real.triangles().size()
@@ -165,17 +165,17 @@ int RunDemoPart(const std::vector<std::string>& raw, CommandContext& context) {
 
 int RunSim(const std::vector<std::string>& args, CommandContext& context) {
   if (args.empty()) {
-    ThrowInvalidArgument("sim needs a subcommand: render, capture, schema or demo-part");
+    ThrowBadInput("sim needs a subcommand: render, capture, schema or demo-part");
   }
   if (args[0] == "render") return RunRender(args, context);
   if (args[0] == "demo-part") return RunDemoPart(args, context);
   if (args[0] == "capture") return RunSimCapture(args, context);
   if (args[0] == "schema") {
-    if (args.size() != 1) ThrowInvalidArgument("sim schema takes no arguments");
+    if (args.size() != 1) ThrowBadInput("sim schema takes no arguments");
     context.out << sim::ScenarioSchemaMarkdown();
     return kExitOk;
   }
-  ThrowInvalidArgument("unknown sim subcommand '" + args[0] +
+  ThrowBadInput("unknown sim subcommand '" + args[0] +
                        "' (expected render, capture, schema or demo-part)");
 }
 

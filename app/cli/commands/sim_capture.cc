@@ -20,6 +20,7 @@
 #include <ostream>
 
 #include "app/cli/args.h"
+#include "app/cli/cli_output.h"
 #include "engine/calibration/capture.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/core/errors.h"
@@ -34,6 +35,7 @@
 #include "engine/workflows/hand_eye_poses.h"
 
 namespace waymark::cli {
+using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 
 const char* const kSimCaptureUsage =
     "  waymark-cli sim capture --scenario S.json --out DIR --kind stereo|handeye [--views N]\n"
@@ -44,15 +46,6 @@ const char* const kSimCaptureUsage =
     "      simulated robot drives the automatic hand-eye poses (default 10).\n";
 
 namespace {
-
-nlohmann::json PoseJson(const Pose& pose) {
-  const Eigen::Vector3d t = pose.translation() * 1000.0;
-  const Eigen::Vector3d r = pose.RotationVector();
-  const Vector6d e = pose.ToXyzMmEulerDeg();
-  return {{"xyz_mm", {t.x(), t.y(), t.z()}},
-          {"rotvec_rad", {r.x(), r.y(), r.z()}},
-          {"abg_deg", {e[3], e[4], e[5]}}};
-}
 
 nlohmann::json CameraJson(const CameraModel& c) {
   const Intrinsics& k = c.intrinsics();
@@ -104,7 +97,7 @@ PlateDescription DescribePlate(const sim::PatternPlacement& p) {
       plate.charuco.tolerance_m = MFromMm(p.charuco.tolerance_mm);
       break;
     default:
-      ThrowInvalidArgument("pattern '" + p.name + "' is not a calibration plate");
+      ThrowBadInput("pattern '" + p.name + "' is not a calibration plate");
   }
   return plate;
 }
@@ -147,17 +140,17 @@ std::vector<Pose> StereoPlateFromCamera(int views, std::uint64_t seed, double ha
 int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(
       raw, OptionSpec{{"scenario", "out", "kind", "views", "width", "height", "seed"}, {}});
-  if (args.positionals().size() != 1) ThrowInvalidArgument("sim capture takes no extra arguments");
+  if (args.positionals().size() != 1) ThrowBadInput("sim capture takes no extra arguments");
   const std::string kind = args.Required("kind");
   if (kind != "stereo" && kind != "handeye") {
-    ThrowInvalidArgument("--kind: expected stereo or handeye, got '" + kind + "'");
+    ThrowBadInput("--kind: expected stereo or handeye, got '" + kind + "'");
   }
   const bool handeye = kind == "handeye";
   sim::Scenario scenario = sim::LoadScenario(args.Required("scenario"));
   const std::filesystem::path out = args.Required("out");
   const long long views = args.Integer("views").value_or(handeye ? 10 : 12);
   if (views < 3 || views > 500) {
-    ThrowInvalidArgument("--views: must be in [3, 500], got " + std::to_string(views));
+    ThrowBadInput("--views: must be in [3, 500], got " + std::to_string(views));
   }
   ApplyResolutionAndSeed(args, 64, scenario);
   const sim::PatternPlacement* plate_pattern = nullptr;
@@ -169,7 +162,7 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
     }
   }
   if (plate_pattern == nullptr) {
-    ThrowInvalidArgument(args.Required("scenario") +
+    ThrowBadInput(args.Required("scenario") +
                          ": workstation.patterns: no calibration plate (kind calibration_plate, "
                          "chessboard or charuco) to capture");
   }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "engine/sim/mesh.h"
+#include "engine/cad/mesh.h"
 
 #include <cmath>
 #include <filesystem>
@@ -12,7 +12,7 @@
 #include "engine/core/units.h"
 #include "engine/core/random.h"
 
-namespace waymark::sim {
+namespace waymark::cad {
 namespace {
 
 // The source tree (given by CMake: __FILE__ is relative when ccache rewrites paths).
@@ -159,4 +159,4 @@ TEST(MeshBadInputTest, MissingAndBrokenFilesAreReported) {
 }
 
 }  // namespace
-}  // namespace waymark::sim
+}  // namespace waymark::cad

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Triangle meshes of CAD parts for the simulator: loading (STL/OBJ/PLY through assimp), ray
-// intersection with a bounding-volume hierarchy, and the thesis's demo part (section 5.4): an
+// engine/cad: triangle meshes of CAD parts, used by the simulator (drawn), object detection
+// (matched) and the GUI (shown). Loading (STL/OBJ/PLY through assimp), ray intersection with a
+// bounding-volume hierarchy, and the thesis's demo part (section 5.4): an
 // asymmetric rectangular block with a Ø7 mm chamfered through-hole at its origin, as the CAD
 // model and as the "real part" that differs from it (rounded top edges not in the CAD, a
 // dimensional tolerance), the thesis's main source of detection outliers.
@@ -17,7 +18,7 @@
 
 #include <Eigen/Geometry>
 
-namespace waymark::sim {
+namespace waymark::cad {
 
 struct Triangle {
   std::uint32_t a = 0;
@@ -118,4 +119,4 @@ DemoPartOptions DemoCadPartOptions();
 DemoPartOptions DemoRealPartOptions();
 Mesh MakeDemoPart(const DemoPartOptions& options);
 
-}  // namespace waymark::sim
+}  // namespace waymark::cad

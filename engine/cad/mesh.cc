@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "engine/sim/mesh.h"
+#include "engine/cad/mesh.h"
 
 #include <algorithm>
 #include <array>
@@ -16,7 +16,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
-namespace waymark::sim {
+namespace waymark::cad {
 namespace {
 
 constexpr std::uint16_t kLeafSize = 4;
@@ -509,4 +509,4 @@ Mesh MakeDemoPart(const DemoPartOptions& o) {
   return Mesh(std::move(vertices), std::move(tris));
 }
 
-}  // namespace waymark::sim
+}  // namespace waymark::cad
