@@ -4,7 +4,7 @@ set(CMAKE_AUTOMOC ON)
 add_library(waymark_gui STATIC main_window.cc main_window.h demo_cell_scene.cc demo_cell_scene.h)
 target_include_directories(waymark_gui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(waymark_gui PUBLIC Qt6::Widgets waymark::widgets waymark_app_common
-                      waymark::core waymark::geometry waymark::robot waymark::sim)
+                      waymark::core waymark::geometry waymark::robot waymark::cad waymark::pattern)
 waymark_set_warnings(waymark_gui)
 
 add_executable(waymark main.cc)

@@ -4,11 +4,12 @@
 #include <cmath>
 #include <numbers>
 
-#include "engine/core/units.h"
-#include "engine/robot/kinematics.h"
 #include "engine/cad/mesh.h"
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+#include "engine/pattern/fpm_pattern.h"
 #include "engine/pattern/planar_pattern.h"
-#include "engine/sim/scenario.h"
+#include "engine/robot/kinematics.h"
 
 namespace waymark::gui {
 namespace {
@@ -25,25 +26,26 @@ constexpr std::array<double, 6> kDemoJointsDeg = {180.0, -80.0, 85.0, -95.0, -90
 // Robot base on the mobile platform beside the table's -x edge, platform top at table height.
 const Eigen::Vector3d kBaseInWorld(-0.792, -0.164, 0.0);
 
-// The marker's texture: the simulator's marker pattern (the one the renderer draws), sampled
-// at 96 x 96. Row 0 is the marker's +y edge (the view's texture convention).
-Image8 MarkerTexture(int id, double size_mm) {
-  constexpr int kSize = 96;
-  const pattern::PlanarPattern pattern = pattern::MakeSquareMarker(id, size_mm, 0.0, 0);
-  const double half = MFromMm(size_mm) / 2.0;
-  Image8 image(kSize, kSize, 255);
-  for (int row = 0; row < kSize; ++row) {
-    for (int col = 0; col < kSize; ++col) {
-      const Eigen::Vector2d p(-half + (col + 0.5) * 2.0 * half / kSize,
-                              half - (row + 0.5) * 2.0 * half / kSize);
+}  // namespace
+
+Image8 DemoMarkerTexture(const app::DemoMarker& marker) {
+  // The pattern the renderer draws for this marker (nominal geometry, no print tolerance).
+  const pattern::PlanarPattern pattern =
+      marker.type == "fpm" ? pattern::MakeFpmMarker(marker.id, marker.size_mm, 0.0, 0)
+                           : pattern::MakeSquareMarker(marker.id, marker.size_mm, 0.0, 0);
+  const double half = MFromMm(marker.size_mm) / 2.0;
+  const double step = 2.0 * half / kMarkerTexturePx;
+  Image8 image(kMarkerTexturePx, kMarkerTexturePx, 255);
+  for (int row = 0; row < kMarkerTexturePx; ++row) {
+    for (int col = 0; col < kMarkerTexturePx; ++col) {
+      const Eigen::Vector2d p(-half + (col + 0.5) * step, half - (row + 0.5) * step);
       const auto reflectance = pattern.Reflectance(p);
-      image.at(col, row) = static_cast<std::uint8_t>(std::lround(255.0 * reflectance.value_or(1.0)));
+      image.at(col, row) =
+          static_cast<std::uint8_t>(std::lround(255.0 * reflectance.value_or(1.0)));
     }
   }
   return image;
 }
-
-}  // namespace
 
 std::vector<Pose> NominalUr10LinkFrames(const std::array<double, 6>& joints_rad) {
   const robot::Ur10Kinematics kinematics;  // nominal UR10, as the controller reports it
@@ -51,24 +53,24 @@ std::vector<Pose> NominalUr10LinkFrames(const std::array<double, 6>& joints_rad)
   return std::vector<Pose>(frames.begin(), frames.end());
 }
 
-cad::Mesh DemoPartMesh() { return cad::MakeDemoPart(cad::DemoCadPartOptions()); }
-
-Eigen::Vector3d DemoPartCentreInWorld(const app::DemoWorkstation& /*workstation*/) {
-  const cad::Mesh mesh = DemoPartMesh();
-  return 0.5 * (mesh.BoundsMin() + mesh.BoundsMax());  // object frame = world at the demo pose
+Eigen::Vector3d DemoPartCentreInWorld(const app::DemoWorkstation& workstation) {
+  Require(workstation.part_cad_mesh != nullptr, "DemoWorkstation.part_cad_mesh must not be null");
+  const cad::Mesh& mesh = *workstation.part_cad_mesh;
+  return workstation.world_from_part * Eigen::Vector3d(0.5 * (mesh.BoundsMin() + mesh.BoundsMax()));
 }
 
 CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
   CellSnapshot cell;
   cell.workstation.world_from_table = Pose::Identity();
-  cell.workstation.length_m = 1.2;
-  cell.workstation.width_m = 0.8;
+  cell.workstation.length_m = MFromMm(workstation.table_size_mm[0]);
+  cell.workstation.width_m = MFromMm(workstation.table_size_mm[1]);
   cell.workstation.height_m = 0.75;
 
-  // Part: the demo part's CAD mesh (the thesis's asymmetric part, chamfered hole at its origin).
-  const cad::Mesh mesh = DemoPartMesh();
-  const double lz = mesh.BoundsMax().z();
-  cell.part.world_from_object = Pose::Identity();
+  // Part: the scenario part's CAD mesh at its true pose (the thesis's asymmetric part, chamfered
+  // hole at its origin on the top face).
+  Require(workstation.part_cad_mesh != nullptr, "DemoWorkstation.part_cad_mesh must not be null");
+  const cad::Mesh& mesh = *workstation.part_cad_mesh;
+  cell.part.world_from_object = workstation.world_from_part;
   cell.part.vertices_in_object = mesh.vertices();
   for (const cad::Triangle& t : mesh.triangles()) {
     cell.part.triangles.push_back({static_cast<int>(t.a), static_cast<int>(t.b), static_cast<int>(t.c)});
@@ -77,12 +79,11 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
   for (const app::DemoMarker& marker : workstation.markers) {
     MarkerQuad quad;
     quad.id = marker.id;
-    quad.size_m = marker.size_mm / 1000.0;
-    // 0.5 mm above the table top so the quad does not fight with the table's face.
-    quad.world_from_marker =
-        Pose(Eigen::Matrix3d::Identity(),
-             Eigen::Vector3d(marker.x_mm / 1000.0, marker.y_mm / 1000.0, 0.0005));
-    quad.pattern = MarkerTexture(marker.id, marker.size_mm);
+    quad.size_m = MFromMm(marker.size_mm);
+    // Where the scenario puts it (the demo's sheets lie 1 mm above the table top, so the quad
+    // does not fight with the table's face).
+    quad.world_from_marker = marker.world_from_marker;
+    quad.pattern = DemoMarkerTexture(marker);
     cell.markers.markers.push_back(std::move(quad));
   }
 
@@ -95,11 +96,10 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
   }
   const Pose world_from_flange = cell.robot.world_from_link.back();
 
-  // The stereo pair mounted as the simulator's demo rig: flange_from_camera (Table 34) and
+  // The stereo pair mounted as the demo scenario's rig: flange_from_camera (Table 34) and
   // left_from_right (Table 9). Thesis camera: 2560 x 2048 px, 5 um pixels, 12.5 mm lens.
-  const sim::Scenario rig_scenario = sim::DefaultScenario();
-  const Eigen::Isometry3d flange_from_left = rig_scenario.rig.flange_from_camera.isometry();
-  const Eigen::Isometry3d left_from_right = rig_scenario.rig.left_from_right.isometry();
+  const Eigen::Isometry3d flange_from_left = workstation.rig.flange_from_left.isometry();
+  const Eigen::Isometry3d left_from_right = workstation.rig.left_from_right.isometry();
   for (int side = 0; side < 2; ++side) {
     const Eigen::Isometry3d flange_from_camera =
         side == 0 ? flange_from_left : Eigen::Isometry3d(flange_from_left * left_from_right);
@@ -112,7 +112,8 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
 
   // An example approach of the TCP from its current position to 100 mm above the part.
   const Eigen::Vector3d tcp = world_from_flange.translation();
-  const Eigen::Vector3d above_part(0.0, 0.0, lz + 0.1);
+  const Eigen::Vector3d above_part =
+      workstation.world_from_part.translation() + Eigen::Vector3d(0.0, 0.0, 0.1);
   for (int i = 0; i <= 10; ++i) {
     const double s = i / 10.0;
     Eigen::Vector3d p = (1.0 - s) * tcp + s * above_part;
@@ -125,7 +126,7 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
       LabelledFrame{"base", world_from_base, 0.15},
       LabelledFrame{"flange", world_from_flange, 0.08},
       LabelledFrame{"camera", cell.cameras.cameras.front().world_from_camera, 0.06},
-      LabelledFrame{"object", Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, lz)), 0.08},
+      LabelledFrame{"object", workstation.world_from_part, 0.08},
   };
   return cell;
 }

@@ -2,7 +2,6 @@
 #include "app/gui/main_window.h"
 
 #include "engine/core/log.h"
-#include "engine/sim/simulated_camera_pair.h"
 
 #include <QAction>
 #include <QApplication>
@@ -13,9 +12,11 @@
 #include <QSplitter>
 #include <QStackedWidget>
 #include <QStatusBar>
+#include <QStringList>
 #include <QTimer>
 #include <exception>
 
+#include "app/common/demo_devices.h"
 #include "app/common/demo_workstation.h"
 #include "app/common/resources.h"
 #include "app/gui/demo_cell_scene.h"
@@ -39,20 +40,19 @@ MainWindowOptions DefaultMainWindowOptions() {
   MainWindowOptions options;
   QSettings settings;
   options.settings = widgets::LoadSettings(settings);
-  // The simulated stereo pair of the demo workstation (resources/demo/scenario.json; the
-  // built-in thesis scenario when the file is missing), rendered at the thesis resolution.
-  sim::Scenario scenario = sim::DefaultScenario();
-  try {
-    scenario = sim::LoadScenario(app::ResourceDirectory() / "demo" / "scenario.json");
-  } catch (const std::exception& error) {
-    LogWarning("gui", std::string("demo scenario not loaded, using the built-in one: ") + error.what());
-  }
-  scenario.render.threads = 1;  // leave the other core to the GUI
-  options.camera_pair = std::make_shared<sim::SimulatedCameraPair>(std::move(scenario));
+  // The simulated stereo pair of the demo workstation (the scenario its layout is read from),
+  // rendered at the thesis resolution; the test-pattern pair when the demo cannot be loaded (the
+  // Workstations page then says why).
   try {
     options.demo_workstation = app::ResourceDirectory() / "demo" / "workstation.json";
-  } catch (const std::exception&) {
-    // Shown on the Workstations page when loading fails.
+    app::DemoCameraOptions camera_options;
+    camera_options.render_threads = 1;  // leave the other core to the GUI
+    options.camera_pair =
+        app::MakeDemoCameraPair(app::LoadDemoWorkstation(options.demo_workstation), camera_options);
+  } catch (const std::exception& error) {
+    LogWarning("gui", std::string("demo workstation not loaded, showing the test pattern: ") +
+                          error.what());
+    options.camera_pair = std::make_shared<widgets::PatternCameraPair>();
   }
   return options;
 }
@@ -190,6 +190,14 @@ void MainWindow::loadDemoWorkstation() {
                                             .arg(ws.part_size_mm[2]);
     details +=
         QStringLiteral("\n") + tr("%n marker(s)", nullptr, static_cast<int>(ws.markers.size()));
+    QStringList markers;  // type and id are names, not words: "FPM 5 (60 mm)"
+    for (const app::DemoMarker& marker : ws.markers) {
+      markers << QStringLiteral("%1 %2 (%3 mm)")
+                     .arg(QString::fromStdString(marker.type).toUpper())
+                     .arg(marker.id)
+                     .arg(marker.size_mm);
+    }
+    if (!markers.isEmpty()) details += QStringLiteral(": ") + markers.join(QStringLiteral(", "));
     workstations_->setWorkstation(QString::fromStdString(ws.name), details);
     const widgets::view3d::CellSnapshot cell = BuildDemoCellSnapshot(ws);
     workstations_->cellView()->scene().SetCell(cell);

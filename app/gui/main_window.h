@@ -34,9 +34,9 @@ struct MainWindowOptions {
   bool save_settings = true;                // write accepted settings to QSettings
 };
 
-// Options for the application's start: settings from QSettings, the stand-in test-pattern
-// camera pair (2560 x 2048 at up to 25 Hz) until SimulatedCameraPair exists, the demo workstation
-// from the resource directory.
+// Options for the application's start: settings from QSettings, the demo workstation from the
+// resource directory and its simulated camera pair (app::MakeDemoCameraPair, 2560 x 2048,
+// rendering the demo scenario); the stand-in test-pattern pair when the demo cannot be loaded.
 MainWindowOptions DefaultMainWindowOptions();
 
 class MainWindow : public QMainWindow {

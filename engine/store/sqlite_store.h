@@ -48,9 +48,4 @@ std::unique_ptr<Store> OpenSqliteStore(const std::filesystem::path& database_pat
 // "<dir>/<name>.images" for "<dir>/<name>".
 std::filesystem::path DefaultImageDirectory(const std::filesystem::path& database_path);
 
-// The default database location: $XDG_DATA_HOME/waymark/waymark.db when XDG_DATA_HOME is an
-// absolute path, else $HOME/.local/share/waymark/waymark.db. Throws EnvironmentError when
-// neither variable is usable.
-std::filesystem::path DefaultDatabasePath();
-
 }  // namespace waymark::store

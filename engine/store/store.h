@@ -148,4 +148,9 @@ class Store {
   virtual void Backup(const std::filesystem::path& destination) = 0;
 };
 
+// The default database location: $XDG_DATA_HOME/waymark/waymark.db when XDG_DATA_HOME is an
+// absolute path, else $HOME/.local/share/waymark/waymark.db. Throws EnvironmentError when
+// neither variable is usable.
+std::filesystem::path DefaultDatabasePath();  // defined in sqlite_store.cc
+
 }  // namespace waymark::store

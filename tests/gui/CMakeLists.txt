@@ -32,3 +32,21 @@ add_test(NAME gui.view3d_test_hidpi
 set_tests_properties(gui.view3d_test_hidpi PROPERTIES
   LABELS "gui" TIMEOUT 300
   ENVIRONMENT "QT_QPA_PLATFORM=xcb;QT_SCALE_FACTOR=2;WAYMARK_ARTIFACTS_DIR=${PROJECT_BINARY_DIR}/artifacts")
+
+# No widgets/ or app/gui/ file includes engine/sim or engine/store/sqlite_store.h: the demo
+# cell's devices are built in app/common/demo_devices.cc only (issue 12). The self-test plants
+# violations in a scratch tree and expects the check to find them.
+add_test(NAME gui.no_sim_or_sqlite_includes
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_gui_includes.cmake)
+add_test(NAME gui.no_sim_or_sqlite_includes_self_test
+         COMMAND ${CMAKE_COMMAND} -DSELF_TEST=ON
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/include_check_self_test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_gui_includes.cmake)
+set_tests_properties(gui.no_sim_or_sqlite_includes gui.no_sim_or_sqlite_includes_self_test
+                     PROPERTIES LABELS "gui;unit")
+
+# What the demo renders, what it describes and what its 3D view shows agree (one layout source:
+# resources/demo/scenario.json). A GoogleTest: it renders and detects, no display needed.
+waymark_add_gtest(NAME demo_layout_test SOURCES demo_layout_test.cc
+                  DEPS waymark_gui waymark_app_common waymark::sim waymark::markers TIMEOUT 600)

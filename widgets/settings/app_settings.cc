@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/settings/app_settings.h"
 
-#include "engine/store/sqlite_store.h"
+#include "engine/store/store.h"
 
 #include <QDir>
 #include <QFileInfo>
