@@ -155,7 +155,7 @@ DemoWorkstation LoadDemoWorkstation(const std::filesystem::path& file) {
                        pattern.kind == sim::PatternKind::kChessboard ||
                        pattern.kind == sim::PatternKind::kCharuco;
     if (fpm || artm) {
-      ws.markers.push_back(DemoMarker{fpm ? "fpm" : "artm", pattern.marker_id,
+      ws.markers.push_back(DemoMarker{pattern.name, fpm ? "fpm" : "artm", pattern.marker_id,
                                       pattern.marker_size_mm, pattern.world_from_plane});
     } else if (plate && ws.calibration_plate.empty()) {
       ws.calibration_plate = PlateSummary(pattern);

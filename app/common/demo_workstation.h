@@ -25,6 +25,7 @@
 namespace waymark::app {
 
 struct DemoMarker {
+  std::string name;        // the scenario pattern's name ("marker_5", its ground-truth key)
   std::string type;        // "fpm" (scenario kind fpm) or "artm" (scenario kind square_marker)
   int id = 0;              // marker id (FPM: the centre sub-marker's id, >= 5)
   double size_mm = 0.0;    // side of the marker's black square
