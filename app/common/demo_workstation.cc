@@ -41,8 +41,10 @@ void RejectUnknownFields(const json& object, const std::vector<std::string>& kno
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::string problem = "unknown field '" + key + "' (expected " + Join(known) + ")";
     if (key == "markers" || key == "calibration_plate" || key == "size_mm") {
-      problem += "; the layout (markers, plate, part pose and size) is read from the scenario "
-                 "file named by 'scenario', remove '" + key + "' here";
+      problem +=
+          "; the layout (markers, plate, part pose and size) is read from the scenario "
+          "file named by 'scenario', remove '" +
+          key + "' here";
     }
     problems.push_back(problem);
   }
@@ -89,8 +91,7 @@ std::string PlateSummary(const sim::PatternPlacement& plate) {
   switch (plate.kind) {
     case sim::PatternKind::kCalibrationPlate:
       out << "HALCON-style " << plate.plate.rows << " x " << plate.plate.cols
-          << " circle-mark plate, " << Number(plate.plate.frame_size_mm)
-          << " mm between P0-P3";
+          << " circle-mark plate, " << Number(plate.plate.frame_size_mm) << " mm between P0-P3";
       break;
     case sim::PatternKind::kChessboard:
       out << "chessboard, " << plate.chessboard.squares_x << " x " << plate.chessboard.squares_y
@@ -105,8 +106,7 @@ std::string PlateSummary(const sim::PatternPlacement& plate) {
       break;
   }
   const Eigen::Vector3d at = plate.world_from_plane.translation() * 1000.0;
-  out << ", at (" << Number(at.x()) << ", " << Number(at.y()) << ", " << Number(at.z())
-      << ") mm";
+  out << ", at (" << Number(at.x()) << ", " << Number(at.y()) << ", " << Number(at.z()) << ") mm";
   return out.str();
 }
 
@@ -181,8 +181,7 @@ std::string Summarize(const DemoWorkstation& ws) {
   out << "  Workpiece: " << ws.part_name << " (" << Number(ws.part_size_mm[0]) << " x "
       << Number(ws.part_size_mm[1]) << " x " << Number(ws.part_size_mm[2]) << " mm), at ("
       << Number(part_at.x()) << ", " << Number(part_at.y()) << ", " << Number(part_at.z())
-      << ") mm, turned " << Number(DegFromRad(std::atan2(part_r(1, 0), part_r(0, 0))))
-      << " deg\n";
+      << ") mm, turned " << Number(DegFromRad(std::atan2(part_r(1, 0), part_r(0, 0)))) << " deg\n";
   out << "  Calibration plate: " << ws.calibration_plate << "\n";
   out << "  Markers (" << ws.markers.size() << "):\n";
   for (const DemoMarker& m : ws.markers) {

@@ -42,7 +42,7 @@ struct DemoWorkstation {
   std::string name;
   std::string description;
   std::string part_name;
-  double part_size_mm[3] = {0.0, 0.0, 0.0};  // CAD mesh bounding box (x, y, z)
+  double part_size_mm[3] = {0.0, 0.0, 0.0};        // CAD mesh bounding box (x, y, z)
   std::shared_ptr<const cad::Mesh> part_cad_mesh;  // the CAD model algorithms get (never null)
   Pose world_from_part;                            // the part's true pose in the scenario
   std::string calibration_plate;                   // plate summary, e.g. "7 x 7 circle marks..."

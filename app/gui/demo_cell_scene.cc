@@ -73,7 +73,8 @@ CellSnapshot BuildDemoCellSnapshot(const app::DemoWorkstation& workstation) {
   cell.part.world_from_object = workstation.world_from_part;
   cell.part.vertices_in_object = mesh.vertices();
   for (const cad::Triangle& t : mesh.triangles()) {
-    cell.part.triangles.push_back({static_cast<int>(t.a), static_cast<int>(t.b), static_cast<int>(t.c)});
+    cell.part.triangles.push_back(
+        {static_cast<int>(t.a), static_cast<int>(t.b), static_cast<int>(t.c)});
   }
 
   for (const app::DemoMarker& marker : workstation.markers) {

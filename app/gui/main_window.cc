@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "app/gui/main_window.h"
 
-#include "engine/core/log.h"
-
 #include <QAction>
 #include <QApplication>
 #include <QLabel>
@@ -21,6 +19,7 @@
 #include "app/common/resources.h"
 #include "app/gui/demo_cell_scene.h"
 #include "engine/core/errors.h"
+#include "engine/core/log.h"
 #include "engine/core/version.h"
 #include "widgets/about_dialog.h"
 #include "widgets/camera_view/live_frame_source.h"

@@ -97,9 +97,10 @@ TEST(DemoLayout, DescriptionIsTheRenderedScenario) {
     EXPECT_EQ(m.id, static_cast<int>(5 + i));
     const sim::PlaneTruth* plane = FindPlane(truth, m.name);
     ASSERT_NE(plane, nullptr) << m.name;
-    EXPECT_LT((plane->world_from_plane.isometry().matrix() - m.world_from_marker.isometry().matrix())
-                  .norm(),
-              1e-12)
+    EXPECT_LT(
+        (plane->world_from_plane.isometry().matrix() - m.world_from_marker.isometry().matrix())
+            .norm(),
+        1e-12)
         << m.name;
     ASSERT_EQ(plane->features.size(), 5u) << m.name;  // FPM: four corner sub-markers + the id
   }
@@ -138,7 +139,8 @@ TEST(DemoLayout, RenderedImagesShowFpmMarkers5To8WhereDescribed) {
       ASSERT_NE(plane, nullptr);
       ASSERT_EQ(d->points_px.size(), layout.points.size());
       for (std::size_t k = 0; k < layout.points.size(); ++k) {
-        ASSERT_TRUE(d->points_px[k].has_value()) << "marker " << m.id << " " << layout.points[k].name;
+        ASSERT_TRUE(d->points_px[k].has_value())
+            << "marker " << m.id << " " << layout.points[k].name;
         const Eigen::Vector2d& seen = *d->points_px[k];
         // Described: the layout point on the marker's pose from the summary (nominal geometry).
         const Eigen::Vector3d described_in_camera =
@@ -166,14 +168,15 @@ TEST(DemoLayout, RenderedImagesShowFpmMarkers5To8WhereDescribed) {
         EXPECT_LE(vs_truth, kDetectorAccuracyPx)
             << "side " << side << " marker " << m.id << " " << layout.points[k].name;
         EXPECT_LE(vs_described, kDetectorAccuracyPx + print_px)
-            << "side " << side << " marker " << m.id << " " << layout.points[k].name
-            << ": seen " << seen.transpose() << ", described " << described->transpose();
+            << "side " << side << " marker " << m.id << " " << layout.points[k].name << ": seen "
+            << seen.transpose() << ", described " << described->transpose();
       }
     }
   }
-  std::printf("MEASURED demo layout at %d x %d: FPM centres vs as-built %.3f px, vs described "
-              "%.3f px (worst of 40 points)\n",
-              kWidthPx, kHeightPx, worst_vs_truth_px, worst_vs_described_px);
+  std::printf(
+      "MEASURED demo layout at %d x %d: FPM centres vs as-built %.3f px, vs described "
+      "%.3f px (worst of 40 points)\n",
+      kWidthPx, kHeightPx, worst_vs_truth_px, worst_vs_described_px);
 }
 
 // The 3D view shows the described markers: ids, sizes, poses, and the FPM pattern of each id as
@@ -182,9 +185,10 @@ TEST(DemoLayout, View3dShowsTheDescribedFpmMarkers) {
   const app::DemoWorkstation ws = Demo();
   const widgets::view3d::CellSnapshot cell = gui::BuildDemoCellSnapshot(ws);
   ASSERT_EQ(cell.markers.markers.size(), ws.markers.size());
-  EXPECT_LT((cell.part.world_from_object.isometry().matrix() - ws.world_from_part.isometry().matrix())
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (cell.part.world_from_object.isometry().matrix() - ws.world_from_part.isometry().matrix())
+          .norm(),
+      1e-12);
   for (std::size_t i = 0; i < ws.markers.size(); ++i) {
     const auto& quad = cell.markers.markers[i];
     const app::DemoMarker& m = ws.markers[i];

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "widgets/settings/app_settings.h"
 
-#include "engine/store/store.h"
-
 #include <QDir>
 #include <QFileInfo>
 #include <QStandardPaths>
+
+#include "engine/store/store.h"
 
 namespace waymark::widgets {
 namespace {
