@@ -184,9 +184,9 @@ void MainWindow::loadDemoWorkstation() {
             .arg(QString::fromStdString(ws.name), QString::fromStdString(ws.description));
     details += QStringLiteral("\n\n") + tr("Part: %1 (%2 × %3 × %4 mm)")
                                             .arg(QString::fromStdString(ws.part_name))
-                                            .arg(ws.part_size_mm[0])
-                                            .arg(ws.part_size_mm[1])
-                                            .arg(ws.part_size_mm[2]);
+                                            .arg(ws.part_size_mm[0], 0, 'g', 6)
+                                            .arg(ws.part_size_mm[1], 0, 'g', 6)
+                                            .arg(ws.part_size_mm[2], 0, 'g', 6);
     details +=
         QStringLiteral("\n") + tr("%n marker(s)", nullptr, static_cast<int>(ws.markers.size()));
     QStringList markers;  // type and id are names, not words: "FPM 5 (60 mm)"
@@ -194,7 +194,7 @@ void MainWindow::loadDemoWorkstation() {
       markers << QStringLiteral("%1 %2 (%3 mm)")
                      .arg(QString::fromStdString(marker.type).toUpper())
                      .arg(marker.id)
-                     .arg(marker.size_mm);
+                     .arg(marker.size_mm, 0, 'g', 6);
     }
     if (!markers.isEmpty()) details += QStringLiteral(": ") + markers.join(QStringLiteral(", "));
     workstations_->setWorkstation(QString::fromStdString(ws.name), details);

@@ -41,7 +41,10 @@ class MainWindowTest : public QObject {
     auto* label = window.findChild<QLabel*>(QStringLiteral("workstationLabel"));
     QVERIFY(label != nullptr);
     QVERIFY2(label->text().contains(QStringLiteral("Demo cell")), qPrintable(label->text()));
-    // The markers the scenario renders (resources/demo/README.md: one source).
+    // The part's size from its CAD mesh and the markers the scenario renders
+    // (resources/demo/README.md: one source).
+    QVERIFY2(label->text().contains(QStringLiteral("(100 × 60 × 20 mm)")),
+             qPrintable(label->text()));
     QVERIFY2(label->text().contains(QStringLiteral("FPM 5 (60 mm), FPM 6 (60 mm), FPM 7 (60 mm), "
                                                    "FPM 8 (60 mm)")),
              qPrintable(label->text()));
