@@ -37,7 +37,8 @@ std::string StringField(const json& object, const std::string& name, const std::
 void RejectUnknownFields(const json& object, const std::vector<std::string>& known,
                          const std::string& where) {
   std::vector<std::string> problems;
-  for (const auto& [key, value] : object.items()) {
+  for (const auto& item : object.items()) {
+    const std::string& key = item.key();
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::string problem = "unknown field '" + key + "' (expected " + Join(known) + ")";
     if (key == "markers" || key == "calibration_plate" || key == "size_mm") {

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <map>
 #include <set>
+#include <stdexcept>
 
 #include "app/common/demo_devices.h"
 #include "app/common/demo_workstation.h"
