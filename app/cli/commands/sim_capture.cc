@@ -36,6 +36,7 @@
 
 namespace waymark::cli {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
+using namespace waymark::workflows;    // PlanHandEyePoses
 
 const char* const kSimCaptureUsage =
     "  waymark-cli sim capture --scenario S.json --out DIR --kind stereo|handeye [--views N]\n"
