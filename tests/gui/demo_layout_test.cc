@@ -28,12 +28,12 @@ namespace {
 constexpr int kWidthPx = 1280;  // half the thesis sensor
 constexpr int kHeightPx = 1024;
 
-// Accuracy of the FPM detector's sub-marker centres on rendered images (saddle point, Eq. 75),
-// against the renderer's as-built feature positions: fpm_detector_test bounds it at 0.08 px on
-// sharp rasterised markers (2 DN noise); the render adds defocus (under one pixel inside the
-// depth of field, Eq. 12), Poisson noise and the renderer's edge sampling. This test measures it
-// (MEASURED line) and holds it to 0.15 px.
-constexpr double kDetectorAccuracyPx = 0.15;
+// Accuracy of the FPM detector's sub-marker centres (saddle point, Eq. 75): fpm_detector_test
+// holds it to 0.08 px on rasterised markers with 2 DN noise. The render adds defocus (under one
+// pixel inside the depth of field, Eq. 12), Poisson noise and the renderer's edge sampling; this
+// test measures the error against the renderer's as-built features (MEASURED line: 0.044 px at
+// 1280 x 1024) and holds it to the same bound.
+constexpr double kDetectorAccuracyPx = 0.08;
 
 app::DemoWorkstation Demo() {
   return app::LoadDemoWorkstation(app::ResourceDirectory() / "demo" / "workstation.json");
@@ -160,8 +160,8 @@ TEST(DemoLayout, RenderedImagesShowFpmMarkers5To8WhereDescribed) {
 
         // A feature moves by at most half the ± print tolerance from its nominal place
         // (fpm_scenario_test), which the camera sees at fx / z px per metre.
-        const double print_px =
-            0.5 * rendered.print_tolerance_mm / 1000.0 * camera.fx / described_in_camera.z();
+        const double print_px = 0.5 * rendered.print_tolerance_mm / 1000.0 *
+                                camera.intrinsics().fx / described_in_camera.z();
         const double vs_truth = (seen - *as_built).norm();
         const double vs_described = (seen - *described).norm();
         worst_vs_truth_px = std::max(worst_vs_truth_px, vs_truth);
