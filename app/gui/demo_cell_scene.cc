@@ -24,6 +24,9 @@ using widgets::view3d::MarkerQuad;
 constexpr std::array<double, 6> kDemoJointsDeg = {180.0, -80.0, 85.0, -95.0, -90.0, 0.0};
 
 // Robot base on the mobile platform beside the table's -x edge, platform top at table height.
+// Not yet from the scenario: its docking pose (world_from_base) and view pose would need the
+// joints that reach that view, and engine/robot has no inverse kinematics yet; the live camera
+// view renders from the scenario's view pose (view_world_from_camera).
 const Eigen::Vector3d kBaseInWorld(-0.792, -0.164, 0.0);
 
 }  // namespace
