@@ -30,6 +30,18 @@ class MainWindowTest : public QObject {
   Q_OBJECT
 
  private slots:
+  // The application starts on the demo's simulated pair (app::MakeDemoCameraPair), not on the
+  // test-pattern stand-in, at the thesis resolution.
+  void defaultOptionsUseTheSimulatedDemoPair() {
+    const waymark::gui::MainWindowOptions options = waymark::gui::DefaultMainWindowOptions();
+    QVERIFY(options.camera_pair != nullptr);
+    QVERIFY(dynamic_cast<waymark::widgets::PatternCameraPair*>(options.camera_pair.get()) ==
+            nullptr);
+    QCOMPARE(options.camera_pair->Width(), 2560);
+    QCOMPARE(options.camera_pair->Height(), 2048);
+    QVERIFY(std::filesystem::is_regular_file(options.demo_workstation));
+  }
+
   void opensOnTheDemoWorkstation() {
     QCOMPARE(QGuiApplication::platformName(), QStringLiteral("xcb"));
     MainWindow window(waymark::gui_test::TestWindowOptions());
