@@ -9,11 +9,13 @@
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <optional>
 #include <sstream>
 
 #include "engine/calibration/calibration_cost.h"
 #include "engine/calibration/calibration_impl.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/geometry/pose_stats.h"
 #include "engine/geometry/rigid_fit.h"
@@ -22,8 +24,8 @@
 namespace waymark::calibration {
 namespace {
 
-using detail::HandEyePointCost;
 using detail::FromBlock;
+using detail::HandEyePointCost;
 using detail::PoseBlock;
 using detail::ToBlock;
 
@@ -58,8 +60,8 @@ ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& p
                          const std::vector<Pose>& camera_from_plate, double outlier_factor) {
   ChainSummary s;
   for (std::size_t k = 0; k < base_from_flange.size(); ++k) {
-    const Pose loop = Bare(z).inverse() * Bare(base_from_flange[k]) * Bare(x) *
-                      Bare(camera_from_plate[k]);
+    const Pose loop =
+        Bare(z).inverse() * Bare(base_from_flange[k]) * Bare(x) * Bare(camera_from_plate[k]);
     ChainError e;
     e.pose = pose_index[k];
     const Eigen::Vector3d t = loop.translation() * kMmPerM;
@@ -107,10 +109,13 @@ ChainSummary ChainErrors(const Pose& x, const Pose& z, const std::vector<int>& p
 struct LoopCost {
   LoopCost(const Pose& flange_from_base, const Pose& plate_from_camera, double joint6_rad,
            double sigma_rad, double sigma_m)
-      : fb_r(flange_from_base.rotation()), fb_t(flange_from_base.translation()),
-        pc_r(plate_from_camera.rotation()), pc_t(plate_from_camera.translation()),
+      : fb_r(flange_from_base.rotation()),
+        fb_t(flange_from_base.translation()),
+        pc_r(plate_from_camera.rotation()),
+        pc_t(plate_from_camera.translation()),
         rz6(Eigen::AngleAxisd(joint6_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix()),
-        inv_sigma_rad(1.0 / sigma_rad), inv_sigma_m(1.0 / sigma_m) {}
+        inv_sigma_rad(1.0 / sigma_rad),
+        inv_sigma_m(1.0 / sigma_m) {}
 
   // tilt: wrist-3 axis tilt (link-5 x, y; radians), held at zero unless estimated.
   template <typename T>
@@ -181,9 +186,8 @@ double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
   std::vector<Eigen::Vector3d> axes;
   for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
     for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
-      const Eigen::Vector3d rv =
-          RotationVectorFromRotation(base_from_flange[i].rotation().transpose() *
-                                     base_from_flange[j].rotation());
+      const Eigen::Vector3d rv = RotationVectorFromRotation(
+          base_from_flange[i].rotation().transpose() * base_from_flange[j].rotation());
       if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
     }
   }
@@ -191,7 +195,8 @@ double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
   for (std::size_t a = 0; a < axes.size(); ++a) {
     for (std::size_t b = a + 1; b < axes.size(); ++b) {
       // Axes are lines: a and -a are the same axis.
-      spread = std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
+      spread =
+          std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
     }
   }
   return spread;
@@ -226,9 +231,479 @@ void XzStandardDeviations(ceres::Problem& problem, const PoseBlock& xb, const Po
   const double scale = 2.0 * final_cost / dof;
   Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
   covariance.GetCovarianceBlock(xb.data(), xb.data(), c.data());
-  for (int i = 0; i < 6; ++i) result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+  for (int i = 0; i < 6; ++i)
+    result.flange_from_camera_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
   covariance.GetCovarianceBlock(zb.data(), zb.data(), c.data());
-  for (int i = 0; i < 6; ++i) result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+  for (int i = 0; i < 6; ++i)
+    result.base_from_plate_std.push_back(std::sqrt(std::max(0.0, scale * c(i, i))));
+}
+
+// The poses whose plate pose could be measured, in input order: the rows every later step uses.
+struct UsablePoses {
+  std::vector<int> index;               // into the input poses
+  std::vector<Pose> base_from_flange;   // bare isometries
+  std::vector<Pose> camera_from_plate;  // from the stereo observation
+};
+
+// The inputs every step reads, and the usable poses found by the first step.
+struct HandEyeProblem {
+  const StereoRig& rig;
+  const std::vector<Eigen::Vector3d>& plate_points;
+  const std::vector<HandEyePose>& poses;
+  const HandEyeOptions& options;
+  UsablePoses usable;
+};
+
+// Step 1: camera_from_plate per robot pose; the poses without one are listed as unusable.
+UsablePoses MeasurePlatePoses(const StereoRig& rig,
+                              const std::vector<Eigen::Vector3d>& plate_points,
+                              const std::vector<HandEyePose>& poses,
+                              std::vector<int>& unusable_poses) {
+  UsablePoses usable;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto plate = PlatePoseFromStereo(rig, plate_points, poses[i].left, poses[i].right);
+    if (!plate) {
+      unusable_poses.push_back(static_cast<int>(i));
+      continue;
+    }
+    usable.index.push_back(static_cast<int>(i));
+    usable.base_from_flange.push_back(Bare(poses[i].base_from_flange));
+    usable.camera_from_plate.push_back(*plate);
+  }
+  return usable;
+}
+
+// Fewer usable poses than min_poses: sets the status and a message that says what to do.
+bool TooFewPoses(const HandEyeProblem& p, HandEyeResult& result) {
+  const std::size_t n = p.usable.index.size();
+  if (static_cast<int>(n) >= p.options.min_poses) return false;
+  result.status = HandEyeStatus::kTooFewPoses;
+  result.message = std::to_string(n) + " of " + std::to_string(p.poses.size()) +
+                   " robot poses show the plate well enough (need " +
+                   std::to_string(p.options.min_poses) + ", better " +
+                   std::to_string(p.options.recommended_poses) +
+                   "). Move the robot so that the whole plate is visible in both cameras.";
+  return true;
+}
+
+// The flange turned about (nearly) one axis only, so Eq. 81 does not determine X: sets the
+// status and a message that says what to do.
+bool DegenerateMotion(double spread_deg, const HandEyeOptions& options, HandEyeResult& result) {
+  if (!(spread_deg < options.min_axis_spread_deg)) return false;
+  result.status = HandEyeStatus::kDegenerateMotion;
+  std::ostringstream m;
+  m.precision(3);
+  m << "the flange rotated about (nearly) one axis only (axes spread " << spread_deg
+    << " deg, need " << options.min_axis_spread_deg
+    << " deg): the hand-eye transform is not determined. Add poses that tilt the camera about "
+       "a second, different axis.";
+  result.message = m.str();
+  return true;
+}
+
+// The motions in the argument layout of OpenCV's hand-eye solvers (g = gripper = flange,
+// b = base, t = target = plate, c = camera).
+struct CvMotions {
+  std::vector<cv::Mat> r_g2b, t_g2b, r_t2c, t_t2c, r_b2g, t_b2g;
+};
+
+CvMotions ToCvMotions(const UsablePoses& usable) {
+  CvMotions m;
+  for (std::size_t k = 0; k < usable.index.size(); ++k) {
+    cv::Mat r, t;
+    cv::eigen2cv(Eigen::Matrix3d(usable.base_from_flange[k].rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(usable.base_from_flange[k].translation()), t);
+    m.r_g2b.push_back(r.clone());
+    m.t_g2b.push_back(t.clone());
+    const Pose flange_from_base = usable.base_from_flange[k].inverse();
+    cv::eigen2cv(Eigen::Matrix3d(flange_from_base.rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(flange_from_base.translation()), t);
+    m.r_b2g.push_back(r.clone());
+    m.t_b2g.push_back(t.clone());
+    cv::eigen2cv(Eigen::Matrix3d(usable.camera_from_plate[k].rotation()), r);
+    cv::eigen2cv(Eigen::Vector3d(usable.camera_from_plate[k].translation()), t);
+    m.r_t2c.push_back(r.clone());
+    m.t_t2c.push_back(t.clone());
+  }
+  return m;
+}
+
+struct ClosedForm {
+  Pose x, z;
+  double score;
+};
+
+// Step 2's judge: validates and scores each closed-form candidate by its chain error, records
+// it in result.candidates and keeps the best (OpenCV can return NaN or nonsense: issues 17986,
+// 20974).
+class CandidateRanking {
+ public:
+  CandidateRanking(const UsablePoses& usable, double outlier_factor, HandEyeResult& result)
+      : usable_(usable), outlier_factor_(outlier_factor), result_(result) {}
+
+  void Consider(const std::string& method, std::optional<Pose> x, std::optional<Pose> z) {
+    HandEyeCandidate c;
+    c.method = method;
+    if (!x) {
+      c.rejection = "returned no valid rotation (NaN or not orthonormal)";
+    } else {
+      if (!z) {
+        // Eq. 84: Z = base_from_flange_i * X * camera_from_plate_i, averaged on SE(3).
+        std::vector<Pose> samples;
+        for (std::size_t k = 0; k < usable_.index.size(); ++k) {
+          samples.push_back(usable_.base_from_flange[k] * *x * usable_.camera_from_plate[k]);
+        }
+        z = MeanPose(samples).mean;
+      }
+      const ChainSummary s = ChainErrors(*x, *z, usable_.index, usable_.base_from_flange,
+                                         usable_.camera_from_plate, outlier_factor_);
+      c.mean_chain_translation_mm = s.mean_t_mm;
+      c.mean_chain_rotation_deg = s.mean_r_deg;
+      if (!std::isfinite(s.mean_t_mm) || !std::isfinite(s.mean_r_deg)) {
+        c.rejection = "chain error is not finite";
+      } else if (s.mean_t_mm > 100.0 || s.mean_r_deg > 20.0) {
+        c.rejection = "implausible: the closed loop misses by " + std::to_string(s.mean_t_mm) +
+                      " mm on average";
+      } else {
+        c.valid = true;
+        // 1 mm of loop error weighs like 0.1 degree.
+        const double score = s.mean_t_mm + 10.0 * s.mean_r_deg;
+        if (!best_ || score < best_->score) {
+          best_ = ClosedForm{*x, *z, score};
+          result_.initial_method = method;
+        }
+      }
+    }
+    result_.candidates.push_back(c);
+  }
+
+  // A method that threw: recorded with OpenCV's words.
+  void Failed(const std::string& method, const cv::Exception& e) {
+    Consider(method, std::nullopt, std::nullopt);
+    result_.candidates.back().rejection = std::string("OpenCV error: ") + e.what();
+  }
+
+  const std::optional<ClosedForm>& best() const { return best_; }
+
+ private:
+  const UsablePoses& usable_;
+  double outlier_factor_;
+  HandEyeResult& result_;
+  std::optional<ClosedForm> best_;
+};
+
+// Step 2a: the AX = XB solvers give X; Z follows from Eq. 84.
+void TryHandEyeMethods(const CvMotions& m, CandidateRanking& ranking) {
+  const std::pair<cv::HandEyeCalibrationMethod, const char*> hand_eye_methods[] = {
+      {cv::CALIB_HAND_EYE_TSAI, "Tsai"},
+      {cv::CALIB_HAND_EYE_PARK, "Park"},
+      {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},
+      {cv::CALIB_HAND_EYE_ANDREFF, "Andreff"},
+      {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
+  for (const auto& [method, name] : hand_eye_methods) {
+    cv::Mat r, t;
+    try {
+      cv::calibrateHandEye(m.r_g2b, m.t_g2b, m.r_t2c, m.t_t2c, r, t, method);
+      ranking.Consider(name, PoseFromCv(r, t), std::nullopt);
+    } catch (const cv::Exception& e) {
+      ranking.Failed(name, e);
+    }
+  }
+}
+
+// Step 2b: the AX = ZB solvers give X and Z together.
+void TryRobotWorldMethods(const CvMotions& m, CandidateRanking& ranking) {
+  const std::pair<cv::RobotWorldHandEyeCalibrationMethod, const char*> robot_world_methods[] = {
+      {cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH, "Shah"}, {cv::CALIB_ROBOT_WORLD_HAND_EYE_LI, "Li"}};
+  for (const auto& [method, name] : robot_world_methods) {
+    cv::Mat r_b2w, t_b2w, r_g2c, t_g2c;
+    try {
+      // world = plate: world2cam = camera_from_plate; base2gripper = flange_from_base;
+      // outputs base2world = plate_from_base and gripper2cam = camera_from_flange.
+      cv::calibrateRobotWorldHandEye(m.r_t2c, m.t_t2c, m.r_b2g, m.t_b2g, r_b2w, t_b2w, r_g2c, t_g2c,
+                                     method);
+      const auto plate_from_base = PoseFromCv(r_b2w, t_b2w);
+      const auto camera_from_flange = PoseFromCv(r_g2c, t_g2c);
+      ranking.Consider(
+          name,
+          camera_from_flange ? std::optional<Pose>(camera_from_flange->inverse()) : std::nullopt,
+          plate_from_base ? std::optional<Pose>(plate_from_base->inverse()) : std::nullopt);
+    } catch (const cv::Exception& e) {
+      ranking.Failed(name, e);
+    }
+  }
+}
+
+// Step 2: every closed-form candidate recorded in result.candidates; the best one, if any is
+// plausible.
+std::optional<ClosedForm> BestClosedForm(const HandEyeProblem& p, HandEyeResult& result) {
+  const CvMotions motions = ToCvMotions(p.usable);
+  CandidateRanking ranking(p.usable, p.options.outlier_factor, result);
+  TryHandEyeMethods(motions, ranking);
+  TryRobotWorldMethods(motions, ranking);
+  return ranking.best();
+}
+
+// A refinement whose solver gave no usable solution ends the calibration.
+bool FailedRefinement(const ceres::Solver::Summary& summary, HandEyeResult& result) {
+  if (summary.IsSolutionUsable()) return false;
+  result.status = HandEyeStatus::kNoConvergence;
+  result.message = "the hand-eye refinement failed: " + summary.message;
+  return true;
+}
+
+// Step 3a: X and Z (and optionally the intrinsics) by the reprojection error of every plate mark
+// in both cameras. Returns false when the solver fails (result says why).
+bool RefineInImageSpace(const HandEyeProblem& p, const CancellationToken& cancel, Pose& x, Pose& z,
+                        HandEyeResult& result) {
+  const HandEyeOptions& options = p.options;
+  std::vector<double> left_intr = p.rig.left().Parameters();
+  std::vector<double> right_intr = p.rig.right().Parameters();
+  PoseBlock xb = ToBlock(x);
+  PoseBlock zb = ToBlock(z);
+  ceres::Problem problem;
+  problem.AddParameterBlock(left_intr.data(), CameraModel::kParameterCount);
+  problem.AddParameterBlock(right_intr.data(), CameraModel::kParameterCount);
+  if (!options.refine_intrinsics) {
+    problem.SetParameterBlockConstant(left_intr.data());
+    problem.SetParameterBlockConstant(right_intr.data());
+  } else {
+    problem.SetManifold(left_intr.data(), new ceres::SubsetManifold(10, {4}));
+    problem.SetManifold(right_intr.data(), new ceres::SubsetManifold(10, {4}));
+  }
+  const Eigen::Matrix3d rl_r = p.rig.right_from_left().rotation();
+  const Eigen::Vector3d rl_t = p.rig.right_from_left().translation();
+  int residuals = 0;
+  for (std::size_t k = 0; k < p.usable.index.size(); ++k) {
+    const Pose flange_from_base = p.usable.base_from_flange[k].inverse();
+    const Eigen::Matrix3d fb_r = flange_from_base.rotation();
+    const Eigen::Vector3d fb_t = flange_from_base.translation();
+    for (const bool right : {false, true}) {
+      const HandEyePose& pose = p.poses[p.usable.index[k]];
+      const PlateObservation& obs = right ? pose.right : pose.left;
+      for (std::size_t i = 0; i < obs.point_ids.size(); ++i) {
+        auto* cost =
+            new ceres::AutoDiffCostFunction<HandEyePointCost, 2, 10, 6, 6>(new HandEyePointCost(
+                p.plate_points.at(obs.point_ids[i]), obs.pixels[i], fb_r, fb_t, right, rl_r, rl_t));
+        problem.AddResidualBlock(
+            cost,
+            options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr,
+            right ? right_intr.data() : left_intr.data(), xb.data(), zb.data());
+        residuals += 2;
+      }
+    }
+  }
+  const ceres::Solver::Summary summary = SolveRefinement(problem, options.max_iterations, 1e-12);
+  cancel.ThrowIfCancelled();
+  if (FailedRefinement(summary, result)) return false;
+  x = FromBlock(xb);
+  z = FromBlock(zb);
+  result.rms_px = residuals > 0 ? std::sqrt(2.0 * summary.final_cost / (residuals / 2)) : 0.0;
+  XzStandardDeviations(problem, xb, zb, summary.final_cost, residuals - 12, result);
+  return true;
+}
+
+// Step 3b: X and Z by the closed loop in pose space, weighted by the robot's error (Eq. 85),
+// started from the closed form (the image-space optimum is pulled by the robot's errors).
+// Returns false when the solver fails (result says why).
+bool RefineInRobotPoseSpace(const HandEyeProblem& p, const ClosedForm& closed_form,
+                            const CancellationToken& cancel, Pose& x, Pose& z,
+                            HandEyeResult& result) {
+  const HandEyeOptions& options = p.options;
+  const UsablePoses& usable = p.usable;
+  result.refinement_used = HandEyeRefinement::kRobotPose;
+  result.flange_from_camera_std.clear();
+  result.base_from_plate_std.clear();
+  PoseBlock xb = ToBlock(closed_form.x);
+  PoseBlock zb = ToBlock(closed_form.z);
+  ceres::Problem problem;
+  std::array<double, 2> tilt{0.0, 0.0};
+  bool with_tilt = options.estimate_wrist_axis_tilt;
+  for (const int i : usable.index) with_tilt = with_tilt && p.poses[i].joint6_rad.has_value();
+  for (std::size_t k = 0; k < usable.index.size(); ++k) {
+    auto* cost = new ceres::AutoDiffCostFunction<LoopCost, 6, 6, 6, 2>(
+        new LoopCost(usable.base_from_flange[k].inverse(), usable.camera_from_plate[k].inverse(),
+                     p.poses[usable.index[k]].joint6_rad.value_or(0.0),
+                     RadFromDeg(options.robot_sigma_deg), MFromMm(options.robot_sigma_mm)));
+    // A pose whose loop misses by more than 3 sigma of the robot counts less.
+    problem.AddResidualBlock(cost, new ceres::HuberLoss(3.0), xb.data(), zb.data(), tilt.data());
+  }
+  if (!with_tilt) problem.SetParameterBlockConstant(tilt.data());
+  const ceres::Solver::Summary summary = SolveRefinement(problem, options.max_iterations, 1e-14);
+  cancel.ThrowIfCancelled();
+  if (FailedRefinement(summary, result)) return false;
+  x = FromBlock(xb);
+  z = FromBlock(zb);
+  if (with_tilt) {
+    result.wrist_axis_tilt_deg = Eigen::Vector2d(DegFromRad(tilt[0]), DegFromRad(tilt[1]));
+  } else if (options.estimate_wrist_axis_tilt) {
+    result.verdict.push_back(
+        "The wrist-axis tilt was not estimated: not every pose has its "
+        "joint-6 angle.");
+  }
+  const int dof = 6 * static_cast<int>(usable.index.size()) - 12 - (with_tilt ? 2 : 0);
+  // Scaled by the observed loop residual: the robot's real error, not the assumed sigma.
+  XzStandardDeviations(problem, xb, zb, summary.final_cost, dof, result);
+  result.rms_px = ReprojectionRmsPx(p.rig, p.plate_points, p.poses, usable.index,
+                                    usable.base_from_flange, x, z);
+  return true;
+}
+
+// Step 3: the refinement the options ask for (kAuto: image space, then pose space when the
+// image residual says the robot's error dominates). Returns false when a solver fails.
+bool Refine(const HandEyeProblem& p, const ClosedForm& closed_form, const CancellationToken& cancel,
+            Pose& x, Pose& z, HandEyeResult& result) {
+  const HandEyeOptions& options = p.options;
+  if (options.refine && options.refinement != HandEyeRefinement::kRobotPose) {
+    if (!RefineInImageSpace(p, cancel, x, z, result)) return false;
+  }
+  const bool robot_dominates =
+      options.refinement == HandEyeRefinement::kAuto && result.rms_px > options.max_image_rms_px;
+  if (options.refine && (options.refinement == HandEyeRefinement::kRobotPose || robot_dominates)) {
+    if (!RefineInRobotPoseSpace(p, closed_form, cancel, x, z, result)) return false;
+  }
+  return true;
+}
+
+// Step 4: the chain error of Eq. 87 per pose, as Table 35 reports it.
+ChainSummary ReportChainErrors(const HandEyeProblem& p, const Pose& x, const Pose& z,
+                               HandEyeResult& result) {
+  const ChainSummary chain = ChainErrors(x, z, p.usable.index, p.usable.base_from_flange,
+                                         p.usable.camera_from_plate, p.options.outlier_factor);
+  result.chain_errors = chain.errors;
+  result.mean_chain_translation_mm = chain.mean_t_mm;
+  result.max_chain_translation_mm = chain.max_t_mm;
+  result.mean_chain_rotation_deg = chain.mean_r_deg;
+  result.max_chain_rotation_deg = chain.max_r_deg;
+  return chain;
+}
+
+// Verdict: enough poses for a reliable result?
+void JudgePoseCount(const HandEyeProblem& p, HandEyeResult& result) {
+  const std::size_t n = p.usable.index.size();
+  if (static_cast<int>(n) < p.options.recommended_poses) {
+    result.good_enough = false;
+    result.verdict.push_back(std::to_string(n) + " usable poses; " +
+                             std::to_string(p.options.recommended_poses) +
+                             " or more give a reliable result. Add poses.");
+  } else {
+    result.verdict.push_back(std::to_string(n) + " usable poses: enough.");
+  }
+}
+
+// Verdict: do the motions turn about different enough axes?
+void JudgeAxisSpread(double spread_deg, HandEyeResult& result) {
+  std::ostringstream line;
+  line.precision(3);
+  line << "Rotation axes of the motions spread " << spread_deg << " degrees";
+  if (spread_deg < 30.0) {
+    result.good_enough = false;
+    line << ": add poses that tilt the camera about a different axis (30 degrees or more apart).";
+  } else {
+    line << ": good.";
+  }
+  result.verdict.push_back(line.str());
+}
+
+// Verdict: poses whose loop does not fit the others.
+void JudgeOutliers(const ChainSummary& chain, HandEyeResult& result) {
+  const auto outliers = std::count_if(chain.errors.begin(), chain.errors.end(),
+                                      [](const ChainError& e) { return e.outlier; });
+  if (outliers == 0) return;
+  result.good_enough = false;
+  std::string list;
+  for (const ChainError& e : chain.errors) {
+    if (e.outlier) list += (list.empty() ? "" : ", ") + std::to_string(e.pose);
+  }
+  result.verdict.push_back(std::to_string(outliers) + " poses (" + list +
+                           ") do not fit the others: their robot pose may not belong to the "
+                           "image, or the robot moved while grabbing. Repeat or remove them.");
+}
+
+// Verdict after the pose-space refinement: the robot's share, the flange-frame error E_i each
+// pose would need (Eq. 85 residual), against the robot's expected accuracy.
+void JudgeRobotShare(const HandEyeProblem& p, const Pose& x, const Pose& z, HandEyeResult& result) {
+  const HandEyeOptions& options = p.options;
+  const UsablePoses& usable = p.usable;
+  double sum_r2 = 0.0, sum_t2 = 0.0;
+  for (std::size_t k = 0; k < usable.index.size(); ++k) {
+    Pose e = usable.base_from_flange[k].inverse() * z * usable.camera_from_plate[k].inverse() *
+             x.inverse();
+    if (result.wrist_axis_tilt_deg) {
+      const Eigen::Matrix3d rz6 =
+          Eigen::AngleAxisd(p.poses[usable.index[k]].joint6_rad.value_or(0.0),
+                            Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
+      const Eigen::Vector3d t(RadFromDeg(result.wrist_axis_tilt_deg->x()),
+                              RadFromDeg(result.wrist_axis_tilt_deg->y()), 0.0);
+      e = Pose(rz6.transpose() * RotationFromRotationVector(t) * rz6, Eigen::Vector3d::Zero())
+              .inverse() *
+          e;
+    }
+    sum_r2 += std::pow(DegFromRad(RotationAngle(e.rotation())), 2);
+    sum_t2 += std::pow(MmFromM(e.translation().norm()), 2);
+  }
+  const double rms_deg = std::sqrt(sum_r2 / usable.index.size());
+  const double rms_mm = std::sqrt(sum_t2 / usable.index.size());
+  std::ostringstream r;
+  r.precision(3);
+  r << "The robot poses miss the closed loop by " << rms_mm << " mm / " << rms_deg
+    << " deg RMS at the flange";
+  // sqrt(3) sigma per axis is the expected norm; 3 times that is implausible for the robot.
+  if (rms_mm > 3.0 * std::sqrt(3.0) * options.robot_sigma_mm ||
+      rms_deg > 3.0 * std::sqrt(3.0) * options.robot_sigma_deg) {
+    result.good_enough = false;
+    r << ": far more than the robot's expected accuracy (" << options.robot_sigma_mm << " mm / "
+      << options.robot_sigma_deg
+      << " deg per axis). Check that each robot pose belongs to its image and that the stereo "
+         "calibration is valid.";
+  } else {
+    r << ": consistent with the robot's absolute accuracy; that error, not the cameras, limits "
+         "the hand-eye result.";
+  }
+  result.verdict.push_back(r.str());
+}
+
+// Verdict after the image-space refinement: residuals the stereo noise cannot explain.
+void JudgeImageResiduals(const HandEyeOptions& options, HandEyeResult& result) {
+  if (!(result.rms_px > options.max_image_rms_px)) return;
+  result.good_enough = false;
+  std::ostringstream r;
+  r.precision(3);
+  r << "Image residuals " << result.rms_px
+    << " px are larger than the stereo noise (~0.1 px): check the stereo calibration and that "
+       "the robot had settled before each grab.";
+  result.verdict.push_back(r.str());
+}
+
+// Step 4, the verdict: plain words on whether the pose set was good enough.
+void Judge(const HandEyeProblem& p, double spread_deg, const ChainSummary& chain, const Pose& x,
+           const Pose& z, HandEyeResult& result) {
+  result.good_enough = true;
+  JudgePoseCount(p, result);
+  JudgeAxisSpread(spread_deg, result);
+  JudgeOutliers(chain, result);
+  if (p.options.refine && result.refinement_used == HandEyeRefinement::kRobotPose) {
+    JudgeRobotShare(p, x, z, result);
+  }
+  if (p.options.refine && result.refinement_used == HandEyeRefinement::kImageSpace) {
+    JudgeImageResiduals(p.options, result);
+  }
+  if (!result.unusable_poses.empty()) {
+    result.verdict.push_back(std::to_string(result.unusable_poses.size()) +
+                             " poses were skipped because the plate was not seen well enough.");
+  }
+}
+
+// The one-line summary of a calibration that succeeded.
+std::string SuccessMessage(std::size_t pose_count, const std::string& initial_method,
+                           const ChainSummary& chain) {
+  std::ostringstream m;
+  m.precision(3);
+  m << "hand-eye calibrated from " << pose_count << " poses (start: " << initial_method
+    << "): chain error mean " << chain.mean_t_mm << " mm / " << chain.mean_r_deg << " deg, max "
+    << chain.max_t_mm << " mm / " << chain.max_r_deg << " deg";
+  return m.str();
 }
 
 }  // namespace
@@ -345,354 +820,42 @@ std::optional<Pose> PlatePoseFromMono(const CameraModel& camera,
 
 HandEyeResult CalibrateHandEye(const StereoRig& rig,
                                const std::vector<Eigen::Vector3d>& plate_points,
-                               const std::vector<HandEyePose>& poses,
-                               const HandEyeOptions& options, const CancellationToken& cancel,
-                               ProgressSink& progress) {
+                               const std::vector<HandEyePose>& poses, const HandEyeOptions& options,
+                               const CancellationToken& cancel, ProgressSink& progress) {
   HandEyeResult result;
   if (const auto problems = options.Validate(); !problems.empty()) {
-    for (const auto& p : problems) result.message += (result.message.empty() ? "" : "; ") + p;
-    result.message = "invalid hand-eye options: " + result.message;
+    result.message = "invalid hand-eye options: " + Join(problems, "; ");
     return result;
   }
-  // 1. Plate pose per robot pose.
-  std::vector<int> index;
-  std::vector<Pose> base_from_flange;
-  std::vector<Pose> camera_from_plate;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    const auto plate = PlatePoseFromStereo(rig, plate_points, poses[i].left, poses[i].right);
-    if (!plate) {
-      result.unusable_poses.push_back(static_cast<int>(i));
-      continue;
-    }
-    index.push_back(static_cast<int>(i));
-    base_from_flange.push_back(Bare(poses[i].base_from_flange));
-    camera_from_plate.push_back(*plate);
-  }
+  HandEyeProblem p{rig, plate_points, poses, options,
+                   MeasurePlatePoses(rig, plate_points, poses, result.unusable_poses)};
   progress.Report(0.1, "plate poses");
-  if (static_cast<int>(index.size()) < options.min_poses) {
-    result.status = HandEyeStatus::kTooFewPoses;
-    result.message = std::to_string(index.size()) + " of " + std::to_string(poses.size()) +
-                     " robot poses show the plate well enough (need " +
-                     std::to_string(options.min_poses) + ", better " +
-                     std::to_string(options.recommended_poses) +
-                     "). Move the robot so that the whole plate is visible in both cameras.";
-    return result;
-  }
-  const double spread = AxisSpreadDeg(base_from_flange);
-  if (spread < options.min_axis_spread_deg) {
-    result.status = HandEyeStatus::kDegenerateMotion;
-    std::ostringstream m;
-    m.precision(3);
-    m << "the flange rotated about (nearly) one axis only (axes spread " << spread
-      << " deg, need " << options.min_axis_spread_deg
-      << " deg): the hand-eye transform is not determined. Add poses that tilt the camera about "
-         "a second, different axis.";
-    result.message = m.str();
-    return result;
-  }
+  if (TooFewPoses(p, result)) return result;
+  const double spread_deg = AxisSpreadDeg(p.usable.base_from_flange);
+  if (DegenerateMotion(spread_deg, options, result)) return result;
 
-  // 2. Closed-form candidates.
-  std::vector<cv::Mat> r_g2b, t_g2b, r_t2c, t_t2c, r_b2g, t_b2g;
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    cv::Mat r, t;
-    cv::eigen2cv(Eigen::Matrix3d(base_from_flange[k].rotation()), r);
-    cv::eigen2cv(Eigen::Vector3d(base_from_flange[k].translation()), t);
-    r_g2b.push_back(r.clone());
-    t_g2b.push_back(t.clone());
-    const Pose flange_from_base = base_from_flange[k].inverse();
-    cv::eigen2cv(Eigen::Matrix3d(flange_from_base.rotation()), r);
-    cv::eigen2cv(Eigen::Vector3d(flange_from_base.translation()), t);
-    r_b2g.push_back(r.clone());
-    t_b2g.push_back(t.clone());
-    cv::eigen2cv(Eigen::Matrix3d(camera_from_plate[k].rotation()), r);
-    cv::eigen2cv(Eigen::Vector3d(camera_from_plate[k].translation()), t);
-    r_t2c.push_back(r.clone());
-    t_t2c.push_back(t.clone());
-  }
-  struct Found {
-    Pose x, z;
-    double score;
-  };
-  std::optional<Found> best;
-  auto consider = [&](const std::string& method, std::optional<Pose> x, std::optional<Pose> z) {
-    HandEyeCandidate c;
-    c.method = method;
-    if (!x) {
-      c.rejection = "returned no valid rotation (NaN or not orthonormal)";
-    } else {
-      if (!z) {
-        // Eq. 84: Z = base_from_flange_i * X * camera_from_plate_i, averaged on SE(3).
-        std::vector<Pose> samples;
-        for (std::size_t k = 0; k < index.size(); ++k) {
-          samples.push_back(base_from_flange[k] * *x * camera_from_plate[k]);
-        }
-        z = MeanPose(samples).mean;
-      }
-      const ChainSummary s = ChainErrors(*x, *z, index, base_from_flange, camera_from_plate,
-                                         options.outlier_factor);
-      c.mean_chain_translation_mm = s.mean_t_mm;
-      c.mean_chain_rotation_deg = s.mean_r_deg;
-      if (!std::isfinite(s.mean_t_mm) || !std::isfinite(s.mean_r_deg)) {
-        c.rejection = "chain error is not finite";
-      } else if (s.mean_t_mm > 100.0 || s.mean_r_deg > 20.0) {
-        c.rejection = "implausible: the closed loop misses by " + std::to_string(s.mean_t_mm) +
-                      " mm on average";
-      } else {
-        c.valid = true;
-        // 1 mm of loop error weighs like 0.1 degree.
-        const double score = s.mean_t_mm + 10.0 * s.mean_r_deg;
-        if (!best || score < best->score) {
-          best = Found{*x, *z, score};
-          result.initial_method = method;
-        }
-      }
-    }
-    result.candidates.push_back(c);
-  };
-  const std::pair<cv::HandEyeCalibrationMethod, const char*> hand_eye_methods[] = {
-      {cv::CALIB_HAND_EYE_TSAI, "Tsai"},       {cv::CALIB_HAND_EYE_PARK, "Park"},
-      {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},   {cv::CALIB_HAND_EYE_ANDREFF, "Andreff"},
-      {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
-  for (const auto& [method, name] : hand_eye_methods) {
-    cv::Mat r, t;
-    try {
-      cv::calibrateHandEye(r_g2b, t_g2b, r_t2c, t_t2c, r, t, method);
-      consider(name, PoseFromCv(r, t), std::nullopt);
-    } catch (const cv::Exception& e) {
-      consider(name, std::nullopt, std::nullopt);
-      result.candidates.back().rejection = std::string("OpenCV error: ") + e.what();
-    }
-  }
-  const std::pair<cv::RobotWorldHandEyeCalibrationMethod, const char*> robot_world_methods[] = {
-      {cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH, "Shah"}, {cv::CALIB_ROBOT_WORLD_HAND_EYE_LI, "Li"}};
-  for (const auto& [method, name] : robot_world_methods) {
-    cv::Mat r_b2w, t_b2w, r_g2c, t_g2c;
-    try {
-      // world = plate: world2cam = camera_from_plate; base2gripper = flange_from_base;
-      // outputs base2world = plate_from_base and gripper2cam = camera_from_flange.
-      cv::calibrateRobotWorldHandEye(r_t2c, t_t2c, r_b2g, t_b2g, r_b2w, t_b2w, r_g2c, t_g2c,
-                                     method);
-      const auto plate_from_base = PoseFromCv(r_b2w, t_b2w);
-      const auto camera_from_flange = PoseFromCv(r_g2c, t_g2c);
-      consider(name,
-               camera_from_flange ? std::optional<Pose>(camera_from_flange->inverse())
-                                  : std::nullopt,
-               plate_from_base ? std::optional<Pose>(plate_from_base->inverse()) : std::nullopt);
-    } catch (const cv::Exception& e) {
-      consider(name, std::nullopt, std::nullopt);
-      result.candidates.back().rejection = std::string("OpenCV error: ") + e.what();
-    }
-  }
+  const std::optional<ClosedForm> closed_form = BestClosedForm(p, result);
   cancel.ThrowIfCancelled();
   progress.Report(0.3, "closed form");
-  if (!best) {
+  if (!closed_form) {
     result.status = HandEyeStatus::kNoConvergence;
-    result.message = "no closed-form hand-eye method gave a plausible result; check that the "
-                     "robot poses belong to the images (same order) and are in metres";
+    result.message =
+        "no closed-form hand-eye method gave a plausible result; check that the "
+        "robot poses belong to the images (same order) and are in metres";
     return result;
   }
-  Pose x = best->x;
-  Pose z = best->z;
 
-  // 3a. Image-space refinement of X and Z.
-  const Pose x_closed_form = x;
-  const Pose z_closed_form = z;
-  if (options.refine && options.refinement != HandEyeRefinement::kRobotPose) {
-    std::vector<double> left_intr = rig.left().Parameters();
-    std::vector<double> right_intr = rig.right().Parameters();
-    PoseBlock xb = ToBlock(x);
-    PoseBlock zb = ToBlock(z);
-    ceres::Problem problem;
-    problem.AddParameterBlock(left_intr.data(), CameraModel::kParameterCount);
-    problem.AddParameterBlock(right_intr.data(), CameraModel::kParameterCount);
-    if (!options.refine_intrinsics) {
-      problem.SetParameterBlockConstant(left_intr.data());
-      problem.SetParameterBlockConstant(right_intr.data());
-    } else {
-      problem.SetManifold(left_intr.data(), new ceres::SubsetManifold(10, {4}));
-      problem.SetManifold(right_intr.data(), new ceres::SubsetManifold(10, {4}));
-    }
-    const Eigen::Matrix3d rl_r = rig.right_from_left().rotation();
-    const Eigen::Vector3d rl_t = rig.right_from_left().translation();
-    int residuals = 0;
-    for (std::size_t k = 0; k < index.size(); ++k) {
-      const Pose flange_from_base = base_from_flange[k].inverse();
-      const Eigen::Matrix3d fb_r = flange_from_base.rotation();
-      const Eigen::Vector3d fb_t = flange_from_base.translation();
-      for (const bool right : {false, true}) {
-        const PlateObservation& obs = right ? poses[index[k]].right : poses[index[k]].left;
-        for (std::size_t i = 0; i < obs.point_ids.size(); ++i) {
-          auto* cost = new ceres::AutoDiffCostFunction<HandEyePointCost, 2, 10, 6, 6>(
-              new HandEyePointCost(plate_points.at(obs.point_ids[i]), obs.pixels[i], fb_r, fb_t,
-                                   right, rl_r, rl_t));
-          problem.AddResidualBlock(
-              cost, options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr,
-              right ? right_intr.data() : left_intr.data(), xb.data(), zb.data());
-          residuals += 2;
-        }
-      }
-    }
-    const ceres::Solver::Summary summary =
-        SolveRefinement(problem, options.max_iterations, 1e-12);
-    cancel.ThrowIfCancelled();
-    if (!summary.IsSolutionUsable()) {
-      result.status = HandEyeStatus::kNoConvergence;
-      result.message = "the hand-eye refinement failed: " + summary.message;
-      return result;
-    }
-    x = FromBlock(xb);
-    z = FromBlock(zb);
-    result.rms_px = residuals > 0 ? std::sqrt(2.0 * summary.final_cost / (residuals / 2)) : 0.0;
-    XzStandardDeviations(problem, xb, zb, summary.final_cost, residuals - 12, result);
-  }
-  // 3b. Pose-space refinement of X and Z, weighted by the robot's error (Eq. 85).
-  const bool robot_dominates = options.refinement == HandEyeRefinement::kAuto &&
-                               result.rms_px > options.max_image_rms_px;
-  if (options.refine && (options.refinement == HandEyeRefinement::kRobotPose || robot_dominates)) {
-    result.refinement_used = HandEyeRefinement::kRobotPose;
-    result.flange_from_camera_std.clear();
-    result.base_from_plate_std.clear();
-    // From the closed form: the image-space optimum is pulled by the robot's errors.
-    PoseBlock xb = ToBlock(x_closed_form);
-    PoseBlock zb = ToBlock(z_closed_form);
-    ceres::Problem problem;
-    std::array<double, 2> tilt{0.0, 0.0};
-    bool with_tilt = options.estimate_wrist_axis_tilt;
-    for (const int i : index) with_tilt = with_tilt && poses[i].joint6_rad.has_value();
-    for (std::size_t k = 0; k < index.size(); ++k) {
-      auto* cost = new ceres::AutoDiffCostFunction<LoopCost, 6, 6, 6, 2>(
-          new LoopCost(base_from_flange[k].inverse(), camera_from_plate[k].inverse(),
-                       poses[index[k]].joint6_rad.value_or(0.0),
-                       RadFromDeg(options.robot_sigma_deg), MFromMm(options.robot_sigma_mm)));
-      // A pose whose loop misses by more than 3 sigma of the robot counts less.
-      problem.AddResidualBlock(cost, new ceres::HuberLoss(3.0), xb.data(), zb.data(),
-                               tilt.data());
-    }
-    if (!with_tilt) problem.SetParameterBlockConstant(tilt.data());
-    const ceres::Solver::Summary summary =
-        SolveRefinement(problem, options.max_iterations, 1e-14);
-    cancel.ThrowIfCancelled();
-    if (!summary.IsSolutionUsable()) {
-      result.status = HandEyeStatus::kNoConvergence;
-      result.message = "the hand-eye refinement failed: " + summary.message;
-      return result;
-    }
-    x = FromBlock(xb);
-    z = FromBlock(zb);
-    if (with_tilt) {
-      result.wrist_axis_tilt_deg = Eigen::Vector2d(DegFromRad(tilt[0]), DegFromRad(tilt[1]));
-    } else if (options.estimate_wrist_axis_tilt) {
-      result.verdict.push_back("The wrist-axis tilt was not estimated: not every pose has its "
-                               "joint-6 angle.");
-    }
-    const int dof = 6 * static_cast<int>(index.size()) - 12 - (with_tilt ? 2 : 0);
-    // Scaled by the observed loop residual: the robot's real error, not the assumed sigma.
-    XzStandardDeviations(problem, xb, zb, summary.final_cost, dof, result);
-    result.rms_px = ReprojectionRmsPx(rig, plate_points, poses, index, base_from_flange, x, z);
-  }
-
+  Pose x = closed_form->x;
+  Pose z = closed_form->z;
+  if (!Refine(p, *closed_form, cancel, x, z, result)) return result;
   progress.Report(0.9, "refined");
 
   result.flange_from_camera = x.WithFrames(Frame::Flange(), Frame::Camera());
   result.base_from_plate = z.WithFrames(Frame::Base(), Frame::Plate());
-  const ChainSummary chain =
-      ChainErrors(x, z, index, base_from_flange, camera_from_plate, options.outlier_factor);
-  result.chain_errors = chain.errors;
-  result.mean_chain_translation_mm = chain.mean_t_mm;
-  result.max_chain_translation_mm = chain.max_t_mm;
-  result.mean_chain_rotation_deg = chain.mean_r_deg;
-  result.max_chain_rotation_deg = chain.max_r_deg;
-
-  // 4. Verdict.
-  result.good_enough = true;
-  std::ostringstream line;
-  line.precision(3);
-  if (static_cast<int>(index.size()) < options.recommended_poses) {
-    result.good_enough = false;
-    result.verdict.push_back(std::to_string(index.size()) + " usable poses; " +
-                             std::to_string(options.recommended_poses) +
-                             " or more give a reliable result. Add poses.");
-  } else {
-    result.verdict.push_back(std::to_string(index.size()) + " usable poses: enough.");
-  }
-  line << "Rotation axes of the motions spread " << spread << " degrees";
-  if (spread < 30.0) {
-    result.good_enough = false;
-    line << ": add poses that tilt the camera about a different axis (30 degrees or more apart).";
-  } else {
-    line << ": good.";
-  }
-  result.verdict.push_back(line.str());
-  const auto outliers = std::count_if(chain.errors.begin(), chain.errors.end(),
-                                      [](const ChainError& e) { return e.outlier; });
-  if (outliers > 0) {
-    result.good_enough = false;
-    std::string list;
-    for (const ChainError& e : chain.errors) {
-      if (e.outlier) list += (list.empty() ? "" : ", ") + std::to_string(e.pose);
-    }
-    result.verdict.push_back(std::to_string(outliers) + " poses (" + list +
-                             ") do not fit the others: their robot pose may not belong to the "
-                             "image, or the robot moved while grabbing. Repeat or remove them.");
-  }
-  if (options.refine && result.refinement_used == HandEyeRefinement::kRobotPose) {
-    // The robot's share: the flange-frame error E_i each pose would need (Eq. 85 residual).
-    double sum_r2 = 0.0, sum_t2 = 0.0;
-    for (std::size_t k = 0; k < index.size(); ++k) {
-      Pose e = base_from_flange[k].inverse() * z * camera_from_plate[k].inverse() * x.inverse();
-      if (result.wrist_axis_tilt_deg) {
-        const Eigen::Matrix3d rz6 =
-            Eigen::AngleAxisd(poses[index[k]].joint6_rad.value_or(0.0), Eigen::Vector3d::UnitZ())
-                .toRotationMatrix();
-        const Eigen::Vector3d t(RadFromDeg(result.wrist_axis_tilt_deg->x()),
-                                RadFromDeg(result.wrist_axis_tilt_deg->y()), 0.0);
-        e = Pose(rz6.transpose() * RotationFromRotationVector(t) * rz6, Eigen::Vector3d::Zero())
-                .inverse() * e;
-      }
-      sum_r2 += std::pow(DegFromRad(RotationAngle(e.rotation())), 2);
-      sum_t2 += std::pow(MmFromM(e.translation().norm()), 2);
-    }
-    const double rms_deg = std::sqrt(sum_r2 / index.size());
-    const double rms_mm = std::sqrt(sum_t2 / index.size());
-    std::ostringstream r;
-    r.precision(3);
-    r << "The robot poses miss the closed loop by " << rms_mm << " mm / " << rms_deg
-      << " deg RMS at the flange";
-    // sqrt(3) sigma per axis is the expected norm; 3 times that is implausible for the robot.
-    if (rms_mm > 3.0 * std::sqrt(3.0) * options.robot_sigma_mm ||
-        rms_deg > 3.0 * std::sqrt(3.0) * options.robot_sigma_deg) {
-      result.good_enough = false;
-      r << ": far more than the robot's expected accuracy (" << options.robot_sigma_mm << " mm / "
-        << options.robot_sigma_deg
-        << " deg per axis). Check that each robot pose belongs to its image and that the stereo "
-           "calibration is valid.";
-    } else {
-      r << ": consistent with the robot's absolute accuracy; that error, not the cameras, limits "
-           "the hand-eye result.";
-    }
-    result.verdict.push_back(r.str());
-  }
-  if (options.refine && result.refinement_used == HandEyeRefinement::kImageSpace &&
-      result.rms_px > options.max_image_rms_px) {
-    result.good_enough = false;
-    std::ostringstream r;
-    r.precision(3);
-    r << "Image residuals " << result.rms_px
-      << " px are larger than the stereo noise (~0.1 px): check the stereo calibration and that "
-         "the robot had settled before each grab.";
-    result.verdict.push_back(r.str());
-  }
-  if (!result.unusable_poses.empty()) {
-    result.verdict.push_back(std::to_string(result.unusable_poses.size()) +
-                             " poses were skipped because the plate was not seen well enough.");
-  }
+  const ChainSummary chain = ReportChainErrors(p, x, z, result);
+  Judge(p, spread_deg, chain, x, z, result);
   result.status = HandEyeStatus::kOk;
-  std::ostringstream m;
-  m.precision(3);
-  m << "hand-eye calibrated from " << index.size() << " poses (start: " << result.initial_method
-    << "): chain error mean " << chain.mean_t_mm << " mm / " << chain.mean_r_deg << " deg, max "
-    << chain.max_t_mm << " mm / " << chain.max_r_deg << " deg";
-  result.message = m.str();
+  result.message = SuccessMessage(p.usable.index.size(), result.initial_method, chain);
   progress.Report(1.0, "done");
   return result;
 }
