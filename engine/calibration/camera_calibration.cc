@@ -6,14 +6,17 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
+#include <optional>
 #include <sstream>
 
 #include "engine/calibration/calibration_cost.h"
 #include "engine/calibration/calibration_impl.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/geometry/pose_stats.h"
 #include "engine/geometry/rotation.h"
@@ -21,10 +24,10 @@
 namespace waymark::calibration {
 namespace {
 
-using detail::PlatePointCost;
-using detail::StereoRightPointCost;
 using detail::FromBlock;
+using detail::PlatePointCost;
 using detail::PoseBlock;
+using detail::StereoRightPointCost;
 using detail::ToBlock;
 
 // Stops the solver when the token is cancelled and reports progress per iteration.
@@ -48,8 +51,9 @@ class SolverMonitor final : public ceres::IterationCallback {
 
 // Runs the solver with the block ordering, cancellation and progress; throws Cancelled.
 ceres::Solver::Summary RunSolver(ceres::Problem& problem, ceres::ParameterBlockOrdering* ordering,
-                                 const ceres::Solver::Options& base, const CancellationToken& cancel,
-                                 ProgressSink& progress, const std::string& stage) {
+                                 const ceres::Solver::Options& base,
+                                 const CancellationToken& cancel, ProgressSink& progress,
+                                 const std::string& stage) {
   ceres::Solver::Options options = base;
   options.linear_solver_ordering.reset(ordering);
   SolverMonitor monitor(cancel, progress, options.max_num_iterations, stage);
@@ -163,10 +167,440 @@ void FlagOutlierViews(std::vector<ViewReport>& views, double factor) {
   }
 }
 
-std::string JoinLines(const std::vector<std::string>& lines) {
-  std::string text;
-  for (const auto& line : lines) text += (text.empty() ? "" : "; ") + line;
-  return text;
+// Why the inputs of a mono calibration cannot be used (the first problem found); empty if none.
+std::string MonoInputProblem(int width, int height,
+                             const std::vector<Eigen::Vector3d>& plate_points,
+                             const std::vector<PlateObservation>& views,
+                             const CalibrationOptions& options) {
+  if (const auto problems = options.Validate(); !problems.empty()) {
+    return "invalid calibration options: " + Join(problems, "; ");
+  }
+  if (width <= 0 || height <= 0) {
+    return "image size must be positive, got " + std::to_string(width) + "x" +
+           std::to_string(height);
+  }
+  if (plate_points.size() < 4) {
+    return "the plate needs at least 4 points, got " + std::to_string(plate_points.size());
+  }
+  return CheckObservations(views, plate_points.size(), "camera");
+}
+
+// The views with enough marks to enter the solve; every view gets its report (and the others
+// the reason they were left out).
+std::vector<int> SelectViews(const std::vector<PlateObservation>& views,
+                             const CalibrationOptions& options, std::vector<ViewReport>& reports) {
+  reports.resize(views.size());
+  std::vector<int> used;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    ViewReport& report = reports[v];
+    report.view = static_cast<int>(v);
+    report.points = static_cast<int>(views[v].point_ids.size());
+    if (report.points < options.min_points_per_view) {
+      report.reason = "only " + std::to_string(report.points) + " marks detected (need " +
+                      std::to_string(options.min_points_per_view) + ")";
+      continue;
+    }
+    used.push_back(static_cast<int>(v));
+  }
+  return used;
+}
+
+// Fewer usable views than min_views: sets the status and a message that says what to do.
+bool TooFewViews(std::size_t used_count, std::size_t view_count, const CalibrationOptions& options,
+                 MonoCalibrationResult& result) {
+  if (static_cast<int>(used_count) >= options.min_views) return false;
+  result.status = CalibrationStatus::kTooFewViews;
+  result.message = std::to_string(used_count) + " of " + std::to_string(view_count) +
+                   " views show at least " + std::to_string(options.min_points_per_view) +
+                   " plate marks (need " + std::to_string(options.min_views) +
+                   " views). Capture more views with the whole plate visible, tilted in "
+                   "different directions and near the image corners.";
+  return true;
+}
+
+// The used views' plate points and pixels in the float layout initCameraMatrix2D expects.
+struct CvViewPoints {
+  std::vector<std::vector<cv::Point3f>> object_points;
+  std::vector<std::vector<cv::Point2f>> image_points;
+};
+
+CvViewPoints ToCvViewPoints(const std::vector<Eigen::Vector3d>& plate_points,
+                            const std::vector<PlateObservation>& views,
+                            const std::vector<int>& used) {
+  CvViewPoints points;
+  for (const int v : used) {
+    std::vector<cv::Point3f> obj;
+    std::vector<cv::Point2f> img;
+    for (std::size_t i = 0; i < views[v].point_ids.size(); ++i) {
+      const Eigen::Vector3d& p = plate_points[views[v].point_ids[i]];
+      obj.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                       static_cast<float>(p.z()));
+      img.emplace_back(static_cast<float>(views[v].pixels[i].x()),
+                       static_cast<float>(views[v].pixels[i].y()));
+    }
+    points.object_points.push_back(std::move(obj));
+    points.image_points.push_back(std::move(img));
+  }
+  return points;
+}
+
+using Intrinsics = std::array<double, CameraModel::kParameterCount>;
+
+// The closed-form start of the bundle adjustment.
+struct MonoStart {
+  Intrinsics intrinsics{};
+  std::vector<PoseBlock> poses;          // camera_from_plate per input view (used views only)
+  std::vector<Eigen::Vector3d> normals;  // the plate normal in the camera, per used view
+};
+
+// Closed-form initialisation: focal length from the plate homographies, then PnP per view.
+// nullopt when no valid focal length comes out (the views are all parallel to the image plane).
+std::optional<MonoStart> ClosedFormStart(int width, int height,
+                                         const std::vector<Eigen::Vector3d>& plate_points,
+                                         const std::vector<PlateObservation>& views,
+                                         const std::vector<int>& used) {
+  const CvViewPoints points = ToCvViewPoints(plate_points, views, used);
+  const cv::Mat k0 =
+      cv::initCameraMatrix2D(points.object_points, points.image_points, cv::Size(width, height));
+  MonoStart start;
+  start.intrinsics[0] = k0.at<double>(0, 0);
+  start.intrinsics[1] = k0.at<double>(1, 1);
+  start.intrinsics[2] = k0.at<double>(0, 2);
+  start.intrinsics[3] = k0.at<double>(1, 2);
+  if (!(start.intrinsics[0] > 0.0) || !(start.intrinsics[1] > 0.0)) return std::nullopt;
+  start.poses.resize(views.size());
+  for (std::size_t u = 0; u < used.size(); ++u) {
+    cv::Mat rvec;
+    cv::Mat tvec;
+    std::vector<cv::Point3d> obj(points.object_points[u].begin(), points.object_points[u].end());
+    std::vector<cv::Point2d> img(points.image_points[u].begin(), points.image_points[u].end());
+    cv::solvePnP(obj, img, k0, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
+    PoseBlock& b = start.poses[used[u]];
+    for (int i = 0; i < 3; ++i) {
+      b[i] = rvec.at<double>(i);
+      b[3 + i] = tvec.at<double>(i);
+    }
+    start.normals.push_back(FromBlock(b).rotation().col(2));
+  }
+  return start;
+}
+
+// Largest angle between two plate normals (degrees).
+double TiltSpreadDeg(const std::vector<Eigen::Vector3d>& normals) {
+  double spread_rad = 0.0;
+  for (std::size_t a = 0; a < normals.size(); ++a) {
+    for (std::size_t b = a + 1; b < normals.size(); ++b) {
+      spread_rad =
+          std::max(spread_rad, std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)));
+    }
+  }
+  return DegFromRad(spread_rad);
+}
+
+// All views at nearly one tilt, so focal length and distortion cannot be separated: sets the
+// status and a message that says what to do.
+bool SameTilt(double spread_deg, std::size_t used_count, const CalibrationOptions& options,
+              MonoCalibrationResult& result) {
+  if (!(spread_deg < options.min_tilt_spread_deg)) return false;
+  result.status = CalibrationStatus::kDegenerate;
+  std::ostringstream message;
+  message.precision(2);
+  message << "all " << used_count << " views show the plate at nearly the same tilt (normals "
+          << "spread " << std::fixed << spread_deg << " deg, need " << options.min_tilt_spread_deg
+          << " deg): focal length and distortion cannot be separated. Tilt the plate about "
+             "its X and Y axes by 20-40 degrees in some views.";
+  result.message = message.str();
+  return true;
+}
+
+// The bundle adjustment's residuals: every mark of every used view against the intrinsics and
+// its plate pose. Returns the number of residuals (2 per mark) and fills the Schur ordering
+// (plate poses eliminated first).
+int AddMonoResiduals(ceres::Problem& problem, ceres::ParameterBlockOrdering& ordering,
+                     MonoStart& start, const std::vector<Eigen::Vector3d>& plate_points,
+                     const std::vector<PlateObservation>& views, const std::vector<int>& used,
+                     const CalibrationOptions& options) {
+  ConfigureIntrinsics(problem, start.intrinsics.data(), options);
+  ordering.AddElementToGroup(start.intrinsics.data(), 1);
+  int residual_count = 0;
+  for (const int v : used) {
+    ordering.AddElementToGroup(start.poses[v].data(), 0);
+    for (std::size_t i = 0; i < views[v].point_ids.size(); ++i) {
+      auto* cost = new ceres::AutoDiffCostFunction<PlatePointCost, 2, 10, 6>(
+          new PlatePointCost(plate_points[views[v].point_ids[i]], views[v].pixels[i]));
+      problem.AddResidualBlock(cost, MakeLoss(options), start.intrinsics.data(),
+                               start.poses[v].data());
+      residual_count += 2;
+    }
+  }
+  return residual_count;
+}
+
+// Adds one view's residuals to a camera's total.
+void Accumulate(const ResidualStats& view, ResidualStats& total) {
+  total.sum_sq += view.sum_sq;
+  total.sum_norm += view.sum_norm;
+  total.count += view.count;
+}
+
+double Rms(const ResidualStats& s) { return s.count > 0 ? std::sqrt(s.sum_sq / s.count) : 0.0; }
+
+// Per-view errors after the bundle adjustment (and their outliers); returns the total.
+ResidualStats ReportMonoViews(const std::vector<PoseBlock>& poses,
+                              const std::vector<Eigen::Vector3d>& plate_points,
+                              const std::vector<PlateObservation>& views,
+                              const std::vector<int>& used, const CalibrationOptions& options,
+                              MonoCalibrationResult& result) {
+  ResidualStats total;
+  for (const int v : used) {
+    ViewReport& report = result.views[v];
+    report.used = true;
+    report.camera_from_plate = FromBlock(poses[v]).WithFrames(Frame::Camera(), Frame::Plate());
+    const ResidualStats s =
+        ViewResiduals(result.camera, report.camera_from_plate, plate_points, views[v]);
+    report.rms_px = Rms(s);
+    Accumulate(s, total);
+  }
+  FlagOutlierViews(result.views, options.outlier_view_factor);
+  return total;
+}
+
+// The intrinsics' covariance, scaled from Ceres's unit residual variance by the estimated noise.
+void MonoCovariance(ceres::Problem& problem, Intrinsics& intrinsics,
+                    MonoCalibrationResult& result) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;  // pseudo-inverse through fixed directions
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {
+      {intrinsics.data(), intrinsics.data()}};
+  if (!covariance.Compute(blocks, &problem)) return;
+  Eigen::Matrix<double, 10, 10, Eigen::RowMajor> c;
+  covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c.data());
+  const double scale = result.noise_estimate_px * result.noise_estimate_px;
+  result.covariance = scale * c;
+  result.parameter_std.resize(10);
+  for (int i = 0; i < 10; ++i) {
+    result.parameter_std[i] = std::sqrt(std::max(0.0, result.covariance(i, i)));
+  }
+}
+
+// The one-line summary of a mono calibration that succeeded.
+std::string MonoSuccessMessage(std::size_t used_count, std::size_t view_count,
+                               const MonoCalibrationResult& result) {
+  std::ostringstream message;
+  message.precision(3);
+  message << "calibrated from " << used_count << " of " << view_count << " views: mean error "
+          << result.mean_error_px << " px, RMS " << result.rms_px << " px";
+  const auto outliers = std::count_if(result.views.begin(), result.views.end(),
+                                      [](const ViewReport& v) { return v.outlier; });
+  if (outliers > 0) message << "; " << outliers << " views look like outliers";
+  return message.str();
+}
+
+// Each camera on its own first: the joint solve starts from these. False when either fails (the
+// result says which camera and why).
+bool CalibrateEachCamera(int width, int height, const std::vector<Eigen::Vector3d>& plate_points,
+                         const std::vector<PlateObservation>& left_views,
+                         const std::vector<PlateObservation>& right_views,
+                         const CalibrationOptions& options, const CancellationToken& cancel,
+                         ProgressSink& progress, StereoCalibrationResult& result) {
+  SubProgress left_progress(progress, 0.0, 0.3);
+  result.left_initial =
+      CalibrateMono(width, height, plate_points, left_views, options, cancel, left_progress);
+  if (!result.left_initial.IsUsable()) {
+    result.status = result.left_initial.status;
+    result.message = "left camera: " + result.left_initial.message;
+    return false;
+  }
+  SubProgress right_progress(progress, 0.3, 0.6);
+  result.right_initial =
+      CalibrateMono(width, height, plate_points, right_views, options, cancel, right_progress);
+  if (!result.right_initial.IsUsable()) {
+    result.status = result.right_initial.status;
+    result.message = "right camera: " + result.right_initial.message;
+    return false;
+  }
+  return true;
+}
+
+// Fewer placements usable in both cameras than min_views: sets the status and a message that
+// says what to do.
+bool TooFewPairs(std::size_t pair_count, const CalibrationOptions& options,
+                 StereoCalibrationResult& result) {
+  if (static_cast<int>(pair_count) >= options.min_views) return false;
+  result.status = CalibrationStatus::kTooFewViews;
+  result.message =
+      std::to_string(pair_count) + " plate placements are usable in both cameras (need " +
+      std::to_string(options.min_views) + "). Keep the whole plate inside both images.";
+  return true;
+}
+
+// The placements used by both mono calibrations, each with its own right_from_left estimate.
+struct StereoPairs {
+  std::vector<int> views;
+  std::vector<Pose> right_from_left;  // bare: right camera_from_plate * left plate_from_camera
+};
+
+StereoPairs PairsUsedByBoth(const MonoCalibrationResult& left, const MonoCalibrationResult& right) {
+  StereoPairs pairs;
+  for (std::size_t v = 0; v < left.views.size(); ++v) {
+    const ViewReport& l = left.views[v];
+    const ViewReport& r = right.views[v];
+    if (!l.used || !r.used) continue;
+    pairs.views.push_back(static_cast<int>(v));
+    pairs.right_from_left.push_back((r.camera_from_plate.WithFrames({}, {}) *
+                                     l.camera_from_plate.inverse().WithFrames({}, {})));
+  }
+  return pairs;
+}
+
+// The parameter blocks of the joint stereo solve, started from the mono calibrations.
+struct StereoBlocks {
+  std::vector<double> left_intr;
+  std::vector<double> right_intr;
+  PoseBlock extrinsic;                 // right_from_left
+  std::vector<PoseBlock> plate_poses;  // left camera_from_plate per view (used views only)
+};
+
+// The joint solve's residuals: the left marks against the left intrinsics and the plate pose,
+// the right marks through right_from_left as well. Returns the Schur ordering (plate poses
+// eliminated first).
+std::unique_ptr<ceres::ParameterBlockOrdering> AddStereoResiduals(
+    ceres::Problem& problem, StereoBlocks& blocks, const StereoCalibrationResult& result,
+    const std::vector<Eigen::Vector3d>& plate_points,
+    const std::vector<PlateObservation>& left_views,
+    const std::vector<PlateObservation>& right_views, const CalibrationOptions& options) {
+  ConfigureIntrinsics(problem, blocks.left_intr.data(), options);
+  ConfigureIntrinsics(problem, blocks.right_intr.data(), options);
+  auto ordering = std::make_unique<ceres::ParameterBlockOrdering>();
+  ordering->AddElementToGroup(blocks.left_intr.data(), 1);
+  ordering->AddElementToGroup(blocks.right_intr.data(), 1);
+  ordering->AddElementToGroup(blocks.extrinsic.data(), 1);
+  for (std::size_t v = 0; v < left_views.size(); ++v) {
+    if (!result.left_initial.views[v].used) continue;
+    PoseBlock& plate_pose = blocks.plate_poses[v];
+    plate_pose = ToBlock(result.left_initial.views[v].camera_from_plate);
+    ordering->AddElementToGroup(plate_pose.data(), 0);
+    const PlateObservation& l = left_views[v];
+    for (std::size_t i = 0; i < l.point_ids.size(); ++i) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlatePointCost, 2, 10, 6>(
+                                   new PlatePointCost(plate_points[l.point_ids[i]], l.pixels[i])),
+                               MakeLoss(options), blocks.left_intr.data(), plate_pose.data());
+    }
+    if (!result.right_initial.views[v].used) continue;
+    const PlateObservation& r = right_views[v];
+    for (std::size_t i = 0; i < r.point_ids.size(); ++i) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<StereoRightPointCost, 2, 10, 6, 6>(
+              new StereoRightPointCost(plate_points[r.point_ids[i]], r.pixels[i])),
+          MakeLoss(options), blocks.right_intr.data(), blocks.extrinsic.data(), plate_pose.data());
+    }
+  }
+  return ordering;
+}
+
+// Per-view errors of both cameras after the joint solve (right_from_left bare), their outliers,
+// and the mean and RMS errors; returns the number of marks over both cameras.
+int ReportStereoViews(const CameraModel& left_cam, const CameraModel& right_cam,
+                      const Pose& right_from_left, const std::vector<PoseBlock>& plate_poses,
+                      const std::vector<Eigen::Vector3d>& plate_points,
+                      const std::vector<PlateObservation>& left_views,
+                      const std::vector<PlateObservation>& right_views,
+                      const CalibrationOptions& options, StereoCalibrationResult& result) {
+  ResidualStats left_total;
+  ResidualStats right_total;
+  result.left_views = result.left_initial.views;
+  result.right_views = result.right_initial.views;
+  for (std::size_t v = 0; v < left_views.size(); ++v) {
+    if (!result.left_views[v].used) continue;
+    const Pose left_from_plate = FromBlock(plate_poses[v]);
+    ViewReport& lr = result.left_views[v];
+    lr.camera_from_plate = left_from_plate.WithFrames(Frame::Camera(), Frame::Plate());
+    const ResidualStats ls = ViewResiduals(left_cam, left_from_plate, plate_points, left_views[v]);
+    lr.rms_px = Rms(ls);
+    Accumulate(ls, left_total);
+    ViewReport& rr = result.right_views[v];
+    if (!rr.used) continue;
+    const Pose right_from_plate = right_from_left * left_from_plate;
+    rr.camera_from_plate = right_from_plate.WithFrames(Frame::RightCamera(), Frame::Plate());
+    const ResidualStats rs =
+        ViewResiduals(right_cam, right_from_plate, plate_points, right_views[v]);
+    rr.rms_px = Rms(rs);
+    Accumulate(rs, right_total);
+  }
+  FlagOutlierViews(result.left_views, options.outlier_view_factor);
+  FlagOutlierViews(result.right_views, options.outlier_view_factor);
+  result.mean_error_left_px = left_total.count ? left_total.sum_norm / left_total.count : 0.0;
+  result.mean_error_right_px = right_total.count ? right_total.sum_norm / right_total.count : 0.0;
+  const int n = left_total.count + right_total.count;
+  result.rms_px = n > 0 ? std::sqrt((left_total.sum_sq + right_total.sum_sq) / n) : 0.0;
+  return n;
+}
+
+// Eq. 39 for the joint solution; Eq. 40: the best single placement's own extrinsics.
+void ReportRectificationErrors(const StereoPairs& pairs,
+                               const std::vector<PlateObservation>& left_views,
+                               const std::vector<PlateObservation>& right_views,
+                               StereoCalibrationResult& result) {
+  result.rectification_error_px = RectificationError(*result.rig, left_views, right_views);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < pairs.views.size(); ++k) {
+    const StereoRig single(result.left_initial.camera, result.right_initial.camera,
+                           pairs.right_from_left[k]);
+    const double e = RectificationError(single, left_views, right_views);
+    if (e < best) {
+      best = e;
+      result.best_single_view = pairs.views[k];
+    }
+  }
+  result.best_single_view_rectification_error_px = best;
+}
+
+// Standard deviations of right_from_left and both intrinsics, the covariance scaled by the
+// observed residual variance; left empty when dof <= 0 or the covariance is rank deficient.
+void StereoCovariance(ceres::Problem& problem, StereoBlocks& blocks, int mark_count,
+                      double final_cost, const CalibrationOptions& options,
+                      StereoCalibrationResult& result) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> covariance_blocks = {
+      {blocks.extrinsic.data(), blocks.extrinsic.data()},
+      {blocks.left_intr.data(), blocks.left_intr.data()},
+      {blocks.right_intr.data(), blocks.right_intr.data()}};
+  const int free_parameters =
+      2 * (CameraModel::kParameterCount - static_cast<int>(FixedIntrinsicIndices(options).size())) +
+      6 +
+      6 * static_cast<int>(std::count_if(result.left_initial.views.begin(),
+                                         result.left_initial.views.end(),
+                                         [](const ViewReport& v) { return v.used; }));
+  // Only the used placements have a plate pose in the problem (unused views add no dof).
+  const int dof = 2 * mark_count - free_parameters;
+  if (!(dof > 0 && covariance.Compute(covariance_blocks, &problem))) return;
+  Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
+  covariance.GetCovarianceBlock(blocks.extrinsic.data(), blocks.extrinsic.data(), c.data());
+  const double scale = 2.0 * final_cost / dof;
+  result.extrinsic_std.resize(6);
+  for (int i = 0; i < 6; ++i) result.extrinsic_std[i] = std::sqrt(std::max(0.0, scale * c(i, i)));
+  Eigen::Matrix<double, 10, 10, Eigen::RowMajor> ci;
+  for (auto [block, out] : {std::pair{blocks.left_intr.data(), &result.left_parameter_std},
+                            std::pair{blocks.right_intr.data(), &result.right_parameter_std}}) {
+    covariance.GetCovarianceBlock(block, block, ci.data());
+    out->resize(10);
+    for (int i = 0; i < 10; ++i) (*out)[i] = std::sqrt(std::max(0.0, scale * ci(i, i)));
+  }
+}
+
+// The one-line summary of a stereo calibration that succeeded.
+std::string StereoSuccessMessage(std::size_t pair_count, const StereoCalibrationResult& result) {
+  std::ostringstream message;
+  message.precision(3);
+  message << "stereo calibrated from " << pair_count << " placements: mean error left "
+          << result.mean_error_left_px << " px, right " << result.mean_error_right_px
+          << " px, rectification error " << result.rectification_error_px << " px";
+  return message.str();
 }
 
 }  // namespace
@@ -222,129 +656,28 @@ MonoCalibrationResult CalibrateMono(int width, int height,
                                     const CalibrationOptions& options,
                                     const CancellationToken& cancel, ProgressSink& progress) {
   MonoCalibrationResult result;
-  if (const auto problems = options.Validate(); !problems.empty()) {
-    result.message = "invalid calibration options: " + JoinLines(problems);
-    return result;
-  }
-  if (width <= 0 || height <= 0) {
-    result.message = "image size must be positive, got " + std::to_string(width) + "x" +
-                     std::to_string(height);
-    return result;
-  }
-  if (plate_points.size() < 4) {
-    result.message = "the plate needs at least 4 points, got " +
-                     std::to_string(plate_points.size());
-    return result;
-  }
-  if (const std::string error = CheckObservations(views, plate_points.size(), "camera");
-      !error.empty()) {
-    result.message = error;
-    return result;
-  }
+  result.message = MonoInputProblem(width, height, plate_points, views, options);
+  if (!result.message.empty()) return result;
+  const std::vector<int> used = SelectViews(views, options, result.views);
+  if (TooFewViews(used.size(), views.size(), options, result)) return result;
 
-  // Views with enough points enter the solve.
-  result.views.resize(views.size());
-  std::vector<int> used;
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    ViewReport& report = result.views[v];
-    report.view = static_cast<int>(v);
-    report.points = static_cast<int>(views[v].point_ids.size());
-    if (report.points < options.min_points_per_view) {
-      report.reason = "only " + std::to_string(report.points) + " marks detected (need " +
-                      std::to_string(options.min_points_per_view) + ")";
-      continue;
-    }
-    used.push_back(static_cast<int>(v));
-  }
-  if (static_cast<int>(used.size()) < options.min_views) {
-    result.status = CalibrationStatus::kTooFewViews;
-    result.message = std::to_string(used.size()) + " of " + std::to_string(views.size()) +
-                     " views show at least " + std::to_string(options.min_points_per_view) +
-                     " plate marks (need " + std::to_string(options.min_views) +
-                     " views). Capture more views with the whole plate visible, tilted in "
-                     "different directions and near the image corners.";
-    return result;
-  }
-
-  // Closed-form initialisation: focal length from the plate homographies, then PnP per view.
-  std::vector<std::vector<cv::Point3f>> object_points;
-  std::vector<std::vector<cv::Point2f>> image_points;
-  for (const int v : used) {
-    std::vector<cv::Point3f> obj;
-    std::vector<cv::Point2f> img;
-    for (std::size_t i = 0; i < views[v].point_ids.size(); ++i) {
-      const Eigen::Vector3d& p = plate_points[views[v].point_ids[i]];
-      obj.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                       static_cast<float>(p.z()));
-      img.emplace_back(static_cast<float>(views[v].pixels[i].x()),
-                       static_cast<float>(views[v].pixels[i].y()));
-    }
-    object_points.push_back(std::move(obj));
-    image_points.push_back(std::move(img));
-  }
-  const cv::Mat k0 = cv::initCameraMatrix2D(object_points, image_points, cv::Size(width, height));
-  std::array<double, CameraModel::kParameterCount> intrinsics{};
-  intrinsics[0] = k0.at<double>(0, 0);
-  intrinsics[1] = k0.at<double>(1, 1);
-  intrinsics[2] = k0.at<double>(0, 2);
-  intrinsics[3] = k0.at<double>(1, 2);
-  if (!(intrinsics[0] > 0.0) || !(intrinsics[1] > 0.0)) {
+  std::optional<MonoStart> start = ClosedFormStart(width, height, plate_points, views, used);
+  if (!start) {
     result.status = CalibrationStatus::kDegenerate;
-    result.message = "the closed-form initialisation found no valid focal length; the views are "
-                     "probably all parallel to the image plane. Tilt the plate by 20-40 degrees.";
+    result.message =
+        "the closed-form initialisation found no valid focal length; the views are "
+        "probably all parallel to the image plane. Tilt the plate by 20-40 degrees.";
     return result;
   }
-  std::vector<PoseBlock> poses(views.size());
-  std::vector<Eigen::Vector3d> normals;
-  for (std::size_t u = 0; u < used.size(); ++u) {
-    cv::Mat rvec;
-    cv::Mat tvec;
-    std::vector<cv::Point3d> obj(object_points[u].begin(), object_points[u].end());
-    std::vector<cv::Point2d> img(image_points[u].begin(), image_points[u].end());
-    cv::solvePnP(obj, img, k0, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE);
-    PoseBlock& b = poses[used[u]];
-    for (int i = 0; i < 3; ++i) {
-      b[i] = rvec.at<double>(i);
-      b[3 + i] = tvec.at<double>(i);
-    }
-    normals.push_back(FromBlock(b).rotation().col(2));
-  }
-  double spread_rad = 0.0;
-  for (std::size_t a = 0; a < normals.size(); ++a) {
-    for (std::size_t b = a + 1; b < normals.size(); ++b) {
-      spread_rad = std::max(spread_rad, std::acos(std::clamp(normals[a].dot(normals[b]), -1.0, 1.0)));
-    }
-  }
-  if (DegFromRad(spread_rad) < options.min_tilt_spread_deg) {
-    result.status = CalibrationStatus::kDegenerate;
-    std::ostringstream message;
-    message.precision(2);
-    message << "all " << used.size() << " views show the plate at nearly the same tilt (normals "
-            << "spread " << std::fixed << DegFromRad(spread_rad) << " deg, need "
-            << options.min_tilt_spread_deg
-            << " deg): focal length and distortion cannot be separated. Tilt the plate about "
-               "its X and Y axes by 20-40 degrees in some views.";
-    result.message = message.str();
-    return result;
-  }
+  if (SameTilt(TiltSpreadDeg(start->normals), used.size(), options, result)) return result;
 
   // Bundle adjustment of the intrinsics and all plate poses.
   ceres::Problem problem;
-  ConfigureIntrinsics(problem, intrinsics.data(), options);
-  ceres::ParameterBlockOrdering* ordering = new ceres::ParameterBlockOrdering;
-  ordering->AddElementToGroup(intrinsics.data(), 1);
-  int residual_count = 0;
-  for (const int v : used) {
-    ordering->AddElementToGroup(poses[v].data(), 0);
-    for (std::size_t i = 0; i < views[v].point_ids.size(); ++i) {
-      auto* cost = new ceres::AutoDiffCostFunction<PlatePointCost, 2, 10, 6>(
-          new PlatePointCost(plate_points[views[v].point_ids[i]], views[v].pixels[i]));
-      problem.AddResidualBlock(cost, MakeLoss(options), intrinsics.data(), poses[v].data());
-      residual_count += 2;
-    }
-  }
-  const ceres::Solver::Summary summary =
-      RunSolver(problem, ordering, SolverOptions(options), cancel, progress, "bundle adjustment");
+  auto ordering = std::make_unique<ceres::ParameterBlockOrdering>();
+  const int residual_count =
+      AddMonoResiduals(problem, *ordering, *start, plate_points, views, used, options);
+  const ceres::Solver::Summary summary = RunSolver(
+      problem, ordering.release(), SolverOptions(options), cancel, progress, "bundle adjustment");
   result.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     result.status = CalibrationStatus::kNoConvergence;
@@ -352,62 +685,21 @@ MonoCalibrationResult CalibrateMono(int width, int height,
     return result;
   }
   result.camera = CameraModel::FromParameters(
-      width, height, std::vector<double>(intrinsics.begin(), intrinsics.end()));
+      width, height, std::vector<double>(start->intrinsics.begin(), start->intrinsics.end()));
 
-  // Per-view and overall errors.
-  ResidualStats total;
-  for (const int v : used) {
-    ViewReport& report = result.views[v];
-    report.used = true;
-    report.camera_from_plate =
-        FromBlock(poses[v]).WithFrames(Frame::Camera(), Frame::Plate());
-    const ResidualStats s = ViewResiduals(result.camera, report.camera_from_plate, plate_points,
-                                          views[v]);
-    report.rms_px = s.count > 0 ? std::sqrt(s.sum_sq / s.count) : 0.0;
-    total.sum_sq += s.sum_sq;
-    total.sum_norm += s.sum_norm;
-    total.count += s.count;
-  }
-  FlagOutlierViews(result.views, options.outlier_view_factor);
-  result.rms_px = total.count > 0 ? std::sqrt(total.sum_sq / total.count) : 0.0;
+  const ResidualStats total =
+      ReportMonoViews(start->poses, plate_points, views, used, options, result);
+  result.rms_px = Rms(total);
   result.mean_error_px = total.count > 0 ? total.sum_norm / total.count : 0.0;
-
   const int free_parameters = CameraModel::kParameterCount -
                               static_cast<int>(FixedIntrinsicIndices(options).size()) +
                               6 * static_cast<int>(used.size());
   const int dof = residual_count - free_parameters;
   result.noise_estimate_px = dof > 0 ? std::sqrt(2.0 * summary.final_cost / dof) : 0.0;
-
-  if (options.compute_covariance && dof > 0) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;  // pseudo-inverse through fixed directions
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {
-        {intrinsics.data(), intrinsics.data()}};
-    if (covariance.Compute(blocks, &problem)) {
-      Eigen::Matrix<double, 10, 10, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(intrinsics.data(), intrinsics.data(), c.data());
-      // Ceres assumes unit residual variance; scale by the estimated noise.
-      const double scale = result.noise_estimate_px * result.noise_estimate_px;
-      result.covariance = scale * c;
-      result.parameter_std.resize(10);
-      for (int i = 0; i < 10; ++i) {
-        result.parameter_std[i] = std::sqrt(std::max(0.0, result.covariance(i, i)));
-      }
-    }
-  }
+  if (options.compute_covariance && dof > 0) MonoCovariance(problem, start->intrinsics, result);
 
   result.status = CalibrationStatus::kOk;
-  std::ostringstream message;
-  message.precision(3);
-  message << "calibrated from " << used.size() << " of " << views.size()
-          << " views: mean error " << result.mean_error_px << " px, RMS " << result.rms_px
-          << " px";
-  const auto outliers = std::count_if(result.views.begin(), result.views.end(),
-                                      [](const ViewReport& v) { return v.outlier; });
-  if (outliers > 0) message << "; " << outliers << " views look like outliers";
-  result.message = message.str();
+  result.message = MonoSuccessMessage(used.size(), views.size(), result);
   progress.Report(1.0, "done");
   return result;
 }
@@ -445,182 +737,54 @@ StereoCalibrationResult CalibrateStereo(int width, int height,
                                         const std::vector<PlateObservation>& left_views,
                                         const std::vector<PlateObservation>& right_views,
                                         const CalibrationOptions& options,
-                                        const CancellationToken& cancel,
-                                        ProgressSink& progress) {
+                                        const CancellationToken& cancel, ProgressSink& progress) {
   StereoCalibrationResult result;
   if (left_views.size() != right_views.size()) {
     result.message = "left and right view lists differ in length (" +
                      std::to_string(left_views.size()) + " vs " +
-                     std::to_string(right_views.size()) + "): each plate placement needs one "
+                     std::to_string(right_views.size()) +
+                     "): each plate placement needs one "
                      "observation per camera (an empty one when not seen)";
     return result;
   }
-  SubProgress left_progress(progress, 0.0, 0.3);
-  result.left_initial =
-      CalibrateMono(width, height, plate_points, left_views, options, cancel, left_progress);
-  if (!result.left_initial.IsUsable()) {
-    result.status = result.left_initial.status;
-    result.message = "left camera: " + result.left_initial.message;
+  if (!CalibrateEachCamera(width, height, plate_points, left_views, right_views, options, cancel,
+                           progress, result)) {
     return result;
   }
-  SubProgress right_progress(progress, 0.3, 0.6);
-  result.right_initial =
-      CalibrateMono(width, height, plate_points, right_views, options, cancel, right_progress);
-  if (!result.right_initial.IsUsable()) {
-    result.status = result.right_initial.status;
-    result.message = "right camera: " + result.right_initial.message;
-    return result;
-  }
+  const StereoPairs pairs = PairsUsedByBoth(result.left_initial, result.right_initial);
+  if (TooFewPairs(pairs.views.size(), options, result)) return result;
 
-  // Placements seen (and used) by both cameras give right_from_left estimates.
-  std::vector<int> pairs;
-  std::vector<Pose> right_from_left_samples;
-  for (std::size_t v = 0; v < left_views.size(); ++v) {
-    const ViewReport& l = result.left_initial.views[v];
-    const ViewReport& r = result.right_initial.views[v];
-    if (!l.used || !r.used) continue;
-    pairs.push_back(static_cast<int>(v));
-    right_from_left_samples.push_back(
-        (r.camera_from_plate.WithFrames({}, {}) * l.camera_from_plate.inverse().WithFrames({}, {})));
-  }
-  if (static_cast<int>(pairs.size()) < options.min_views) {
-    result.status = CalibrationStatus::kTooFewViews;
-    result.message = std::to_string(pairs.size()) + " plate placements are usable in both "
-                     "cameras (need " + std::to_string(options.min_views) +
-                     "). Keep the whole plate inside both images.";
-    return result;
-  }
-  const Pose right_from_left_initial = MeanPose(right_from_left_samples).mean;
-
-  std::vector<double> left_intr = result.left_initial.camera.Parameters();
-  std::vector<double> right_intr = result.right_initial.camera.Parameters();
-  PoseBlock extrinsic = ToBlock(right_from_left_initial);
-  std::vector<PoseBlock> plate_poses(left_views.size());
+  // Joint solve of both intrinsics, right_from_left and every plate pose.
+  StereoBlocks blocks{
+      result.left_initial.camera.Parameters(), result.right_initial.camera.Parameters(),
+      ToBlock(MeanPose(pairs.right_from_left).mean), std::vector<PoseBlock>(left_views.size())};
   ceres::Problem problem;
-  ConfigureIntrinsics(problem, left_intr.data(), options);
-  ConfigureIntrinsics(problem, right_intr.data(), options);
-  ceres::ParameterBlockOrdering* ordering = new ceres::ParameterBlockOrdering;
-  ordering->AddElementToGroup(left_intr.data(), 1);
-  ordering->AddElementToGroup(right_intr.data(), 1);
-  ordering->AddElementToGroup(extrinsic.data(), 1);
-  for (std::size_t v = 0; v < left_views.size(); ++v) {
-    if (!result.left_initial.views[v].used) continue;
-    plate_poses[v] = ToBlock(result.left_initial.views[v].camera_from_plate);
-    ordering->AddElementToGroup(plate_poses[v].data(), 0);
-    const PlateObservation& l = left_views[v];
-    for (std::size_t i = 0; i < l.point_ids.size(); ++i) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlatePointCost, 2, 10, 6>(
-                                   new PlatePointCost(plate_points[l.point_ids[i]], l.pixels[i])),
-                               MakeLoss(options), left_intr.data(), plate_poses[v].data());
-    }
-    if (!result.right_initial.views[v].used) continue;
-    const PlateObservation& r = right_views[v];
-    for (std::size_t i = 0; i < r.point_ids.size(); ++i) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<StereoRightPointCost, 2, 10, 6, 6>(
-              new StereoRightPointCost(plate_points[r.point_ids[i]], r.pixels[i])),
-          MakeLoss(options), right_intr.data(), extrinsic.data(), plate_poses[v].data());
-    }
-  }
+  std::unique_ptr<ceres::ParameterBlockOrdering> ordering =
+      AddStereoResiduals(problem, blocks, result, plate_points, left_views, right_views, options);
   SubProgress joint_progress(progress, 0.6, 0.95);
-  const ceres::Solver::Summary summary = RunSolver(problem, ordering, SolverOptions(options), cancel,
-                                                   joint_progress, "joint stereo solve");
+  const ceres::Solver::Summary summary =
+      RunSolver(problem, ordering.release(), SolverOptions(options), cancel, joint_progress,
+                "joint stereo solve");
   result.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     result.status = CalibrationStatus::kNoConvergence;
     result.message = "the joint stereo solve failed: " + summary.message;
     return result;
   }
-  const CameraModel left_cam = CameraModel::FromParameters(width, height, left_intr);
-  const CameraModel right_cam = CameraModel::FromParameters(width, height, right_intr);
-  const Pose right_from_left = FromBlock(extrinsic);
+  const CameraModel left_cam = CameraModel::FromParameters(width, height, blocks.left_intr);
+  const CameraModel right_cam = CameraModel::FromParameters(width, height, blocks.right_intr);
+  const Pose right_from_left = FromBlock(blocks.extrinsic);
   result.rig.emplace(left_cam, right_cam, right_from_left);
 
-  ResidualStats left_total;
-  ResidualStats right_total;
-  result.left_views = result.left_initial.views;
-  result.right_views = result.right_initial.views;
-  for (std::size_t v = 0; v < left_views.size(); ++v) {
-    if (!result.left_views[v].used) continue;
-    const Pose left_from_plate = FromBlock(plate_poses[v]);
-    ViewReport& lr = result.left_views[v];
-    lr.camera_from_plate = left_from_plate.WithFrames(Frame::Camera(), Frame::Plate());
-    const ResidualStats ls = ViewResiduals(left_cam, left_from_plate, plate_points, left_views[v]);
-    lr.rms_px = ls.count > 0 ? std::sqrt(ls.sum_sq / ls.count) : 0.0;
-    left_total.sum_sq += ls.sum_sq;
-    left_total.sum_norm += ls.sum_norm;
-    left_total.count += ls.count;
-    ViewReport& rr = result.right_views[v];
-    if (!rr.used) continue;
-    const Pose right_from_plate = right_from_left * left_from_plate;
-    rr.camera_from_plate = right_from_plate.WithFrames(Frame::RightCamera(), Frame::Plate());
-    const ResidualStats rs =
-        ViewResiduals(right_cam, right_from_plate, plate_points, right_views[v]);
-    rr.rms_px = rs.count > 0 ? std::sqrt(rs.sum_sq / rs.count) : 0.0;
-    right_total.sum_sq += rs.sum_sq;
-    right_total.sum_norm += rs.sum_norm;
-    right_total.count += rs.count;
-  }
-  FlagOutlierViews(result.left_views, options.outlier_view_factor);
-  FlagOutlierViews(result.right_views, options.outlier_view_factor);
-  result.mean_error_left_px = left_total.count ? left_total.sum_norm / left_total.count : 0.0;
-  result.mean_error_right_px = right_total.count ? right_total.sum_norm / right_total.count : 0.0;
-  const int n = left_total.count + right_total.count;
-  result.rms_px = n > 0 ? std::sqrt((left_total.sum_sq + right_total.sum_sq) / n) : 0.0;
-
-  // Eq. 39 for the joint solution; Eq. 40: the best single placement's own extrinsics.
-  result.rectification_error_px = RectificationError(*result.rig, left_views, right_views);
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const StereoRig single(result.left_initial.camera, result.right_initial.camera,
-                           right_from_left_samples[k]);
-    const double e = RectificationError(single, left_views, right_views);
-    if (e < best) {
-      best = e;
-      result.best_single_view = pairs[k];
-    }
-  }
-  result.best_single_view_rectification_error_px = best;
-
+  const int mark_count = ReportStereoViews(left_cam, right_cam, right_from_left, blocks.plate_poses,
+                                           plate_points, left_views, right_views, options, result);
+  ReportRectificationErrors(pairs, left_views, right_views, result);
   if (options.compute_covariance) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> blocks = {
-        {extrinsic.data(), extrinsic.data()},
-        {left_intr.data(), left_intr.data()},
-        {right_intr.data(), right_intr.data()}};
-    const int free_parameters =
-        2 * (CameraModel::kParameterCount - static_cast<int>(FixedIntrinsicIndices(options).size())) +
-        6 + 6 * static_cast<int>(std::count_if(result.left_initial.views.begin(),
-                                               result.left_initial.views.end(),
-                                               [](const ViewReport& v) { return v.used; }));
-    // Only the used placements have a plate pose in the problem (unused views add no dof).
-    const int dof = 2 * n - free_parameters;
-    if (dof > 0 && covariance.Compute(blocks, &problem)) {
-      Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
-      covariance.GetCovarianceBlock(extrinsic.data(), extrinsic.data(), c.data());
-      const double scale = 2.0 * summary.final_cost / dof;
-      result.extrinsic_std.resize(6);
-      for (int i = 0; i < 6; ++i) result.extrinsic_std[i] = std::sqrt(std::max(0.0, scale * c(i, i)));
-      Eigen::Matrix<double, 10, 10, Eigen::RowMajor> ci;
-      for (auto [block, out] : {std::pair{left_intr.data(), &result.left_parameter_std},
-                                std::pair{right_intr.data(), &result.right_parameter_std}}) {
-        covariance.GetCovarianceBlock(block, block, ci.data());
-        out->resize(10);
-        for (int i = 0; i < 10; ++i) (*out)[i] = std::sqrt(std::max(0.0, scale * ci(i, i)));
-      }
-    }
+    StereoCovariance(problem, blocks, mark_count, summary.final_cost, options, result);
   }
 
   result.status = CalibrationStatus::kOk;
-  std::ostringstream message;
-  message.precision(3);
-  message << "stereo calibrated from " << pairs.size() << " placements: mean error left "
-          << result.mean_error_left_px << " px, right " << result.mean_error_right_px
-          << " px, rectification error " << result.rectification_error_px << " px";
-  result.message = message.str();
+  result.message = StereoSuccessMessage(pairs.views.size(), result);
   progress.Report(1.0, "done");
   return result;
 }
