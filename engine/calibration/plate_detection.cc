@@ -10,6 +10,7 @@
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 
 #include "engine/core/errors.h"
@@ -301,23 +302,30 @@ struct Lattice {
   int assigned = 0;
 };
 
-Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
-  Lattice lattice;
-  lattice.coordinate.assign(marks.size(), std::nullopt);
-  if (marks.size() < 4) return lattice;
-  const auto radius = [&](std::size_t k) {
-    return std::sqrt(marks[k].semi_major_px * marks[k].semi_minor_px);
-  };
-  // Neighbours: the pitch is twice the mark diameter, four radii; foreshortening up to ~60°
-  // keeps it within [2.5, 6] mean radii.
+double MeanRadius(const DetectedMark& mark) {
+  return std::sqrt(mark.semi_major_px * mark.semi_minor_px);
+}
+
+// Neighbours: the pitch is twice the mark diameter, four radii; foreshortening up to ~60°
+// keeps it within [2.5, 6] mean radii.
+std::vector<std::vector<std::size_t>> LatticeNeighbours(const std::vector<DetectedMark>& marks) {
   std::vector<std::vector<std::size_t>> neighbours(marks.size());
   for (std::size_t a = 0; a < marks.size(); ++a) {
     for (std::size_t b = 0; b < marks.size(); ++b) {
       if (a == b) continue;
       const double d = (marks[a].ellipse_centre_px - marks[b].ellipse_centre_px).norm();
-      if (d > 2.5 * radius(a) && d < 6.0 * radius(a)) neighbours[a].push_back(b);
+      if (d > 2.5 * MeanRadius(marks[a]) && d < 6.0 * MeanRadius(marks[a])) {
+        neighbours[a].push_back(b);
+      }
     }
   }
+  return neighbours;
+}
+
+// The seed: the mark with the most neighbours, the one nearest the centroid among equals (most
+// likely inside the plate, not at a stray blob).
+std::size_t LatticeSeed(const std::vector<DetectedMark>& marks,
+                        const std::vector<std::vector<std::size_t>>& neighbours) {
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (const auto& m : marks) centroid += m.ellipse_centre_px;
   centroid /= static_cast<double>(marks.size());
@@ -329,16 +337,23 @@ Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
                                 (marks[seed].ellipse_centre_px - centroid).norm();
     if (more || tie_closer) seed = k;
   }
-  if (neighbours[seed].size() < 2) return lattice;
+  return seed;
+}
+
+// The seed's lattice basis: u to its nearest neighbour, v to the neighbour most nearly
+// perpendicular to u (the nearer of equals). v is zero when no neighbour is at least 30° off u.
+std::pair<Eigen::Vector2d, Eigen::Vector2d> SeedBasis(
+    const std::vector<DetectedMark>& marks, std::size_t seed,
+    const std::vector<std::size_t>& seed_neighbours) {
   const Eigen::Vector2d p_seed = marks[seed].ellipse_centre_px;
   Eigen::Vector2d u(0, 0);
-  for (const std::size_t n : neighbours[seed]) {
+  for (const std::size_t n : seed_neighbours) {
     const Eigen::Vector2d d = marks[n].ellipse_centre_px - p_seed;
     if (u.isZero() || d.norm() < u.norm()) u = d;
   }
   Eigen::Vector2d v(0, 0);
   double best_sine = 0.5;
-  for (const std::size_t n : neighbours[seed]) {
+  for (const std::size_t n : seed_neighbours) {
     const Eigen::Vector2d d = marks[n].ellipse_centre_px - p_seed;
     const double sine = std::abs(u.x() * d.y() - u.y() * d.x()) / (u.norm() * d.norm());
     if (sine > best_sine + 1e-9 || (std::abs(sine - best_sine) < 1e-9 && d.norm() < v.norm())) {
@@ -346,61 +361,92 @@ Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
       v = d;
     }
   }
-  if (v.isZero()) return lattice;
-  std::map<std::pair<int, int>, std::size_t> grid;
-  std::vector<std::pair<int, int>> queue = {{0, 0}};
-  grid[{0, 0}] = seed;
-  lattice.coordinate[seed] = std::make_pair(0, 0);
-  const auto position = [&](int i, int j) -> std::optional<Eigen::Vector2d> {
-    const auto it = grid.find({i, j});
-    if (it == grid.end()) return std::nullopt;
-    return marks[it->second].ellipse_centre_px;
-  };
-  for (std::size_t q = 0; q < queue.size(); ++q) {
-    const auto [i, j] = queue[q];
-    const Eigen::Vector2d p = *position(i, j);
-    for (const auto& [di, dj] :
-         {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-      if (grid.count({i + di, j + dj}) != 0) continue;
-      // Step: continue the line through the node when its back neighbour is known, else the
-      // same step of a neighbouring parallel line, else the seed's basis.
-      Eigen::Vector2d step = di != 0 ? double(di) * u : double(dj) * v;
-      if (const auto back = position(i - di, j - dj)) {
-        step = p - *back;
-      } else {
-        for (const int side : {1, -1}) {
-          const int si = i + (di == 0 ? side : 0);
-          const int sj = j + (dj == 0 ? side : 0);
-          const auto a = position(si, sj);
-          const auto b = position(si + di, sj + dj);
-          if (a && b) {
-            step = *b - *a;
-            break;
-          }
-        }
+  return {u, v};
+}
+
+// Grows the lattice from the seed in breadth-first order: each step predicts the next node
+// locally (so perspective is followed) and takes the nearest free mark of a similar size.
+class LatticeGrowth {
+ public:
+  LatticeGrowth(const std::vector<DetectedMark>& marks, Lattice& lattice)
+      : marks_(marks), lattice_(lattice) {}
+
+  void Grow(std::size_t seed, const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
+    std::vector<std::pair<int, int>> queue = {{0, 0}};
+    grid_[{0, 0}] = seed;
+    lattice_.coordinate[seed] = std::make_pair(0, 0);
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const auto [i, j] = queue[q];
+      for (const auto& [di, dj] :
+           {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        if (grid_.count({i + di, j + dj}) != 0) continue;
+        const Eigen::Vector2d step = Step(i, j, di, dj, di != 0 ? double(di) * u : double(dj) * v);
+        const std::size_t best = NearestFreeMark(*Position(i, j) + step, 0.3 * step.norm());
+        if (best == marks_.size()) continue;
+        const double area_ratio =
+            (marks_[best].semi_major_px * marks_[best].semi_minor_px) /
+            (marks_[grid_[{i, j}]].semi_major_px * marks_[grid_[{i, j}]].semi_minor_px);
+        if (area_ratio < 0.4 || area_ratio > 2.5) continue;
+        grid_[{i + di, j + dj}] = best;
+        lattice_.coordinate[best] = std::make_pair(i + di, j + dj);
+        queue.push_back({i + di, j + dj});
       }
-      const Eigen::Vector2d predicted = p + step;
-      std::size_t best = marks.size();
-      double best_distance = 0.3 * step.norm();
-      for (std::size_t k = 0; k < marks.size(); ++k) {
-        if (lattice.coordinate[k]) continue;
-        const double d = (marks[k].ellipse_centre_px - predicted).norm();
-        if (d < best_distance) {
-          best_distance = d;
-          best = k;
-        }
-      }
-      if (best == marks.size()) continue;
-      const double area_ratio =
-          (marks[best].semi_major_px * marks[best].semi_minor_px) /
-          (marks[grid[{i, j}]].semi_major_px * marks[grid[{i, j}]].semi_minor_px);
-      if (area_ratio < 0.4 || area_ratio > 2.5) continue;
-      grid[{i + di, j + dj}] = best;
-      lattice.coordinate[best] = std::make_pair(i + di, j + dj);
-      queue.push_back({i + di, j + dj});
     }
+    lattice_.assigned = static_cast<int>(grid_.size());
   }
-  lattice.assigned = static_cast<int>(grid.size());
+
+ private:
+  std::optional<Eigen::Vector2d> Position(int i, int j) const {
+    const auto it = grid_.find({i, j});
+    if (it == grid_.end()) return std::nullopt;
+    return marks_[it->second].ellipse_centre_px;
+  }
+
+  // Step from (i, j) towards (i + di, j + dj): continue the line through the node when its
+  // back neighbour is known, else the same step of a neighbouring parallel line, else the
+  // seed's basis.
+  Eigen::Vector2d Step(int i, int j, int di, int dj, const Eigen::Vector2d& basis_step) const {
+    if (const auto back = Position(i - di, j - dj)) return *Position(i, j) - *back;
+    for (const int side : {1, -1}) {
+      const int si = i + (di == 0 ? side : 0);
+      const int sj = j + (dj == 0 ? side : 0);
+      const auto a = Position(si, sj);
+      const auto b = Position(si + di, sj + dj);
+      if (a && b) return *b - *a;
+    }
+    return basis_step;
+  }
+
+  // The unassigned mark nearest to `predicted` within `max_distance`; marks.size() if none.
+  std::size_t NearestFreeMark(const Eigen::Vector2d& predicted, double max_distance) const {
+    std::size_t best = marks_.size();
+    double best_distance = max_distance;
+    for (std::size_t k = 0; k < marks_.size(); ++k) {
+      if (lattice_.coordinate[k]) continue;
+      const double d = (marks_[k].ellipse_centre_px - predicted).norm();
+      if (d < best_distance) {
+        best_distance = d;
+        best = k;
+      }
+    }
+    return best;
+  }
+
+  const std::vector<DetectedMark>& marks_;
+  Lattice& lattice_;
+  std::map<std::pair<int, int>, std::size_t> grid_;
+};
+
+Lattice GrowLattice(const std::vector<DetectedMark>& marks) {
+  Lattice lattice;
+  lattice.coordinate.assign(marks.size(), std::nullopt);
+  if (marks.size() < 4) return lattice;
+  const std::vector<std::vector<std::size_t>> neighbours = LatticeNeighbours(marks);
+  const std::size_t seed = LatticeSeed(marks, neighbours);
+  if (neighbours[seed].size() < 2) return lattice;
+  const auto [u, v] = SeedBasis(marks, seed, neighbours[seed]);
+  if (v.isZero()) return lattice;
+  LatticeGrowth(marks, lattice).Grow(seed, u, v);
   return lattice;
 }
 
@@ -471,6 +517,399 @@ FrameEvidence ScoreHypothesis(const cv::Mat& dark_mask, const cv::Mat& plate_to_
   return e;
 }
 
+// Dark regions by a local mean threshold, so uneven light across the plate does not matter.
+cv::Mat DarkMask(const Image8& image) {
+  const cv::Mat grey(image.height, image.width, CV_8UC1,
+                     const_cast<std::uint8_t*>(image.pixels.data()));
+  cv::Mat dark;
+  const int block = std::max(31, (std::min(image.width, image.height) / 12) | 1);
+  cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block,
+                        12);
+  return dark;
+}
+
+// The dark regions' contours and how they nest (frame, its hole, the marks in the hole).
+struct ContourTree {
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;  // OpenCV's [next, previous, first child, parent]
+};
+
+ContourTree TraceContours(const cv::Mat& dark) {
+  ContourTree tree;
+  cv::findContours(dark.clone(), tree.contours, tree.hierarchy, cv::RETR_TREE,
+                   cv::CHAIN_APPROX_NONE);
+  return tree;
+}
+
+// The best frame candidate: a dark convex quadrilateral and its hole with the most blobs.
+struct FrameCandidate {
+  int frame = -1;                            // contour index; -1: none found
+  int hole = -1;                             // contour index of the hole
+  int blob_count = 0;                        // blobs inside the hole
+  std::array<Eigen::Vector2d, 4> corners{};  // of the quadrilateral, in contour order
+};
+
+FrameCandidate FindFrame(const ContourTree& tree, const PlateDetectionOptions& options) {
+  const auto& contours = tree.contours;
+  const auto& hierarchy = tree.hierarchy;
+  FrameCandidate best;
+  for (std::size_t i = 0; i < contours.size(); ++i) {
+    if (hierarchy[i][2] < 0) continue;  // no hole
+    const double perimeter = cv::arcLength(contours[i], true);
+    std::vector<cv::Point> approx;
+    cv::approxPolyDP(contours[i], approx, 0.02 * perimeter, true);
+    if (approx.size() != 4 || !cv::isContourConvex(approx)) continue;
+    if (cv::contourArea(approx) < 400.0 * options.min_mark_area_px) continue;
+    for (int hole = hierarchy[i][2]; hole >= 0; hole = hierarchy[hole][0]) {
+      int count = 0;
+      for (int child = hierarchy[hole][2]; child >= 0; child = hierarchy[child][0]) ++count;
+      if (count > best.blob_count) {
+        best.blob_count = count;
+        best.frame = static_cast<int>(i);
+        best.hole = hole;
+        for (int k = 0; k < 4; ++k) best.corners[k] = Eigen::Vector2d(approx[k].x, approx[k].y);
+      }
+    }
+  }
+  return best;
+}
+
+// The frame corners as P0, P1, P2, P3: the orientation triangle pushes the hole away from P0,
+// and the visible face fixes the direction.
+std::array<Eigen::Vector2d, 4> OrderFrameCorners(const std::vector<cv::Point>& hole,
+                                                 const std::array<Eigen::Vector2d, 4>& corners) {
+  std::array<double, 4> gap{};
+  for (int k = 0; k < 4; ++k) {
+    double nearest = 1e300;
+    for (const cv::Point& p : hole) {
+      nearest = std::min(nearest, (Eigen::Vector2d(p.x, p.y) - corners[k]).norm());
+    }
+    gap[k] = nearest;
+  }
+  const int p0 = static_cast<int>(std::max_element(gap.begin(), gap.end()) - gap.begin());
+  std::array<Eigen::Vector2d, 4> ordered{};  // P0, P1, P2, P3
+  for (const int direction : {1, 3}) {
+    const std::array<Eigen::Vector2d, 4> cycle = {corners[p0], corners[(p0 + direction) % 4],
+                                                  corners[(p0 + 2 * direction) % 4],
+                                                  corners[(p0 + 3 * direction) % 4]};
+    // P0 -> P1 -> P3 -> P2 runs with negative image-space (y down) area for the visible face.
+    if (Shoelace(cycle) < 0.0) {
+      ordered = {cycle[0], cycle[1], cycle[3], cycle[2]};
+      break;
+    }
+  }
+  return ordered;
+}
+
+// The plate located in the image: its candidate marks and the homography plate xy (m) -> image.
+struct LocatedPlate {
+  std::vector<DetectedMark> candidates;
+  cv::Mat homography;
+};
+
+// Whole frame in view: the candidates are the blobs in its hole, the homography comes from the
+// frame corners. nullopt (result.message says why) when the corners are degenerate.
+std::optional<LocatedPlate> LocateByFrame(const Image8& image, const ContourTree& tree,
+                                          const FrameCandidate& frame, const CirclePlate& plate,
+                                          const PlateDetectionOptions& options,
+                                          PlateDetection& result) {
+  const std::array<Eigen::Vector2d, 4> ordered =
+      OrderFrameCorners(tree.contours[frame.hole], frame.corners);
+  result.frame_corners_px = ordered;
+  LocatedPlate located;
+  for (int child = tree.hierarchy[frame.hole][2]; child >= 0; child = tree.hierarchy[child][0]) {
+    if (auto mark = FitMark(image, tree.contours[child], options, true, result.rejected)) {
+      located.candidates.push_back(*mark);
+    }
+  }
+  const auto measurement = plate.MeasurementPoints();
+  std::vector<cv::Point2d> plate_xy;
+  std::vector<cv::Point2d> image_xy;
+  for (int k = 0; k < 4; ++k) {
+    plate_xy.emplace_back(measurement[k].x(), measurement[k].y());
+    image_xy.emplace_back(ordered[k].x(), ordered[k].y());
+  }
+  located.homography = FitHomography(plate_xy, image_xy);
+  if (located.homography.empty()) {
+    result.message = "plate not found: its frame corners are degenerate";
+    return std::nullopt;
+  }
+  return located;
+}
+
+// Partial view: every round dark blob that is not a hole (a light region inside a dark one).
+std::vector<DetectedMark> RoundBlobs(const Image8& image, const ContourTree& tree,
+                                     const PlateDetectionOptions& options,
+                                     std::vector<RejectedCandidate>& rejected) {
+  std::vector<DetectedMark> candidates;
+  for (std::size_t i = 0; i < tree.contours.size(); ++i) {
+    int depth = 0;
+    for (int parent = tree.hierarchy[i][3]; parent >= 0; parent = tree.hierarchy[parent][3]) {
+      ++depth;
+    }
+    if (depth % 2 != 0) continue;
+    if (auto mark = FitMark(image, tree.contours[i], options, false, rejected)) {
+      candidates.push_back(*mark);
+    }
+  }
+  return candidates;
+}
+
+// The candidates on the lattice, with their lattice coordinates; the others are rejected.
+struct LatticeMarks {
+  std::vector<DetectedMark> marks;
+  std::vector<std::pair<int, int>> ij;
+};
+
+LatticeMarks KeepLatticeMarks(const std::vector<DetectedMark>& candidates, const Lattice& lattice,
+                              std::vector<RejectedCandidate>& rejected) {
+  LatticeMarks on_lattice;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    if (lattice.coordinate[k]) {
+      on_lattice.marks.push_back(candidates[k]);
+      on_lattice.ij.push_back(*lattice.coordinate[k]);
+    } else {
+      rejected.push_back(
+          {candidates[k].ellipse_centre_px, "blob at " + Position(candidates[k].ellipse_centre_px) +
+                                                " is round but not on the plate's mark grid"});
+    }
+  }
+  return on_lattice;
+}
+
+// One way of placing the lattice on the plate, with the frame evidence for it.
+struct Hypothesis {
+  cv::Mat h;  // plate xy (m) -> image
+  FrameEvidence evidence;
+};
+
+// The lattice coordinates turned by one of its 8 symmetries, and their bounding box.
+struct TurnedLattice {
+  std::vector<std::pair<int, int>> cr;  // (column, row) before the offset
+  int min_c = 1 << 20, max_c = -(1 << 20), min_r = 1 << 20, max_r = -(1 << 20);
+};
+
+TurnedLattice Turn(const int (&m)[4], const std::vector<std::pair<int, int>>& ij) {
+  TurnedLattice t;
+  for (const auto& [i, j] : ij) {
+    const int c = m[0] * i + m[1] * j;
+    const int r = m[2] * i + m[3] * j;
+    t.cr.emplace_back(c, r);
+    t.min_c = std::min(t.min_c, c);
+    t.max_c = std::max(t.max_c, c);
+    t.min_r = std::min(t.min_r, r);
+    t.max_r = std::max(t.max_r, r);
+  }
+  return t;
+}
+
+// Hypotheses: the 8 symmetries of the lattice and every offset that keeps the marks on the
+// plate; the printed face's handedness removes half. Sorted by their evidence, best first.
+std::vector<Hypothesis> PlacementHypotheses(const LatticeMarks& lattice, const CirclePlate& plate,
+                                            const cv::Mat& dark) {
+  const std::vector<Eigen::Vector3d> centres = plate.MarkCentres();
+  const std::vector<PlateSample> samples = FrameSamples(plate);
+  std::vector<Hypothesis> scored;
+  const int symmetries[8][4] = {{1, 0, 0, 1},  {0, -1, 1, 0}, {-1, 0, 0, -1}, {0, 1, -1, 0},
+                                {1, 0, 0, -1}, {-1, 0, 0, 1}, {0, 1, 1, 0},   {0, -1, -1, 0}};
+  for (const auto& m : symmetries) {
+    const TurnedLattice t = Turn(m, lattice.ij);
+    for (int oc = -t.min_c; oc + t.max_c < plate.cols; ++oc) {
+      for (int orow = -t.min_r; orow + t.max_r < plate.rows; ++orow) {
+        std::vector<cv::Point2d> from;
+        std::vector<cv::Point2d> to;
+        for (std::size_t k = 0; k < t.cr.size(); ++k) {
+          const Eigen::Vector3d& centre =
+              centres[(t.cr[k].second + orow) * plate.cols + t.cr[k].first + oc];
+          from.emplace_back(centre.x(), centre.y());
+          to.emplace_back(lattice.marks[k].ellipse_centre_px.x(),
+                          lattice.marks[k].ellipse_centre_px.y());
+        }
+        const cv::Mat h = FitHomography(from, to);
+        if (h.empty()) continue;
+        const Eigen::Vector2d o = Apply(h, {0.0, 0.0});
+        const Eigen::Vector2d ex = Apply(h, {plate.pitch_m, 0.0}) - o;
+        const Eigen::Vector2d ey = Apply(h, {0.0, plate.pitch_m}) - o;
+        if (ex.x() * ey.y() - ex.y() * ey.x() >= 0.0) continue;  // seen from behind
+        scored.push_back({h, ScoreHypothesis(dark, h, samples)});
+      }
+    }
+  }
+  std::sort(scored.begin(), scored.end(), [](const Hypothesis& a, const Hypothesis& b) {
+    return a.evidence.LogLikelihoodRatio() > b.evidence.LogLikelihoodRatio();
+  });
+  return scored;
+}
+
+// A clear winner: it agrees with at least 85 % of its samples and is e^10 times likelier than
+// the runner-up (more than one orientation-triangle sample's worth).
+bool HasClearWinner(const std::vector<Hypothesis>& scored) {
+  constexpr double kMinScore = 0.85;
+  constexpr double kMinMargin = 10.0;
+  return !(scored.empty() || scored[0].evidence.Score() < kMinScore ||
+           (scored.size() > 1 &&
+            scored[0].evidence.LogLikelihoodRatio() - scored[1].evidence.LogLikelihoodRatio() <
+                kMinMargin));
+}
+
+// No clear winner: the message says how close the best placements came; every candidate is
+// rejected as ambiguous.
+void ReportAmbiguous(const std::vector<DetectedMark>& candidates,
+                     const std::vector<Hypothesis>& scored, PlateDetection& result) {
+  std::ostringstream message;
+  message.precision(2);
+  message << "plate not identified: " << candidates.size()
+          << " marks form a grid, but too little of the frame and orientation triangle is "
+             "visible to tell which marks they are";
+  if (!scored.empty()) {
+    message << " (best match " << scored[0].evidence.Score() << " of the frame evidence";
+    if (scored.size() > 1) message << ", runner-up " << scored[1].evidence.Score();
+    message << ")";
+  }
+  message << ". Bring the plate corner with the triangle, or two frame sides, into view.";
+  for (const auto& c : candidates) {
+    result.rejected.push_back({c.ellipse_centre_px, "blob at " + Position(c.ellipse_centre_px) +
+                                                        " could not be identified (ambiguous "
+                                                        "plate orientation)"});
+  }
+  result.message = message.str();
+}
+
+// Partial view: the frame leaves the image. The round dark blobs are found as a lattice, and
+// which mark is which from the visible frame and triangle. nullopt (result.message says why)
+// when too few blobs form a lattice or the placement is ambiguous.
+std::optional<LocatedPlate> LocateByLattice(const Image8& image, const ContourTree& tree,
+                                            const cv::Mat& dark, const CirclePlate& plate,
+                                            const PlateDetectionOptions& options,
+                                            PlateDetection& result) {
+  result.partial = true;
+  const std::vector<DetectedMark> blobs = RoundBlobs(image, tree, options, result.rejected);
+  const Lattice lattice = GrowLattice(blobs);
+  if (lattice.assigned < options.min_marks) {
+    result.message = "plate not found: no dark square frame with marks inside it, and only " +
+                     std::to_string(lattice.assigned) + " marks form a regular grid (need " +
+                     std::to_string(options.min_marks) +
+                     "). Bring more of the plate, including part of its frame, into the image.";
+    return std::nullopt;
+  }
+  LatticeMarks on_lattice = KeepLatticeMarks(blobs, lattice, result.rejected);
+  const std::vector<Hypothesis> scored = PlacementHypotheses(on_lattice, plate, dark);
+  if (!HasClearWinner(scored)) {
+    ReportAmbiguous(on_lattice.marks, scored, result);
+    return std::nullopt;
+  }
+  LocatedPlate located{std::move(on_lattice.marks), scored[0].h};
+  const auto measurement = plate.MeasurementPoints();
+  for (int k = 0; k < 4; ++k) {
+    result.frame_corners_px[k] = Apply(located.homography, measurement[k].head<2>());
+  }
+  return located;
+}
+
+// Which candidate became which mark, and why the others did not.
+struct Identification {
+  std::map<int, std::size_t> assigned;  // mark id -> candidate
+  std::vector<std::string> reasons;     // per candidate; empty: identified (or not yet judged)
+};
+
+// One pass: each candidate to the nearest mark position through the homography (setting its
+// id); of two candidates for one mark the closer one wins.
+Identification AssignMarks(std::vector<DetectedMark>& candidates, const cv::Mat& homography,
+                           const CirclePlate& plate, const std::vector<Eigen::Vector3d>& centres,
+                           const PlateDetectionOptions& options) {
+  Identification result;
+  result.reasons.assign(candidates.size(), std::string());
+  const cv::Mat inverse = homography.inv();
+  std::vector<double> errors(candidates.size(), 1e300);
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const Eigen::Vector2d xy = Apply(inverse, candidates[i].ellipse_centre_px);
+    const int col = static_cast<int>(std::lround(xy.x() / plate.pitch_m + (plate.cols - 1) / 2.0));
+    const int row = static_cast<int>(std::lround(xy.y() / plate.pitch_m + (plate.rows - 1) / 2.0));
+    if (col < 0 || row < 0 || col >= plate.cols || row >= plate.rows) {
+      result.reasons[i] = "lies inside the frame but outside the mark grid";
+      continue;
+    }
+    const int id = row * plate.cols + col;
+    errors[i] = (xy - centres[id].head<2>()).norm() / plate.pitch_m;
+    if (errors[i] > options.max_identification_error) {
+      std::ostringstream reason;
+      reason.precision(2);
+      reason << "is " << errors[i] << " pitches from the nearest mark position (allowed "
+             << options.max_identification_error << ")";
+      result.reasons[i] = reason.str();
+      continue;
+    }
+    candidates[i].id = id;
+    const auto existing = result.assigned.find(id);
+    if (existing == result.assigned.end()) {
+      result.assigned[id] = i;
+    } else if (errors[i] < errors[existing->second]) {
+      result.reasons[existing->second] = "a closer blob was taken as mark " + std::to_string(id);
+      existing->second = i;
+    } else {
+      result.reasons[i] = "a closer blob was taken as mark " + std::to_string(id);
+    }
+  }
+  return result;
+}
+
+// The homography refitted to the identified marks (empty when the fit fails).
+cv::Mat RefitHomography(const Identification& identification,
+                        const std::vector<DetectedMark>& candidates,
+                        const std::vector<Eigen::Vector3d>& centres) {
+  std::vector<cv::Point2d> from;
+  std::vector<cv::Point2d> to;
+  for (const auto& [id, i] : identification.assigned) {
+    from.emplace_back(centres[id].x(), centres[id].y());
+    to.emplace_back(candidates[i].ellipse_centre_px.x(), candidates[i].ellipse_centre_px.y());
+  }
+  return FitHomography(from, to);
+}
+
+// Two passes: the second through the homography refitted to the marks the first identified
+// (when 6 or more), which follows the plate's perspective better than the frame corners alone.
+Identification IdentifyMarks(LocatedPlate& located, const CirclePlate& plate,
+                             const PlateDetectionOptions& options) {
+  const std::vector<Eigen::Vector3d> centres = plate.MarkCentres();
+  Identification first =
+      AssignMarks(located.candidates, located.homography, plate, centres, options);
+  if (first.assigned.size() >= 6) {
+    const cv::Mat refined = RefitHomography(first, located.candidates, centres);
+    if (!refined.empty()) located.homography = refined;
+  }
+  return AssignMarks(located.candidates, located.homography, plate, centres, options);
+}
+
+// The identified marks (by id) and the rejected candidates into the result; found when enough
+// marks were identified.
+void ReportMarks(const LocatedPlate& located, const Identification& identification,
+                 const CirclePlate& plate, const PlateDetectionOptions& options,
+                 PlateDetection& result) {
+  const std::vector<DetectedMark>& candidates = located.candidates;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (!identification.reasons[i].empty()) {
+      result.rejected.push_back(
+          {candidates[i].ellipse_centre_px, "blob at " + Position(candidates[i].ellipse_centre_px) +
+                                                " " + identification.reasons[i]});
+    }
+  }
+  for (const auto& [id, i] : identification.assigned) result.marks.push_back(candidates[i]);
+  if (static_cast<int>(result.marks.size()) < options.min_marks) {
+    result.message = "plate " + std::string(result.partial ? "partly visible" : "frame found") +
+                     ", but only " + std::to_string(result.marks.size()) + " of " +
+                     std::to_string(plate.MarkCount()) + " marks were identified (need " +
+                     std::to_string(options.min_marks) + "); see the rejected candidates";
+    result.marks.clear();
+    return;
+  }
+  result.found = true;
+  result.message = "plate found: " + std::to_string(result.marks.size()) + " of " +
+                   std::to_string(plate.MarkCount()) + " marks" +
+                   (result.partial ? " (partly outside the image; identified from the visible "
+                                     "frame and orientation triangle)"
+                                   : "");
+}
+
 }  // namespace
 
 PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
@@ -487,267 +926,16 @@ PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
     result.message = "the image is empty or its size does not match its pixel buffer";
     return result;
   }
-  const cv::Mat grey(image.height, image.width, CV_8UC1,
-                     const_cast<std::uint8_t*>(image.pixels.data()));
-  cv::Mat dark;
-  const int block = std::max(31, (std::min(image.width, image.height) / 12) | 1);
-  cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block,
-                        12);
-  std::vector<std::vector<cv::Point>> contours;
-  std::vector<cv::Vec4i> hierarchy;
-  cv::findContours(dark.clone(), contours, hierarchy, cv::RETR_TREE, cv::CHAIN_APPROX_NONE);
-
-  // The frame: a dark convex quadrilateral whose hole holds the most blobs.
-  int best_frame = -1;
-  int best_hole = -1;
-  int best_count = 0;
-  std::array<Eigen::Vector2d, 4> corners{};
-  for (std::size_t i = 0; i < contours.size(); ++i) {
-    if (hierarchy[i][2] < 0) continue;  // no hole
-    const double perimeter = cv::arcLength(contours[i], true);
-    std::vector<cv::Point> approx;
-    cv::approxPolyDP(contours[i], approx, 0.02 * perimeter, true);
-    if (approx.size() != 4 || !cv::isContourConvex(approx)) continue;
-    if (cv::contourArea(approx) < 400.0 * options.min_mark_area_px) continue;
-    for (int hole = hierarchy[i][2]; hole >= 0; hole = hierarchy[hole][0]) {
-      int count = 0;
-      for (int child = hierarchy[hole][2]; child >= 0; child = hierarchy[child][0]) ++count;
-      if (count > best_count) {
-        best_count = count;
-        best_frame = static_cast<int>(i);
-        best_hole = hole;
-        for (int k = 0; k < 4; ++k) corners[k] = Eigen::Vector2d(approx[k].x, approx[k].y);
-      }
-    }
-  }
-
-  const std::vector<Eigen::Vector3d> centres = plate.MarkCentres();
-  const auto measurement = plate.MeasurementPoints();
-  std::vector<DetectedMark> candidates;
-  cv::Mat homography;  // plate xy (m) -> image
-  if (best_frame >= 0 && best_count >= options.min_marks) {
-    // Whole frame in view. Orientation: the triangle pushes the hole away from P0.
-    const std::vector<cv::Point>& hole = contours[best_hole];
-    std::array<double, 4> gap{};
-    for (int k = 0; k < 4; ++k) {
-      double nearest = 1e300;
-      for (const cv::Point& p : hole) {
-        nearest = std::min(nearest, (Eigen::Vector2d(p.x, p.y) - corners[k]).norm());
-      }
-      gap[k] = nearest;
-    }
-    const int p0 = static_cast<int>(std::max_element(gap.begin(), gap.end()) - gap.begin());
-    std::array<Eigen::Vector2d, 4> ordered{};  // P0, P1, P2, P3
-    for (const int direction : {1, 3}) {
-      const std::array<Eigen::Vector2d, 4> cycle = {corners[p0], corners[(p0 + direction) % 4],
-                                                    corners[(p0 + 2 * direction) % 4],
-                                                    corners[(p0 + 3 * direction) % 4]};
-      // P0 -> P1 -> P3 -> P2 runs with negative image-space (y down) area for the visible face.
-      if (Shoelace(cycle) < 0.0) {
-        ordered = {cycle[0], cycle[1], cycle[3], cycle[2]};
-        break;
-      }
-    }
-    result.frame_corners_px = ordered;
-    for (int child = hierarchy[best_hole][2]; child >= 0; child = hierarchy[child][0]) {
-      if (auto mark = FitMark(image, contours[child], options, true, result.rejected)) {
-        candidates.push_back(*mark);
-      }
-    }
-    std::vector<cv::Point2d> plate_xy;
-    std::vector<cv::Point2d> image_xy;
-    for (int k = 0; k < 4; ++k) {
-      plate_xy.emplace_back(measurement[k].x(), measurement[k].y());
-      image_xy.emplace_back(ordered[k].x(), ordered[k].y());
-    }
-    homography = FitHomography(plate_xy, image_xy);
-    if (homography.empty()) {
-      result.message = "plate not found: its frame corners are degenerate";
-      return result;
-    }
-  } else {
-    // Partial view: the frame leaves the image. Every round dark blob is a candidate; the marks
-    // are found as a lattice, and which mark is which from the visible frame and triangle.
-    result.partial = true;
-    for (std::size_t i = 0; i < contours.size(); ++i) {
-      int depth = 0;
-      for (int parent = hierarchy[i][3]; parent >= 0; parent = hierarchy[parent][3]) ++depth;
-      if (depth % 2 != 0) continue;  // holes (light regions inside dark ones)
-      if (auto mark = FitMark(image, contours[i], options, false, result.rejected)) {
-        candidates.push_back(*mark);
-      }
-    }
-    const Lattice lattice = GrowLattice(candidates);
-    if (lattice.assigned < options.min_marks) {
-      result.message = "plate not found: no dark square frame with marks inside it, and only " +
-                       std::to_string(lattice.assigned) + " marks form a regular grid (need " +
-                       std::to_string(options.min_marks) +
-                       "). Bring more of the plate, including part of its frame, into the image.";
-      return result;
-    }
-    std::vector<DetectedMark> on_lattice;
-    std::vector<std::pair<int, int>> ij;
-    for (std::size_t k = 0; k < candidates.size(); ++k) {
-      if (lattice.coordinate[k]) {
-        on_lattice.push_back(candidates[k]);
-        ij.push_back(*lattice.coordinate[k]);
-      } else {
-        result.rejected.push_back({candidates[k].ellipse_centre_px,
-                                   "blob at " + Position(candidates[k].ellipse_centre_px) +
-                                       " is round but not on the plate's mark grid"});
-      }
-    }
-    candidates = on_lattice;
-    // Hypotheses: the 8 symmetries of the lattice and every offset that keeps the marks on the
-    // plate; the printed face's handedness removes half, the frame and triangle pick one.
-    const std::vector<PlateSample> samples = FrameSamples(plate);
-    struct Scored {
-      cv::Mat h;
-      FrameEvidence evidence;
-    };
-    std::vector<Scored> scored;
-    const int symmetries[8][4] = {{1, 0, 0, 1},  {0, -1, 1, 0}, {-1, 0, 0, -1}, {0, 1, -1, 0},
-                                  {1, 0, 0, -1}, {-1, 0, 0, 1}, {0, 1, 1, 0},   {0, -1, -1, 0}};
-    for (const auto& m : symmetries) {
-      std::vector<std::pair<int, int>> cr;
-      int min_c = 1 << 20, max_c = -(1 << 20), min_r = 1 << 20, max_r = -(1 << 20);
-      for (const auto& [i, j] : ij) {
-        const int c = m[0] * i + m[1] * j;
-        const int r = m[2] * i + m[3] * j;
-        cr.emplace_back(c, r);
-        min_c = std::min(min_c, c);
-        max_c = std::max(max_c, c);
-        min_r = std::min(min_r, r);
-        max_r = std::max(max_r, r);
-      }
-      for (int oc = -min_c; oc + max_c < plate.cols; ++oc) {
-        for (int orow = -min_r; orow + max_r < plate.rows; ++orow) {
-          std::vector<cv::Point2d> from;
-          std::vector<cv::Point2d> to;
-          for (std::size_t k = 0; k < cr.size(); ++k) {
-            const Eigen::Vector3d& centre =
-                centres[(cr[k].second + orow) * plate.cols + cr[k].first + oc];
-            from.emplace_back(centre.x(), centre.y());
-            to.emplace_back(candidates[k].ellipse_centre_px.x(),
-                            candidates[k].ellipse_centre_px.y());
-          }
-          const cv::Mat h = FitHomography(from, to);
-          if (h.empty()) continue;
-          const Eigen::Vector2d o = Apply(h, {0.0, 0.0});
-          const Eigen::Vector2d ex = Apply(h, {plate.pitch_m, 0.0}) - o;
-          const Eigen::Vector2d ey = Apply(h, {0.0, plate.pitch_m}) - o;
-          if (ex.x() * ey.y() - ex.y() * ey.x() >= 0.0) continue;  // seen from behind
-          scored.push_back({h, ScoreHypothesis(dark, h, samples)});
-        }
-      }
-    }
-    std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) {
-      return a.evidence.LogLikelihoodRatio() > b.evidence.LogLikelihoodRatio();
-    });
-    // A clear winner: it agrees with at least 85 % of its samples and is e^10 times likelier
-    // than the runner-up (more than one orientation-triangle sample's worth).
-    constexpr double kMinScore = 0.85;
-    constexpr double kMinMargin = 10.0;
-    if (scored.empty() || scored[0].evidence.Score() < kMinScore ||
-        (scored.size() > 1 &&
-         scored[0].evidence.LogLikelihoodRatio() - scored[1].evidence.LogLikelihoodRatio() <
-             kMinMargin)) {
-      std::ostringstream message;
-      message.precision(2);
-      message << "plate not identified: " << candidates.size()
-              << " marks form a grid, but too little of the frame and orientation triangle is "
-                 "visible to tell which marks they are";
-      if (!scored.empty()) {
-        message << " (best match " << scored[0].evidence.Score() << " of the frame evidence";
-        if (scored.size() > 1) message << ", runner-up " << scored[1].evidence.Score();
-        message << ")";
-      }
-      message << ". Bring the plate corner with the triangle, or two frame sides, into view.";
-      for (const auto& c : candidates) {
-        result.rejected.push_back({c.ellipse_centre_px, "blob at " + Position(c.ellipse_centre_px) +
-                                                            " could not be identified (ambiguous "
-                                                            "plate orientation)"});
-      }
-      result.message = message.str();
-      return result;
-    }
-    homography = scored[0].h;
-    for (int k = 0; k < 4; ++k) {
-      result.frame_corners_px[k] = Apply(homography, measurement[k].head<2>());
-    }
-  }
-
-  std::map<int, std::size_t> assigned;  // mark id -> candidate
-  std::vector<std::string> reasons(candidates.size());
-  for (int pass = 0; pass < 2; ++pass) {
-    assigned.clear();
-    std::fill(reasons.begin(), reasons.end(), std::string());
-    const cv::Mat inverse = homography.inv();
-    std::vector<double> errors(candidates.size(), 1e300);
-    for (std::size_t i = 0; i < candidates.size(); ++i) {
-      const Eigen::Vector2d xy = Apply(inverse, candidates[i].ellipse_centre_px);
-      const int col =
-          static_cast<int>(std::lround(xy.x() / plate.pitch_m + (plate.cols - 1) / 2.0));
-      const int row =
-          static_cast<int>(std::lround(xy.y() / plate.pitch_m + (plate.rows - 1) / 2.0));
-      if (col < 0 || row < 0 || col >= plate.cols || row >= plate.rows) {
-        reasons[i] = "lies inside the frame but outside the mark grid";
-        continue;
-      }
-      const int id = row * plate.cols + col;
-      errors[i] = (xy - centres[id].head<2>()).norm() / plate.pitch_m;
-      if (errors[i] > options.max_identification_error) {
-        std::ostringstream reason;
-        reason.precision(2);
-        reason << "is " << errors[i] << " pitches from the nearest mark position (allowed "
-               << options.max_identification_error << ")";
-        reasons[i] = reason.str();
-        continue;
-      }
-      candidates[i].id = id;
-      const auto existing = assigned.find(id);
-      if (existing == assigned.end()) {
-        assigned[id] = i;
-      } else if (errors[i] < errors[existing->second]) {
-        reasons[existing->second] = "a closer blob was taken as mark " + std::to_string(id);
-        existing->second = i;
-      } else {
-        reasons[i] = "a closer blob was taken as mark " + std::to_string(id);
-      }
-    }
-    if (pass == 0 && assigned.size() >= 6) {
-      std::vector<cv::Point2d> from;
-      std::vector<cv::Point2d> to;
-      for (const auto& [id, i] : assigned) {
-        from.emplace_back(centres[id].x(), centres[id].y());
-        to.emplace_back(candidates[i].ellipse_centre_px.x(), candidates[i].ellipse_centre_px.y());
-      }
-      const cv::Mat refined = FitHomography(from, to);
-      if (!refined.empty()) homography = refined;
-    }
-  }
-  for (std::size_t i = 0; i < candidates.size(); ++i) {
-    if (!reasons[i].empty()) {
-      result.rejected.push_back(
-          {candidates[i].ellipse_centre_px,
-           "blob at " + Position(candidates[i].ellipse_centre_px) + " " + reasons[i]});
-    }
-  }
-  for (const auto& [id, i] : assigned) result.marks.push_back(candidates[i]);
-  if (static_cast<int>(result.marks.size()) < options.min_marks) {
-    result.message = "plate " + std::string(result.partial ? "partly visible" : "frame found") +
-                     ", but only " + std::to_string(result.marks.size()) + " of " +
-                     std::to_string(plate.MarkCount()) + " marks were identified (need " +
-                     std::to_string(options.min_marks) + "); see the rejected candidates";
-    result.marks.clear();
-    return result;
-  }
-  result.found = true;
-  result.message = "plate found: " + std::to_string(result.marks.size()) + " of " +
-                   std::to_string(plate.MarkCount()) + " marks" +
-                   (result.partial ? " (partly outside the image; identified from the visible "
-                                     "frame and orientation triangle)"
-                                   : "");
+  const cv::Mat dark = DarkMask(image);
+  const ContourTree tree = TraceContours(dark);
+  const FrameCandidate frame = FindFrame(tree, options);
+  std::optional<LocatedPlate> located =
+      frame.frame >= 0 && frame.blob_count >= options.min_marks
+          ? LocateByFrame(image, tree, frame, plate, options, result)
+          : LocateByLattice(image, tree, dark, plate, options, result);
+  if (!located) return result;
+  const Identification identification = IdentifyMarks(*located, plate, options);
+  ReportMarks(*located, identification, plate, options, result);
   return result;
 }
 
