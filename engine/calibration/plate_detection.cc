@@ -15,6 +15,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::calibration {
 namespace {
@@ -915,12 +916,8 @@ void ReportMarks(const LocatedPlate& located, const Identification& identificati
 PlateDetection DetectCirclePlate(const Image8& image, const CirclePlate& plate,
                                  const PlateDetectionOptions& options) {
   PlateDetection result;
-  if (const auto problems = plate.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("plate description: " + problems.front());
-  }
-  if (const auto problems = options.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("plate detection options: " + problems.front());
-  }
+  ThrowIfProblems("plate description", plate.Validate());
+  ThrowIfProblems("plate detection options", options.Validate());
   if (image.width < 16 || image.height < 16 ||
       image.pixels.size() != static_cast<std::size_t>(image.width) * image.height) {
     result.message = "the image is empty or its size does not match its pixel buffer";
