@@ -7,3 +7,9 @@ waymark_add_module(NAME workflows
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
   DEPS waymark::workflows)
+# Simulated capture directories (sim_capture.h): the stereo planner and the simulated devices.
+target_sources(waymark_workflows PRIVATE sim_capture.cc)
+target_link_libraries(waymark_workflows PUBLIC waymark::sim)
+if(TARGET workflows_test)
+  target_sources(workflows_test PRIVATE sim_capture_test.cc)
+endif()

@@ -1,0 +1,247 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "engine/workflows/sim_capture.h"
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "engine/core/errors.h"
+#include "engine/core/units.h"
+#include "engine/core/validation.h"
+#include "engine/robot/kinematics.h"
+#include "engine/sim/sim_robot.h"
+#include "engine/sim/simulated_camera_pair.h"
+
+namespace waymark::workflows {
+using calibration::CaptureKind;
+using calibration::PlateDescription;
+using calibration::PlateKind;
+
+bool IsCalibrationPlate(sim::PatternKind kind) {
+  return kind == sim::PatternKind::kCalibrationPlate || kind == sim::PatternKind::kChessboard ||
+         kind == sim::PatternKind::kCharuco;
+}
+
+const sim::PatternPlacement* FindCalibrationPlate(const sim::Scenario& scenario) {
+  for (const auto& p : scenario.workstation.patterns) {
+    if (IsCalibrationPlate(p.kind)) return &p;
+  }
+  return nullptr;
+}
+
+PlateDescription DescribeScenarioPlate(const sim::PatternPlacement& p) {
+  PlateDescription plate;
+  switch (p.kind) {
+    case sim::PatternKind::kCalibrationPlate:
+      plate.kind = PlateKind::kCircleMarks;
+      plate.circle.name = p.name;
+      plate.circle.rows = p.plate.rows;
+      plate.circle.cols = p.plate.cols;
+      plate.circle.pitch_m = MFromMm(p.plate.pitch_mm);
+      plate.circle.mark_diameter_m = MFromMm(p.plate.mark_diameter_mm);
+      plate.circle.frame_size_m = MFromMm(p.plate.frame_size_mm);
+      plate.circle.frame_width_m = MFromMm(p.plate.frame_width_mm);
+      plate.circle.tolerance_m = MFromMm(p.plate.tolerance_mm);
+      return plate;
+    case sim::PatternKind::kChessboard:
+      plate.kind = PlateKind::kChessboard;
+      plate.chessboard.name = p.name;
+      plate.chessboard.squares_x = p.chessboard.squares_x;
+      plate.chessboard.squares_y = p.chessboard.squares_y;
+      plate.chessboard.square_m = MFromMm(p.chessboard.square_mm);
+      plate.chessboard.tolerance_m = MFromMm(p.chessboard.tolerance_mm);
+      return plate;
+    case sim::PatternKind::kCharuco:
+      plate.kind = PlateKind::kCharuco;
+      plate.charuco.name = p.name;
+      plate.charuco.squares_x = p.charuco.squares_x;
+      plate.charuco.squares_y = p.charuco.squares_y;
+      plate.charuco.square_m = MFromMm(p.charuco.square_mm);
+      plate.charuco.marker_m = MFromMm(p.charuco.marker_mm);
+      plate.charuco.dictionary = p.charuco.dictionary;
+      plate.charuco.tolerance_m = MFromMm(p.charuco.tolerance_mm);
+      return plate;
+    default:
+      ThrowBadInput("pattern '" + p.name +
+                    "' is not a calibration plate (expected kind calibration_plate, chessboard "
+                    "or charuco)");
+  }
+}
+
+std::vector<std::string> SimCaptureOptions::Validate() const {
+  std::vector<std::string> problems;
+  const ProblemCollector check{problems};
+  check(views >= 3 && views <= 500, "views", views, "must be in [3, 500]");
+  if (kind == CaptureKind::kStereo) {
+    for (const std::string& p : stereo.Validate()) problems.push_back("stereo." + p);
+  }
+  return problems;
+}
+
+namespace {
+
+void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) {
+    throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
+  }
+}
+
+// The hand-eye start pose: the left camera 450 mm above the plate, aimed half a baseline beside
+// its centre; the IK solution on the shoulder+/elbow+/wrist+ branches where there is one.
+robot::JointVector HandEyeStart(const robot::Ur10Kinematics& kinematics, const Pose& base_from_plate,
+                                const Pose& flange_from_camera, const std::string& plate_name) {
+  const Pose plate_from_start(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix(),
+                              Eigen::Vector3d(-0.057, 0.0, 0.45));
+  const Pose base_from_flange = base_from_plate * plate_from_start * flange_from_camera.inverse();
+  const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
+  if (ik.solutions.empty()) {
+    throw std::runtime_error("the robot cannot reach the start pose 450 mm above the plate '" +
+                             plate_name + "'; place the plate within the UR10's reach");
+  }
+  robot::JointVector start = ik.solutions.front().joints;
+  for (const auto& s : ik.solutions) {
+    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
+        s.wrist == robot::WristBranch::kPlus) {
+      start = s.joints;
+    }
+  }
+  return start;
+}
+
+std::string ViewName(int k, const char* side) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "view_%03d_%s.png", k, side);
+  return name;
+}
+
+}  // namespace
+
+SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
+                                  const std::filesystem::path& directory,
+                                  const SimCaptureOptions& options, const CancellationToken& cancel,
+                                  ProgressSink& progress) {
+  ThrowIfProblems("sim capture options", options.Validate());
+  const sim::PatternPlacement* plate_pattern = FindCalibrationPlate(scenario);
+  if (plate_pattern == nullptr) {
+    ThrowBadInput(
+        "workstation.patterns: no calibration plate (kind calibration_plate, chessboard or "
+        "charuco) to capture; add one to the scenario");
+  }
+  const bool handeye = options.kind == CaptureKind::kHandEye;
+  SimCaptureResult result;
+  result.directory = directory;
+  result.plate = DescribeScenarioPlate(*plate_pattern);
+  result.plate_name = plate_pattern->name;
+
+  const Pose world_from_plate = plate_pattern->world_from_plane.WithFrames({}, {});
+  const Pose flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
+  const Pose world_from_base = scenario.world_from_base.WithFrames({}, {});
+  result.flange_from_camera = flange_from_camera;
+  result.base_from_plate = world_from_base.inverse() * world_from_plate;
+
+  // The camera pair follows the robot (hand-eye) or the planned placement (stereo).
+  std::unique_ptr<sim::SimulatedRobot> robot;
+  Pose world_from_left = scenario.world_from_camera_view.WithFrames({}, {});
+  sim::SimulatedCameraPair pair(scenario, [&]() {
+    if (robot) {
+      return world_from_base * robot->TrueBaseFromFlange().WithFrames({}, {}) * flange_from_camera;
+    }
+    return world_from_left;
+  });
+  const sim::ScenePlane* plane = pair.scene().FindPlane(plate_pattern->name);
+  Require(plane != nullptr, "the scene lacks the plate pattern " + plate_pattern->name);
+
+  progress.Report(0.0, "planning the views");
+  std::vector<robot::JointVector> joints;
+  if (handeye) {
+    const robot::Ur10Kinematics kinematics;
+    const robot::JointVector start =
+        HandEyeStart(kinematics, result.base_from_plate, flange_from_camera, result.plate_name);
+    robot = std::make_unique<sim::SimulatedRobot>(scenario.robot, scenario.seed, start);
+    HandEyePosePlanOptions plan_options;
+    plan_options.pose_count = options.views;
+    plan_options.seed = scenario.seed;
+    plan_options.candidates = std::max(800, 10 * options.views);
+    result.hand_eye_plan = PlanHandEyePoses(kinematics, start, result.base_from_plate,
+                                            flange_from_camera, plan_options);
+    if (!result.hand_eye_plan.ok) {
+      throw std::runtime_error("hand-eye pose planning failed: " + result.hand_eye_plan.message);
+    }
+    for (const PlannedPose& p : result.hand_eye_plan.poses) joints.push_back(p.joints);
+  } else {
+    sim::StereoCapturePlanOptions plan_options = options.stereo;
+    plan_options.view_count = options.views;
+    plan_options.seed = scenario.seed;
+    result.stereo_plan = sim::PlanStereoCapture(scenario, plane->pattern, plan_options);
+  }
+
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error) {
+    throw EnvironmentError(EnvironmentKind::kFileSystem,
+                           "cannot create '" + directory.string() + "': " + error.message());
+  }
+  pair.Open();
+  result.manifest.kind = options.kind;
+  result.manifest.source = options.source.empty()
+                               ? "simulator, seed " + std::to_string(scenario.seed)
+                               : options.source;
+  const int n = handeye ? static_cast<int>(joints.size())
+                        : static_cast<int>(result.stereo_plan.placements.size());
+  for (int k = 0; k < n; ++k) {
+    cancel.ThrowIfCancelled();
+    progress.Report(static_cast<double>(k) / n,
+                    "rendering view " + std::to_string(k + 1) + " of " + std::to_string(n));
+    SimViewTruth truth;
+    calibration::CaptureView view;
+    if (handeye) {
+      const robot::MoveResult move = robot->MoveJ(joints[static_cast<std::size_t>(k)]);
+      if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
+        throw std::runtime_error("the simulated robot did not reach hand-eye pose " +
+                                 std::to_string(k + 1) + ": " + move.message);
+      }
+      robot->AdvanceClock(1.0);  // let the vibration settle
+      view.base_from_flange = robot->BaseFromFlange().WithFrames({}, {});
+      truth.base_from_flange_reported = *view.base_from_flange;
+      truth.base_from_flange_true = robot->TrueBaseFromFlange().WithFrames({}, {});
+      world_from_left = world_from_base * *truth.base_from_flange_true * flange_from_camera;
+    } else {
+      world_from_left =
+          world_from_plate *
+          result.stereo_plan.placements[static_cast<std::size_t>(k)].left_from_plate.inverse();
+    }
+    const FramePair frames = pair.Grab();
+    view.left = ViewName(k, "left");
+    view.right = ViewName(k, "right");
+    calibration::SaveGreyImage(directory / view.left, frames.left);
+    calibration::SaveGreyImage(directory / view.right, frames.right);
+    truth.left = view.left;
+    truth.right = view.right;
+    truth.left_from_plate = pair.TrueWorldFromLeft().inverse() * world_from_plate;
+    result.views.push_back(std::move(truth));
+    result.manifest.views.push_back(view);
+  }
+  calibration::SaveCaptureManifest(directory, result.manifest);
+  WriteText(directory / "plate.json", calibration::ToJson(result.plate));
+  WriteText(directory / "scenario.json", sim::ScenarioToJson(scenario));
+
+  const sim::GroundTruth truth = pair.Truth();
+  result.left = truth.left;
+  result.right = truth.right;
+  result.right_from_left = truth.right_from_left;
+  for (const auto& p : truth.planes) {
+    if (p.name == result.plate_name) result.plate_features = p.features;
+  }
+  result.summary =
+      "rendered " + std::to_string(n) + " " + calibration::ToString(options.kind) +
+      " views of '" + result.plate_name + "' (" + calibration::ToString(result.plate.kind) +
+      ") at " + std::to_string(scenario.rig.left.width_px) + " x " +
+      std::to_string(scenario.rig.left.height_px) + " into " + directory.string() +
+      (handeye ? "" : "\n  " + result.stereo_plan.summary);
+  progress.Report(1.0, "rendered");
+  return result;
+}
+
+}  // namespace waymark::workflows
