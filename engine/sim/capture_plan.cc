@@ -353,7 +353,11 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
     for (const double tilt_scale : tilt_scales) {
       if (flat && tilt_scale != 0.0) continue;
       for (const double distance : {drawn.distance_m, middle_distance}) {
-        for (const double spin : {drawn.spin_rad, drawn.spin_rad + 0.5 * kPi}) {
+        // The drawn spin, turned by 90°, then the plate's sides along the image's (a long
+        // board may only fit that way).
+        const double square = 0.5 * kPi * std::round(drawn.spin_rad / (0.5 * kPi));
+        for (const double spin : {drawn.spin_rad, drawn.spin_rad + 0.5 * kPi, square,
+                                  square + 0.5 * kPi}) {
           for (const double reach : reaches) {
             Candidate c = drawn;
             c.tilt_rad = drawn.tilt_rad * tilt_scale;

@@ -10,11 +10,11 @@
 // the lens distortion) projects through both true camera models at least `image_margin` inside
 // each image, both cameras see the printed face at no more than `max_view_angle_deg`, and, when
 // the scenario renders defocus, no point of the plate is blurred by more than `max_blur_px`. A
-// placement that fails is replaced by a less ambitious one (plate pulled towards the middle of
-// the view both cameras share, then moved to the middle of the distance range, then the tilt
-// reduced, then the spin turned by 90°), never rendered blind. A plate that does not fit even
-// flat in the middle of the shared view is bad input (ThrowBadInput), with the sizes in the
-// message.
+// placement that fails is replaced by a less ambitious one (the plate pulled towards the middle
+// of the view both cameras share, then its spin turned by 90° or squared with the image, then
+// moved to the middle of the distance range, then the tilt reduced), never rendered blind. A
+// plate that does not fit even flat in the middle of the shared view is bad input
+// (ThrowBadInput), with the sizes in the message.
 //
 // Distances: the plate centre stays inside the depth of field of both cameras (thesis Eq. 12,
 // one pixel of blur: CameraOptions::DepthOfFieldNearM/FarM) and no farther than where the plate

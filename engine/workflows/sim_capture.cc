@@ -110,6 +110,61 @@ robot::JointVector HandEyeStart(const robot::Ur10Kinematics& kinematics, const P
   return start;
 }
 
+// The automatic hand-eye poses, each checked like a stereo placement (sim::CheckStereoPlacement
+// at the nominal pose: both cameras see the plate whole). When some are not, more poses are
+// planned and the visible ones taken, evenly along the driving order.
+HandEyePosePlan PlanVisibleHandEyePoses(const sim::Scenario& scenario,
+                                        const pattern::PlanarPattern& plate,
+                                        const robot::Ur10Kinematics& kinematics,
+                                        const robot::JointVector& start,
+                                        const Pose& base_from_plate,
+                                        const Pose& flange_from_camera,
+                                        const SimCaptureOptions& options) {
+  sim::StereoCapturePlanOptions check = options.stereo;
+  check.max_view_angle_deg = 89.0;  // the hand-eye plan has its own tilts: the face only has
+                                    // to be towards both cameras
+  int unseen = 0;
+  std::string problem;
+  for (int count = options.views; count <= 4 * options.views; count = count * 3 / 2 + 1) {
+    HandEyePosePlanOptions plan_options;
+    plan_options.pose_count = count;
+    plan_options.seed = scenario.seed;
+    plan_options.candidates = std::max(800, 10 * count);
+    HandEyePosePlan plan =
+        PlanHandEyePoses(kinematics, start, base_from_plate, flange_from_camera, plan_options);
+    if (!plan.ok) throw std::runtime_error("hand-eye pose planning failed: " + plan.message);
+    std::vector<PlannedPose> visible;
+    unseen = 0;
+    for (const PlannedPose& p : plan.poses) {
+      const Pose left_from_plate =
+          (p.base_from_flange.WithFrames({}, {}) * flange_from_camera).inverse() * base_from_plate;
+      const sim::PlacementVisibility v =
+          sim::CheckStereoPlacement(scenario, plate, left_from_plate, check);
+      if (v.visible) {
+        visible.push_back(p);
+      } else {
+        ++unseen;
+        problem = v.problem;
+      }
+    }
+    if (static_cast<int>(visible.size()) < options.views) continue;
+    if (unseen > 0) {
+      std::vector<PlannedPose> chosen;
+      for (int i = 0; i < options.views; ++i) {
+        chosen.push_back(visible[static_cast<std::size_t>(i) * visible.size() / options.views]);
+      }
+      plan.poses = std::move(chosen);
+      plan.message += "; " + std::to_string(unseen) + " of " + std::to_string(count) +
+                      " planned poses did not show the plate whole to both cameras and were left out";
+    }
+    return plan;
+  }
+  ThrowBadInput("the hand-eye poses do not show plate '" + plate.name() +
+                "' whole to both cameras (" + std::to_string(unseen) +
+                " planned poses missed it; last: " + problem +
+                "); use a smaller plate or a lens with a wider field of view");
+}
+
 std::string ViewName(int k, const char* side) {
   char name[64];
   std::snprintf(name, sizeof(name), "view_%03d_%s.png", k, side);
@@ -160,15 +215,9 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
     const robot::JointVector start =
         HandEyeStart(kinematics, result.base_from_plate, flange_from_camera, result.plate_name);
     robot = std::make_unique<sim::SimulatedRobot>(scenario.robot, scenario.seed, start);
-    HandEyePosePlanOptions plan_options;
-    plan_options.pose_count = options.views;
-    plan_options.seed = scenario.seed;
-    plan_options.candidates = std::max(800, 10 * options.views);
-    result.hand_eye_plan = PlanHandEyePoses(kinematics, start, result.base_from_plate,
-                                            flange_from_camera, plan_options);
-    if (!result.hand_eye_plan.ok) {
-      throw std::runtime_error("hand-eye pose planning failed: " + result.hand_eye_plan.message);
-    }
+    result.hand_eye_plan = PlanVisibleHandEyePoses(scenario, plane->pattern, kinematics, start,
+                                                   result.base_from_plate, flange_from_camera,
+                                                   options);
     for (const PlannedPose& p : result.hand_eye_plan.poses) joints.push_back(p.joints);
   } else {
     sim::StereoCapturePlanOptions plan_options = options.stereo;

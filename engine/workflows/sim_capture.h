@@ -16,6 +16,7 @@
 // Frames and units: world (workstation), robot base, flange, left camera; metres.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
