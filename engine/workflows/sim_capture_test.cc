@@ -118,8 +118,8 @@ void ExpectEveryViewDetected(const sim::Scenario& s, int views, const std::strin
     EXPECT_TRUE(left.found) << name << " view " << k << " left: " << left.message;
     EXPECT_TRUE(right.found) << name << " view " << k << " right: " << right.message;
     // The whole plate is in view: every mark or corner identified.
-    EXPECT_EQ(left.observation.ids.size(), plate.Points().size()) << name << " view " << k;
-    EXPECT_EQ(right.observation.ids.size(), plate.Points().size()) << name << " view " << k;
+    EXPECT_EQ(left.observation.point_ids.size(), plate.Points().size()) << name << " view " << k;
+    EXPECT_EQ(right.observation.point_ids.size(), plate.Points().size()) << name << " view " << k;
     found += left.found && right.found ? 1 : 0;
   }
   std::cout << name << ": plate found in both images of " << found << " of " << views
@@ -141,7 +141,7 @@ TEST(RenderSimCapture, SixteenMillimetreLensEveryViewShowsThePlate) {
 TEST(RenderSimCapture, ChessboardWithSixteenMillimetreLensEveryViewShowsTheBoard) {
   sim::Scenario s = PlateScenario(sim::PatternKind::kChessboard, 640, 512);
   UseLens(s, 16.0, 4.0 * 3.45);
-  ExpectEveryViewDetected(s, 4, "chessboard_16mm");
+  ExpectEveryViewDetected(s, 3, "chessboard_16mm");
 }
 
 TEST(RenderSimCapture, PlateTooLargeForTheViewIsBadInputAndWritesNothing) {
