@@ -179,6 +179,23 @@ double RadicalInverse(int i, int base) {
   return result;
 }
 
+// Where the k-th placement of a group (k = 1, 2, ...) aims, in [-1, 1]^2 across the left image:
+// first the four corners, then the four edges (the image's borders are where distortion is
+// learnt, and where a plate pulled back towards the middle still covers the most), then the
+// middle, each jittered a little; then a shifted Halton sequence.
+Eigen::Vector2d Target(int k, const Eigen::Vector2d& shift, Random& rng) {
+  static const double kGrid[9][2] = {{-1, -1}, {1, 1}, {1, -1}, {-1, 1}, {0, -1},
+                                     {0, 1},   {-1, 0}, {1, 0},  {0, 0}};
+  const double jitter_x = rng.Uniform(-0.1, 0.1);
+  const double jitter_y = rng.Uniform(-0.1, 0.1);
+  if (k <= 9) {
+    const double* g = kGrid[k - 1];
+    return {std::clamp(g[0] + jitter_x, -1.0, 1.0), std::clamp(g[1] + jitter_y, -1.0, 1.0)};
+  }
+  return {2.0 * std::fmod(RadicalInverse(k - 9, 2) + shift.x(), 1.0) - 1.0,
+          2.0 * std::fmod(RadicalInverse(k - 9, 3) + shift.y(), 1.0) - 1.0};
+}
+
 // The point at depth z (left frame) on the ray from `origin` along `direction`.
 std::optional<Eigen::Vector3d> AtDepth(const Eigen::Vector3d& origin,
                                        const Eigen::Vector3d& direction, double z) {
@@ -338,8 +355,7 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
     const bool flat = k < flat_count;
     const int index = (flat ? k : k - flat_count) + 1;  // the Halton index within its group
     Candidate drawn;
-    drawn.target = Eigen::Vector2d(2.0 * std::fmod(RadicalInverse(index, 2) + shift.x(), 1.0) - 1.0,
-                                   2.0 * std::fmod(RadicalInverse(index, 3) + shift.y(), 1.0) - 1.0);
+    drawn.target = Target(index, shift, rng);
     drawn.tilt_rad = flat ? 0.0 : RadFromDeg(rng.Uniform(options.min_tilt_deg, options.max_tilt_deg));
     drawn.azimuth_rad = rng.Uniform(0.0, 2.0 * kPi);
     drawn.spin_rad = RadFromDeg(rng.Uniform(-180.0, 180.0));
@@ -358,18 +374,18 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
         const double square = 0.5 * kPi * std::round(drawn.spin_rad / (0.5 * kPi));
         for (const double spin : {drawn.spin_rad, drawn.spin_rad + 0.5 * kPi, square,
                                   square + 0.5 * kPi}) {
-          for (const double reach : reaches) {
-            Candidate c = drawn;
-            c.tilt_rad = drawn.tilt_rad * tilt_scale;
-            c.distance_m = distance;
-            c.spin_rad = spin;
+          Candidate c = drawn;
+          c.tilt_rad = drawn.tilt_rad * tilt_scale;
+          c.distance_m = distance;
+          c.spin_rad = spin;
+          const auto try_reach = [&](double reach) {
             c.reach = reach;
             const Pose pose = PlacementPose(rig, c);
             PlacementVisibility visibility = Check(rig, outline, pose, options);
             if (!visibility.visible) {
               ++rejected;
               last_problem = visibility.problem;
-              continue;
+              return false;
             }
             PlannedPlacement p;
             p.left_from_plate = pose;
@@ -379,9 +395,27 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
             p.spin_deg = DegFromRad(std::remainder(spin, 2.0 * kPi));
             p.target = c.target;
             p.reach = reach;
-            p.replaced = rejected;
             p.visibility = std::move(visibility);
             accepted = std::move(p);
+            return true;
+          };
+          for (std::size_t r = 0; r < std::size(reaches); ++r) {
+            if (!try_reach(reaches[r])) continue;
+            // Push back out towards the target between the last step that failed and this one.
+            double seen = reaches[r];
+            double unseen = r > 0 ? reaches[r - 1] : seen;
+            PlannedPlacement best = *accepted;
+            for (int i = 0; i < 4 && unseen > seen; ++i) {
+              const double middle = 0.5 * (seen + unseen);
+              if (try_reach(middle)) {
+                seen = middle;
+                best = *accepted;
+              } else {
+                unseen = middle;
+              }
+            }
+            accepted = std::move(best);
+            accepted->replaced = rejected;
             break;
           }
           if (accepted) break;

@@ -147,7 +147,10 @@ TEST(StereoCapturePlan, SixteenMillimetreLensOnSmallPixelsSeesThePlateInAllTwent
 }
 
 TEST(StereoCapturePlan, WideAngleLensKeepsThePlateLargeEnoughAndVisible) {
-  const Scenario s = WithLens(4.0, 5.0);  // fx 800 px: 1.4 m wide at 450 mm
+  Scenario s = WithLens(4.0, 5.0);  // fx 800 px: 1.4 m wide at 450 mm
+  for (CameraOptions* c : {&s.rig.left, &s.rig.right}) {
+    c->distortion = {-0.2, 0.04, 0.0, 0.0, 0.0};  // barrel, monotonic over the whole image
+  }
   const pattern::PlanarPattern plate = CirclePlate();
   StereoCapturePlanOptions options;
   options.view_count = 15;

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Contract of `waymark-cli sim render`: writes the stereo pair, ground truth and the scenario
-# used; bad input exits 2 with a message naming the field or option.
+# used; bad input exits 2 with a message naming the field or option. Also `sim capture --kind
+# stereo` with a 16 mm lens on 3.45 µm pixels (issue 12): every view shows the whole plate to the
+# detectors in both cameras, and a plate larger than the shared view is refused.
 set -u
 cli="$1"
 scenario="$2"
@@ -51,4 +53,30 @@ expect_bad "out" sim render --scenario "$scenario"
 expect_bad "robot-pose" sim render --scenario "$scenario" --out "$tmp/x" --robot-pose 1,2,3
 expect_bad "width" sim render --scenario "$scenario" --out "$tmp/x" --width 100
 expect_bad "unknown sim subcommand" sim paint
+
+# sim capture, 16 mm lens on 3.45 µm pixels (2560 x 2048 rendered at 320 x 256): the plan says
+# every placement is seen whole, and the calibration finds all 49 marks in both images of every
+# view (before the planner, 16 of these 20 views lost the plate in at least one camera).
+data="$(cd "$(dirname "$0")" && pwd)/data"
+"$cli" sim capture --scenario "$data/capture_16mm.json" --out "$tmp/c16" --kind stereo --views 12 \
+  --width 320 --height 256 >"$tmp/c16.out" 2>"$tmp/c16.err"
+check '[[ $? -eq 0 ]]' "sim capture with the 16 mm lens failed: $(cat "$tmp/c16.err")"
+check 'grep -q "12 placements of .plate. (4 flat, 8 tilted .*each seen whole by both cameras" "$tmp/c16.out"' \
+  "sim capture does not report its placements: $(cat "$tmp/c16.out")"
+check 'grep -q "\[100%\] done" "$tmp/c16.err"' "sim capture progress stops short of 100 %"
+"$cli" calibrate stereo --images "$tmp/c16" --plate "$tmp/c16/plate.json" --out "$tmp/c16.json" \
+  >"$tmp/c16_calib.out" 2>/dev/null
+whole=$(grep -cE '^\| [0-9]+ \| 49 \| [0-9.]+ \| 49 \| [0-9.]+ \| ok \|$' "$tmp/c16_calib.out")
+check '[[ $whole -eq 12 ]]' "only $whole of 12 views show all 49 marks in both cameras: $(cat "$tmp/c16_calib.out")"
+# A board larger than the view both cameras share: exit 2, the sizes in the message, nothing written.
+cat >"$tmp/big_board.json" <<'JSON'
+{"cameras": {"left": {"focal_length_mm": 16, "pixel_size_um": 3.45},
+             "right": {"focal_length_mm": 16, "pixel_size_um": 3.45}},
+ "workstation": {"parts": [], "patterns": [
+   {"name": "big_board", "kind": "chessboard",
+    "chessboard": {"squares_x": 13, "squares_y": 10, "square_mm": 30}}]}}
+JSON
+expect_bad "big_board.json: plate 'big_board' (410.0 x 320.0 mm with its border) cannot be seen whole by both cameras" \
+  sim capture --scenario "$tmp/big_board.json" --out "$tmp/big" --kind stereo --width 320 --height 256
+check '[[ ! -e "$tmp/big" ]]' "a refused capture left its directory behind"
 exit $fail
