@@ -1,12 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/sim/capture_plan.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
-
-#include <Eigen/Geometry>
 
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
@@ -31,8 +30,7 @@ std::vector<std::string> StereoCapturePlanOptions::Validate() const {
   check(image_margin >= 0.0 && image_margin < 0.25, "image_margin", image_margin,
         "must be in [0, 0.25)");
   check(max_blur_px > 0.0, "max_blur_px", max_blur_px, "must be > 0");
-  check(min_fill > 0.0 && min_fill < max_fill, "min_fill", min_fill,
-        "must be in (0, max_fill)");
+  check(min_fill > 0.0 && min_fill < max_fill, "min_fill", min_fill, "must be in (0, max_fill)");
   check(max_fill > 0.0 && max_fill <= 1.0, "max_fill", max_fill, "must be in (0, 1]");
   check(outline_samples >= 2 && outline_samples <= 1000, "outline_samples", outline_samples,
         "must be in [2, 1000]");
@@ -184,7 +182,7 @@ double RadicalInverse(int i, int base) {
 // learnt, and where a plate pulled back towards the middle still covers the most), then the
 // middle, each jittered a little; then a shifted Halton sequence.
 Eigen::Vector2d Target(int k, const Eigen::Vector2d& shift, Random& rng) {
-  static const double kGrid[9][2] = {{-1, -1}, {1, 1}, {1, -1}, {-1, 1}, {0, -1},
+  static const double kGrid[9][2] = {{-1, -1}, {1, 1},  {1, -1}, {-1, 1}, {0, -1},
                                      {0, 1},   {-1, 0}, {1, 0},  {0, 0}};
   const double jitter_x = rng.Uniform(-0.1, 0.1);
   const double jitter_y = rng.Uniform(-0.1, 0.1);
@@ -211,9 +209,8 @@ Eigen::Vector3d PinholeRay(const CameraModel& camera, const Eigen::Vector2d& px)
 // The middle of the view both cameras share at depth z: halfway between the optical axes.
 Eigen::Vector3d SharedMiddle(const Rig& rig, double z) {
   const Eigen::Vector3d left_axis =
-      *AtDepth(Eigen::Vector3d::Zero(), PinholeRay(rig.left, {rig.left.intrinsics().cx,
-                                                             rig.left.intrinsics().cy}),
-               z);
+      *AtDepth(Eigen::Vector3d::Zero(),
+               PinholeRay(rig.left, {rig.left.intrinsics().cx, rig.left.intrinsics().cy}), z);
   const Eigen::Vector3d right_direction =
       rig.right_from_left.rotation().transpose() *
       PinholeRay(rig.right, {rig.right.intrinsics().cx, rig.right.intrinsics().cy});
@@ -240,8 +237,7 @@ Pose PlacementPose(const Rig& rig, const Candidate& c) {
   const Eigen::Vector3d centre = middle + c.reach * (aimed - middle);
   // Flat: the face towards the middle of the rig, plate x along the camera's x.
   const Eigen::Vector3d towards = (0.5 * rig.right_centre_in_left - centre).normalized();
-  const Eigen::Vector3d x0 =
-      (Eigen::Vector3d::UnitX() - towards * towards.x()).normalized();
+  const Eigen::Vector3d x0 = (Eigen::Vector3d::UnitX() - towards * towards.x()).normalized();
   const Eigen::Vector3d y0 = towards.cross(x0);
   Eigen::Matrix3d flat;
   flat.col(0) = x0;
@@ -268,10 +264,10 @@ void DistanceRange(const Rig& rig, const pattern::PlanarPattern& plate,
     far_m = far_fill;
     return;
   }
-  const double dof_near = std::max(rig.left_options->DepthOfFieldNearM(),
-                                   rig.right_options->DepthOfFieldNearM());
-  const double dof_far = std::min(rig.left_options->DepthOfFieldFarM(),
-                                  rig.right_options->DepthOfFieldFarM());
+  const double dof_near =
+      std::max(rig.left_options->DepthOfFieldNearM(), rig.right_options->DepthOfFieldNearM());
+  const double dof_far =
+      std::min(rig.left_options->DepthOfFieldFarM(), rig.right_options->DepthOfFieldFarM());
   near_m = dof_near;
   far_m = std::min(dof_far, far_fill);
   // A plate small everywhere in focus: stay at the near end of the depth of field.
@@ -293,12 +289,13 @@ double SharedField(const Rig& rig, double z, int axis, const StereoCapturePlanOp
     Eigen::Vector3d p = middle;
     p[axis] += s;
     bool inside = true;
-    for (const auto& [camera, q] : {std::pair{&rig.left, p},
-                                    std::pair{&rig.right, Eigen::Vector3d(rig.right_from_left * p)}}) {
+    for (const auto& [camera, q] :
+         {std::pair{&rig.left, p},
+          std::pair{&rig.right, Eigen::Vector3d(rig.right_from_left * p)}}) {
       const auto px = camera->Project(q);
       std::string border;
-      inside = inside && px && BorderDistance(*camera, *px, border) >=
-                                   options.image_margin * camera->width();
+      inside = inside && px &&
+               BorderDistance(*camera, *px, border) >= options.image_margin * camera->width();
     }
     if (inside) lo = std::min(lo, s), hi = std::max(hi, s);
   }
@@ -309,11 +306,10 @@ double SharedField(const Rig& rig, double z, int axis, const StereoCapturePlanOp
                                  const StereoCapturePlanOptions& options, double near_m,
                                  double far_m, const std::string& last_problem) {
   const Eigen::Vector2d size = plate.extent_max() - plate.extent_min();
-  const std::string range = rig.defocus ? " (the depth of field of both cameras, thesis Eq. 12)"
-                                        : " (where the plate fills " +
-                                              Fixed(100.0 * options.min_fill, 0) + "–" +
-                                              Fixed(100.0 * options.max_fill, 0) +
-                                              " % of the image)";
+  const std::string range = rig.defocus
+                                ? " (the depth of field of both cameras, thesis Eq. 12)"
+                                : " (where the plate fills " + Fixed(100.0 * options.min_fill, 0) +
+                                      "–" + Fixed(100.0 * options.max_fill, 0) + " % of the image)";
   ThrowBadInput("plate '" + plate.name() + "' (" + Fixed(MmFromM(size.x()), 1) + " x " +
                 Fixed(MmFromM(size.y()), 1) +
                 " mm with its border) cannot be seen whole by both cameras anywhere from " +
@@ -327,6 +323,10 @@ double SharedField(const Rig& rig, double z, int axis, const StereoCapturePlanOp
 }
 
 }  // namespace
+
+Eigen::Vector3d SharedViewMiddle(const Scenario& scenario, double depth_m) {
+  return SharedMiddle(MakeRig(scenario), depth_m);
+}
 
 PlacementVisibility CheckStereoPlacement(const Scenario& scenario,
                                          const pattern::PlanarPattern& plate,
@@ -356,7 +356,8 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
     const int index = (flat ? k : k - flat_count) + 1;  // the Halton index within its group
     Candidate drawn;
     drawn.target = Target(index, shift, rng);
-    drawn.tilt_rad = flat ? 0.0 : RadFromDeg(rng.Uniform(options.min_tilt_deg, options.max_tilt_deg));
+    drawn.tilt_rad =
+        flat ? 0.0 : RadFromDeg(rng.Uniform(options.min_tilt_deg, options.max_tilt_deg));
     drawn.azimuth_rad = rng.Uniform(0.0, 2.0 * kPi);
     drawn.spin_rad = RadFromDeg(rng.Uniform(-180.0, 180.0));
     drawn.distance_m = rng.Uniform(plan.near_m, plan.far_m);
@@ -372,8 +373,8 @@ StereoCapturePlan PlanStereoCapture(const Scenario& scenario, const pattern::Pla
         // The drawn spin, turned by 90°, then the plate's sides along the image's (a long
         // board may only fit that way).
         const double square = 0.5 * kPi * std::round(drawn.spin_rad / (0.5 * kPi));
-        for (const double spin : {drawn.spin_rad, drawn.spin_rad + 0.5 * kPi, square,
-                                  square + 0.5 * kPi}) {
+        for (const double spin :
+             {drawn.spin_rad, drawn.spin_rad + 0.5 * kPi, square, square + 0.5 * kPi}) {
           Candidate c = drawn;
           c.tilt_rad = drawn.tilt_rad * tilt_scale;
           c.distance_m = distance;

@@ -3,8 +3,9 @@
 // Stereo capture planning: where to hold a calibration plate in front of a still stereo pair so
 // that BOTH cameras see it whole, for any lens and sensor. The placements follow the thesis's
 // 5.2 (20 of 60 plate positions moved and rotated in a plane, the other 40 additionally tilted):
-// a third of the views flat, the rest tilted, the plate centre spread over the image (a
-// Halton sequence, so any count covers the image evenly), the spin about the plate normal free.
+// a third of the views flat, the rest tilted, the plate centre spread over the image (corners,
+// edges and middle first, then a Halton sequence, so any count covers the image evenly), the
+// spin about the plate normal free.
 //
 // A placement is accepted only when the plate body (its outline, sampled densely enough to follow
 // the lens distortion) projects through both true camera models at least `image_margin` inside
@@ -24,11 +25,10 @@
 // Frames and units: the left camera frame (CCS of camera c1), metres, radians inside (degrees in
 // the options, as named). The plate frame as in planar_pattern.h: printed face towards +z.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/geometry/pose.h"
 #include "engine/pattern/planar_pattern.h"
@@ -63,29 +63,29 @@ struct PlacementVisibility {
                                 // left border by 34 px")
   double left_margin_px = 0.0;  // smallest distance of the outline from a border (< 0: outside)
   double right_margin_px = 0.0;
-  double max_blur_px = 0.0;     // largest defocus blur of an outline point (0 without defocus)
+  double max_blur_px = 0.0;         // largest defocus blur of an outline point (0 without defocus)
   double max_view_angle_deg = 0.0;  // larger of the two cameras' viewing angles of the face
 };
 
 struct PlannedPlacement {
-  Pose left_from_plate;         // the plate in the left camera frame
-  bool flat = true;             // a flat view (thesis 5.2's in-plane moves) or a tilted one
-  double distance_m = 0.0;      // plate centre depth in the left camera
-  double tilt_deg = 0.0;        // plate normal vs the line of sight to the rig's middle
-  double spin_deg = 0.0;        // rotation about the plate normal
+  Pose left_from_plate;     // the plate in the left camera frame
+  bool flat = true;         // a flat view (thesis 5.2's in-plane moves) or a tilted one
+  double distance_m = 0.0;  // plate centre depth in the left camera
+  double tilt_deg = 0.0;    // plate normal vs the line of sight to the rig's middle
+  double spin_deg = 0.0;    // rotation about the plate normal
   Eigen::Vector2d target = Eigen::Vector2d::Zero();  // asked position across the left image,
                                                      // [-1, 1]^2 (0: shared view's middle)
-  double reach = 1.0;           // share of the way to `target` the accepted placement went
-  int replaced = 0;             // candidates rejected (not seen whole) before this one
+  double reach = 1.0;  // share of the way to `target` the accepted placement went
+  int replaced = 0;    // candidates rejected (not seen whole) before this one
   PlacementVisibility visibility;
 };
 
 struct StereoCapturePlan {
   std::vector<PlannedPlacement> placements;
-  double near_m = 0.0;          // distance range used for the plate centre
+  double near_m = 0.0;  // distance range used for the plate centre
   double far_m = 0.0;
-  int replaced = 0;             // candidates rejected over all placements
-  std::string summary;          // plain words: views, flat/tilted, distance range, replacements
+  int replaced = 0;     // candidates rejected over all placements
+  std::string summary;  // plain words: views, flat/tilted, distance range, replacements
 };
 
 // The plate's own outline and the rig: used by the planner, and by tests to check any placement.
@@ -94,6 +94,11 @@ PlacementVisibility CheckStereoPlacement(const Scenario& scenario,
                                          const pattern::PlanarPattern& plate,
                                          const Pose& left_from_plate,
                                          const StereoCapturePlanOptions& options = {});
+
+// The middle of the view both cameras share at depth z (left camera frame): halfway between the
+// two optical axes where they cross that depth (for the thesis rig's toed-in right camera almost
+// on the left camera's axis; for a parallel rig half a baseline beside it).
+Eigen::Vector3d SharedViewMiddle(const Scenario& scenario, double depth_m);
 
 // Plans options.view_count placements of `plate` for the scenario's rig (true camera models,
 // right_from_left, defocus setting). Throws BadInput for invalid options (every problem) and

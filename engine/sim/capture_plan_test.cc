@@ -5,11 +5,11 @@
 
 #include "engine/sim/capture_plan.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
-
-#include <gtest/gtest.h>
 
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
@@ -116,8 +116,8 @@ TEST(StereoCapturePlan, ThesisRigSeesTheWholePlateInEveryView) {
   EXPECT_TRUE(again.placements[5].left_from_plate.IsApprox(plan.placements[5].left_from_plate));
   options.seed = 2;
   const StereoCapturePlan other = PlanStereoCapture(s, plate, options);
-  EXPECT_FALSE(other.placements[5].left_from_plate.IsApprox(plan.placements[5].left_from_plate,
-                                                             1e-3, 1e-3));
+  EXPECT_FALSE(
+      other.placements[5].left_from_plate.IsApprox(plan.placements[5].left_from_plate, 1e-3, 1e-3));
 }
 
 TEST(StereoCapturePlan, SixteenMillimetreLensOnSmallPixelsSeesThePlateInAllTwentyViews) {
@@ -158,13 +158,13 @@ TEST(StereoCapturePlan, WideAngleLensKeepsThePlateLargeEnoughAndVisible) {
   ExpectAllVisible(s, plate, plan, options);
   // The plate is tiny at 450 mm; the planner stays where it fills at least min_fill of the image
   // (or at the near end of the depth of field when that is farther).
-  const double field_per_m = s.rig.left.height_px * s.rig.left.pixel_size_um * 1e-3 /
-                             s.rig.left.focal_length_mm;
+  const double field_per_m =
+      s.rig.left.height_px * s.rig.left.pixel_size_um * 1e-3 / s.rig.left.focal_length_mm;
   const double longer = plate.extent_max().x() - plate.extent_min().x();
   const double far_fill = longer / (options.min_fill * field_per_m);
-  EXPECT_LE(plan.far_m,
-            std::max(far_fill, 1.05 * std::max(s.rig.left.DepthOfFieldNearM(),
-                                               s.rig.right.DepthOfFieldNearM())) + 1e-9);
+  EXPECT_LE(plan.far_m, std::max(far_fill, 1.05 * std::max(s.rig.left.DepthOfFieldNearM(),
+                                                           s.rig.right.DepthOfFieldNearM())) +
+                            1e-9);
   EXPECT_GT(CentreSpread(s, plan).x(), 0.4);
 }
 
@@ -222,8 +222,7 @@ TEST(StereoCapturePlan, CheckSaysWhichImageAndBorderThePlateMisses) {
   const PlacementVisibility v = CheckStereoPlacement(s, plate, left_from_plate);
   EXPECT_FALSE(v.visible);
   EXPECT_LT(v.left_margin_px, 0.0);
-  EXPECT_NE(v.problem.find("left image: the plate crosses the right border by"),
-            std::string::npos)
+  EXPECT_NE(v.problem.find("left image: the plate crosses the right border by"), std::string::npos)
       << v.problem;
   // Facing away from the cameras.
   const Pose away(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.05, 0.0, 0.45));

@@ -80,6 +80,8 @@ std::vector<std::string> SimCaptureOptions::Validate() const {
 
 namespace {
 
+constexpr double kHandEyeStartDistanceM = 0.45;  // the thesis's working distance
+
 void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
@@ -88,12 +90,14 @@ void WriteText(const std::filesystem::path& path, const std::string& text) {
   }
 }
 
-// The hand-eye start pose: the left camera 450 mm above the plate, aimed half a baseline beside
-// its centre; the IK solution on the shoulder+/elbow+/wrist+ branches where there is one.
-robot::JointVector HandEyeStart(const robot::Ur10Kinematics& kinematics, const Pose& base_from_plate,
-                                const Pose& flange_from_camera, const std::string& plate_name) {
+// The hand-eye start pose: the left camera 450 mm above the plate, the plate centre where the two
+// cameras' views meet (aim_x to the right of the left camera's axis); the IK solution on the
+// shoulder+/elbow+/wrist+ branches where there is one.
+robot::JointVector HandEyeStart(const robot::Ur10Kinematics& kinematics,
+                                const Pose& base_from_plate, const Pose& flange_from_camera,
+                                double aim_x_m, const std::string& plate_name) {
   const Pose plate_from_start(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix(),
-                              Eigen::Vector3d(-0.057, 0.0, 0.45));
+                              Eigen::Vector3d(-aim_x_m, 0.0, kHandEyeStartDistanceM));
   const Pose base_from_flange = base_from_plate * plate_from_start * flange_from_camera.inverse();
   const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
   if (ik.solutions.empty()) {
@@ -117,9 +121,8 @@ HandEyePosePlan PlanVisibleHandEyePoses(const sim::Scenario& scenario,
                                         const pattern::PlanarPattern& plate,
                                         const robot::Ur10Kinematics& kinematics,
                                         const robot::JointVector& start,
-                                        const Pose& base_from_plate,
-                                        const Pose& flange_from_camera,
-                                        const SimCaptureOptions& options) {
+                                        const Pose& base_from_plate, const Pose& flange_from_camera,
+                                        double aim_x_m, const SimCaptureOptions& options) {
   sim::StereoCapturePlanOptions check = options.stereo;
   check.max_view_angle_deg = 89.0;  // the hand-eye plan has its own tilts: the face only has
                                     // to be towards both cameras
@@ -128,6 +131,7 @@ HandEyePosePlan PlanVisibleHandEyePoses(const sim::Scenario& scenario,
   for (int count = options.views; count <= 4 * options.views; count = count * 3 / 2 + 1) {
     HandEyePosePlanOptions plan_options;
     plan_options.pose_count = count;
+    plan_options.aim_offset_x_m = aim_x_m;
     plan_options.seed = scenario.seed;
     plan_options.candidates = std::max(800, 10 * count);
     HandEyePosePlan plan =
@@ -154,8 +158,9 @@ HandEyePosePlan PlanVisibleHandEyePoses(const sim::Scenario& scenario,
         chosen.push_back(visible[static_cast<std::size_t>(i) * visible.size() / options.views]);
       }
       plan.poses = std::move(chosen);
-      plan.message += "; " + std::to_string(unseen) + " of " + std::to_string(count) +
-                      " planned poses did not show the plate whole to both cameras and were left out";
+      plan.message +=
+          "; " + std::to_string(unseen) + " of " + std::to_string(count) +
+          " planned poses did not show the plate whole to both cameras and were left out";
     }
     return plan;
   }
@@ -212,12 +217,15 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
   std::vector<robot::JointVector> joints;
   if (handeye) {
     const robot::Ur10Kinematics kinematics;
-    const robot::JointVector start =
-        HandEyeStart(kinematics, result.base_from_plate, flange_from_camera, result.plate_name);
+    // Aim where both cameras look (the planner's default of half a baseline only suits a
+    // parallel rig; with a 16 mm lens it put the plate at the border of the toed-in pair's view).
+    const double aim_x_m = sim::SharedViewMiddle(scenario, kHandEyeStartDistanceM).x();
+    const robot::JointVector start = HandEyeStart(kinematics, result.base_from_plate,
+                                                  flange_from_camera, aim_x_m, result.plate_name);
     robot = std::make_unique<sim::SimulatedRobot>(scenario.robot, scenario.seed, start);
-    result.hand_eye_plan = PlanVisibleHandEyePoses(scenario, plane->pattern, kinematics, start,
-                                                   result.base_from_plate, flange_from_camera,
-                                                   options);
+    result.hand_eye_plan =
+        PlanVisibleHandEyePoses(scenario, plane->pattern, kinematics, start, result.base_from_plate,
+                                flange_from_camera, aim_x_m, options);
     for (const PlannedPose& p : result.hand_eye_plan.poses) joints.push_back(p.joints);
   } else {
     sim::StereoCapturePlanOptions plan_options = options.stereo;
@@ -234,9 +242,8 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
   }
   pair.Open();
   result.manifest.kind = options.kind;
-  result.manifest.source = options.source.empty()
-                               ? "simulator, seed " + std::to_string(scenario.seed)
-                               : options.source;
+  result.manifest.source =
+      options.source.empty() ? "simulator, seed " + std::to_string(scenario.seed) : options.source;
   const int n = handeye ? static_cast<int>(joints.size())
                         : static_cast<int>(result.stereo_plan.placements.size());
   for (int k = 0; k < n; ++k) {
@@ -283,12 +290,12 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
   for (const auto& p : truth.planes) {
     if (p.name == result.plate_name) result.plate_features = p.features;
   }
-  result.summary =
-      "rendered " + std::to_string(n) + " " + calibration::ToString(options.kind) +
-      " views of '" + result.plate_name + "' (" + calibration::ToString(result.plate.kind) +
-      ") at " + std::to_string(scenario.rig.left.width_px) + " x " +
-      std::to_string(scenario.rig.left.height_px) + " into " + directory.string() +
-      (handeye ? "" : "\n  " + result.stereo_plan.summary);
+  result.summary = "rendered " + std::to_string(n) + " " + calibration::ToString(options.kind) +
+                   " views of '" + result.plate_name + "' (" +
+                   calibration::ToString(result.plate.kind) + ") at " +
+                   std::to_string(scenario.rig.left.width_px) + " x " +
+                   std::to_string(scenario.rig.left.height_px) + " into " + directory.string() +
+                   "\n  " + (handeye ? result.hand_eye_plan.message : result.stereo_plan.summary);
   progress.Report(1.0, "rendered");
   return result;
 }

@@ -42,19 +42,19 @@ calibration::PlateDescription DescribeScenarioPlate(const sim::PatternPlacement&
 
 struct SimCaptureOptions {
   calibration::CaptureKind kind = calibration::CaptureKind::kStereo;  // stereo or handeye
-  int views = 12;                                 // views to render, [3, 500]
-  sim::StereoCapturePlanOptions stereo;           // stereo placements (view_count and seed are
-                                                  // set from `views` and the scenario seed)
-  std::string source;                             // manifest "source"; empty: "simulator, seed N"
+  int views = 12;                                                     // views to render, [3, 500]
+  sim::StereoCapturePlanOptions stereo;  // stereo placements (view_count and seed are
+                                         // set from `views` and the scenario seed)
+  std::string source;                    // manifest "source"; empty: "simulator, seed N"
 
   std::vector<std::string> Validate() const;
 };
 
 // Truth of one rendered view.
 struct SimViewTruth {
-  std::string left;                   // image file names
+  std::string left;  // image file names
   std::string right;
-  Pose left_from_plate;               // true plate pose in the left camera
+  Pose left_from_plate;                           // true plate pose in the left camera
   std::optional<Pose> base_from_flange_reported;  // hand-eye: what the controller reported
   std::optional<Pose> base_from_flange_true;      // and where the flange was
 };
@@ -63,9 +63,9 @@ struct SimCaptureResult {
   std::filesystem::path directory;
   calibration::CaptureManifest manifest;
   calibration::PlateDescription plate;
-  std::string plate_name;                  // the scenario pattern's name
-  sim::StereoCapturePlan stereo_plan;      // stereo captures: the placements and their checks
-  HandEyePosePlan hand_eye_plan;           // hand-eye captures: the planned poses
+  std::string plate_name;              // the scenario pattern's name
+  sim::StereoCapturePlan stereo_plan;  // stereo captures: the placements and their checks
+  HandEyePosePlan hand_eye_plan;       // hand-eye captures: the planned poses
   // Ground truth (for tests and experiments only).
   CameraModel left;
   CameraModel right;
@@ -74,7 +74,7 @@ struct SimCaptureResult {
   Pose base_from_plate;
   std::vector<sim::FeatureTruth> plate_features;
   std::vector<SimViewTruth> views;
-  std::string summary;                     // plain words: what was rendered, how it was planned
+  std::string summary;  // plain words: what was rendered, how it was planned
 };
 
 // Renders the capture into `directory` (created). Throws BadInput for invalid options, a scenario

@@ -5,12 +5,11 @@
 
 #include "engine/workflows/sim_capture.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <iostream>
-
-#include <gtest/gtest.h>
 
 #include "engine/calibration/capture.h"
 #include "engine/core/errors.h"
@@ -104,11 +103,10 @@ void ExpectEveryViewDetected(const sim::Scenario& s, int views, const std::strin
     EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
   }
   // The truth of each view is the planned placement.
-  EXPECT_TRUE(r.views[1].left_from_plate.IsApprox(r.stereo_plan.placements[1].left_from_plate,
-                                                   1e-9, 1e-9));
+  EXPECT_TRUE(
+      r.views[1].left_from_plate.IsApprox(r.stereo_plan.placements[1].left_from_plate, 1e-9, 1e-9));
   const calibration::CaptureManifest manifest = calibration::LoadCaptureManifest(dir);
-  const calibration::PlateDescription plate =
-      calibration::LoadPlateDescription(dir / "plate.json");
+  const calibration::PlateDescription plate = calibration::LoadPlateDescription(dir / "plate.json");
   const calibration::CaptureDetections d =
       calibration::DetectCapture(dir, manifest, plate, calibration::CaptureCameras::kBoth);
   int found = 0;
@@ -157,8 +155,7 @@ TEST(RenderSimCapture, PlateTooLargeForTheViewIsBadInputAndWritesNothing) {
     RenderSimCapture(s, dir, options);
     FAIL() << "a plate larger than the view was rendered";
   } catch (const BadInput& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot be seen whole by both cameras"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("cannot be seen whole by both cameras"), std::string::npos)
         << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir));

@@ -95,8 +95,8 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
     ThrowBadInput("--kind: expected stereo or handeye, got '" + kind + "'");
   }
   workflows::SimCaptureOptions options;
-  options.kind = kind == "handeye" ? calibration::CaptureKind::kHandEye
-                                   : calibration::CaptureKind::kStereo;
+  options.kind =
+      kind == "handeye" ? calibration::CaptureKind::kHandEye : calibration::CaptureKind::kStereo;
   const std::string scenario_path = args.Required("scenario");
   sim::Scenario scenario = sim::LoadScenario(scenario_path);
   const std::filesystem::path out = args.Required("out");
@@ -106,7 +106,8 @@ int RunSimCapture(const std::vector<std::string>& raw, CommandContext& context) 
   }
   options.views = static_cast<int>(views);
   ApplyResolutionAndSeed(args, 64, scenario);
-  options.source = "waymark-cli sim capture (simulator, seed " + std::to_string(scenario.seed) + ")";
+  options.source =
+      "waymark-cli sim capture (simulator, seed " + std::to_string(scenario.seed) + ")";
   StderrProgress progress(context.err);
   workflows::SimCaptureResult result;
   try {
