@@ -184,5 +184,43 @@ TEST(RenderSimCapture, BadOptionsAndScenarioWithoutPlate) {
   }
 }
 
+TEST(RenderSimCapture, HandEyeWithSixteenMillimetreLensEveryPoseShowsThePlate) {
+  sim::Scenario s = PlateScenario(sim::PatternKind::kCalibrationPlate, 320, 256);
+  UseLens(s, 16.0, 8.0 * 3.45);
+  const auto dir = TempDir("handeye_16mm");
+  SimCaptureOptions options;
+  options.kind = calibration::CaptureKind::kHandEye;
+  options.views = 5;
+  const SimCaptureResult r = RenderSimCapture(s, dir, options);
+  ASSERT_EQ(r.manifest.views.size(), 5u);
+  const calibration::CaptureManifest manifest = calibration::LoadCaptureManifest(dir);
+  for (const auto& v : manifest.views) EXPECT_TRUE(v.base_from_flange.has_value());
+  // Perfect robot: the reported pose is the true one.
+  EXPECT_TRUE(r.views[2].base_from_flange_reported->IsApprox(*r.views[2].base_from_flange_true,
+                                                             1e-9, 1e-9));
+  const calibration::CaptureDetections d =
+      calibration::DetectCapture(dir, manifest, r.plate, calibration::CaptureCameras::kBoth);
+  for (std::size_t k = 0; k < manifest.views.size(); ++k) {
+    EXPECT_TRUE(d.left[k].found) << "pose " << k << " left: " << d.left[k].message;
+    EXPECT_TRUE(d.right[k].found) << "pose " << k << " right: " << d.right[k].message;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RenderSimCapture, CancelledBeforeTheFirstViewRendersNothing) {
+  const sim::Scenario s = PlateScenario(sim::PatternKind::kCalibrationPlate, 160, 128);
+  const auto dir = TempDir("cancelled");
+  SimCaptureOptions options;
+  options.views = 3;
+  CancellationToken cancel;
+  cancel.Cancel();
+  RecordingProgress progress;
+  EXPECT_THROW(RenderSimCapture(s, dir, options, cancel, progress), Cancelled);
+  EXPECT_FALSE(std::filesystem::exists(dir / "view_000_left.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "capture.json"));
+  EXPECT_EQ(progress.last_stage(), "planning the views");
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace waymark::workflows
