@@ -72,9 +72,8 @@ std::vector<std::string> SimCaptureOptions::Validate() const {
   std::vector<std::string> problems;
   const ProblemCollector check{problems};
   check(views >= 3 && views <= 500, "views", views, "must be in [3, 500]");
-  if (kind == CaptureKind::kStereo) {
-    for (const std::string& p : stereo.Validate()) problems.push_back("stereo." + p);
-  }
+  // Hand-eye captures check their poses with the stereo options too.
+  for (const std::string& p : stereo.Validate()) problems.push_back("stereo." + p);
   return problems;
 }
 
