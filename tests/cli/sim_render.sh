@@ -56,7 +56,8 @@ expect_bad "unknown sim subcommand" sim paint
 
 # sim capture, 16 mm lens on 3.45 µm pixels (2560 x 2048 rendered at 320 x 256): the plan says
 # every placement is seen whole, and the calibration finds all 49 marks in both images of every
-# view (before the planner, 16 of these 20 views lost the plate in at least one camera).
+# view (before the planner, the same 12 views showed all 49 marks in both cameras in none, and at
+# 640 x 512 the plate was lost by at least one camera in 16 of 20 views).
 data="$(cd "$(dirname "$0")" && pwd)/data"
 "$cli" sim capture --scenario "$data/capture_16mm.json" --out "$tmp/c16" --kind stereo --views 12 \
   --width 320 --height 256 >"$tmp/c16.out" 2>"$tmp/c16.err"
