@@ -3,7 +3,6 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
@@ -188,27 +187,6 @@ void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureMa
   std::ofstream out(file);
   out << root.dump(2) << "\n";
   if (!out) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + file.string());
-}
-
-Image8 LoadGreyImage(const std::filesystem::path& file) {
-  if (!std::filesystem::exists(file)) ThrowBadInput(file.string() + ": image file missing");
-  const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (mat.empty()) ThrowBadInput(file.string() + ": not a readable image");
-  Image8 image(mat.cols, mat.rows);
-  for (int y = 0; y < mat.rows; ++y) {
-    const std::uint8_t* row = mat.ptr<std::uint8_t>(y);
-    std::copy(row, row + mat.cols,
-              image.pixels.begin() + static_cast<std::ptrdiff_t>(y) * mat.cols);
-  }
-  return image;
-}
-
-void SaveGreyImage(const std::filesystem::path& file, const Image8& image) {
-  const cv::Mat mat(image.height, image.width, CV_8UC1,
-                    const_cast<std::uint8_t*>(image.pixels.data()));
-  if (!cv::imwrite(file.string(), mat)) {
-    throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + file.string());
-  }
 }
 
 CaptureDetections DetectCapture(const std::filesystem::path& directory,

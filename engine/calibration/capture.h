@@ -21,6 +21,7 @@
 #include "engine/calibration/hand_eye.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/camera/frame_pair.h"
+#include "engine/camera/image_io.h"  // LoadGreyImage, SaveGreyImage of the capture images
 #include "engine/camera/stereo_rig.h"
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
@@ -50,11 +51,6 @@ struct CaptureManifest {
 // content, no views, missing poses in a hand-eye capture; EnvironmentError when unreadable.
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory);
 void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureManifest& manifest);
-
-// 8-bit grey PNG (or any format OpenCV reads; colour is converted). Throws std::invalid_argument
-// naming the file when it is missing or not an image.
-Image8 LoadGreyImage(const std::filesystem::path& file);
-void SaveGreyImage(const std::filesystem::path& file, const Image8& image);
 
 enum class CaptureCameras { kBoth, kLeft, kRight };
 

@@ -9,6 +9,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::calibration {
 
@@ -86,9 +87,7 @@ CirclePlate LoadCirclePlate(const std::filesystem::path& path) {
   plate.frame_size_m = MFromMm(number("frame_size_mm"));
   plate.frame_width_m = MFromMm(number("frame_width_mm"));
   plate.tolerance_m = MFromMm(number("tolerance_mm"));
-  if (const auto problems = plate.Validate(); !problems.empty()) {
-    ThrowBadInput(where + ": " + problems.front());
-  }
+  ThrowIfProblems(where, plate.Validate());
   return plate;
 }
 

@@ -57,8 +57,7 @@ struct AprilTagDetector::Impl {
 
 AprilTagDetector::AprilTagDetector(AprilTagDetectorOptions options)
     : options_(options), impl_(std::make_unique<Impl>()) {
-  const auto problems = options_.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("AprilTagDetectorOptions: " + problems.front());
+  ThrowIfProblems("AprilTagDetectorOptions", options_.Validate());
   impl_->family = tag36h11_create();
   impl_->detector = apriltag_detector_create();
   apriltag_detector_add_family_bits(impl_->detector, impl_->family, options_.max_hamming);

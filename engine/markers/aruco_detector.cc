@@ -46,8 +46,7 @@ struct ArucoDetector::Impl {
 
 ArucoDetector::ArucoDetector(ArucoDetectorOptions options)
     : options_(options), impl_(std::make_unique<Impl>()) {
-  const auto problems = options_.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("ArucoDetectorOptions: " + problems.front());
+  ThrowIfProblems("ArucoDetectorOptions", options_.Validate());
   impl_->dictionary = OpenCvDictionary(options_.dictionary);
   impl_->parameters = cv::aruco::DetectorParameters::create();
   impl_->parameters->cornerRefinementMethod = options_.subpixel_corners

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
 #include "engine/pattern/fpm_pattern.h"
@@ -21,14 +22,6 @@ namespace {
 
 using G = pattern::FpmGeometry;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string Fixed(double v, int digits = 2) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
 
 // Bilinear grey value at a raw pixel position (pixel centres at integers); NaN outside.
 double Sample(const Image8& image, double x, double y) {
@@ -436,8 +429,8 @@ DecodeResult Decode(const Image8& image, const RimEllipse& e, const FpmDetectorO
   const double amplitude = 2.0 * std::hypot(sum_sin, sum_cos) / n;
   const double propeller_score = amplitude / (4.0 / kPi * 0.5 * contrast);
   if (propeller_score < o.min_propeller_score) {
-    result.failure = "propeller score " + Fixed(propeller_score) + " below " +
-                     Fixed(o.min_propeller_score);
+    result.failure = "propeller score " + Fixed(propeller_score, 2) + " below " +
+                     Fixed(o.min_propeller_score, 2);
     return result;
   }
   // Bits: 5 angles x 3 radii inside each sector.
@@ -464,8 +457,8 @@ DecodeResult Decode(const Image8& image, const RimEllipse& e, const FpmDetectorO
     min_probability = std::min(min_probability, std::max(fraction, 1.0 - fraction));
   }
   if (min_probability < o.min_code_probability) {
-    result.failure = "code unreadable: probability " + Fixed(min_probability) + " below " +
-                     Fixed(o.min_code_probability);
+    result.failure = "code unreadable: probability " + Fixed(min_probability, 2) + " below " +
+                     Fixed(o.min_code_probability, 2);
     return result;
   }
   FpmSubmarker m;
@@ -552,8 +545,8 @@ std::vector<Candidate> FindCandidates(const Image8& image, const FpmDetectorOpti
     for (const auto& p : contour) c.outline_px.emplace_back(to_full(p.x), to_full(p.y));
     if (circularity < o.min_circularity) {
       rejected.push_back({c.centroid_px, c.outline_px,
-                          "circularity " + Fixed(circularity) + " below " +
-                              Fixed(o.min_circularity)});
+                          "circularity " + Fixed(circularity, 2) + " below " +
+                              Fixed(o.min_circularity, 2)});
       continue;
     }
     // Semi-axes of the ellipse with the same second moments (solid ellipse: lambda = a^2 / 4).
@@ -645,12 +638,7 @@ std::vector<std::string> FpmDetectorOptions::Validate() const {
 }
 
 FpmDetector::FpmDetector(FpmDetectorOptions options) : options_(options) {
-  const auto problems = options_.Validate();
-  if (!problems.empty()) {
-    std::string all;
-    for (const auto& p : problems) all += (all.empty() ? "" : "; ") + p;
-    ThrowInvalidArgument("FpmDetectorOptions: " + all);
-  }
+  ThrowIfProblems("FpmDetectorOptions", options_.Validate());
 }
 
 MarkerLayout FpmDetector::Layout(int id) const {

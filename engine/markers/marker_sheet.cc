@@ -166,8 +166,7 @@ std::vector<std::string> MarkerSheetOptions::Validate() const {
 }
 
 std::vector<SheetPage> BuildMarkerSheet(const MarkerSheetOptions& o) {
-  const auto problems = o.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("marker sheet: " + problems.front());
+  ThrowIfProblems("marker sheet", o.Validate());
   std::vector<PlacedMarker> markers;
   for (const int id : o.ids) {
     MarkerPatternResult r = MarkerPattern(o.type, id, o.size_mm);

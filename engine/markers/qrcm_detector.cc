@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
 
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
@@ -12,6 +11,7 @@
 #include <zbar.h>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
 #include "engine/markers/dark_regions.h"
@@ -19,14 +19,6 @@
 
 namespace waymark::markers {
 namespace {
-
-std::string Fixed(double value, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << value;
-  return s.str();
-}
 
 double Area(const std::vector<Eigen::Vector2d>& v) {
   double a = 0.0;
@@ -285,12 +277,7 @@ std::vector<std::string> QrcmDetectorOptions::Validate() const {
 }
 
 QrcmDetector::QrcmDetector(QrcmDetectorOptions options) : options_(std::move(options)) {
-  const auto problems = options_.Validate();
-  if (!problems.empty()) {
-    std::string all;
-    for (const auto& p : problems) all += (all.empty() ? "" : "; ") + p;
-    ThrowInvalidArgument("QrcmDetectorOptions: " + all);
-  }
+  ThrowIfProblems("QrcmDetectorOptions", options_.Validate());
 }
 
 MarkerLayout QrcmDetector::Layout(int id) const {

@@ -8,28 +8,21 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <sstream>
 
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/geometry/rigid_fit.h"
 
 namespace waymark::markers {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string Fixed(double value, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << value;
-  return s.str();
-}
 
 Eigen::Vector3d OnPlane(const LayoutPoint& p) { return {p.position_m.x(), p.position_m.y(), 0.0}; }
 
@@ -166,15 +159,10 @@ bool Residuals(const CameraModel& camera, const Eigen::Matrix3d& r, const Eigen:
 
 std::vector<std::string> StereoPoseOptions::Validate() const {
   std::vector<std::string> problems;
-  if (!(max_epipolar_px > 0.0)) {
-    problems.push_back("max_epipolar_px: must be > 0, got " + std::to_string(max_epipolar_px));
-  }
-  if (!(max_fit_rms_mm > 0.0)) {
-    problems.push_back("max_fit_rms_mm: must be > 0, got " + std::to_string(max_fit_rms_mm));
-  }
-  if (min_points < 3) {
-    problems.push_back("min_points: must be >= 3, got " + std::to_string(min_points));
-  }
+  const ProblemCollector check{problems};
+  check(max_epipolar_px > 0.0, "max_epipolar_px", max_epipolar_px, "must be > 0");
+  check(max_fit_rms_mm > 0.0, "max_fit_rms_mm", max_fit_rms_mm, "must be > 0");
+  check(min_points >= 3, "min_points", min_points, "must be >= 3");
   if (method == FrameMethod::kPnp) {
     problems.push_back("method: kPnp is monocular (DetectMono), got kPnp");
   }
@@ -183,10 +171,9 @@ std::vector<std::string> StereoPoseOptions::Validate() const {
 
 std::vector<std::string> MonoPoseOptions::Validate() const {
   std::vector<std::string> problems;
-  if (!(max_reprojection_rms_px > 0.0)) {
-    problems.push_back("max_reprojection_rms_px: must be > 0, got " +
-                       std::to_string(max_reprojection_rms_px));
-  }
+  const ProblemCollector check{problems};
+  check(max_reprojection_rms_px > 0.0, "max_reprojection_rms_px", max_reprojection_rms_px,
+        "must be > 0");
   return problems;
 }
 
@@ -211,8 +198,7 @@ MarkerFrameEstimate EstimateMarkerFrame(const MarkerLayout& layout,
 
 StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& frames,
                               const StereoRig& rig, const StereoPoseOptions& options) {
-  const std::vector<std::string> problems = options.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("StereoPoseOptions: " + problems.front());
+  ThrowIfProblems("StereoPoseOptions", options.Validate());
   StereoDetections out;
   out.left = detector.Detect(frames.left, rig.left());
   out.right = detector.Detect(frames.right, rig.right());
@@ -405,8 +391,7 @@ std::optional<MarkerPose3d> PoseFromImagePoints(
 
 std::vector<MarkerPose3d> DetectMono(const MarkerDetector& detector, const Image8& image,
                                      const CameraModel& camera, const MonoPoseOptions& options) {
-  const std::vector<std::string> problems = options.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("MonoPoseOptions: " + problems.front());
+  ThrowIfProblems("MonoPoseOptions", options.Validate());
   std::vector<MarkerPose3d> out;
   const ImageDetections detections = detector.Detect(image, camera);
   for (const Detection2d& d : detections.markers) {

@@ -6,7 +6,9 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/log.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::robot {
 namespace {
@@ -20,12 +22,6 @@ std::string Num(double v) {
 void RequirePositive(double value, const char* name, std::vector<std::string>& problems) {
   if (!(std::isfinite(value) && value > 0.0))
     problems.push_back(std::string(name) + " = " + Num(value) + " must be a finite value > 0");
-}
-
-std::string Join(const std::vector<std::string>& parts) {
-  std::string text;
-  for (std::size_t i = 0; i < parts.size(); ++i) text += (i ? "; " : "") + parts[i];
-  return text;
 }
 
 constexpr std::array<const char*, 3> kAxis{"x", "y", "z"};
@@ -90,8 +86,7 @@ std::vector<std::string> MoveCheckOptions::Validate() const {
 }
 
 MoveCheck::MoveCheck(MoveCheckOptions options) : options_(std::move(options)) {
-  const auto problems = options_.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("MoveCheckOptions: " + Join(problems));
+  ThrowIfProblems("MoveCheckOptions", options_.Validate());
 }
 
 void MoveCheck::CheckBox(const Pose& target, MoveCheckResult& result) const {
@@ -123,7 +118,7 @@ MoveCheckResult MoveCheck::CheckLinear(const Pose& current, const Pose& target) 
   }
   result.allowed = result.violations.empty();
   if (!result.allowed) {
-    result.message = "move refused and robot stopped: " + Join(result.violations) +
+    result.message = "move refused and robot stopped: " + Join(result.violations, "; ") +
                      ". Check the detection that produced this target before resuming.";
   }
   return result;
@@ -141,7 +136,7 @@ MoveCheckResult MoveCheck::CheckJoint(const JointVector& current, const JointVec
   }
   result.allowed = result.violations.empty();
   if (!result.allowed) {
-    result.message = "joint move refused and robot stopped: " + Join(result.violations) + ".";
+    result.message = "joint move refused and robot stopped: " + Join(result.violations, "; ") + ".";
   }
   return result;
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/core/errors.h"
 #include "engine/core/units.h"
 
 namespace waymark::robot {
@@ -169,7 +170,15 @@ TEST(MoveCheckBadInput, EveryBadFieldIsNamed) {
   EXPECT_NE(problems[2].find("max_step_mm"), std::string::npos);
   EXPECT_NE(problems[3].find("max_step_deg"), std::string::npos);
   EXPECT_NE(problems[4].find("max_joint_step_deg"), std::string::npos);
-  EXPECT_THROW(MoveCheck{options}, std::invalid_argument);
+  // The constructor's message carries every problem, in order (ThrowIfProblems).
+  try {
+    MoveCheck check{options};
+    FAIL() << "expected BadInput";
+  } catch (const BadInput& e) {
+    std::string expected = "MoveCheckOptions: " + problems[0];
+    for (std::size_t i = 1; i < problems.size(); ++i) expected += "; " + problems[i];
+    EXPECT_EQ(std::string(e.what()), expected);
+  }
 }
 
 TEST(SafeRobotBadInput, TargetInAnotherFrameThrows) {

@@ -10,6 +10,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/geometry/rotation.h"
 
 namespace waymark::sim {
@@ -31,12 +32,6 @@ void NonNegative(double value, const char* name, std::vector<std::string>& probl
 void Positive(double value, const char* name, std::vector<std::string>& problems) {
   if (!(std::isfinite(value) && value > 0.0))
     problems.push_back(std::string(name) + " = " + Num(value) + " must be finite and > 0");
-}
-
-std::string Join(const std::vector<std::string>& parts) {
-  std::string text;
-  for (std::size_t i = 0; i < parts.size(); ++i) text += (i ? "; " : "") + parts[i];
-  return text;
 }
 
 // Independent random streams per purpose, all from one seed.
@@ -95,8 +90,7 @@ std::vector<std::string> RobotErrorOptions::Validate() const {
 
 RobotErrorModel::RobotErrorModel(const RobotErrorOptions& options, std::uint64_t seed)
     : options_(options), nominal_(), true_kinematics_([&] {
-        const auto problems = options.Validate();
-        if (!problems.empty()) ThrowInvalidArgument("RobotErrorOptions: " + Join(problems));
+        ThrowIfProblems("RobotErrorOptions", options.Validate());
         std::mt19937_64 rng = Stream(seed, 1);
         return robot::Ur10Kinematics(DrawTrueDh(options, rng));
       }()) {

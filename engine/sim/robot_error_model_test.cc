@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "engine/core/errors.h"
 #include "engine/core/units.h"
 
 namespace waymark::sim {
@@ -191,7 +192,15 @@ TEST(RobotErrorModelBadInput, EveryBadFieldIsNamed) {
   EXPECT_NE(problems[2].find("payload_kg"), std::string::npos);
   EXPECT_NE(problems[3].find("max_speed_m_s"), std::string::npos);
   EXPECT_NE(problems[4].find("vibration_decay_s"), std::string::npos);
-  EXPECT_THROW(RobotErrorModel(o, 1), std::invalid_argument);
+  // The constructor's message carries every problem, in order (ThrowIfProblems).
+  try {
+    RobotErrorModel(o, 1);
+    FAIL() << "expected BadInput";
+  } catch (const BadInput& e) {
+    std::string expected = "RobotErrorOptions: " + problems[0];
+    for (std::size_t i = 1; i < problems.size(); ++i) expected += "; " + problems[i];
+    EXPECT_EQ(std::string(e.what()), expected);
+  }
   EXPECT_TRUE(RobotErrorOptions{}.Validate().empty());
 }
 

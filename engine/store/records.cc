@@ -7,77 +7,101 @@
 #include <ctime>
 
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/store/content_hash.h"
 
 namespace waymark::store {
 namespace {
 
-class Problems {
- public:
-  void Add(std::string problem) { problems_.push_back(std::move(problem)); }
-  void NotEmpty(const std::string& field, const std::string& value) {
-    if (value.empty()) Add(field + " is empty: it is required");
-  }
-  void NonNegativeFinite(const std::string& field, double value) {
-    if (!std::isfinite(value) || value < 0.0) {
-      Add(field + " = " + std::to_string(value) + ": must be finite and >= 0");
-    }
-  }
-  void Positive(const std::string& field, double value) {
-    if (!std::isfinite(value) || value <= 0.0) {
-      Add(field + " = " + std::to_string(value) + ": must be finite and > 0");
-    }
-  }
-  void ImageRef(const std::string& field, const ImageHash& hash) {
-    if (!hash.empty() && !IsContentHash(hash)) {
-      Add(field + " = '" + hash + "': must be empty or a SHA-256 of 64 lowercase hex digits");
-    }
-  }
-  template <typename Tag>
-  void ValidId(const std::string& field, Id<Tag> id) {
-    if (!id.IsValid()) Add(field + " is not set: a stored id is required");
-  }
-  void Reason(const std::string& field, bool accepted, const std::string& reason) {
-    if (!accepted && reason.empty()) {
-      Add(field + " is empty: a rejected item needs the reason it was rejected");
-    }
-    if (accepted && !reason.empty()) {
-      Add(field + " = '" + reason + "': an accepted item has no rejection reason");
-    }
-  }
-  void Frames(const std::string& field, const Pose& pose, FrameKind target, FrameKind source) {
-    if (pose.target().IsSpecified() && pose.target().kind != target) {
-      Add(field + " has target frame " + waymark::ToString(pose.target()) + ": expected " +
-          waymark::ToString(Frame{target, 0}) + " (or unspecified)");
-    }
-    if (pose.source().IsSpecified() && pose.source().kind != source) {
-      Add(field + " has source frame " + waymark::ToString(pose.source()) + ": expected " +
-          waymark::ToString(Frame{source, 0}) + " (or unspecified)");
-    }
-  }
-  std::vector<std::string> Take() { return std::move(problems_); }
+// Record-specific checks beside the numeric ones of ProblemCollector (engine/core/validation.h);
+// each adds "field ...: rule" to `problems`.
+using Problems = std::vector<std::string>;
 
- private:
-  std::vector<std::string> problems_;
-};
+void NotEmpty(Problems& problems, const std::string& field, const std::string& value) {
+  if (value.empty()) problems.push_back(field + " is empty: it is required");
+}
+
+void NonNegativeFinite(Problems& problems, const std::string& field, double value) {
+  ProblemCollector{problems}(std::isfinite(value) && value >= 0.0, field, value,
+                             "must be finite and >= 0");
+}
+
+void Positive(Problems& problems, const std::string& field, double value) {
+  ProblemCollector{problems}(std::isfinite(value) && value > 0.0, field, value,
+                             "must be finite and > 0");
+}
+
+void NonNegative(Problems& problems, const std::string& field, int value) {
+  ProblemCollector{problems}(value >= 0, field, value, "must be >= 0");
+}
+
+void ImageRef(Problems& problems, const std::string& field, const ImageHash& hash) {
+  if (!hash.empty() && !IsContentHash(hash)) {
+    problems.push_back(field + " = '" + hash +
+                       "': must be empty or a SHA-256 of 64 lowercase hex digits");
+  }
+}
+
+template <typename Tag>
+void ValidId(Problems& problems, const std::string& field, Id<Tag> id) {
+  if (!id.IsValid()) problems.push_back(field + " is not set: a stored id is required");
+}
+
+void Reason(Problems& problems, const std::string& field, bool accepted,
+            const std::string& reason) {
+  if (!accepted && reason.empty()) {
+    problems.push_back(field + " is empty: a rejected item needs the reason it was rejected");
+  }
+  if (accepted && !reason.empty()) {
+    problems.push_back(field + " = '" + reason + "': an accepted item has no rejection reason");
+  }
+}
+
+void Frames(Problems& problems, const std::string& field, const Pose& pose, FrameKind target,
+            FrameKind source) {
+  if (pose.target().IsSpecified() && pose.target().kind != target) {
+    problems.push_back(field + " has target frame " + waymark::ToString(pose.target()) +
+                       ": expected " + waymark::ToString(Frame{target, 0}) + " (or unspecified)");
+  }
+  if (pose.source().IsSpecified() && pose.source().kind != source) {
+    problems.push_back(field + " has source frame " + waymark::ToString(pose.source()) +
+                       ": expected " + waymark::ToString(Frame{source, 0}) + " (or unspecified)");
+  }
+}
+
+// Every item of `items` whose key (`key_of(item)`, an integer) repeats an earlier item's:
+// "<list>[3].<key_name> = 2: repeats <list_name>[1]". `list` is the field path of the list
+// ("stereo_calibration.views"), `list_name` its last part ("views").
+template <typename Item, typename KeyOf>
+void NoRepeatedKeys(Problems& problems, const std::string& list, const std::string& list_name,
+                    const std::vector<Item>& items, const std::string& key_name, KeyOf key_of) {
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (key_of(items[j]) == key_of(items[i])) {
+        problems.push_back(list + "[" + std::to_string(i) + "]." + key_name + " = " +
+                           std::to_string(key_of(items[i])) + ": repeats " + list_name + "[" +
+                           std::to_string(j) + "]");
+        break;
+      }
+    }
+  }
+}
 
 void ValidateCamera(Problems& problems, const std::string& field, const CameraParameters& camera) {
   if (camera.width_px <= 0 || camera.height_px <= 0) {
-    problems.Add(field + " size " + std::to_string(camera.width_px) + "x" +
-                 std::to_string(camera.height_px) + " px: width and height must be > 0");
+    problems.push_back(field + " size " + std::to_string(camera.width_px) + "x" +
+                       std::to_string(camera.height_px) + " px: width and height must be > 0");
   }
   for (std::size_t i = 0; i < camera.camera_matrix.size(); ++i) {
     if (!std::isfinite(camera.camera_matrix[i])) {
-      problems.Add(field + ".camera_matrix[" + std::to_string(i) + "] is not finite");
+      problems.push_back(field + ".camera_matrix[" + std::to_string(i) + "] is not finite");
     }
   }
-  if (camera.camera_matrix[8] != 1.0) {
-    problems.Add(field + ".camera_matrix[8] = " + std::to_string(camera.camera_matrix[8]) +
-                 ": K's bottom-right entry must be 1");
-  }
+  ProblemCollector{problems}(camera.camera_matrix[8] == 1.0, field + ".camera_matrix[8]",
+                             camera.camera_matrix[8], "K's bottom-right entry must be 1");
   for (std::size_t i = 0; i < camera.distortion.size(); ++i) {
     if (!std::isfinite(camera.distortion[i])) {
-      problems.Add(field + ".distortion[" + std::to_string(i) + "] is not finite");
+      problems.push_back(field + ".distortion[" + std::to_string(i) + "] is not finite");
     }
   }
 }
@@ -150,166 +174,148 @@ std::string_view ToString(JobStatus status) {
 
 std::vector<std::string> Validate(const WorkstationRecord& record) {
   Problems p;
-  p.NotEmpty("workstation.name", record.name);
-  return p.Take();
+  NotEmpty(p, "workstation.name", record.name);
+  return p;
 }
 
 std::vector<std::string> Validate(const CadModelRecord& record) {
   Problems p;
   if (!IsContentHash(record.content_hash)) {
-    p.Add("cad_model.content_hash = '" + record.content_hash +
+    p.push_back("cad_model.content_hash = '" + record.content_hash +
           "': must be a SHA-256 of 64 lowercase hex digits");
   }
-  p.NotEmpty("cad_model.file_name", record.file_name);
-  p.NotEmpty("cad_model.name", record.name);
-  return p.Take();
+  NotEmpty(p, "cad_model.file_name", record.file_name);
+  NotEmpty(p, "cad_model.name", record.name);
+  return p;
 }
 
 std::vector<std::string> Validate(const MarkerRecord& record) {
   Problems p;
-  p.NotEmpty("marker.type", record.type);
-  p.Positive("marker.size_mm", record.size_mm);
-  return p.Take();
+  NotEmpty(p, "marker.type", record.type);
+  Positive(p, "marker.size_mm", record.size_mm);
+  return p;
 }
 
 std::vector<std::string> Validate(const RobotRecord& record) {
   Problems p;
-  p.NotEmpty("robot.serial", record.serial);
-  return p.Take();
+  NotEmpty(p, "robot.serial", record.serial);
+  return p;
 }
 
 std::vector<std::string> Validate(const CameraRigRecord& record) {
   Problems p;
-  p.NotEmpty("camera_rig.serial", record.serial);
-  return p.Take();
+  NotEmpty(p, "camera_rig.serial", record.serial);
+  return p;
 }
 
 std::vector<std::string> Validate(const StereoCalibrationRecord& record) {
   Problems p;
-  p.ValidId("stereo_calibration.rig", record.rig);
+  ValidId(p, "stereo_calibration.rig", record.rig);
   ValidateCamera(p, "stereo_calibration.left", record.left);
   ValidateCamera(p, "stereo_calibration.right", record.right);
-  p.Frames("stereo_calibration.right_from_left", record.right_from_left, FrameKind::kRightCamera,
+  Frames(p, "stereo_calibration.right_from_left", record.right_from_left, FrameKind::kRightCamera,
            FrameKind::kCamera);
-  p.NonNegativeFinite("stereo_calibration.rms_px", record.rms_px);
-  p.NonNegativeFinite("stereo_calibration.epipolar_rms_px", record.epipolar_rms_px);
+  NonNegativeFinite(p, "stereo_calibration.rms_px", record.rms_px);
+  NonNegativeFinite(p, "stereo_calibration.epipolar_rms_px", record.epipolar_rms_px);
   for (std::size_t i = 0; i < record.views.size(); ++i) {
     const auto& view = record.views[i];
     const std::string f = "stereo_calibration.views[" + std::to_string(i) + "]";
-    p.ImageRef(f + ".left_image", view.left_image);
-    p.ImageRef(f + ".right_image", view.right_image);
-    p.NonNegativeFinite(f + ".rms_px", view.rms_px);
-    p.Reason(f + ".rejection_reason", view.accepted, view.rejection_reason);
-    for (std::size_t j = 0; j < i; ++j) {
-      if (record.views[j].view_index == view.view_index) {
-        p.Add(f + ".view_index = " + std::to_string(view.view_index) + ": repeats views[" +
-              std::to_string(j) + "]");
-      }
-    }
+    ImageRef(p, f + ".left_image", view.left_image);
+    ImageRef(p, f + ".right_image", view.right_image);
+    NonNegativeFinite(p, f + ".rms_px", view.rms_px);
+    Reason(p, f + ".rejection_reason", view.accepted, view.rejection_reason);
   }
-  return p.Take();
+  NoRepeatedKeys(p, "stereo_calibration.views", "views", record.views, "view_index",
+                 [](const auto& v) { return v.view_index; });
+  return p;
 }
 
 std::vector<std::string> Validate(const HandEyeCalibrationRecord& record) {
   Problems p;
-  p.ValidId("hand_eye.robot", record.robot);
-  p.ValidId("hand_eye.rig", record.rig);
-  p.Frames("hand_eye.flange_from_camera", record.flange_from_camera, FrameKind::kFlange,
+  ValidId(p, "hand_eye.robot", record.robot);
+  ValidId(p, "hand_eye.rig", record.rig);
+  Frames(p, "hand_eye.flange_from_camera", record.flange_from_camera, FrameKind::kFlange,
            FrameKind::kCamera);
-  p.NotEmpty("hand_eye.method", record.method);
-  p.NonNegativeFinite("hand_eye.translation_rms_mm", record.translation_rms_mm);
-  p.NonNegativeFinite("hand_eye.rotation_rms_deg", record.rotation_rms_deg);
+  NotEmpty(p, "hand_eye.method", record.method);
+  NonNegativeFinite(p, "hand_eye.translation_rms_mm", record.translation_rms_mm);
+  NonNegativeFinite(p, "hand_eye.rotation_rms_deg", record.rotation_rms_deg);
   for (std::size_t i = 0; i < record.views.size(); ++i) {
     const auto& view = record.views[i];
     const std::string f = "hand_eye.views[" + std::to_string(i) + "]";
-    p.Frames(f + ".base_from_flange", view.base_from_flange, FrameKind::kBase, FrameKind::kFlange);
-    p.Frames(f + ".camera_from_plate", view.camera_from_plate, FrameKind::kCamera,
+    Frames(p, f + ".base_from_flange", view.base_from_flange, FrameKind::kBase, FrameKind::kFlange);
+    Frames(p, f + ".camera_from_plate", view.camera_from_plate, FrameKind::kCamera,
              FrameKind::kPlate);
-    p.ImageRef(f + ".image", view.image);
-    p.Reason(f + ".rejection_reason", view.accepted, view.rejection_reason);
-    for (std::size_t j = 0; j < i; ++j) {
-      if (record.views[j].view_index == view.view_index) {
-        p.Add(f + ".view_index = " + std::to_string(view.view_index) + ": repeats views[" +
-              std::to_string(j) + "]");
-      }
-    }
+    ImageRef(p, f + ".image", view.image);
+    Reason(p, f + ".rejection_reason", view.accepted, view.rejection_reason);
   }
-  return p.Take();
+  NoRepeatedKeys(p, "hand_eye.views", "views", record.views, "view_index",
+                 [](const auto& v) { return v.view_index; });
+  return p;
 }
 
 std::vector<std::string> Validate(const MapRecord& record) {
   Problems p;
-  p.ValidId("map.workstation", record.workstation);
-  p.NotEmpty("map.name", record.name);
+  ValidId(p, "map.workstation", record.workstation);
+  NotEmpty(p, "map.name", record.name);
   if (record.kind == MapKind::kMarkerToObject && !record.object_model.IsValid()) {
-    p.Add("map.object_model is not set: an M2O map needs the CAD model of its object");
+    p.push_back("map.object_model is not set: an M2O map needs the CAD model of its object");
   }
   if (record.kind == MapKind::kMarkerToMarker && record.object_model.IsValid()) {
-    p.Add("map.object_model = " + std::to_string(record.object_model.value()) +
+    p.push_back("map.object_model = " + std::to_string(record.object_model.value()) +
           ": an M2M map has no object model");
   }
   const MapQuality& q = record.quality;
-  if (q.view_count < 0)
-    p.Add("map.quality.view_count = " + std::to_string(q.view_count) + ": must be >= 0");
+  NonNegative(p, "map.quality.view_count", q.view_count);
   if (q.accepted_view_count < 0 || q.accepted_view_count > q.view_count) {
-    p.Add("map.quality.accepted_view_count = " + std::to_string(q.accepted_view_count) +
+    p.push_back("map.quality.accepted_view_count = " + std::to_string(q.accepted_view_count) +
           ": must be between 0 and view_count (" + std::to_string(q.view_count) + ")");
   }
-  p.NonNegativeFinite("map.quality.rms_translation_mm", q.rms_translation_mm);
-  p.NonNegativeFinite("map.quality.rms_rotation_deg", q.rms_rotation_deg);
-  p.NonNegativeFinite("map.quality.max_spread_translation_mm", q.max_spread_translation_mm);
-  p.NonNegativeFinite("map.quality.max_spread_rotation_deg", q.max_spread_rotation_deg);
+  NonNegativeFinite(p, "map.quality.rms_translation_mm", q.rms_translation_mm);
+  NonNegativeFinite(p, "map.quality.rms_rotation_deg", q.rms_rotation_deg);
+  NonNegativeFinite(p, "map.quality.max_spread_translation_mm", q.max_spread_translation_mm);
+  NonNegativeFinite(p, "map.quality.max_spread_rotation_deg", q.max_spread_rotation_deg);
   for (std::size_t i = 0; i < record.markers.size(); ++i) {
     const auto& marker = record.markers[i];
     const std::string f = "map.markers[" + std::to_string(i) + "]";
-    p.ValidId(f + ".marker", marker.marker);
-    p.Frames(f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
+    ValidId(p, f + ".marker", marker.marker);
+    Frames(p, f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
              record.kind == MapKind::kMarkerToObject ? FrameKind::kObject : FrameKind::kMarker);
-    p.NonNegativeFinite(f + ".spread_translation_mm", marker.spread_translation_mm);
-    p.NonNegativeFinite(f + ".spread_rotation_deg", marker.spread_rotation_deg);
-    if (marker.observation_count < 0) p.Add(f + ".observation_count must be >= 0");
-    for (std::size_t j = 0; j < i; ++j) {
-      if (record.markers[j].marker == marker.marker) {
-        p.Add(f + ".marker = " + std::to_string(marker.marker.value()) + ": repeats markers[" +
-              std::to_string(j) + "]");
-      }
-    }
+    NonNegativeFinite(p, f + ".spread_translation_mm", marker.spread_translation_mm);
+    NonNegativeFinite(p, f + ".spread_rotation_deg", marker.spread_rotation_deg);
+    NonNegative(p, f + ".observation_count", marker.observation_count);
   }
+  NoRepeatedKeys(p, "map.markers", "markers", record.markers, "marker",
+                 [](const auto& m) { return m.marker.value(); });
   for (std::size_t i = 0; i < record.observations.size(); ++i) {
     const auto& observation = record.observations[i];
     const std::string f = "map.observations[" + std::to_string(i) + "]";
-    if (observation.view_index < 0) {
-      p.Add(f + ".view_index = " + std::to_string(observation.view_index) + ": must be >= 0");
-    }
-    p.Frames(f + ".camera_from_target", observation.camera_from_target, FrameKind::kCamera,
+    NonNegative(p, f + ".view_index", observation.view_index);
+    Frames(p, f + ".camera_from_target", observation.camera_from_target, FrameKind::kCamera,
              observation.marker.IsValid() ? FrameKind::kMarker : FrameKind::kObject);
-    p.Reason(f + ".rejection_reason", observation.accepted, observation.rejection_reason);
-    p.ImageRef(f + ".image", observation.image);
+    Reason(p, f + ".rejection_reason", observation.accepted, observation.rejection_reason);
+    ImageRef(p, f + ".image", observation.image);
   }
-  return p.Take();
+  return p;
 }
 
 std::vector<std::string> Validate(const JobRecord& record) {
   Problems p;
-  p.ValidId("job.workstation", record.workstation);
-  p.NotEmpty("job.kind", record.kind);
-  return p.Take();
+  ValidId(p, "job.workstation", record.workstation);
+  NotEmpty(p, "job.kind", record.kind);
+  return p;
 }
 
 std::vector<std::string> Validate(const JobStepRecord& record) {
   Problems p;
-  if (record.step_index < 0)
-    p.Add("job_step.step_index = " + std::to_string(record.step_index) + ": must be >= 0");
-  if (record.support_point < 0) {
-    p.Add("job_step.support_point = " + std::to_string(record.support_point) + ": must be >= 0");
-  }
-  p.Frames("job_step.base_from_object_detected", record.base_from_object_detected, FrameKind::kBase,
+  NonNegative(p, "job_step.step_index", record.step_index);
+  NonNegative(p, "job_step.support_point", record.support_point);
+  Frames(p, "job_step.base_from_object_detected", record.base_from_object_detected, FrameKind::kBase,
            FrameKind::kObject);
-  p.Frames("job_step.base_from_flange_commanded", record.base_from_flange_commanded,
+  Frames(p, "job_step.base_from_flange_commanded", record.base_from_flange_commanded,
            FrameKind::kBase, FrameKind::kFlange);
-  p.NonNegativeFinite("job_step.detection_ms", record.detection_ms);
-  p.NonNegativeFinite("job_step.motion_ms", record.motion_ms);
-  return p.Take();
+  NonNegativeFinite(p, "job_step.detection_ms", record.detection_ms);
+  NonNegativeFinite(p, "job_step.motion_ms", record.motion_ms);
+  return p;
 }
 
 }  // namespace waymark::store

@@ -73,7 +73,7 @@ TEST(Records, CalibrationProblemsNameTheirFields) {
   const auto problems = Validate(stereo);
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.rig is not set"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.left size 0x2048"));
-  EXPECT_TRUE(Mentions(problems, "stereo_calibration.right.camera_matrix[8] = 2"));
+  EXPECT_TRUE(Mentions(problems, "stereo_calibration.right.camera_matrix[8]: K's bottom-right entry must be 1, got 2"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.views[2].view_index = 0: repeats views[0]"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.views[0].rejection_reason = 'blurred'"));
 
@@ -86,9 +86,40 @@ TEST(Records, CalibrationProblemsNameTheirFields) {
   EXPECT_TRUE(Mentions(he_problems, "hand_eye.method is empty"));
 }
 
+// The one repeated-key check serves stereo views, hand-eye views and map markers alike: each
+// repeated item is named once, with the first earlier item it repeats.
+TEST(Records, RepeatedViewsAreNamedOnce) {
+  std::mt19937_64 rng(9);
+  auto hand_eye = testing::MakeHandEyeCalibration(RobotId(1), CameraRigId(2), rng, 3, NowUtc());
+  ASSERT_EQ(hand_eye.views.size(), 3u);
+  for (auto& view : hand_eye.views) view.view_index = 4;
+  const auto problems = Validate(hand_eye);
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_EQ(problems[0], "hand_eye.views[1].view_index = 4: repeats views[0]");
+  EXPECT_EQ(problems[1], "hand_eye.views[2].view_index = 4: repeats views[0]");
+
+  auto stereo = testing::MakeStereoCalibration(CameraRigId(1), rng, 4, NowUtc());
+  stereo.views[3].view_index = stereo.views[1].view_index;
+  const auto stereo_problems = Validate(stereo);
+  ASSERT_EQ(stereo_problems.size(), 1u);
+  EXPECT_EQ(stereo_problems[0], "stereo_calibration.views[3].view_index = " +
+                                    std::to_string(stereo.views[1].view_index) +
+                                    ": repeats views[1]");
+}
+
+TEST(Records, NegativeCountsAreRejected) {
+  JobStepRecord step;
+  step.step_index = -1;
+  step.support_point = -2;
+  const auto problems = Validate(step);
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_EQ(problems[0], "job_step.step_index: must be >= 0, got -1");
+  EXPECT_EQ(problems[1], "job_step.support_point: must be >= 0, got -2");
+}
+
 TEST(Records, SmallRecordProblems) {
   EXPECT_TRUE(Mentions(Validate(WorkstationRecord{}), "workstation.name is empty"));
-  EXPECT_TRUE(Mentions(Validate(MarkerRecord{MarkerId(), "fpm", 3, 0.0}), "marker.size_mm = 0"));
+  EXPECT_TRUE(Mentions(Validate(MarkerRecord{MarkerId(), "fpm", 3, 0.0}), "marker.size_mm: must be finite and > 0, got 0"));
   EXPECT_TRUE(
       Mentions(Validate(CadModelRecord{CadModelId(), "abc", "a.stl", LengthUnit::kMetre, "a"}),
                "cad_model.content_hash = 'abc'"));
@@ -99,7 +130,7 @@ TEST(Records, SmallRecordProblems) {
   step.detection_ms = -3.0;
   step.base_from_flange_commanded = Pose::Identity(Frame::Base(), Frame::Tool());
   const auto problems = Validate(step);
-  EXPECT_TRUE(Mentions(problems, "job_step.detection_ms = -3"));
+  EXPECT_TRUE(Mentions(problems, "job_step.detection_ms: must be finite and >= 0, got -3"));
   EXPECT_TRUE(Mentions(problems, "job_step.base_from_flange_commanded has source frame tool"));
 }
 
