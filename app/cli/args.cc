@@ -7,7 +7,16 @@
 
 namespace waymark::cli {
 
+bool AsksForHelp(const std::vector<std::string>& args) {
+  for (const std::string& arg : args) {
+    if (arg == "--help" || arg == "-h") return true;
+  }
+  return false;
+}
+
 ParsedArgs::ParsedArgs(const std::vector<std::string>& args, const OptionSpec& spec) {
+  // Before anything else: `--help` after a bad option still shows the usage.
+  if (AsksForHelp(args)) throw HelpRequested();
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& arg = args[i];
     if (arg.rfind("--", 0) != 0 || arg == "--") {

@@ -39,5 +39,19 @@ TEST(Args, BadInputNamesTheOption) {
             std::string::npos);
 }
 
+// --help and -h anywhere, even beside unknown options or without required ones, ask for the
+// usage instead of failing with "unknown option --help".
+TEST(Args, HelpIsUnderstoodAtAnyPosition) {
+  EXPECT_THROW(ParsedArgs({"--help"}, kSpec), HelpRequested);
+  EXPECT_THROW(ParsedArgs({"render", "--scenario", "s.json", "-h"}, kSpec), HelpRequested);
+  EXPECT_THROW(ParsedArgs({"--bogus", "--help"}, kSpec), HelpRequested);
+  EXPECT_THROW(ParsedArgs({"stereo", "--help", "--seed"}, kSpec), HelpRequested);
+  EXPECT_TRUE(AsksForHelp({"stereo", "--help"}));
+  EXPECT_TRUE(AsksForHelp({"-h"}));
+  EXPECT_FALSE(AsksForHelp({"stereo", "--helpful", "h", "--scenario=--help"}));
+  EXPECT_FALSE(AsksForHelp({}));
+  EXPECT_NO_THROW(ParsedArgs({"--helpful-name-is-not-help"}, OptionSpec{{}, {"helpful-name-is-not-help"}}));
+}
+
 }  // namespace
 }  // namespace waymark::cli

@@ -25,7 +25,8 @@ struct CommandContext {
 struct Command {
   std::string name;     // "demo", "sim", "experiment"
   std::string summary;  // one line for --help
-  std::string usage;    // full usage text for `waymark-cli NAME --help`
+  std::string usage;    // full usage text for `waymark-cli NAME [SUB ...] --help` (main prints it
+                        // for --help or -h anywhere after NAME; the command never sees them)
   // Arguments after the command name. Throws std::invalid_argument for bad input.
   std::function<int(const std::vector<std::string>& args, CommandContext& context)> run;
 };

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/core/errors.h"
 #include "engine/core/log.h"
@@ -49,12 +50,18 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   const std::vector<std::string> rest(args.begin() + 1, args.end());
-  if (!rest.empty() && (rest[0] == "--help" || rest[0] == "-h")) {
+  // `waymark-cli COMMAND [SUBCOMMAND ...] --help` at any depth: the usage, nothing run.
+  if (AsksForHelp(rest)) {
     std::cout << it->second.usage << "\n";
     return kExitOk;
   }
   try {
     return it->second.run(rest, context);
+  } catch (const HelpRequested&) {
+    // Not reached from the command line (checked above); a command's own ParsedArgs use that
+    // meets --help still shows the usage rather than failing.
+    std::cout << it->second.usage << "\n";
+    return kExitOk;
   } catch (const waymark::BadInput& error) {
     // The person reads the message; where it was raised goes to the log (debug level).
     waymark::LogDebug("cli", error.where() + ": " + error.what());

@@ -71,3 +71,17 @@ set_tests_properties(cli.experiment_marker_accuracy PROPERTIES LABELS "cli"
 add_test(NAME cli.experiment_marker_clutter
   COMMAND waymark-cli experiment marker-clutter --scenes 3 --width 320 --height 256)
 set_tests_properties(cli.experiment_marker_clutter PROPERTIES LABELS "cli")
+# Every command and subcommand takes --help / -h: its usage, exit 0 (app/cli/args.h).
+add_test(NAME cli.help_everywhere
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_everywhere.sh $<TARGET_FILE:waymark-cli>)
+set_tests_properties(cli.help_everywhere PROPERTIES LABELS "cli")
+# `markers detect` for every marker type (markers::MakeDetector) on simulator-rendered pairs,
+# stereo and monocular, against the true pose; ids and bad input.
+add_executable(marker_pair_tool marker_pair_tool.cc)
+target_link_libraries(marker_pair_tool PRIVATE waymark::sim waymark::markers waymark::calibration
+                      nlohmann_json::nlohmann_json)
+waymark_set_warnings(marker_pair_tool)
+add_test(NAME cli.markers_detect
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/markers_detect.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:marker_pair_tool>)
+set_tests_properties(cli.markers_detect PROPERTIES LABELS "cli" TIMEOUT 300)

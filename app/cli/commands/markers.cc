@@ -2,19 +2,23 @@
 // `waymark-cli markers`: marker sheets and marker detection.
 //   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf
 //   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
-//   markers detect --type artm-m --image I.png --calib calib.json (monocular, left camera)
+//   markers detect --type T --image I.png --calib calib.json (monocular, left camera)
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <ostream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/calibration/calibration_io.h"
+#include "engine/camera/image_io.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/markers/detector_factory.h"
 #include "engine/markers/marker_sheet.h"
@@ -25,13 +29,18 @@ namespace waymark::cli {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
+// "artm-m, artm-b, qrcm, fpm, apriltag, aruco": every type, from the one list of them.
+std::string TypeNames() {
+  std::vector<std::string> names;
+  for (const auto t : markers::AllMarkerTypes()) names.emplace_back(markers::MarkerTypeName(t));
+  return Join(names, ", ");
+}
+
 markers::MarkerType TypeArg(const ParsedArgs& args) {
   const std::string name = args.Required("type");
   const auto type = markers::ParseMarkerType(name);
   if (!type) {
-    std::string known;
-    for (const auto t : markers::AllMarkerTypes()) known += (known.empty() ? "" : ", ") + std::string(markers::MarkerTypeName(t));
-    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + known + ")");
+      ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + TypeNames() + ")");
   }
   return *type;
 }
@@ -79,17 +88,7 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   return kExitOk;
 }
 
-Image8 ReadGray(const std::string& path) {
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (m.empty()) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read image '" + path + "'");
-  Image8 image(m.cols, m.rows);
-  for (int y = 0; y < m.rows; ++y) {
-    for (int x = 0; x < m.cols; ++x) image.at(x, y) = m.at<std::uint8_t>(y, x);
-  }
-  return image;
-}
-
-nlohmann::json PoseJson(const markers::MarkerPose3d& m) {
+nlohmann::json MarkerJson(const markers::MarkerPose3d& m) {
   const Vector6d p = m.camera_from_marker.ToXyzMmEulerDeg();
   nlohmann::json j;
   j["id"] = m.id;
@@ -106,26 +105,39 @@ nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejec
   return a;
 }
 
-int RunDetect(const ParsedArgs& args, CommandContext& context) {
+// The detector for the images to be searched (its pixel limits scale with their width).
+std::unique_ptr<markers::MarkerDetector> Detector(const ParsedArgs& args, int image_width_px) {
   markers::DetectorRequest request;
   request.type = TypeArg(args);
   request.size_mm = SizeArg(args);
   if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
+  request.image_width_px = image_width_px;
   markers::DetectorResult made = markers::MakeDetector(request);
-  if (!made.detector) ThrowBadInput("--type: " + made.failure);
+  if (!made.detector) ThrowBadInput(made.failure);
+  return std::move(made.detector);
+}
+
+int RunDetect(const ParsedArgs& args, CommandContext& context) {
+  TypeArg(args);  // a wrong type or size is reported before any file is read
+  SizeArg(args);
+  if (args.Has("image") && (args.Has("left") || args.Has("right"))) {
+    ThrowBadInput("give either --image (one camera) or --left and --right, not both");
+  }
   const StereoCalibrationFile calib = LoadStereoCalibration(args.Required("calib"));
   nlohmann::json out;
   out["markers"] = nlohmann::json::array();
   if (const auto image_path = args.Value("image")) {
-    const Image8 image = ReadGray(*image_path);
-    for (const auto& m : markers::DetectMono(*made.detector, image, calib.rig.left())) out["markers"].push_back(PoseJson(m));
-    out["rejected"] = RejectedJson(made.detector->Detect(image, calib.rig.left()).rejected);
+    const Image8 image = LoadGreyImage(*image_path);
+    const auto detector = Detector(args, image.width);
+    for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left())) out["markers"].push_back(MarkerJson(m));
+    out["rejected"] = RejectedJson(detector->Detect(image, calib.rig.left()).rejected);
   } else {
     FramePair frames;
-    frames.left = ReadGray(args.Required("left"));
-    frames.right = ReadGray(args.Required("right"));
-    const markers::StereoDetections d = markers::DetectStereo(*made.detector, frames, calib.rig);
-    for (const auto& m : d.markers) out["markers"].push_back(PoseJson(m));
+    frames.left = LoadGreyImage(args.Required("left"));
+    frames.right = LoadGreyImage(args.Required("right"));
+    const auto detector = Detector(args, frames.left.width);
+    const markers::StereoDetections d = markers::DetectStereo(*detector, frames, calib.rig);
+    for (const auto& m : d.markers) out["markers"].push_back(MarkerJson(m));
     out["rejected_left"] = RejectedJson(d.left.rejected);
     out["rejected_right"] = RejectedJson(d.right.rejected);
     out["rejected_stereo"] = RejectedJson(d.rejected);
@@ -154,10 +166,12 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
      "      one A4 page per sheet page (Helvetica text, no embedded fonts).\n"
      "  waymark-cli markers detect --type T --left L.png --right R.png --calib calib.json\n"
      "                             [--size-mm 60] [--ids 5-8]\n"
-     "  waymark-cli markers detect --type artm-m --image L.png --calib calib.json\n"
+     "  waymark-cli markers detect --type T --image L.png --calib calib.json [--size-mm 60]\n"
+     "                             [--ids 5-8]\n"
      "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
-     "      candidates with their reasons as JSON.\n"
-     "  Types: artm-m, artm-b, qrcm (others once their generators/detectors exist).",
+     "      candidates with their reasons as JSON. --image: one camera (the calibration's\n"
+     "      left), pose from the image points (PnP); any type.\n"
+     "  Types: " + TypeNames() + ".",
      RunMarkers});
 
 }  // namespace
