@@ -35,8 +35,7 @@ TEST(Args, BadInputNamesTheOption) {
   EXPECT_NE(message_of({"--scenario", "a", "--seed", "x1"}).find("expects an integer"),
             std::string::npos);
   EXPECT_NE(message_of({}).find("--scenario is required"), std::string::npos);
-  EXPECT_NE(message_of({"--json=1", "--scenario", "a"}).find("takes no value"),
-            std::string::npos);
+  EXPECT_NE(message_of({"--json=1", "--scenario", "a"}).find("takes no value"), std::string::npos);
 }
 
 // --help and -h anywhere, even beside unknown options or without required ones, ask for the
@@ -50,7 +49,8 @@ TEST(Args, HelpIsUnderstoodAtAnyPosition) {
   EXPECT_TRUE(AsksForHelp({"-h"}));
   EXPECT_FALSE(AsksForHelp({"stereo", "--helpful", "h", "--scenario=--help"}));
   EXPECT_FALSE(AsksForHelp({}));
-  EXPECT_NO_THROW(ParsedArgs({"--helpful-name-is-not-help"}, OptionSpec{{}, {"helpful-name-is-not-help"}}));
+  EXPECT_NO_THROW(
+      ParsedArgs({"--helpful-name-is-not-help"}, OptionSpec{{}, {"helpful-name-is-not-help"}}));
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 #include "engine/camera/image_io.h"
 
 #include <algorithm>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 

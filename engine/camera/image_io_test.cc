@@ -32,7 +32,8 @@ TEST(ImageIo, PngRoundTripsEveryPixel) {
   const auto dir = FreshDirectory("round_trip");
   Image8 image(7, 5);  // odd sizes: no row padding assumed
   for (int y = 0; y < image.height; ++y) {
-    for (int x = 0; x < image.width; ++x) image.at(x, y) = static_cast<std::uint8_t>(37 * x + 11 * y);
+    for (int x = 0; x < image.width; ++x)
+      image.at(x, y) = static_cast<std::uint8_t>(37 * x + 11 * y);
   }
   SaveGreyImage(dir / "a.png", image);
   const Image8 back = LoadGreyImage(dir / "a.png");
@@ -49,8 +50,9 @@ TEST(ImageIoBadInput, MissingCorruptAndUnwritableFilesAreNamed) {
   std::ofstream(dir / "junk.png") << "not a png";
   EXPECT_EQ(BadInputMessage([&] { LoadGreyImage(dir / "junk.png"); }),
             (dir / "junk.png").string() + ": not a readable image");
-  EXPECT_NE(BadInputMessage([&] { SaveGreyImage(dir / "a.nosuchformat", Image8(4, 4)); })
-                .find("no image format for the extension '.nosuchformat'"),
+  EXPECT_NE(BadInputMessage([&] {
+              SaveGreyImage(dir / "a.nosuchformat", Image8(4, 4));
+            }).find("no image format for the extension '.nosuchformat'"),
             std::string::npos);
   EXPECT_THROW(SaveGreyImage(dir / "no" / "such" / "dir.png", Image8(4, 4)), EnvironmentError);
   EXPECT_THROW(SaveGreyImage(dir / "empty.png", Image8()), std::invalid_argument);

@@ -116,8 +116,7 @@ std::unique_ptr<MarkerDetector> Build(const DetectorRequest& request) {
     case MarkerType::kAruco: {
       ArucoDetectorOptions o;
       o.marker_size_m = MFromMm(request.size_mm);
-      return std::make_unique<IdFilteredDetector>(std::make_unique<ArucoDetector>(o),
-                                                  request.ids);
+      return std::make_unique<IdFilteredDetector>(std::make_unique<ArucoDetector>(o), request.ids);
     }
   }
   return nullptr;

@@ -15,7 +15,7 @@ namespace waymark::markers {
 
 struct DetectorRequest {
   MarkerType type = MarkerType::kArtmBinocular;  // which detector
-  double size_mm = 60.0;      // outer side of the marker's dark square, mm
+  double size_mm = 60.0;                         // outer side of the marker's dark square, mm
   std::vector<int> ids;       // trained / expected ids; empty: every id the type has
   int image_width_px = 2560;  // width of the images to be searched, px (pixel limits scale)
 

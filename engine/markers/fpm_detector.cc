@@ -6,10 +6,9 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
-
-#include <opencv2/imgproc.hpp>
 
 #include "engine/core/errors.h"
 #include "engine/core/text.h"
@@ -544,9 +543,9 @@ std::vector<Candidate> FindCandidates(const Image8& image, const FpmDetectorOpti
     c.centroid_px = {to_full(centroid.x()), to_full(centroid.y())};
     for (const auto& p : contour) c.outline_px.emplace_back(to_full(p.x), to_full(p.y));
     if (circularity < o.min_circularity) {
-      rejected.push_back({c.centroid_px, c.outline_px,
-                          "circularity " + Fixed(circularity, 2) + " below " +
-                              Fixed(o.min_circularity, 2)});
+      rejected.push_back(
+          {c.centroid_px, c.outline_px,
+           "circularity " + Fixed(circularity, 2) + " below " + Fixed(o.min_circularity, 2)});
       continue;
     }
     // Semi-axes of the ellipse with the same second moments (solid ellipse: lambda = a^2 / 4).

@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/markers/qrcm_detector.h"
 
+#include <zbar.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <Eigen/Dense>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <zbar.h>
 
 #include "engine/core/errors.h"
 #include "engine/core/text.h"

@@ -4,12 +4,11 @@
 // fit, and the PnP pose of ARTM-M (Eq. 61–64).
 #include "engine/markers/stereo_pose.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
-
-#include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 

@@ -182,7 +182,7 @@ std::vector<std::string> Validate(const CadModelRecord& record) {
   Problems p;
   if (!IsContentHash(record.content_hash)) {
     p.push_back("cad_model.content_hash = '" + record.content_hash +
-          "': must be a SHA-256 of 64 lowercase hex digits");
+                "': must be a SHA-256 of 64 lowercase hex digits");
   }
   NotEmpty(p, "cad_model.file_name", record.file_name);
   NotEmpty(p, "cad_model.name", record.name);
@@ -214,7 +214,7 @@ std::vector<std::string> Validate(const StereoCalibrationRecord& record) {
   ValidateCamera(p, "stereo_calibration.left", record.left);
   ValidateCamera(p, "stereo_calibration.right", record.right);
   Frames(p, "stereo_calibration.right_from_left", record.right_from_left, FrameKind::kRightCamera,
-           FrameKind::kCamera);
+         FrameKind::kCamera);
   NonNegativeFinite(p, "stereo_calibration.rms_px", record.rms_px);
   NonNegativeFinite(p, "stereo_calibration.epipolar_rms_px", record.epipolar_rms_px);
   for (std::size_t i = 0; i < record.views.size(); ++i) {
@@ -235,7 +235,7 @@ std::vector<std::string> Validate(const HandEyeCalibrationRecord& record) {
   ValidId(p, "hand_eye.robot", record.robot);
   ValidId(p, "hand_eye.rig", record.rig);
   Frames(p, "hand_eye.flange_from_camera", record.flange_from_camera, FrameKind::kFlange,
-           FrameKind::kCamera);
+         FrameKind::kCamera);
   NotEmpty(p, "hand_eye.method", record.method);
   NonNegativeFinite(p, "hand_eye.translation_rms_mm", record.translation_rms_mm);
   NonNegativeFinite(p, "hand_eye.rotation_rms_deg", record.rotation_rms_deg);
@@ -244,7 +244,7 @@ std::vector<std::string> Validate(const HandEyeCalibrationRecord& record) {
     const std::string f = "hand_eye.views[" + std::to_string(i) + "]";
     Frames(p, f + ".base_from_flange", view.base_from_flange, FrameKind::kBase, FrameKind::kFlange);
     Frames(p, f + ".camera_from_plate", view.camera_from_plate, FrameKind::kCamera,
-             FrameKind::kPlate);
+           FrameKind::kPlate);
     ImageRef(p, f + ".image", view.image);
     Reason(p, f + ".rejection_reason", view.accepted, view.rejection_reason);
   }
@@ -262,13 +262,13 @@ std::vector<std::string> Validate(const MapRecord& record) {
   }
   if (record.kind == MapKind::kMarkerToMarker && record.object_model.IsValid()) {
     p.push_back("map.object_model = " + std::to_string(record.object_model.value()) +
-          ": an M2M map has no object model");
+                ": an M2M map has no object model");
   }
   const MapQuality& q = record.quality;
   NonNegative(p, "map.quality.view_count", q.view_count);
   if (q.accepted_view_count < 0 || q.accepted_view_count > q.view_count) {
     p.push_back("map.quality.accepted_view_count = " + std::to_string(q.accepted_view_count) +
-          ": must be between 0 and view_count (" + std::to_string(q.view_count) + ")");
+                ": must be between 0 and view_count (" + std::to_string(q.view_count) + ")");
   }
   NonNegativeFinite(p, "map.quality.rms_translation_mm", q.rms_translation_mm);
   NonNegativeFinite(p, "map.quality.rms_rotation_deg", q.rms_rotation_deg);
@@ -279,7 +279,7 @@ std::vector<std::string> Validate(const MapRecord& record) {
     const std::string f = "map.markers[" + std::to_string(i) + "]";
     ValidId(p, f + ".marker", marker.marker);
     Frames(p, f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
-             record.kind == MapKind::kMarkerToObject ? FrameKind::kObject : FrameKind::kMarker);
+           record.kind == MapKind::kMarkerToObject ? FrameKind::kObject : FrameKind::kMarker);
     NonNegativeFinite(p, f + ".spread_translation_mm", marker.spread_translation_mm);
     NonNegativeFinite(p, f + ".spread_rotation_deg", marker.spread_rotation_deg);
     NonNegative(p, f + ".observation_count", marker.observation_count);
@@ -291,7 +291,7 @@ std::vector<std::string> Validate(const MapRecord& record) {
     const std::string f = "map.observations[" + std::to_string(i) + "]";
     NonNegative(p, f + ".view_index", observation.view_index);
     Frames(p, f + ".camera_from_target", observation.camera_from_target, FrameKind::kCamera,
-             observation.marker.IsValid() ? FrameKind::kMarker : FrameKind::kObject);
+           observation.marker.IsValid() ? FrameKind::kMarker : FrameKind::kObject);
     Reason(p, f + ".rejection_reason", observation.accepted, observation.rejection_reason);
     ImageRef(p, f + ".image", observation.image);
   }
@@ -309,10 +309,10 @@ std::vector<std::string> Validate(const JobStepRecord& record) {
   Problems p;
   NonNegative(p, "job_step.step_index", record.step_index);
   NonNegative(p, "job_step.support_point", record.support_point);
-  Frames(p, "job_step.base_from_object_detected", record.base_from_object_detected, FrameKind::kBase,
-           FrameKind::kObject);
+  Frames(p, "job_step.base_from_object_detected", record.base_from_object_detected,
+         FrameKind::kBase, FrameKind::kObject);
   Frames(p, "job_step.base_from_flange_commanded", record.base_from_flange_commanded,
-           FrameKind::kBase, FrameKind::kFlange);
+         FrameKind::kBase, FrameKind::kFlange);
   NonNegativeFinite(p, "job_step.detection_ms", record.detection_ms);
   NonNegativeFinite(p, "job_step.motion_ms", record.motion_ms);
   return p;

@@ -73,7 +73,9 @@ TEST(Records, CalibrationProblemsNameTheirFields) {
   const auto problems = Validate(stereo);
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.rig is not set"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.left size 0x2048"));
-  EXPECT_TRUE(Mentions(problems, "stereo_calibration.right.camera_matrix[8]: K's bottom-right entry must be 1, got 2"));
+  EXPECT_TRUE(Mentions(
+      problems,
+      "stereo_calibration.right.camera_matrix[8]: K's bottom-right entry must be 1, got 2"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.views[2].view_index = 0: repeats views[0]"));
   EXPECT_TRUE(Mentions(problems, "stereo_calibration.views[0].rejection_reason = 'blurred'"));
 
@@ -119,7 +121,8 @@ TEST(Records, NegativeCountsAreRejected) {
 
 TEST(Records, SmallRecordProblems) {
   EXPECT_TRUE(Mentions(Validate(WorkstationRecord{}), "workstation.name is empty"));
-  EXPECT_TRUE(Mentions(Validate(MarkerRecord{MarkerId(), "fpm", 3, 0.0}), "marker.size_mm: must be finite and > 0, got 0"));
+  EXPECT_TRUE(Mentions(Validate(MarkerRecord{MarkerId(), "fpm", 3, 0.0}),
+                       "marker.size_mm: must be finite and > 0, got 0"));
   EXPECT_TRUE(
       Mentions(Validate(CadModelRecord{CadModelId(), "abc", "a.stl", LengthUnit::kMetre, "a"}),
                "cad_model.content_hash = 'abc'"));

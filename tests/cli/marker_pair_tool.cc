@@ -29,7 +29,8 @@ using namespace waymark;
 // x axis along the world's x (image x along the marker's x, image y down the marker's y).
 Pose WorldFromCameraLookingAtOrigin(const Eigen::Vector3d& position) {
   const Eigen::Vector3d z = (-position).normalized();
-  const Eigen::Vector3d x = (Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z) * z).normalized();
+  const Eigen::Vector3d x =
+      (Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z) * z).normalized();
   Eigen::Matrix3d r;
   r.col(0) = x;
   r.col(1) = z.cross(x);
@@ -62,12 +63,12 @@ int Render(const std::string& type_name, int id, const std::filesystem::path& di
   calib.rig_serial = "simulator (true rig)";
   calibration::SaveStereoCalibration(dir / "calib.json", calib);
   const Vector6d truth = left.camera_from_plane.ToXyzMmEulerDeg();
-  std::ofstream(dir / "truth.json") << json{{"type", type_name},
-                                            {"id", id},
-                                            {"camera_from_marker_xyz_mm_abg_deg",
-                                             {truth[0], truth[1], truth[2], truth[3], truth[4],
-                                              truth[5]}}}
-                                           .dump(2);
+  std::ofstream(dir / "truth.json") << json{
+      {"type", type_name},
+      {"id", id},
+      {"camera_from_marker_xyz_mm_abg_deg",
+       {truth[0], truth[1], truth[2], truth[3], truth[4],
+        truth[5]}}}.dump(2);
   return 0;
 }
 

@@ -7,11 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
@@ -40,7 +39,7 @@ markers::MarkerType TypeArg(const ParsedArgs& args) {
   const std::string name = args.Required("type");
   const auto type = markers::ParseMarkerType(name);
   if (!type) {
-      ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + TypeNames() + ")");
+    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + TypeNames() + ")");
   }
   return *type;
 }
@@ -54,7 +53,8 @@ double SizeArg(const ParsedArgs& args) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !(v > 0.0)) ThrowBadInput("--size-mm: must be a number > 0, got '" + text + "'");
+  if (used != text.size() || !(v > 0.0))
+    ThrowBadInput("--size-mm: must be a number > 0, got '" + text + "'");
   return v;
 }
 
@@ -71,10 +71,12 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   if (out.extension() == ".pdf") {
     std::ofstream file(out, std::ios::binary);
     file << markers::SheetPdf(pages);
-    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + out.string() + "'");
+    if (!file)
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + out.string() + "'");
     std::size_t count = 0;
     for (const auto& page : pages) count += page.markers.size();
-    context.out << "wrote " << out.string() << " (" << pages.size() << (pages.size() == 1 ? " page, " : " pages, ") << count << " markers)\n";
+    context.out << "wrote " << out.string() << " (" << pages.size()
+                << (pages.size() == 1 ? " page, " : " pages, ") << count << " markers)\n";
     return kExitOk;
   }
   for (std::size_t k = 0; k < pages.size(); ++k) {
@@ -82,7 +84,8 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
     if (k > 0) path.replace_filename(out.stem().string() + "-" + std::to_string(k + 1) + ".svg");
     std::ofstream file(path);
     file << markers::SheetPageSvg(pages[k]);
-    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
+    if (!file)
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
     context.out << "wrote " << path.string() << " (" << pages[k].markers.size() << " markers)\n";
   }
   return kExitOk;
@@ -101,7 +104,8 @@ nlohmann::json MarkerJson(const markers::MarkerPose3d& m) {
 
 nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejected) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& r : rejected) a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
+  for (const auto& r : rejected)
+    a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
   return a;
 }
 
@@ -129,7 +133,8 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
   if (const auto image_path = args.Value("image")) {
     const Image8 image = LoadGreyImage(*image_path);
     const auto detector = Detector(args, image.width);
-    for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left())) out["markers"].push_back(MarkerJson(m));
+    for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left()))
+      out["markers"].push_back(MarkerJson(m));
     out["rejected"] = RejectedJson(detector->Detect(image, calib.rig.left()).rejected);
   } else {
     FramePair frames;
@@ -147,9 +152,11 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
+  const ParsedArgs args(
+      raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
   if (args.positionals().size() != 1) {
-    ThrowBadInput("markers needs one action (sheet or detect), got " + std::to_string(args.positionals().size()));
+    ThrowBadInput("markers needs one action (sheet or detect), got " +
+                  std::to_string(args.positionals().size()));
   }
   const std::string& action = args.positionals()[0];
   if (action == "sheet") return RunSheet(args, context);
@@ -171,7 +178,8 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
      "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
      "      candidates with their reasons as JSON. --image: one camera (the calibration's\n"
      "      left), pose from the image points (PnP); any type.\n"
-     "  Types: " + TypeNames() + ".",
+     "  Types: " +
+         TypeNames() + ".",
      RunMarkers});
 
 }  // namespace
