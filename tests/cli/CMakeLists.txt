@@ -85,3 +85,7 @@ add_test(NAME cli.markers_detect
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/markers_detect.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:marker_pair_tool>)
 set_tests_properties(cli.markers_detect PROPERTIES LABELS "cli" TIMEOUT 300)
+# scripts/check-format on misformatted and formatted temporary files (exit codes, list, --fix).
+add_test(NAME scripts.check_format
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(scripts.check_format PROPERTIES LABELS "scripts")
