@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <utility>
+
 #include "engine/core/units.h"
 #include "engine/markers/apriltag_detector.h"
 #include "engine/markers/marker_sheet.h"
@@ -15,10 +18,10 @@ namespace {
 
 constexpr double kSizeMm = 60.0;
 
-// 640 x 512 with a long lens: the 60 mm marker spans ~200 px at 0.35 m, the scale at which the
-// thesis's sensor sees it from ~0.85 m.
+// 400 x 320 with a long lens: the 60 mm marker spans ~200 px at 0.3 m, as on the thesis's
+// sensor (fx 2500 px) from 0.75 m.
 CameraModel Camera() {
-  return CameraModel(640, 512, {1200.0, 1200.0, 320.0, 256.0, 0.0}, {-0.05, 0.01, 0.0, 0.0, 0.0});
+  return CameraModel(400, 320, {1000.0, 1000.0, 200.0, 160.0, 0.0}, {-0.05, 0.01, 0.0, 0.0, 0.0});
 }
 
 Pose Looking(double tilt_deg, double spin_deg, double z_m) {
@@ -27,11 +30,16 @@ Pose Looking(double tilt_deg, double spin_deg, double z_m) {
   return Pose::FromXyzMmEulerDeg(p);
 }
 
-Image8 DrawMarker(MarkerType type, int id) {
+// Marker `id` of `type`, tilted by 12° and spun by 25°, 1 DN noise; drawn once per type and id.
+const Image8& DrawMarker(MarkerType type, int id) {
+  static std::map<std::pair<MarkerType, int>, Image8> drawn;
+  const auto key = std::make_pair(type, id);
+  if (const auto it = drawn.find(key); it != drawn.end()) return it->second;
   const MarkerPatternResult pattern = MarkerPattern(type, id, kSizeMm);
   EXPECT_TRUE(pattern.pattern) << pattern.failure;
-  if (!pattern.pattern) return Image8();
-  return Draw(*pattern.pattern, Camera(), Looking(12.0, 25.0, 0.35), 1.0, 7);
+  Image8 image;
+  if (pattern.pattern) image = Draw(*pattern.pattern, Camera(), Looking(12.0, 25.0, 0.3), 1.0, 7);
+  return drawn.emplace(key, std::move(image)).first->second;
 }
 
 TEST(DetectorFactory, EveryMarkerTypeGetsADetectorThatFindsItsMarker) {
@@ -75,7 +83,7 @@ TEST(DetectorFactory, MarkersOfIdsNotAskedForAreRejectedWithTheReason) {
       if (r.reason == "id 5 is not among the requested ids") {
         ++named;
         // Rejected where the marker is: near the image centre (the marker is 4 mm off axis).
-        EXPECT_LT((r.position_px - Eigen::Vector2d(320.0, 256.0)).norm(), 40.0);
+        EXPECT_LT((r.position_px - Eigen::Vector2d(200.0, 160.0)).norm(), 40.0);
       }
     }
     EXPECT_EQ(named, 1);
