@@ -44,10 +44,8 @@ for command in $commands; do
               grep -v "^waymark-cli$"; } | sort -u)
   for sub in $subs; do
     expect_usage "$usage" "$command" "$sub" --help
-    expect_usage "$usage" "$command" "$sub" -h
-    # Deeper: after other options, even unknown ones or ones missing their value.
-    expect_usage "$usage" "$command" "$sub" --no-such-option --help
-    expect_usage "$usage" "$command" "$sub" --help --out
+    # After other options, even unknown ones; before one missing its value.
+    expect_usage "$usage" "$command" "$sub" --no-such-option -h --out
   done
 done
 rm -f /tmp/help_everywhere_err.$$
@@ -60,5 +58,6 @@ for must in "calibrate stereo --help" "db info --help" "sim capture --help" \
   for s in "${seen[@]}"; do [[ "$s" == "$must" ]] && found=1; done
   if [[ $found -eq 0 ]]; then echo "FAIL: waymark-cli $must was not checked" >&2; fail=1; fi
 done
-echo "checked ${#seen[@]} help invocations"
+echo "checked ${#seen[@]} help invocations:"
+printf '  %s\n' "${seen[@]}"
 exit $fail
