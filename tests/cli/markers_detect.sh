@@ -20,21 +20,23 @@ for type in $types; do
   if ! "$tool" render "$type" 5 "$dir"; then
     echo "FAIL: could not render a $type marker" >&2; fail=1; continue
   fi
-  # Stereo: the poses of the marker within 2 mm and 1 degree of the truth. The rig is the true
-  # one, so this bounds only the detection: corner/centre noise of a few 0.1 px at 0.3 m over
-  # an 80 mm baseline gives well under a millimetre.
+  # Stereo: the rig is the true one, so only the detection's point noise counts. At z = 0.3 m,
+  # f = 1250 px and an 80 mm baseline a disparity error of 1 px is z^2 / (f b) = 0.9 mm of
+  # depth; points good to 0.3 px (3 sigma of ~0.1 px) give 0.27 mm per point, less after the
+  # fit of 4-5 points: bound 0.5 mm, and 0.5° (0.27 mm over the 48 mm between the points).
   if "$cli" markers detect --type "$type" --left "$dir/left.png" --right "$dir/right.png" \
        --calib "$dir/calib.json" >"$dir/stereo.json" 2>"$dir/stereo.err"; then
-    "$tool" check "$dir" "$dir/stereo.json" 2.0 1.0 || {
+    "$tool" check "$dir" "$dir/stereo.json" 0.5 0.5 || {
       echo "FAIL: markers detect --type $type (stereo) did not find the marker" >&2; fail=1; }
   else
     echo "FAIL: markers detect --type $type (stereo) exited $?: $(cat "$dir/stereo.err")" >&2
     fail=1
   fi
-  # Monocular, left image only: PnP of the same points; depth is the weak direction.
+  # Monocular, left image only: PnP of the same points; depth is the weak direction: 0.3 px on
+  # a ~250 px marker is 0.3 / 250 of the 300 mm distance, 0.36 mm: bound 1 mm, and 0.5°.
   if "$cli" markers detect --type "$type" --image "$dir/left.png" --calib "$dir/calib.json" \
        >"$dir/mono.json" 2>"$dir/mono.err"; then
-    "$tool" check "$dir" "$dir/mono.json" 5.0 2.0 || {
+    "$tool" check "$dir" "$dir/mono.json" 1.0 0.5 || {
       echo "FAIL: markers detect --type $type --image did not find the marker" >&2; fail=1; }
   else
     echo "FAIL: markers detect --type $type --image exited $?: $(cat "$dir/mono.err")" >&2
