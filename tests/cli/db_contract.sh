@@ -79,7 +79,7 @@ expect 2 db --db "$db" import-map "$tmp/broken.json"
 sed 's/"view_index": 1, "marker": {"type": "artm-m", "code": 4/"view_index": -1, "marker": {"type": "artm-m", "code": 4/' \
   "$data/map_m2o.json" > "$tmp/negative_view.json"
 expect 2 db --db "$db" import-map "$tmp/negative_view.json"
-grep -q "view_index = -1" "$tmp/stderr" || { echo "FAIL: field not named: $(cat "$tmp/stderr")" >&2; fail=1; }
+grep -q "view_index: must be >= 0, got -1" "$tmp/stderr" || { echo "FAIL: field not named: $(cat "$tmp/stderr")" >&2; fail=1; }
 
 # Failures of the outside world: exit 1.
 expect 1 db --db "$tmp/missing.db" info
