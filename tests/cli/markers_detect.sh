@@ -65,8 +65,9 @@ expect_bad() {
 d="$tmp/fpm"
 expect_bad "unknown marker type 'bogus' (one of artm-m, artm-b, qrcm, fpm, apriltag, aruco)" \
   markers detect --type bogus --image "$d/left.png" --calib "$d/calib.json"
-expect_bad "ids: must be in \[5, " \
-  markers detect --type fpm --ids 1-2 --image "$d/left.png" --calib "$d/calib.json"
+# (before any file is read: the files here do not exist)
+expect_bad "markers detect: ids: must be in \[5, " \
+  markers detect --type fpm --ids 1-2 --image "$tmp/missing.png" --calib "$tmp/missing.json"
 expect_bad "missing.png: image file missing" \
   markers detect --type fpm --image "$tmp/missing.png" --calib "$d/calib.json"
 expect_bad "either --image (one camera) or --left and --right" \

@@ -19,6 +19,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/markers/detector_factory.h"
 #include "engine/markers/marker_sheet.h"
 #include "engine/markers/sheet_pdf.h"
@@ -109,12 +110,20 @@ nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejec
   return a;
 }
 
-// The detector for the images to be searched (its pixel limits scale with their width).
-std::unique_ptr<markers::MarkerDetector> Detector(const ParsedArgs& args, int image_width_px) {
+// The detector request of the options; its problems (ids outside the type's range) are
+// reported before any file is read.
+markers::DetectorRequest Request(const ParsedArgs& args) {
   markers::DetectorRequest request;
   request.type = TypeArg(args);
   request.size_mm = SizeArg(args);
   if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
+  ThrowIfProblems("markers detect", request.Validate());
+  return request;
+}
+
+// The detector for images `image_width_px` wide (its pixel limits scale with the width).
+std::unique_ptr<markers::MarkerDetector> Detector(markers::DetectorRequest request,
+                                                  int image_width_px) {
   request.image_width_px = image_width_px;
   markers::DetectorResult made = markers::MakeDetector(request);
   if (!made.detector) ThrowBadInput(made.failure);
@@ -122,8 +131,7 @@ std::unique_ptr<markers::MarkerDetector> Detector(const ParsedArgs& args, int im
 }
 
 int RunDetect(const ParsedArgs& args, CommandContext& context) {
-  TypeArg(args);  // a wrong type or size is reported before any file is read
-  SizeArg(args);
+  const markers::DetectorRequest request = Request(args);
   if (args.Has("image") && (args.Has("left") || args.Has("right"))) {
     ThrowBadInput("give either --image (one camera) or --left and --right, not both");
   }
@@ -132,7 +140,7 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
   out["markers"] = nlohmann::json::array();
   if (const auto image_path = args.Value("image")) {
     const Image8 image = LoadGreyImage(*image_path);
-    const auto detector = Detector(args, image.width);
+    const auto detector = Detector(request, image.width);
     for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left()))
       out["markers"].push_back(MarkerJson(m));
     out["rejected"] = RejectedJson(detector->Detect(image, calib.rig.left()).rejected);
@@ -140,7 +148,7 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
     FramePair frames;
     frames.left = LoadGreyImage(args.Required("left"));
     frames.right = LoadGreyImage(args.Required("right"));
-    const auto detector = Detector(args, frames.left.width);
+    const auto detector = Detector(request, frames.left.width);
     const markers::StereoDetections d = markers::DetectStereo(*detector, frames, calib.rig);
     for (const auto& m : d.markers) out["markers"].push_back(MarkerJson(m));
     out["rejected_left"] = RejectedJson(d.left.rejected);
