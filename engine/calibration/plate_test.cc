@@ -63,6 +63,12 @@ TEST(CirclePlate, BadFilesNameTheField) {
   std::string big_marks = base;
   big_marks.replace(big_marks.find("6.25"), 4, "13.0");
   EXPECT_NE(message("{" + big_marks + "}").find("mark_diameter_mm = 13"), std::string::npos);
+  // Every problem of the plate at once, not only the first (ThrowIfProblems).
+  std::string two_bad = big_marks;
+  two_bad.replace(two_bad.find("\"rows\": 7"), 9, "\"rows\": 1");
+  const std::string both = message("{" + two_bad + "}");
+  EXPECT_NE(both.find("rows = 1: must be >= 2; "), std::string::npos) << both;
+  EXPECT_NE(both.find("; mark_diameter_mm = 13"), std::string::npos) << both;
   EXPECT_THROW(LoadCirclePlate("/nonexistent/plate.json"), EnvironmentError);
 }
 
