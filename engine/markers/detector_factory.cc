@@ -57,7 +57,6 @@ class IdFilteredDetector : public MarkerDetector {
 
   ImageDetections Detect(const Image8& image, const CameraModel& camera) const override {
     ImageDetections all = inner_->Detect(image, camera);
-    if (ids_.empty()) return all;
     ImageDetections kept;
     kept.rejected = std::move(all.rejected);
     for (Detection2d& d : all.markers) {
@@ -83,6 +82,14 @@ class IdFilteredDetector : public MarkerDetector {
   std::set<int> ids_;
 };
 
+// `detector` itself when no ids are asked for (so it can be cast to its own class), else the
+// filter around it.
+std::unique_ptr<MarkerDetector> Filtered(std::unique_ptr<MarkerDetector> detector,
+                                         const std::vector<int>& ids) {
+  if (ids.empty()) return detector;
+  return std::make_unique<IdFilteredDetector>(std::move(detector), ids);
+}
+
 std::unique_ptr<MarkerDetector> Build(const DetectorRequest& request) {
   const double scale = request.image_width_px / kDefaultImageWidthPx;
   switch (request.type) {
@@ -105,18 +112,17 @@ std::unique_ptr<MarkerDetector> Build(const DetectorRequest& request) {
       o.marker_size_m = MFromMm(request.size_mm);
       o.min_submarker_diameter_px = std::max(12.0, o.min_submarker_diameter_px * scale);
       o.max_submarker_diameter_px *= scale;
-      return std::make_unique<IdFilteredDetector>(std::make_unique<FpmDetector>(o), request.ids);
+      return Filtered(std::make_unique<FpmDetector>(o), request.ids);
     }
     case MarkerType::kAprilTag: {
       AprilTagDetectorOptions o;
       o.marker_size_m = MFromMm(request.size_mm);
-      return std::make_unique<IdFilteredDetector>(std::make_unique<AprilTagDetector>(o),
-                                                  request.ids);
+      return Filtered(std::make_unique<AprilTagDetector>(o), request.ids);
     }
     case MarkerType::kAruco: {
       ArucoDetectorOptions o;
       o.marker_size_m = MFromMm(request.size_mm);
-      return std::make_unique<IdFilteredDetector>(std::make_unique<ArucoDetector>(o), request.ids);
+      return Filtered(std::make_unique<ArucoDetector>(o), request.ids);
     }
   }
   return nullptr;

@@ -30,7 +30,8 @@ struct DetectorResult {
 
 // The detector of `request.type`. ARTM and QRCM are trained with `ids` (their detectors take
 // them); for FPM, AprilTag and ArUco a marker of another id is reported as a rejected candidate
-// ("id 9 is not among the requested ids").
+// ("id 9 is not among the requested ids"). Without ids the detector is the type's own class
+// (FpmDetector, ...), so it can be cast to it.
 DetectorResult MakeDetector(const DetectorRequest& request);
 
 }  // namespace waymark::markers

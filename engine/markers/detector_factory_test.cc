@@ -10,6 +10,7 @@
 
 #include "engine/core/units.h"
 #include "engine/markers/apriltag_detector.h"
+#include "engine/markers/fpm_detector.h"
 #include "engine/markers/marker_sheet.h"
 #include "engine/markers/marker_test_drawing.h"
 
@@ -54,6 +55,9 @@ TEST(DetectorFactory, EveryMarkerTypeGetsADetectorThatFindsItsMarker) {
     ASSERT_TRUE(made.detector) << made.failure;
     EXPECT_TRUE(made.failure.empty());
     EXPECT_EQ(made.detector->type(), type);
+    if (type == MarkerType::kFpm) {  // no ids: the type's own class (DetectWithSubmarkers)
+      EXPECT_NE(dynamic_cast<const FpmDetector*>(made.detector.get()), nullptr);
+    }
     const MarkerLayout layout = made.detector->Layout(kId);
     EXPECT_NEAR(layout.size_m, MFromMm(kSizeMm), 1e-12);
     ASSERT_FALSE(layout.points.empty());
