@@ -2,20 +2,24 @@
 // `waymark-cli markers`: marker sheets and marker detection.
 //   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf
 //   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
-//   markers detect --type artm-m --image I.png --calib calib.json (monocular, left camera)
+//   markers detect --type T --image I.png --calib calib.json (monocular, left camera)
 
 #include <filesystem>
 #include <fstream>
-#include <ostream>
-
+#include <memory>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "engine/calibration/calibration_io.h"
+#include "engine/camera/image_io.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/markers/detector_factory.h"
 #include "engine/markers/marker_sheet.h"
 #include "engine/markers/sheet_pdf.h"
@@ -25,13 +29,18 @@ namespace waymark::cli {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
 namespace {
 
+// "artm-m, artm-b, qrcm, fpm, apriltag, aruco": every type, from the one list of them.
+std::string TypeNames() {
+  std::vector<std::string> names;
+  for (const auto t : markers::AllMarkerTypes()) names.emplace_back(markers::MarkerTypeName(t));
+  return Join(names, ", ");
+}
+
 markers::MarkerType TypeArg(const ParsedArgs& args) {
   const std::string name = args.Required("type");
   const auto type = markers::ParseMarkerType(name);
   if (!type) {
-    std::string known;
-    for (const auto t : markers::AllMarkerTypes()) known += (known.empty() ? "" : ", ") + std::string(markers::MarkerTypeName(t));
-    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + known + ")");
+    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + TypeNames() + ")");
   }
   return *type;
 }
@@ -45,7 +54,8 @@ double SizeArg(const ParsedArgs& args) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !(v > 0.0)) ThrowBadInput("--size-mm: must be a number > 0, got '" + text + "'");
+  if (used != text.size() || !(v > 0.0))
+    ThrowBadInput("--size-mm: must be a number > 0, got '" + text + "'");
   return v;
 }
 
@@ -62,10 +72,12 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   if (out.extension() == ".pdf") {
     std::ofstream file(out, std::ios::binary);
     file << markers::SheetPdf(pages);
-    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + out.string() + "'");
+    if (!file)
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + out.string() + "'");
     std::size_t count = 0;
     for (const auto& page : pages) count += page.markers.size();
-    context.out << "wrote " << out.string() << " (" << pages.size() << (pages.size() == 1 ? " page, " : " pages, ") << count << " markers)\n";
+    context.out << "wrote " << out.string() << " (" << pages.size()
+                << (pages.size() == 1 ? " page, " : " pages, ") << count << " markers)\n";
     return kExitOk;
   }
   for (std::size_t k = 0; k < pages.size(); ++k) {
@@ -73,23 +85,14 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
     if (k > 0) path.replace_filename(out.stem().string() + "-" + std::to_string(k + 1) + ".svg");
     std::ofstream file(path);
     file << markers::SheetPageSvg(pages[k]);
-    if (!file) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
+    if (!file)
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
     context.out << "wrote " << path.string() << " (" << pages[k].markers.size() << " markers)\n";
   }
   return kExitOk;
 }
 
-Image8 ReadGray(const std::string& path) {
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (m.empty()) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read image '" + path + "'");
-  Image8 image(m.cols, m.rows);
-  for (int y = 0; y < m.rows; ++y) {
-    for (int x = 0; x < m.cols; ++x) image.at(x, y) = m.at<std::uint8_t>(y, x);
-  }
-  return image;
-}
-
-nlohmann::json PoseJson(const markers::MarkerPose3d& m) {
+nlohmann::json MarkerJson(const markers::MarkerPose3d& m) {
   const Vector6d p = m.camera_from_marker.ToXyzMmEulerDeg();
   nlohmann::json j;
   j["id"] = m.id;
@@ -102,30 +105,52 @@ nlohmann::json PoseJson(const markers::MarkerPose3d& m) {
 
 nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejected) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& r : rejected) a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
+  for (const auto& r : rejected)
+    a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
   return a;
 }
 
-int RunDetect(const ParsedArgs& args, CommandContext& context) {
+// The detector request of the options; its problems (ids outside the type's range) are
+// reported before any file is read.
+markers::DetectorRequest Request(const ParsedArgs& args) {
   markers::DetectorRequest request;
   request.type = TypeArg(args);
   request.size_mm = SizeArg(args);
   if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
+  ThrowIfProblems("markers detect", request.Validate());
+  return request;
+}
+
+// The detector for images `image_width_px` wide (its pixel limits scale with the width).
+std::unique_ptr<markers::MarkerDetector> Detector(markers::DetectorRequest request,
+                                                  int image_width_px) {
+  request.image_width_px = image_width_px;
   markers::DetectorResult made = markers::MakeDetector(request);
-  if (!made.detector) ThrowBadInput("--type: " + made.failure);
+  if (!made.detector) ThrowBadInput(made.failure);
+  return std::move(made.detector);
+}
+
+int RunDetect(const ParsedArgs& args, CommandContext& context) {
+  const markers::DetectorRequest request = Request(args);
+  if (args.Has("image") && (args.Has("left") || args.Has("right"))) {
+    ThrowBadInput("give either --image (one camera) or --left and --right, not both");
+  }
   const StereoCalibrationFile calib = LoadStereoCalibration(args.Required("calib"));
   nlohmann::json out;
   out["markers"] = nlohmann::json::array();
   if (const auto image_path = args.Value("image")) {
-    const Image8 image = ReadGray(*image_path);
-    for (const auto& m : markers::DetectMono(*made.detector, image, calib.rig.left())) out["markers"].push_back(PoseJson(m));
-    out["rejected"] = RejectedJson(made.detector->Detect(image, calib.rig.left()).rejected);
+    const Image8 image = LoadGreyImage(*image_path);
+    const auto detector = Detector(request, image.width);
+    for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left()))
+      out["markers"].push_back(MarkerJson(m));
+    out["rejected"] = RejectedJson(detector->Detect(image, calib.rig.left()).rejected);
   } else {
     FramePair frames;
-    frames.left = ReadGray(args.Required("left"));
-    frames.right = ReadGray(args.Required("right"));
-    const markers::StereoDetections d = markers::DetectStereo(*made.detector, frames, calib.rig);
-    for (const auto& m : d.markers) out["markers"].push_back(PoseJson(m));
+    frames.left = LoadGreyImage(args.Required("left"));
+    frames.right = LoadGreyImage(args.Required("right"));
+    const auto detector = Detector(request, frames.left.width);
+    const markers::StereoDetections d = markers::DetectStereo(*detector, frames, calib.rig);
+    for (const auto& m : d.markers) out["markers"].push_back(MarkerJson(m));
     out["rejected_left"] = RejectedJson(d.left.rejected);
     out["rejected_right"] = RejectedJson(d.right.rejected);
     out["rejected_stereo"] = RejectedJson(d.rejected);
@@ -135,9 +160,11 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
+  const ParsedArgs args(
+      raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
   if (args.positionals().size() != 1) {
-    ThrowBadInput("markers needs one action (sheet or detect), got " + std::to_string(args.positionals().size()));
+    ThrowBadInput("markers needs one action (sheet or detect), got " +
+                  std::to_string(args.positionals().size()));
   }
   const std::string& action = args.positionals()[0];
   if (action == "sheet") return RunSheet(args, context);
@@ -154,10 +181,13 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
      "      one A4 page per sheet page (Helvetica text, no embedded fonts).\n"
      "  waymark-cli markers detect --type T --left L.png --right R.png --calib calib.json\n"
      "                             [--size-mm 60] [--ids 5-8]\n"
-     "  waymark-cli markers detect --type artm-m --image L.png --calib calib.json\n"
+     "  waymark-cli markers detect --type T --image L.png --calib calib.json [--size-mm 60]\n"
+     "                             [--ids 5-8]\n"
      "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
-     "      candidates with their reasons as JSON.\n"
-     "  Types: artm-m, artm-b, qrcm (others once their generators/detectors exist).",
+     "      candidates with their reasons as JSON. --image: one camera (the calibration's\n"
+     "      left), pose from the image points (PnP); any type.\n"
+     "  Types: " +
+         TypeNames() + ".",
      RunMarkers});
 
 }  // namespace
