@@ -82,8 +82,7 @@ std::vector<std::string> ArtmMarkerOptions::Validate() const {
 }
 
 PlanarPattern MakeArtmMarker(int id, const ArtmMarkerOptions& o, std::uint64_t seed) {
-  const auto problems = o.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("ARTM marker: " + problems.front());
+  ThrowIfProblems("ARTM marker", o.Validate());
   const std::uint32_t code = ArtmCode(id);
   const double h = MFromMm(o.size_mm) / 2.0;
   const double margin = kArtmMarginFraction * 2.0 * h;

@@ -323,8 +323,7 @@ std::vector<std::string> CalibrationPlateOptions::Validate() const {
 
 PlanarPattern MakeCalibrationPlate(const CalibrationPlateOptions& o, std::uint64_t seed,
                                    const std::string& name) {
-  const auto problems = o.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("calibration plate: " + problems.front());
+  ThrowIfProblems("calibration plate", o.Validate());
   const double h = MFromMm(o.frame_size_mm) / 2.0;
   const double w = MFromMm(o.frame_width_mm);
   const double m = MFromMm(o.margin_mm);

@@ -73,8 +73,7 @@ std::vector<std::string> QrcmMarkerOptions::Validate() const {
 }
 
 PlanarPattern MakeQrcmMarker(int id, const QrcmMarkerOptions& o, std::uint64_t seed) {
-  const auto problems = o.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("QRCM marker: " + problems.front());
+  ThrowIfProblems("QRCM marker", o.Validate());
   const double side = MFromMm(o.size_mm);
   const double h = side / 2.0;
   const double margin = 0.1 * side;

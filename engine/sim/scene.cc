@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/sim/scene.h"
 
+#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/pattern/fpm_pattern.h"
@@ -31,8 +32,7 @@ std::shared_ptr<const cad::Mesh> LoadPartModel(const Scenario& scenario, const s
 }
 
 Scene BuildScene(const Scenario& s) {
-  const auto problems = ValidateScenario(s);
-  if (!problems.empty()) ThrowInvalidArgument("scenario: " + problems.front());
+  ThrowIfProblems("scenario", ValidateScenario(s));
   Scene scene;
   scene.lights = s.lights;
   scene.ambient = s.ambient;

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
+#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/store/content_hash.h"
 #include "engine/store/image_files_impl.h"
@@ -106,11 +107,7 @@ CameraParameters CameraFromJson(const std::string& text, std::string_view column
 
 template <typename Record>
 void RequireValid(const Record& record, std::string_view what) {
-  const auto problems = Validate(record);
-  if (problems.empty()) return;
-  std::string message = "cannot save " + std::string(what) + ": ";
-  for (std::size_t i = 0; i < problems.size(); ++i) message += (i ? "; " : "") + problems[i];
-  ThrowInvalidArgument(message);
+  ThrowIfProblems("cannot save " + std::string(what), Validate(record));
 }
 
 TimePoint TimeOrNow(TimePoint time) { return time == TimePoint{} ? NowUtc() : time; }
@@ -1233,12 +1230,7 @@ std::vector<std::string> SqliteStoreOptions::Validate() const {
 std::unique_ptr<Store> OpenSqliteStore(const std::filesystem::path& database_path,
                                        const SqliteStoreOptions& options) {
   Require(!database_path.empty(), "database path is empty");
-  const auto problems = options.Validate();
-  if (!problems.empty()) {
-    std::string message = "invalid store options: ";
-    for (std::size_t i = 0; i < problems.size(); ++i) message += (i ? "; " : "") + problems[i];
-    ThrowInvalidArgument(message);
-  }
+  ThrowIfProblems("invalid store options", options.Validate());
   return std::make_unique<SqliteStore>(database_path, options);
 }
 
