@@ -2,6 +2,7 @@
 waymark_add_module(NAME calibration
   SOURCES camera_calibration.cc calibration_io.cc calibration_quality.cc hand_eye.cc plate.cc
           plate_detection.cc plate_description.cc board_detection.cc capture.cc
+          stereo_perspective.cc
   PUBLIC_DEPS waymark::camera
   PRIVATE_DEPS Ceres::ceres opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 # Chessboard and ChArUco boards (plate_description.cc, board_detection.cc).

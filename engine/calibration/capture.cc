@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "engine/calibration/stereo_perspective.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 
@@ -336,15 +337,9 @@ HandEyeResult CalibrateHandEyeCapture(const CaptureDetections& detections,
       pose.left = detections.left[i].observation;
       pose.right = detections.right[i].observation;
       if (plate.kind == PlateKind::kCircleMarks && correct_perspective) {
-        // The plate pose from the uncorrected marks predicts the bias well enough.
-        if (const auto camera_from_plate =
-                PlatePoseFromStereo(rig, points, pose.left, pose.right)) {
-          PlateDetection l = detections.left_circle[i];
-          PlateDetection r = detections.right_circle[i];
-          const Pose p = camera_from_plate->WithFrames({}, {});
-          CorrectMarkCentres(l, plate.circle, rig.left(), p);
-          CorrectMarkCentres(r, plate.circle, rig.right(),
-                             rig.right_from_left().WithFrames({}, {}) * p);
+        PlateDetection l = detections.left_circle[i];
+        PlateDetection r = detections.right_circle[i];
+        if (CorrectStereoMarkCentres(rig, plate.circle, l, r)) {
           pose.left = l.ToObservation();
           pose.right = r.ToObservation();
         }

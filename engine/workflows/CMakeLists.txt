@@ -3,7 +3,10 @@
 # fully testable without Qt.
 waymark_add_module(NAME workflows
   SOURCES hand_eye_poses.cc hand_eye_session.cc verdict.cc
-  PUBLIC_DEPS waymark::calibration waymark::robot)
+          hand_eye_store.cc
+  PUBLIC_DEPS waymark::calibration waymark::robot waymark::store
+  PRIVATE_DEPS opencv_core opencv_imgcodecs)
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
+          hand_eye_session_test.cc
   DEPS waymark::workflows)

@@ -1,13 +1,138 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/workflows/hand_eye_session.h"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
+#include "engine/calibration/board_detection.h"
+#include "engine/calibration/plate_detection.h"
+#include "engine/calibration/stereo_perspective.h"
 #include "engine/core/errors.h"
 #include "engine/core/log.h"
+#include "engine/core/text.h"
+#include "engine/core/units.h"
+#include "engine/core/validation.h"
+#include "engine/geometry/rotation.h"
 
 namespace waymark::workflows {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
+namespace {
+
+void Prefixed(std::vector<std::string>& problems, const std::string& prefix,
+              const std::vector<std::string>& more) {
+  for (const std::string& p : more) problems.push_back(prefix + p);
+}
+
+std::vector<std::string> PlateProblems(const PlateDescription& plate) {
+  switch (plate.kind) {
+    case PlateKind::kChessboard:
+      return plate.chessboard.Validate();
+    case PlateKind::kCharuco:
+      return plate.charuco.Validate();
+    case PlateKind::kCircleMarks:
+      break;
+  }
+  return plate.circle.Validate();
+}
+
+// Largest angle between the rotation axes of the relative motions (lines, so a and -a are one
+// axis); motions below 2 degrees have no usable axis. Thesis 4.5.1: with parallel axes the
+// rotation about them is undetermined.
+double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
+  std::vector<Eigen::Vector3d> axes;
+  for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
+    for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
+      const Eigen::Vector3d rv = RotationVectorFromRotation(
+          base_from_flange[i].rotation().transpose() * base_from_flange[j].rotation());
+      if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
+    }
+  }
+  double spread = 0.0;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    for (std::size_t b = a + 1; b < axes.size(); ++b) {
+      spread = std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
+    }
+  }
+  return spread;
+}
+
+// Observes with the cameras: grab, detect the plate in both images, correct the circle marks.
+class CameraObserver final : public HandEyeObserver {
+ public:
+  CameraObserver(CameraPair& cameras, const StereoRig& rig, const PlateDescription& plate,
+                 const HandEyeSessionOptions& options)
+      : cameras_(cameras), rig_(rig), plate_(plate), options_(options) {}
+
+  bool Observe(HandEyeViewInput& view, std::string& why) override {
+    FramePair pair = cameras_.Grab();
+    if (plate_.kind == PlateKind::kCircleMarks) {
+      PlateDetection l = DetectCirclePlate(pair.left, plate_.circle, options_.detection.circle);
+      PlateDetection r = DetectCirclePlate(pair.right, plate_.circle, options_.detection.circle);
+      if (!l.found || !r.found) {
+        why = !l.found ? "left image: " + l.message : "right image: " + r.message;
+        return false;
+      }
+      if (options_.correct_perspective) CorrectStereoMarkCentres(rig_, plate_.circle, l, r);
+      view.left = l.ToObservation();
+      view.right = r.ToObservation();
+    } else {
+      const BoardDetection l =
+          DetectPlate(pair.left, plate_, options_.detection.board, options_.detection.circle);
+      const BoardDetection r =
+          DetectPlate(pair.right, plate_, options_.detection.board, options_.detection.circle);
+      if (!l.found || !r.found) {
+        why = !l.found ? "left image: " + l.message : "right image: " + r.message;
+        return false;
+      }
+      view.left = l.observation;
+      view.right = r.observation;
+    }
+    if (options_.keep_images) view.left_image = std::move(pair.left);
+    return true;
+  }
+
+ private:
+  CameraPair& cameras_;
+  const StereoRig& rig_;
+  const PlateDescription& plate_;
+  const HandEyeSessionOptions& options_;
+};
+
+std::string SizeText(int w, int h) { return std::to_string(w) + " x " + std::to_string(h); }
+
+// The robot-pose refinement's loop residual at the flange (Eq. 85): E_i =
+// base_from_flange_i^-1 * Z * camera_from_plate_i^-1 * X^-1 (wrist-axis tilt removed when
+// estimated), RMS over the accepted views, mm and degrees.
+std::pair<double, double> RobotLoopRms(const HandEyeSessionResult& r) {
+  const HandEyeResult& c = r.calibration;
+  const Pose x = c.flange_from_camera.WithFrames({}, {});
+  const Pose z = c.base_from_plate.WithFrames({}, {});
+  double sum_t2 = 0.0, sum_r2 = 0.0;
+  int n = 0;
+  for (const HandEyeSessionView& v : r.views) {
+    if (!v.accepted || !v.camera_from_plate) continue;
+    Pose e = v.base_from_flange.WithFrames({}, {}).inverse() * z *
+             v.camera_from_plate->WithFrames({}, {}).inverse() * x.inverse();
+    if (c.wrist_axis_tilt_deg) {
+      const Eigen::Matrix3d rz6 =
+          Eigen::AngleAxisd(v.joint6_rad.value_or(0.0), Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
+      const Eigen::Vector3d t(RadFromDeg(c.wrist_axis_tilt_deg->x()),
+                              RadFromDeg(c.wrist_axis_tilt_deg->y()), 0.0);
+      e = Pose(rz6.transpose() * RotationFromRotationVector(t) * rz6, Eigen::Vector3d::Zero())
+              .inverse() *
+          e;
+    }
+    sum_t2 += std::pow(MmFromM(e.translation().norm()), 2);
+    sum_r2 += std::pow(DegFromRad(RotationAngle(e.rotation())), 2);
+    ++n;
+  }
+  if (n == 0) return {0.0, 0.0};
+  return {std::sqrt(sum_t2 / n), std::sqrt(sum_r2 / n)};
+}
+
+}  // namespace
 
 std::string ToString(HandEyeSessionStatus status) {
   switch (status) {
@@ -27,110 +152,138 @@ std::string ToString(HandEyeSessionStatus status) {
   return "unknown";
 }
 
-HandEyeSession::HandEyeSession(robot::Robot& robot, CameraPair& cameras, StereoRig rig,
-                               CirclePlate plate, Pose nominal_flange_from_camera,
-                               robot::Ur10Kinematics kinematics, std::function<void(double)> wait,
+std::vector<std::string> HandEyeVerdictRules::Validate() const {
+  std::vector<std::string> problems;
+  const ProblemCollector check{problems};
+  check(good_poses >= 3, "good_poses", good_poses, "must be >= 3");
+  check(min_axis_spread_deg >= 0.0 && min_axis_spread_deg <= 90.0, "min_axis_spread_deg",
+        min_axis_spread_deg, "must be within [0, 90]");
+  check(max_chain_outliers >= 0, "max_chain_outliers", max_chain_outliers, "must be >= 0");
+  check(robot_loop_factor > 0.0, "robot_loop_factor", robot_loop_factor, "must be > 0");
+  return problems;
+}
+
+std::vector<std::string> HandEyeSessionOptions::Validate() const {
+  std::vector<std::string> problems;
+  Prefixed(problems, "plan.", plan.Validate());
+  Prefixed(problems, "solve.", solve.Validate());
+  Prefixed(problems, "detection.board.", detection.board.Validate());
+  Prefixed(problems, "detection.circle.", detection.circle.Validate());
+  Prefixed(problems, "rules.", rules.Validate());
+  const ProblemCollector check{problems};
+  check(settle_s >= 0.0 && settle_s <= 60.0, "settle_s", settle_s, "must be within [0, 60] s");
+  return problems;
+}
+
+HandEyeSession::HandEyeSession(StereoRig rig, PlateDescription plate,
                                HandEyeSessionOptions options)
-    : robot_(robot), cameras_(cameras), rig_(std::move(rig)), plate_(std::move(plate)),
-      nominal_flange_from_camera_(nominal_flange_from_camera), kinematics_(std::move(kinematics)),
-      wait_(std::move(wait)), options_(std::move(options)) {
-  Require(static_cast<bool>(wait_), "hand-eye session needs a wait function");
+    : rig_(std::move(rig)), plate_(std::move(plate)), options_(std::move(options)) {
+  ThrowIfProblems("hand-eye session options", options_.Validate());
+  ThrowIfProblems("hand-eye session plate " + plate_.name(), PlateProblems(plate_));
 }
 
-bool HandEyeSession::GrabAndDetect(PlateObservation& left, PlateObservation& right, std::string& why) {
-  const FramePair pair = cameras_.Grab();
-  PlateDetection l = DetectCirclePlate(pair.left, plate_, options_.detection);
-  PlateDetection r = DetectCirclePlate(pair.right, plate_, options_.detection);
-  if (!l.found || !r.found) {
-    why = !l.found ? "left image: " + l.message : "right image: " + r.message;
-    return false;
+HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, CameraPair& cameras,
+                                             const HandEyeRobotSetup& setup,
+                                             const CancellationToken& cancel,
+                                             ProgressSink& progress) {
+  if (cameras.Width() != rig_.left().width() || cameras.Height() != rig_.left().height()) {
+    ThrowBadInput("the cameras deliver " + SizeText(cameras.Width(), cameras.Height()) +
+                  " images, but the stereo calibration is for " +
+                  SizeText(rig_.left().width(), rig_.left().height()) +
+                  "; calibrate the stereo pair at this resolution first");
   }
-  if (options_.correct_perspective) {
-    // The plate pose from the uncorrected marks is accurate enough to predict the bias.
-    if (const auto pose = PlatePoseFromStereo(rig_, plate_.MarkCentres(), l.ToObservation(), r.ToObservation())) {
-      CorrectMarkCentres(l, plate_, rig_.left(), *pose);
-      CorrectMarkCentres(r, plate_, rig_.right(), rig_.right_from_left().WithFrames({}, {}) * *pose);
-    }
-  }
-  left = l.ToObservation();
-  right = r.ToObservation();
-  return true;
+  CameraObserver observer(cameras, rig_, plate_, options_);
+  return RunLive(robot, observer, setup, cancel, progress);
 }
 
-HandEyeSessionResult HandEyeSession::Run(const CancellationToken& cancel, ProgressSink& progress) {
+HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, HandEyeObserver& observer,
+                                             const HandEyeRobotSetup& setup,
+                                             const CancellationToken& cancel,
+                                             ProgressSink& progress) {
+  Require(static_cast<bool>(setup.wait), "hand-eye session needs a wait function");
   HandEyeSessionResult result;
-  auto cancelled = [&]() {
-    robot_.Stop();
+  result.plate_name = plate_.name();
+  const auto cancelled = [&]() {
+    robot.Stop();
     result.status = HandEyeSessionStatus::kCancelled;
     result.message = "cancelled after " + std::to_string(result.poses_visited) +
                      " poses; the robot was stopped";
     return result;
   };
   try {
-    // 1. Where is the plate? One detection from the start pose.
+    if (cancel.IsCancelled()) return cancelled();
+    // 1. Where is the plate? One observation from the start pose.
     progress.Report(0.0, "looking for the plate");
-    PlateObservation left, right;
+    HandEyeViewInput start;
     std::string why;
-    if (!GrabAndDetect(left, right, why)) {
+    if (!observer.Observe(start, why)) {
       result.status = HandEyeSessionStatus::kPlateNotFoundAtStart;
       result.message = "the plate is not visible from the start pose (" + why +
-                       "). Move the robot so that both cameras see the whole plate, then start again.";
+                       "). Move the robot so that both cameras see the whole plate, then start "
+                       "again.";
       return result;
     }
-    const auto camera_from_plate = PlatePoseFromStereo(rig_, plate_.MarkCentres(), left, right);
+    const auto camera_from_plate = PlatePoseFromStereo(rig_, plate_.Points(), start.left, start.right);
     if (!camera_from_plate) {
       result.status = HandEyeSessionStatus::kPlateNotFoundAtStart;
-      result.message = "the plate's pose could not be measured from the start pose";
+      result.message = "the plate's pose could not be measured from the start pose (fewer than 4 "
+                       "plate points in both images)";
       return result;
     }
-    const Pose base_from_plate = robot_.BaseFromFlange().WithFrames({}, {}) *
-                                 nominal_flange_from_camera_.WithFrames({}, {}) * *camera_from_plate;
+    const Pose base_from_plate = robot.BaseFromFlange().WithFrames({}, {}) *
+                                 setup.nominal_flange_from_camera.WithFrames({}, {}) *
+                                 *camera_from_plate;
     // 2. Plan.
-    result.plan = PlanHandEyePoses(kinematics_, robot_.Joints(), base_from_plate,
-                                   nominal_flange_from_camera_, options_.plan);
+    result.plan = PlanHandEyePoses(setup.kinematics, robot.Joints(), base_from_plate,
+                                   setup.nominal_flange_from_camera, options_.plan);
     if (!result.plan.ok) {
       result.status = HandEyeSessionStatus::kPlanFailed;
       result.message = result.plan.message;
       return result;
     }
     // 3. Drive, settle, grab, detect.
-    std::vector<HandEyePose> samples;
+    std::vector<HandEyeViewInput> views;
     const int n = static_cast<int>(result.plan.poses.size());
     for (int k = 0; k < n; ++k) {
       if (cancel.IsCancelled()) return cancelled();
-      progress.Report(0.05 + 0.8 * k / n, "pose " + std::to_string(k + 1) + " of " + std::to_string(n));
-      const robot::MoveResult move = robot_.MoveJ(result.plan.poses[k].joints);
+      progress.Report(0.05 + 0.8 * k / n,
+                      "pose " + std::to_string(k + 1) + " of " + std::to_string(n));
+      const robot::MoveResult move = robot.MoveJ(result.plan.poses[k].joints);
       ++result.poses_visited;
+      const std::string pose_name = "pose " + std::to_string(k + 1);
       if (move.status == robot::MoveStatus::kRefusedUnsafe ||
           move.status == robot::MoveStatus::kRefusedNotReady) {
-        robot_.Stop();
+        robot.Stop();
         result.status = HandEyeSessionStatus::kRobotFailed;
-        result.message = "the robot refused pose " + std::to_string(k + 1) + ": " + move.message;
+        result.message = "the robot refused " + pose_name + ": " + move.message;
         return result;
       }
+      HandEyeViewInput view;
       if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
-        result.skipped.push_back("pose " + std::to_string(k + 1) + ": " + move.message);
+        result.skipped.push_back(pose_name + ": " + move.message);
+        view.base_from_flange = robot.BaseFromFlange();
+        view.rejection = "the robot did not reach the pose: " + move.message;
+        views.push_back(std::move(view));
         continue;
       }
-      wait_(options_.settle_s);
+      setup.wait(options_.settle_s);
       if (cancel.IsCancelled()) return cancelled();
-      HandEyePose sample;
-      sample.base_from_flange = robot_.BaseFromFlange();
-      sample.joint6_rad = robot_.Joints()[5];
-      if (!GrabAndDetect(sample.left, sample.right, why)) {
-        result.skipped.push_back("pose " + std::to_string(k + 1) + ": " + why);
-        continue;
+      view.base_from_flange = robot.BaseFromFlange();
+      view.joint6_rad = robot.Joints()[5];
+      if (!observer.Observe(view, why)) {
+        result.skipped.push_back(pose_name + ": " + why);
+        view.left = {};
+        view.right = {};
+        view.rejection = why;
+      } else {
+        ++result.poses_with_plate;
       }
-      ++result.poses_with_plate;
-      samples.push_back(std::move(sample));
+      views.push_back(std::move(view));
     }
     // 4. Solve.
     if (cancel.IsCancelled()) return cancelled();
     SubProgress solve_progress(progress, 0.85, 1.0);
-    result.calibration = CalibrateHandEye(rig_, plate_.MarkCentres(), samples, options_.solve, cancel,
-                                          solve_progress);
-    result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
-                                                  : HandEyeSessionStatus::kSolveFailed;
+    SolveInto(std::move(views), result, cancel, solve_progress);
     std::ostringstream m;
     m << result.poses_with_plate << " of " << n << " poses used; " << result.calibration.message;
     result.message = m.str();
@@ -139,9 +292,299 @@ HandEyeSessionResult HandEyeSession::Run(const CancellationToken& cancel, Progre
   } catch (const Cancelled&) {
     return cancelled();
   } catch (const EnvironmentError&) {
-    robot_.Stop();  // camera or robot lost: never leave the robot moving
+    robot.Stop();  // camera or robot lost: never leave the robot moving
     throw;
   }
+}
+
+HandEyeSessionResult HandEyeSession::RunCapture(const std::filesystem::path& directory,
+                                                const CancellationToken& cancel,
+                                                ProgressSink& progress) {
+  const CaptureManifest manifest = LoadCaptureManifest(directory);
+  const std::string manifest_file = (directory / kCaptureManifestName).string();
+  if (manifest.kind != CaptureKind::kHandEye) {
+    ThrowBadInput(manifest_file + ": kind: expected \"handeye\" (views with robot poses), got \"" +
+                  ToString(manifest.kind) + "\"; a stereo capture has no robot poses");
+  }
+  for (std::size_t i = 0; i < manifest.views.size(); ++i) {
+    if (!manifest.views[i].base_from_flange) {
+      ThrowBadInput(manifest_file + ": views[" + std::to_string(i) +
+                    "].base_from_flange: missing (a hand-eye capture needs the robot pose of "
+                    "every view)");
+    }
+  }
+  // The stereo calibration must be of this image size: checked on the first image before the
+  // whole capture is detected (the capture's own check keeps every image at one size).
+  {
+    CaptureManifest first = manifest;
+    first.views.resize(1);
+    const CaptureDetections d =
+        DetectCapture(directory, first, plate_, CaptureCameras::kLeft, options_.detection, cancel);
+    if (d.width != rig_.left().width() || d.height != rig_.left().height()) {
+      ThrowBadInput((directory / manifest.views[0].left).string() + ": image is " +
+                    SizeText(d.width, d.height) + ", but the stereo calibration is for " +
+                    SizeText(rig_.left().width(), rig_.left().height()) +
+                    " images; use the stereo calibration of the cameras that took this capture");
+    }
+  }
+  SubProgress detect_progress(progress, 0.0, 0.6);
+  const CaptureDetections d = DetectCapture(directory, manifest, plate_, CaptureCameras::kBoth,
+                                            options_.detection, cancel, detect_progress);
+  std::vector<HandEyeViewInput> views;
+  for (std::size_t i = 0; i < manifest.views.size(); ++i) {
+    HandEyeViewInput view;
+    view.base_from_flange = *manifest.views[i].base_from_flange;
+    view.left_file = directory / manifest.views[i].left;
+    if (!d.left[i].found || !d.right[i].found) {
+      view.rejection = !d.left[i].found ? "left image: " + d.left[i].message
+                                        : "right image: " + d.right[i].message;
+    } else if (plate_.kind == PlateKind::kCircleMarks && options_.correct_perspective) {
+      PlateDetection l = d.left_circle[i];
+      PlateDetection r = d.right_circle[i];
+      CorrectStereoMarkCentres(rig_, plate_.circle, l, r);
+      view.left = l.ToObservation();
+      view.right = r.ToObservation();
+    } else {
+      view.left = d.left[i].observation;
+      view.right = d.right[i].observation;
+    }
+    views.push_back(std::move(view));
+  }
+  HandEyeSessionResult result;
+  result.plate_name = plate_.name();
+  result.poses_visited = static_cast<int>(views.size());
+  for (const HandEyeViewInput& v : views) {
+    if (v.rejection.empty()) ++result.poses_with_plate;
+  }
+  SubProgress solve_progress(progress, 0.6, 1.0);
+  SolveInto(std::move(views), result, cancel, solve_progress);
+  result.message = std::to_string(result.poses_with_plate) + " of " +
+                   std::to_string(manifest.views.size()) + " views with the plate in both images; " +
+                   result.calibration.message;
+  return result;
+}
+
+HandEyeSessionResult HandEyeSession::Solve(std::vector<HandEyeViewInput> views,
+                                           const CancellationToken& cancel,
+                                           ProgressSink& progress) {
+  HandEyeSessionResult result;
+  result.plate_name = plate_.name();
+  result.poses_visited = static_cast<int>(views.size());
+  for (HandEyeViewInput& v : views) {
+    if (v.rejection.empty() && (v.left.point_ids.empty() || v.right.point_ids.empty())) {
+      v.rejection = "plate not seen in both images";
+    }
+    if (v.rejection.empty()) ++result.poses_with_plate;
+  }
+  SolveInto(std::move(views), result, cancel, progress);
+  result.message = std::to_string(result.poses_with_plate) + " of " +
+                   std::to_string(result.poses_visited) + " views used; " +
+                   result.calibration.message;
+  return result;
+}
+
+void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessionResult& result,
+                               const CancellationToken& cancel, ProgressSink& progress) {
+  const std::vector<Eigen::Vector3d> points = plate_.Points();
+  std::vector<HandEyePose> samples;
+  std::vector<int> view_of_sample;
+  result.views.clear();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    HandEyeViewInput& in = views[i];
+    HandEyeSessionView v;
+    v.index = static_cast<int>(i);
+    v.base_from_flange = in.base_from_flange;
+    v.joint6_rad = in.joint6_rad;
+    v.left = std::move(in.left);
+    v.right = std::move(in.right);
+    v.rejection = std::move(in.rejection);
+    v.left_image = std::move(in.left_image);
+    v.left_file = std::move(in.left_file);
+    if (v.rejection.empty()) {
+      v.camera_from_plate = PlatePoseFromStereo(rig_, points, v.left, v.right);
+      HandEyePose sample;
+      sample.base_from_flange = v.base_from_flange;
+      sample.joint6_rad = v.joint6_rad;
+      sample.left = v.left;
+      sample.right = v.right;
+      samples.push_back(std::move(sample));
+      view_of_sample.push_back(v.index);
+    }
+    result.views.push_back(std::move(v));
+  }
+  result.calibration = CalibrateHandEye(rig_, points, samples, options_.solve, cancel, progress);
+  // Pose indices of the solve are sample indices: make them view indices.
+  for (ChainError& e : result.calibration.chain_errors) e.pose = view_of_sample.at(e.pose);
+  for (int& p : result.calibration.unusable_poses) p = view_of_sample.at(p);
+  std::vector<Pose> used_flanges;
+  for (int k = 0; k < static_cast<int>(view_of_sample.size()); ++k) {
+    HandEyeSessionView& v = result.views[view_of_sample[k]];
+    const bool unusable =
+        std::find(result.calibration.unusable_poses.begin(), result.calibration.unusable_poses.end(),
+                  v.index) != result.calibration.unusable_poses.end();
+    if (unusable || !v.camera_from_plate) {
+      v.rejection = "plate not seen well enough (fewer than 4 plate points in both images)";
+      continue;
+    }
+    if (!result.calibration.IsUsable()) {
+      v.rejection = "the calibration failed: " + result.calibration.message;
+      continue;
+    }
+    v.accepted = true;
+    used_flanges.push_back(v.base_from_flange);
+  }
+  for (const ChainError& e : result.calibration.chain_errors) result.views[e.pose].chain = e;
+  result.axis_spread_deg = AxisSpreadDeg(used_flanges);
+  result.status =
+      result.calibration.IsUsable() ? HandEyeSessionStatus::kOk : HandEyeSessionStatus::kSolveFailed;
+  result.verdict = JudgeHandEye(result, options_.solve, options_.rules);
+}
+
+Verdict JudgeHandEye(const HandEyeSessionResult& r, const HandEyeOptions& solve,
+                     const HandEyeVerdictRules& rules) {
+  Verdict verdict;
+  const HandEyeResult& c = r.calibration;
+  if (!c.IsUsable()) {
+    verdict.Add({VerdictLevel::kNotGoodEnough, "handeye.solve", "engine/calibration/hand_eye.h",
+                 0.0, 0.0, "",
+                 "The hand-eye calibration failed (" + ToString(c.status) + "): " + c.message});
+    return verdict;
+  }
+  int used = 0;
+  for (const HandEyeSessionView& v : r.views) used += v.accepted ? 1 : 0;
+  if (used < rules.good_poses) {
+    verdict.Add({VerdictLevel::kUsable, "handeye.good_poses",
+                 "HandEyeVerdictRules::good_poses (thesis 5.7.2: 60 poses)", double(used),
+                 double(rules.good_poses), "poses",
+                 std::to_string(used) + " usable poses; " + std::to_string(rules.good_poses) +
+                     " or more give a reliable result. Add poses."});
+  } else {
+    verdict.Add({VerdictLevel::kGood, "handeye.good_poses",
+                 "HandEyeVerdictRules::good_poses (thesis 5.7.2: 60 poses)", double(used),
+                 double(rules.good_poses), "poses", std::to_string(used) + " usable poses: enough."});
+  }
+  if (r.axis_spread_deg < rules.min_axis_spread_deg) {
+    verdict.Add({VerdictLevel::kUsable, "handeye.min_axis_spread_deg",
+                 "thesis 4.5.1 (rotation axes of the motions must not be parallel)",
+                 r.axis_spread_deg, rules.min_axis_spread_deg, "deg",
+                 "The rotation axes of the motions spread only " + Fixed(r.axis_spread_deg, 1) +
+                     " degrees (expected " + Fixed(rules.min_axis_spread_deg, 0) +
+                     " or more): add poses that tilt the camera about a different axis."});
+  } else {
+    verdict.Add({VerdictLevel::kGood, "handeye.min_axis_spread_deg",
+                 "thesis 4.5.1 (rotation axes of the motions must not be parallel)",
+                 r.axis_spread_deg, rules.min_axis_spread_deg, "deg",
+                 "The rotation axes of the motions spread " + Fixed(r.axis_spread_deg, 1) +
+                     " degrees: good."});
+  }
+  verdict.Add({VerdictLevel::kGood, "handeye.chain_error_mm",
+               "thesis Eq. 87 chain error (Table 35, real UR10: mean 0.91 / 0.51 / 1.71 mm)",
+               c.mean_chain_translation_mm, c.max_chain_translation_mm, "mm",
+               "Chain error (Eq. 87): mean " + Fixed(c.mean_chain_translation_mm, 3) + " mm / " +
+                   Fixed(c.mean_chain_rotation_deg, 4) + " deg, max " +
+                   Fixed(c.max_chain_translation_mm, 3) + " mm / " +
+                   Fixed(c.max_chain_rotation_deg, 4) + " deg."});
+  std::vector<std::string> outliers;
+  for (const ChainError& e : c.chain_errors) {
+    if (e.outlier) outliers.push_back(std::to_string(e.pose));
+  }
+  if (static_cast<int>(outliers.size()) > rules.max_chain_outliers) {
+    verdict.Add({VerdictLevel::kUsable, "handeye.max_chain_outliers",
+                 "thesis Eq. 87 chain error (outlier: above " + Fixed(solve.outlier_factor, 1) +
+                     " x the median, 1 mm / 0.2 deg)",
+                 double(outliers.size()), double(rules.max_chain_outliers), "poses",
+                 std::to_string(outliers.size()) + " poses (views " + Join(outliers, ", ") +
+                     ") do not fit the others: their robot pose may not belong to the image, or "
+                     "the robot moved while grabbing. Repeat or remove them."});
+  }
+  if (solve.refine && c.refinement_used == HandEyeRefinement::kRobotPose) {
+    const auto [rms_mm, rms_deg] = RobotLoopRms(r);
+    const double limit_mm = rules.robot_loop_factor * std::sqrt(3.0) * solve.robot_sigma_mm;
+    const double limit_deg = rules.robot_loop_factor * std::sqrt(3.0) * solve.robot_sigma_deg;
+    const std::string source = "thesis Eq. 85 closed loop; HandEyeOptions::robot_sigma_mm / "
+                               "robot_sigma_deg (" + Fixed(solve.robot_sigma_mm, 2) + " mm / " +
+                               Fixed(solve.robot_sigma_deg, 2) + " deg per axis)";
+    const std::string found = "The robot poses miss the closed loop by " + Fixed(rms_mm, 3) +
+                              " mm / " + Fixed(rms_deg, 3) + " deg RMS at the flange";
+    if (rms_mm > limit_mm) {
+      verdict.Add({VerdictLevel::kNotGoodEnough, "handeye.robot_loop_mm", source, rms_mm,
+                   limit_mm, "mm",
+                   found + ": far more than the robot's expected accuracy (at most " +
+                       Fixed(limit_mm, 2) +
+                       " mm). Check that each robot pose belongs to its image and that the "
+                       "stereo calibration is valid."});
+    } else if (rms_deg > limit_deg) {
+      verdict.Add({VerdictLevel::kNotGoodEnough, "handeye.robot_loop_deg", source, rms_deg,
+                   limit_deg, "deg",
+                   found + ": far more than the robot's expected accuracy (at most " +
+                       Fixed(limit_deg, 2) +
+                       " deg). Check that each robot pose belongs to its image and that the "
+                       "stereo calibration is valid."});
+    } else {
+      verdict.Add({VerdictLevel::kGood, "handeye.robot_loop_mm", source, rms_mm, limit_mm, "mm",
+                   found + ": consistent with the robot's absolute accuracy; that error, not the "
+                           "cameras, limits the hand-eye result."});
+    }
+  }
+  if (solve.refine && c.refinement_used == HandEyeRefinement::kImageSpace &&
+      c.rms_px > solve.max_image_rms_px) {
+    verdict.Add({VerdictLevel::kUsable, "handeye.max_image_rms_px",
+                 "HandEyeOptions::max_image_rms_px (stereo noise about 0.1 px)", c.rms_px,
+                 solve.max_image_rms_px, "px",
+                 "Image residuals " + Fixed(c.rms_px, 3) + " px are larger than the stereo noise "
+                 "explains (" + Fixed(solve.max_image_rms_px, 2) +
+                     " px): check the stereo calibration and that the robot had settled before "
+                     "each grab."});
+  }
+  if (solve.estimate_wrist_axis_tilt && !c.wrist_axis_tilt_deg) {
+    verdict.Add({VerdictLevel::kGood, "handeye.wrist_axis_tilt", "HandEyeOptions", 0.0, 0.0, "",
+                 "The wrist-axis tilt was not estimated: not every pose has its joint-6 angle."});
+  }
+  const int not_seen = static_cast<int>(r.views.size()) - used;
+  if (not_seen > 0) {
+    verdict.Add({VerdictLevel::kGood, "handeye.views_left_out", "session", double(not_seen), 0.0,
+                 "views",
+                 std::to_string(not_seen) + " of " + std::to_string(r.views.size()) +
+                     " views were left out (the plate was not seen well enough in both images; "
+                     "see the per-view list)."});
+  }
+  return verdict;
+}
+
+std::string HandEyeSessionResult::Report() const {
+  std::ostringstream out;
+  out << "Hand-eye calibration: " << views.size() << " robot poses, plate " << plate_name << "\n";
+  for (const HandEyeSessionView& v : views) {
+    if (!v.accepted) {
+      out << "view " << v.index;
+      if (!v.left_file.empty()) out << " (" << v.left_file.filename().string() << ")";
+      out << ": not used: " << v.rejection << "\n";
+    }
+  }
+  if (!IsUsable()) {
+    out << "\nHand-eye calibration failed (" << ToString(status) << "): " << message << "\n";
+    return out.str();
+  }
+  const HandEyeResult& r = calibration;
+  const Vector6d x = r.flange_from_camera.ToXyzMmEulerDeg();
+  const Vector6d x_thesis = r.flange_from_camera.inverse().ToXyzMmEulerDeg();
+  out << "\nflange_from_camera: x/y/z " << Fixed(x[0], 3) << " / " << Fixed(x[1], 3) << " / "
+      << Fixed(x[2], 3) << " mm, a/b/g " << Fixed(x[3], 4) << " / " << Fixed(x[4], 4) << " / "
+      << Fixed(x[5], 4) << " deg (initial: " << r.initial_method
+      << ", refinement: " << ToString(r.refinement_used) << ")\n"
+      << "camera_from_flange (as Table 34): " << Fixed(x_thesis[0], 2) << ", "
+      << Fixed(x_thesis[1], 2) << ", " << Fixed(x_thesis[2], 2) << " mm, " << Fixed(x_thesis[3], 2)
+      << ", " << Fixed(x_thesis[4], 2) << ", " << Fixed(x_thesis[5], 2) << " deg\n"
+      << "Chain error (Eq. 87): mean " << Fixed(r.mean_chain_translation_mm, 3) << " mm / "
+      << Fixed(r.mean_chain_rotation_deg, 4) << " deg, max " << Fixed(r.max_chain_translation_mm, 3)
+      << " mm / " << Fixed(r.max_chain_rotation_deg, 4) << " deg; reprojection RMS "
+      << Fixed(r.rms_px, 3) << " px\n";
+  out << "| view | chain [mm] | chain [deg] | status |\n|---|---|---|---|\n";
+  for (const ChainError& e : r.chain_errors) {
+    out << "| " << e.pose << " | " << Fixed(e.translation_mm, 3) << " | "
+        << Fixed(e.rotation_deg, 4) << " | " << (e.outlier ? "OUTLIER" : "ok") << " |\n";
+  }
+  return out.str();
 }
 
 }  // namespace waymark::workflows

@@ -71,3 +71,9 @@ set_tests_properties(cli.experiment_marker_accuracy PROPERTIES LABELS "cli"
 add_test(NAME cli.experiment_marker_clutter
   COMMAND waymark-cli experiment marker-clutter --scenes 3 --width 320 --height 256)
 set_tests_properties(cli.experiment_marker_clutter PROPERTIES LABELS "cli")
+# `waymark-cli calibrate handeye --db PATH [--activate]` (640 x 512): the hand-eye session on a
+# simulated capture with an estimated stereo calibration, saved into the store, `db info`.
+add_test(NAME cli.calibrate_handeye_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_handeye_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIMEOUT 600)

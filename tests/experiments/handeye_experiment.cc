@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -11,7 +12,9 @@
 #include <sstream>
 
 #include "engine/calibration/plate_detection.h"
+#include "engine/calibration/stereo_perspective.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/geometry/line_fit.h"
 #include "engine/geometry/statistics.h"
@@ -20,6 +23,7 @@
 #include "engine/sim/simulated_camera_pair.h"
 #include "tests/experiments/marker_kits.h"
 #include "tests/experiments/sim_cell.h"
+#include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::experiments {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
@@ -41,11 +45,13 @@ std::string Fmt(const char* format, double a) {
   return text;
 }
 
-// Ground truth and observations of one simulated cell.
-class PlateObserver {
+// Ground truth and observations of one simulated cell. `rig` is the stereo calibration the
+// measurements use (estimated or the true rig); projections go through the true cameras.
+class PlateObserver final : public HandEyeObserver {
  public:
-  PlateObserver(SimCell& cell, ObservationMode mode, double noise_px, std::uint64_t seed)
-      : cell_(cell), mode_(mode), noise_px_(noise_px), rng_(seed * 7919 + 17) {}
+  PlateObserver(SimCell& cell, const StereoRig& rig, ObservationMode mode, double noise_px,
+                std::uint64_t seed)
+      : cell_(cell), rig_(rig), mode_(mode), noise_px_(noise_px), rng_(seed * 7919 + 17) {}
 
   // The plate's true pose in the robot base frame.
   Pose TrueBaseFromPlate() const {
@@ -59,9 +65,14 @@ class PlateObserver {
     return base_from_camera.inverse() * TrueBaseFromPlate();
   }
 
+  // The session's observer (projected mode).
+  bool Observe(HandEyeViewInput& view, std::string& why) override {
+    return ObserveMarks(view.left, view.right, why);
+  }
+
   // Plate marks in both images (perspective-corrected when rendered). False with `why` when the
   // plate is not seen in one of the images.
-  bool Observe(PlateObservation& left, PlateObservation& right, std::string& why) {
+  bool ObserveMarks(PlateObservation& left, PlateObservation& right, std::string& why) {
     if (mode_ == ObservationMode::kProjected) {
       const Pose c = TrueCameraFromPlate();
       left = Project(cell_.rig.left(), c);
@@ -81,19 +92,14 @@ class PlateObserver {
       why = !l.found ? "left image: " + l.message : "right image: " + r.message;
       return false;
     }
-    // Same correction as HandEyeSession: the ellipse-centre bias predicted from a first pose.
-    if (const auto pose = PlatePoseFromStereo(cell_.rig, plate_.MarkCentres(), l.ToObservation(),
-                                              r.ToObservation())) {
-      CorrectMarkCentres(l, plate_, cell_.rig.left(), *pose);
-      CorrectMarkCentres(r, plate_, cell_.rig.right(),
-                         cell_.rig.right_from_left().WithFrames({}, {}) * *pose);
-    }
+    CorrectStereoMarkCentres(rig_, plate_, l, r);  // as HandEyeSession does
     left = l.ToObservation();
     right = r.ToObservation();
     return true;
   }
 
   const CirclePlate& plate() const { return plate_; }
+  const StereoRig& rig() const { return rig_; }
 
  private:
   PlateObservation Project(const CameraModel& camera, const Pose& camera_from_plate) {
@@ -110,6 +116,7 @@ class PlateObserver {
   }
 
   SimCell& cell_;
+  const StereoRig& rig_;
   ObservationMode mode_;
   double noise_px_;
   std::mt19937_64 rng_;
@@ -125,68 +132,91 @@ HandEyeSessionOptions SessionOptions(const HandEyeExperimentOptions& o, int pose
   return s;
 }
 
-// Projected mode: the HandEyeSession's steps (detect at the start, plan, drive, settle, observe,
-// solve) without rendering.
-HandEyeSessionResult RunProjectedSession(SimCell& cell, PlateObserver& observer,
-                                         const HandEyeSessionOptions& options) {
-  HandEyeSessionResult result;
-  PlateObservation left, right;
-  std::string why;
-  const auto marks = observer.plate().MarkCentres();
-  if (!observer.Observe(left, right, why)) {
-    result.status = HandEyeSessionStatus::kPlateNotFoundAtStart;
-    result.message = why;
-    return result;
-  }
-  const auto camera_from_plate = PlatePoseFromStereo(cell.rig, marks, left, right);
-  Require(camera_from_plate.has_value(), "projected plate pose at the start");
-  const Pose nominal_x = NominalFlangeFromCamera();
-  const Pose base_from_plate =
-      cell.robot->BaseFromFlange().WithFrames({}, {}) * nominal_x * *camera_from_plate;
-  result.plan = PlanHandEyePoses(robot::Ur10Kinematics{}, cell.robot->Joints(), base_from_plate,
-                                 nominal_x, options.plan);
-  if (!result.plan.ok) {
-    result.status = HandEyeSessionStatus::kPlanFailed;
-    result.message = result.plan.message;
-    return result;
-  }
-  std::vector<HandEyePose> samples;
-  for (const PlannedPose& p : result.plan.poses) {
-    const robot::MoveResult move = cell.robot->MoveJ(p.joints);
-    ++result.poses_visited;
-    if (!move.Moved()) {
-      result.skipped.push_back(move.message);
-      continue;
-    }
-    cell.robot->AdvanceClock(options.settle_s);
-    HandEyePose sample;
-    sample.base_from_flange = cell.robot->BaseFromFlange();
-    sample.joint6_rad = cell.robot->Joints()[5];
-    if (!observer.Observe(sample.left, sample.right, why)) {
-      result.skipped.push_back(why);
-      continue;
-    }
-    ++result.poses_with_plate;
-    samples.push_back(std::move(sample));
-  }
-  result.calibration = CalibrateHandEye(cell.rig, marks, samples, options.solve);
-  result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
-                                                : HandEyeSessionStatus::kSolveFailed;
-  result.message = result.calibration.message;
-  return result;
-}
-
+// The automatic hand-eye calibration through HandEyeSession: rendered images through the
+// simulated cameras, or projected marks through the observer.
 HandEyeSessionResult Calibrate(SimCell& cell, PlateObserver& observer,
                                const HandEyeExperimentOptions& o, int poses) {
-  const HandEyeSessionOptions session_options = SessionOptions(o, poses);
-  if (o.images == ObservationMode::kProjected) {
-    return RunProjectedSession(cell, observer, session_options);
-  }
-  HandEyeSession session(*cell.robot, *cell.cameras, cell.rig, CirclePlate{},
-                         NominalFlangeFromCamera(), robot::Ur10Kinematics{},
-                         [&cell](double s) { cell.robot->AdvanceClock(s); }, session_options);
-  return session.Run();
+  PlateDescription plate;
+  plate.kind = PlateKind::kCircleMarks;
+  plate.circle = observer.plate();
+  HandEyeSession session(observer.rig(), plate, SessionOptions(o, poses));
+  const HandEyeRobotSetup setup{NominalFlangeFromCamera(), robot::Ur10Kinematics{},
+                                [&cell](double s) { cell.robot->AdvanceClock(s); }};
+  if (o.images == ObservationMode::kProjected) return session.RunLive(*cell.robot, observer, setup);
+  return session.RunLive(*cell.robot, *cell.cameras, setup);
 }
+
+// The stereo calibration of a cell's cameras, estimated end to end: `views` placements of the
+// calibration plate (those of the stereo-accuracy experiment, every one fully in view) rendered
+// with the cell's scenario, detected, calibrated with two rounds of perspective correction.
+struct EstimatedRig {
+  StereoRig rig;
+  json report;  // views, RMS, errors against the true rig
+};
+
+EstimatedRig EstimateRig(const SimCell& cell, int views, std::uint64_t seed) {
+  StereoAccuracyOptions so;
+  so.scenario = cell.scenario;
+  so.views = views;
+  so.seed = seed;
+  const PlateScene scene = MakePlateScene(cell.scenario);
+  const std::vector<Pose> placements = CalibrationPlacements(so);
+  Pose world_from_left = Pose::Identity();
+  sim::SimulatedCameraPair cameras(scene.scenario, [&world_from_left] { return world_from_left; });
+  cameras.Open();
+  std::vector<PlateDetection> left, right;
+  for (const Pose& left_from_plate : placements) {
+    world_from_left = WorldFromPlate() * left_from_plate.inverse();
+    const FramePair pair = cameras.Grab();
+    PlateDetection l = DetectCirclePlate(pair.left, scene.plate);
+    PlateDetection r = DetectCirclePlate(pair.right, scene.plate);
+    if (!l.found || !r.found) continue;
+    left.push_back(std::move(l));
+    right.push_back(std::move(r));
+  }
+  const StereoCalibrationResult calib = CalibrateWithPerspectiveCorrection(
+      cameras.Width(), cameras.Height(), scene.plate, left, right, 2);
+  Require(calib.IsUsable() && calib.rig.has_value(),
+          "the stereo calibration of the simulated cameras failed: " + calib.message);
+  EstimatedRig out;
+  out.rig = *calib.rig;
+  const PoseDifference d =
+      Difference(out.rig.right_from_left().WithFrames({}, {}), cell.rig.right_from_left().WithFrames({}, {}));
+  out.report = {{"views_rendered", placements.size()},
+                {"views_detected", left.size()},
+                {"rms_px", calib.rms_px},
+                {"right_from_left_error_mm", MmFromM(d.translation_m)},
+                {"right_from_left_error_deg", DegFromRad(d.rotation_rad)},
+                {"left_fx_error_px", out.rig.left().Parameters()[0] - cell.rig.left().Parameters()[0]},
+                {"right_fx_error_px",
+                 out.rig.right().Parameters()[0] - cell.rig.right().Parameters()[0]}};
+  return out;
+}
+
+// The stereo calibration each row is given, estimated once per seed and resolution.
+class RigChooser {
+ public:
+  explicit RigChooser(const HandEyeExperimentOptions& o) : o_(o) {}
+  const StereoRig& Rig(const SimCell& cell, StereoSource source, std::uint64_t seed) {
+    if (source == StereoSource::kTrueRig) return cell.rig;
+    return Estimated(cell, seed).rig;
+  }
+  json Report(const SimCell& cell, StereoSource source, std::uint64_t seed) {
+    if (source == StereoSource::kTrueRig) return {{"source", ToString(source)}};
+    json j = Estimated(cell, seed).report;
+    j["source"] = ToString(source);
+    return j;
+  }
+
+ private:
+  const EstimatedRig& Estimated(const SimCell& cell, std::uint64_t seed) {
+    auto it = estimated_.find(seed);
+    if (it == estimated_.end()) it = estimated_.emplace(seed, EstimateRig(cell, o_.stereo_views, seed)).first;
+    return it->second;
+  }
+  const HandEyeExperimentOptions& o_;
+  std::map<std::uint64_t, EstimatedRig> estimated_;
+};
 
 SimCell MakeCell(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed) {
   SimCellOptions cell_options;
@@ -198,22 +228,28 @@ SimCell MakeCell(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t 
 }
 
 const char* RobotName(bool perfect) { return perfect ? "perfect" : "default"; }
+const char* ShortName(StereoSource source) {
+  return source == StereoSource::kEstimated ? "estimated" : "true rig (ref)";
+}
 
 // ---------------------------------------------------------------------------------------------
 // Chain study (5.7.2, Tables 34/35).
 
-json ChainRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed, int poses,
-              std::ostringstream& md) {
+json ChainRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource source,
+              bool perfect, std::uint64_t seed, int poses, std::ostringstream& md) {
   SimCell cell = MakeCell(o, perfect, seed);
-  PlateObserver observer(cell, o.images, o.projected_noise_px, seed);
+  const StereoRig& rig = rigs.Rig(cell, source, seed);
+  PlateObserver observer(cell, rig, o.images, o.projected_noise_px, seed);
   const HandEyeSessionResult r = Calibrate(cell, observer, o, poses);
-  json row = {{"robot", perfect ? "perfect" : "default errors"},
+  json row = {{"stereo_calibration", rigs.Report(cell, source, seed)},
+              {"robot", perfect ? "perfect" : "default errors"},
               {"seed", seed},
               {"poses", poses},
               {"status", ToString(r.status)},
               {"message", r.message}};
   if (r.status != HandEyeSessionStatus::kOk) {
-    md << "| " << RobotName(perfect) << " | " << seed << " | " << poses << " | - | "
+    md << "| " << ShortName(source) << " | " << RobotName(perfect) << " | " << seed << " | "
+       << poses << " | - | "
        << ToString(r.status) << " | | | | | | |\n";
     return row;
   }
@@ -253,9 +289,9 @@ json ChainRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   }
   char line[600];
   std::snprintf(line, sizeof(line),
-                "| %s | %llu | %d | %d | %.4f | %.4f | %.3f / %.3f | %.2f / %.2f / %.2f | "
+                "| %s | %s | %llu | %d | %d | %.4f | %.4f | %.3f / %.3f | %.2f / %.2f / %.2f | "
                 "%.3f / %.3f / %.3f | %.2f / %.2f / %.2f | %.2f / %.2f / %.2f |\n",
-                RobotName(perfect), static_cast<unsigned long long>(seed), poses,
+                ShortName(source), RobotName(perfect), static_cast<unsigned long long>(seed), poses,
                 r.poses_with_plate, MmFromM(dx.translation_m), DegFromRad(dx.rotation_rad),
                 MmFromM(dz.translation_m), DegFromRad(dz.rotation_rad), mean_abs[0], mean_abs[1],
                 mean_abs[2], mean_abs[3], mean_abs[4], mean_abs[5], max_abs[0], max_abs[1],
@@ -373,14 +409,14 @@ class DriftObserver {
 
 class PlateDrift : public DriftObserver {
  public:
-  PlateDrift(SimCell& cell, PlateObserver& observer) : cell_(cell), observer_(observer) {}
+  explicit PlateDrift(PlateObserver& observer) : observer_(observer) {}
   std::vector<std::string> Names() const override { return {"calibration plate"}; }
   std::vector<Pose> TrueBaseFromTargets() const override { return {observer_.TrueBaseFromPlate()}; }
   bool Observe(std::vector<std::optional<Pose>>& out, std::string& why) override {
     PlateObservation left, right;
     out.assign(1, std::nullopt);
-    if (!observer_.Observe(left, right, why)) return false;
-    out[0] = PlatePoseFromStereo(cell_.rig, observer_.plate().MarkCentres(), left, right);
+    if (!observer_.ObserveMarks(left, right, why)) return false;
+    out[0] = PlatePoseFromStereo(observer_.rig(), observer_.plate().MarkCentres(), left, right);
     if (!out[0]) why = "no plate pose";
     return out[0].has_value();
   }
@@ -390,7 +426,6 @@ class PlateDrift : public DriftObserver {
   }
 
  private:
-  SimCell& cell_;
   PlateObserver& observer_;
 };
 
@@ -398,8 +433,9 @@ class PlateDrift : public DriftObserver {
 // the calibration plate lay (which is taken away after the hand-eye calibration).
 class FpmDrift : public DriftObserver {
  public:
-  FpmDrift(SimCell& cell, const HandEyeExperimentOptions& o, std::uint64_t seed)
-      : cell_(cell), mode_(o.images), noise_px_(o.projected_noise_px), rng_(seed * 6421 + 5) {
+  FpmDrift(SimCell& cell, const StereoRig& rig, const HandEyeExperimentOptions& o,
+           std::uint64_t seed)
+      : cell_(cell), rig_(rig), mode_(o.images), noise_px_(o.projected_noise_px), rng_(seed * 6421 + 5) {
     auto kit = MakeMarkerKit(markers::MarkerType::kFpm, o.width_px);
     Require(kit.has_value(), "the FPM detector is not part of this build");
     kit_ = std::move(*kit);
@@ -454,7 +490,7 @@ class FpmDrift : public DriftObserver {
       }
     } else {
       const FramePair pair = cameras_->Grab();
-      const markers::StereoDetections d = markers::DetectStereo(*kit_.detector, pair, cell_.rig);
+      const markers::StereoDetections d = markers::DetectStereo(*kit_.detector, pair, rig_);
       for (const markers::MarkerPose3d& m : d.markers) {
         for (std::size_t k = 0; k < 4; ++k) {
           if (m.id == kit_.plate_ids[k]) out[k] = m.camera_from_marker.WithFrames({}, {});
@@ -477,7 +513,7 @@ class FpmDrift : public DriftObserver {
 
  private:
   // Projected mode: the five layout points through the true rig with pixel noise, triangulated
-  // and fitted (as DetectStereo does after detection). nullopt unless every point is inside both
+  // with the measuring rig and fitted (as DetectStereo does after detection). nullopt unless every point is inside both
   // images.
   std::optional<Pose> ProjectAndTriangulate(int id, const Pose& camera_from_marker) {
     std::normal_distribution<double> noise(0.0, noise_px_);
@@ -491,7 +527,7 @@ class FpmDrift : public DriftObserver {
       if (!l || !r || !cell_.rig.left().Contains(*l) || !cell_.rig.right().Contains(*r)) {
         return std::nullopt;
       }
-      const auto t = cell_.rig.Triangulate(*l + Eigen::Vector2d(noise(rng_), noise(rng_)),
+      const auto t = rig_.Triangulate(*l + Eigen::Vector2d(noise(rng_), noise(rng_)),
                                            *r + Eigen::Vector2d(noise(rng_), noise(rng_)));
       if (!t) return std::nullopt;
       points.push_back(t->p_in_left);
@@ -501,6 +537,7 @@ class FpmDrift : public DriftObserver {
   }
 
   SimCell& cell_;
+  const StereoRig& rig_;  // the measuring stereo calibration (projections use the true cameras)
   ObservationMode mode_;
   double noise_px_;
   std::mt19937_64 rng_;
@@ -509,14 +546,17 @@ class FpmDrift : public DriftObserver {
   std::unique_ptr<sim::SimulatedCameraPair> cameras_;
 };
 
-json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t seed,
-              std::ostringstream& md) {
+json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource source,
+              bool perfect, std::uint64_t seed, std::ostringstream& md) {
   SimCell cell = MakeCell(o, perfect, seed);
-  PlateObserver observer(cell, o.images, o.projected_noise_px, seed);
-  json row = {{"robot", perfect ? "perfect" : "default errors"},
+  const StereoRig& rig = rigs.Rig(cell, source, seed);
+  PlateObserver observer(cell, rig, o.images, o.projected_noise_px, seed);
+  json row = {{"stereo_calibration", rigs.Report(cell, source, seed)},
+              {"robot", perfect ? "perfect" : "default errors"},
               {"seed", seed},
               {"calibration_poses", o.drift_calibration_poses}};
-  md << "\n### Drift study (Table 36), " << RobotName(perfect) << " robot, seed " << seed << "\n";
+  md << "\n### Drift study (Table 36), " << RobotName(perfect) << " robot, seed " << seed
+     << ", stereo calibration: " << ToString(source) << "\n";
   const robot::JointVector start = cell.robot->Joints();
   const Pose start_flange = cell.robot->BaseFromFlange();
   const HandEyeSessionResult calibration = Calibrate(cell, observer, o, o.drift_calibration_poses);
@@ -537,9 +577,9 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   // After the calibration, the static object is placed in the cell.
   std::unique_ptr<DriftObserver> object;
   if (o.drift_object == DriftObject::kFpm) {
-    object = std::make_unique<FpmDrift>(cell, o, seed);
+    object = std::make_unique<FpmDrift>(cell, rig, o, seed);
   } else {
-    object = std::make_unique<PlateDrift>(cell, observer);
+    object = std::make_unique<PlateDrift>(observer);
   }
   row["observed_object"] = object->Description();
   md << "\nObserved object: " << object->Description() << ".\n";
@@ -657,13 +697,12 @@ json DriftRow(const HandEyeExperimentOptions& o, bool perfect, std::uint64_t see
   return row;
 }
 
-std::string Join(const std::vector<std::string>& parts) {
-  std::string text;
-  for (std::size_t i = 0; i < parts.size(); ++i) text += (i ? "; " : "") + parts[i];
-  return text;
-}
 
 }  // namespace
+
+std::string ToString(StereoSource source) {
+  return source == StereoSource::kEstimated ? "estimated" : "true rig (reference)";
+}
 
 std::vector<std::string> HandEyeExperimentOptions::Validate() const {
   std::vector<std::string> p;
@@ -673,6 +712,10 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
   }
   if (perfect_robot.empty()) p.push_back("perfect_robot: empty");
   if (seeds.empty()) p.push_back("seeds: empty");
+  if (stereo.empty()) p.push_back("stereo: empty (estimated and/or the true rig)");
+  if (stereo_views < 6 || stereo_views > 500) {
+    p.push_back("stereo_views: must be within 6..500, got " + std::to_string(stereo_views));
+  }
   if (width_px < 320 || height_px < 256) p.push_back("width_px/height_px: below 320 x 256");
   if (!(projected_noise_px >= 0.0)) p.push_back("projected_noise_px: must be >= 0");
   if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0)) p.push_back("max_roll_deg: must be within [0, 180]");
@@ -689,7 +732,7 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
 
 ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
   if (const auto problems = options.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("hand-eye experiment options: " + Join(problems));
+    ThrowInvalidArgument("hand-eye experiment options: " + Join(problems, "; "));
   }
   const bool projected = options.images == ObservationMode::kProjected;
   std::ostringstream md;
@@ -701,18 +744,21 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
                {"max_roll_deg", options.max_roll_deg},
                {"estimate_wrist_axis_tilt", options.estimate_wrist_axis_tilt}};
   if (projected) root["projected_noise_px"] = options.projected_noise_px;
+  RigChooser rigs(options);
   if (options.study != HandEyeStudy::kDrift) {
     json rows = json::array();
     md << "### Chain study (5.7.2, Tables 34/35): "
        << (projected ? "projected marks" : "rendered images") << "\n\n"
-       << "| robot | seed | poses | used | X err [mm] | X err [deg] | Z err [mm / deg] | chain "
+       << "| stereo | robot | seed | poses | used | X err [mm] | X err [deg] | Z err [mm / deg] | chain "
           "mean X/Y/Z [mm] | chain mean a/b/g [deg] | chain max X/Y/Z [mm] | chain max a/b/g "
           "[deg] |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const bool perfect : options.perfect_robot) {
-      for (const std::uint64_t seed : options.seeds) {
-        for (const int poses : options.pose_counts) {
-          rows.push_back(ChainRow(options, perfect, seed, poses, md));
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const StereoSource source : options.stereo) {
+      for (const bool perfect : options.perfect_robot) {
+        for (const std::uint64_t seed : options.seeds) {
+          for (const int poses : options.pose_counts) {
+            rows.push_back(ChainRow(options, rigs, source, perfect, seed, poses, md));
+          }
         }
       }
     }
@@ -722,8 +768,12 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
   }
   if (options.study != HandEyeStudy::kChain) {
     json rows = json::array();
-    for (const bool perfect : options.perfect_robot) {
-      for (const std::uint64_t seed : options.seeds) rows.push_back(DriftRow(options, perfect, seed, md));
+    for (const StereoSource source : options.stereo) {
+      for (const bool perfect : options.perfect_robot) {
+        for (const std::uint64_t seed : options.seeds) {
+          rows.push_back(DriftRow(options, rigs, source, perfect, seed, md));
+        }
+      }
     }
     if (options.drift_object == DriftObject::kPlate) root["drift_object"] = "plate";
     else root["drift_object"] = "fpm";

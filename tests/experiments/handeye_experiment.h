@@ -23,6 +23,14 @@
 // Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
 // studies, the plate marks (or the FPM layout points, the sub-marker centres) projected through
 // the true rig with Gaussian pixel noise (no rendering, no detector; labelled "projected").
+// Either way the hand-eye calibration is workflows::HandEyeSession (RunLive with the simulated
+// cameras, or with the projecting observer).
+// End to end by default (StereoSource::kEstimated): the stereo rig is first calibrated from
+// `stereo_views` rendered and detected plate views (CalibrateWithPerspectiveCorrection of the
+// stereo-accuracy experiment), and the hand-eye and every measurement of the drift study use that
+// estimated rig; the projected marks still come from the true cameras. StereoSource::kTrueRig
+// gives the simulator's true rig instead: a reference row, labelled "true rig (reference)"; the
+// figures below (before the estimated rig existed) are of that reference.
 //
 // Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
 // refinement):
@@ -65,6 +73,8 @@ namespace waymark::experiments {
 enum class HandEyeStudy { kChain, kDrift, kBoth };
 enum class ObservationMode { kRendered, kProjected };
 enum class DriftObject { kFpm, kPlate };  // what the drift study observes over the grid
+enum class StereoSource { kEstimated, kTrueRig };  // the stereo calibration the hand-eye is given
+std::string ToString(StereoSource source);  // "estimated", "true rig (reference)"
 
 struct HandEyeExperimentOptions {
   std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
@@ -77,6 +87,10 @@ struct HandEyeExperimentOptions {
   double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
   double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
   bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
+  // The stereo calibration of every row: estimated from rendered views (end to end) and the true
+  // rig as a labelled reference row.
+  std::vector<StereoSource> stereo = {StereoSource::kEstimated, StereoSource::kTrueRig};
+  int stereo_views = 20;             // kEstimated: rendered plate views of the stereo calibration
   // Drift study (Table 36).
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)

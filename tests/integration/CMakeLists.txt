@@ -6,7 +6,7 @@ waymark_add_gtest(NAME plate_detection_sim_test
   LABELS integration TIMEOUT 600)
 waymark_add_gtest(NAME hand_eye_session_sim_test
   SOURCES hand_eye_session_sim_test.cc
-  DEPS waymark::workflows waymark::sim waymark_experiments
+  DEPS waymark::workflows waymark::sim waymark_experiments opencv_core opencv_imgcodecs
   LABELS integration TIMEOUT 900)
 waymark_add_gtest(NAME marker_detection_sim_test
   SOURCES fpm_detection_sim_test.cc baseline_markers_sim_test.cc
