@@ -51,7 +51,8 @@ double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
   double spread = 0.0;
   for (std::size_t a = 0; a < axes.size(); ++a) {
     for (std::size_t b = a + 1; b < axes.size(); ++b) {
-      spread = std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
+      spread =
+          std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
     }
   }
   return spread;
@@ -175,8 +176,7 @@ std::vector<std::string> HandEyeSessionOptions::Validate() const {
   return problems;
 }
 
-HandEyeSession::HandEyeSession(StereoRig rig, PlateDescription plate,
-                               HandEyeSessionOptions options)
+HandEyeSession::HandEyeSession(StereoRig rig, PlateDescription plate, HandEyeSessionOptions options)
     : rig_(std::move(rig)), plate_(std::move(plate)), options_(std::move(options)) {
   ThrowIfProblems("hand-eye session options", options_.Validate());
   ThrowIfProblems("hand-eye session plate " + plate_.name(), PlateProblems(plate_));
@@ -206,8 +206,8 @@ HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, HandEyeObserve
   const auto cancelled = [&]() {
     robot.Stop();
     result.status = HandEyeSessionStatus::kCancelled;
-    result.message = "cancelled after " + std::to_string(result.poses_visited) +
-                     " poses; the robot was stopped";
+    result.message =
+        "cancelled after " + std::to_string(result.poses_visited) + " poses; the robot was stopped";
     return result;
   };
   try {
@@ -223,11 +223,13 @@ HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, HandEyeObserve
                        "again.";
       return result;
     }
-    const auto camera_from_plate = PlatePoseFromStereo(rig_, plate_.Points(), start.left, start.right);
+    const auto camera_from_plate =
+        PlatePoseFromStereo(rig_, plate_.Points(), start.left, start.right);
     if (!camera_from_plate) {
       result.status = HandEyeSessionStatus::kPlateNotFoundAtStart;
-      result.message = "the plate's pose could not be measured from the start pose (fewer than 4 "
-                       "plate points in both images)";
+      result.message =
+          "the plate's pose could not be measured from the start pose (fewer than 4 "
+          "plate points in both images)";
       return result;
     }
     const Pose base_from_plate = robot.BaseFromFlange().WithFrames({}, {}) *
@@ -359,8 +361,8 @@ HandEyeSessionResult HandEyeSession::RunCapture(const std::filesystem::path& dir
   SubProgress solve_progress(progress, 0.6, 1.0);
   SolveInto(std::move(views), result, cancel, solve_progress);
   result.message = std::to_string(result.poses_with_plate) + " of " +
-                   std::to_string(manifest.views.size()) + " views with the plate in both images; " +
-                   result.calibration.message;
+                   std::to_string(manifest.views.size()) +
+                   " views with the plate in both images; " + result.calibration.message;
   return result;
 }
 
@@ -419,9 +421,9 @@ void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessi
   std::vector<Pose> used_flanges;
   for (int k = 0; k < static_cast<int>(view_of_sample.size()); ++k) {
     HandEyeSessionView& v = result.views[view_of_sample[k]];
-    const bool unusable =
-        std::find(result.calibration.unusable_poses.begin(), result.calibration.unusable_poses.end(),
-                  v.index) != result.calibration.unusable_poses.end();
+    const bool unusable = std::find(result.calibration.unusable_poses.begin(),
+                                    result.calibration.unusable_poses.end(),
+                                    v.index) != result.calibration.unusable_poses.end();
     if (unusable || !v.camera_from_plate) {
       v.rejection = "plate not seen well enough (fewer than 4 plate points in both images)";
       continue;
@@ -435,8 +437,8 @@ void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessi
   }
   for (const ChainError& e : result.calibration.chain_errors) result.views[e.pose].chain = e;
   result.axis_spread_deg = AxisSpreadDeg(used_flanges);
-  result.status =
-      result.calibration.IsUsable() ? HandEyeSessionStatus::kOk : HandEyeSessionStatus::kSolveFailed;
+  result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
+                                                : HandEyeSessionStatus::kSolveFailed;
   result.verdict = JudgeHandEye(result, options_.solve, options_.rules);
 }
 
@@ -461,7 +463,8 @@ Verdict JudgeHandEye(const HandEyeSessionResult& r, const HandEyeOptions& solve,
   } else {
     verdict.Add({VerdictLevel::kGood, "handeye.good_poses",
                  "HandEyeVerdictRules::good_poses (thesis 5.7.2: 60 poses)", double(used),
-                 double(rules.good_poses), "poses", std::to_string(used) + " usable poses: enough."});
+                 double(rules.good_poses), "poses",
+                 std::to_string(used) + " usable poses: enough."});
   }
   if (r.axis_spread_deg < rules.min_axis_spread_deg) {
     verdict.Add({VerdictLevel::kUsable, "handeye.min_axis_spread_deg",
@@ -501,18 +504,19 @@ Verdict JudgeHandEye(const HandEyeSessionResult& r, const HandEyeOptions& solve,
     const auto [rms_mm, rms_deg] = RobotLoopRms(r);
     const double limit_mm = rules.robot_loop_factor * std::sqrt(3.0) * solve.robot_sigma_mm;
     const double limit_deg = rules.robot_loop_factor * std::sqrt(3.0) * solve.robot_sigma_deg;
-    const std::string source = "thesis Eq. 85 closed loop; HandEyeOptions::robot_sigma_mm / "
-                               "robot_sigma_deg (" + Fixed(solve.robot_sigma_mm, 2) + " mm / " +
-                               Fixed(solve.robot_sigma_deg, 2) + " deg per axis)";
+    const std::string source =
+        "thesis Eq. 85 closed loop; HandEyeOptions::robot_sigma_mm / "
+        "robot_sigma_deg (" +
+        Fixed(solve.robot_sigma_mm, 2) + " mm / " + Fixed(solve.robot_sigma_deg, 2) +
+        " deg per axis)";
     const std::string found = "The robot poses miss the closed loop by " + Fixed(rms_mm, 3) +
                               " mm / " + Fixed(rms_deg, 3) + " deg RMS at the flange";
     if (rms_mm > limit_mm) {
-      verdict.Add({VerdictLevel::kNotGoodEnough, "handeye.robot_loop_mm", source, rms_mm,
-                   limit_mm, "mm",
-                   found + ": far more than the robot's expected accuracy (at most " +
-                       Fixed(limit_mm, 2) +
-                       " mm). Check that each robot pose belongs to its image and that the "
-                       "stereo calibration is valid."});
+      verdict.Add(
+          {VerdictLevel::kNotGoodEnough, "handeye.robot_loop_mm", source, rms_mm, limit_mm, "mm",
+           found + ": far more than the robot's expected accuracy (at most " + Fixed(limit_mm, 2) +
+               " mm). Check that each robot pose belongs to its image and that the "
+               "stereo calibration is valid."});
     } else if (rms_deg > limit_deg) {
       verdict.Add({VerdictLevel::kNotGoodEnough, "handeye.robot_loop_deg", source, rms_deg,
                    limit_deg, "deg",
@@ -531,8 +535,10 @@ Verdict JudgeHandEye(const HandEyeSessionResult& r, const HandEyeOptions& solve,
     verdict.Add({VerdictLevel::kUsable, "handeye.max_image_rms_px",
                  "HandEyeOptions::max_image_rms_px (stereo noise about 0.1 px)", c.rms_px,
                  solve.max_image_rms_px, "px",
-                 "Image residuals " + Fixed(c.rms_px, 3) + " px are larger than the stereo noise "
-                 "explains (" + Fixed(solve.max_image_rms_px, 2) +
+                 "Image residuals " + Fixed(c.rms_px, 3) +
+                     " px are larger than the stereo noise "
+                     "explains (" +
+                     Fixed(solve.max_image_rms_px, 2) +
                      " px): check the stereo calibration and that the robot had settled before "
                      "each grab."});
   }

@@ -43,27 +43,27 @@ namespace waymark::workflows {
 // The rules the session's verdict applies to a solved hand-eye calibration. Each reason of the
 // verdict names its rule ("handeye.<field>") and where the limit comes from.
 struct HandEyeVerdictRules {
-  int good_poses = 10;                 // fewer usable poses: usable only (thesis 5.7.2 used 60)
-  double min_axis_spread_deg = 30.0;   // rotation axes of the motions spread less: usable only
-                                       // (thesis 4.5.1: parallel axes leave X undetermined)
-  int max_chain_outliers = 0;          // more poses off the loop (Eq. 87 outliers): usable only
-  double robot_loop_factor = 3.0;      // robot-pose refinement: the loop residual at the flange
-                                       // above this times sqrt(3) robot sigmas (per axis): not
-                                       // good enough (the poses do not belong to the images)
+  int good_poses = 10;                // fewer usable poses: usable only (thesis 5.7.2 used 60)
+  double min_axis_spread_deg = 30.0;  // rotation axes of the motions spread less: usable only
+                                      // (thesis 4.5.1: parallel axes leave X undetermined)
+  int max_chain_outliers = 0;         // more poses off the loop (Eq. 87 outliers): usable only
+  double robot_loop_factor = 3.0;     // robot-pose refinement: the loop residual at the flange
+                                      // above this times sqrt(3) robot sigmas (per axis): not
+                                      // good enough (the poses do not belong to the images)
 
   std::vector<std::string> Validate() const;
 };
 
 struct HandEyeSessionOptions {
-  HandEyePosePlanOptions plan;                      // live: the automatic poses
-  calibration::HandEyeOptions solve;                // the solver
-  calibration::CaptureDetectionOptions detection;   // plate detection in each image
-  double settle_s = 0.6;                            // live: wait after each move before grabbing
-  bool correct_perspective = true;                  // circle plate: remove the ellipse-centre bias
-  bool keep_images = false;                         // live: keep each view's left image (to save)
-  HandEyeVerdictRules rules;                        // the verdict
+  HandEyePosePlanOptions plan;                     // live: the automatic poses
+  calibration::HandEyeOptions solve;               // the solver
+  calibration::CaptureDetectionOptions detection;  // plate detection in each image
+  double settle_s = 0.6;                           // live: wait after each move before grabbing
+  bool correct_perspective = true;                 // circle plate: remove the ellipse-centre bias
+  bool keep_images = false;                        // live: keep each view's left image (to save)
+  HandEyeVerdictRules rules;                       // the verdict
 
-  std::vector<std::string> Validate() const;        // every problem, each naming its field
+  std::vector<std::string> Validate() const;  // every problem, each naming its field
 };
 
 enum class HandEyeSessionStatus {
@@ -78,42 +78,42 @@ std::string ToString(HandEyeSessionStatus status);
 
 // One observed robot pose: the handed-in input of Solve().
 struct HandEyeViewInput {
-  Pose base_from_flange;                 // reported by the controller
-  std::optional<double> joint6_rad;      // reported wrist-3 angle (wrist-axis tilt estimate)
-  calibration::PlateObservation left;    // plate points (corrected marks); empty when not seen
+  Pose base_from_flange;               // reported by the controller
+  std::optional<double> joint6_rad;    // reported wrist-3 angle (wrist-axis tilt estimate)
+  calibration::PlateObservation left;  // plate points (corrected marks); empty when not seen
   calibration::PlateObservation right;
-  std::string rejection;                 // why not seen (empty when seen)
-  Image8 left_image;                     // optional: the left image (for the store)
-  std::filesystem::path left_file;       // optional: the left image's file (capture directory)
+  std::string rejection;            // why not seen (empty when seen)
+  Image8 left_image;                // optional: the left image (for the store)
+  std::filesystem::path left_file;  // optional: the left image's file (capture directory)
 };
 
 // The evidence of one view.
 struct HandEyeSessionView {
-  int index = 0;                         // 0-based: planned pose (live) or manifest view
-  Pose base_from_flange;                 // reported by the controller
+  int index = 0;          // 0-based: planned pose (live) or manifest view
+  Pose base_from_flange;  // reported by the controller
   std::optional<double> joint6_rad;
-  calibration::PlateObservation left;    // plate points as solved (corrected marks)
+  calibration::PlateObservation left;  // plate points as solved (corrected marks)
   calibration::PlateObservation right;
-  std::optional<Pose> camera_from_plate; // measured by the stereo pair (left camera)
-  bool accepted = false;                 // entered the solve and fits the loop
-  std::string rejection;                 // why not accepted (plain words)
+  std::optional<Pose> camera_from_plate;         // measured by the stereo pair (left camera)
+  bool accepted = false;                         // entered the solve and fits the loop
+  std::string rejection;                         // why not accepted (plain words)
   std::optional<calibration::ChainError> chain;  // Eq. 87 for solved views
-  Image8 left_image;                     // kept when options.keep_images (live) or handed in
-  std::filesystem::path left_file;       // capture directory: the left image file
+  Image8 left_image;                // kept when options.keep_images (live) or handed in
+  std::filesystem::path left_file;  // capture directory: the left image file
 };
 
 struct HandEyeSessionResult {
   HandEyeSessionStatus status = HandEyeSessionStatus::kSolveFailed;
   std::string message;
   std::string plate_name;
-  HandEyePosePlan plan;                  // live only
+  HandEyePosePlan plan;                    // live only
   calibration::HandEyeResult calibration;  // pose indices (chain_errors, unusable_poses) are
                                            // view indices
   std::vector<HandEyeSessionView> views;   // every view, accepted or not
   int poses_visited = 0;
-  int poses_with_plate = 0;              // plate found in both images
-  std::vector<std::string> skipped;      // per skipped pose: why
-  double axis_spread_deg = 0.0;          // largest angle between relative rotation axes
+  int poses_with_plate = 0;          // plate found in both images
+  std::vector<std::string> skipped;  // per skipped pose: why
+  double axis_spread_deg = 0.0;      // largest angle between relative rotation axes
   Verdict verdict;
 
   bool IsUsable() const { return status == HandEyeSessionStatus::kOk; }
@@ -132,9 +132,9 @@ class HandEyeObserver {
 
 // How the live session moves the robot.
 struct HandEyeRobotSetup {
-  Pose nominal_flange_from_camera;       // the mechanical drawing's hand-eye (for planning)
+  Pose nominal_flange_from_camera;  // the mechanical drawing's hand-eye (for planning)
   robot::Ur10Kinematics kinematics;
-  std::function<void(double)> wait;      // lets time pass: a sleep, or the simulator's clock
+  std::function<void(double)> wait;  // lets time pass: a sleep, or the simulator's clock
 };
 
 class HandEyeSession {

@@ -5,10 +5,10 @@
 #include "engine/workflows/hand_eye_session.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <random>
-#include <unistd.h>
 
 #include "engine/calibration/synthetic_views_test_util.h"
 #include "engine/core/errors.h"
@@ -61,11 +61,13 @@ Scene MakeScene(int count, std::uint64_t seed) {
   const Pose shift(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.057, 0.0, 0.0));
   const auto points = s.plate.Points();
   for (int i = 0; i < count; ++i) {
-    const Pose camera_from_plate = shift * LookAt(tilt(rng), azimuth(rng), roll(rng), distance(rng));
+    const Pose camera_from_plate =
+        shift * LookAt(tilt(rng), azimuth(rng), roll(rng), distance(rng));
     HandEyeViewInput v;
     v.base_from_flange = TrueZ() * camera_from_plate.inverse() * TrueX().inverse();
     v.left = Observe(s.rig.left(), camera_from_plate, points, kNoisePx, rng);
-    v.right = Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, points, kNoisePx, rng);
+    v.right =
+        Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, points, kNoisePx, rng);
     s.views.push_back(std::move(v));
   }
   return s;
@@ -191,7 +193,8 @@ TEST_F(HandEyeStoreTest, SavedCalibrationReadsBackIdentical) {
   s.views[2].left = {};
   s.views[2].rejection = "left image: plate not found";
   Image8 image(8, 6);  // a small left image kept for view 0
-  for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = static_cast<std::uint8_t>(i);
+  for (std::size_t i = 0; i < image.pixels.size(); ++i)
+    image.pixels[i] = static_cast<std::uint8_t>(i);
   s.views[0].left_image = image;
   HandEyeSession session(s.rig, s.plate);
   const HandEyeSessionResult r = session.Solve(s.views);
@@ -239,8 +242,8 @@ TEST_F(HandEyeStoreTest, SavedCalibrationReadsBackIdentical) {
   EXPECT_FALSE(store_->ReadImage(back->views[0].image).empty());
 
   // A second save for the same robot and rig finds them; without activate the first stays active.
-  const SavedHandEye again = SaveHandEyeCalibration(*store_, r, {save.robot_serial, "UR10",
-                                                                 save.rig_serial, false, false});
+  const SavedHandEye again = SaveHandEyeCalibration(
+      *store_, r, {save.robot_serial, "UR10", save.rig_serial, false, false});
   EXPECT_FALSE(again.robot_created);
   EXPECT_FALSE(again.rig_created);
   EXPECT_EQ(again.robot, saved.robot);

@@ -33,7 +33,8 @@ std::vector<std::uint8_t> EncodePng(const Image8& image) {
 
 std::vector<std::string> HandEyeSaveOptions::Validate() const {
   std::vector<std::string> problems;
-  if (robot_serial.empty()) problems.push_back("robot_serial: empty (the robot controller's serial)");
+  if (robot_serial.empty())
+    problems.push_back("robot_serial: empty (the robot controller's serial)");
   if (robot_model.empty()) problems.push_back("robot_model: empty");
   if (rig_serial.empty()) problems.push_back("rig_serial: empty (the stereo rig's serial)");
   return problems;
@@ -47,8 +48,8 @@ store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& resu
   record.robot = robot;
   record.rig = rig;
   record.flange_from_camera = c.flange_from_camera.WithFrames(Frame::Flange(), Frame::Camera());
-  record.method = (c.initial_method.empty() ? std::string("closed-form") : c.initial_method) +
-                  "+" + calibration::ToString(c.refinement_used);
+  record.method = (c.initial_method.empty() ? std::string("closed-form") : c.initial_method) + "+" +
+                  calibration::ToString(c.refinement_used);
   double sum_t2 = 0.0, sum_r2 = 0.0;
   for (const calibration::ChainError& e : c.chain_errors) {
     sum_t2 += e.translation_mm * e.translation_mm;
@@ -63,9 +64,9 @@ store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& resu
     store::HandEyeViewRecord view;
     view.view_index = v.index;
     view.base_from_flange = v.base_from_flange.WithFrames(Frame::Base(), Frame::Flange());
-    view.camera_from_plate =
-        v.camera_from_plate ? v.camera_from_plate->WithFrames(Frame::Camera(), Frame::Plate())
-                            : Pose::Identity().WithFrames(Frame::Camera(), Frame::Plate());
+    view.camera_from_plate = v.camera_from_plate
+                                 ? v.camera_from_plate->WithFrames(Frame::Camera(), Frame::Plate())
+                                 : Pose::Identity().WithFrames(Frame::Camera(), Frame::Plate());
     if (i < view_images.size()) view.image = view_images[i];
     view.accepted = v.accepted;
     view.rejection_reason = v.accepted ? "" : (v.rejection.empty() ? "not used" : v.rejection);

@@ -15,11 +15,11 @@
 namespace waymark::workflows {
 
 struct HandEyeSaveOptions {
-  std::string robot_serial;         // controller serial: the RobotRecord (created when new)
-  std::string robot_model = "UR10"; // model of a newly created RobotRecord
-  std::string rig_serial;           // stereo rig serial: the CameraRigRecord (created when new)
-  bool activate = false;            // make it the active hand-eye of (robot, rig)
-  bool save_images = true;          // store each view's left image (file or kept image)
+  std::string robot_serial;          // controller serial: the RobotRecord (created when new)
+  std::string robot_model = "UR10";  // model of a newly created RobotRecord
+  std::string rig_serial;            // stereo rig serial: the CameraRigRecord (created when new)
+  bool activate = false;             // make it the active hand-eye of (robot, rig)
+  bool save_images = true;           // store each view's left image (file or kept image)
 
   std::vector<std::string> Validate() const;
 };

@@ -9,12 +9,12 @@
 // the other cases at 640 x 512 (the field of view is kept), where they only need to work.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <iostream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <unistd.h>
 
 #include "engine/calibration/capture.h"
 #include "engine/core/errors.h"
@@ -214,7 +214,8 @@ class HandEyeCaptureSim : public ::testing::Test {
       view.left = "view_" + std::to_string(i) + "_left.png";
       view.right = "view_" + std::to_string(i) + "_right.png";
       view.base_from_flange = cell_->robot->BaseFromFlange();
-      for (const auto& [name, image] : {std::pair{view.left, &pair.left}, {view.right, &pair.right}}) {
+      for (const auto& [name, image] :
+           {std::pair{view.left, &pair.left}, {view.right, &pair.right}}) {
         const cv::Mat mat(image->height, image->width, CV_8UC1,
                           const_cast<std::uint8_t*>(image->pixels.data()));
         ASSERT_TRUE(cv::imwrite((dir_ / name).string(), mat));

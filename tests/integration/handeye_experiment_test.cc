@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The hand-eye experiment at small size (projected points, few poses, 3 × 3 or 4 × 4 grid): the
 // drift study (thesis 5.7.3, Table 36) of the static four-FPM-marker plate against ground truth,
-// the calibration-plate variant (--drift-object plate), and the bad options.
+// the calibration-plate variant (--drift-object plate), and the bad options. The assertions on
+// the drift itself are on the true-rig reference row (its numbers are those from before the
+// estimated rig existed); the end-to-end row (stereo calibration estimated from rendered views)
+// has a test of its own.
 
 #include "tests/experiments/handeye_experiment.h"
 
@@ -13,8 +16,10 @@
 namespace waymark::experiments {
 namespace {
 
-HandEyeExperimentOptions Small(bool perfect, int grid) {
+HandEyeExperimentOptions Small(bool perfect, int grid,
+                               std::vector<StereoSource> stereo = {StereoSource::kTrueRig}) {
   HandEyeExperimentOptions o;
+  o.stereo = std::move(stereo);
   o.study = HandEyeStudy::kDrift;
   o.images = ObservationMode::kProjected;
   o.perfect_robot = {perfect};

@@ -126,8 +126,8 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   }
   nlohmann::json json = ResultJson(result);
   if (db) {
-    const std::filesystem::path path = *db == "default" ? store::DefaultDatabasePath()
-                                                        : std::filesystem::path(*db);
+    const std::filesystem::path path =
+        *db == "default" ? store::DefaultDatabasePath() : std::filesystem::path(*db);
     if (*db == "default") {
       std::error_code error;  // the default location is ours to create
       std::filesystem::create_directories(path.parent_path(), error);
