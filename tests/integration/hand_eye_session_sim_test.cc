@@ -90,7 +90,7 @@ Pose NominalFlangeFromCamera() {
   return Pose::FromXyzMmEulerDeg(nominal).inverse();
 }
 
-HandEyeRobotSetup Setup(SimCell& cell) {
+HandEyeRobotSetup RobotSetup(SimCell& cell) {
   return {NominalFlangeFromCamera(), robot::Ur10Kinematics{},
           [&cell](double s) { cell.robot->AdvanceClock(s); }};
 }
@@ -99,7 +99,7 @@ HandEyeSessionResult RunSession(SimCell& cell, int poses) {
   HandEyeSessionOptions options;
   options.plan.pose_count = poses;
   HandEyeSession session(cell.rig, PlateOf(cell), options);
-  return session.RunLive(*cell.robot, *cell.cameras, Setup(cell));
+  return session.RunLive(*cell.robot, *cell.cameras, RobotSetup(cell));
 }
 
 TEST(HandEyeSessionSim, PerfectRobotTwentyAutomaticPoses) {
@@ -161,7 +161,7 @@ TEST(HandEyeSessionSim, CancelledMidRunStopsTheRobot) {
   SimCell cell = MakeCell(true, 640, 512);
   const CancellationToken token;
   int waits = 0;
-  HandEyeRobotSetup setup = Setup(cell);
+  HandEyeRobotSetup setup = RobotSetup(cell);
   setup.wait = [&](double s) {
     cell.robot->AdvanceClock(s);
     if (++waits == 3) token.Cancel();  // the technician presses Stop while pose 3 settles
@@ -180,7 +180,7 @@ TEST(HandEyeSessionSim, CancelledBeforeTheStartStopsTheRobot) {
   const CancellationToken token;
   token.Cancel();
   HandEyeSession session(cell.rig, PlateOf(cell));
-  const HandEyeSessionResult r = session.RunLive(*cell.robot, *cell.cameras, Setup(cell), token);
+  const HandEyeSessionResult r = session.RunLive(*cell.robot, *cell.cameras, RobotSetup(cell), token);
   EXPECT_EQ(r.status, HandEyeSessionStatus::kCancelled);
   EXPECT_EQ(cell.robot->State(), robot::RobotState::kStopped);
 }
@@ -268,7 +268,7 @@ TEST_F(HandEyeCaptureSim, StereoCalibrationOfAnotherImageSizeIsRefusedBeforeDete
     EXPECT_NE(m.find("view_0_left.png"), std::string::npos) << m;
   }
   // Live, the cameras' size is checked the same way.
-  EXPECT_THROW(session.RunLive(*cell_->robot, *cell_->cameras, Setup(*cell_)), BadInput);
+  EXPECT_THROW(session.RunLive(*cell_->robot, *cell_->cameras, RobotSetup(*cell_)), BadInput);
 }
 
 TEST_F(HandEyeCaptureSim, CaptureWithoutRobotPosesIsRefused) {
