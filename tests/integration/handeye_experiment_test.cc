@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <nlohmann/json.hpp>
 
 namespace waymark::experiments {
@@ -125,12 +126,47 @@ TEST(HandEyeExperimentDrift, PlateVariantStillObservesTheCalibrationPlate) {
   }
 }
 
+// End to end (the default): the stereo rig calibrated from rendered views (640 x 512 keeps the
+// rendering cheap; the projected marks keep 0.05 px), then the hand-eye and the markers measured
+// with it. The estimated rig's own error moves the measured markers: a baseline error db scales
+// depths at 450 mm by db / 114 mm, a rotation error dr tilts the rays by dr; the hand-eye, solved
+// with the same rig, absorbs part of both. Bound: the noise bound above plus both effects.
+TEST(HandEyeExperimentDrift, EndToEndRowMeasuresWithTheEstimatedStereoCalibration) {
+  HandEyeExperimentOptions o = Small(true, 3, {StereoSource::kEstimated, StereoSource::kTrueRig});
+  o.width_px = 640;
+  o.height_px = 512;
+  const ExperimentReport report = RunHandEyeExperiment(o);
+  const nlohmann::json j = nlohmann::json::parse(report.json);
+  ASSERT_EQ(j.at("drift").size(), 2u);
+  const nlohmann::json& row = j.at("drift").at(0);
+  const nlohmann::json& stereo = row.at("stereo_calibration");
+  EXPECT_EQ(stereo.at("source"), "estimated");
+  EXPECT_EQ(j.at("drift").at(1).at("stereo_calibration").at("source"), "true rig (reference)");
+  EXPECT_GE(int(stereo.at("views_detected")), 15) << stereo.dump();
+  // 640 x 512, 20 views: right_from_left within 0.5 mm / 0.05 deg (calibrate_contract.sh).
+  const double db_mm = stereo.at("right_from_left_error_mm");
+  const double dr_deg = stereo.at("right_from_left_error_deg");
+  EXPECT_LT(db_mm, 0.5) << stereo.dump();
+  EXPECT_LT(dr_deg, 0.05) << stereo.dump();
+  ASSERT_EQ(row.at("calibration_status"), "ok") << report.markdown;
+  EXPECT_EQ(row.at("grid").at("points_used"), 9) << report.markdown;
+  const double bound_mm = kMeanMm + 450.0 * db_mm / 114.0 + 450.0 * dr_deg * M_PI / 180.0;
+  std::cout << "end to end: right_from_left error " << db_mm << " mm / " << dr_deg
+            << " deg; mean minus truth " << row.at("mean_minus_truth_mm_deg").dump()
+            << "; bound " << bound_mm << " mm\n";
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(std::abs(double(row.at("mean_minus_truth_mm_deg").at(k))), bound_mm) << kKeys[k];
+  }
+}
+
 TEST(HandEyeExperimentBadInput, EveryBadOptionIsNamed) {
   HandEyeExperimentOptions o;
   o.drift_rows = 1;
   o.seeds = {};
   o.drift_spacing_m = 0.0;
   o.drift_marker_spacing_m = 0.05;  // 60 mm markers would overlap
+  o.stereo = {};
+  o.stereo_views = 3;
   try {
     RunHandEyeExperiment(o);
     FAIL() << "expected std::invalid_argument";
@@ -140,6 +176,8 @@ TEST(HandEyeExperimentBadInput, EveryBadOptionIsNamed) {
     EXPECT_NE(m.find("seeds"), std::string::npos) << m;
     EXPECT_NE(m.find("drift_spacing_m"), std::string::npos) << m;
     EXPECT_NE(m.find("drift_marker_spacing_m"), std::string::npos) << m;
+    EXPECT_NE(m.find("stereo: empty"), std::string::npos) << m;
+    EXPECT_NE(m.find("stereo_views"), std::string::npos) << m;
   }
 }
 
