@@ -18,9 +18,9 @@
 #include "engine/core/units.h"
 #include "engine/geometry/line_fit.h"
 #include "engine/geometry/statistics.h"
-#include "engine/workflows/hand_eye_session.h"
 #include "engine/markers/stereo_pose.h"
 #include "engine/sim/simulated_camera_pair.h"
+#include "engine/workflows/hand_eye_session.h"
 #include "tests/experiments/marker_kits.h"
 #include "tests/experiments/sim_cell.h"
 #include "tests/experiments/stereo_accuracy_experiment.h"
@@ -180,16 +180,16 @@ EstimatedRig EstimateRig(const SimCell& cell, int views, std::uint64_t seed) {
           "the stereo calibration of the simulated cameras failed: " + calib.message);
   EstimatedRig out;
   out.rig = *calib.rig;
-  const PoseDifference d =
-      Difference(out.rig.right_from_left().WithFrames({}, {}), cell.rig.right_from_left().WithFrames({}, {}));
-  out.report = {{"views_rendered", placements.size()},
-                {"views_detected", left.size()},
-                {"rms_px", calib.rms_px},
-                {"right_from_left_error_mm", MmFromM(d.translation_m)},
-                {"right_from_left_error_deg", DegFromRad(d.rotation_rad)},
-                {"left_fx_error_px", out.rig.left().Parameters()[0] - cell.rig.left().Parameters()[0]},
-                {"right_fx_error_px",
-                 out.rig.right().Parameters()[0] - cell.rig.right().Parameters()[0]}};
+  const PoseDifference d = Difference(out.rig.right_from_left().WithFrames({}, {}),
+                                      cell.rig.right_from_left().WithFrames({}, {}));
+  out.report = {
+      {"views_rendered", placements.size()},
+      {"views_detected", left.size()},
+      {"rms_px", calib.rms_px},
+      {"right_from_left_error_mm", MmFromM(d.translation_m)},
+      {"right_from_left_error_deg", DegFromRad(d.rotation_rad)},
+      {"left_fx_error_px", out.rig.left().Parameters()[0] - cell.rig.left().Parameters()[0]},
+      {"right_fx_error_px", out.rig.right().Parameters()[0] - cell.rig.right().Parameters()[0]}};
   return out;
 }
 
@@ -211,7 +211,8 @@ class RigChooser {
  private:
   const EstimatedRig& Estimated(const SimCell& cell, std::uint64_t seed) {
     auto it = estimated_.find(seed);
-    if (it == estimated_.end()) it = estimated_.emplace(seed, EstimateRig(cell, o_.stereo_views, seed)).first;
+    if (it == estimated_.end())
+      it = estimated_.emplace(seed, EstimateRig(cell, o_.stereo_views, seed)).first;
     return it->second;
   }
   const HandEyeExperimentOptions& o_;
@@ -249,8 +250,7 @@ json ChainRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
               {"message", r.message}};
   if (r.status != HandEyeSessionStatus::kOk) {
     md << "| " << ShortName(source) << " | " << RobotName(perfect) << " | " << seed << " | "
-       << poses << " | - | "
-       << ToString(r.status) << " | | | | | | |\n";
+       << poses << " | - | " << ToString(r.status) << " | | | | | | |\n";
     return row;
   }
   const HandEyeResult& c = r.calibration;
@@ -435,7 +435,11 @@ class FpmDrift : public DriftObserver {
  public:
   FpmDrift(SimCell& cell, const StereoRig& rig, const HandEyeExperimentOptions& o,
            std::uint64_t seed)
-      : cell_(cell), rig_(rig), mode_(o.images), noise_px_(o.projected_noise_px), rng_(seed * 6421 + 5) {
+      : cell_(cell),
+        rig_(rig),
+        mode_(o.images),
+        noise_px_(o.projected_noise_px),
+        rng_(seed * 6421 + 5) {
     auto kit = MakeMarkerKit(markers::MarkerType::kFpm, o.width_px);
     Require(kit.has_value(), "the FPM detector is not part of this build");
     kit_ = std::move(*kit);
@@ -513,8 +517,8 @@ class FpmDrift : public DriftObserver {
 
  private:
   // Projected mode: the five layout points through the true rig with pixel noise, triangulated
-  // with the measuring rig and fitted (as DetectStereo does after detection). nullopt unless every point is inside both
-  // images.
+  // with the measuring rig and fitted (as DetectStereo does after detection). nullopt unless every
+  // point is inside both images.
   std::optional<Pose> ProjectAndTriangulate(int id, const Pose& camera_from_marker) {
     std::normal_distribution<double> noise(0.0, noise_px_);
     const markers::MarkerLayout layout = kit_.detector->Layout(id);
@@ -528,7 +532,7 @@ class FpmDrift : public DriftObserver {
         return std::nullopt;
       }
       const auto t = rig_.Triangulate(*l + Eigen::Vector2d(noise(rng_), noise(rng_)),
-                                           *r + Eigen::Vector2d(noise(rng_), noise(rng_)));
+                                      *r + Eigen::Vector2d(noise(rng_), noise(rng_)));
       if (!t) return std::nullopt;
       points.push_back(t->p_in_left);
     }
@@ -697,7 +701,6 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
   return row;
 }
 
-
 }  // namespace
 
 std::string ToString(StereoSource source) {
@@ -749,7 +752,8 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
     json rows = json::array();
     md << "### Chain study (5.7.2, Tables 34/35): "
        << (projected ? "projected marks" : "rendered images") << "\n\n"
-       << "| stereo | robot | seed | poses | used | X err [mm] | X err [deg] | Z err [mm / deg] | chain "
+       << "| stereo | robot | seed | poses | used | X err [mm] | X err [deg] | Z err [mm / deg] | "
+          "chain "
           "mean X/Y/Z [mm] | chain mean a/b/g [deg] | chain max X/Y/Z [mm] | chain max a/b/g "
           "[deg] |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";

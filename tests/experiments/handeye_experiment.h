@@ -74,7 +74,7 @@ enum class HandEyeStudy { kChain, kDrift, kBoth };
 enum class ObservationMode { kRendered, kProjected };
 enum class DriftObject { kFpm, kPlate };  // what the drift study observes over the grid
 enum class StereoSource { kEstimated, kTrueRig };  // the stereo calibration the hand-eye is given
-std::string ToString(StereoSource source);  // "estimated", "true rig (reference)"
+std::string ToString(StereoSource source);         // "estimated", "true rig (reference)"
 
 struct HandEyeExperimentOptions {
   std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
@@ -90,7 +90,7 @@ struct HandEyeExperimentOptions {
   // The stereo calibration of every row: estimated from rendered views (end to end) and the true
   // rig as a labelled reference row.
   std::vector<StereoSource> stereo = {StereoSource::kEstimated, StereoSource::kTrueRig};
-  int stereo_views = 20;             // kEstimated: rendered plate views of the stereo calibration
+  int stereo_views = 20;  // kEstimated: rendered plate views of the stereo calibration
   // Drift study (Table 36).
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)

@@ -180,7 +180,8 @@ TEST(HandEyeSessionSim, CancelledBeforeTheStartStopsTheRobot) {
   const CancellationToken token;
   token.Cancel();
   HandEyeSession session(cell.rig, PlateOf(cell));
-  const HandEyeSessionResult r = session.RunLive(*cell.robot, *cell.cameras, RobotSetup(cell), token);
+  const HandEyeSessionResult r =
+      session.RunLive(*cell.robot, *cell.cameras, RobotSetup(cell), token);
   EXPECT_EQ(r.status, HandEyeSessionStatus::kCancelled);
   EXPECT_EQ(cell.robot->State(), robot::RobotState::kStopped);
 }

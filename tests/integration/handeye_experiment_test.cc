@@ -152,8 +152,8 @@ TEST(HandEyeExperimentDrift, EndToEndRowMeasuresWithTheEstimatedStereoCalibratio
   EXPECT_EQ(row.at("grid").at("points_used"), 9) << report.markdown;
   const double bound_mm = kMeanMm + 450.0 * db_mm / 114.0 + 450.0 * dr_deg * M_PI / 180.0;
   std::cout << "end to end: right_from_left error " << db_mm << " mm / " << dr_deg
-            << " deg; mean minus truth " << row.at("mean_minus_truth_mm_deg").dump()
-            << "; bound " << bound_mm << " mm\n";
+            << " deg; mean minus truth " << row.at("mean_minus_truth_mm_deg").dump() << "; bound "
+            << bound_mm << " mm\n";
   for (int k = 0; k < 3; ++k) {
     EXPECT_LT(std::abs(double(row.at("mean_minus_truth_mm_deg").at(k))), bound_mm) << kKeys[k];
   }
