@@ -32,8 +32,15 @@
 // gives the simulator's true rig instead: a reference row, labelled "true rig (reference)"; the
 // figures below (before the estimated rig existed) are of that reference.
 //
-// Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
-// refinement):
+// Measured end to end (issue 12; stereo calibration estimated from 20 rendered views, 2560 x 2048,
+// seed 1: right_from_left off by 0.063 mm / 0.014°, fx by 1.09 / 1.40 px), projected marks: X error
+// for 10 / 20 poses, perfect robot 0.231 / 0.228 mm, 0.0097 / 0.0084°; default robot
+// 0.562 / 0.621 mm, 0.109 / 0.090° (the true-rig reference rows: 0.015 / 0.004 mm and
+// 0.306 / 0.372 mm, as below). The stereo calibration's error, not the hand-eye, dominates X for
+// a perfect robot. Drift (projected, perfect robot, seed 2, 10-pose hand-eye, 3 × 3 grid): marker
+// A's mean minus truth 0.005 / -0.003 / -0.005 mm (reference 0.002 / -0.004 / 0.006 mm).
+// Measured (session 2, on the true rig; robot model calibrated to Table 35, poses with a full
+// roll turn, automatic refinement):
 //  * rendered, 2560 × 2048, seed 1, X error for 10 / 20 / 60 poses: perfect robot 0.0043 /
 //    0.0039 / 0.0035 mm, 0.0006 / 0.0002 / 0.0001°; default robot 0.295 / 0.366 / 0.343 mm,
 //    0.095 / 0.082 / 0.064°; chain mean (60) 0.94 / 1.01 / 1.01 mm, 0.10 / 0.10 / 0.10°, max
