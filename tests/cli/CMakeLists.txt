@@ -89,3 +89,9 @@ set_tests_properties(cli.markers_detect PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME scripts.check_format
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(scripts.check_format PROPERTIES LABELS "scripts")
+# `waymark-cli calibrate handeye --db PATH [--activate]` (640 x 512): the hand-eye session on a
+# simulated capture with an estimated stereo calibration, saved into the store, `db info`.
+add_test(NAME cli.calibrate_handeye_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_handeye_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIMEOUT 600)

@@ -23,9 +23,24 @@
 // Observations are either rendered and detected (the real pipeline) or, for fast multi-robot
 // studies, the plate marks (or the FPM layout points, the sub-marker centres) projected through
 // the true rig with Gaussian pixel noise (no rendering, no detector; labelled "projected").
+// Either way the hand-eye calibration is workflows::HandEyeSession (RunLive with the simulated
+// cameras, or with the projecting observer).
+// End to end by default (StereoSource::kEstimated): the stereo rig is first calibrated from
+// `stereo_views` rendered and detected plate views (CalibrateWithPerspectiveCorrection of the
+// stereo-accuracy experiment), and the hand-eye and every measurement of the drift study use that
+// estimated rig; the projected marks still come from the true cameras. StereoSource::kTrueRig
+// gives the simulator's true rig instead: a reference row, labelled "true rig (reference)"; the
+// figures below (before the estimated rig existed) are of that reference.
 //
-// Measured (session 2; robot model calibrated to Table 35, poses with a full roll turn, automatic
-// refinement):
+// Measured end to end (issue 12; stereo calibration estimated from 20 rendered views, 2560 x 2048,
+// seed 1: right_from_left off by 0.063 mm / 0.014°, fx by 1.09 / 1.40 px), projected marks: X error
+// for 10 / 20 poses, perfect robot 0.231 / 0.228 mm, 0.0097 / 0.0084°; default robot
+// 0.562 / 0.621 mm, 0.109 / 0.090° (the true-rig reference rows: 0.015 / 0.004 mm and
+// 0.306 / 0.372 mm, as below). The stereo calibration's error, not the hand-eye, dominates X for
+// a perfect robot. Drift (projected, perfect robot, seed 2, 10-pose hand-eye, 3 × 3 grid): marker
+// A's mean minus truth 0.005 / -0.003 / -0.005 mm (reference 0.002 / -0.004 / 0.006 mm).
+// Measured (session 2, on the true rig; robot model calibrated to Table 35, poses with a full
+// roll turn, automatic refinement):
 //  * rendered, 2560 × 2048, seed 1, X error for 10 / 20 / 60 poses: perfect robot 0.0043 /
 //    0.0039 / 0.0035 mm, 0.0006 / 0.0002 / 0.0001°; default robot 0.295 / 0.366 / 0.343 mm,
 //    0.095 / 0.082 / 0.064°; chain mean (60) 0.94 / 1.01 / 1.01 mm, 0.10 / 0.10 / 0.10°, max
@@ -65,6 +80,8 @@ namespace waymark::experiments {
 enum class HandEyeStudy { kChain, kDrift, kBoth };
 enum class ObservationMode { kRendered, kProjected };
 enum class DriftObject { kFpm, kPlate };  // what the drift study observes over the grid
+enum class StereoSource { kEstimated, kTrueRig };  // the stereo calibration the hand-eye is given
+std::string ToString(StereoSource source);         // "estimated", "true rig (reference)"
 
 struct HandEyeExperimentOptions {
   std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
@@ -77,6 +94,10 @@ struct HandEyeExperimentOptions {
   double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
   double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
   bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
+  // The stereo calibration of every row: estimated from rendered views (end to end) and the true
+  // rig as a labelled reference row.
+  std::vector<StereoSource> stereo = {StereoSource::kEstimated, StereoSource::kTrueRig};
+  int stereo_views = 20;  // kEstimated: rendered plate views of the stereo calibration
   // Drift study (Table 36).
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
