@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/workflows/hand_eye_poses.h"
 
+#include "engine/core/text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -70,7 +72,7 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
                                  const HandEyePosePlanOptions& options) {
   HandEyePosePlan plan;
   if (const auto problems = options.Validate(); !problems.empty()) {
-    plan.message = "invalid pose plan options: " + problems.front();
+    plan.message = "invalid pose plan options: " + Join(problems, "; ");
     return plan;
   }
   const Pose base_from_plate_bare = base_from_plate.WithFrames({}, {});
