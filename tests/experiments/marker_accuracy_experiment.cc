@@ -95,14 +95,18 @@ const char* MethodName(FrameMethod method) {
   return method == FrameMethod::kRigidFit ? "rigid-fit" : "thesis-frame";
 }
 
+// One way of measuring: a rig (estimated or true) and a frame construction.
+struct Variant {
+  RigSource source = RigSource::kEstimated;
+  const StereoRig* rig = nullptr;
+  FrameMethod method = FrameMethod::kRigidFit;  // unused for the monocular kit
+};
+
 struct Detector {
   const MarkerKit* kit;
-  const StereoRig* rig;
-  std::vector<FrameMethod> methods;  // empty for the monocular kit
+  std::vector<Variant> variants;
 
-  std::size_t count() const { return kit->binocular ? methods.size() : 1; }
-
-  // Poses per method and plate marker.
+  // Poses per variant and plate marker.
   std::vector<PlatePoses> Run(const FramePair& frames) const {
     const auto index_of = [&](int id) -> int {
       for (std::size_t k = 0; k < kit->plate_ids.size(); ++k) {
@@ -121,14 +125,14 @@ struct Detector {
       }
       out.push_back(std::move(poses));
     };
-    if (!kit->binocular) {
-      collect(markers::DetectMono(*kit->detector, frames.left, rig->left()));
-      return out;
-    }
-    for (const FrameMethod method : methods) {
+    for (const Variant& v : variants) {
+      if (!kit->binocular) {
+        collect(markers::DetectMono(*kit->detector, frames.left, v.rig->left()));
+        continue;
+      }
       markers::StereoPoseOptions options;
-      options.method = method;
-      collect(markers::DetectStereo(*kit->detector, frames, *rig, options).markers);
+      options.method = v.method;
+      collect(markers::DetectStereo(*kit->detector, frames, *v.rig, options).markers);
     }
     return out;
   }
@@ -336,30 +340,101 @@ std::vector<std::string> MarkerAccuracyOptions::Validate() const {
                                     std::to_string(plate.spacing_mm));
   check(plate.tolerance_mm >= 0.0, "plate.tolerance_mm: must be >= 0, got " +
                                        std::to_string(plate.tolerance_mm));
+  if (rigs != RigChoice::kTrue) {
+    for (const auto& p : calibration.Validate()) problems.push_back("calibration." + p);
+  }
   return problems;
 }
 
-MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const MarkerKit& kit,
-                                       const MarkerAccuracyOptions& options,
-                                       ProgressSink& progress) {
+std::optional<RigChoice> ParseRigChoice(std::string_view text) {
+  if (text == "estimated") return RigChoice::kEstimated;
+  if (text == "true") return RigChoice::kTrue;
+  if (text == "both") return RigChoice::kBoth;
+  return std::nullopt;
+}
+
+std::string_view RigSourceName(RigSource source) {
+  return source == RigSource::kEstimated ? "estimated" : "true";
+}
+
+std::string_view RigSourceLabel(RigSource source) {
+  return source == RigSource::kEstimated ? "estimated rig (calibrated from rendered views)"
+                                         : "true rig (reference, not reachable in practice)";
+}
+
+namespace {
+
+void ThrowIfBadOptions(const MarkerAccuracyOptions& options) {
   const auto problems = options.Validate();
   if (!problems.empty()) {
     std::string text = "marker-accuracy options:";
     for (const auto& p : problems) text += " " + p + ";";
     ThrowInvalidArgument(text);
   }
+}
+
+}  // namespace
+
+MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const MarkerKit& kit,
+                                       const MarkerAccuracyOptions& options,
+                                       ProgressSink& progress) {
+  ThrowIfBadOptions(options);
+  std::optional<RenderedCalibration> calibration;
+  double begin = 0.0;
+  if (options.rigs != RigChoice::kTrue) {
+    // The technician's first step: calibrate the pair from views of the calibration plate.
+    begin = 0.3;
+    SubProgress sub(progress, 0.0, begin);
+    calibration = CalibrateRigFromRenders(scenario, options.calibration, sub);
+  }
+  SubProgress rest(progress, begin, 1.0);
+  MarkerAccuracyResult result = RunMarkerAccuracyWithCalibration(
+      scenario, kit, options, calibration ? &*calibration : nullptr, rest);
+  if (calibration) result.seconds += calibration->seconds;
+  return result;
+}
+
+MarkerAccuracyResult RunMarkerAccuracyWithCalibration(const sim::Scenario& scenario,
+                                                      const MarkerKit& kit,
+                                                      const MarkerAccuracyOptions& options,
+                                                      const RenderedCalibration* calibration,
+                                                      ProgressSink& progress) {
+  ThrowIfBadOptions(options);
+  const bool use_estimate = options.rigs != RigChoice::kTrue;
+  const bool use_truth = options.rigs != RigChoice::kEstimated;
+  if (use_estimate) {
+    Require(calibration != nullptr, "marker-accuracy: an estimated rig needs a calibration");
+    const StereoRig truth(scenario.rig.left.Model(), scenario.rig.right.Model(),
+                          scenario.right_from_left());
+    Require(calibration->rig.left().width() == truth.left().width() &&
+                calibration->rig.left().height() == truth.left().height() &&
+                Difference(calibration->true_rig.right_from_left(), truth.right_from_left())
+                        .translation_m < 1e-12,
+            "marker-accuracy: the calibration was made for another scenario or resolution");
+  }
   const auto start = std::chrono::steady_clock::now();
   MarkerAccuracyResult result;
   result.type = kit.type;
   result.width_px = scenario.rig.left.width_px;
   result.height_px = scenario.rig.left.height_px;
+  if (use_estimate) result.calibration = *calibration;
   const MarkerPlate plate =
       MakeMarkerPlate(kit, options.plate, MixSeed(options.seed, HashName("marker_plate")));
-  Detector detector{&kit, nullptr, {}};
-  if (kit.binocular) detector.methods = {FrameMethod::kRigidFit, FrameMethod::kThesisFrame};
-  result.methods.resize(detector.count());
-  for (std::size_t m = 0; m < detector.count(); ++m) {
-    result.methods[m].method = kit.binocular ? MethodName(detector.methods[m]) : "mono-pnp";
+  Detector detector{&kit, {}};
+  std::vector<RigSource> sources;
+  if (use_estimate) sources.push_back(RigSource::kEstimated);
+  if (use_truth) sources.push_back(RigSource::kTrue);
+  const std::vector<FrameMethod> frame_methods =
+      kit.binocular ? std::vector<FrameMethod>{FrameMethod::kRigidFit, FrameMethod::kThesisFrame}
+                    : std::vector<FrameMethod>{FrameMethod::kPnp};
+  for (const RigSource source : sources) {
+    for (const FrameMethod method : frame_methods) {
+      detector.variants.push_back({source, nullptr, method});
+      MethodResult m;
+      m.method = kit.binocular ? MethodName(method) : "mono-pnp";
+      m.rig_source = source;
+      result.methods.push_back(std::move(m));
+    }
   }
   const std::vector<int> all = {0, 1, 2, 3};
   const double total = static_cast<double>(options.heights_mm.size()) *
@@ -368,8 +443,12 @@ MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const Mark
   for (std::size_t hi = 0; hi < options.heights_mm.size(); ++hi) {
     const double height_mm = options.heights_mm[hi];
     PlateBench bench(scenario, plate, MFromMm(height_mm));
-    detector.rig = &bench.rig();
-    std::vector<HeightData> data(detector.count());
+    for (std::size_t v = 0; v < detector.variants.size(); ++v) {
+      Variant& variant = detector.variants[v];
+      variant.rig = variant.source == RigSource::kEstimated ? &calibration->rig : &bench.rig();
+      result.methods[v].rig = *variant.rig;
+    }
+    std::vector<HeightData> data(detector.variants.size());
     const std::uint64_t height_seed = MixSeed(options.seed, static_cast<std::uint64_t>(height_mm));
 
     // Static plate: centred when it fits, else marker A in the middle of the overlap.
@@ -436,7 +515,7 @@ MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const Mark
     }
     for (std::size_t m = 0; m < data.size(); ++m) {
       result.methods[m].heights.push_back(
-          Evaluate(data[m], plate, options, bench.rig(), height_mm, all_four));
+          Evaluate(data[m], plate, options, *detector.variants[m].rig, height_mm, all_four));
     }
   }
   result.seconds =
@@ -507,6 +586,52 @@ nlohmann::json ToJson(const HeightResult& h) {
             {"true_points_off_plane_rms_mm", h.true_plane_rms_mm}}}};
 }
 
+nlohmann::json RigJson(const StereoRig& rig) {
+  const auto camera = [](const CameraModel& c) {
+    return nlohmann::json{{"fx", c.intrinsics().fx}, {"fy", c.intrinsics().fy},
+                          {"cx", c.intrinsics().cx}, {"cy", c.intrinsics().cy},
+                          {"k1", c.distortion().k1}, {"k2", c.distortion().k2},
+                          {"k3", c.distortion().k3}, {"p1", c.distortion().p1},
+                          {"p2", c.distortion().p2}};
+  };
+  const Vector6d rfl = rig.right_from_left().ToXyzMmEulerDeg();
+  return {{"baseline_mm", MmFromM(rig.BaselineM())},
+          {"left", camera(rig.left())},
+          {"right", camera(rig.right())},
+          {"right_from_left_xyz_mm_abg_deg", {rfl[0], rfl[1], rfl[2], rfl[3], rfl[4], rfl[5]}}};
+}
+
+nlohmann::json CalibrationJson(const RenderedCalibration& c, const RenderedCalibrationOptions& o) {
+  return {{"how", "stereo-accuracy pipeline: circle-mark plate views rendered with the "
+                  "scenario's rig, DetectCirclePlate, CalibrateWithPerspectiveCorrection"},
+          {"views_requested", o.views},
+          {"max_tilt_deg", o.max_tilt_deg},
+          {"perspective_iterations", o.perspective_iterations},
+          {"views_rendered", c.views_rendered},
+          {"views_detected", c.views_detected},
+          {"views_used", c.views_used},
+          {"rms_px", c.rms_px},
+          {"mean_error_left_px", c.mean_error_left_px},
+          {"mean_error_right_px", c.mean_error_right_px},
+          {"rectification_error_px", c.rectification_error_px},
+          {"left_parameter_std", c.left_parameter_std},
+          {"right_parameter_std", c.right_parameter_std},
+          {"extrinsic_std_rad_m", c.extrinsic_std},
+          {"estimated_rig", RigJson(c.rig)},
+          {"true_rig", RigJson(c.true_rig)},
+          {"error_vs_truth",
+           {{"baseline_mm", c.baseline_error_mm},
+            {"right_from_left_translation_mm", c.right_from_left_translation_error_mm},
+            {"right_from_left_rotation_deg", c.right_from_left_rotation_error_deg},
+            {"fx_left_px", c.fx_left_error_px},
+            {"fx_right_px", c.fx_right_error_px}}},
+          {"seconds", c.seconds}};
+}
+
+std::string RowTitle(const MethodResult& m) {
+  return std::string(RigSourceLabel(m.rig_source)) + ", frame " + m.method;
+}
+
 std::string Fmt(double v, int digits = 3) {
   char b[64];
   std::snprintf(b, sizeof(b), "%.*f", digits, v);
@@ -539,7 +664,11 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
   for (const auto& m : result.methods) {
     nlohmann::json heights = nlohmann::json::array();
     for (const auto& h : m.heights) heights.push_back(ToJson(h));
-    methods.push_back({{"method", m.method}, {"heights", heights}});
+    methods.push_back({{"method", m.method},
+                       {"rig", RigSourceName(m.rig_source)},
+                       {"rig_label", RigSourceLabel(m.rig_source)},
+                       {"rig_baseline_mm", MmFromM(m.rig.BaselineM())},
+                       {"heights", heights}});
   }
   nlohmann::json thesis_json = nullptr;
   if (thesis) {
@@ -582,9 +711,17 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       {"notes",
        "tol = 5.01 sigma (statistics.h). tol_rep: worst of the four markers per component. "
        "tol_xy_w/b follow Eq. 108-123 as printed (tol's ± value used where Eq. 98 has the full "
-       "width); *_strict_* use the full width. The simulated rig is the true rig (perfect "
-       "stereo calibration)."},
+       "width); *_strict_* use the full width. methods[] with rig 'estimated' measured with "
+       "the stereo rig calibrated from rendered plate views (the result, as the thesis "
+       "measured: calibration error included); rig 'true' with the simulator's true rig on the "
+       "same images (a reference, not reachable in practice)."},
       {"seconds", result.seconds},
+      {"rigs", options.rigs == RigChoice::kBoth        ? "both"
+               : options.rigs == RigChoice::kEstimated ? "estimated"
+                                                       : "true"},
+      {"calibration", result.calibration
+                          ? CalibrationJson(*result.calibration, options.calibration)
+                          : nlohmann::json(nullptr)},
       {"methods", methods},
       {"thesis", thesis_json}};
 
@@ -592,9 +729,46 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
   md << "## marker-accuracy " << type_name << " (thesis 5.5), " << result.width_px << "x"
      << result.height_px << ", " << options.static_detections << " static grabs, "
      << options.placements << " placements, seed " << options.seed << "\n\n";
+  if (result.calibration) {
+    const RenderedCalibration& c = *result.calibration;
+    md << "Stereo rig calibrated from " << c.views_rendered << " rendered plate views ("
+       << c.views_detected << " detected in both images, " << c.views_used
+       << " used): RMS " << Fmt(c.rms_px, 4) << " px, mean error left / right "
+       << Fmt(c.mean_error_left_px, 4) << " / " << Fmt(c.mean_error_right_px, 4)
+       << " px (Table 7), rectification error " << Fmt(c.rectification_error_px, 4)
+       << " px (Eq. 39). Against the truth: baseline " << Fmt(c.baseline_error_mm, 4)
+       << " mm, right_from_left " << Fmt(c.right_from_left_translation_error_mm, 4) << " mm / "
+       << Fmt(c.right_from_left_rotation_error_deg, 5) << " deg, fx left / right "
+       << Fmt(c.fx_left_error_px, 3) << " / " << Fmt(c.fx_right_error_px, 3) << " px.\n\n";
+  } else {
+    md << "Measured with the true rig only (--rig true): no calibration error included.\n\n";
+  }
+  md << "Summary at every height (the first row is the result; true-rig rows are a reference, "
+        "not reachable in practice)\n\n"
+     << "| rig | frame | height | tol_rep Z | distance tol ± | max abs(170-mean) | tol_XY_w | "
+        "tol_Z | tol_w (Table 55) | true pose err mean / max [mm] | distance vs printed rms "
+        "[mm] |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const MethodResult& m : result.methods) {
+    for (const HeightResult& h : m.heights) {
+      md << "| " << RigSourceLabel(m.rig_source) << " | " << m.method << " | "
+         << Fmt(h.height_mm, 0) << " | " << Fmt(h.repeatability.tol[2]) << " | "
+         << Fmt(h.distance_tol_mm) << " | " << Fmt(h.max_abs_mean_deviation_mm) << " | "
+         << Fmt(h.tol_xy_w_mm) << " | " << Fmt(h.plane_tol[0]) << " | " << Fmt(h.tol_w_mm)
+         << " | " << Fmt(h.placement_truth.mean_translation_mm) << " / "
+         << Fmt(h.placement_truth.max_translation_mm) << " | " << Fmt(h.distance_truth_rms_mm)
+         << " |\n";
+    }
+  }
+  if (thesis) {
+    md << "| thesis (" << thesis->source << ") | | 450 | " << Fmt(thesis->rep_tol[2], 2) << " | "
+       << Fmt(thesis->distance_tol, 2) << " | " << Fmt(thesis->max_mean_dev, 2) << " | "
+       << Fmt(thesis->tol_xy_w, 2) << " | " << Fmt(thesis->plane_tol[0], 2) << " | "
+       << Fmt(thesis->tol_w, 2) << " | | |\n";
+  }
+  md << "\n";
   for (std::size_t mi = 0; mi < result.methods.size(); ++mi) {
     const MethodResult& m = result.methods[mi];
-    md << "### frame: " << m.method << (mi == 0 ? " (default)" : "") << "\n\n";
+    md << "### " << RowTitle(m) << (mi == 0 ? " (default)" : "") << "\n\n";
     const HeightResult* ref = AtHeight(m, options.reference_height_mm);
     if (ref != nullptr) {
       md << "Repeatability at " << Fmt(ref->height_mm, 0) << " mm (Tables 17-20), "

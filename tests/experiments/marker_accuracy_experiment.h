@@ -13,12 +13,18 @@
 //   and of every distance against the as-printed plate.
 // Binocular types are evaluated with both frame constructions of stereo_pose.h (rigid fit of the
 // layout and the thesis's frame from the points, Eq. 66–69); ARTM-M with DetectMono.
+// End to end by default, as the thesis measured: the stereo rig is first calibrated from rendered
+// views of the circle-mark plate (rendered_calibration.h), and the markers are measured with that
+// ESTIMATED rig, so the calibration error reaches the numbers. A row measured with the
+// simulator's TRUE rig on the very same images stays beside it as a reference (not reachable in
+// practice); the difference between the two rows is the calibration's share.
 // Units in the results: mm and degrees, as the thesis's tables.
 
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/core/progress.h"
@@ -28,8 +34,22 @@
 #include "tests/experiments/handeye_experiment.h"
 #include "tests/experiments/marker_kits.h"
 #include "tests/experiments/marker_plate.h"
+#include "tests/experiments/rendered_calibration.h"
 
 namespace waymark::experiments {
+
+// The rig a row is measured with.
+enum class RigSource {
+  kEstimated,  // calibrated from rendered views: the result
+  kTrue,       // the simulator's truth: a reference, not reachable in practice
+};
+// Which rigs measure (the CLI's --rig).
+enum class RigChoice { kEstimated, kTrue, kBoth };
+std::optional<RigChoice> ParseRigChoice(std::string_view text);  // "estimated", "true", "both"
+std::string_view RigSourceName(RigSource source);                // "estimated", "true"
+// "estimated rig (calibrated from rendered views)", "true rig (reference, not reachable in
+// practice)".
+std::string_view RigSourceLabel(RigSource source);
 
 struct MarkerAccuracyOptions {
   int static_detections = 70;                 // grabs of the static plate (Tables 17–21)
@@ -41,6 +61,8 @@ struct MarkerAccuracyOptions {
   int max_placement_tries = 20000;            // rejection sampling of in-view placements
   MarkerPlateOptions plate;
   std::uint64_t seed = 1;                     // placements, print errors and noise derive from it
+  RigChoice rigs = RigChoice::kBoth;          // estimated (the result) and/or true (reference)
+  RenderedCalibrationOptions calibration;     // how the estimated rig is calibrated
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -102,20 +124,32 @@ struct HeightResult {
 
 struct MethodResult {
   std::string method;  // "rigid-fit", "thesis-frame", "mono-pnp"
+  RigSource rig_source = RigSource::kEstimated;
+  StereoRig rig;       // the rig this row measured with (the estimate or the truth)
   std::vector<HeightResult> heights;
 };
 
 struct MarkerAccuracyResult {
   markers::MarkerType type = markers::MarkerType::kFpm;
-  std::vector<MethodResult> methods;  // the first is the default (reported in the tables)
+  // Estimated-rig rows first (the first is the default, reported in the tables), then the
+  // true-rig reference rows, each rig with every frame method.
+  std::vector<MethodResult> methods;
+  std::optional<RenderedCalibration> calibration;  // set when an estimated rig measured
   int width_px = 0;
   int height_px = 0;
   double seconds = 0.0;
 };
 
+// Calibrates the rig from renders of `scenario` first when options.rigs includes the estimate.
 MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const MarkerKit& kit,
                                        const MarkerAccuracyOptions& options,
                                        ProgressSink& progress = NullProgress::Instance());
+// The same with a calibration made beforehand by CalibrateRigFromRenders on the same scenario
+// (one calibration shared by several runs); options.calibration is then not used. `calibration`
+// may be null only when options.rigs is kTrue.
+MarkerAccuracyResult RunMarkerAccuracyWithCalibration(
+    const sim::Scenario& scenario, const MarkerKit& kit, const MarkerAccuracyOptions& options,
+    const RenderedCalibration* calibration, ProgressSink& progress = NullProgress::Instance());
 
 // JSON (with the thesis's values beside ours) and Markdown tables.
 ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,

@@ -8,12 +8,14 @@
 #include <cmath>
 #include <string>
 
+#include "engine/core/random.h"
 #include "engine/core/units.h"
 #include "engine/sim/scenario.h"
 #include "tests/experiments/clutter_experiment.h"
 #include "tests/experiments/marker_accuracy_experiment.h"
 #include "tests/experiments/marker_kits.h"
 #include "tests/experiments/marker_plate.h"
+#include "tests/experiments/rendered_calibration.h"
 
 namespace waymark::experiments {
 namespace {
@@ -46,6 +48,26 @@ sim::Scenario SmallScenario() {
   sim::Scenario s = sim::DefaultScenario();
   sim::SetResolution(s, 640, 512);
   return s;
+}
+
+// One rendered calibration for every end-to-end test of this binary (1280 x 1024, 12 views: a
+// third flat, the rest tilted), made once.
+constexpr int kTestWidth = 1280;
+constexpr int kTestHeight = 1024;
+
+sim::Scenario TestScenario() {
+  sim::Scenario s = sim::DefaultScenario();
+  sim::SetResolution(s, kTestWidth, kTestHeight);
+  return s;
+}
+
+const RenderedCalibration& TestCalibration() {
+  static const RenderedCalibration calibration = [] {
+    RenderedCalibrationOptions options;
+    options.views = 12;
+    return CalibrateRigFromRenders(TestScenario(), options);
+  }();
+  return calibration;
 }
 
 bool Mentions(const std::vector<std::string>& problems, const std::string& field) {
@@ -118,12 +140,95 @@ TEST(MarkerAccuracyOptions, ValidateNamesEveryBadField) {
   o.heights_mm = {100.0};
   o.max_yaw_deg = -1.0;
   o.plate.spacing_mm = 0.0;
+  o.calibration.views = 3;
+  o.calibration.max_tilt_deg = 0.0;
   const auto problems = o.Validate();
   for (const char* field : {"static_detections", "placements", "heights_mm", "max_yaw_deg",
-                            "plate.spacing_mm"}) {
+                            "plate.spacing_mm", "calibration.views", "calibration.max_tilt_deg"}) {
     EXPECT_TRUE(Mentions(problems, field)) << field;
   }
   EXPECT_THROW(RunMarkerAccuracy(SmallScenario(), SquareKit(), o), std::invalid_argument);
+  // Nothing is calibrated with the true rig alone, so the calibration options do not matter.
+  MarkerAccuracyOptions truth_only;
+  truth_only.rigs = RigChoice::kTrue;
+  truth_only.calibration.views = 3;
+  EXPECT_TRUE(truth_only.Validate().empty());
+}
+
+TEST(MarkerAccuracyOptions, RigChoiceParsesOnlyTheThreeNames) {
+  EXPECT_EQ(ParseRigChoice("estimated"), RigChoice::kEstimated);
+  EXPECT_EQ(ParseRigChoice("true"), RigChoice::kTrue);
+  EXPECT_EQ(ParseRigChoice("both"), RigChoice::kBoth);
+  EXPECT_FALSE(ParseRigChoice("truth").has_value());
+  EXPECT_FALSE(ParseRigChoice("").has_value());
+  EXPECT_EQ(RigSourceLabel(RigSource::kTrue), "true rig (reference, not reachable in practice)");
+}
+
+TEST(MarkerAccuracy, AnEstimatedRigNeedsACalibrationOfTheSameScenario) {
+  MarkerAccuracyOptions o;
+  o.static_detections = 2;
+  o.placements = 3;
+  o.heights_mm = {450.0};
+  // No calibration for an estimated rig: a programming error.
+  EXPECT_THROW(RunMarkerAccuracyWithCalibration(SmallScenario(), SquareKit(), o, nullptr),
+               std::invalid_argument);
+  // A calibration of another resolution.
+  EXPECT_THROW(
+      RunMarkerAccuracyWithCalibration(SmallScenario(), SquareKit(), o, &TestCalibration()),
+      std::invalid_argument);
+}
+
+TEST(RenderedCalibrationOptions, ValidateNamesEveryBadField) {
+  RenderedCalibrationOptions o;
+  EXPECT_TRUE(o.Validate().empty());
+  o.views = 5;
+  o.max_tilt_deg = 61.0;
+  o.perspective_iterations = -1;
+  const auto problems = o.Validate();
+  for (const char* field : {"views", "max_tilt_deg", "perspective_iterations"}) {
+    EXPECT_TRUE(Mentions(problems, field)) << field;
+  }
+  EXPECT_THROW(CalibrateRigFromRenders(TestScenario(), o), std::invalid_argument);
+}
+
+// The estimated rig comes from the renders: close to the truth, within the uncertainty the
+// solver reports (3 sigma of the norm), but not equal to it.
+TEST(RenderedCalibration, EstimatesTheRigWithinItsReportedUncertainty) {
+  const RenderedCalibration& c = TestCalibration();
+  EXPECT_EQ(c.views_rendered, 12);
+  EXPECT_GE(c.views_used, 10);
+  EXPECT_GT(c.rms_px, 0.0);
+  EXPECT_LT(c.rms_px, 0.5);
+  EXPECT_GT(c.rectification_error_px, 0.0);
+  ASSERT_EQ(c.extrinsic_std.size(), 6u);
+  ASSERT_EQ(c.left_parameter_std.size(), 10u);
+  ASSERT_EQ(c.right_parameter_std.size(), 10u);
+  const double sigma_t_mm =
+      MmFromM(Eigen::Vector3d(c.extrinsic_std[3], c.extrinsic_std[4], c.extrinsic_std[5]).norm());
+  const double sigma_r_deg = DegFromRad(
+      Eigen::Vector3d(c.extrinsic_std[0], c.extrinsic_std[1], c.extrinsic_std[2]).norm());
+  EXPECT_GT(sigma_t_mm, 0.0);
+  EXPECT_GT(c.right_from_left_translation_error_mm, 0.0);  // estimated, not copied
+  EXPECT_LT(c.right_from_left_translation_error_mm, 3.0 * sigma_t_mm);
+  EXPECT_GT(c.right_from_left_rotation_error_deg, 0.0);
+  // The rotation vector's sigma and the rotation angle of the error agree to first order (the
+  // vector is 0.24 rad long; its Jacobian differs from identity by < 15 %).
+  EXPECT_LT(c.right_from_left_rotation_error_deg, 1.15 * 3.0 * sigma_r_deg);
+  EXPECT_NE(c.fx_left_error_px, 0.0);
+  EXPECT_LT(std::abs(c.fx_left_error_px), 3.0 * c.left_parameter_std[0]);
+  EXPECT_LT(std::abs(c.fx_right_error_px), 3.0 * c.right_parameter_std[0]);
+  // One perturbed rig per calibrated parameter (skew is fixed).
+  const auto perturbed = PerturbedRigs(c);
+  EXPECT_EQ(perturbed.size(), 9u + 9u + 6u);
+  for (const auto& p : perturbed) {
+    const bool left = p.parameter.rfind("left.", 0) == 0;
+    const bool extrinsic = p.parameter.rfind("right_from_left.", 0) == 0;
+    EXPECT_TRUE(left || extrinsic || p.parameter.rfind("right.", 0) == 0) << p.parameter;
+    const bool changed = !(p.rig.left().Parameters() == c.rig.left().Parameters() &&
+                           p.rig.right().Parameters() == c.rig.right().Parameters() &&
+                           p.rig.right_from_left().IsApprox(c.rig.right_from_left(), 0.0, 0.0));
+    EXPECT_TRUE(changed) << p.parameter;
+  }
 }
 
 TEST(ClutterOptions, ValidateNamesEveryBadField) {
@@ -163,18 +268,25 @@ TEST(Clutter, PatternsAreDeterministicAndVaried) {
 // the apparent size (a 0.1 px error on a 166 px side is 0.27 mm, more with the print error).
 class MarkerAccuracyTest : public ::testing::TestWithParam<markers::MarkerType> {};
 
+// The default row is measured with the rig calibrated from renders (end to end); the bounds are
+// far above the calibration's share (below 0.1 mm here, see the next test).
 TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
   const markers::MarkerType type = GetParam();
-  sim::Scenario scenario = sim::DefaultScenario();
-  sim::SetResolution(scenario, 1280, 1024);
+  const sim::Scenario scenario = TestScenario();
   MarkerAccuracyOptions options;
   options.static_detections = 4;
   options.placements = 4;
   options.heights_mm = {450.0};
   SCOPED_TRACE(std::string(markers::MarkerTypeName(type)));
-  const MarkerKit kit = *MakeMarkerKit(type, 1280);
-  const MarkerAccuracyResult r = RunMarkerAccuracy(scenario, kit, options);
-  ASSERT_FALSE(r.methods.empty());
+  const MarkerKit kit = *MakeMarkerKit(type, kTestWidth);
+  const MarkerAccuracyResult r =
+      RunMarkerAccuracyWithCalibration(scenario, kit, options, &TestCalibration());
+  const std::size_t per_rig = kit.binocular ? 2u : 1u;
+  ASSERT_EQ(r.methods.size(), 2 * per_rig);
+  for (std::size_t m = 0; m < r.methods.size(); ++m) {
+    EXPECT_EQ(r.methods[m].rig_source, m < per_rig ? RigSource::kEstimated : RigSource::kTrue);
+  }
+  ASSERT_TRUE(r.calibration.has_value());
   const HeightResult& h = r.methods.front().heights.front();
   // Detection rates are the detectors' own tests' business (the experiment reports them);
   // here the plate must be seen often enough to measure it.
@@ -198,7 +310,136 @@ TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
   EXPECT_LT(h.repeatability.tol[2], bound_mm);
   const ExperimentReport report = FormatMarkerAccuracy(r, options);
   EXPECT_NE(report.json.find("\"thesis\""), std::string::npos);
+  EXPECT_NE(report.json.find("\"rms_px\""), std::string::npos);
   EXPECT_NE(report.markdown.find("tol_w (Table 55)"), std::string::npos);
+  EXPECT_NE(report.markdown.find("true rig (reference, not reachable in practice)"),
+            std::string::npos);
+  EXPECT_NE(report.markdown.find("calibrated from 12 rendered plate views"), std::string::npos);
+}
+
+// The estimated-rig path really measures with the rig calibrated from renders, and its results
+// differ from the true rig's on the same images by no more than the calibration's uncertainty
+// allows: for a quantity q, 3 sum_i |q(rig + sigma_i e_i) - q(rig)| over the calibrated
+// parameters (PerturbedRigs; a bound on 3 sigma whatever the correlations), evaluated by
+// triangulating the true marker centres projected with the estimated rig.
+TEST(MarkerAccuracy, EstimatedRigAgreesWithTheTrueRigWithinTheCalibrationUncertainty) {
+  const auto types = AvailableMarkerTypes();
+  const bool has_fpm =
+      std::find(types.begin(), types.end(), markers::MarkerType::kFpm) != types.end();
+  if (!has_fpm) GTEST_SKIP() << "the FPM detector is not part of this build";
+  const RenderedCalibration& c = TestCalibration();
+  const sim::Scenario scenario = TestScenario();
+  const MarkerKit kit = *MakeMarkerKit(markers::MarkerType::kFpm, kTestWidth);
+  MarkerAccuracyOptions options;
+  options.static_detections = 3;
+  options.placements = 3;
+  options.heights_mm = {450.0};
+  const MarkerAccuracyResult r =
+      RunMarkerAccuracyWithCalibration(scenario, kit, options, &c);
+  ASSERT_EQ(r.methods.size(), 4u);  // estimated, true x rigid-fit, thesis-frame
+  const MethodResult& estimated = r.methods[0];
+  const MethodResult& truth = r.methods[2];
+  ASSERT_EQ(estimated.rig_source, RigSource::kEstimated);
+  ASSERT_EQ(truth.rig_source, RigSource::kTrue);
+  ASSERT_EQ(estimated.method, truth.method);
+  // The rig used: the calibration's estimate, a small non-zero distance from the truth.
+  EXPECT_EQ(estimated.rig.left().Parameters(), c.rig.left().Parameters());
+  EXPECT_TRUE(estimated.rig.right_from_left().IsApprox(c.rig.right_from_left(), 0.0, 0.0));
+  EXPECT_EQ(truth.rig.left().Parameters(), c.true_rig.left().Parameters());
+  const double baseline_difference_mm =
+      std::abs(MmFromM(estimated.rig.BaselineM() - truth.rig.BaselineM()));
+  EXPECT_GT(baseline_difference_mm, 0.0);
+  EXPECT_LT(baseline_difference_mm, 0.5);
+  ASSERT_TRUE(r.calibration.has_value());
+  EXPECT_GT(r.calibration->rms_px, 0.0);
+
+  // Calibration sensitivity at the true marker centres of a plate pose: the centres as the
+  // estimated rig triangulates them, and as each perturbed rig does from the same pixels.
+  const MarkerPlate plate =
+      MakeMarkerPlate(kit, options.plate, MixSeed(options.seed, HashName("marker_plate")));
+  PlateBench bench(scenario, plate, 0.45);
+  const auto perturbed = PerturbedRigs(c);
+  struct Sensitivity {
+    std::vector<Eigen::Vector3d> centre;                // per marker
+    std::vector<std::vector<Eigen::Vector3d>> shifted;  // per marker, per perturbed rig
+  };
+  const auto sensitivity = [&](const Pose& world_from_plate) {
+    bench.SetPlatePose(world_from_plate);
+    Sensitivity out;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d p = bench.TrueCameraFromMarker(k).translation();
+      const auto ul = c.rig.left().Project(p);
+      const auto ur = c.rig.right().Project(c.rig.right_from_left().WithFrames({}, {}) * p);
+      EXPECT_TRUE(ul && ur);
+      if (!ul || !ur) return out;
+      const auto base = c.rig.Triangulate(*ul, *ur);
+      EXPECT_TRUE(base);
+      if (!base) return out;
+      out.centre.push_back(base->p_in_left);
+      out.shifted.emplace_back();
+      for (const auto& rig : perturbed) {
+        const auto t = rig.rig.Triangulate(*ul, *ur);
+        EXPECT_TRUE(t) << rig.parameter;
+        out.shifted.back().push_back(t ? t->p_in_left : base->p_in_left);
+      }
+    }
+    return out;
+  };
+  const Sensitivity at_static = sensitivity(bench.WorldFromPlate(0.0, 0.0, 0.0));
+  ASSERT_EQ(at_static.centre.size(), 4u);
+  const std::vector<Eigen::Vector3d>& centre = at_static.centre;
+  const std::vector<std::vector<Eigen::Vector3d>>& shifted = at_static.shifted;
+  // Mean pose of each marker over the static grabs, each rig: the same images.
+  const HeightResult& he = estimated.heights.front();
+  const HeightResult& ht = truth.heights.front();
+  ASSERT_EQ(he.detected_static, ht.detected_static);
+  ASSERT_GE(he.detected_static, 8);
+  const double bias_difference_mm =
+      (Eigen::Vector3d(he.static_truth.mean_xyz_mm[0], he.static_truth.mean_xyz_mm[1],
+                       he.static_truth.mean_xyz_mm[2]) -
+       Eigen::Vector3d(ht.static_truth.mean_xyz_mm[0], ht.static_truth.mean_xyz_mm[1],
+                       ht.static_truth.mean_xyz_mm[2]))
+          .norm();
+  double position_bound_mm = 0.0;  // 3 sigma bound of the mean marker position's shift
+  for (std::size_t i = 0; i < perturbed.size(); ++i) {
+    Eigen::Vector3d mean_shift = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < 4; ++k) mean_shift += (shifted[k][i] - centre[k]) / 4.0;
+    position_bound_mm += 3.0 * MmFromM(mean_shift.norm());
+  }
+  EXPECT_GT(bias_difference_mm, 1e-6);  // the rigs really differ in the result
+  EXPECT_LT(bias_difference_mm, position_bound_mm)
+      << "estimated-rig mean position differs from the true rig's by more than 3 sigma of the "
+         "calibration";
+  // Distances over the placements: each pair's mean, estimated vs true rig, against the largest
+  // bound of that distance over plate positions across the overlap (the placements' area).
+  std::vector<double> distance_bound_mm(kPlatePairs.size(), 0.0);
+  for (const double x : {-0.06, 0.0, 0.06}) {
+    for (const double y : {-0.04, 0.0, 0.04}) {
+      for (const double yaw : {-0.5, 0.0, 0.5}) {
+        const Pose pose = bench.WorldFromPlate(x, y, yaw);
+        if (!bench.MarkersInView(pose, {0, 1, 2, 3}, 0.0, true)) continue;
+        const Sensitivity s = sensitivity(pose);
+        if (s.centre.size() != 4) continue;
+        for (std::size_t q = 0; q < kPlatePairs.size(); ++q) {
+          const auto i = static_cast<std::size_t>(kPlatePairs[q][0]);
+          const auto j = static_cast<std::size_t>(kPlatePairs[q][1]);
+          const double d0 = (s.centre[i] - s.centre[j]).norm();
+          double bound_mm = 0.0;
+          for (std::size_t p = 0; p < perturbed.size(); ++p) {
+            bound_mm += 3.0 * MmFromM(std::abs((s.shifted[i][p] - s.shifted[j][p]).norm() - d0));
+          }
+          distance_bound_mm[q] = std::max(distance_bound_mm[q], bound_mm);
+        }
+      }
+    }
+  }
+  ASSERT_EQ(he.distances.size(), ht.distances.size());
+  for (std::size_t q = 0; q < he.distances.size(); ++q) {
+    const double difference_mm =
+        std::abs(he.distances[q].measured_mm.mean - ht.distances[q].measured_mm.mean);
+    EXPECT_GT(distance_bound_mm[q], 0.0);
+    EXPECT_LT(difference_mm, distance_bound_mm[q]) << he.distances[q].pair;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AvailableDetectors, MarkerAccuracyTest,

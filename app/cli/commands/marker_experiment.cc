@@ -83,6 +83,21 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
                            " does not apply to experiment marker-accuracy");
     }
   }
+  experiments::MarkerAccuracyOptions options;
+  if (const auto rig = args.Value("rig")) {
+    const auto choice = experiments::ParseRigChoice(*rig);
+    if (!choice) {
+      ThrowBadInput("option --rig expects estimated, true or both, got '" + *rig +
+                    "' (estimated: calibrate the pair from rendered views first and measure "
+                    "with that; true: the simulator's rig, a reference only)");
+    }
+    options.rigs = *choice;
+  }
+  if (options.rigs == experiments::RigChoice::kTrue && args.Has("calibration-views")) {
+    ThrowBadInput("option --calibration-views needs --rig estimated or both (with --rig true "
+                  "nothing is calibrated)");
+  }
+  options.calibration.views = CountOption(args, "calibration-views", 60, 6, 500);
   const std::string type_name = args.Required("type");
   const auto type = markers::ParseMarkerType(type_name);
   if (!type) {
@@ -90,8 +105,8 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
                          type_name + "'");
   }
   const sim::Scenario scenario = LoadScenarioOption(args, 2560, 2048, true);
-  experiments::MarkerAccuracyOptions options;
   options.seed = scenario.seed;
+  options.calibration.seed = scenario.seed;
   options.static_detections = CountOption(args, "static", 70, 2, 10000);
   options.placements = CountOption(args, "placements", 70, 3, 10000);
   // The thesis ran the height study (5.5.5) with the FPM only; the other types at 450 mm.
@@ -115,7 +130,8 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunClutter(const ParsedArgs& args, CommandContext& context) {
-  for (const char* option : {"type", "static", "placements", "heights"}) {
+  for (const char* option :
+       {"type", "static", "placements", "heights", "rig", "calibration-views"}) {
     if (args.Has(option)) {
       ThrowBadInput(std::string("option --") + option +
                            " does not apply to experiment marker-clutter");
@@ -153,7 +169,8 @@ bool IsMarkerExperiment(const std::string& name) {
 
 int RunMarkerExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"out", "type", "scenario", "seed", "width", "height",
-                                              "static", "placements", "heights", "scenes"},
+                                              "static", "placements", "heights", "scenes", "rig",
+                                              "calibration-views"},
                                              {}});
   if (args.positionals().size() != 1) {
     ThrowBadInput("experiment needs exactly one NAME");
