@@ -26,11 +26,11 @@ struct ThesisRow {
   std::array<double, 6> rep_tol;
   std::array<double, 3> plane_range;
   std::array<double, 3> plane_tol;
-  double distance_tol;   // "tol (± x mm)" of the distance evaluation
-  double max_mean_dev;   // |170 - mean| used in Eq. 108/112/116/120
+  double distance_tol;  // "tol (± x mm)" of the distance evaluation
+  double max_mean_dev;  // |170 - mean| used in Eq. 108/112/116/120
   double tol_xy_w;
   double tol_xy_b;
-  double tol_w;          // Table 55
+  double tol_w;  // Table 55
   double tol_b;
   const char* source;
 };
@@ -38,21 +38,52 @@ struct ThesisRow {
 std::optional<ThesisRow> ThesisReference(MarkerType type) {
   switch (type) {
     case MarkerType::kArtmMono:
-      return ThesisRow{{0.04, 0.06, 0.37, 0.34, 0.31, 0.04}, {0.04, 0.06, 0.36, 0.32, 0.3, 0.05},
-                       {2.4, 1.7, 1.4}, {2.3, 1.8, 1.5}, 3.6, 0.6, 1.3, 0.9, 2.6, 2.5,
+      return ThesisRow{{0.04, 0.06, 0.37, 0.34, 0.31, 0.04},
+                       {0.04, 0.06, 0.36, 0.32, 0.3, 0.05},
+                       {2.4, 1.7, 1.4},
+                       {2.3, 1.8, 1.5},
+                       3.6,
+                       0.6,
+                       1.3,
+                       0.9,
+                       2.6,
+                       2.5,
                        "Table 17, Figure 99, Eq. 108-111, Table 55"};
     case MarkerType::kArtmBinocular:
-      return ThesisRow{{0.01, 0.01, 0.06, 0.2, 0.2, 0.05}, {0.02, 0.02, 0.06, 0.2, 0.2, 0.06},
-                       {0.37, 0.65, 0.73}, {0.37, 0.57, 0.68}, 0.33, 0.02, 0.14, 0.08, 0.40, 0.38,
+      return ThesisRow{{0.01, 0.01, 0.06, 0.2, 0.2, 0.05},
+                       {0.02, 0.02, 0.06, 0.2, 0.2, 0.06},
+                       {0.37, 0.65, 0.73},
+                       {0.37, 0.57, 0.68},
+                       0.33,
+                       0.02,
+                       0.14,
+                       0.08,
+                       0.40,
+                       0.38,
                        "Table 18, Figure 102, Eq. 112-115, Table 55"};
     case MarkerType::kQrcm:
       return ThesisRow{{0.004, 0.007, 0.02, 0.023, 0.031, 0.007},
-                       {0.005, 0.01, 0.02, 0.025, 0.035, 0.01}, {0.48, 0.55, 0.74},
-                       {0.37, 0.57, 0.6}, 0.33, 0.10, 0.18, 0.08, 0.41, 0.38,
+                       {0.005, 0.01, 0.02, 0.025, 0.035, 0.01},
+                       {0.48, 0.55, 0.74},
+                       {0.37, 0.57, 0.6},
+                       0.33,
+                       0.10,
+                       0.18,
+                       0.08,
+                       0.41,
+                       0.38,
                        "Table 19, Figure 106, Eq. 116-119, Table 55"};
     case MarkerType::kFpm:
-      return ThesisRow{{0.01, 0.02, 0.06, 0.16, 0.20, 0.06}, {0.015, 0.03, 0.06, 0.13, 0.1, 0.04},
-                       {0.27, 0.37, 0.44}, {0.25, 0.38, 0.42}, 0.17, 0.02, 0.10, 0.04, 0.27, 0.25,
+      return ThesisRow{{0.01, 0.02, 0.06, 0.16, 0.20, 0.06},
+                       {0.015, 0.03, 0.06, 0.13, 0.1, 0.04},
+                       {0.27, 0.37, 0.44},
+                       {0.25, 0.38, 0.42},
+                       0.17,
+                       0.02,
+                       0.10,
+                       0.04,
+                       0.27,
+                       0.25,
                        "Table 20, Figure 110, Eq. 120-123, Table 55"};
     default:
       return std::nullopt;  // AprilTag and ArUco were not part of the thesis
@@ -185,13 +216,13 @@ struct HeightData {
   std::vector<PlatePoses> static_poses;  // per grab
   std::vector<Pose> static_truth;        // per marker
   std::vector<PlatePoses> placement_poses;
-  std::vector<std::vector<Pose>> placement_truth;     // per placement, per marker
-  std::vector<std::vector<bool>> placement_in_view;   // per placement, per marker
+  std::vector<std::vector<Pose>> placement_truth;    // per placement, per marker
+  std::vector<std::vector<bool>> placement_in_view;  // per placement, per marker
 };
 
 HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
-                      const MarkerAccuracyOptions& options, const StereoRig& rig,
-                      double height_mm, bool all_four) {
+                      const MarkerAccuracyOptions& options, const StereoRig& rig, double height_mm,
+                      bool all_four) {
   HeightResult r;
   r.height_mm = height_mm;
   r.all_four_required = all_four;
@@ -269,11 +300,12 @@ HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
                                  plate.true_plate_from_marker[j].translation())
                                     .norm());
     row.mean_error_mm = row.measured_mm.mean - row.as_printed_mm;
-    for (const double d : distances[q]) pooled_sq += (d - row.measured_mm.mean) * (d - row.measured_mm.mean);
+    for (const double d : distances[q])
+      pooled_sq += (d - row.measured_mm.mean) * (d - row.measured_mm.mean);
     pooled_n += static_cast<int>(distances[q].size());
     ++pooled_groups;
-    r.max_abs_mean_deviation_mm = std::max(r.max_abs_mean_deviation_mm,
-                                           std::abs(options.plate.spacing_mm - row.measured_mm.mean));
+    r.max_abs_mean_deviation_mm = std::max(
+        r.max_abs_mean_deviation_mm, std::abs(options.plate.spacing_mm - row.measured_mm.mean));
     r.distances.push_back(row);
   }
   if (pooled_n > pooled_groups) {
@@ -336,10 +368,10 @@ std::vector<std::string> MarkerAccuracyOptions::Validate() const {
         "margin_px: must be >= 0, got " + std::to_string(margin_px));
   check(max_placement_tries >= placements,
         "max_placement_tries: must be >= placements, got " + std::to_string(max_placement_tries));
-  check(plate.spacing_mm > 0.0, "plate.spacing_mm: must be > 0, got " +
-                                    std::to_string(plate.spacing_mm));
-  check(plate.tolerance_mm >= 0.0, "plate.tolerance_mm: must be >= 0, got " +
-                                       std::to_string(plate.tolerance_mm));
+  check(plate.spacing_mm > 0.0,
+        "plate.spacing_mm: must be > 0, got " + std::to_string(plate.spacing_mm));
+  check(plate.tolerance_mm >= 0.0,
+        "plate.tolerance_mm: must be >= 0, got " + std::to_string(plate.tolerance_mm));
   if (rigs != RigChoice::kTrue) {
     for (const auto& p : calibration.Validate()) problems.push_back("calibration." + p);
   }
@@ -518,15 +550,16 @@ MarkerAccuracyResult RunMarkerAccuracyWithCalibration(const sim::Scenario& scena
           Evaluate(data[m], plate, options, *detector.variants[m].rig, height_mm, all_four));
     }
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
 // --- output ---------------------------------------------------------------------------------
 namespace {
 
-nlohmann::json ToJson(const std::array<double, 6>& a) { return {a[0], a[1], a[2], a[3], a[4], a[5]}; }
+nlohmann::json ToJson(const std::array<double, 6>& a) {
+  return {a[0], a[1], a[2], a[3], a[4], a[5]};
+}
 nlohmann::json ToJson(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 nlohmann::json ToJson(const GroundTruthErrors& e) {
@@ -584,48 +617,6 @@ nlohmann::json ToJson(const HeightResult& h) {
             {"distance_vs_printed_rms_mm", h.distance_truth_rms_mm},
             {"distance_vs_printed_max_mm", h.distance_truth_max_mm},
             {"true_points_off_plane_rms_mm", h.true_plane_rms_mm}}}};
-}
-
-nlohmann::json RigJson(const StereoRig& rig) {
-  const auto camera = [](const CameraModel& c) {
-    return nlohmann::json{{"fx", c.intrinsics().fx}, {"fy", c.intrinsics().fy},
-                          {"cx", c.intrinsics().cx}, {"cy", c.intrinsics().cy},
-                          {"k1", c.distortion().k1}, {"k2", c.distortion().k2},
-                          {"k3", c.distortion().k3}, {"p1", c.distortion().p1},
-                          {"p2", c.distortion().p2}};
-  };
-  const Vector6d rfl = rig.right_from_left().ToXyzMmEulerDeg();
-  return {{"baseline_mm", MmFromM(rig.BaselineM())},
-          {"left", camera(rig.left())},
-          {"right", camera(rig.right())},
-          {"right_from_left_xyz_mm_abg_deg", {rfl[0], rfl[1], rfl[2], rfl[3], rfl[4], rfl[5]}}};
-}
-
-nlohmann::json CalibrationJson(const RenderedCalibration& c, const RenderedCalibrationOptions& o) {
-  return {{"how", "stereo-accuracy pipeline: circle-mark plate views rendered with the "
-                  "scenario's rig, DetectCirclePlate, CalibrateWithPerspectiveCorrection"},
-          {"views_requested", o.views},
-          {"max_tilt_deg", o.max_tilt_deg},
-          {"perspective_iterations", o.perspective_iterations},
-          {"views_rendered", c.views_rendered},
-          {"views_detected", c.views_detected},
-          {"views_used", c.views_used},
-          {"rms_px", c.rms_px},
-          {"mean_error_left_px", c.mean_error_left_px},
-          {"mean_error_right_px", c.mean_error_right_px},
-          {"rectification_error_px", c.rectification_error_px},
-          {"left_parameter_std", c.left_parameter_std},
-          {"right_parameter_std", c.right_parameter_std},
-          {"extrinsic_std_rad_m", c.extrinsic_std},
-          {"estimated_rig", RigJson(c.rig)},
-          {"true_rig", RigJson(c.true_rig)},
-          {"error_vs_truth",
-           {{"baseline_mm", c.baseline_error_mm},
-            {"right_from_left_translation_mm", c.right_from_left_translation_error_mm},
-            {"right_from_left_rotation_deg", c.right_from_left_rotation_error_deg},
-            {"fx_left_px", c.fx_left_error_px},
-            {"fx_right_px", c.fx_right_error_px}}},
-          {"seconds", c.seconds}};
 }
 
 std::string RowTitle(const MethodResult& m) {
@@ -706,8 +697,8 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       {"static_detections", options.static_detections},
       {"placements", options.placements},
       {"max_yaw_deg", options.max_yaw_deg},
-      {"plate", {{"spacing_mm", options.plate.spacing_mm},
-                 {"tolerance_mm", options.plate.tolerance_mm}}},
+      {"plate",
+       {{"spacing_mm", options.plate.spacing_mm}, {"tolerance_mm", options.plate.tolerance_mm}}},
       {"notes",
        "tol = 5.01 sigma (statistics.h). tol_rep: worst of the four markers per component. "
        "tol_xy_w/b follow Eq. 108-123 as printed (tol's ± value used where Eq. 98 has the full "
@@ -720,7 +711,7 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
                : options.rigs == RigChoice::kEstimated ? "estimated"
                                                        : "true"},
       {"calibration", result.calibration
-                          ? CalibrationJson(*result.calibration, options.calibration)
+                          ? nlohmann::json::parse(RenderedCalibrationJson(*result.calibration))
                           : nlohmann::json(nullptr)},
       {"methods", methods},
       {"thesis", thesis_json}};
@@ -732,12 +723,12 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
   if (result.calibration) {
     const RenderedCalibration& c = *result.calibration;
     md << "Stereo rig calibrated from " << c.views_rendered << " rendered plate views ("
-       << c.views_detected << " detected in both images, " << c.views_used
-       << " used): RMS " << Fmt(c.rms_px, 4) << " px, mean error left / right "
-       << Fmt(c.mean_error_left_px, 4) << " / " << Fmt(c.mean_error_right_px, 4)
-       << " px (Table 7), rectification error " << Fmt(c.rectification_error_px, 4)
-       << " px (Eq. 39). Against the truth: baseline " << Fmt(c.baseline_error_mm, 4)
-       << " mm, right_from_left " << Fmt(c.right_from_left_translation_error_mm, 4) << " mm / "
+       << c.views_detected << " detected in both images, " << c.views_used << " used): RMS "
+       << Fmt(c.rms_px, 4) << " px, mean error left / right " << Fmt(c.mean_error_left_px, 4)
+       << " / " << Fmt(c.mean_error_right_px, 4) << " px (Table 7), rectification error "
+       << Fmt(c.rectification_error_px, 4) << " px (Eq. 39). Against the truth: baseline "
+       << Fmt(c.baseline_error_mm, 4) << " mm, right_from_left "
+       << Fmt(c.right_from_left_translation_error_mm, 4) << " mm / "
        << Fmt(c.right_from_left_rotation_error_deg, 5) << " deg, fx left / right "
        << Fmt(c.fx_left_error_px, 3) << " / " << Fmt(c.fx_right_error_px, 3) << " px.\n\n";
   } else {
@@ -753,8 +744,8 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       md << "| " << RigSourceLabel(m.rig_source) << " | " << m.method << " | "
          << Fmt(h.height_mm, 0) << " | " << Fmt(h.repeatability.tol[2]) << " | "
          << Fmt(h.distance_tol_mm) << " | " << Fmt(h.max_abs_mean_deviation_mm) << " | "
-         << Fmt(h.tol_xy_w_mm) << " | " << Fmt(h.plane_tol[0]) << " | " << Fmt(h.tol_w_mm)
-         << " | " << Fmt(h.placement_truth.mean_translation_mm) << " / "
+         << Fmt(h.tol_xy_w_mm) << " | " << Fmt(h.plane_tol[0]) << " | " << Fmt(h.tol_w_mm) << " | "
+         << Fmt(h.placement_truth.mean_translation_mm) << " / "
          << Fmt(h.placement_truth.max_translation_mm) << " | " << Fmt(h.distance_truth_rms_mm)
          << " |\n";
     }
@@ -773,7 +764,8 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
     if (ref != nullptr) {
       md << "Repeatability at " << Fmt(ref->height_mm, 0) << " mm (Tables 17-20), "
          << ref->detected_static << "/" << ref->expected_static << " detections\n\n"
-         << "| | X [mm] | Y [mm] | Z [mm] | α [°] | β [°] | γ [°] |\n|---|---|---|---|---|---|---|\n"
+         << "| | X [mm] | Y [mm] | Z [mm] | α [°] | β [°] | γ [°] "
+            "|\n|---|---|---|---|---|---|---|\n"
          << Row("range_rep", V(ref->repeatability.range), 4)
          << Row("tol_rep ±", V(ref->repeatability.tol), 4);
       if (thesis) {
@@ -783,19 +775,22 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       md << "\nDistances over " << ref->placements << " placements ("
          << ref->detected_placement_markers << "/" << ref->expected_placement_markers
          << " markers found), nominal " << Fmt(options.plate.spacing_mm, 1) << " mm\n\n"
-         << "| pair | n | mean | min | max | as printed | mean - printed |\n|---|---|---|---|---|---|---|\n";
+         << "| pair | n | mean | min | max | as printed | mean - printed "
+            "|\n|---|---|---|---|---|---|---|\n";
       for (const auto& d : ref->distances) {
         md << "| " << d.pair << " | " << d.measured_mm.count << " | " << Fmt(d.measured_mm.mean)
            << " | " << Fmt(d.measured_mm.min) << " | " << Fmt(d.measured_mm.max) << " | "
            << Fmt(d.as_printed_mm) << " | " << Fmt(d.mean_error_mm) << " |\n";
       }
-      md << "\n| | tol ± | max abs(170-mean) | tol_XY_w | tol_XY_b | tol_Z | tol_w (Table 55) | tol_b |\n"
+      md << "\n| | tol ± | max abs(170-mean) | tol_XY_w | tol_XY_b | tol_Z | tol_w (Table 55) | "
+            "tol_b |\n"
             "|---|---|---|---|---|---|---|---|\n"
          << Row("sim", {ref->distance_tol_mm, ref->max_abs_mean_deviation_mm, ref->tol_xy_w_mm,
                         ref->tol_xy_b_mm, ref->plane_tol[0], ref->tol_w_mm, ref->tol_b_mm});
       if (thesis) {
-        md << Row("thesis", {thesis->distance_tol, thesis->max_mean_dev, thesis->tol_xy_w,
-                             thesis->tol_xy_b, thesis->plane_tol[0], thesis->tol_w, thesis->tol_b},
+        md << Row("thesis",
+                  {thesis->distance_tol, thesis->max_mean_dev, thesis->tol_xy_w, thesis->tol_xy_b,
+                   thesis->plane_tol[0], thesis->tol_w, thesis->tol_b},
                   2);
       }
       md << "\n(Eq. 98 read with the full width 2·tol: tol_XY_w " << Fmt(ref->tol_xy_w_strict_mm)
@@ -838,10 +833,10 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
           "all four |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& h : m.heights) {
       md << "| " << Fmt(h.height_mm, 0) << " | " << h.static_truth.count << " | "
-         << Fmt(h.static_truth.mean_translation_mm) << " / " << Fmt(h.static_truth.max_translation_mm)
-         << " | " << Fmt(h.static_truth.mean_rotation_deg) << " | " << h.placement_truth.count
-         << " | " << Fmt(h.placement_truth.mean_translation_mm) << " / "
-         << Fmt(h.placement_truth.rms_translation_mm) << " / "
+         << Fmt(h.static_truth.mean_translation_mm) << " / "
+         << Fmt(h.static_truth.max_translation_mm) << " | " << Fmt(h.static_truth.mean_rotation_deg)
+         << " | " << h.placement_truth.count << " | " << Fmt(h.placement_truth.mean_translation_mm)
+         << " / " << Fmt(h.placement_truth.rms_translation_mm) << " / "
          << Fmt(h.placement_truth.max_translation_mm) << " | "
          << Fmt(h.placement_truth.max_rotation_deg) << " | " << Fmt(h.distance_truth_rms_mm)
          << " / " << Fmt(h.distance_truth_max_mm) << " | " << (h.all_four_required ? "yes" : "no")

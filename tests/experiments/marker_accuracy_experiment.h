@@ -52,17 +52,17 @@ std::string_view RigSourceName(RigSource source);                // "estimated",
 std::string_view RigSourceLabel(RigSource source);
 
 struct MarkerAccuracyOptions {
-  int static_detections = 70;                 // grabs of the static plate (Tables 17–21)
-  int placements = 70;                        // random plate positions in the plane
+  int static_detections = 70;  // grabs of the static plate (Tables 17–21)
+  int placements = 70;         // random plate positions in the plane
   std::vector<double> heights_mm = {300.0, 450.0, 600.0};  // detection heights (5.5.5)
-  double reference_height_mm = 450.0;         // the height of Tables 17–20 and 55
-  double max_yaw_deg = 30.0;                  // random in-plane rotation of the plate, ± deg
-  double margin_px = 12.0;                    // a marker counts as in view with this margin
-  int max_placement_tries = 20000;            // rejection sampling of in-view placements
+  double reference_height_mm = 450.0;                      // the height of Tables 17–20 and 55
+  double max_yaw_deg = 30.0;        // random in-plane rotation of the plate, ± deg
+  double margin_px = 12.0;          // a marker counts as in view with this margin
+  int max_placement_tries = 20000;  // rejection sampling of in-view placements
   MarkerPlateOptions plate;
-  std::uint64_t seed = 1;                     // placements, print errors and noise derive from it
-  RigChoice rigs = RigChoice::kBoth;          // estimated (the result) and/or true (reference)
-  RenderedCalibrationOptions calibration;     // how the estimated rig is calibrated
+  std::uint64_t seed = 1;                  // placements, print errors and noise derive from it
+  RigChoice rigs = RigChoice::kBoth;       // estimated (the result) and/or true (reference)
+  RenderedCalibrationOptions calibration;  // how the estimated rig is calibrated
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -92,9 +92,9 @@ struct DistanceRow {
 
 struct HeightResult {
   double height_mm = 0.0;
-  int expected_static = 0;       // markers x grabs
+  int expected_static = 0;  // markers x grabs
   int detected_static = 0;
-  Spread6 repeatability;         // worst of the four markers per component
+  Spread6 repeatability;  // worst of the four markers per component
   std::vector<Spread6> repeatability_per_marker;
   GroundTruthErrors static_truth;
 
@@ -103,7 +103,7 @@ struct HeightResult {
   int expected_placement_markers = 0;
   int detected_placement_markers = 0;
   std::vector<DistanceRow> distances;
-  double distance_tol_mm = 0.0;          // ± tol of the distances about their pair means
+  double distance_tol_mm = 0.0;            // ± tol of the distances about their pair means
   double max_abs_mean_deviation_mm = 0.0;  // max |170 - mean|
   // Eq. 108/112/116/120 as printed: (max dev + mtol/2 + tol/2) / 2 with tol its ± value.
   double tol_xy_w_mm = 0.0;
@@ -119,13 +119,13 @@ struct HeightResult {
   GroundTruthErrors placement_truth;
   double distance_truth_rms_mm = 0.0;  // measured - as printed, over every distance
   double distance_truth_max_mm = 0.0;
-  double true_plane_rms_mm = 0.0;      // true marker positions off the fitted plane (sanity: 0)
+  double true_plane_rms_mm = 0.0;  // true marker positions off the fitted plane (sanity: 0)
 };
 
 struct MethodResult {
   std::string method;  // "rigid-fit", "thesis-frame", "mono-pnp"
   RigSource rig_source = RigSource::kEstimated;
-  StereoRig rig;       // the rig this row measured with (the estimate or the truth)
+  StereoRig rig;  // the rig this row measured with (the estimate or the truth)
   std::vector<HeightResult> heights;
 };
 

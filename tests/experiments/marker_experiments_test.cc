@@ -86,9 +86,11 @@ TEST(MarkerPlate, FourMarkersAt170mmWithinThePrintTolerance) {
     const auto i = static_cast<std::size_t>(pair[0]);
     const auto j = static_cast<std::size_t>(pair[1]);
     const double nominal = MmFromM((plate.nominal_plate_from_marker[i].translation() -
-                                    plate.nominal_plate_from_marker[j].translation()).norm());
+                                    plate.nominal_plate_from_marker[j].translation())
+                                       .norm());
     const double truth = MmFromM((plate.true_plate_from_marker[i].translation() -
-                                  plate.true_plate_from_marker[j].translation()).norm());
+                                  plate.true_plate_from_marker[j].translation())
+                                     .norm());
     EXPECT_NEAR(nominal, 170.0, 1e-9);
     EXPECT_LE(std::abs(truth - nominal), 0.1 + 1e-12);
     max_error_mm = std::max(max_error_mm, std::abs(truth - nominal));
@@ -128,7 +130,7 @@ TEST(PlateBench, CentredPlateIsInViewAtTheDetectionHeight) {
   const FramePair a = bench.Expose(1);
   const FramePair b = bench.Expose(2);
   ASSERT_EQ(a.left.width, 640);
-  EXPECT_NE(a.left.pixels, b.left.pixels);  // a new noise draw per grab
+  EXPECT_NE(a.left.pixels, b.left.pixels);                // a new noise draw per grab
   EXPECT_EQ(a.left.pixels, bench.Expose(1).left.pixels);  // deterministic
 }
 
@@ -191,6 +193,31 @@ TEST(RenderedCalibrationOptions, ValidateNamesEveryBadField) {
   EXPECT_THROW(CalibrateRigFromRenders(TestScenario(), o), std::invalid_argument);
 }
 
+TEST(RenderedCalibration, JsonRoundTripKeepsTheRigs) {
+  const RenderedCalibration& c = TestCalibration();
+  const RenderedCalibration back = RenderedCalibrationFromJson(RenderedCalibrationJson(c));
+  EXPECT_EQ(back.options.views, c.options.views);
+  EXPECT_EQ(back.views_used, c.views_used);
+  EXPECT_EQ(back.rms_px, c.rms_px);
+  EXPECT_EQ(back.extrinsic_std, c.extrinsic_std);
+  EXPECT_EQ(back.rig.left().Parameters(), c.rig.left().Parameters());
+  EXPECT_EQ(back.true_rig.right().Parameters(), c.true_rig.right().Parameters());
+  EXPECT_TRUE(back.rig.right_from_left().IsApprox(c.rig.right_from_left(), 1e-15, 1e-12));
+  // An experiment output holding it under "calibration" reads too; a broken one names the field.
+  EXPECT_EQ(
+      RenderedCalibrationFromJson("{\"calibration\": " + RenderedCalibrationJson(c) + "}").rms_px,
+      c.rms_px);
+  try {
+    RenderedCalibrationFromJson("{\"calibration\": {\"views_requested\": 60}}");
+    FAIL() << "expected BadInput";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("calibration.max_tilt_deg: missing"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(RenderedCalibrationFromJson("{\"calibration\": null}"), std::invalid_argument);
+  EXPECT_THROW(RenderedCalibrationFromJson("not json"), std::invalid_argument);
+}
+
 // The estimated rig comes from the renders: close to the truth, within the uncertainty the
 // solver reports (3 sigma of the norm), but not equal to it.
 TEST(RenderedCalibration, EstimatesTheRigWithinItsReportedUncertainty) {
@@ -226,7 +253,7 @@ TEST(RenderedCalibration, EstimatesTheRigWithinItsReportedUncertainty) {
     EXPECT_TRUE(left || extrinsic || p.parameter.rfind("right.", 0) == 0) << p.parameter;
     const bool changed = !(p.rig.left().Parameters() == c.rig.left().Parameters() &&
                            p.rig.right().Parameters() == c.rig.right().Parameters() &&
-                           p.rig.right_from_left().IsApprox(c.rig.right_from_left(), 0.0, 0.0));
+                           p.rig.right_from_left().IsApprox(c.rig.right_from_left(), 1e-15, 1e-15));
     EXPECT_TRUE(changed) << p.parameter;
   }
 }
@@ -334,8 +361,7 @@ TEST(MarkerAccuracy, EstimatedRigAgreesWithTheTrueRigWithinTheCalibrationUncerta
   options.static_detections = 3;
   options.placements = 3;
   options.heights_mm = {450.0};
-  const MarkerAccuracyResult r =
-      RunMarkerAccuracyWithCalibration(scenario, kit, options, &c);
+  const MarkerAccuracyResult r = RunMarkerAccuracyWithCalibration(scenario, kit, options, &c);
   ASSERT_EQ(r.methods.size(), 4u);  // estimated, true x rigid-fit, thesis-frame
   const MethodResult& estimated = r.methods[0];
   const MethodResult& truth = r.methods[2];
@@ -344,7 +370,7 @@ TEST(MarkerAccuracy, EstimatedRigAgreesWithTheTrueRigWithinTheCalibrationUncerta
   ASSERT_EQ(estimated.method, truth.method);
   // The rig used: the calibration's estimate, a small non-zero distance from the truth.
   EXPECT_EQ(estimated.rig.left().Parameters(), c.rig.left().Parameters());
-  EXPECT_TRUE(estimated.rig.right_from_left().IsApprox(c.rig.right_from_left(), 0.0, 0.0));
+  EXPECT_TRUE(estimated.rig.right_from_left().IsApprox(c.rig.right_from_left(), 1e-15, 1e-15));
   EXPECT_EQ(truth.rig.left().Parameters(), c.true_rig.left().Parameters());
   const double baseline_difference_mm =
       std::abs(MmFromM(estimated.rig.BaselineM() - truth.rig.BaselineM()));

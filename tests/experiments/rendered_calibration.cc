@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 
@@ -49,6 +50,7 @@ RenderedCalibration CalibrateRigFromRenders(const sim::Scenario& scenario,
   const std::vector<Pose> placements = CalibrationPlacements(placement_options);
 
   RenderedCalibration out;
+  out.options = options;
   const sim::Scenario& s = plate_scene.scenario;
   out.true_rig = StereoRig(s.rig.left.Model(), s.rig.right.Model(), s.right_from_left());
   Pose world_from_left = Pose::Identity();
@@ -98,6 +100,134 @@ RenderedCalibration CalibrateRigFromRenders(const sim::Scenario& scenario,
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   progress.Report(1.0, "calibration solved");
   return out;
+}
+
+namespace {
+
+nlohmann::json RigJson(const StereoRig& rig) {
+  const auto camera = [](const CameraModel& c) {
+    return nlohmann::json{{"width", c.width()},
+                          {"height", c.height()},
+                          {"parameters_fx_fy_cx_cy_skew_k1_k2_k3_p1_p2", c.Parameters()}};
+  };
+  const Pose& rfl = rig.right_from_left();
+  const Eigen::Vector3d t = rfl.translation();
+  const Eigen::Vector3d r = rfl.RotationVector();
+  const Vector6d xyz_abg = rfl.ToXyzMmEulerDeg();
+  return {{"baseline_mm", MmFromM(rig.BaselineM())},
+          {"left", camera(rig.left())},
+          {"right", camera(rig.right())},
+          {"right_from_left_translation_m", {t.x(), t.y(), t.z()}},
+          {"right_from_left_rotation_vector_rad", {r.x(), r.y(), r.z()}},
+          {"right_from_left_xyz_mm_abg_deg",
+           {xyz_abg[0], xyz_abg[1], xyz_abg[2], xyz_abg[3], xyz_abg[4], xyz_abg[5]}}};
+}
+
+const nlohmann::json& Field(const nlohmann::json& j, const std::string& key,
+                            const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) ThrowBadInput(where + "." + key + ": missing");
+  return j.at(key);
+}
+
+StereoRig RigFromJson(const nlohmann::json& j, const std::string& where) {
+  try {
+    const auto camera = [&](const std::string& side) {
+      const nlohmann::json& c = Field(j, side, where);
+      return CameraModel::FromParameters(
+          Field(c, "width", where + "." + side).get<int>(),
+          Field(c, "height", where + "." + side).get<int>(),
+          Field(c, "parameters_fx_fy_cx_cy_skew_k1_k2_k3_p1_p2", where + "." + side)
+              .get<std::vector<double>>());
+    };
+    const auto t = Field(j, "right_from_left_translation_m", where).get<std::vector<double>>();
+    const auto r =
+        Field(j, "right_from_left_rotation_vector_rad", where).get<std::vector<double>>();
+    if (t.size() != 3 || r.size() != 3) {
+      ThrowBadInput(where + ": right_from_left needs 3 translation and 3 rotation values");
+    }
+    return StereoRig(camera("left"), camera("right"),
+                     Pose::FromTranslationRotationVector({t[0], t[1], t[2]}, {r[0], r[1], r[2]}));
+  } catch (const nlohmann::json::exception& e) {
+    ThrowBadInput(where + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+std::string RenderedCalibrationJson(const RenderedCalibration& c) {
+  const nlohmann::json j = {
+      {"how",
+       "stereo-accuracy pipeline: circle-mark plate views rendered with the scenario's "
+       "rig, DetectCirclePlate, CalibrateWithPerspectiveCorrection"},
+      {"views_requested", c.options.views},
+      {"max_tilt_deg", c.options.max_tilt_deg},
+      {"perspective_iterations", c.options.perspective_iterations},
+      {"placement_seed", c.options.seed},
+      {"views_rendered", c.views_rendered},
+      {"views_detected", c.views_detected},
+      {"views_used", c.views_used},
+      {"rms_px", c.rms_px},
+      {"mean_error_left_px", c.mean_error_left_px},
+      {"mean_error_right_px", c.mean_error_right_px},
+      {"rectification_error_px", c.rectification_error_px},
+      {"left_parameter_std", c.left_parameter_std},
+      {"right_parameter_std", c.right_parameter_std},
+      {"extrinsic_std_rad_m", c.extrinsic_std},
+      {"estimated_rig", RigJson(c.rig)},
+      {"true_rig", RigJson(c.true_rig)},
+      {"error_vs_truth",
+       {{"baseline_mm", c.baseline_error_mm},
+        {"right_from_left_translation_mm", c.right_from_left_translation_error_mm},
+        {"right_from_left_rotation_deg", c.right_from_left_rotation_error_deg},
+        {"fx_left_px", c.fx_left_error_px},
+        {"fx_right_px", c.fx_right_error_px}}},
+      {"seconds", c.seconds}};
+  return j.dump(2);
+}
+
+RenderedCalibration RenderedCalibrationFromJson(const std::string& text) {
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    ThrowBadInput(std::string("calibration JSON: ") + e.what());
+  }
+  const nlohmann::json& j = root.contains("calibration") ? root["calibration"] : root;
+  if (j.is_null()) {
+    ThrowBadInput("calibration JSON: \"calibration\" is null (the run used --rig true)");
+  }
+  const std::string w = "calibration";
+  RenderedCalibration c;
+  try {
+    c.options.views = Field(j, "views_requested", w).get<int>();
+    c.options.max_tilt_deg = Field(j, "max_tilt_deg", w).get<double>();
+    c.options.perspective_iterations = Field(j, "perspective_iterations", w).get<int>();
+    c.options.seed = Field(j, "placement_seed", w).get<std::uint64_t>();
+    c.views_rendered = Field(j, "views_rendered", w).get<int>();
+    c.views_detected = Field(j, "views_detected", w).get<int>();
+    c.views_used = Field(j, "views_used", w).get<int>();
+    c.rms_px = Field(j, "rms_px", w).get<double>();
+    c.mean_error_left_px = Field(j, "mean_error_left_px", w).get<double>();
+    c.mean_error_right_px = Field(j, "mean_error_right_px", w).get<double>();
+    c.rectification_error_px = Field(j, "rectification_error_px", w).get<double>();
+    c.left_parameter_std = Field(j, "left_parameter_std", w).get<std::vector<double>>();
+    c.right_parameter_std = Field(j, "right_parameter_std", w).get<std::vector<double>>();
+    c.extrinsic_std = Field(j, "extrinsic_std_rad_m", w).get<std::vector<double>>();
+    c.rig = RigFromJson(Field(j, "estimated_rig", w), w + ".estimated_rig");
+    c.true_rig = RigFromJson(Field(j, "true_rig", w), w + ".true_rig");
+    const nlohmann::json& e = Field(j, "error_vs_truth", w);
+    c.baseline_error_mm = Field(e, "baseline_mm", w).get<double>();
+    c.right_from_left_translation_error_mm =
+        Field(e, "right_from_left_translation_mm", w).get<double>();
+    c.right_from_left_rotation_error_deg =
+        Field(e, "right_from_left_rotation_deg", w).get<double>();
+    c.fx_left_error_px = Field(e, "fx_left_px", w).get<double>();
+    c.fx_right_error_px = Field(e, "fx_right_px", w).get<double>();
+    c.seconds = Field(j, "seconds", w).get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    ThrowBadInput(w + ": " + e.what());
+  }
+  return c;
 }
 
 std::vector<PerturbedRig> PerturbedRigs(const RenderedCalibration& c) {

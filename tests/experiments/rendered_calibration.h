@@ -34,8 +34,9 @@ struct RenderedCalibrationOptions {
 };
 
 struct RenderedCalibration {
-  StereoRig rig;       // the estimate: what measurements use
-  StereoRig true_rig;  // the scenario's rig: reference rows and comparisons only
+  RenderedCalibrationOptions options;  // what it was made with
+  StereoRig rig;                       // the estimate: what measurements use
+  StereoRig true_rig;                  // the scenario's rig: reference rows and comparisons only
   int views_rendered = 0;
   int views_detected = 0;           // plate found in both images
   int views_used = 0;               // used by the final solve in both cameras
@@ -64,6 +65,13 @@ struct RenderedCalibration {
 RenderedCalibration CalibrateRigFromRenders(const sim::Scenario& scenario,
                                             const RenderedCalibrationOptions& options,
                                             ProgressSink& progress = NullProgress::Instance());
+
+// JSON of everything above (rigs with full precision), and back: one calibration can serve several
+// experiment runs (`waymark-cli experiment marker-accuracy --calibration R.json`). The reader
+// accepts the object itself or an experiment output holding it under "calibration"; it throws
+// BadInput naming the field when something is missing.
+std::string RenderedCalibrationJson(const RenderedCalibration& calibration);
+RenderedCalibration RenderedCalibrationFromJson(const std::string& json);
 
 // The estimated rig with one calibrated parameter moved by its reported standard deviation, for
 // every parameter with a non-zero one ("left.fx", "right_from_left.ty", ...). A quantity q

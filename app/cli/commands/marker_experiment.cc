@@ -3,8 +3,10 @@
 
 #include "app/cli/commands/marker_experiment.h"
 
+#include <cmath>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -34,7 +36,7 @@ int CountOption(const ParsedArgs& args, const std::string& name, int fallback, i
   if (!v) return fallback;
   if (*v < lo || *v > hi) {
     ThrowBadInput("option --" + name + " must be within " + std::to_string(lo) + ".." +
-                         std::to_string(hi) + ", got " + std::to_string(*v));
+                  std::to_string(hi) + ", got " + std::to_string(*v));
   }
   return static_cast<int>(*v);
 }
@@ -50,8 +52,10 @@ std::vector<double> ParseHeights(const std::string& text) {
       if (used != item.size() || !(v >= 150.0 && v <= 2000.0)) throw std::invalid_argument("bad");
       values.push_back(v);
     } catch (const std::exception&) {
-      ThrowBadInput("option --heights expects comma-separated heights in mm within "
-                           "150..2000, got '" + text + "'");
+      ThrowBadInput(
+          "option --heights expects comma-separated heights in mm within "
+          "150..2000, got '" +
+          text + "'");
     }
   }
   if (values.empty()) ThrowBadInput("option --heights is empty");
@@ -80,7 +84,7 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
   for (const char* option : {"scenes"}) {
     if (args.Has(option)) {
       ThrowBadInput(std::string("option --") + option +
-                           " does not apply to experiment marker-accuracy");
+                    " does not apply to experiment marker-accuracy");
     }
   }
   experiments::MarkerAccuracyOptions options;
@@ -93,16 +97,23 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
     }
     options.rigs = *choice;
   }
-  if (options.rigs == experiments::RigChoice::kTrue && args.Has("calibration-views")) {
-    ThrowBadInput("option --calibration-views needs --rig estimated or both (with --rig true "
-                  "nothing is calibrated)");
+  for (const char* option : {"calibration-views", "calibration"}) {
+    if (options.rigs == experiments::RigChoice::kTrue && args.Has(option)) {
+      ThrowBadInput(std::string("option --") + option +
+                    " needs --rig estimated or both (with --rig true nothing is calibrated)");
+    }
+  }
+  if (args.Has("calibration") && args.Has("calibration-views")) {
+    ThrowBadInput(
+        "options --calibration and --calibration-views exclude each other (the "
+        "calibration file says how many views it was made from)");
   }
   options.calibration.views = CountOption(args, "calibration-views", 60, 6, 500);
   const std::string type_name = args.Required("type");
   const auto type = markers::ParseMarkerType(type_name);
   if (!type) {
     ThrowBadInput("option --type expects artm-m, artm-b, qrcm, fpm, apriltag or aruco, got '" +
-                         type_name + "'");
+                  type_name + "'");
   }
   const sim::Scenario scenario = LoadScenarioOption(args, 2560, 2048, true);
   options.seed = scenario.seed;
@@ -124,17 +135,43 @@ int RunAccuracy(const ParsedArgs& args, CommandContext& context) {
     return kExitFailure;
   }
   StderrProgress progress(context.err);
-  const auto result = experiments::RunMarkerAccuracy(scenario, *kit, options, progress);
+  std::optional<experiments::RenderedCalibration> calibration;
+  if (const auto path = args.Value("calibration")) {
+    std::ifstream file(*path);
+    if (!file) {
+      ThrowBadInput("cannot read --calibration " + *path +
+                    " (expected the --out JSON of an earlier marker-accuracy run)");
+    }
+    std::stringstream text;
+    text << file.rdbuf();
+    calibration = experiments::RenderedCalibrationFromJson(text.str());
+    const auto& c = *calibration;
+    const StereoRig truth(scenario.rig.left.Model(), scenario.rig.right.Model(),
+                          scenario.right_from_left());
+    if (c.rig.left().width() != truth.left().width() ||
+        c.rig.left().height() != truth.left().height() ||
+        c.true_rig.left().Parameters() != truth.left().Parameters() ||
+        std::abs(c.true_rig.BaselineM() - truth.BaselineM()) > 1e-12) {
+      ThrowBadInput("--calibration " + *path + " was made for another scenario or resolution (" +
+                    std::to_string(c.rig.left().width()) + " x " +
+                    std::to_string(c.rig.left().height()) + "); calibrate again without it");
+    }
+    options.calibration = c.options;
+  }
+  const auto result = calibration
+                          ? experiments::RunMarkerAccuracyWithCalibration(scenario, *kit, options,
+                                                                          &*calibration, progress)
+                          : experiments::RunMarkerAccuracy(scenario, *kit, options, progress);
   Write(args, experiments::FormatMarkerAccuracy(result, options), context);
   return kExitOk;
 }
 
 int RunClutter(const ParsedArgs& args, CommandContext& context) {
   for (const char* option :
-       {"type", "static", "placements", "heights", "rig", "calibration-views"}) {
+       {"type", "static", "placements", "heights", "rig", "calibration-views", "calibration"}) {
     if (args.Has(option)) {
       ThrowBadInput(std::string("option --") + option +
-                           " does not apply to experiment marker-clutter");
+                    " does not apply to experiment marker-clutter");
     }
   }
   const sim::Scenario scenario = LoadScenarioOption(args, 640, 512, false);
@@ -170,7 +207,7 @@ bool IsMarkerExperiment(const std::string& name) {
 int RunMarkerExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"out", "type", "scenario", "seed", "width", "height",
                                               "static", "placements", "heights", "scenes", "rig",
-                                              "calibration-views"},
+                                              "calibration-views", "calibration"},
                                              {}});
   if (args.positionals().size() != 1) {
     ThrowBadInput("experiment needs exactly one NAME");
