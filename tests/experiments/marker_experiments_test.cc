@@ -295,8 +295,8 @@ TEST(Clutter, PatternsAreDeterministicAndVaried) {
 // the apparent size (a 0.1 px error on a 166 px side is 0.27 mm, more with the print error).
 class MarkerAccuracyTest : public ::testing::TestWithParam<markers::MarkerType> {};
 
-// The default row is measured with the rig calibrated from renders (end to end); the bounds are
-// far above the calibration's share (below 0.1 mm here, see the next test).
+// The rows are measured with the rig calibrated from renders (end to end); the bounds are far
+// above the calibration's share (about 0.1 mm here, see the next test).
 TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
   const markers::MarkerType type = GetParam();
   const sim::Scenario scenario = TestScenario();
@@ -304,15 +304,14 @@ TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
   options.static_detections = 4;
   options.placements = 4;
   options.heights_mm = {450.0};
+  options.rigs = RigChoice::kEstimated;
   SCOPED_TRACE(std::string(markers::MarkerTypeName(type)));
   const MarkerKit kit = *MakeMarkerKit(type, kTestWidth);
   const MarkerAccuracyResult r =
       RunMarkerAccuracyWithCalibration(scenario, kit, options, &TestCalibration());
-  const std::size_t per_rig = kit.binocular ? 2u : 1u;
-  ASSERT_EQ(r.methods.size(), 2 * per_rig);
-  for (std::size_t m = 0; m < r.methods.size(); ++m) {
-    EXPECT_EQ(r.methods[m].rig_source, m < per_rig ? RigSource::kEstimated : RigSource::kTrue);
-  }
+  // Both frame constructions, estimated rig only (the true-rig rows: next test).
+  ASSERT_EQ(r.methods.size(), kit.binocular ? 2u : 1u);
+  for (const MethodResult& m : r.methods) EXPECT_EQ(m.rig_source, RigSource::kEstimated);
   ASSERT_TRUE(r.calibration.has_value());
   const HeightResult& h = r.methods.front().heights.front();
   // Detection rates are the detectors' own tests' business (the experiment reports them);
@@ -339,9 +338,8 @@ TEST_P(MarkerAccuracyTest, MeasuresThePlate) {
   EXPECT_NE(report.json.find("\"thesis\""), std::string::npos);
   EXPECT_NE(report.json.find("\"rms_px\""), std::string::npos);
   EXPECT_NE(report.markdown.find("tol_w (Table 55)"), std::string::npos);
-  EXPECT_NE(report.markdown.find("true rig (reference, not reachable in practice)"),
-            std::string::npos);
   EXPECT_NE(report.markdown.find("calibrated from 12 rendered plate views"), std::string::npos);
+  EXPECT_EQ(report.markdown.find("true rig (reference"), std::string::npos);
 }
 
 // The estimated-rig path really measures with the rig calibrated from renders, and its results
@@ -378,6 +376,11 @@ TEST(MarkerAccuracy, EstimatedRigAgreesWithTheTrueRigWithinTheCalibrationUncerta
   EXPECT_LT(baseline_difference_mm, 0.5);
   ASSERT_TRUE(r.calibration.has_value());
   EXPECT_GT(r.calibration->rms_px, 0.0);
+  const ExperimentReport report = FormatMarkerAccuracy(r, options);
+  EXPECT_NE(report.markdown.find("true rig (reference, not reachable in practice)"),
+            std::string::npos);
+  EXPECT_NE(report.json.find("\"rig\": \"estimated\""), std::string::npos);
+  EXPECT_NE(report.json.find("\"rig\": \"true\""), std::string::npos);
 
   // Calibration sensitivity at the true marker centres of a plate pose: the centres as the
   // estimated rig triangulates them, and as each perturbed rig does from the same pixels.
