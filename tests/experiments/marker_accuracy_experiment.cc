@@ -26,11 +26,11 @@ struct ThesisRow {
   std::array<double, 6> rep_tol;
   std::array<double, 3> plane_range;
   std::array<double, 3> plane_tol;
-  double distance_tol;   // "tol (± x mm)" of the distance evaluation
-  double max_mean_dev;   // |170 - mean| used in Eq. 108/112/116/120
+  double distance_tol;  // "tol (± x mm)" of the distance evaluation
+  double max_mean_dev;  // |170 - mean| used in Eq. 108/112/116/120
   double tol_xy_w;
   double tol_xy_b;
-  double tol_w;          // Table 55
+  double tol_w;  // Table 55
   double tol_b;
   const char* source;
 };
@@ -38,21 +38,52 @@ struct ThesisRow {
 std::optional<ThesisRow> ThesisReference(MarkerType type) {
   switch (type) {
     case MarkerType::kArtmMono:
-      return ThesisRow{{0.04, 0.06, 0.37, 0.34, 0.31, 0.04}, {0.04, 0.06, 0.36, 0.32, 0.3, 0.05},
-                       {2.4, 1.7, 1.4}, {2.3, 1.8, 1.5}, 3.6, 0.6, 1.3, 0.9, 2.6, 2.5,
+      return ThesisRow{{0.04, 0.06, 0.37, 0.34, 0.31, 0.04},
+                       {0.04, 0.06, 0.36, 0.32, 0.3, 0.05},
+                       {2.4, 1.7, 1.4},
+                       {2.3, 1.8, 1.5},
+                       3.6,
+                       0.6,
+                       1.3,
+                       0.9,
+                       2.6,
+                       2.5,
                        "Table 17, Figure 99, Eq. 108-111, Table 55"};
     case MarkerType::kArtmBinocular:
-      return ThesisRow{{0.01, 0.01, 0.06, 0.2, 0.2, 0.05}, {0.02, 0.02, 0.06, 0.2, 0.2, 0.06},
-                       {0.37, 0.65, 0.73}, {0.37, 0.57, 0.68}, 0.33, 0.02, 0.14, 0.08, 0.40, 0.38,
+      return ThesisRow{{0.01, 0.01, 0.06, 0.2, 0.2, 0.05},
+                       {0.02, 0.02, 0.06, 0.2, 0.2, 0.06},
+                       {0.37, 0.65, 0.73},
+                       {0.37, 0.57, 0.68},
+                       0.33,
+                       0.02,
+                       0.14,
+                       0.08,
+                       0.40,
+                       0.38,
                        "Table 18, Figure 102, Eq. 112-115, Table 55"};
     case MarkerType::kQrcm:
       return ThesisRow{{0.004, 0.007, 0.02, 0.023, 0.031, 0.007},
-                       {0.005, 0.01, 0.02, 0.025, 0.035, 0.01}, {0.48, 0.55, 0.74},
-                       {0.37, 0.57, 0.6}, 0.33, 0.10, 0.18, 0.08, 0.41, 0.38,
+                       {0.005, 0.01, 0.02, 0.025, 0.035, 0.01},
+                       {0.48, 0.55, 0.74},
+                       {0.37, 0.57, 0.6},
+                       0.33,
+                       0.10,
+                       0.18,
+                       0.08,
+                       0.41,
+                       0.38,
                        "Table 19, Figure 106, Eq. 116-119, Table 55"};
     case MarkerType::kFpm:
-      return ThesisRow{{0.01, 0.02, 0.06, 0.16, 0.20, 0.06}, {0.015, 0.03, 0.06, 0.13, 0.1, 0.04},
-                       {0.27, 0.37, 0.44}, {0.25, 0.38, 0.42}, 0.17, 0.02, 0.10, 0.04, 0.27, 0.25,
+      return ThesisRow{{0.01, 0.02, 0.06, 0.16, 0.20, 0.06},
+                       {0.015, 0.03, 0.06, 0.13, 0.1, 0.04},
+                       {0.27, 0.37, 0.44},
+                       {0.25, 0.38, 0.42},
+                       0.17,
+                       0.02,
+                       0.10,
+                       0.04,
+                       0.27,
+                       0.25,
                        "Table 20, Figure 110, Eq. 120-123, Table 55"};
     default:
       return std::nullopt;  // AprilTag and ArUco were not part of the thesis
@@ -95,14 +126,18 @@ const char* MethodName(FrameMethod method) {
   return method == FrameMethod::kRigidFit ? "rigid-fit" : "thesis-frame";
 }
 
+// One way of measuring: a rig (estimated or true) and a frame construction.
+struct Variant {
+  RigSource source = RigSource::kEstimated;
+  const StereoRig* rig = nullptr;
+  FrameMethod method = FrameMethod::kRigidFit;  // unused for the monocular kit
+};
+
 struct Detector {
   const MarkerKit* kit;
-  const StereoRig* rig;
-  std::vector<FrameMethod> methods;  // empty for the monocular kit
+  std::vector<Variant> variants;
 
-  std::size_t count() const { return kit->binocular ? methods.size() : 1; }
-
-  // Poses per method and plate marker.
+  // Poses per variant and plate marker.
   std::vector<PlatePoses> Run(const FramePair& frames) const {
     const auto index_of = [&](int id) -> int {
       for (std::size_t k = 0; k < kit->plate_ids.size(); ++k) {
@@ -121,14 +156,14 @@ struct Detector {
       }
       out.push_back(std::move(poses));
     };
-    if (!kit->binocular) {
-      collect(markers::DetectMono(*kit->detector, frames.left, rig->left()));
-      return out;
-    }
-    for (const FrameMethod method : methods) {
+    for (const Variant& v : variants) {
+      if (!kit->binocular) {
+        collect(markers::DetectMono(*kit->detector, frames.left, v.rig->left()));
+        continue;
+      }
       markers::StereoPoseOptions options;
-      options.method = method;
-      collect(markers::DetectStereo(*kit->detector, frames, *rig, options).markers);
+      options.method = v.method;
+      collect(markers::DetectStereo(*kit->detector, frames, *v.rig, options).markers);
     }
     return out;
   }
@@ -181,13 +216,13 @@ struct HeightData {
   std::vector<PlatePoses> static_poses;  // per grab
   std::vector<Pose> static_truth;        // per marker
   std::vector<PlatePoses> placement_poses;
-  std::vector<std::vector<Pose>> placement_truth;     // per placement, per marker
-  std::vector<std::vector<bool>> placement_in_view;   // per placement, per marker
+  std::vector<std::vector<Pose>> placement_truth;    // per placement, per marker
+  std::vector<std::vector<bool>> placement_in_view;  // per placement, per marker
 };
 
 HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
-                      const MarkerAccuracyOptions& options, const StereoRig& rig,
-                      double height_mm, bool all_four) {
+                      const MarkerAccuracyOptions& options, const StereoRig& rig, double height_mm,
+                      bool all_four) {
   HeightResult r;
   r.height_mm = height_mm;
   r.all_four_required = all_four;
@@ -265,11 +300,12 @@ HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
                                  plate.true_plate_from_marker[j].translation())
                                     .norm());
     row.mean_error_mm = row.measured_mm.mean - row.as_printed_mm;
-    for (const double d : distances[q]) pooled_sq += (d - row.measured_mm.mean) * (d - row.measured_mm.mean);
+    for (const double d : distances[q])
+      pooled_sq += (d - row.measured_mm.mean) * (d - row.measured_mm.mean);
     pooled_n += static_cast<int>(distances[q].size());
     ++pooled_groups;
-    r.max_abs_mean_deviation_mm = std::max(r.max_abs_mean_deviation_mm,
-                                           std::abs(options.plate.spacing_mm - row.measured_mm.mean));
+    r.max_abs_mean_deviation_mm = std::max(
+        r.max_abs_mean_deviation_mm, std::abs(options.plate.spacing_mm - row.measured_mm.mean));
     r.distances.push_back(row);
   }
   if (pooled_n > pooled_groups) {
@@ -332,34 +368,105 @@ std::vector<std::string> MarkerAccuracyOptions::Validate() const {
         "margin_px: must be >= 0, got " + std::to_string(margin_px));
   check(max_placement_tries >= placements,
         "max_placement_tries: must be >= placements, got " + std::to_string(max_placement_tries));
-  check(plate.spacing_mm > 0.0, "plate.spacing_mm: must be > 0, got " +
-                                    std::to_string(plate.spacing_mm));
-  check(plate.tolerance_mm >= 0.0, "plate.tolerance_mm: must be >= 0, got " +
-                                       std::to_string(plate.tolerance_mm));
+  check(plate.spacing_mm > 0.0,
+        "plate.spacing_mm: must be > 0, got " + std::to_string(plate.spacing_mm));
+  check(plate.tolerance_mm >= 0.0,
+        "plate.tolerance_mm: must be >= 0, got " + std::to_string(plate.tolerance_mm));
+  if (rigs != RigChoice::kTrue) {
+    for (const auto& p : calibration.Validate()) problems.push_back("calibration." + p);
+  }
   return problems;
 }
 
-MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const MarkerKit& kit,
-                                       const MarkerAccuracyOptions& options,
-                                       ProgressSink& progress) {
+std::optional<RigChoice> ParseRigChoice(std::string_view text) {
+  if (text == "estimated") return RigChoice::kEstimated;
+  if (text == "true") return RigChoice::kTrue;
+  if (text == "both") return RigChoice::kBoth;
+  return std::nullopt;
+}
+
+std::string_view RigSourceName(RigSource source) {
+  return source == RigSource::kEstimated ? "estimated" : "true";
+}
+
+std::string_view RigSourceLabel(RigSource source) {
+  return source == RigSource::kEstimated ? "estimated rig (calibrated from rendered views)"
+                                         : "true rig (reference, not reachable in practice)";
+}
+
+namespace {
+
+void ThrowIfBadOptions(const MarkerAccuracyOptions& options) {
   const auto problems = options.Validate();
   if (!problems.empty()) {
     std::string text = "marker-accuracy options:";
     for (const auto& p : problems) text += " " + p + ";";
     ThrowInvalidArgument(text);
   }
+}
+
+}  // namespace
+
+MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const MarkerKit& kit,
+                                       const MarkerAccuracyOptions& options,
+                                       ProgressSink& progress) {
+  ThrowIfBadOptions(options);
+  std::optional<RenderedCalibration> calibration;
+  double begin = 0.0;
+  if (options.rigs != RigChoice::kTrue) {
+    // The technician's first step: calibrate the pair from views of the calibration plate.
+    begin = 0.3;
+    SubProgress sub(progress, 0.0, begin);
+    calibration = CalibrateRigFromRenders(scenario, options.calibration, sub);
+  }
+  SubProgress rest(progress, begin, 1.0);
+  MarkerAccuracyResult result = RunMarkerAccuracyWithCalibration(
+      scenario, kit, options, calibration ? &*calibration : nullptr, rest);
+  if (calibration) result.seconds += calibration->seconds;
+  return result;
+}
+
+MarkerAccuracyResult RunMarkerAccuracyWithCalibration(const sim::Scenario& scenario,
+                                                      const MarkerKit& kit,
+                                                      const MarkerAccuracyOptions& options,
+                                                      const RenderedCalibration* calibration,
+                                                      ProgressSink& progress) {
+  ThrowIfBadOptions(options);
+  const bool use_estimate = options.rigs != RigChoice::kTrue;
+  const bool use_truth = options.rigs != RigChoice::kEstimated;
+  if (use_estimate) {
+    Require(calibration != nullptr, "marker-accuracy: an estimated rig needs a calibration");
+    const StereoRig truth(scenario.rig.left.Model(), scenario.rig.right.Model(),
+                          scenario.right_from_left());
+    Require(calibration->rig.left().width() == truth.left().width() &&
+                calibration->rig.left().height() == truth.left().height() &&
+                Difference(calibration->true_rig.right_from_left(), truth.right_from_left())
+                        .translation_m < 1e-12,
+            "marker-accuracy: the calibration was made for another scenario or resolution");
+  }
   const auto start = std::chrono::steady_clock::now();
   MarkerAccuracyResult result;
   result.type = kit.type;
   result.width_px = scenario.rig.left.width_px;
   result.height_px = scenario.rig.left.height_px;
+  if (use_estimate) result.calibration = *calibration;
   const MarkerPlate plate =
       MakeMarkerPlate(kit, options.plate, MixSeed(options.seed, HashName("marker_plate")));
-  Detector detector{&kit, nullptr, {}};
-  if (kit.binocular) detector.methods = {FrameMethod::kRigidFit, FrameMethod::kThesisFrame};
-  result.methods.resize(detector.count());
-  for (std::size_t m = 0; m < detector.count(); ++m) {
-    result.methods[m].method = kit.binocular ? MethodName(detector.methods[m]) : "mono-pnp";
+  Detector detector{&kit, {}};
+  std::vector<RigSource> sources;
+  if (use_estimate) sources.push_back(RigSource::kEstimated);
+  if (use_truth) sources.push_back(RigSource::kTrue);
+  const std::vector<FrameMethod> frame_methods =
+      kit.binocular ? std::vector<FrameMethod>{FrameMethod::kRigidFit, FrameMethod::kThesisFrame}
+                    : std::vector<FrameMethod>{FrameMethod::kPnp};
+  for (const RigSource source : sources) {
+    for (const FrameMethod method : frame_methods) {
+      detector.variants.push_back({source, nullptr, method});
+      MethodResult m;
+      m.method = kit.binocular ? MethodName(method) : "mono-pnp";
+      m.rig_source = source;
+      result.methods.push_back(std::move(m));
+    }
   }
   const std::vector<int> all = {0, 1, 2, 3};
   const double total = static_cast<double>(options.heights_mm.size()) *
@@ -368,8 +475,12 @@ MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const Mark
   for (std::size_t hi = 0; hi < options.heights_mm.size(); ++hi) {
     const double height_mm = options.heights_mm[hi];
     PlateBench bench(scenario, plate, MFromMm(height_mm));
-    detector.rig = &bench.rig();
-    std::vector<HeightData> data(detector.count());
+    for (std::size_t v = 0; v < detector.variants.size(); ++v) {
+      Variant& variant = detector.variants[v];
+      variant.rig = variant.source == RigSource::kEstimated ? &calibration->rig : &bench.rig();
+      result.methods[v].rig = *variant.rig;
+    }
+    std::vector<HeightData> data(detector.variants.size());
     const std::uint64_t height_seed = MixSeed(options.seed, static_cast<std::uint64_t>(height_mm));
 
     // Static plate: centred when it fits, else marker A in the middle of the overlap.
@@ -436,18 +547,19 @@ MarkerAccuracyResult RunMarkerAccuracy(const sim::Scenario& scenario, const Mark
     }
     for (std::size_t m = 0; m < data.size(); ++m) {
       result.methods[m].heights.push_back(
-          Evaluate(data[m], plate, options, bench.rig(), height_mm, all_four));
+          Evaluate(data[m], plate, options, *detector.variants[m].rig, height_mm, all_four));
     }
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
 // --- output ---------------------------------------------------------------------------------
 namespace {
 
-nlohmann::json ToJson(const std::array<double, 6>& a) { return {a[0], a[1], a[2], a[3], a[4], a[5]}; }
+nlohmann::json ToJson(const std::array<double, 6>& a) {
+  return {a[0], a[1], a[2], a[3], a[4], a[5]};
+}
 nlohmann::json ToJson(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 nlohmann::json ToJson(const GroundTruthErrors& e) {
@@ -507,6 +619,10 @@ nlohmann::json ToJson(const HeightResult& h) {
             {"true_points_off_plane_rms_mm", h.true_plane_rms_mm}}}};
 }
 
+std::string RowTitle(const MethodResult& m) {
+  return std::string(RigSourceLabel(m.rig_source)) + ", frame " + m.method;
+}
+
 std::string Fmt(double v, int digits = 3) {
   char b[64];
   std::snprintf(b, sizeof(b), "%.*f", digits, v);
@@ -539,7 +655,11 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
   for (const auto& m : result.methods) {
     nlohmann::json heights = nlohmann::json::array();
     for (const auto& h : m.heights) heights.push_back(ToJson(h));
-    methods.push_back({{"method", m.method}, {"heights", heights}});
+    methods.push_back({{"method", m.method},
+                       {"rig", RigSourceName(m.rig_source)},
+                       {"rig_label", RigSourceLabel(m.rig_source)},
+                       {"rig_baseline_mm", MmFromM(m.rig.BaselineM())},
+                       {"heights", heights}});
   }
   nlohmann::json thesis_json = nullptr;
   if (thesis) {
@@ -577,14 +697,22 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       {"static_detections", options.static_detections},
       {"placements", options.placements},
       {"max_yaw_deg", options.max_yaw_deg},
-      {"plate", {{"spacing_mm", options.plate.spacing_mm},
-                 {"tolerance_mm", options.plate.tolerance_mm}}},
+      {"plate",
+       {{"spacing_mm", options.plate.spacing_mm}, {"tolerance_mm", options.plate.tolerance_mm}}},
       {"notes",
        "tol = 5.01 sigma (statistics.h). tol_rep: worst of the four markers per component. "
        "tol_xy_w/b follow Eq. 108-123 as printed (tol's ± value used where Eq. 98 has the full "
-       "width); *_strict_* use the full width. The simulated rig is the true rig (perfect "
-       "stereo calibration)."},
+       "width); *_strict_* use the full width. methods[] with rig 'estimated' measured with "
+       "the stereo rig calibrated from rendered plate views (the result, as the thesis "
+       "measured: calibration error included); rig 'true' with the simulator's true rig on the "
+       "same images (a reference, not reachable in practice)."},
       {"seconds", result.seconds},
+      {"rigs", options.rigs == RigChoice::kBoth        ? "both"
+               : options.rigs == RigChoice::kEstimated ? "estimated"
+                                                       : "true"},
+      {"calibration", result.calibration
+                          ? nlohmann::json::parse(RenderedCalibrationJson(*result.calibration))
+                          : nlohmann::json(nullptr)},
       {"methods", methods},
       {"thesis", thesis_json}};
 
@@ -592,14 +720,52 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
   md << "## marker-accuracy " << type_name << " (thesis 5.5), " << result.width_px << "x"
      << result.height_px << ", " << options.static_detections << " static grabs, "
      << options.placements << " placements, seed " << options.seed << "\n\n";
+  if (result.calibration) {
+    const RenderedCalibration& c = *result.calibration;
+    md << "Stereo rig calibrated from " << c.views_rendered << " rendered plate views ("
+       << c.views_detected << " detected in both images, " << c.views_used << " used): RMS "
+       << Fmt(c.rms_px, 4) << " px, mean error left / right " << Fmt(c.mean_error_left_px, 4)
+       << " / " << Fmt(c.mean_error_right_px, 4) << " px (Table 7), rectification error "
+       << Fmt(c.rectification_error_px, 4) << " px (Eq. 39). Against the truth: baseline "
+       << Fmt(c.baseline_error_mm, 4) << " mm, right_from_left "
+       << Fmt(c.right_from_left_translation_error_mm, 4) << " mm / "
+       << Fmt(c.right_from_left_rotation_error_deg, 5) << " deg, fx left / right "
+       << Fmt(c.fx_left_error_px, 3) << " / " << Fmt(c.fx_right_error_px, 3) << " px.\n\n";
+  } else {
+    md << "Measured with the true rig only (--rig true): no calibration error included.\n\n";
+  }
+  md << "Summary at every height (the first row is the result; true-rig rows are a reference, "
+        "not reachable in practice)\n\n"
+     << "| rig | frame | height | tol_rep Z | distance tol ± | max abs(170-mean) | tol_XY_w | "
+        "tol_Z | tol_w (Table 55) | true pose err mean / max [mm] | distance vs printed rms "
+        "[mm] |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const MethodResult& m : result.methods) {
+    for (const HeightResult& h : m.heights) {
+      md << "| " << RigSourceLabel(m.rig_source) << " | " << m.method << " | "
+         << Fmt(h.height_mm, 0) << " | " << Fmt(h.repeatability.tol[2]) << " | "
+         << Fmt(h.distance_tol_mm) << " | " << Fmt(h.max_abs_mean_deviation_mm) << " | "
+         << Fmt(h.tol_xy_w_mm) << " | " << Fmt(h.plane_tol[0]) << " | " << Fmt(h.tol_w_mm) << " | "
+         << Fmt(h.placement_truth.mean_translation_mm) << " / "
+         << Fmt(h.placement_truth.max_translation_mm) << " | " << Fmt(h.distance_truth_rms_mm)
+         << " |\n";
+    }
+  }
+  if (thesis) {
+    md << "| thesis (" << thesis->source << ") | | 450 | " << Fmt(thesis->rep_tol[2], 2) << " | "
+       << Fmt(thesis->distance_tol, 2) << " | " << Fmt(thesis->max_mean_dev, 2) << " | "
+       << Fmt(thesis->tol_xy_w, 2) << " | " << Fmt(thesis->plane_tol[0], 2) << " | "
+       << Fmt(thesis->tol_w, 2) << " | | |\n";
+  }
+  md << "\n";
   for (std::size_t mi = 0; mi < result.methods.size(); ++mi) {
     const MethodResult& m = result.methods[mi];
-    md << "### frame: " << m.method << (mi == 0 ? " (default)" : "") << "\n\n";
+    md << "### " << RowTitle(m) << (mi == 0 ? " (default)" : "") << "\n\n";
     const HeightResult* ref = AtHeight(m, options.reference_height_mm);
     if (ref != nullptr) {
       md << "Repeatability at " << Fmt(ref->height_mm, 0) << " mm (Tables 17-20), "
          << ref->detected_static << "/" << ref->expected_static << " detections\n\n"
-         << "| | X [mm] | Y [mm] | Z [mm] | α [°] | β [°] | γ [°] |\n|---|---|---|---|---|---|---|\n"
+         << "| | X [mm] | Y [mm] | Z [mm] | α [°] | β [°] | γ [°] "
+            "|\n|---|---|---|---|---|---|---|\n"
          << Row("range_rep", V(ref->repeatability.range), 4)
          << Row("tol_rep ±", V(ref->repeatability.tol), 4);
       if (thesis) {
@@ -609,19 +775,22 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
       md << "\nDistances over " << ref->placements << " placements ("
          << ref->detected_placement_markers << "/" << ref->expected_placement_markers
          << " markers found), nominal " << Fmt(options.plate.spacing_mm, 1) << " mm\n\n"
-         << "| pair | n | mean | min | max | as printed | mean - printed |\n|---|---|---|---|---|---|---|\n";
+         << "| pair | n | mean | min | max | as printed | mean - printed "
+            "|\n|---|---|---|---|---|---|---|\n";
       for (const auto& d : ref->distances) {
         md << "| " << d.pair << " | " << d.measured_mm.count << " | " << Fmt(d.measured_mm.mean)
            << " | " << Fmt(d.measured_mm.min) << " | " << Fmt(d.measured_mm.max) << " | "
            << Fmt(d.as_printed_mm) << " | " << Fmt(d.mean_error_mm) << " |\n";
       }
-      md << "\n| | tol ± | max abs(170-mean) | tol_XY_w | tol_XY_b | tol_Z | tol_w (Table 55) | tol_b |\n"
+      md << "\n| | tol ± | max abs(170-mean) | tol_XY_w | tol_XY_b | tol_Z | tol_w (Table 55) | "
+            "tol_b |\n"
             "|---|---|---|---|---|---|---|---|\n"
          << Row("sim", {ref->distance_tol_mm, ref->max_abs_mean_deviation_mm, ref->tol_xy_w_mm,
                         ref->tol_xy_b_mm, ref->plane_tol[0], ref->tol_w_mm, ref->tol_b_mm});
       if (thesis) {
-        md << Row("thesis", {thesis->distance_tol, thesis->max_mean_dev, thesis->tol_xy_w,
-                             thesis->tol_xy_b, thesis->plane_tol[0], thesis->tol_w, thesis->tol_b},
+        md << Row("thesis",
+                  {thesis->distance_tol, thesis->max_mean_dev, thesis->tol_xy_w, thesis->tol_xy_b,
+                   thesis->plane_tol[0], thesis->tol_w, thesis->tol_b},
                   2);
       }
       md << "\n(Eq. 98 read with the full width 2·tol: tol_XY_w " << Fmt(ref->tol_xy_w_strict_mm)
@@ -664,10 +833,10 @@ ExperimentReport FormatMarkerAccuracy(const MarkerAccuracyResult& result,
           "all four |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& h : m.heights) {
       md << "| " << Fmt(h.height_mm, 0) << " | " << h.static_truth.count << " | "
-         << Fmt(h.static_truth.mean_translation_mm) << " / " << Fmt(h.static_truth.max_translation_mm)
-         << " | " << Fmt(h.static_truth.mean_rotation_deg) << " | " << h.placement_truth.count
-         << " | " << Fmt(h.placement_truth.mean_translation_mm) << " / "
-         << Fmt(h.placement_truth.rms_translation_mm) << " / "
+         << Fmt(h.static_truth.mean_translation_mm) << " / "
+         << Fmt(h.static_truth.max_translation_mm) << " | " << Fmt(h.static_truth.mean_rotation_deg)
+         << " | " << h.placement_truth.count << " | " << Fmt(h.placement_truth.mean_translation_mm)
+         << " / " << Fmt(h.placement_truth.rms_translation_mm) << " / "
          << Fmt(h.placement_truth.max_translation_mm) << " | "
          << Fmt(h.placement_truth.max_rotation_deg) << " | " << Fmt(h.distance_truth_rms_mm)
          << " / " << Fmt(h.distance_truth_max_mm) << " | " << (h.all_four_required ? "yes" : "no")
