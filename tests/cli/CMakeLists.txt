@@ -39,7 +39,7 @@ set_tests_properties(cli.experiment_handeye_drift PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "Grid 3 x 3, pitch 20 mm, constant orientation: 9 points with A \\(id 5\\) observed")
 add_test(NAME cli.experiment_handeye_drift_plate
   COMMAND waymark-cli experiment handeye --study drift --robot perfect --drift-poses 6
-          --grid 3,3 --images projected --drift-object plate)
+          --grid 3,3 --images projected --drift-object plate --width 640 --height 512)
 set_tests_properties(cli.experiment_handeye_drift_plate PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "Observed object: calibration plate")
 set_tests_properties(cli.experiment_handeye PROPERTIES LABELS "cli"
@@ -64,7 +64,7 @@ set_tests_properties(cli.calibrate_contract PROPERTIES LABELS "cli" TIMEOUT 600)
 # without a false detection (exit status 1 on any false marker).
 add_test(NAME cli.experiment_marker_accuracy
   COMMAND waymark-cli experiment marker-accuracy --type aruco --width 640 --height 512
-          --static 2 --placements 3 --heights 450
+          --static 2 --placements 3 --heights 450 --calibration-views 12
           --out ${CMAKE_CURRENT_BINARY_DIR}/marker_accuracy_experiment.json)
 set_tests_properties(cli.experiment_marker_accuracy PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| sim \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|")
