@@ -87,7 +87,71 @@ std::string MatrixRows(const Eigen::MatrixXd& m) {
   return out.str();
 }
 
+json VerdictToJson(const CalibrationFileVerdict& verdict) {
+  json reasons = json::array();
+  for (const CalibrationFileReason& r : verdict.reasons) {
+    reasons.push_back({{"level", r.level},
+                       {"rule", r.rule},
+                       {"source", r.source},
+                       {"value", r.value},
+                       {"limit", r.limit},
+                       {"unit", r.unit},
+                       {"message", r.message}});
+  }
+  return {{"level", verdict.level}, {"reasons", reasons}};
+}
+
+CalibrationFileVerdict VerdictFromJson(const json& j) {
+  CalibrationFileVerdict verdict;
+  if (!j.is_object()) return verdict;
+  verdict.level = j.value("level", "");
+  if (j.contains("reasons") && j["reasons"].is_array()) {
+    for (const json& r : j["reasons"]) {
+      if (!r.is_object()) continue;
+      verdict.reasons.push_back({r.value("level", ""), r.value("rule", ""), r.value("source", ""),
+                                 r.value("value", 0.0), r.value("limit", 0.0), r.value("unit", ""),
+                                 r.value("message", "")});
+    }
+  }
+  return verdict;
+}
+
 }  // namespace
+
+void SaveMonoCalibration(const std::filesystem::path& path, const MonoCalibrationFile& f) {
+  const Intrinsics& k = f.camera.intrinsics();
+  const Distortion& d = f.camera.distortion();
+  json views = json::array();
+  for (const MonoCalibrationFile::View& v : f.views) {
+    views.push_back({{"view", v.view},
+                     {"used", v.used},
+                     {"outlier", v.outlier},
+                     {"reason", v.reason},
+                     {"points", v.points},
+                     {"rms_px", v.rms_px}});
+  }
+  const json root = {{"schema_version", 1},
+                     {"kind", "mono"},
+                     {"camera", f.camera_name},
+                     {"width_px", f.camera.width()},
+                     {"height_px", f.camera.height()},
+                     {"fx", k.fx},
+                     {"fy", k.fy},
+                     {"cx", k.cx},
+                     {"cy", k.cy},
+                     {"skew", k.skew},
+                     {"k1", d.k1},
+                     {"k2", d.k2},
+                     {"k3", d.k3},
+                     {"p1", d.p1},
+                     {"p2", d.p2},
+                     {"parameter_std", f.parameter_std},
+                     {"rms_px", f.rms_px},
+                     {"mean_error_px", f.mean_error_px},
+                     {"views", views},
+                     {"verdict", VerdictToJson(f.verdict)}};
+  WriteAtomically(path, root.dump(2) + "\n");
+}
 
 void SaveStereoCalibration(const std::filesystem::path& path, const StereoCalibrationFile& f) {
   const Eigen::Matrix4d m = f.rig.right_from_left().matrix();
@@ -104,7 +168,11 @@ void SaveStereoCalibration(const std::filesystem::path& path, const StereoCalibr
                       {{"mean_error_left_px", f.mean_error_left_px},
                        {"mean_error_right_px", f.mean_error_right_px},
                        {"rectification_error_px", f.rectification_error_px},
-                       {"view_count", f.view_count}}}};
+                       {"view_count", f.view_count},
+                       {"rms_left_px", f.rms_left_px},
+                       {"rms_right_px", f.rms_right_px},
+                       {"rms_px", f.rms_px}}},
+                     {"verdict", VerdictToJson(f.verdict)}};
   WriteAtomically(path, root.dump(2) + "\n");
 }
 
@@ -152,7 +220,11 @@ StereoCalibrationFile LoadStereoCalibration(const std::filesystem::path& path) {
     f.mean_error_right_px = metrics.value("mean_error_right_px", 0.0);
     f.rectification_error_px = metrics.value("rectification_error_px", 0.0);
     f.view_count = metrics.value("view_count", 0);
+    f.rms_left_px = metrics.value("rms_left_px", 0.0);
+    f.rms_right_px = metrics.value("rms_right_px", 0.0);
+    f.rms_px = metrics.value("rms_px", 0.0);
   }
+  if (root.contains("verdict")) f.verdict = VerdictFromJson(root["verdict"]);
   return f;
 }
 
@@ -192,15 +264,41 @@ void ExportOpenCvStereoYaml(const std::filesystem::path& path, const StereoRig& 
   cv::FileStorage fs = OpenForWrite(path);
   WriteCamera(fs, rig.left(), "_left");
   WriteCamera(fs, rig.right(), "_right");
-  cv::Mat r, t, r1, r2, p1, p2;
-  cv::eigen2cv(Eigen::Matrix3d(rig.right_from_left().rotation()), r);
-  cv::eigen2cv(Eigen::Vector3d(rig.right_from_left().translation()), t);
+  const Eigen::Matrix3d rotation = rig.right_from_left().rotation();
+  const Eigen::Vector3d translation = rig.right_from_left().translation();
+  // E = [t]x R maps a left ray to the right epipolar line; F = K_r^-T E K_l^-1 does the same
+  // for (undistorted) pixels, as cv::stereoCalibrate returns them.
+  Eigen::Matrix3d tx;
+  tx << 0, -translation.z(), translation.y(), translation.z(), 0, -translation.x(),
+      -translation.y(), translation.x(), 0;
+  const Eigen::Matrix3d essential = tx * rotation;
+  const Eigen::Matrix3d fundamental =
+      rig.right().K().inverse().transpose() * essential * rig.left().K().inverse();
   const Rectification& rect = rig.ComputeRectification();
+  // Q as cv::stereoRectify: [x y d 1] -> [X Y Z W] with Tx = P2(0,3) / P2(0,0) (= -baseline).
+  const Eigen::Matrix<double, 3, 4>& pl = rect.projection_left;
+  const Eigen::Matrix<double, 3, 4>& pr = rect.projection_right;
+  const double tx_m = pr(0, 3) / pr(0, 0);
+  Eigen::Matrix4d q = Eigen::Matrix4d::Zero();
+  q(0, 0) = 1.0;
+  q(0, 3) = -pl(0, 2);
+  q(1, 1) = 1.0;
+  q(1, 3) = -pl(1, 2);
+  q(2, 3) = pl(0, 0);
+  q(3, 2) = -1.0 / tx_m;
+  q(3, 3) = (pl(0, 2) - pr(0, 2)) / tx_m;
+  cv::Mat r, t, e, f, r1, r2, p1, p2, qm;
+  cv::eigen2cv(rotation, r);
+  cv::eigen2cv(translation, t);
+  cv::eigen2cv(essential, e);
+  cv::eigen2cv(fundamental, f);
   cv::eigen2cv(rect.rect_from_left, r1);
   cv::eigen2cv(rect.rect_from_right, r2);
-  cv::eigen2cv(Eigen::Matrix<double, 3, 4>(rect.projection_left), p1);
-  cv::eigen2cv(Eigen::Matrix<double, 3, 4>(rect.projection_right), p2);
-  fs << "R" << r << "T" << t << "R1" << r1 << "R2" << r2 << "P1" << p1 << "P2" << p2;
+  cv::eigen2cv(Eigen::Matrix<double, 3, 4>(pl), p1);
+  cv::eigen2cv(Eigen::Matrix<double, 3, 4>(pr), p2);
+  cv::eigen2cv(q, qm);
+  fs << "R" << r << "T" << t << "E" << e << "F" << f << "R1" << r1 << "R2" << r2 << "P1" << p1
+     << "P2" << p2 << "Q" << qm;
 }
 
 std::string RosCameraInfoYaml(const StereoRig& rig, bool left, const std::string& camera_name) {

@@ -81,6 +81,75 @@ TEST(CalibrationIo, OpenCvYamlReadsBackWithFileStorage) {
   EXPECT_EQ(static_cast<int>(fs["image_width_left"]), 2560);
 }
 
+TEST(CalibrationIo, StereoYamlCarriesEssentialFundamentalAndQ) {
+  const StereoRig rig = Rig();
+  const auto path = TempPath("stereo_q.yaml");
+  ExportOpenCvStereoYaml(path, rig);
+  cv::FileStorage fs(path.string(), cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat e, f, q, r1, p2;
+  fs["E"] >> e;
+  fs["F"] >> f;
+  fs["Q"] >> q;
+  fs["R1"] >> r1;
+  fs["P2"] >> p2;
+  ASSERT_EQ(e.rows, 3);
+  ASSERT_EQ(f.rows, 3);
+  ASSERT_EQ(q.rows, 4);
+  ASSERT_EQ(r1.rows, 3);
+  ASSERT_EQ(p2.cols, 4);
+  Eigen::Matrix3d fe, ee;
+  Eigen::Matrix4d qe;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      fe(r, c) = f.at<double>(r, c);
+      ee(r, c) = e.at<double>(r, c);
+    }
+  }
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) qe(r, c) = q.at<double>(r, c);
+  }
+  // A point in front of the rig: its (distortion-free) pixels satisfy the epipolar constraint.
+  const Eigen::Vector3d point(0.03, -0.02, 0.5);
+  const Eigen::Vector3d in_right = rig.right_from_left() * point;
+  const Eigen::Vector3d xl = rig.left().K() * (point / point.z());
+  const Eigen::Vector3d xr = rig.right().K() * (in_right / in_right.z());
+  EXPECT_NEAR(xr.dot(fe * xl) / (fe * xl).head<2>().norm(), 0.0, 1e-9);  // px from the line
+  const Eigen::Vector3d yl = point / point.z();
+  const Eigen::Vector3d yr = in_right / in_right.z();
+  EXPECT_NEAR(yr.dot(ee * yl), 0.0, 1e-12);
+  // Q turns a rectified pixel and its disparity back into the point (rectified left frame).
+  const Rectification& rect = rig.ComputeRectification();
+  const Eigen::Vector3d in_rect = rect.rect_from_left * point;
+  const Eigen::Vector3d ul = rect.projection_left * in_rect.homogeneous();
+  const Eigen::Vector3d ur =
+      rect.projection_right * in_rect.homogeneous();
+  const double disparity = ul.x() / ul.z() - ur.x() / ur.z();
+  const Eigen::Vector4d back = qe * Eigen::Vector4d(ul.x() / ul.z(), ul.y() / ul.z(), disparity, 1.0);
+  EXPECT_LT((back.head<3>() / back.w() - in_rect).norm(), 1e-9);
+}
+
+TEST(CalibrationIo, JsonCarriesTheRmsAndTheVerdict) {
+  StereoCalibrationFile f{Rig(), "sim", "2026-12-13T08:00:00Z", 0.09, 0.1, 0.07, 12};
+  f.rms_left_px = 0.11;
+  f.rms_right_px = 0.12;
+  f.rms_px = 0.13;
+  f.verdict.level = "usable";
+  f.verdict.reasons.push_back({"usable", "stereo.views", "session option", 8, 10, "views",
+                               "8 views used in both cameras; capture at least 10"});
+  const auto path = TempPath("verdict.json");
+  SaveStereoCalibration(path, f);
+  const StereoCalibrationFile back = LoadStereoCalibration(path);
+  EXPECT_DOUBLE_EQ(back.rms_left_px, 0.11);
+  EXPECT_DOUBLE_EQ(back.rms_right_px, 0.12);
+  EXPECT_DOUBLE_EQ(back.rms_px, 0.13);
+  EXPECT_EQ(back.verdict.level, "usable");
+  ASSERT_EQ(back.verdict.reasons.size(), 1u);
+  EXPECT_EQ(back.verdict.reasons[0].rule, "stereo.views");
+  EXPECT_DOUBLE_EQ(back.verdict.reasons[0].limit, 10.0);
+  EXPECT_EQ(back.verdict.reasons[0].message, f.verdict.reasons[0].message);
+}
+
 TEST(CalibrationIo, RosCameraInfoHasTheRequiredKeys) {
   const StereoRig rig = Rig();
   const std::string yaml = RosCameraInfoYaml(rig, false, "waymark_right");

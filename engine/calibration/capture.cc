@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/calibration/capture.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -211,6 +213,66 @@ void SaveGreyImage(const std::filesystem::path& file, const Image8& image) {
   }
 }
 
+ImageFileSize ReadImageFileSize(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file)) ThrowBadInput(file.string() + ": image file missing");
+  // PNG: 8-byte signature, then the IHDR chunk (length, "IHDR", width, height big-endian).
+  unsigned char header[24] = {};
+  std::ifstream in(file, std::ios::binary);
+  in.read(reinterpret_cast<char*>(header), sizeof(header));
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() == sizeof(header) && std::equal(kPng, kPng + 8, header) &&
+      std::equal(header + 12, header + 16, "IHDR")) {
+    const auto be32 = [&](int at) {
+      return static_cast<int>((std::uint32_t{header[at]} << 24) |
+                              (std::uint32_t{header[at + 1]} << 16) |
+                              (std::uint32_t{header[at + 2]} << 8) | std::uint32_t{header[at + 3]});
+    };
+    return {be32(16), be32(20)};
+  }
+  const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (mat.empty()) ThrowBadInput(file.string() + ": not a readable image");
+  return {mat.cols, mat.rows};
+}
+
+ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,
+                                     const CaptureManifest& manifest, CaptureCameras cameras) {
+  ImageFileSize first;
+  std::string first_file;
+  const auto check = [&](const std::string& name) {
+    const std::filesystem::path file = directory / name;
+    const ImageFileSize size = ReadImageFileSize(file);
+    if (first_file.empty()) {
+      first = size;
+      first_file = file.string();
+    } else if (size.width != first.width || size.height != first.height) {
+      ThrowBadInput(file.string() + ": image is " + Size(size.width, size.height) + ", but " +
+                    first_file + " is " + Size(first.width, first.height) +
+                    "; every image of a capture must have the same size");
+    }
+  };
+  for (const CaptureView& view : manifest.views) {
+    if (cameras != CaptureCameras::kRight) check(view.left);
+    if (cameras != CaptureCameras::kLeft) check(view.right);
+  }
+  return first;
+}
+
+BoardDetection DetectCaptureImage(const Image8& image, const PlateDescription& plate,
+                                  const CaptureDetectionOptions& options, PlateDetection* circle) {
+  if (plate.kind != PlateKind::kCircleMarks) {
+    return DetectPlate(image, plate, options.board, options.circle);
+  }
+  PlateDetection local;
+  PlateDetection& c = circle ? *circle : local;
+  c = DetectCirclePlate(image, plate.circle, options.circle);
+  BoardDetection detection;
+  detection.found = c.found;
+  detection.message = c.message;
+  detection.rejected = c.rejected;
+  if (c.found) detection.observation = c.ToObservation();
+  return detection;
+}
+
 CaptureDetections DetectCapture(const std::filesystem::path& directory,
                                 const CaptureManifest& manifest, const PlateDescription& plate,
                                 CaptureCameras cameras, const CaptureDetectionOptions& options,
@@ -223,29 +285,18 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
     out.left_circle.resize(n);
     out.right_circle.resize(n);
   }
-  std::string first_file;
+  const ImageFileSize size = CheckCaptureImageSizes(directory, manifest, cameras);
+  out.width = size.width;
+  out.height = size.height;
   const auto detect = [&](const std::string& name, BoardDetection& detection,
                           PlateDetection* circle) {
     const std::filesystem::path file = directory / name;
     const Image8 image = LoadGreyImage(file);
-    if (out.width == 0) {
-      out.width = image.width;
-      out.height = image.height;
-      first_file = file.string();
-    } else if (image.width != out.width || image.height != out.height) {
+    if (image.width != out.width || image.height != out.height) {  // header and pixels disagree
       ThrowBadInput(file.string() + ": image is " + Size(image.width, image.height) +
-                           ", but " + first_file + " is " + Size(out.width, out.height) +
-                           "; every image of a capture must have the same size");
+                    " but its header says " + Size(out.width, out.height));
     }
-    if (plate.kind == PlateKind::kCircleMarks) {
-      *circle = DetectCirclePlate(image, plate.circle, options.circle);
-      detection.found = circle->found;
-      detection.message = circle->message;
-      detection.rejected = circle->rejected;
-      if (circle->found) detection.observation = circle->ToObservation();
-    } else {
-      detection = DetectPlate(image, plate, options.board, options.circle);
-    }
+    detection = DetectCaptureImage(image, plate, options, circle);
   };
   for (std::size_t i = 0; i < n; ++i) {
     cancel.ThrowIfCancelled();

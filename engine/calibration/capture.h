@@ -58,6 +58,18 @@ void SaveGreyImage(const std::filesystem::path& file, const Image8& image);
 
 enum class CaptureCameras { kBoth, kLeft, kRight };
 
+struct ImageFileSize {
+  int width = 0;
+  int height = 0;
+};
+// The size of an image file, read from the PNG header (IHDR) without decoding the pixels; other
+// formats are decoded. Throws BadInput naming the file when it is missing or not an image.
+ImageFileSize ReadImageFileSize(const std::filesystem::path& file);
+// The fast pass before any detection: every image of `cameras` exists and has the size of the
+// first one. Returns that size; throws BadInput naming the file, its size and the expected size.
+ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,
+                                     const CaptureManifest& manifest, CaptureCameras cameras);
+
 struct CaptureDetectionOptions {
   BoardDetectionOptions board;   // chessboard / ChArUco
   PlateDetectionOptions circle;  // circle-mark plate
@@ -72,8 +84,15 @@ struct CaptureDetections {
   std::vector<PlateDetection> right_circle;
 };
 
-// Loads and detects every view. Throws std::invalid_argument naming the file when an image is
-// missing, unreadable or of a different size than the first one.
+// The plate in one image, as DetectCapture finds it. `circle` (circle-mark plate only, else
+// ignored) receives the full detection.
+BoardDetection DetectCaptureImage(const Image8& image, const PlateDescription& plate,
+                                  const CaptureDetectionOptions& options = {},
+                                  PlateDetection* circle = nullptr);
+
+// Checks every image's size first (CheckCaptureImageSizes), then loads and detects every view.
+// Throws BadInput naming the file when an image is missing, unreadable or of a different size
+// than the first one.
 CaptureDetections DetectCapture(const std::filesystem::path& directory,
                                 const CaptureManifest& manifest, const PlateDescription& plate,
                                 CaptureCameras cameras, const CaptureDetectionOptions& options = {},

@@ -360,6 +360,27 @@ class SqliteStore final : public Store {
     return CameraRigRecord{q.IdColumn<CameraRigTag>(0), q.Text(1), q.Text(2), q.Text(3)};
   }
 
+  std::vector<RobotRecord> Robots() override {
+    std::lock_guard lock(mutex_);
+    Query q(Sql("SELECT id, serial, model FROM robots ORDER BY id"), "listing robots");
+    std::vector<RobotRecord> result;
+    while (q.Step()) result.push_back(RobotRecord{q.IdColumn<RobotTag>(0), q.Text(1), q.Text(2)});
+    return result;
+  }
+
+  std::vector<CameraRigRecord> CameraRigs() override {
+    std::lock_guard lock(mutex_);
+    Query q(Sql("SELECT id, serial, left_camera_serial, right_camera_serial FROM camera_rigs "
+                "ORDER BY id"),
+            "listing camera rigs");
+    std::vector<CameraRigRecord> result;
+    while (q.Step()) {
+      result.push_back(
+          CameraRigRecord{q.IdColumn<CameraRigTag>(0), q.Text(1), q.Text(2), q.Text(3)});
+    }
+    return result;
+  }
+
   // --- stereo calibrations -------------------------------------------------------------------
   StereoCalibrationId SaveStereoCalibration(const StereoCalibrationRecord& record,
                                             bool activate) override {

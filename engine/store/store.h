@@ -93,6 +93,9 @@ class Store {
   virtual CameraRigId AddCameraRig(const CameraRigRecord& record) = 0;
   virtual std::optional<CameraRigRecord> CameraRig(CameraRigId id) = 0;
   virtual std::optional<CameraRigRecord> CameraRigBySerial(const std::string& serial) = 0;
+  // Every robot and camera rig, in the order they were added (the calibration history's keys).
+  virtual std::vector<RobotRecord> Robots() = 0;
+  virtual std::vector<CameraRigRecord> CameraRigs() = 0;
 
   // Stereo calibrations: every one is kept. Saving with `activate` (or activating later) makes
   // it the rig's only active calibration in the same transaction that deactivates the previous.

@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include "app/cli/command.h"
 #include "engine/calibration/capture.h"
 #include "engine/calibration/plate_description.h"
+#include "engine/store/store.h"
 
 namespace waymark::cli {
 
@@ -26,6 +29,12 @@ Common LoadCommon(const ParsedArgs& args);
 // Detection failures per view and camera, in plain words.
 void PrintDetections(std::ostream& out, const calibration::CaptureManifest& manifest,
                      const calibration::CaptureDetections& d, calibration::CaptureCameras cameras);
+
+// The store a `--db PATH` option names (db.cc): PATH, or the default location
+// (store::DefaultDatabasePath(), created when `create`) when PATH is absent or "default".
+// An explicit PATH's directory must exist.
+std::unique_ptr<store::Store> OpenCliStore(const std::optional<std::string>& path, bool create,
+                                           bool read_only);
 
 // `calibrate handeye ...` (raw[0] == "handeye").
 int RunCalibrateHandEye(const std::vector<std::string>& raw, CommandContext& context);

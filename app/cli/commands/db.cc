@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// `waymark-cli db ...`: look after the store — information, a full check, an online backup,
-// map export/import as JSON and the explicit image garbage collection.
+// `waymark-cli db ...`: look after the store — information with the calibration history, a full
+// check, an online backup, map export/import as JSON and the explicit image garbage collection.
 
+#include <algorithm>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -11,16 +12,37 @@
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/calibrate_commands.h"
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/store/map_exchange.h"
 #include "engine/store/sqlite_store.h"
 
 namespace waymark::cli {
+
+std::unique_ptr<store::Store> OpenCliStore(const std::optional<std::string>& explicit_path,
+                                           bool create, bool read_only) {
+  if (explicit_path && explicit_path->empty()) ThrowBadInput("--db needs a path");
+  const bool by_default = !explicit_path || *explicit_path == "default";
+  const std::filesystem::path path =
+      by_default ? store::DefaultDatabasePath() : std::filesystem::path(*explicit_path);
+  if (create && by_default && !read_only) {
+    // The default location is ours to create; an explicit --db directory must exist.
+    std::error_code error;
+    std::filesystem::create_directories(path.parent_path(), error);
+  }
+  store::SqliteStoreOptions options;
+  options.read_only = read_only;
+  options.create_if_missing = create && !read_only;
+  return store::OpenSqliteStore(path, options);
+}
+
 namespace {
 
 constexpr const char* kUsage =
     "Usage: waymark-cli db [--db PATH] [--read-only] SUBCOMMAND ...\n"
-    "  info [--json]             schema version, sizes and record counts\n"
+    "  info [--json]             schema version, sizes, record counts and the calibration\n"
+    "                            history (stereo and hand-eye, per rig, newest first)\n"
     "  check                     integrity_check, foreign keys and image files (exit 1 on "
     "problems)\n"
     "  backup DEST               online backup to the new file DEST (+ DEST.images/)\n"
@@ -29,7 +51,7 @@ constexpr const char* kUsage =
     "  import-map FILE           add a map exported by export-map; prints its new id\n"
     "  gc-images [--min-age-hours H]\n"
     "                            delete image files nothing refers to (default H = 24)\n"
-    "  --db PATH   the database (default $XDG_DATA_HOME/waymark/waymark.db, else\n"
+    "  --db PATH   the database (default, or `default`: $XDG_DATA_HOME/waymark/waymark.db, else\n"
     "              ~/.local/share/waymark/waymark.db)\n"
     "  --read-only open the database read-only (SQLite mode=ro), e.g. on a read-only medium";
 
@@ -53,19 +75,71 @@ void RequirePositionals(const std::vector<std::string>& positionals, std::size_t
 }
 
 std::unique_ptr<store::Store> OpenStore(const ParsedArgs& args, bool create) {
-  const auto explicit_path = args.Value("db");
-  if (explicit_path && explicit_path->empty()) ThrowBadInput("--db needs a path");
-  const std::filesystem::path path =
-      explicit_path ? std::filesystem::path(*explicit_path) : store::DefaultDatabasePath();
-  if (create && !explicit_path) {
-    // The default location is ours to create; an explicit --db directory must exist.
-    std::error_code error;
-    std::filesystem::create_directories(path.parent_path(), error);
+  return OpenCliStore(args.Value("db"), create, args.Has("read-only"));
+}
+
+// One calibration of the history, whatever its kind.
+struct HistoryEntry {
+  std::string kind;  // "stereo", "hand-eye"
+  std::int64_t id = 0;
+  std::string created;
+  bool active = false;
+  std::string figures;  // plain text: the calibration's quality figures
+  nlohmann::json json;
+};
+
+// Per rig (and robot for hand-eye): every calibration, newest first, from the Store API.
+std::vector<std::pair<std::string, std::vector<HistoryEntry>>> History(store::Store& s) {
+  std::vector<std::pair<std::string, std::vector<HistoryEntry>>> out;
+  const auto robots = s.Robots();
+  for (const store::CameraRigRecord& rig : s.CameraRigs()) {
+    std::vector<HistoryEntry> entries;
+    for (const store::StereoCalibrationRecord& c : s.StereoCalibrationHistory(rig.id)) {
+      const std::string created = store::FormatUtc(c.created);
+      const auto accepted = std::count_if(c.views.begin(), c.views.end(),
+                                          [](const auto& v) { return v.accepted; });
+      entries.push_back(
+          {"stereo", c.id.value(), created, c.active,
+           "RMS " + Fixed(c.rms_px, 3) + " px, rectification (epipolar RMS) " +
+               Fixed(c.epipolar_rms_px, 3) + " px, " + std::to_string(accepted) + " of " +
+               std::to_string(c.views.size()) + " views accepted",
+           {{"kind", "stereo"},
+            {"id", c.id.value()},
+            {"created_utc", created},
+            {"active", c.active},
+            {"rms_px", c.rms_px},
+            {"epipolar_rms_px", c.epipolar_rms_px},
+            {"views", c.views.size()},
+            {"views_accepted", accepted},
+            {"notes", c.notes}}});
+    }
+    for (const store::RobotRecord& robot : robots) {
+      for (const store::HandEyeCalibrationRecord& c : s.HandEyeHistory(robot.id, rig.id)) {
+        const std::string created = store::FormatUtc(c.created);
+        entries.push_back(
+            {"hand-eye", c.id.value(), created, c.active,
+             "robot " + robot.serial + ", " + (c.method.empty() ? "" : c.method + ", ") +
+                 "translation RMS " + Fixed(c.translation_rms_mm, 3) + " mm, rotation RMS " +
+                 Fixed(c.rotation_rms_deg, 4) + " deg, " + std::to_string(c.views.size()) +
+                 " views",
+             {{"kind", "hand-eye"},
+              {"id", c.id.value()},
+              {"created_utc", created},
+              {"active", c.active},
+              {"robot", robot.serial},
+              {"method", c.method},
+              {"translation_rms_mm", c.translation_rms_mm},
+              {"rotation_rms_deg", c.rotation_rms_deg},
+              {"views", c.views.size()}}});
+      }
+    }
+    std::stable_sort(entries.begin(), entries.end(),
+                     [](const HistoryEntry& a, const HistoryEntry& b) {
+                       return a.created > b.created;
+                     });
+    if (!entries.empty()) out.emplace_back(rig.serial, std::move(entries));
   }
-  store::SqliteStoreOptions options;
-  options.read_only = args.Has("read-only");
-  options.create_if_missing = create && !options.read_only;
-  return store::OpenSqliteStore(path, options);
+  return out;
 }
 
 int RunInfo(const ParsedArgs& args, CommandContext& context) {
@@ -87,6 +161,13 @@ int RunInfo(const ParsedArgs& args, CommandContext& context) {
                         {"job_steps", info.job_steps},
                         {"images", info.images},
                         {"image_bytes", info.image_bytes}};
+    nlohmann::json history = nlohmann::json::array();
+    for (const auto& [rig, entries] : History(*store)) {
+      nlohmann::json calibrations = nlohmann::json::array();
+      for (const HistoryEntry& e : entries) calibrations.push_back(e.json);
+      history.push_back({{"rig", rig}, {"calibrations", calibrations}});
+    }
+    j["calibration_history"] = history;
     context.out << j.dump(2) << "\n";
     return kExitOk;
   }
@@ -101,6 +182,15 @@ int RunInfo(const ParsedArgs& args, CommandContext& context) {
               << info.hand_eye_calibrations << " hand-eye\n"
               << "jobs:            " << info.jobs << " (" << info.job_steps << " steps)\n"
               << "image files:     " << info.images << " (" << info.image_bytes << " bytes)\n";
+  const auto history = History(*store);
+  if (!history.empty()) context.out << "calibration history (per rig, newest first):\n";
+  for (const auto& [rig, entries] : history) {
+    context.out << "  rig " << rig << ":\n";
+    for (const HistoryEntry& e : entries) {
+      context.out << "    " << e.kind << " " << e.id << "  " << e.created << "  " << e.figures
+                  << (e.active ? "  [active]" : "") << "\n";
+    }
+  }
   return kExitOk;
 }
 
