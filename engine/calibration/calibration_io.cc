@@ -19,9 +19,9 @@ void WriteAtomically(const std::filesystem::path& path, const std::string& text)
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     if (!out) {
-      throw EnvironmentError(EnvironmentKind::kFileSystem,
-                             "cannot write " + temp.string() + ": check that the folder exists "
-                             "and is writable");
+      throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + temp.string() +
+                                                               ": check that the folder exists "
+                                                               "and is writable");
     }
     out << text;
     out.flush();
@@ -42,18 +42,12 @@ void WriteAtomically(const std::filesystem::path& path, const std::string& text)
 json CameraToJson(const CameraModel& cam) {
   const Intrinsics& k = cam.intrinsics();
   const Distortion& d = cam.distortion();
-  return {{"width", cam.width()},
-          {"height", cam.height()},
-          {"fx", k.fx},
-          {"fy", k.fy},
-          {"cx", k.cx},
-          {"cy", k.cy},
-          {"skew", k.skew},
-          {"k1", d.k1},
-          {"k2", d.k2},
-          {"k3", d.k3},
-          {"p1", d.p1},
-          {"p2", d.p2}};
+  return {{"width", cam.width()}, {"height", cam.height()},
+          {"fx", k.fx},           {"fy", k.fy},
+          {"cx", k.cx},           {"cy", k.cy},
+          {"skew", k.skew},       {"k1", d.k1},
+          {"k2", d.k2},           {"k3", d.k3},
+          {"p1", d.p1},           {"p2", d.p2}};
 }
 
 double Number(const json& object, const char* key, const std::string& where) {
@@ -64,14 +58,12 @@ double Number(const json& object, const char* key, const std::string& where) {
 }
 
 CameraModel CameraFromJson(const json& j, const std::string& where) {
-  return CameraModel(static_cast<int>(Number(j, "width", where)),
-                     static_cast<int>(Number(j, "height", where)),
-                     Intrinsics{Number(j, "fx", where), Number(j, "fy", where),
-                                Number(j, "cx", where), Number(j, "cy", where),
-                                Number(j, "skew", where)},
-                     Distortion{Number(j, "k1", where), Number(j, "k2", where),
-                                Number(j, "k3", where), Number(j, "p1", where),
-                                Number(j, "p2", where)});
+  return CameraModel(
+      static_cast<int>(Number(j, "width", where)), static_cast<int>(Number(j, "height", where)),
+      Intrinsics{Number(j, "fx", where), Number(j, "fy", where), Number(j, "cx", where),
+                 Number(j, "cy", where), Number(j, "skew", where)},
+      Distortion{Number(j, "k1", where), Number(j, "k2", where), Number(j, "k3", where),
+                 Number(j, "p1", where), Number(j, "p2", where)});
 }
 
 std::string MatrixRows(const Eigen::MatrixXd& m) {
@@ -191,9 +183,8 @@ StereoCalibrationFile LoadStereoCalibration(const std::filesystem::path& path) {
   const int version = static_cast<int>(Number(root, "schema_version", where));
   if (version > kCalibrationFileSchemaVersion) {
     ThrowBadInput(where + ": schema_version " + std::to_string(version) +
-                         " is newer than this Waymark understands (" +
-                         std::to_string(kCalibrationFileSchemaVersion) +
-                         "); update Waymark to read it");
+                  " is newer than this Waymark understands (" +
+                  std::to_string(kCalibrationFileSchemaVersion) + "); update Waymark to read it");
   }
   if (!root.contains("kind") || root["kind"] != "waymark.stereo_calibration") {
     ThrowBadInput(where + ".kind: expected \"waymark.stereo_calibration\"");

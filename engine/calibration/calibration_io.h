@@ -32,8 +32,8 @@ struct CalibrationFileVerdict {
 
 struct StereoCalibrationFile {
   StereoRig rig;
-  std::string rig_serial;     // camera pair identification, free text
-  std::string created_utc;    // ISO 8601
+  std::string rig_serial;   // camera pair identification, free text
+  std::string created_utc;  // ISO 8601
   double mean_error_left_px = 0.0;
   double mean_error_right_px = 0.0;
   double rectification_error_px = 0.0;
@@ -53,10 +53,10 @@ StereoCalibrationFile LoadStereoCalibration(const std::filesystem::path& path);
 // One camera calibrated alone (`waymark-cli calibrate mono`).
 struct MonoCalibrationFile {
   CameraModel camera;
-  std::string camera_name;                // "left" or "right"
-  std::vector<double> parameter_std;      // CameraModel::Parameters order; empty if unknown
-  double rms_px = 0.0;                    // reprojection RMS
-  double mean_error_px = 0.0;             // mean |r| (thesis Table 7)
+  std::string camera_name;            // "left" or "right"
+  std::vector<double> parameter_std;  // CameraModel::Parameters order; empty if unknown
+  double rms_px = 0.0;                // reprojection RMS
+  double mean_error_px = 0.0;         // mean |r| (thesis Table 7)
   struct View {
     int view = 0;
     bool used = false;

@@ -19,8 +19,8 @@ std::filesystem::path TempPath(const std::string& name) {
 StereoRig Rig() { return StereoRig(TrueLeft(), TrueRight(), TrueRightFromLeft()); }
 
 TEST(CalibrationIo, JsonRoundTripIsExact) {
-  StereoCalibrationFile f{Rig(), "GO-5000 #1234/#1235", "2026-12-13T08:00:00Z", 0.0968, 0.0971,
-                          0.071, 60};
+  StereoCalibrationFile f{
+      Rig(), "GO-5000 #1234/#1235", "2026-12-13T08:00:00Z", 0.0968, 0.0971, 0.071, 60};
   const auto path = TempPath("rig.json");
   SaveStereoCalibration(path, f);
   const StereoCalibrationFile back = LoadStereoCalibration(path);
@@ -122,10 +122,10 @@ TEST(CalibrationIo, StereoYamlCarriesEssentialFundamentalAndQ) {
   const Rectification& rect = rig.ComputeRectification();
   const Eigen::Vector3d in_rect = rect.rect_from_left * point;
   const Eigen::Vector3d ul = rect.projection_left * in_rect.homogeneous();
-  const Eigen::Vector3d ur =
-      rect.projection_right * in_rect.homogeneous();
+  const Eigen::Vector3d ur = rect.projection_right * in_rect.homogeneous();
   const double disparity = ul.x() / ul.z() - ur.x() / ur.z();
-  const Eigen::Vector4d back = qe * Eigen::Vector4d(ul.x() / ul.z(), ul.y() / ul.z(), disparity, 1.0);
+  const Eigen::Vector4d back =
+      qe * Eigen::Vector4d(ul.x() / ul.z(), ul.y() / ul.z(), disparity, 1.0);
   EXPECT_LT((back.head<3>() / back.w() - in_rect).norm(), 1e-9);
 }
 
@@ -153,10 +153,10 @@ TEST(CalibrationIo, JsonCarriesTheRmsAndTheVerdict) {
 TEST(CalibrationIo, RosCameraInfoHasTheRequiredKeys) {
   const StereoRig rig = Rig();
   const std::string yaml = RosCameraInfoYaml(rig, false, "waymark_right");
-  for (const char* key : {"image_width: 2560", "image_height: 2048", "camera_name: waymark_right",
-                          "camera_matrix:", "distortion_model: plumb_bob",
-                          "distortion_coefficients:", "rectification_matrix:",
-                          "projection_matrix:\n  rows: 3\n  cols: 4"}) {
+  for (const char* key :
+       {"image_width: 2560", "image_height: 2048", "camera_name: waymark_right",
+        "camera_matrix:", "distortion_model: plumb_bob", "distortion_coefficients:",
+        "rectification_matrix:", "projection_matrix:\n  rows: 3\n  cols: 4"}) {
     EXPECT_NE(yaml.find(key), std::string::npos) << key;
   }
   // The right projection matrix carries Tx = -f * baseline.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
@@ -70,8 +71,8 @@ double TransferRms(const CameraModel& right, const Pose& right_from_left,
   int count = 0;
   const Pose right_from_plate = right_from_left * left_from_plate;
   for (std::size_t k = 0; k < observation.point_ids.size(); ++k) {
-    const auto pixel =
-        right.Project(right_from_plate * points[static_cast<std::size_t>(observation.point_ids[k])]);
+    const auto pixel = right.Project(right_from_plate *
+                                     points[static_cast<std::size_t>(observation.point_ids[k])]);
     if (!pixel) continue;
     sum += (*pixel - observation.pixels[k]).squaredNorm();
     ++count;
@@ -84,8 +85,7 @@ double TransferRms(const CameraModel& right, const Pose& right_from_left,
 // single pair that explains the most pairs best (its median over pairs is the smallest). A pair
 // whose two images were taken at different moments stands out by far; the joint solve cannot
 // tell it, since each camera alone fits its image well.
-std::vector<double> PairDisagreements(const StereoCalibrationResult& r,
-                                      const CaptureDetections& d,
+std::vector<double> PairDisagreements(const StereoCalibrationResult& r, const CaptureDetections& d,
                                       const std::vector<Eigen::Vector3d>& points) {
   std::vector<double> out(d.left.size(), 0.0);
   std::vector<int> pairs;
@@ -103,10 +103,10 @@ std::vector<double> PairDisagreements(const StereoCalibrationResult& r,
   const auto errors_for = [&](const Pose& right_from_left) {
     std::vector<double> errors;
     for (const int v : pairs) {
-      errors.push_back(TransferRms(right, right_from_left,
-                                   r.left_initial.views[static_cast<std::size_t>(v)]
-                                       .camera_from_plate.WithFrames({}, {}),
-                                   points, d.right[static_cast<std::size_t>(v)].observation));
+      errors.push_back(TransferRms(
+          right, right_from_left,
+          r.left_initial.views[static_cast<std::size_t>(v)].camera_from_plate.WithFrames({}, {}),
+          points, d.right[static_cast<std::size_t>(v)].observation));
     }
     return errors;
   };
@@ -161,8 +161,8 @@ double EpipolarRms(const StereoRig& rig, const CaptureDetections& d,
 std::string Rules(const StereoCalibrationSessionOptions& o, bool stereo) {
   std::string text = "(rules: RMS <= " + Fixed(o.good_rms_px, 2) + " px";
   if (stereo) text += ", rectification error <= " + Fixed(o.good_rectification_px, 2) + " px";
-  text += ", >= " + std::to_string(o.recommended_views) + " views used, coverage >= " +
-          Fixed(o.good_coverage, 2);
+  text += ", >= " + std::to_string(o.recommended_views) +
+          " views used, coverage >= " + Fixed(o.good_coverage, 2);
   if (stereo) {
     text += ", stereo RMS <= " + Fixed(o.max_stereo_to_mono_rms, 1) + " x each camera's own";
   }
@@ -172,12 +172,12 @@ std::string Rules(const StereoCalibrationSessionOptions& o, bool stereo) {
 void AddRmsRule(Verdict& verdict, const std::string& rule, double rms, double limit,
                 const std::string& what) {
   const bool ok = rms <= limit;
-  verdict.Add({ok ? VerdictLevel::kGood : VerdictLevel::kNotGoodEnough, rule,
-               "session option good_rms_px", rms, limit, "px",
-               what + " reprojection RMS " + Fixed(rms, 3) + " px " +
-                   (ok ? "is within " + Fixed(limit, 2) + " px"
-                       : "is above " + Fixed(limit, 2) +
-                             " px: check focus, lighting and the plate file")});
+  verdict.Add(
+      {ok ? VerdictLevel::kGood : VerdictLevel::kNotGoodEnough, rule, "session option good_rms_px",
+       rms, limit, "px",
+       what + " reprojection RMS " + Fixed(rms, 3) + " px " +
+           (ok ? "is within " + Fixed(limit, 2) + " px"
+               : "is above " + Fixed(limit, 2) + " px: check focus, lighting and the plate file")});
 }
 
 void AddViewsRule(Verdict& verdict, int used, int limit, const std::string& where) {
@@ -196,16 +196,15 @@ void AddCoverageRule(Verdict& verdict, const CoverageReport& coverage, double li
   std::string message = which + " coverage score " + Fixed(coverage.score, 2) +
                         (ok ? " (at least " : " is below ") + Fixed(limit, 2);
   if (!ok && !coverage.advice.empty()) message += ": " + Join(coverage.advice, "; ");
-  verdict.Add({ok ? VerdictLevel::kGood : VerdictLevel::kNotGoodEnough,
-               "coverage." + which, "session option good_coverage (calibration_quality.h)",
-               coverage.score, limit, "", message + (ok ? ")" : "")});
+  verdict.Add({ok ? VerdictLevel::kGood : VerdictLevel::kNotGoodEnough, "coverage." + which,
+               "session option good_coverage (calibration_quality.h)", coverage.score, limit, "",
+               message + (ok ? ")" : "")});
 }
 
 std::string CoverageLine(const std::string& which, const CoverageReport& c) {
   return which + " coverage: score " + Fixed(c.score, 2) + " (image area " +
          Fixed(100.0 * c.area_fraction, 0) + " %, tilt range about x " +
-         Fixed(c.tilt_x_range_deg, 0) + " deg, about y " + Fixed(c.tilt_y_range_deg, 0) +
-         " deg)\n";
+         Fixed(c.tilt_x_range_deg, 0) + " deg, about y " + Fixed(c.tilt_y_range_deg, 0) + " deg)\n";
 }
 
 std::string CameraLine(const std::string& title, const CameraModel& c,
@@ -242,8 +241,8 @@ CalibrationFileVerdict ToFileVerdict(const Verdict& verdict) {
   CalibrationFileVerdict out;
   out.level = std::string(ToString(verdict.level()));
   for (const VerdictReason& r : verdict.reasons()) {
-    out.reasons.push_back({std::string(ToString(r.level)), r.rule, r.source, r.value, r.limit,
-                           r.unit, r.message});
+    out.reasons.push_back(
+        {std::string(ToString(r.level)), r.rule, r.source, r.value, r.limit, r.unit, r.message});
   }
   return out;
 }
@@ -303,8 +302,8 @@ std::string ProbeImage(const Image8& image) {
   }
   const PlateDetection circle = DetectCirclePlate(image, CirclePlate{});
   if (circle.found) {
-    seen.push_back("a circle-mark plate with a dark frame (" +
-                   std::to_string(circle.marks.size()) + " marks)");
+    seen.push_back("a circle-mark plate with a dark frame (" + std::to_string(circle.marks.size()) +
+                   " marks)");
   }
   if (seen.empty()) {
     return "no chessboard corners, no ArUco markers and no circle-mark plate; is the plate in "
@@ -320,8 +319,7 @@ std::vector<std::string> StereoCalibrationSessionOptions::Validate() const {
   for (std::string& p : detection.board.Validate()) problems.push_back("board." + p);
   const ProblemCollector check{problems};
   check(good_rms_px > 0.0, "good_rms_px", good_rms_px, "must be > 0");
-  check(good_rectification_px > 0.0, "good_rectification_px", good_rectification_px,
-        "must be > 0");
+  check(good_rectification_px > 0.0, "good_rectification_px", good_rectification_px, "must be > 0");
   check(recommended_views >= 1, "recommended_views", recommended_views, "must be >= 1");
   check(good_coverage >= 0.0 && good_coverage <= 1.0, "good_coverage", good_coverage,
         "must be in [0, 1]");
@@ -379,8 +377,7 @@ const ViewFeedback& StereoCalibrationSession::Append(const Image8& left, const I
   PlateDetection left_circle;
   PlateDetection right_circle;
   detections_.left.push_back(DetectCaptureImage(left, plate_, options_.detection, &left_circle));
-  detections_.right.push_back(
-      DetectCaptureImage(right, plate_, options_.detection, &right_circle));
+  detections_.right.push_back(DetectCaptureImage(right, plate_, options_.detection, &right_circle));
   if (circle) {
     detections_.left_circle.push_back(std::move(left_circle));
     detections_.right_circle.push_back(std::move(right_circle));
@@ -401,8 +398,8 @@ const ViewFeedback& StereoCalibrationSession::Append(const Image8& left, const I
 }
 
 const std::vector<ViewFeedback>& StereoCalibrationSession::AddCaptureDirectory(
-    const std::filesystem::path& directory, SessionCameras cameras,
-    const CancellationToken& cancel, ProgressSink& progress) {
+    const std::filesystem::path& directory, SessionCameras cameras, const CancellationToken& cancel,
+    ProgressSink& progress) {
   if (!feedback_.empty()) {
     ThrowBadInput("this session already holds " + std::to_string(feedback_.size()) +
                   " views; start a new session for a capture directory");
@@ -413,8 +410,8 @@ const std::vector<ViewFeedback>& StereoCalibrationSession::AddCaptureDirectory(
                                : cameras == SessionCameras::kRight ? CaptureCameras::kRight
                                                                    : CaptureCameras::kBoth;
   // DetectCapture checks every image's size before it detects anything.
-  detections_ = DetectCapture(directory, manifest, plate_, which, options_.detection, cancel,
-                              progress);
+  detections_ =
+      DetectCapture(directory, manifest, plate_, which, options_.detection, cancel, progress);
   directory_ = directory;
   files_ = manifest.views;
   source_ = manifest.source;
@@ -462,9 +459,9 @@ std::string StereoCalibrationSession::DetectionReport(SessionCameras cameras) co
       auto it = std::find_if(groups.begin(), groups.end(),
                              [&](const auto& g) { return g.first == c.message; });
       if (it == groups.end()) {
-        groups.push_back({c.message, Group{"view " + std::to_string(v.view) + " " + side + " (" +
-                                               file + ")",
-                                           0}});
+        groups.push_back(
+            {c.message,
+             Group{"view " + std::to_string(v.view) + " " + side + " (" + file + ")", 0}});
         it = std::prev(groups.end());
       }
       ++it->second.count;
@@ -474,8 +471,8 @@ std::string StereoCalibrationSession::DetectionReport(SessionCameras cameras) co
   }
   std::string out;
   if (groups.empty()) return "  plate found in every image\n";
-  out += "  plate found in " + std::to_string(found) + " of " + std::to_string(looked) +
-         " images\n";
+  out +=
+      "  plate found in " + std::to_string(found) + " of " + std::to_string(looked) + " images\n";
   for (const auto& [message, group] : groups) {
     out += "  " + group.first + ": " + message;
     if (group.count > 1) {
@@ -524,8 +521,8 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
                         const std::string& rule) {
     result.status = status;
     result.message = message;
-    result.verdict.Add({VerdictLevel::kNotGoodEnough, rule, "engine/calibration", 0.0, 0.0, "",
-                        message});
+    result.verdict.Add(
+        {VerdictLevel::kNotGoodEnough, rule, "engine/calibration", 0.0, 0.0, "", message});
     result.seconds = detection_seconds_ + Seconds(start);
     progress.Report(1.0, "calibration failed");
     return result;
@@ -549,8 +546,8 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
 
   if (!stereo) {
     const bool left = cameras == SessionCameras::kLeft;
-    result.mono = CalibrateMonoCapture(detections_, plate_, left, options_.calibration, cancel,
-                                       progress);
+    result.mono =
+        CalibrateMonoCapture(detections_, plate_, left, options_.calibration, cancel, progress);
     const MonoCalibrationResult& r = result.mono;
     if (!r.IsUsable()) return fail(r.status, r.message, "calibration.solve");
     result.solved = true;
@@ -624,8 +621,10 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
     } else {
       solved_detections = detections_;
       result.verdict.Add({VerdictLevel::kUsable, "stereo.disagreeing_pairs", "session", 0.0, 0.0,
-                          "", "leaving out the pairs the cameras disagree on leaves too few "
-                              "views (" + again.message + "); they stayed in the solve"});
+                          "",
+                          "leaving out the pairs the cameras disagree on leaves too few "
+                          "views (" +
+                              again.message + "); they stayed in the solve"});
     }
   }
   for (const int v : disagreeing) {
@@ -669,8 +668,9 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
                            o.view) != result.disagreeing_pairs.end();
     const std::string& why = !l.reason.empty() ? l.reason : rr.reason;
     if (o.left_out) {
-      o.status = "left out: the two cameras do not agree on this view (not taken at the same "
-                 "moment?)";
+      o.status =
+          "left out: the two cameras do not agree on this view (not taken at the same "
+          "moment?)";
     } else if (l.used && rr.used) {
       o.status = l.outlier    ? "OUTLIER: " + l.reason
                  : rr.outlier ? "OUTLIER (right): " + rr.reason
@@ -685,8 +685,8 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
     }
     if (o.outlier && !o.left_out) {
       result.verdict.Add({VerdictLevel::kUsable, "calibration.outlier_view",
-                          "CalibrationOptions::outlier_view_factor",
-                          std::max(l.rms_px, rr.rms_px), 0.0, "px",
+                          "CalibrationOptions::outlier_view_factor", std::max(l.rms_px, rr.rms_px),
+                          0.0, "px",
                           "view " + std::to_string(v) + " is an outlier (" +
                               (l.outlier ? l.reason : rr.reason) + "); retake or delete it"});
     }
@@ -702,8 +702,7 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
          "thesis Eq. 39 (0.071 px reached); session option good_rectification_px",
          s.rectification_error_px, options_.good_rectification_px, "px",
          "rectification error " + Fixed(s.rectification_error_px, 3) + " px " +
-             (ok ? "is within " : "is above ") + Fixed(options_.good_rectification_px, 2) +
-             " px"});
+             (ok ? "is within " : "is above ") + Fixed(options_.good_rectification_px, 2) + " px"});
   }
   {
     // Each camera alone fits well but the two together do not: the cameras did not see the same
@@ -782,9 +781,9 @@ std::string StereoCalibrationSession::Report(const StereoCalibrationSessionResul
     const StereoCalibrationResult& s = r.stereo;
     const StereoRig& rig = r.rig();
     // The joint solve's own deviations are the ± (its plate poses are shared between cameras).
-    out << CameraLine("Left camera", rig.left(),
-                      s.left_parameter_std.empty() ? s.left_initial.parameter_std
-                                                   : s.left_parameter_std)
+    out << CameraLine(
+               "Left camera", rig.left(),
+               s.left_parameter_std.empty() ? s.left_initial.parameter_std : s.left_parameter_std)
         << CameraLine("Right camera", rig.right(),
                       s.right_parameter_std.empty() ? s.right_initial.parameter_std
                                                     : s.right_parameter_std);
@@ -808,11 +807,10 @@ std::string StereoCalibrationSession::Report(const StereoCalibrationSessionResul
     }
   } else {
     const MonoCalibrationResult& m = r.mono;
-    out << CameraLine(r.cameras == SessionCameras::kLeft ? "Left camera" : "Right camera",
-                      m.camera, m.parameter_std)
+    out << CameraLine(r.cameras == SessionCameras::kLeft ? "Left camera" : "Right camera", m.camera,
+                      m.parameter_std)
         << "Mean error (Table 7): " << Fixed(m.mean_error_px, 4) << " px; RMS "
-        << Fixed(m.rms_px, 4) << " px; noise estimate " << Fixed(m.noise_estimate_px, 4)
-        << " px\n";
+        << Fixed(m.rms_px, 4) << " px; noise estimate " << Fixed(m.noise_estimate_px, 4) << " px\n";
   }
   if (r.left_coverage) out << CoverageLine("left", *r.left_coverage);
   if (r.right_coverage) out << CoverageLine("right", *r.right_coverage);
@@ -834,8 +832,9 @@ store::StereoCalibrationId StereoCalibrationSession::Save(const StereoCalibratio
   if (!r.solved || r.cameras != SessionCameras::kStereo) {
     ThrowBadInput("only a solved stereo calibration can be saved into the store");
   }
-  const std::string serial =
-      !rig_serial.empty() ? rig_serial : !source_.empty() ? source_ : "unknown rig";
+  const std::string serial = !rig_serial.empty() ? rig_serial
+                             : !source_.empty()  ? source_
+                                                 : "unknown rig";
   const StereoRig& rig = r.rig();
   store::StereoCalibrationRecord record;
   record.left = ToParameters(rig.left());
@@ -850,8 +849,10 @@ store::StereoCalibrationId StereoCalibrationSession::Save(const StereoCalibratio
   store::StereoCalibrationId id;
   store_->Atomically([&] {
     const auto existing = store_->CameraRigBySerial(serial);
-    record.rig = existing ? existing->id : store_->AddCameraRig(store::CameraRigRecord{
-                                               store::CameraRigId{}, serial, "", ""});
+    record.rig =
+        existing
+            ? existing->id
+            : store_->AddCameraRig(store::CameraRigRecord{store::CameraRigId{}, serial, "", ""});
     for (const ViewOutcome& v : r.views) {
       store::StereoViewRecord view;
       view.view_index = v.view;
@@ -861,8 +862,8 @@ store::StereoCalibrationId StereoCalibrationSession::Save(const StereoCalibratio
         view.left_image = store_->PutImage(ImageBytes(v.view, true));
         view.right_image = store_->PutImage(ImageBytes(v.view, false));
       }
-      const double points = v.left_points * (v.used_left ? 1.0 : 0.0) +
-                            v.right_points * (v.used_right ? 1.0 : 0.0);
+      const double points =
+          v.left_points * (v.used_left ? 1.0 : 0.0) + v.right_points * (v.used_right ? 1.0 : 0.0);
       const double sum = v.left_rms_px * v.left_rms_px * (v.used_left ? v.left_points : 0) +
                          v.right_rms_px * v.right_rms_px * (v.used_right ? v.right_points : 0);
       view.rms_px = points > 0.0 ? std::sqrt(sum / points) : 0.0;
@@ -889,9 +890,10 @@ std::vector<std::filesystem::path> StereoCalibrationSession::Export(
       file.mean_error_left_px = r.stereo.mean_error_left_px;
       file.mean_error_right_px = r.stereo.mean_error_right_px;
       file.rectification_error_px = r.stereo.rectification_error_px;
-      file.view_count = static_cast<int>(std::count_if(
-          r.views.begin(), r.views.end(),
-          [](const ViewOutcome& v) { return v.used_left && v.used_right; }));
+      file.view_count =
+          static_cast<int>(std::count_if(r.views.begin(), r.views.end(), [](const ViewOutcome& v) {
+            return v.used_left && v.used_right;
+          }));
       file.rms_left_px = r.rms_left_px;
       file.rms_right_px = r.rms_right_px;
       file.rms_px = r.rms_px;

@@ -41,10 +41,10 @@ struct StereoCalibrationSessionOptions {
   int recommended_views = 10;          // fewer views used (in both cameras): not good enough
   double good_coverage = 0.8;          // coverage score (calibration_quality.h) below: not good
   bool leave_out_disagreeing_pairs = true;  // solve again without pairs the cameras disagree on
-  double disagreement_factor = 5.0;    // a pair's transfer error above factor * median ...
-  double min_disagreement_px = 2.0;    // ... and above this (px): the cameras disagree on it
+  double disagreement_factor = 5.0;         // a pair's transfer error above factor * median ...
+  double min_disagreement_px = 2.0;         // ... and above this (px): the cameras disagree on it
   double max_stereo_to_mono_rms = 3.0;  // stereo RMS above this * each camera's own: unsynchronised
-  bool keep_images = true;             // live views: keep the PNG bytes for Save()
+  bool keep_images = true;              // live views: keep the PNG bytes for Save()
 
   // Every problem at once, each naming the field, its value and the rule.
   std::vector<std::string> Validate() const;
@@ -55,10 +55,10 @@ enum class SessionCameras { kStereo, kLeft, kRight };
 
 // Detection feedback of one view, per camera.
 struct CameraViewFeedback {
-  bool loaded = false;   // the image was looked at (mono sessions skip the other camera)
+  bool loaded = false;  // the image was looked at (mono sessions skip the other camera)
   bool found = false;
-  int points = 0;        // plate marks identified
-  std::string message;   // the detector's plain words: what was found, or why not
+  int points = 0;       // plate marks identified
+  std::string message;  // the detector's plain words: what was found, or why not
 };
 struct ViewFeedback {
   int view = 0;
@@ -71,30 +71,30 @@ struct ViewFeedback {
 // One view after the solve.
 struct ViewOutcome {
   int view = 0;
-  bool used_left = false;   // entered the final solve in this camera
+  bool used_left = false;  // entered the final solve in this camera
   bool used_right = false;
-  bool outlier = false;     // flagged by the solver (its reprojection error is far above others)
-  bool left_out = false;    // left out: the two cameras disagree on this pair
+  bool outlier = false;   // flagged by the solver (its reprojection error is far above others)
+  bool left_out = false;  // left out: the two cameras disagree on this pair
   int left_points = 0;
   int right_points = 0;
   double left_rms_px = 0.0;
   double right_rms_px = 0.0;
   double disagreement_px = 0.0;  // stereo: RMS of the right marks predicted from the left
-  std::string status;  // "ok", "left only", "right only", "not used: ...", "OUTLIER: ..."
+  std::string status;            // "ok", "left only", "right only", "not used: ...", "OUTLIER: ..."
 };
 
 struct StereoCalibrationSessionResult {
-  bool solved = false;       // a calibration came out (its verdict may still be not good enough)
-  std::string message;       // when not solved: why, in plain words
+  bool solved = false;  // a calibration came out (its verdict may still be not good enough)
+  std::string message;  // when not solved: why, in plain words
   calibration::CalibrationStatus status = calibration::CalibrationStatus::kInvalidInput;
   SessionCameras cameras = SessionCameras::kStereo;
   int width = 0;
   int height = 0;
   calibration::StereoCalibrationResult stereo;  // kStereo: the final solve (the evidence)
   calibration::MonoCalibrationResult mono;      // kLeft / kRight
-  double rms_left_px = 0.0;   // each camera calibrated alone (stereo: the mono solves)
+  double rms_left_px = 0.0;  // each camera calibrated alone (stereo: the mono solves)
   double rms_right_px = 0.0;
-  double rms_px = 0.0;        // stereo: the joint solve; mono: the camera's
+  double rms_px = 0.0;  // stereo: the joint solve; mono: the camera's
   std::vector<ViewOutcome> views;
   std::vector<int> disagreeing_pairs;  // left out of the final solve
   std::optional<calibration::CoverageReport> left_coverage;
@@ -178,9 +178,9 @@ class StereoCalibrationSession {
   store::Store* store_ = nullptr;
   calibration::CaptureDetections detections_;
   std::vector<ViewFeedback> feedback_;
-  std::filesystem::path directory_;  // capture directory, empty for live views
-  std::vector<calibration::CaptureView> files_;  // capture directory: file names per view
-  std::vector<std::vector<std::uint8_t>> left_png_;   // live views: PNG bytes
+  std::filesystem::path directory_;                  // capture directory, empty for live views
+  std::vector<calibration::CaptureView> files_;      // capture directory: file names per view
+  std::vector<std::vector<std::uint8_t>> left_png_;  // live views: PNG bytes
   std::vector<std::vector<std::uint8_t>> right_png_;
   std::optional<Image8> first_left_;  // the first image, for the plate-mismatch probe (live)
   std::string source_;

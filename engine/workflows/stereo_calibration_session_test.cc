@@ -42,8 +42,9 @@ sim::CameraOptions Optics() {
 // The right camera 100 mm to the right of the left one (+x of the left camera), turned 4 deg
 // towards it.
 Pose TrueRightFromLeft() {
-  const Pose left_from_right(Eigen::AngleAxisd(RadFromDeg(-4.0), Eigen::Vector3d::UnitY()).toRotationMatrix(),
-                             Eigen::Vector3d(0.1, 0.0, 0.0));
+  const Pose left_from_right(
+      Eigen::AngleAxisd(RadFromDeg(-4.0), Eigen::Vector3d::UnitY()).toRotationMatrix(),
+      Eigen::Vector3d(0.1, 0.0, 0.0));
   return left_from_right.inverse();
 }
 
@@ -84,8 +85,8 @@ const Capture& Rendered() {
       FramePair pair;
       pair.left = sim::ExposeImage(renderer.RenderOptics(camera, optics, world_from_left), noise,
                                    5000.0, 0.0, 1.5, 1);
-      pair.right = sim::ExposeImage(renderer.RenderOptics(camera, optics, world_from_right),
-                                    noise, 5000.0, 0.0, 1.5, 2);
+      pair.right = sim::ExposeImage(renderer.RenderOptics(camera, optics, world_from_right), noise,
+                                    5000.0, 0.0, 1.5, 2);
       c.pairs.push_back(std::move(pair));
     }
     return c;
@@ -151,9 +152,9 @@ TEST(StereoCalibrationSession, GoodPairsGiveTheTrueRigAndEveryRuleAsAReason) {
   ASSERT_TRUE(r.solved) << r.message;
   const Pose& estimated = r.rig().right_from_left();
   EXPECT_LT(MmFromM((estimated.translation() - TrueRightFromLeft().translation()).norm()), 0.5);
-  EXPECT_LT(DegFromRad(Eigen::AngleAxisd(estimated.rotation().transpose() *
-                                         TrueRightFromLeft().rotation())
-                           .angle()),
+  EXPECT_LT(DegFromRad(
+                Eigen::AngleAxisd(estimated.rotation().transpose() * TrueRightFromLeft().rotation())
+                    .angle()),
             0.1);
   EXPECT_TRUE(r.disagreeing_pairs.empty());
   EXPECT_LT(r.rms_px, 0.5);
@@ -192,9 +193,9 @@ TEST(StereoCalibrationSession, APairFromTwoMomentsIsLeftOut) {
   EXPECT_GT(reason->value, reason->limit);
   EXPECT_NE(reason->message.find("not taken at the same moment?"), std::string::npos);
   // Without the pair the rig is as good as from the clean capture.
-  EXPECT_LT(MmFromM((r.rig().right_from_left().translation() - TrueRightFromLeft().translation())
-                        .norm()),
-            0.5);
+  EXPECT_LT(
+      MmFromM((r.rig().right_from_left().translation() - TrueRightFromLeft().translation()).norm()),
+      0.5);
   EXPECT_LT(r.rms_px, 0.5);
 }
 
@@ -221,9 +222,11 @@ TEST(StereoCalibrationSession, AWrongPlateFileIsNamedOnceWithWhatWasSeen) {
   EXPECT_FALSE(r.solved);
   EXPECT_NE(r.message.find("plate description"), std::string::npos) << r.message;
   const std::string report = session.DetectionReport();
-  EXPECT_NE(report.find("the plate description is probably wrong"), std::string::npos)
+  EXPECT_NE(report.find("the plate description is probably wrong"), std::string::npos) << report;
+  // The rendered board: 9 x 6 squares (the grid's orientation decides which comes first).
+  EXPECT_TRUE(report.find("a chessboard with 8 x 5 inner corners") != std::string::npos ||
+              report.find("a chessboard with 5 x 8 inner corners") != std::string::npos)
       << report;
-  EXPECT_NE(report.find("a chessboard with 8 x 5 inner corners"), std::string::npos) << report;
   EXPECT_NE(report.find("the same in 7 other images"), std::string::npos) << report;
   // One line per distinct message, not one per image.
   EXPECT_LT(std::count(report.begin(), report.end(), '\n'), 6) << report;
@@ -342,7 +345,7 @@ TEST(StereoCalibrationSession, BadOptionsAreAllReported) {
   options.disagreement_factor = 0.5;
   const auto problems = options.Validate();
   EXPECT_EQ(problems.size(), 3u);
-  EXPECT_THROW(StereoCalibrationSession(Chessboard(), options), BadInput);
+  EXPECT_THROW({ const StereoCalibrationSession session(Chessboard(), options); }, BadInput);
 }
 
 TEST(StereoCalibrationSession, LiveViewsOfAnotherSizeAreRefused) {

@@ -34,6 +34,17 @@ check 'grep -q "Rectification error (Eq. 39)" "$tmp/last.out"' "stereo report la
 check 'grep -q "Verdict: " "$tmp/last.out"' "stereo report lacks a verdict"
 check 'grep -q "| view | left points | left RMS" "$tmp/last.out"' "stereo report lacks the per-view table"
 check 'grep -q "detecting the plate in view" "$tmp/last.err"' "no progress on stderr"
+check 'grep -q "\[100%\] done" "$tmp/last.err"' "progress on stderr does not reach 100 %"
+check 'grep -q "Reprojection RMS: each camera alone left [0-9.]* px, right [0-9.]* px; stereo" "$tmp/last.out"' \
+  "stereo report lacks each camera's own RMS beside the stereo RMS"
+check '! grep -q "| ok |" <(grep -E "^\| [0-9]+ \| 0 \|" "$tmp/last.out")' "a view without left points says ok"
+check 'grep -q "\"rms_px\"" "$tmp/calib.json" && grep -q "\"rms_left_px\"" "$tmp/calib.json"' \
+  "calib.json lacks the RMS"
+check 'grep -q "\"verdict\"" "$tmp/calib.json" && grep -q "\"rule\": \"stereo.rectification_px\"" "$tmp/calib.json"' \
+  "calib.json lacks the verdict"
+for key in "E:" "F:" "Q:" "R1:" "P2:"; do
+  check 'grep -q "^$key" "$tmp/stereo.yaml"' "stereo.yaml lacks $key"
+done
 for f in calib.json stereo.yaml ros/left.yaml ros/right.yaml; do
   check '[[ -s "$tmp/$f" ]]' "calibrate stereo did not write $f"
 done
@@ -43,6 +54,38 @@ done
 # full-size accuracy targets belong to the stereo-accuracy experiment.
 "$checker" stereo "$tmp/calib.json" "$tmp/stereo/ground_truth.json" 0.002 1.5 0.5 0.05 || {
   echo "FAIL: stereo calibration is not close to the ground truth" >&2; fail=1; }
+
+# 1b. Saving into the store: --db PATH --activate, then `db info` shows the history.
+run "$cli" calibrate stereo --images "$tmp/stereo" --plate "$tmp/stereo/plate.json" \
+  --out "$tmp/calib_db.json" --db "$tmp/w.db" --activate
+check 'grep -q "saved into the store as stereo calibration 1 of rig \"simulator\", now the rig.s active calibration" "$tmp/last.out"' \
+  "calibrate stereo --db did not say it saved into the store"
+run "$cli" calibrate stereo --images "$tmp/stereo" --plate "$tmp/stereo/plate.json" \
+  --out "$tmp/calib_db2.json" --db "$tmp/w.db"
+run "$cli" db --db "$tmp/w.db" info
+cat "$tmp/last.out"
+check 'grep -q "calibrations:    2 stereo" "$tmp/last.out"' "db info does not count the two stereo calibrations"
+check 'grep -q "rig simulator:" "$tmp/last.out"' "db info lacks the rig of the history"
+check 'grep -A1 "rig simulator:" "$tmp/last.out" | grep -q "stereo 2 .*RMS [0-9.]* px, rectification"' \
+  "db info does not list the newest calibration first with its RMS"
+check 'grep -q "stereo 1 .*\[active\]" "$tmp/last.out"' "db info does not mark the activated calibration"
+run "$cli" db --db "$tmp/w.db" check
+check 'grep -q "^ok" "$tmp/last.out"' "the store with calibrations and images does not pass db check"
+
+# 1c. A pair taken at two moments (view 4's right image is view 7's): left out, said so.
+cp -r "$tmp/stereo" "$tmp/desync"
+cp "$tmp/stereo/view_007_right.png" "$tmp/desync/view_004_right.png"
+run "$cli" calibrate stereo --images "$tmp/desync" --plate "$tmp/desync/plate.json" --out "$tmp/desync.json"
+check 'grep -q "| 4 |.*left out: the two cameras do not agree on this view (not taken at the same moment?)" "$tmp/last.out"' \
+  "the desynchronised pair is not reported as left out"
+check 'grep -q "Left out (the cameras disagree on these pairs): views 4$" "$tmp/last.out"' \
+  "the report does not list the left-out pair"
+
+# 1d. Left and right swapped in the manifest: a warning in the verdict.
+cp -r "$tmp/stereo" "$tmp/swapped"
+sed -i -e 's/"left":/"tmp_side":/' -e 's/"right":/"left":/' -e 's/"tmp_side":/"right":/' "$tmp/swapped/capture.json"
+run "$cli" calibrate stereo --images "$tmp/swapped" --plate "$tmp/swapped/plate.json" --out "$tmp/swapped.json"
+check 'grep -q "left and right are probably swapped" "$tmp/last.out"' "swapped cameras are accepted silently"
 
 # 2. Mono calibration of each camera: within 4 sigma of the solver's own uncertainty.
 for cam in left right; do
@@ -99,6 +142,10 @@ cp -r "$tmp/stereo" "$tmp/mixed"
 cp "$tmp/small/view_001_right.png" "$tmp/mixed/view_003_right.png"
 expect_bad "view_003_right.png: image is 320 x 256, but .*view_000_left.png is 640 x 512" \
   calibrate stereo --images "$tmp/mixed" --plate "$plate" --out "$tmp/x.json"
+# ... found before anything is detected, and without a source location for the person.
+"$cli" calibrate stereo --images "$tmp/mixed" --plate "$plate" --out "$tmp/x.json" 2>"$tmp/mixed.err" >/dev/null
+check '! grep -q "detecting the plate" "$tmp/mixed.err"' "the size mismatch was found only after detecting"
+check '! grep -qE "^[^ ]*\.cc:[0-9]+" "$tmp/mixed.err"' "the message starts with a source location"
 # Manifest problems.
 cp -r "$tmp/stereo" "$tmp/noright"
 sed -i '0,/"right": "view_000_right.png"/s//"rite": "view_000_right.png"/' "$tmp/noright/capture.json"
@@ -117,6 +164,10 @@ expect_bad "unknown calibrate subcommand" calibrate triple --images "$tmp/stereo
 got=$?
 check '[[ $got -eq 1 ]]' "calibrating with the wrong plate exited $got, expected 1"
 check 'grep -q "chessboard not found" "$tmp/fail.out"' "the report does not say the chessboard was not found"
+check 'grep -q "the same in 9 other images" "$tmp/fail.out"' "identical per-image messages are not collapsed"
+check '[[ $(grep -c "chessboard not found" "$tmp/fail.out") -eq 1 ]]' "the same message is printed per image"
+check 'grep -q "the plate description is probably wrong" "$tmp/fail.out"' "the report does not blame the plate file"
+check 'grep -q "the detectors see instead: a circle-mark plate" "$tmp/fail.out"' "the report does not say what was seen instead"
 check 'grep -q "Calibration failed (" "$tmp/fail.out"' "the report does not say the calibration failed"
 check '[[ ! -e "$tmp/never.json" ]]' "a failed calibration wrote its output file"
 exit $fail

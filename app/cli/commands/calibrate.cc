@@ -69,8 +69,7 @@ std::unique_ptr<store::Store> StoreOf(const ParsedArgs& args) {
 }
 
 // Runs a session on a capture directory: stereo (both cameras) or mono (one).
-int RunSession(const ParsedArgs& args, CommandContext& context,
-               workflows::SessionCameras cameras) {
+int RunSession(const ParsedArgs& args, CommandContext& context, workflows::SessionCameras cameras) {
   const std::filesystem::path images = args.Required("images");
   const std::string plate_file = args.Required("plate");
   const std::filesystem::path out_file = args.Required("out");
@@ -129,15 +128,14 @@ int RunCalibrate(const std::vector<std::string>& raw, CommandContext& context) {
     if (camera != "left" && camera != "right") {
       ThrowBadInput("--camera: expected left or right, got '" + camera + "'");
     }
-    return RunSession(args, context,
-                      camera == "left" ? workflows::SessionCameras::kLeft
-                                       : workflows::SessionCameras::kRight);
+    return RunSession(
+        args, context,
+        camera == "left" ? workflows::SessionCameras::kLeft : workflows::SessionCameras::kRight);
   }
   if (what == "handeye") {
     return RunCalibrateHandEye(raw, context);
   }
-  ThrowBadInput("unknown calibrate subcommand '" + what +
-                       "' (expected mono, stereo or handeye)");
+  ThrowBadInput("unknown calibrate subcommand '" + what + "' (expected mono, stereo or handeye)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(

@@ -68,9 +68,8 @@ std::int64_t ParseId(const std::string& text, const std::string& what) {
 void RequirePositionals(const std::vector<std::string>& positionals, std::size_t count,
                         const std::string& usage) {
   if (positionals.size() != count) {
-    ThrowBadInput("expected `db " + usage + "`, got " +
-                         std::to_string(positionals.size() - 1) + " argument(s) after '" +
-                         positionals[0] + "'");
+    ThrowBadInput("expected `db " + usage + "`, got " + std::to_string(positionals.size() - 1) +
+                  " argument(s) after '" + positionals[0] + "'");
   }
 }
 
@@ -96,47 +95,51 @@ std::vector<std::pair<std::string, std::vector<HistoryEntry>>> History(store::St
     std::vector<HistoryEntry> entries;
     for (const store::StereoCalibrationRecord& c : s.StereoCalibrationHistory(rig.id)) {
       const std::string created = store::FormatUtc(c.created);
-      const auto accepted = std::count_if(c.views.begin(), c.views.end(),
-                                          [](const auto& v) { return v.accepted; });
-      entries.push_back(
-          {"stereo", c.id.value(), created, c.active,
-           "RMS " + Fixed(c.rms_px, 3) + " px, rectification (epipolar RMS) " +
-               Fixed(c.epipolar_rms_px, 3) + " px, " + std::to_string(accepted) + " of " +
-               std::to_string(c.views.size()) + " views accepted",
-           {{"kind", "stereo"},
-            {"id", c.id.value()},
-            {"created_utc", created},
-            {"active", c.active},
-            {"rms_px", c.rms_px},
-            {"epipolar_rms_px", c.epipolar_rms_px},
-            {"views", c.views.size()},
-            {"views_accepted", accepted},
-            {"notes", c.notes}}});
+      const auto accepted =
+          std::count_if(c.views.begin(), c.views.end(), [](const auto& v) { return v.accepted; });
+      entries.push_back({"stereo",
+                         c.id.value(),
+                         created,
+                         c.active,
+                         "RMS " + Fixed(c.rms_px, 3) + " px, rectification (epipolar RMS) " +
+                             Fixed(c.epipolar_rms_px, 3) + " px, " + std::to_string(accepted) +
+                             " of " + std::to_string(c.views.size()) + " views accepted",
+                         {{"kind", "stereo"},
+                          {"id", c.id.value()},
+                          {"created_utc", created},
+                          {"active", c.active},
+                          {"rms_px", c.rms_px},
+                          {"epipolar_rms_px", c.epipolar_rms_px},
+                          {"views", c.views.size()},
+                          {"views_accepted", accepted},
+                          {"notes", c.notes}}});
     }
     for (const store::RobotRecord& robot : robots) {
       for (const store::HandEyeCalibrationRecord& c : s.HandEyeHistory(robot.id, rig.id)) {
         const std::string created = store::FormatUtc(c.created);
-        entries.push_back(
-            {"hand-eye", c.id.value(), created, c.active,
-             "robot " + robot.serial + ", " + (c.method.empty() ? "" : c.method + ", ") +
-                 "translation RMS " + Fixed(c.translation_rms_mm, 3) + " mm, rotation RMS " +
-                 Fixed(c.rotation_rms_deg, 4) + " deg, " + std::to_string(c.views.size()) +
-                 " views",
-             {{"kind", "hand-eye"},
-              {"id", c.id.value()},
-              {"created_utc", created},
-              {"active", c.active},
-              {"robot", robot.serial},
-              {"method", c.method},
-              {"translation_rms_mm", c.translation_rms_mm},
-              {"rotation_rms_deg", c.rotation_rms_deg},
-              {"views", c.views.size()}}});
+        entries.push_back({"hand-eye",
+                           c.id.value(),
+                           created,
+                           c.active,
+                           "robot " + robot.serial + ", " +
+                               (c.method.empty() ? "" : c.method + ", ") + "translation RMS " +
+                               Fixed(c.translation_rms_mm, 3) + " mm, rotation RMS " +
+                               Fixed(c.rotation_rms_deg, 4) + " deg, " +
+                               std::to_string(c.views.size()) + " views",
+                           {{"kind", "hand-eye"},
+                            {"id", c.id.value()},
+                            {"created_utc", created},
+                            {"active", c.active},
+                            {"robot", robot.serial},
+                            {"method", c.method},
+                            {"translation_rms_mm", c.translation_rms_mm},
+                            {"rotation_rms_deg", c.rotation_rms_deg},
+                            {"views", c.views.size()}}});
       }
     }
-    std::stable_sort(entries.begin(), entries.end(),
-                     [](const HistoryEntry& a, const HistoryEntry& b) {
-                       return a.created > b.created;
-                     });
+    std::stable_sort(
+        entries.begin(), entries.end(),
+        [](const HistoryEntry& a, const HistoryEntry& b) { return a.created > b.created; });
     if (!entries.empty()) out.emplace_back(rig.serial, std::move(entries));
   }
   return out;
@@ -295,7 +298,7 @@ int RunDb(const std::vector<std::string>& raw_args, CommandContext& context) {
   if (sub == "import-map") return RunImportMap(args, context);
   if (sub == "gc-images") return RunGcImages(args, context);
   ThrowBadInput("unknown db subcommand '" + sub +
-                       "' (expected info, check, backup, export-map, import-map or gc-images)");
+                "' (expected info, check, backup, export-map, import-map or gc-images)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
