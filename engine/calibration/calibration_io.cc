@@ -202,9 +202,11 @@ StereoCalibrationFile LoadStereoCalibration(const std::filesystem::path& path) {
   }
   Eigen::Isometry3d iso;
   iso.matrix() = m;
-  StereoCalibrationFile f{StereoRig(CameraFromJson(root["left"], where + ".left"),
-                                    CameraFromJson(root["right"], where + ".right"), Pose(iso)),
-                          root.value("rig_serial", ""), root.value("created_utc", "")};
+  StereoCalibrationFile f;
+  f.rig = StereoRig(CameraFromJson(root["left"], where + ".left"),
+                    CameraFromJson(root["right"], where + ".right"), Pose(iso));
+  f.rig_serial = root.value("rig_serial", "");
+  f.created_utc = root.value("created_utc", "");
   if (root.contains("metrics")) {
     const json& metrics = root["metrics"];
     f.mean_error_left_px = metrics.value("mean_error_left_px", 0.0);

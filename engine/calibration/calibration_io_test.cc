@@ -19,8 +19,14 @@ std::filesystem::path TempPath(const std::string& name) {
 StereoRig Rig() { return StereoRig(TrueLeft(), TrueRight(), TrueRightFromLeft()); }
 
 TEST(CalibrationIo, JsonRoundTripIsExact) {
-  StereoCalibrationFile f{
-      Rig(), "GO-5000 #1234/#1235", "2026-12-13T08:00:00Z", 0.0968, 0.0971, 0.071, 60};
+  StereoCalibrationFile f;
+  f.rig = Rig();
+  f.rig_serial = "GO-5000 #1234/#1235";
+  f.created_utc = "2026-12-13T08:00:00Z";
+  f.mean_error_left_px = 0.0968;
+  f.mean_error_right_px = 0.0971;
+  f.rectification_error_px = 0.071;
+  f.view_count = 60;
   const auto path = TempPath("rig.json");
   SaveStereoCalibration(path, f);
   const StereoCalibrationFile back = LoadStereoCalibration(path);
@@ -51,7 +57,8 @@ TEST(CalibrationIo, BadFilesNameTheProblem) {
   EXPECT_NE(message_for(R"({"schema_version": 1, "kind": "other"})").find(".kind"),
             std::string::npos);
   // A field missing inside the left camera is named with its path.
-  StereoCalibrationFile f{Rig(), "", "", 0.0, 0.0, 0.0, 0};
+  StereoCalibrationFile f;
+  f.rig = Rig();
   SaveStereoCalibration(path, f);
   std::ifstream in(path);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -130,7 +137,9 @@ TEST(CalibrationIo, StereoYamlCarriesEssentialFundamentalAndQ) {
 }
 
 TEST(CalibrationIo, JsonCarriesTheRmsAndTheVerdict) {
-  StereoCalibrationFile f{Rig(), "sim", "2026-12-13T08:00:00Z", 0.09, 0.1, 0.07, 12};
+  StereoCalibrationFile f;
+  f.rig = Rig();
+  f.rig_serial = "sim";
   f.rms_left_px = 0.11;
   f.rms_right_px = 0.12;
   f.rms_px = 0.13;

@@ -195,7 +195,7 @@ void AddCoverageRule(Verdict& verdict, const CoverageReport& coverage, double li
   const bool ok = coverage.score >= limit;
   std::string message = which + " coverage score " + Fixed(coverage.score, 2) +
                         (ok ? " (at least " : " is below ") + Fixed(limit, 2);
-  if (!ok && !coverage.advice.empty()) message += ": " + Join(coverage.advice, "; ");
+  if (!ok && !coverage.advice.empty()) message += ". " + Join(coverage.advice, " ");
   verdict.Add({ok ? VerdictLevel::kGood : VerdictLevel::kNotGoodEnough, "coverage." + which,
                "session option good_coverage (calibration_quality.h)", coverage.score, limit, "",
                message + (ok ? ")" : "")});
@@ -257,13 +257,30 @@ std::vector<std::uint8_t> ReadBytes(const std::filesystem::path& file) {
 std::string ProbeImage(const Image8& image) {
   const cv::Mat mat = ToMat(image);
   std::vector<std::string> seen;
+  // The circle-mark plate first: the chessboard search also "finds" grids in its marks.
+  const PlateDetection circle = DetectCirclePlate(image, CirclePlate{});
+  if (circle.found) {
+    seen.push_back("a circle-mark plate with a dark frame (" + std::to_string(circle.marks.size()) +
+                   " marks)");
+  }
   cv::Mat corners;
   cv::Mat meta;
   try {
-    if (cv::findChessboardCornersSB(mat, cv::Size(3, 3), corners, cv::CALIB_CB_LARGER, meta) &&
-        !meta.empty()) {
-      seen.push_back("a chessboard with " + Size(meta.cols, meta.rows) + " inner corners (" +
-                     Size(meta.cols + 1, meta.rows + 1) + " squares)");
+    // Grown from a small seed grid (CALIB_CB_LARGER); exhaustive and normalised, as that finds
+    // the whole board where the quick search stops at a part of it.
+    cv::Size best;
+    for (const cv::Size seed : {cv::Size(4, 4), cv::Size(3, 3)}) {
+      if (circle.found) break;
+      if (cv::findChessboardCornersSB(
+              mat, seed, corners,
+              cv::CALIB_CB_LARGER | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_NORMALIZE_IMAGE, meta) &&
+          meta.total() > static_cast<std::size_t>(best.area())) {
+        best = meta.size();
+      }
+    }
+    if (best.area() > 0) {
+      seen.push_back("a chessboard with " + Size(best.width, best.height) + " inner corners (" +
+                     Size(best.width + 1, best.height + 1) + " squares)");
     }
   } catch (const cv::Exception&) {
   }
@@ -299,11 +316,6 @@ std::string ProbeImage(const Image8& image) {
     seen.push_back(std::to_string(best_count) + " ArUco markers of " + best_name + " (ids " +
                    std::to_string(best_ids.front()) + " to " + std::to_string(best_ids.back()) +
                    ")");
-  }
-  const PlateDetection circle = DetectCirclePlate(image, CirclePlate{});
-  if (circle.found) {
-    seen.push_back("a circle-mark plate with a dark frame (" + std::to_string(circle.marks.size()) +
-                   " marks)");
   }
   if (seen.empty()) {
     return "no chessboard corners, no ArUco markers and no circle-mark plate; is the plate in "

@@ -58,15 +58,15 @@ done
 # 1b. Saving into the store: --db PATH --activate, then `db info` shows the history.
 run "$cli" calibrate stereo --images "$tmp/stereo" --plate "$tmp/stereo/plate.json" \
   --out "$tmp/calib_db.json" --db "$tmp/w.db" --activate
-check 'grep -q "saved into the store as stereo calibration 1 of rig \"simulator\", now the rig.s active calibration" "$tmp/last.out"' \
+check 'grep -q "saved into the store as stereo calibration 1 of rig \"waymark-cli sim capture.*\", now the rig.s active calibration" "$tmp/last.out"' \
   "calibrate stereo --db did not say it saved into the store"
 run "$cli" calibrate stereo --images "$tmp/stereo" --plate "$tmp/stereo/plate.json" \
   --out "$tmp/calib_db2.json" --db "$tmp/w.db"
 run "$cli" db --db "$tmp/w.db" info
 cat "$tmp/last.out"
 check 'grep -q "calibrations:    2 stereo" "$tmp/last.out"' "db info does not count the two stereo calibrations"
-check 'grep -q "rig simulator:" "$tmp/last.out"' "db info lacks the rig of the history"
-check 'grep -A1 "rig simulator:" "$tmp/last.out" | grep -q "stereo 2 .*RMS [0-9.]* px, rectification"' \
+check 'grep -q "^  rig waymark-cli sim capture.*:$" "$tmp/last.out"' "db info lacks the rig of the history"
+check 'grep -A1 "^  rig " "$tmp/last.out" | grep -q "stereo 2 .*RMS [0-9.]* px, rectification"' \
   "db info does not list the newest calibration first with its RMS"
 check 'grep -q "stereo 1 .*\[active\]" "$tmp/last.out"' "db info does not mark the activated calibration"
 run "$cli" db --db "$tmp/w.db" check
