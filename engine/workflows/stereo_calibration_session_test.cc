@@ -289,6 +289,8 @@ TEST(StereoCalibrationSession, SavedCalibrationReadsBackIdentical) {
   const store::StereoCalibrationId id = session.Save(r, /*activate=*/true);
   const auto rig = store->CameraRigBySerial("RIG-TEST-1");
   ASSERT_TRUE(rig.has_value());
+  ASSERT_EQ(store->CameraRigs().size(), 1u);  // the second save found the rig by its serial
+  EXPECT_EQ(store->CameraRigs()[0].id, rig->id);
   const auto back = store->StereoCalibration(id);
   ASSERT_TRUE(back.has_value());
   EXPECT_TRUE(back->active);

@@ -69,6 +69,9 @@ check 'grep -q "^  rig waymark-cli sim capture.*:$" "$tmp/last.out"' "db info la
 check 'grep -A1 "^  rig " "$tmp/last.out" | grep -q "stereo 2 .*RMS [0-9.]* px, rectification"' \
   "db info does not list the newest calibration first with its RMS"
 check 'grep -q "stereo 1 .*\[active\]" "$tmp/last.out"' "db info does not mark the activated calibration"
+run "$cli" db --db "$tmp/w.db" info --json
+check 'grep -q "\"calibration_history\"" "$tmp/last.out" && grep -q "\"epipolar_rms_px\"" "$tmp/last.out"' \
+  "db info --json lacks the calibration history"
 run "$cli" db --db "$tmp/w.db" check
 check 'grep -q "^ok" "$tmp/last.out"' "the store with calibrations and images does not pass db check"
 
