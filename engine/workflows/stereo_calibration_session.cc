@@ -689,9 +689,13 @@ StereoCalibrationSessionResult StereoCalibrationSession::Solve(SessionCameras ca
                               : "ok";
       ++used;
     } else if (l.used) {
-      o.status = "left only (right: " + (rr.reason.empty() ? "not found" : rr.reason) + ")";
+      o.status =
+          "left only (right: " +
+          (!detections_.right[v].found || rr.reason.empty() ? "plate not found" : rr.reason) + ")";
     } else if (rr.used) {
-      o.status = "right only (left: " + (l.reason.empty() ? "not found" : l.reason) + ")";
+      o.status = "right only (left: " +
+                 (!detections_.left[v].found || l.reason.empty() ? "plate not found" : l.reason) +
+                 ")";
     } else {
       o.status = "not used: " + (why.empty() ? "plate not found" : why);
     }

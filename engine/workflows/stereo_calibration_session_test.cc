@@ -4,9 +4,9 @@
 // the good capture, a pair from two moments, swapped cameras, a wrong plate file, images of
 // another size, the store round trip and the mono path.
 //
-// Accuracy bound: right_from_left within 4 sigma of the solver's own uncertainty per axis (noiseless
-// renders; the detector's bias, about 0.07 px RMS here, is the only error; at this size sigma is
-// about 0.8 mm along z and 0.2 deg, the seed gives 1.7 mm / 0.12 deg).
+// Accuracy bound: right_from_left within 4 sigma of the solver's own uncertainty per axis
+// (noiseless renders; the detector's bias, about 0.07 px RMS here, is the only error; at this size
+// sigma is about 0.8 mm along z and 0.2 deg, the seed gives 1.7 mm / 0.12 deg).
 
 #include "engine/workflows/stereo_calibration_session.h"
 
@@ -216,6 +216,24 @@ TEST(StereoCalibrationSession, APairFromTwoMomentsIsLeftOut) {
   // Without the pair the rig is as good as from the clean capture.
   ExpectWithinFourSigma(r);
   EXPECT_LT(r.rms_px, 0.5);
+}
+
+TEST(StereoCalibrationSession, UnsynchronisedCamerasAreNotGoodEnough) {
+  // Every right image from the next placement: each camera alone fits, the pair does not.
+  std::vector<FramePair> pairs = Rendered().pairs;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    pairs[i].right = Rendered().pairs[(i + 1) % pairs.size()].right;
+  }
+  StereoCalibrationSession session = SessionWith(pairs);
+  const StereoCalibrationSessionResult r = session.Solve();
+  ASSERT_TRUE(r.solved) << r.message;
+  const VerdictReason* reason = Find(r.verdict, "stereo.rms_vs_mono");
+  ASSERT_NE(reason, nullptr);
+  EXPECT_EQ(reason->level, VerdictLevel::kNotGoodEnough) << reason->message;
+  EXPECT_GT(reason->value, 3.0);
+  EXPECT_NE(reason->message.find("synchronised"), std::string::npos);
+  EXPECT_LT(r.rms_left_px, 0.5);
+  EXPECT_FALSE(r.verdict.IsUsable());
 }
 
 TEST(StereoCalibrationSession, SwappedCamerasGiveAWarning) {
