@@ -14,3 +14,9 @@ waymark_add_gtest(NAME workflows_test
 waymark_add_gtest(NAME stereo_calibration_session_test
   SOURCES stereo_calibration_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store opencv_core)
+# Simulated capture directories (sim_capture.h): the stereo planner and the simulated devices.
+target_sources(waymark_workflows PRIVATE sim_capture.cc)
+target_link_libraries(waymark_workflows PUBLIC waymark::sim)
+if(TARGET workflows_test)
+  target_sources(workflows_test PRIVATE sim_capture_test.cc)
+endif()

@@ -30,6 +30,18 @@ class MainWindowTest : public QObject {
   Q_OBJECT
 
  private slots:
+  // The application starts on the demo's simulated pair (app::MakeDemoCameraPair), not on the
+  // test-pattern stand-in, at the thesis resolution.
+  void defaultOptionsUseTheSimulatedDemoPair() {
+    const waymark::gui::MainWindowOptions options = waymark::gui::DefaultMainWindowOptions();
+    QVERIFY(options.camera_pair != nullptr);
+    QVERIFY(dynamic_cast<waymark::widgets::PatternCameraPair*>(options.camera_pair.get()) ==
+            nullptr);
+    QCOMPARE(options.camera_pair->Width(), 2560);
+    QCOMPARE(options.camera_pair->Height(), 2048);
+    QVERIFY(std::filesystem::is_regular_file(options.demo_workstation));
+  }
+
   void opensOnTheDemoWorkstation() {
     QCOMPARE(QGuiApplication::platformName(), QStringLiteral("xcb"));
     MainWindow window(waymark::gui_test::TestWindowOptions());
@@ -41,6 +53,13 @@ class MainWindowTest : public QObject {
     auto* label = window.findChild<QLabel*>(QStringLiteral("workstationLabel"));
     QVERIFY(label != nullptr);
     QVERIFY2(label->text().contains(QStringLiteral("Demo cell")), qPrintable(label->text()));
+    // The part's size from its CAD mesh and the markers the scenario renders
+    // (resources/demo/README.md: one source).
+    QVERIFY2(label->text().contains(QStringLiteral("(100 × 60 × 20 mm)")),
+             qPrintable(label->text()));
+    QVERIFY2(label->text().contains(QStringLiteral("FPM 5 (60 mm), FPM 6 (60 mm), FPM 7 (60 mm), "
+                                                   "FPM 8 (60 mm)")),
+             qPrintable(label->text()));
     // The cell is in the 3D view: part, markers, robot, cameras.
     auto* view = window.workstationsPage()->cellView();
     QTRY_VERIFY_WITH_TIMEOUT(view->renderCount() > 0, 10000);
