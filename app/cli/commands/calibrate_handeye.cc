@@ -128,11 +128,7 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   if (db) {
     const std::filesystem::path path =
         *db == "default" ? store::DefaultDatabasePath() : std::filesystem::path(*db);
-    if (*db == "default") {
-      std::error_code error;  // the default location is ours to create
-      std::filesystem::create_directories(path.parent_path(), error);
-    }
-    const auto store = store::OpenSqliteStore(path);
+    const auto store = OpenCliStore(db, /*create=*/true, /*read_only=*/false);
     workflows::HandEyeSaveOptions save;
     save.robot_serial = args.Value("robot").value_or("unnamed-robot");
     save.rig_serial = args.Value("rig").value_or(
