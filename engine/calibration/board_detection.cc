@@ -11,6 +11,9 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
+#include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/boards.h"
 
 namespace waymark::calibration {
@@ -78,122 +81,232 @@ void SortById(PlateObservation& obs) {
 
 std::vector<std::string> BoardDetectionOptions::Validate() const {
   std::vector<std::string> problems;
-  if (min_corners < 4) {
-    problems.push_back("min_corners = " + std::to_string(min_corners) + ": must be >= 4");
-  }
-  if (subpix_half_window_px < 1 || subpix_half_window_px > 50) {
-    problems.push_back("subpix_half_window_px = " + std::to_string(subpix_half_window_px) +
-                       ": must be in [1, 50]");
-  }
-  if (min_charuco_markers < 1 || min_charuco_markers > 2) {
-    problems.push_back("min_charuco_markers = " + std::to_string(min_charuco_markers) +
-                       ": must be 1 or 2");
-  }
+  const ProblemCollector check{problems};
+  check(min_corners >= 4, "min_corners", min_corners, "must be >= 4");
+  check(classic_max_side_px >= 320, "classic_max_side_px", classic_max_side_px,
+        "must be >= 320");
+  check(subpix_half_window_px >= 1 && subpix_half_window_px <= 50, "subpix_half_window_px",
+        subpix_half_window_px, "must be in [1, 50]");
+  check(orientation_margin_deg >= 0.0 && orientation_margin_deg < 45.0, "orientation_margin_deg",
+        orientation_margin_deg, "must be in [0, 45)");
+  check(min_charuco_markers >= 1 && min_charuco_markers <= 2, "min_charuco_markers",
+        min_charuco_markers, "must be 1 or 2");
   return problems;
 }
 
+namespace {
+
+// OpenCV's classic detector, on a copy downscaled by the smallest integer factor that brings the
+// longer side to at most max_side (INTER_AREA: pixel centre x of the copy is (x + 0.5) f - 0.5
+// here). Returns the corners in full-resolution pixels and the factor, or nothing.
+std::optional<std::vector<cv::Point2f>> FindClassic(const cv::Mat& grey, cv::Size pattern,
+                                                    int max_side, int& factor) {
+  factor = std::max(1, (std::max(grey.cols, grey.rows) + max_side - 1) / max_side);
+  cv::Mat small = grey;
+  if (factor > 1) {
+    cv::resize(grey, small, cv::Size(grey.cols / factor, grey.rows / factor), 0, 0,
+               cv::INTER_AREA);
+  }
+  std::vector<cv::Point2f> corners;
+  const int flags =
+      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
+  if (!cv::findChessboardCorners(small, pattern, corners, flags) ||
+      static_cast<int>(corners.size()) != pattern.area()) {
+    return std::nullopt;
+  }
+  if (factor > 1) {
+    const float f = static_cast<float>(factor);
+    for (cv::Point2f& p : corners) p = (p + cv::Point2f(0.5f, 0.5f)) * f - cv::Point2f(0.5f, 0.5f);
+  }
+  return corners;
+}
+
+// cornerSubPix on each corner of the w x h grid, the window a quarter of the local square size
+// (distance to the nearest grid neighbour) so that it never reaches a neighbouring corner, at most
+// max_half px.
+void RefineCorners(const cv::Mat& grey, int w, int h, int max_half,
+                   std::vector<cv::Point2f>& corners) {
+  std::vector<cv::Point2f> refined = corners;
+  for (int i = 0; i < h; ++i) {
+    for (int j = 0; j < w; ++j) {
+      const cv::Point2f p = corners[static_cast<std::size_t>(i * w + j)];
+      double square = 1e300;
+      for (const auto& [di, dj] :
+           {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        if (i + di < 0 || i + di >= h || j + dj < 0 || j + dj >= w) continue;
+        square = std::min(
+            square, static_cast<double>(
+                        cv::norm(corners[static_cast<std::size_t>((i + di) * w + j + dj)] - p)));
+      }
+      const int half = std::clamp(static_cast<int>(0.25 * square), 2, max_half);
+      std::vector<cv::Point2f> one = {p};
+      cv::cornerSubPix(grey, one, cv::Size(half, half), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+      refined[static_cast<std::size_t>(i * w + j)] = one[0];
+    }
+  }
+  corners = refined;
+}
+
+// One way OpenCV's grid (h rows i of w points j) may map onto the board's corners (rows r along
+// y, columns c along x): optionally transposed (square grids only), then flipped.
+struct GridMap {
+  bool transpose = false;
+  bool flip_r = false;
+  bool flip_c = false;
+  // Board (row, column) of OpenCV's (i, j) in a grid of rows x cols board corners.
+  std::pair<int, int> operator()(int i, int j, int rows, int cols) const {
+    int r = transpose ? j : i;
+    int c = transpose ? i : j;
+    if (flip_r) r = rows - 1 - r;
+    if (flip_c) c = cols - 1 - c;
+    return {r, c};
+  }
+};
+
+struct Orientation {
+  GridMap map;
+  cv::Mat homography;       // board plane (m) -> image (px)
+  Eigen::Vector2d x_dir;    // image direction of the board's +x axis at its centre (unit)
+  double contrast = 0.0;    // grey level of the light minus the dark (-x, -y) corner square
+  int corner_colour = 0;    // parity of the board square in OpenCV's first cell (0: dark)
+};
+
+cv::Point2d Project(const cv::Mat& hmg, const Eigen::Vector2d& p) {
+  std::vector<cv::Point2d> in{{p.x(), p.y()}}, out;
+  cv::perspectiveTransform(in, out, hmg);
+  return out[0];
+}
+
+double AngleDeg(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return DegFromRad(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)));
+}
+
+Eigen::Vector2d StatedDirection(ChessboardOrientation o) {
+  switch (o) {
+    case ChessboardOrientation::kXLeft:
+      return {-1.0, 0.0};
+    case ChessboardOrientation::kXUp:
+      return {0.0, -1.0};
+    case ChessboardOrientation::kXDown:
+      return {0.0, 1.0};
+    default:
+      return {1.0, 0.0};  // x_right, and the first view of first_view
+  }
+}
+
+std::string DirectionWords(ChessboardOrientation o) {
+  switch (o) {
+    case ChessboardOrientation::kXLeft:
+      return "to the left";
+    case ChessboardOrientation::kXUp:
+      return "up";
+    case ChessboardOrientation::kXDown:
+      return "down";
+    default:
+      return "to the right";
+  }
+}
+
+}  // namespace
+
 BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plate,
-                                const BoardDetectionOptions& options) {
-  if (const auto problems = plate.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("chessboard description: " + problems.front());
-  }
-  if (const auto problems = options.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("board detection options: " + problems.front());
-  }
+                                const BoardDetectionOptions& options,
+                                const std::optional<Eigen::Vector2d>& previous_x_direction) {
+  ThrowIfProblems("chessboard description", plate.Validate());
+  ThrowIfProblems("board detection options", options.Validate());
   BoardDetection result;
   if (!UsableImage(image, result)) return result;
   const cv::Mat grey = Wrap(image);
   const int w = plate.squares_x - 1;
   const int h = plate.squares_y - 1;
   std::vector<cv::Point2f> corners;
-  const bool found = cv::findChessboardCornersSB(
-      grey, cv::Size(w, h), corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
-  if (!found || static_cast<int>(corners.size()) != w * h) {
-    result.message = "chessboard not found: OpenCV found no " + std::to_string(w) + " x " +
-                     std::to_string(h) +
-                     " grid of inner corners. Make sure the whole board is "
-                     "in the image, sharp and evenly lit.";
-    return result;
+  int factor = 1;
+  if (options.classic_first) {
+    if (auto classic = FindClassic(grey, cv::Size(w, h), options.classic_max_side_px, factor)) {
+      corners = std::move(*classic);
+      result.classic = true;
+    }
+  }
+  if (!result.classic) {
+    factor = 1;
+    const bool found = cv::findChessboardCornersSB(
+        grey, cv::Size(w, h), corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
+    if (!found || static_cast<int>(corners.size()) != w * h) {
+      result.message = "chessboard not found: OpenCV found no " + std::to_string(w) + " x " +
+                       std::to_string(h) +
+                       " grid of inner corners. Make sure the whole board is "
+                       "in the image, sharp and evenly lit.";
+      return result;
+    }
   }
   if (options.corner_subpix) {
-    // Window: a quarter of the local square size (distance to the nearest grid neighbour), so
-    // that it never reaches a neighbouring corner.
-    std::vector<cv::Point2f> refined = corners;
-    for (int i = 0; i < h; ++i) {
-      for (int j = 0; j < w; ++j) {
-        const cv::Point2f p = corners[static_cast<std::size_t>(i * w + j)];
-        double square = 1e300;
-        for (const auto& [di, dj] :
-             {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
-          if (i + di < 0 || i + di >= h || j + dj < 0 || j + dj >= w) continue;
-          square = std::min(
-              square, static_cast<double>(
-                          cv::norm(corners[static_cast<std::size_t>((i + di) * w + j + dj)] - p)));
-        }
-        const int half =
-            std::clamp(static_cast<int>(0.25 * square), 2, options.subpix_half_window_px);
-        std::vector<cv::Point2f> one = {p};
-        cv::cornerSubPix(
-            grey, one, cv::Size(half, half), cv::Size(-1, -1),
-            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
-        refined[static_cast<std::size_t>(i * w + j)] = one[0];
-      }
+    // Corners found on a downscaled copy are a pixel or two off at full resolution: a first pass
+    // with a window that reaches them.
+    if (factor > 1) {
+      RefineCorners(grey, w, h, std::max(options.subpix_half_window_px, 2 * factor), corners);
     }
-    corners = refined;
+    RefineCorners(grey, w, h, options.subpix_half_window_px, corners);
   }
-  // OpenCV's grid (i along its rows of w points, j along them) to board ids. Keep the
-  // hypotheses with the printed face's handedness, then pick the one with the dark square at
-  // the (-x, -y) corner.
+  // OpenCV's grid to board ids. Keep the maps with the printed face's handedness, then the ones
+  // with the dark square at the (-x, -y) corner; a symmetric board leaves several.
   const auto at = [&](int i, int j) { return corners[static_cast<std::size_t>(i * w + j)]; };
   const std::vector<Eigen::Vector3d> points = plate.CornerPoints();
-  struct Hypothesis {
-    bool flip_i;
-    bool flip_j;
-  };
-  const Hypothesis hypotheses[4] = {{false, false}, {true, true}, {true, false}, {false, true}};
   const double sq = plate.square_m;
   const Eigen::Vector2d dark_centre = points[0].head<2>() - Eigen::Vector2d(sq / 2, sq / 2);
   const Eigen::Vector2d light_centre = dark_centre + Eigen::Vector2d(sq, 0.0);
-  int chosen = -1;
-  double chosen_contrast = 0.0;
-  for (int k = 0; k < 4; ++k) {
-    // Board id of OpenCV's (i, j): row R along y, column C along x.
-    const auto id = [&](int i, int j) {
-      const int r = hypotheses[k].flip_i ? h - 1 - i : i;
-      const int c = hypotheses[k].flip_j ? w - 1 - j : j;
-      return r * w + c;
-    };
+  std::vector<Orientation> handed;
+  for (int k = 0; k < (w == h ? 8 : 4); ++k) {
+    Orientation o;
+    o.map = GridMap{k >= 4, (k & 1) != 0, (k & 2) != 0};
     std::vector<cv::Point2d> from;
     std::vector<cv::Point2d> to;
     for (int i = 0; i < h; ++i) {
       for (int j = 0; j < w; ++j) {
-        const Eigen::Vector3d& p = points[static_cast<std::size_t>(id(i, j))];
+        const auto [r, c] = o.map(i, j, h, w);
+        const Eigen::Vector3d& p = points[static_cast<std::size_t>(r * w + c)];
         from.emplace_back(p.x(), p.y());
         to.emplace_back(at(i, j).x, at(i, j).y);
       }
     }
-    const cv::Mat hmg = cv::findHomography(from, to, 0);
-    if (hmg.empty()) continue;
+    o.homography = cv::findHomography(from, to, 0);
+    if (o.homography.empty()) continue;
     // Handedness: board x and y must appear mirrored (negative image-space cross product).
-    const auto project = [&](const Eigen::Vector2d& p) {
-      std::vector<cv::Point2d> in{{p.x(), p.y()}}, out;
-      cv::perspectiveTransform(in, out, hmg);
-      return out[0];
-    };
-    const cv::Point2d o = project({0.0, 0.0});
-    const cv::Point2d ex = project({sq, 0.0}) - o;
-    const cv::Point2d ey = project({0.0, sq}) - o;
+    const cv::Point2d origin = Project(o.homography, {0.0, 0.0});
+    const cv::Point2d ex = Project(o.homography, {sq, 0.0}) - origin;
+    const cv::Point2d ey = Project(o.homography, {0.0, sq}) - origin;
     if (ex.x * ey.y - ex.y * ey.x >= 0.0) continue;
+    o.x_dir = Eigen::Vector2d(ex.x, ex.y).normalized();
     const double pixels_per_square = std::sqrt(std::abs(ex.x * ey.y - ex.y * ey.x));
-    const double dark = MeanGrey(grey, project(dark_centre), 0.25 * pixels_per_square);
-    const double light = MeanGrey(grey, project(light_centre), 0.25 * pixels_per_square);
-    if (dark < 0.0 || light < 0.0) continue;
-    if (light - dark > chosen_contrast) {
-      chosen_contrast = light - dark;
-      chosen = k;
+    const double dark = MeanGrey(grey, Project(o.homography, dark_centre), 0.25 * pixels_per_square);
+    const double light =
+        MeanGrey(grey, Project(o.homography, light_centre), 0.25 * pixels_per_square);
+    o.contrast = dark < 0.0 || light < 0.0 ? 0.0 : light - dark;
+    // The square between OpenCV's first four corners: board square (c_min + 1, r_min + 1), dark
+    // when r_min + c_min is even (boards.h).
+    const auto [r0, c0] = o.map(0, 0, h, w);
+    const auto [r1, c1] = o.map(1, 1, h, w);
+    o.corner_colour = (std::min(r0, r1) + std::min(c0, c1)) % 2;
+    handed.push_back(o);
+  }
+  // Maps that colour the grid alike cannot be told apart by the squares.
+  std::vector<Orientation> candidates;
+  bool all_alike = !handed.empty();
+  for (const Orientation& o : handed) all_alike &= o.corner_colour == handed[0].corner_colour;
+  if (all_alike) {
+    candidates = handed;
+  } else {
+    const Orientation* best = nullptr;
+    for (const Orientation& o : handed) {
+      if (o.contrast > 0.0 && (best == nullptr || o.contrast > best->contrast)) best = &o;
+    }
+    if (best != nullptr) {
+      for (const Orientation& o : handed) {
+        if (o.corner_colour == best->corner_colour) candidates.push_back(o);
+      }
     }
   }
-  if (chosen < 0) {
+  if (candidates.empty()) {
     result.message =
         "chessboard grid found, but its orientation is ambiguous (the corner squares "
         "are not visible or show no contrast); keep the board's border in the image";
@@ -201,10 +314,49 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
                                "corner grid whose dark (-x, -y) square was not found"});
     return result;
   }
+  std::size_t chosen = 0;
+  if (candidates.size() > 1) {
+    // Symmetric board: the orientation whose x axis is closest to the reference direction.
+    const ChessboardOrientation rule = plate.EffectiveOrientation();
+    Eigen::Vector2d reference = StatedDirection(rule);
+    // The first view of first_view has nothing to agree with, so any x axis will do there.
+    bool must_agree = true;
+    if (rule != ChessboardOrientation::kFirstView) {
+      result.orientation = "the plate file (x axis " + DirectionWords(rule) + ")";
+    } else if (previous_x_direction && previous_x_direction->norm() > 0.5) {
+      reference = *previous_x_direction;
+      result.orientation = "the previous view";
+    } else {
+      result.orientation = "the first view (x axis taken towards the image's right)";
+      must_agree = false;
+    }
+    std::vector<double> angles;
+    for (const Orientation& o : candidates) angles.push_back(AngleDeg(o.x_dir, reference));
+    chosen = static_cast<std::size_t>(std::min_element(angles.begin(), angles.end()) -
+                                      angles.begin());
+    // Halfway between two orientations: 90 degrees (180° symmetry) or 45 (90°).
+    const double halfway = 0.5 * plate.SymmetryDeg();
+    if (must_agree && angles[chosen] > halfway - options.orientation_margin_deg) {
+      result.message =
+          "chessboard found, but its orientation is undecided: the board looks the same turned "
+          "by " +
+          std::to_string(plate.SymmetryDeg()) + " degrees and its x axis is " +
+          Fixed(angles[chosen], 0) + " degrees off the reference (" + result.orientation +
+          "; undecided beyond " + Fixed(halfway - options.orientation_margin_deg, 0) +
+          "). Left out; turn the board less between views, or state \"orientation\" in the "
+          "plate file.";
+      result.rejected.push_back({Eigen::Vector2d(corners[0].x, corners[0].y),
+                                 "corner grid of undecided orientation"});
+      return result;
+    }
+  } else {
+    result.orientation = "the printed dark corner square";
+  }
+  const Orientation& o = candidates[chosen];
+  result.x_direction = o.x_dir;
   for (int i = 0; i < h; ++i) {
     for (int j = 0; j < w; ++j) {
-      const int r = hypotheses[chosen].flip_i ? h - 1 - i : i;
-      const int c = hypotheses[chosen].flip_j ? w - 1 - j : j;
+      const auto [r, c] = o.map(i, j, h, w);
       result.observation.point_ids.push_back(r * w + c);
       result.observation.pixels.emplace_back(at(i, j).x, at(i, j).y);
     }
@@ -219,17 +371,14 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
   result.found = true;
   result.message = "chessboard found: " + std::to_string(w * h) + " of " +
                    std::to_string(plate.CornerCount()) + " corners";
+  if (candidates.size() > 1) result.message += "; oriented by " + result.orientation;
   return result;
 }
 
 BoardDetection DetectCharuco(const Image8& image, const CharucoPlate& plate,
                              const BoardDetectionOptions& options) {
-  if (const auto problems = plate.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("ChArUco description: " + problems.front());
-  }
-  if (const auto problems = options.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("board detection options: " + problems.front());
-  }
+  ThrowIfProblems("ChArUco description", plate.Validate());
+  ThrowIfProblems("board detection options", options.Validate());
   BoardDetection result;
   if (!UsableImage(image, result)) return result;
   const cv::Mat grey = Wrap(image);
@@ -318,10 +467,11 @@ BoardDetection DetectCharuco(const Image8& image, const CharucoPlate& plate,
 
 BoardDetection DetectPlate(const Image8& image, const PlateDescription& plate,
                            const BoardDetectionOptions& board_options,
-                           const PlateDetectionOptions& circle_options) {
+                           const PlateDetectionOptions& circle_options,
+                           const std::optional<Eigen::Vector2d>& previous_x_direction) {
   switch (plate.kind) {
     case PlateKind::kChessboard:
-      return DetectChessboard(image, plate.chessboard, board_options);
+      return DetectChessboard(image, plate.chessboard, board_options, previous_x_direction);
     case PlateKind::kCharuco:
       return DetectCharuco(image, plate.charuco, board_options);
     case PlateKind::kCircleMarks:
@@ -334,6 +484,23 @@ BoardDetection DetectPlate(const Image8& image, const PlateDescription& plate,
   result.rejected = d.rejected;
   if (d.found) result.observation = d.ToObservation();
   return result;
+}
+
+PlateDetector::PlateDetector(PlateDescription plate, BoardDetectionOptions board_options,
+                             PlateDetectionOptions circle_options)
+    : plate_(std::move(plate)),
+      board_options_(std::move(board_options)),
+      circle_options_(std::move(circle_options)) {}
+
+BoardDetection PlateDetector::Detect(const Image8& image) {
+  BoardDetection d =
+      DetectPlate(image, plate_, board_options_, circle_options_, previous_x_direction_);
+  if (d.found && plate_.kind == PlateKind::kChessboard) previous_x_direction_ = d.x_direction;
+  return d;
+}
+
+std::string PlateDetector::OrientationText() const {
+  return plate_.kind == PlateKind::kChessboard ? plate_.chessboard.OrientationText() : "";
 }
 
 }  // namespace waymark::calibration

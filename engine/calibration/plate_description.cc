@@ -8,7 +8,9 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/boards.h"
 
 namespace waymark::calibration {
@@ -102,7 +104,91 @@ std::string ToString(PlateKind kind) {
   return "unknown";
 }
 
-std::vector<std::string> ChessboardPlate::Validate() const { return ToPattern(*this).Validate(); }
+std::string ToString(ChessboardOrientation orientation) {
+  switch (orientation) {
+    case ChessboardOrientation::kAutomatic:
+      return "automatic";
+    case ChessboardOrientation::kFirstView:
+      return "first_view";
+    case ChessboardOrientation::kXRight:
+      return "x_right";
+    case ChessboardOrientation::kXLeft:
+      return "x_left";
+    case ChessboardOrientation::kXUp:
+      return "x_up";
+    case ChessboardOrientation::kXDown:
+      return "x_down";
+  }
+  return "unknown";
+}
+
+namespace {
+
+const ChessboardOrientation kAllOrientations[] = {
+    ChessboardOrientation::kAutomatic, ChessboardOrientation::kFirstView,
+    ChessboardOrientation::kXRight,    ChessboardOrientation::kXLeft,
+    ChessboardOrientation::kXUp,       ChessboardOrientation::kXDown};
+
+std::string OrientationNames() {
+  std::vector<std::string> names;
+  for (const auto o : kAllOrientations) names.push_back("\"" + ToString(o) + "\"");
+  return Join(names, ", ");
+}
+
+std::string Squares(const ChessboardPlate& p) {
+  return std::to_string(p.squares_x) + " x " + std::to_string(p.squares_y) + " squares";
+}
+
+}  // namespace
+
+std::vector<std::string> ChessboardPlate::Validate() const {
+  std::vector<std::string> problems = ToPattern(*this).Validate();
+  if (SymmetryDeg() == 360 && orientation != ChessboardOrientation::kAutomatic) {
+    problems.push_back("orientation: a board of " + Squares(*this) +
+                       " (one count even, one odd) is oriented by its printed dark corner "
+                       "square; remove the field, got \"" +
+                       ToString(orientation) + "\"");
+  }
+  return problems;
+}
+
+int ChessboardPlate::SymmetryDeg() const {
+  if (!pattern::ChessboardSymmetric(squares_x, squares_y)) return 360;
+  return squares_x == squares_y && squares_x % 2 == 1 ? 90 : 180;
+}
+
+ChessboardOrientation ChessboardPlate::EffectiveOrientation() const {
+  if (SymmetryDeg() == 360) return ChessboardOrientation::kAutomatic;
+  return orientation == ChessboardOrientation::kAutomatic ? ChessboardOrientation::kFirstView
+                                                          : orientation;
+}
+
+std::string ChessboardPlate::OrientationText() const {
+  const ChessboardOrientation o = EffectiveOrientation();
+  if (o == ChessboardOrientation::kAutomatic) {
+    return "the dark corner square printed beside the first corner orients the board (" +
+           Squares(*this) + ")";
+  }
+  const int symmetry = SymmetryDeg();
+  const std::string looks = "the board looks the same turned by " + std::to_string(symmetry) +
+                            " degrees (" + Squares(*this) + "), so the squares cannot orient it";
+  if (o == ChessboardOrientation::kFirstView) {
+    return looks +
+           "; its orientation comes from the first view where it is found (x axis, along the " +
+           std::to_string(squares_x) +
+           " squares, towards the image's right) and every later view keeps the orientation "
+           "closest to the view before: turn the board by less than " +
+           std::to_string(symmetry / 2) +
+           " degrees between views, or state \"orientation\" in the plate file";
+  }
+  const char* direction = o == ChessboardOrientation::kXRight  ? "right"
+                          : o == ChessboardOrientation::kXLeft ? "left"
+                          : o == ChessboardOrientation::kXUp   ? "up"
+                                                               : "down";
+  return looks + "; as the plate file states, its x axis (along the " +
+         std::to_string(squares_x) + " squares, away from the first corner) points " + direction +
+         " in every image";
+}
 
 std::vector<Eigen::Vector3d> ChessboardPlate::CornerPoints() const {
   return pattern::ChessboardCornerPoints(squares_x, squares_y, square_m);
@@ -183,6 +269,18 @@ PlateDescription ParsePlateDescription(const std::string& json_text, const std::
     b.squares_y = read.Integer("squares_y");
     b.square_m = MFromMm(read.Number("square_mm"));
     b.tolerance_m = MFromMm(read.Number("tolerance_mm"));
+    const std::string orientation = read.String("orientation", "automatic", false);
+    bool known = false;
+    for (const auto o : kAllOrientations) {
+      if (ToString(o) == orientation) {
+        b.orientation = o;
+        known = true;
+      }
+    }
+    if (!known) {
+      problems.push_back("orientation: expected one of " + OrientationNames() + ", got \"" +
+                         orientation + "\"");
+    }
     read.RejectUnknown();
     if (problems.empty()) problems = b.Validate();
   } else if (type == "charuco") {
@@ -201,11 +299,7 @@ PlateDescription ParsePlateDescription(const std::string& json_text, const std::
     problems.push_back("type: expected \"circle_marks\", \"chessboard\" or \"charuco\", got \"" +
                        type + "\"");
   }
-  if (!problems.empty()) {
-    std::string message = source + ": " + problems.front();
-    for (std::size_t i = 1; i < problems.size(); ++i) message += "; " + source + ": " + problems[i];
-    ThrowBadInput(message);
-  }
+  ThrowIfProblems(source, problems);
   return plate;
 }
 
@@ -226,14 +320,14 @@ std::string ToJson(const PlateDescription& plate) {
       return ToJson(plate.circle);
     case PlateKind::kChessboard: {
       const ChessboardPlate& b = plate.chessboard;
-      return nlohmann::json{{"name", b.name},
-                            {"type", "chessboard"},
-                            {"squares_x", b.squares_x},
-                            {"squares_y", b.squares_y},
-                            {"square_mm", MmFromM(b.square_m)},
-                            {"tolerance_mm", MmFromM(b.tolerance_m)}}
-                 .dump(2) +
-             "\n";
+      nlohmann::json j{{"name", b.name},
+                       {"type", "chessboard"},
+                       {"squares_x", b.squares_x},
+                       {"squares_y", b.squares_y},
+                       {"square_mm", MmFromM(b.square_m)},
+                       {"tolerance_mm", MmFromM(b.tolerance_m)}};
+      if (b.orientation != ChessboardOrientation::kAutomatic) j["orientation"] = ToString(b.orientation);
+      return j.dump(2) + "\n";
     }
     case PlateKind::kCharuco: {
       const CharucoPlate& b = plate.charuco;

@@ -4,12 +4,13 @@
 #include <cmath>
 #include <opencv2/aruco.hpp>
 #include <opencv2/aruco/charuco.hpp>
-#include <sstream>
 #include <utility>
 
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::pattern {
 namespace {
@@ -33,20 +34,13 @@ const std::vector<std::pair<std::string, int>>& Dictionaries() {
       {"DICT_7X7_250", cv::aruco::DICT_7X7_250},
       {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
       {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL},
+      {"DICT_APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5},
+      {"DICT_APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9},
+      {"DICT_APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10},
+      {"DICT_APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11},
   };
   return kAll;
 }
-
-struct Checker {
-  std::vector<std::string> problems;
-  void operator()(bool ok, const std::string& field, double value, const char* rule) {
-    if (!ok) {
-      std::ostringstream s;
-      s << field << ": " << rule << ", got " << value;
-      problems.push_back(s.str());
-    }
-  }
-};
 
 // Per-vertex manufacturing offsets of a (nx + 1) x (ny + 1) grid of squares of side `square`
 // whose (-x, -y) corner is `origin`, interpolated bilinearly inside each square (clamped to the
@@ -89,13 +83,13 @@ void AddCornerPoints(PlanarPattern& p, int squares_x, int squares_y, double squa
 
 }  // namespace
 
+bool ChessboardSymmetric(int squares_x, int squares_y) { return (squares_x + squares_y) % 2 == 0; }
+
 std::vector<std::string> ChessboardOptions::Validate() const {
-  Checker check;
+  std::vector<std::string> problems;
+  const ProblemCollector check{problems};
   check(squares_x >= 3 && squares_x <= 100, "squares_x", squares_x, "must be in [3, 100]");
   check(squares_y >= 3 && squares_y <= 100, "squares_y", squares_y, "must be in [3, 100]");
-  check((squares_x + squares_y) % 2 == 1, "squares_y", squares_y,
-        "squares_x and squares_y must differ in parity (one even, one odd), or the board looks "
-        "the same turned by 180 degrees");
   check(square_mm > 0.0, "square_mm", square_mm, "must be > 0");
   check(margin_mm >= 0.0, "margin_mm", margin_mm, "must be >= 0");
   check(light_reflectance >= 0.0 && light_reflectance <= 1.0, "light_reflectance",
@@ -103,7 +97,7 @@ std::vector<std::string> ChessboardOptions::Validate() const {
   check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,
         "must be in [0, 1]");
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
-  return check.problems;
+  return problems;
 }
 
 std::vector<Eigen::Vector3d> ChessboardCornerPoints(int squares_x, int squares_y, double square_m) {
@@ -120,9 +114,7 @@ std::vector<Eigen::Vector3d> ChessboardCornerPoints(int squares_x, int squares_y
 
 PlanarPattern MakeChessboard(const ChessboardOptions& o, std::uint64_t seed,
                              const std::string& name) {
-  if (const auto problems = o.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("chessboard: " + problems.front());
-  }
+  ThrowIfProblems("chessboard", o.Validate());
   const double sq = MFromMm(o.square_mm);
   const double m = MFromMm(o.margin_mm);
   const Eigen::Vector2d half(0.5 * o.squares_x * sq, 0.5 * o.squares_y * sq);
@@ -165,7 +157,8 @@ int ArucoDictionarySize(const std::string& name) {
 int CharucoMarkerCount(int squares_x, int squares_y) { return squares_x * squares_y / 2; }
 
 std::vector<std::string> CharucoOptions::Validate() const {
-  Checker check;
+  std::vector<std::string> problems;
+  const ProblemCollector check{problems};
   check(squares_x >= 3 && squares_x <= 100, "squares_x", squares_x, "must be in [3, 100]");
   check(squares_y >= 3 && squares_y <= 100, "squares_y", squares_y, "must be in [3, 100]");
   check(square_mm > 0.0, "square_mm", square_mm, "must be > 0");
@@ -173,14 +166,13 @@ std::vector<std::string> CharucoOptions::Validate() const {
         "must be > 0 and smaller than square_mm");
   const int size = ArucoDictionarySize(dictionary);
   if (size == 0) {
-    std::string known;
-    for (const auto& n : ArucoDictionaryNames()) known += (known.empty() ? "" : ", ") + n;
-    check.problems.push_back("dictionary: must be one of " + known + ", got \"" + dictionary +
-                             "\"");
+    problems.push_back("dictionary: must be one of " + Join(ArucoDictionaryNames(), ", ") +
+                       ", got \"" + dictionary + "\"");
   } else if (squares_x >= 3 && squares_y >= 3) {
     const int needed = CharucoMarkerCount(squares_x, squares_y);
     check(needed <= size, "dictionary", size,
-          ("has too few markers for the board (needs " + std::to_string(needed) + ")").c_str());
+          dictionary + " has too few markers for the board (needs " + std::to_string(needed) +
+              ")");
   }
   check(margin_mm >= 0.0, "margin_mm", margin_mm, "must be >= 0");
   check(light_reflectance >= 0.0 && light_reflectance <= 1.0, "light_reflectance",
@@ -188,14 +180,12 @@ std::vector<std::string> CharucoOptions::Validate() const {
   check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,
         "must be in [0, 1]");
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
-  return check.problems;
+  return problems;
 }
 
 PlanarPattern MakeCharucoBoard(const CharucoOptions& o, std::uint64_t seed,
                                const std::string& name) {
-  if (const auto problems = o.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("ChArUco board: " + problems.front());
-  }
+  ThrowIfProblems("ChArUco board", o.Validate());
   const double sq = MFromMm(o.square_mm);
   const double ml = MFromMm(o.marker_mm);
   const double m = MFromMm(o.margin_mm);

@@ -10,11 +10,14 @@
 // along +x), id = R * (squares_x - 1) + C. Units: mm in the options, metres in the pattern.
 //
 // Chessboard: square (col c, row r) counted from the (-x, -y) corner is dark when c + r is even,
-// so the dark square at (-x, -y) fixes the orientation when the board is not 180° symmetric
-// (squares_x and squares_y of different parity; Validate() insists).
+// so the dark square at (-x, -y) fixes the orientation when squares_x and squares_y differ in
+// parity. Boards whose counts have the same parity (8 x 12, 7 x 9) look the same turned by 180°
+// (square boards of odd counts also by 90°): ChessboardSymmetric() says so, and the detector
+// takes their orientation from elsewhere (engine/calibration/board_detection.h).
 // ChArUco: the layout of OpenCV 4.6's aruco::CharucoBoard::create (contrib): square (c, r) is
-// dark when c % 2 == r % 2 and every light square holds one ArUco marker of the dictionary,
-// ids 0, 1, ... from the +y row down, left to right; corner ids as OpenCV's chessboardCorners.
+// dark when c % 2 == r % 2 and every light square holds one ArUco marker of the dictionary
+// (ArUco or AprilTag, any OpenCV 4.6 predefined dictionary), ids 0, 1, ... from the +y row down,
+// left to right; corner ids as OpenCV's chessboardCorners.
 //
 // Manufacturing tolerance: squares share their corners, so features cannot move rigidly. Each
 // grid vertex is moved by a seeded offset uniform in a disc of radius tolerance/2 and everything
@@ -43,6 +46,10 @@ struct ChessboardOptions {
   std::vector<std::string> Validate() const;
 };
 
+// True when the board looks the same turned by 180° in its plane (squares_x and squares_y of the
+// same parity), so the printed squares cannot tell its orientation.
+bool ChessboardSymmetric(int squares_x, int squares_y);
+
 // Inner corner positions (nominal, metres), index = id.
 std::vector<Eigen::Vector3d> ChessboardCornerPoints(int squares_x, int squares_y, double square_m);
 
@@ -63,7 +70,8 @@ struct CharucoOptions {
   std::vector<std::string> Validate() const;
 };
 
-// OpenCV's predefined dictionary names ("DICT_4X4_50", ...) and their enum values.
+// OpenCV 4.6's predefined dictionary names ("DICT_4X4_50", ..., "DICT_ARUCO_ORIGINAL",
+// "DICT_APRILTAG_16h5", ..., "DICT_APRILTAG_36h11") and their enum values.
 std::vector<std::string> ArucoDictionaryNames();
 std::optional<int> ArucoDictionaryId(const std::string& name);
 // Markers in a dictionary; 0 for an unknown name.

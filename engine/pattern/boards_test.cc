@@ -78,14 +78,47 @@ TEST(Chessboard, ManufacturedCornersStayWithinTheToleranceAndSquaresStayClosed) 
 
 TEST(Chessboard, BadOptionsNameTheirFields) {
   ChessboardOptions o;
-  o.squares_x = 8;  // 8 x 6: same parity
+  o.squares_y = 2;  // fewer than 3 squares
   o.square_mm = -1.0;
   o.tolerance_mm = -0.1;
   const auto problems = o.Validate();
   EXPECT_TRUE(HasProblem(problems, "squares_y"));
   EXPECT_TRUE(HasProblem(problems, "square_mm"));
   EXPECT_TRUE(HasProblem(problems, "tolerance_mm"));
-  EXPECT_THROW(MakeChessboard(o, 1), std::invalid_argument);
+  try {
+    MakeChessboard(o, 1);
+    FAIL() << "bad options were accepted";
+  } catch (const std::invalid_argument& e) {
+    // Every problem in the one message, not only the first.
+    const std::string what = e.what();
+    EXPECT_NE(what.find("squares_y"), std::string::npos) << what;
+    EXPECT_NE(what.find("square_mm"), std::string::npos) << what;
+    EXPECT_NE(what.find("tolerance_mm"), std::string::npos) << what;
+  }
+}
+
+TEST(Chessboard, SameParityBoardsAreAcceptedAndLookTheSameTurnedBy180Degrees) {
+  ChessboardOptions o;
+  o.squares_x = 12;
+  o.squares_y = 8;
+  o.tolerance_mm = 0.0;
+  EXPECT_TRUE(o.Validate().empty());
+  EXPECT_TRUE(ChessboardSymmetric(12, 8));
+  EXPECT_TRUE(ChessboardSymmetric(7, 9));
+  EXPECT_FALSE(ChessboardSymmetric(9, 6));
+  const PlanarPattern b = MakeChessboard(o, 1);
+  EXPECT_EQ(b.feature_points().size(), 77u);
+  const double sq = MFromMm(o.square_mm);
+  for (int r = 0; r < o.squares_y; ++r) {
+    for (int c = 0; c < o.squares_x; ++c) {
+      const Eigen::Vector2d p(-6.0 * sq + (c + 0.5) * sq, -4.0 * sq + (r + 0.5) * sq);
+      EXPECT_EQ(*b.Reflectance(p), *b.Reflectance(-p)) << r << " " << c;
+    }
+  }
+  // The 9 x 6 board does not: its (-x, -y) square is dark, the (+x, +y) one light.
+  const PlanarPattern odd = MakeChessboard(ChessboardOptions{}, 1);
+  const Eigen::Vector2d corner_square(-4.0 * sq, -2.5 * sq);
+  EXPECT_NE(*odd.Reflectance(corner_square), *odd.Reflectance(-corner_square));
 }
 
 TEST(Charuco, MarkersSitInTheLightSquaresAndCornersAreShared) {
@@ -138,6 +171,47 @@ TEST(Charuco, BadOptionsNameTheirFields) {
   EXPECT_THROW(MakeCharucoBoard(big, 1), std::invalid_argument);
   EXPECT_EQ(ArucoDictionarySize("DICT_4X4_50"), 50);
   EXPECT_EQ(ArucoDictionarySize("nonsense"), 0);
+  CharucoOptions april;
+  april.squares_x = 8;
+  april.squares_y = 9;  // 36 markers, DICT_APRILTAG_25h9 has 35
+  april.dictionary = "DICT_APRILTAG_25h9";
+  problems = april.Validate();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("DICT_APRILTAG_25h9 has too few markers for the board (needs 36)"),
+            std::string::npos)
+      << problems[0];
+}
+
+TEST(Charuco, AprilTagDictionariesAreKnownAndRendered) {
+  EXPECT_EQ(ArucoDictionarySize("DICT_APRILTAG_16h5"), 30);
+  EXPECT_EQ(ArucoDictionarySize("DICT_APRILTAG_25h9"), 35);
+  EXPECT_EQ(ArucoDictionarySize("DICT_APRILTAG_36h10"), 2320);
+  EXPECT_EQ(ArucoDictionarySize("DICT_APRILTAG_36h11"), 587);
+  CharucoOptions o;
+  o.dictionary = "DICT_APRILTAG_36h11";
+  o.tolerance_mm = 0.0;
+  ASSERT_TRUE(o.Validate().empty());
+  const PlanarPattern april = MakeCharucoBoard(o, 1);
+  o.dictionary = "DICT_6X6_50";  // same bit count, other codes
+  const PlanarPattern aruco = MakeCharucoBoard(o, 1);
+  EXPECT_EQ(april.feature_points().size(), 24u);
+  // The marker cells of 6 x 6-bit markers: a light cell of one and a dark one of the other
+  // somewhere, so the AprilTag codes are really drawn.
+  const double sq = MFromMm(o.square_mm);
+  const double cell = MFromMm(o.marker_mm) / 8.0;
+  int differing = 0;
+  for (int r = 0; r < o.squares_y; ++r) {
+    for (int c = 0; c < o.squares_x; ++c) {
+      const Eigen::Vector2d centre(-2.5 * sq + (c + 0.5) * sq, -3.5 * sq + (r + 0.5) * sq);
+      for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) {
+          const Eigen::Vector2d p = centre + cell * Eigen::Vector2d(j - 2.5, i - 2.5);
+          if (*april.Reflectance(p) != *aruco.Reflectance(p)) ++differing;
+        }
+      }
+    }
+  }
+  EXPECT_GT(differing, 50);
 }
 
 }  // namespace

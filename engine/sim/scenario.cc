@@ -393,7 +393,8 @@ void WalkPlate(Walker& w, pattern::CalibrationPlateOptions& p) {
 void WalkChessboard(Walker& w, pattern::ChessboardOptions& b) {
   w.Integer("squares_x", b.squares_x, Range(3, 100), "", "squares along x");
   w.Integer("squares_y", b.squares_y, Range(3, 100), "",
-            "squares along y (parity must differ from squares_x)");
+            "squares along y (of the same parity as squares_x, the board looks the same turned "
+            "by 180 degrees)");
   w.Number("square_mm", b.square_mm, Positive(), "mm", "side of one square");
   w.Number("margin_mm", b.margin_mm, NonNegative(), "mm", "light border around the squares");
   w.Number("light_reflectance", b.light_reflectance, Range(0, 1), "", "light squares and border");
@@ -408,7 +409,7 @@ void WalkCharuco(Walker& w, pattern::CharucoOptions& b) {
   w.Number("square_mm", b.square_mm, Positive(), "mm", "side of one square");
   w.Number("marker_mm", b.marker_mm, Positive(), "mm",
            "side of each ArUco marker (smaller than square_mm)");
-  w.String("dictionary", b.dictionary, true, "OpenCV predefined dictionary, e.g. DICT_4X4_50");
+  w.String("dictionary", b.dictionary, true, "OpenCV predefined dictionary, e.g. DICT_4X4_50 or DICT_APRILTAG_36h11");
   w.Number("margin_mm", b.margin_mm, NonNegative(), "mm", "light border around the squares");
   w.Number("light_reflectance", b.light_reflectance, Range(0, 1), "", "light squares and border");
   w.Number("dark_reflectance", b.dark_reflectance, Range(0, 1), "", "dark squares and markers");
