@@ -41,3 +41,12 @@ waymark_set_warnings(marker_bench)
 # by hand (see the file's comment). Fails when a detector misses one of the four plate markers.
 add_test(NAME bench.marker COMMAND marker_bench --benchmark_filter=/1280 --benchmark_min_time=0.01)
 set_tests_properties(bench.marker PROPERTIES LABELS "bench")
+
+add_executable(board_detection_bench board_detection_bench.cc)
+target_link_libraries(board_detection_bench PRIVATE waymark::calibration waymark::sim opencv_core
+                      opencv_imgproc opencv_calib3d benchmark::benchmark)
+waymark_set_warnings(board_detection_bench)
+# Smoke run only (6 VGA views); run the binary by hand for the figures (30 views, see the file).
+add_test(NAME bench.board_detection
+  COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
+set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)

@@ -146,15 +146,186 @@ TEST(ChessboardSim, TiltedNoisyDefocusedCornersStayWithinTheNoiseBound) {
   ASSERT_TRUE(dn.found) << dn.message;
   const Errors ec = Compare(dc, clean, 8);
   const Errors en = Compare(dn, noisy, 8);
+  EXPECT_TRUE(dc.classic && dn.classic);  // the fast detector was enough
   BoardDetectionOptions sb_only;
+  sb_only.classic_first = false;
   sb_only.corner_subpix = false;
   const Errors es = Compare(DetectChessboard(noisy.image, Chessboard(), sb_only), noisy, 8);
+  // The SB detector refined as before the classic one came first: the refinement converges to
+  // the same saddle points whichever detector started it.
+  BoardDetectionOptions sb_refined;
+  sb_refined.classic_first = false;
+  const BoardDetection ds = DetectChessboard(noisy.image, Chessboard(), sb_refined);
+  ASSERT_TRUE(ds.found && !ds.classic) << ds.message;
+  double max_shift = 0.0;
+  ASSERT_EQ(ds.observation.point_ids, dn.observation.point_ids);
+  for (std::size_t i = 0; i < ds.observation.pixels.size(); ++i) {
+    max_shift = std::max(max_shift, (ds.observation.pixels[i] - dn.observation.pixels[i]).norm());
+  }
+  const Errors er = Compare(ds, noisy, 8);
   std::cout << "chessboard tilted 30 deg: noiseless rms " << ec.rms << " px (max " << ec.max
             << "), noise + defocus rms " << en.rms << " px (max " << en.max
-            << "), findChessboardCornersSB alone " << es.rms << " px\n";
+            << "), findChessboardCornersSB alone " << es.rms << " px, SB + cornerSubPix "
+            << er.rms << " px (largest difference to classic + cornerSubPix " << max_shift
+            << " px)\n";
   EXPECT_LT(en.rms, es.rms);  // the refinement is worth its time
   EXPECT_LT(ec.rms, kNoiselessBoundPx);
   EXPECT_LT(en.rms, kNoiselessBoundPx + kNoiseAllowancePx);
+  // cornerSubPix stops when a step is below 1e-4 px; the two starts end within a small fraction
+  // of the noise allowance of each other.
+  EXPECT_LT(max_shift, 0.1 * kNoiseAllowancePx);
+}
+
+TEST(ChessboardSim, SteepDefocusedBoardIsFoundWhicheverDetectorFindsIt) {
+  // Heavy tilt, noise and defocus: the classic quad detector or, where it fails, the SB one.
+  const Shot shot =
+      Render(pattern::MakeChessboard(ChessboardPattern(), 6), 55.0, 35.0, {0.0, 0.0}, true, 6);
+  const BoardDetection d = DetectChessboard(shot.image, Chessboard());
+  ASSERT_TRUE(d.found) << d.message;
+  const Errors e = Compare(d, shot, 8);
+  std::cout << "chessboard tilted 55 deg: found by the " << (d.classic ? "classic" : "SB")
+            << " detector, rms " << e.rms << " px\n";
+  EXPECT_TRUE(e.identified);
+  EXPECT_LT(e.rms, kNoiselessBoundPx + kNoiseAllowancePx);
+}
+
+TEST(ChessboardSim, DownscaledClassicPrePassKeepsTheAccuracy) {
+  // A limit of 320 px makes the classic detector run on a copy downscaled by 2 (as it does on
+  // 2560 x 2048 images with the default 1280); cornerSubPix at full resolution then ends where the
+  // full-resolution path ends.
+  const Shot shot =
+      Render(pattern::MakeChessboard(ChessboardPattern(), 11), 20.0, 15.0, {0.01, 0.0}, true, 11);
+  BoardDetectionOptions half;
+  half.classic_max_side_px = 320;
+  const BoardDetection small = DetectChessboard(shot.image, Chessboard(), half);
+  const BoardDetection full = DetectChessboard(shot.image, Chessboard());
+  ASSERT_TRUE(small.found && full.found) << small.message << " / " << full.message;
+  EXPECT_TRUE(small.classic);
+  ASSERT_EQ(small.observation.point_ids, full.observation.point_ids);
+  double max_shift = 0.0;
+  for (std::size_t i = 0; i < small.observation.pixels.size(); ++i) {
+    max_shift =
+        std::max(max_shift, (small.observation.pixels[i] - full.observation.pixels[i]).norm());
+  }
+  EXPECT_LT(max_shift, 0.1 * kNoiseAllowancePx);
+  EXPECT_LT(Compare(small, shot, 8).rms, kNoiselessBoundPx + kNoiseAllowancePx);
+}
+
+// A 12 x 8 board (same parity: it looks the same turned by 180 degrees), 15 mm squares.
+pattern::ChessboardOptions SymmetricPattern(int squares_x = 12, int squares_y = 8) {
+  pattern::ChessboardOptions o;
+  o.squares_x = squares_x;
+  o.squares_y = squares_y;
+  o.square_mm = 15.0;
+  return o;
+}
+
+ChessboardPlate SymmetricPlate(ChessboardOrientation orientation, int squares_x = 12,
+                               int squares_y = 8) {
+  ChessboardPlate p;
+  p.squares_x = squares_x;
+  p.squares_y = squares_y;
+  p.square_m = 0.015;
+  p.orientation = orientation;
+  return p;
+}
+
+// Every corner on the truth of the corner turned by `turns` half turns (180 degrees) of the
+// board: turns = 0 correctly identified, 1 the other orientation.
+bool IdentifiedTurned(const BoardDetection& d, const Shot& shot, int w, int h, bool turned) {
+  BoardDetection mapped = d;
+  const int n = w * h;
+  if (turned) {
+    for (int& id : mapped.observation.point_ids) id = n - 1 - id;
+  }
+  return !d.observation.point_ids.empty() && Compare(mapped, shot, w).identified;
+}
+
+TEST(ChessboardSim, SameParityBoardKeepsTheFirstViewsOrientationOverTheViews) {
+  PlateDescription plate;
+  plate.kind = PlateKind::kChessboard;
+  plate.chessboard = SymmetricPlate(ChessboardOrientation::kAutomatic);
+  ASSERT_TRUE(plate.chessboard.Validate().empty());
+  PlateDetector detector(plate);
+  EXPECT_NE(detector.OrientationText().find("turned by 180 degrees"), std::string::npos);
+  // The board turns by 50 degrees from view to view, through more than half a turn: each view
+  // agrees with the one before, so every view keeps the first one's orientation (x axis to the
+  // image's right at spin 0 = the true one).
+  int index = 0;
+  for (const double spin : {0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0}) {
+    const Shot shot = Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, spin,
+                             {0.0, 0.0}, false, 7 + index);
+    const BoardDetection d = detector.Detect(shot.image);
+    ASSERT_TRUE(d.found) << "spin " << spin << ": " << d.message;
+    EXPECT_EQ(d.observation.point_ids.size(), 77u);
+    EXPECT_TRUE(IdentifiedTurned(d, shot, 11, 7, false)) << "spin " << spin;
+    EXPECT_NE(d.message.find(index == 0 ? "oriented by the first view" : "oriented by the previous view"),
+              std::string::npos)
+        << d.message;
+    EXPECT_LT(Compare(d, shot, 11).rms, kNoiselessBoundPx) << "spin " << spin;
+    ++index;
+  }
+  // Without the previous view every view is a first view: at 200 degrees the board is taken the
+  // other way round (its x axis towards the image's right), which is why PlateDetector exists.
+  const Shot turned = Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, 200.0,
+                             {0.0, 0.0}, false, 20);
+  const BoardDetection alone = DetectChessboard(turned.image, plate.chessboard);
+  ASSERT_TRUE(alone.found) << alone.message;
+  EXPECT_TRUE(IdentifiedTurned(alone, turned, 11, 7, true));
+  EXPECT_GT(alone.x_direction.x(), 0.0);
+}
+
+TEST(ChessboardSim, SameParityBoardHonoursTheStatedOrientation) {
+  const Shot upside_down = Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 170.0,
+                                  {0.01, 0.0}, true, 8);
+  const BoardDetection left =
+      DetectChessboard(upside_down.image, SymmetricPlate(ChessboardOrientation::kXLeft));
+  ASSERT_TRUE(left.found) << left.message;
+  EXPECT_TRUE(IdentifiedTurned(left, upside_down, 11, 7, false));
+  EXPECT_NE(left.message.find("oriented by the plate file (x axis to the left)"),
+            std::string::npos)
+      << left.message;
+  EXPECT_LT(Compare(left, upside_down, 11).rms, kNoiselessBoundPx + kNoiseAllowancePx);
+  // The same image with "x_right" stated: the other orientation, every corner on its turned twin;
+  // a previous view does not override what the file states.
+  const BoardDetection right =
+      DetectChessboard(upside_down.image, SymmetricPlate(ChessboardOrientation::kXRight),
+                       BoardDetectionOptions{}, Eigen::Vector2d(-1.0, 0.0));
+  ASSERT_TRUE(right.found) << right.message;
+  EXPECT_TRUE(IdentifiedTurned(right, upside_down, 11, 7, true));
+  // Held across the stated direction (x axis vertical): undecided, left out, and said so.
+  const Shot across = Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 85.0,
+                             {0.0, 0.0}, false, 9);
+  const BoardDetection undecided =
+      DetectChessboard(across.image, SymmetricPlate(ChessboardOrientation::kXRight));
+  EXPECT_FALSE(undecided.found);
+  EXPECT_TRUE(undecided.observation.point_ids.empty());
+  EXPECT_NE(undecided.message.find("orientation is undecided"), std::string::npos)
+      << undecided.message;
+  EXPECT_NE(undecided.message.find("state \"orientation\" in the plate file"),
+            std::string::npos);
+  // Stated "x_up" decides it.
+  const BoardDetection up =
+      DetectChessboard(across.image, SymmetricPlate(ChessboardOrientation::kXUp));
+  ASSERT_TRUE(up.found) << up.message;
+  EXPECT_LT(up.x_direction.y(), -0.9);
+}
+
+TEST(ChessboardSim, SquareBoardOfOddCountsIsFollowedThroughQuarterTurns) {
+  // 7 x 7 squares look the same turned by 90 degrees, and OpenCV may return the grid transposed.
+  PlateDescription plate;
+  plate.kind = PlateKind::kChessboard;
+  plate.chessboard = SymmetricPlate(ChessboardOrientation::kFirstView, 7, 7);
+  ASSERT_EQ(plate.chessboard.SymmetryDeg(), 90);
+  PlateDetector detector(plate);
+  int index = 0;
+  for (const double spin : {10.0, 40.0, 70.0, 100.0, 130.0, 160.0, 190.0}) {
+    const Shot shot = Render(pattern::MakeChessboard(SymmetricPattern(7, 7), 10), 20.0, spin,
+                             {0.0, 0.0}, false, 30 + index++);
+    const BoardDetection d = detector.Detect(shot.image);
+    ASSERT_TRUE(d.found) << "spin " << spin << ": " << d.message;
+    EXPECT_TRUE(Compare(d, shot, 6).identified) << "spin " << spin;
+  }
 }
 
 TEST(ChessboardSim, NoBoardIsReportedNotCrashed) {
@@ -213,6 +384,28 @@ TEST(CharucoSim, TiltedNoisyAndPartlyOutsideTheImage) {
   EXPECT_GE(dp.observation.point_ids.size(), 6u);
 }
 
+TEST(CharucoSim, AprilTagDictionariesAreRenderedAndDetected) {
+  for (const char* dictionary : {"DICT_APRILTAG_36h11", "DICT_APRILTAG_16h5"}) {
+    pattern::CharucoOptions o;
+    o.dictionary = dictionary;
+    const Shot shot = Render(pattern::MakeCharucoBoard(o, 4), 15.0, 30.0, {0, 0}, true, 4);
+    CharucoPlate plate = Charuco();
+    plate.dictionary = dictionary;
+    const BoardDetection d = DetectCharuco(shot.image, plate);
+    ASSERT_TRUE(d.found) << dictionary << ": " << d.message;
+    EXPECT_EQ(d.markers, 17) << dictionary;
+    EXPECT_EQ(d.observation.point_ids.size(), 24u) << dictionary;
+    const Errors e = Compare(d, shot, 4);
+    std::cout << "charuco " << dictionary << " tilted 15 deg, noisy: rms " << e.rms << " px\n";
+    EXPECT_TRUE(e.identified) << dictionary;
+    EXPECT_LT(e.rms, kNoiselessBoundPx + kNoiseAllowancePx) << dictionary;
+    // The same board read with an ArUco dictionary of the same bit count finds none of it.
+    plate.dictionary = std::string(dictionary) == "DICT_APRILTAG_16h5" ? "DICT_4X4_50" : "DICT_6X6_50";
+    const BoardDetection other = DetectCharuco(shot.image, plate);
+    EXPECT_FALSE(other.found) << dictionary;
+  }
+}
+
 TEST(CharucoSim, WrongDictionaryFindsNothingAndSaysSo) {
   const Shot shot =
       Render(pattern::MakeCharucoBoard(pattern::CharucoOptions{}, 3), 0.0, 0.0, {0, 0}, false, 3);
@@ -227,14 +420,17 @@ TEST(CharucoSim, WrongDictionaryFindsNothingAndSaysSo) {
 TEST(BoardScenario, BoardKindsParseAndBadFieldsAreNamed) {
   const std::string good = R"({"workstation": {"patterns": [
       {"name": "cb", "kind": "chessboard", "chessboard": {"squares_x": 7, "squares_y": 6}},
-      {"name": "ch", "kind": "charuco", "charuco": {"dictionary": "DICT_5X5_100"}}]}})";
+      {"name": "ch", "kind": "charuco", "charuco": {"dictionary": "DICT_5X5_100"}},
+      {"name": "sym", "kind": "chessboard", "chessboard": {"squares_x": 12, "squares_y": 8}},
+      {"name": "at", "kind": "charuco", "charuco": {"dictionary": "DICT_APRILTAG_25h9"}}]}})";
   const sim::Scenario s = sim::ParseScenario(good, "good.json", ".");
-  ASSERT_EQ(s.workstation.patterns.size(), 2u);
+  ASSERT_EQ(s.workstation.patterns.size(), 4u);
   EXPECT_EQ(s.workstation.patterns[0].kind, sim::PatternKind::kChessboard);
   EXPECT_EQ(s.workstation.patterns[0].chessboard.squares_x, 7);
   EXPECT_EQ(s.workstation.patterns[1].charuco.dictionary, "DICT_5X5_100");
+  EXPECT_EQ(s.workstation.patterns[3].charuco.dictionary, "DICT_APRILTAG_25h9");
   const sim::Scene scene = sim::BuildScene(s);
-  EXPECT_EQ(scene.planes.size(), 3u);  // table + two boards
+  EXPECT_EQ(scene.planes.size(), 5u);  // table + four boards
   const std::string bad = R"({"workstation": {"patterns": [
       {"name": "ch", "kind": "charuco", "charuco": {"dictionary": "DICT_0"}}]}})";
   try {
