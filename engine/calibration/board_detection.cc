@@ -83,8 +83,7 @@ std::vector<std::string> BoardDetectionOptions::Validate() const {
   std::vector<std::string> problems;
   const ProblemCollector check{problems};
   check(min_corners >= 4, "min_corners", min_corners, "must be >= 4");
-  check(classic_max_side_px >= 320, "classic_max_side_px", classic_max_side_px,
-        "must be >= 320");
+  check(classic_max_side_px >= 320, "classic_max_side_px", classic_max_side_px, "must be >= 320");
   check(subpix_half_window_px >= 1 && subpix_half_window_px <= 50, "subpix_half_window_px",
         subpix_half_window_px, "must be in [1, 50]");
   check(orientation_margin_deg >= 0.0 && orientation_margin_deg < 45.0, "orientation_margin_deg",
@@ -104,8 +103,7 @@ std::optional<std::vector<cv::Point2f>> FindClassic(const cv::Mat& grey, cv::Siz
   factor = std::max(1, (std::max(grey.cols, grey.rows) + max_side - 1) / max_side);
   cv::Mat small = grey;
   if (factor > 1) {
-    cv::resize(grey, small, cv::Size(grey.cols / factor, grey.rows / factor), 0, 0,
-               cv::INTER_AREA);
+    cv::resize(grey, small, cv::Size(grey.cols / factor, grey.rows / factor), 0, 0, cv::INTER_AREA);
   }
   std::vector<cv::Point2f> corners;
   const int flags =
@@ -166,10 +164,10 @@ struct GridMap {
 
 struct Orientation {
   GridMap map;
-  cv::Mat homography;       // board plane (m) -> image (px)
-  Eigen::Vector2d x_dir;    // image direction of the board's +x axis at its centre (unit)
-  double contrast = 0.0;    // grey level of the light minus the dark (-x, -y) corner square
-  int corner_colour = 0;    // parity of the board square in OpenCV's first cell (0: dark)
+  cv::Mat homography;     // board plane (m) -> image (px)
+  Eigen::Vector2d x_dir;  // image direction of the board's +x axis at its centre (unit)
+  double contrast = 0.0;  // grey level of the light minus the dark (-x, -y) corner square
+  int corner_colour = 0;  // parity of the board square in OpenCV's first cell (0: dark)
 };
 
 cv::Point2d Project(const cv::Mat& hmg, const Eigen::Vector2d& p) {
@@ -278,7 +276,8 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
     if (ex.x * ey.y - ex.y * ey.x >= 0.0) continue;
     o.x_dir = Eigen::Vector2d(ex.x, ex.y).normalized();
     const double pixels_per_square = std::sqrt(std::abs(ex.x * ey.y - ex.y * ey.x));
-    const double dark = MeanGrey(grey, Project(o.homography, dark_centre), 0.25 * pixels_per_square);
+    const double dark =
+        MeanGrey(grey, Project(o.homography, dark_centre), 0.25 * pixels_per_square);
     const double light =
         MeanGrey(grey, Project(o.homography, light_centre), 0.25 * pixels_per_square);
     o.contrast = dark < 0.0 || light < 0.0 ? 0.0 : light - dark;
@@ -332,8 +331,8 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
     }
     std::vector<double> angles;
     for (const Orientation& o : candidates) angles.push_back(AngleDeg(o.x_dir, reference));
-    chosen = static_cast<std::size_t>(std::min_element(angles.begin(), angles.end()) -
-                                      angles.begin());
+    chosen =
+        static_cast<std::size_t>(std::min_element(angles.begin(), angles.end()) - angles.begin());
     // Halfway between two orientations: 90 degrees (180° symmetry) or 45 (90°).
     const double halfway = 0.5 * plate.SymmetryDeg();
     if (must_agree && angles[chosen] > halfway - options.orientation_margin_deg) {
@@ -345,8 +344,8 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
           "; undecided beyond " + Fixed(halfway - options.orientation_margin_deg, 0) +
           "). Left out; turn the board less between views, or state \"orientation\" in the "
           "plate file.";
-      result.rejected.push_back({Eigen::Vector2d(corners[0].x, corners[0].y),
-                                 "corner grid of undecided orientation"});
+      result.rejected.push_back(
+          {Eigen::Vector2d(corners[0].x, corners[0].y), "corner grid of undecided orientation"});
       return result;
     }
   } else {

@@ -36,18 +36,18 @@
 namespace waymark::calibration {
 
 struct BoardDetectionOptions {
-  int min_corners = 6;            // fewer identified corners: board not found
-  bool classic_first = true;      // chessboard: try OpenCV's classic findChessboardCorners before
-                                  // findChessboardCornersSB (same accuracy after cornerSubPix)
+  int min_corners = 6;             // fewer identified corners: board not found
+  bool classic_first = true;       // chessboard: try OpenCV's classic findChessboardCorners before
+                                   // findChessboardCornersSB (same accuracy after cornerSubPix)
   int classic_max_side_px = 1280;  // chessboard: the classic detector runs on a copy downscaled
                                    // by an integer factor so that its longer side is at most this
-  bool corner_subpix = true;      // chessboard: refine the detector's corners with cornerSubPix
-                                  // (halves the SB error on tilted boards in the simulator)
-  int subpix_half_window_px = 4;  // largest cornerSubPix half window, px (smaller where squares
-                                  // are small)
+  bool corner_subpix = true;       // chessboard: refine the detector's corners with cornerSubPix
+                                   // (halves the SB error on tilted boards in the simulator)
+  int subpix_half_window_px = 4;   // largest cornerSubPix half window, px (smaller where squares
+                                   // are small)
   double orientation_margin_deg = 15.0;  // same-parity chessboard: a view whose x axis is within
                                          // this of halfway between two orientations is left out
-  int min_charuco_markers = 2;    // ChArUco: a corner needs this many neighbouring markers
+  int min_charuco_markers = 2;           // ChArUco: a corner needs this many neighbouring markers
 
   // Every problem at once, each naming the field, its value and the rule.
   std::vector<std::string> Validate() const;

@@ -185,9 +185,8 @@ std::string ChessboardPlate::OrientationText() const {
                           : o == ChessboardOrientation::kXLeft ? "left"
                           : o == ChessboardOrientation::kXUp   ? "up"
                                                                : "down";
-  return looks + "; as the plate file states, its x axis (along the " +
-         std::to_string(squares_x) + " squares, away from the first corner) points " + direction +
-         " in every image";
+  return looks + "; as the plate file states, its x axis (along the " + std::to_string(squares_x) +
+         " squares, away from the first corner) points " + direction + " in every image";
 }
 
 std::vector<Eigen::Vector3d> ChessboardPlate::CornerPoints() const {
@@ -326,7 +325,8 @@ std::string ToJson(const PlateDescription& plate) {
                        {"squares_y", b.squares_y},
                        {"square_mm", MmFromM(b.square_m)},
                        {"tolerance_mm", MmFromM(b.tolerance_m)}};
-      if (b.orientation != ChessboardOrientation::kAutomatic) j["orientation"] = ToString(b.orientation);
+      if (b.orientation != ChessboardOrientation::kAutomatic)
+        j["orientation"] = ToString(b.orientation);
       return j.dump(2) + "\n";
     }
     case PlateKind::kCharuco: {

@@ -171,8 +171,7 @@ std::vector<std::string> CharucoOptions::Validate() const {
   } else if (squares_x >= 3 && squares_y >= 3) {
     const int needed = CharucoMarkerCount(squares_x, squares_y);
     check(needed <= size, "dictionary", size,
-          dictionary + " has too few markers for the board (needs " + std::to_string(needed) +
-              ")");
+          dictionary + " has too few markers for the board (needs " + std::to_string(needed) + ")");
   }
   check(margin_mm >= 0.0, "margin_mm", margin_mm, "must be >= 0");
   check(light_reflectance >= 0.0 && light_reflectance <= 1.0, "light_reflectance",

@@ -21,13 +21,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
@@ -73,9 +72,9 @@ const std::vector<View>& Views() {
     const pattern::PlanarPattern board = pattern::MakeChessboard(pattern::ChessboardOptions{}, 1);
     sim::Scene scene;
     scene.planes.push_back({"board", Pose::Identity(), board});
-    scene.planes.push_back(
-        {"table", Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.002)),
-         pattern::MakeUniformPlane("table", 1500, 1500, 0.35)});
+    scene.planes.push_back({"table",
+                            Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -0.002)),
+                            pattern::MakeUniformPlane("table", 1500, 1500, 0.35)});
     scene.lights.push_back(sim::LightOptions{});
     const sim::CameraOptions optics = VgaCamera();
     const CameraModel camera = optics.Model();
@@ -110,8 +109,7 @@ const std::vector<View>& Views() {
         }
       }
       if (!inside) continue;  // the whole board with its margin in the image
-      const sim::RadianceImage radiance =
-          renderer.RenderOptics(camera, optics, world_from_camera);
+      const sim::RadianceImage radiance = renderer.RenderOptics(camera, optics, world_from_camera);
       view.image = sim::ExposeImage(radiance, sensor, 5000.0, 0.0, 1.5, 100 + out.size());
       out.push_back(std::move(view));
     }

@@ -165,9 +165,8 @@ TEST(ChessboardSim, TiltedNoisyDefocusedCornersStayWithinTheNoiseBound) {
   const Errors er = Compare(ds, noisy, 8);
   std::cout << "chessboard tilted 30 deg: noiseless rms " << ec.rms << " px (max " << ec.max
             << "), noise + defocus rms " << en.rms << " px (max " << en.max
-            << "), findChessboardCornersSB alone " << es.rms << " px, SB + cornerSubPix "
-            << er.rms << " px (largest difference to classic + cornerSubPix " << max_shift
-            << " px)\n";
+            << "), findChessboardCornersSB alone " << es.rms << " px, SB + cornerSubPix " << er.rms
+            << " px (largest difference to classic + cornerSubPix " << max_shift << " px)\n";
   EXPECT_LT(en.rms, es.rms);  // the refinement is worth its time
   EXPECT_LT(ec.rms, kNoiselessBoundPx);
   EXPECT_LT(en.rms, kNoiselessBoundPx + kNoiseAllowancePx);
@@ -253,22 +252,23 @@ TEST(ChessboardSim, SameParityBoardKeepsTheFirstViewsOrientationOverTheViews) {
   // image's right at spin 0 = the true one).
   int index = 0;
   for (const double spin : {0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0}) {
-    const Shot shot = Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, spin,
-                             {0.0, 0.0}, false, 7 + index);
+    const Shot shot = Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, spin, {0.0, 0.0},
+                             false, 7 + index);
     const BoardDetection d = detector.Detect(shot.image);
     ASSERT_TRUE(d.found) << "spin " << spin << ": " << d.message;
     EXPECT_EQ(d.observation.point_ids.size(), 77u);
     EXPECT_TRUE(IdentifiedTurned(d, shot, 11, 7, false)) << "spin " << spin;
-    EXPECT_NE(d.message.find(index == 0 ? "oriented by the first view" : "oriented by the previous view"),
-              std::string::npos)
+    EXPECT_NE(
+        d.message.find(index == 0 ? "oriented by the first view" : "oriented by the previous view"),
+        std::string::npos)
         << d.message;
     EXPECT_LT(Compare(d, shot, 11).rms, kNoiselessBoundPx) << "spin " << spin;
     ++index;
   }
   // Without the previous view every view is a first view: at 200 degrees the board is taken the
   // other way round (its x axis towards the image's right), which is why PlateDetector exists.
-  const Shot turned = Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, 200.0,
-                             {0.0, 0.0}, false, 20);
+  const Shot turned =
+      Render(pattern::MakeChessboard(SymmetricPattern(), 7), 20.0, 200.0, {0.0, 0.0}, false, 20);
   const BoardDetection alone = DetectChessboard(turned.image, plate.chessboard);
   ASSERT_TRUE(alone.found) << alone.message;
   EXPECT_TRUE(IdentifiedTurned(alone, turned, 11, 7, true));
@@ -276,14 +276,13 @@ TEST(ChessboardSim, SameParityBoardKeepsTheFirstViewsOrientationOverTheViews) {
 }
 
 TEST(ChessboardSim, SameParityBoardHonoursTheStatedOrientation) {
-  const Shot upside_down = Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 170.0,
-                                  {0.01, 0.0}, true, 8);
+  const Shot upside_down =
+      Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 170.0, {0.01, 0.0}, true, 8);
   const BoardDetection left =
       DetectChessboard(upside_down.image, SymmetricPlate(ChessboardOrientation::kXLeft));
   ASSERT_TRUE(left.found) << left.message;
   EXPECT_TRUE(IdentifiedTurned(left, upside_down, 11, 7, false));
-  EXPECT_NE(left.message.find("oriented by the plate file (x axis to the left)"),
-            std::string::npos)
+  EXPECT_NE(left.message.find("oriented by the plate file (x axis to the left)"), std::string::npos)
       << left.message;
   EXPECT_LT(Compare(left, upside_down, 11).rms, kNoiselessBoundPx + kNoiseAllowancePx);
   // The same image with "x_right" stated: the other orientation, every corner on its turned twin;
@@ -294,16 +293,15 @@ TEST(ChessboardSim, SameParityBoardHonoursTheStatedOrientation) {
   ASSERT_TRUE(right.found) << right.message;
   EXPECT_TRUE(IdentifiedTurned(right, upside_down, 11, 7, true));
   // Held across the stated direction (x axis vertical): undecided, left out, and said so.
-  const Shot across = Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 85.0,
-                             {0.0, 0.0}, false, 9);
+  const Shot across =
+      Render(pattern::MakeChessboard(SymmetricPattern(), 8), 15.0, 85.0, {0.0, 0.0}, false, 9);
   const BoardDetection undecided =
       DetectChessboard(across.image, SymmetricPlate(ChessboardOrientation::kXRight));
   EXPECT_FALSE(undecided.found);
   EXPECT_TRUE(undecided.observation.point_ids.empty());
   EXPECT_NE(undecided.message.find("orientation is undecided"), std::string::npos)
       << undecided.message;
-  EXPECT_NE(undecided.message.find("state \"orientation\" in the plate file"),
-            std::string::npos);
+  EXPECT_NE(undecided.message.find("state \"orientation\" in the plate file"), std::string::npos);
   // Stated "x_up" decides it.
   const BoardDetection up =
       DetectChessboard(across.image, SymmetricPlate(ChessboardOrientation::kXUp));
@@ -400,7 +398,8 @@ TEST(CharucoSim, AprilTagDictionariesAreRenderedAndDetected) {
     EXPECT_TRUE(e.identified) << dictionary;
     EXPECT_LT(e.rms, kNoiselessBoundPx + kNoiseAllowancePx) << dictionary;
     // The same board read with an ArUco dictionary of the same bit count finds none of it.
-    plate.dictionary = std::string(dictionary) == "DICT_APRILTAG_16h5" ? "DICT_4X4_50" : "DICT_6X6_50";
+    plate.dictionary =
+        std::string(dictionary) == "DICT_APRILTAG_16h5" ? "DICT_4X4_50" : "DICT_6X6_50";
     const BoardDetection other = DetectCharuco(shot.image, plate);
     EXPECT_FALSE(other.found) << dictionary;
   }
