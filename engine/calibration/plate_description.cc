@@ -177,9 +177,10 @@ std::string ChessboardPlate::OrientationText() const {
            "; its orientation comes from the first view where it is found (x axis, along the " +
            std::to_string(squares_x) +
            " squares, towards the image's right) and every later view keeps the orientation "
-           "closest to the view before: turn the board by less than " +
+           "closest to the view before: turn the board by well under " +
            std::to_string(symmetry / 2) +
-           " degrees between views, or state \"orientation\" in the plate file";
+           " degrees between views (a view turned by nearly that much is left out), or state "
+           "\"orientation\" in the plate file";
   }
   const char* direction = o == ChessboardOrientation::kXRight  ? "right"
                           : o == ChessboardOrientation::kXLeft ? "left"

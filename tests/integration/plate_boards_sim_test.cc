@@ -311,13 +311,15 @@ TEST(ChessboardSim, SameParityBoardHonoursTheStatedOrientation) {
 
 TEST(ChessboardSim, SquareBoardOfOddCountsIsFollowedThroughQuarterTurns) {
   // 7 x 7 squares look the same turned by 90 degrees, and OpenCV may return the grid transposed.
+  // Steps of 20 degrees stay clear of the 30 degrees (45 less the 15 degree margin) beyond which a
+  // view is left out as undecided.
   PlateDescription plate;
   plate.kind = PlateKind::kChessboard;
   plate.chessboard = SymmetricPlate(ChessboardOrientation::kFirstView, 7, 7);
   ASSERT_EQ(plate.chessboard.SymmetryDeg(), 90);
   PlateDetector detector(plate);
   int index = 0;
-  for (const double spin : {10.0, 40.0, 70.0, 100.0, 130.0, 160.0, 190.0}) {
+  for (const double spin : {10.0, 30.0, 50.0, 70.0, 90.0, 110.0, 130.0, 150.0, 170.0, 190.0}) {
     const Shot shot = Render(pattern::MakeChessboard(SymmetricPattern(7, 7), 10), 20.0, spin,
                              {0.0, 0.0}, false, 30 + index++);
     const BoardDetection d = detector.Detect(shot.image);
