@@ -99,7 +99,7 @@ namespace {
 // longer side to at most max_side (INTER_AREA: pixel centre x of the copy is (x + 0.5) f - 0.5
 // here). Returns the corners in full-resolution pixels and the factor, or nothing.
 std::optional<std::vector<cv::Point2f>> FindClassic(const cv::Mat& grey, cv::Size pattern,
-                                                    int max_side, int& factor) {
+                                                    int max_side, int& factor, bool& board_seen) {
   factor = std::max(1, (std::max(grey.cols, grey.rows) + max_side - 1) / max_side);
   cv::Mat small = grey;
   if (factor > 1) {
@@ -108,8 +108,10 @@ std::optional<std::vector<cv::Point2f>> FindClassic(const cv::Mat& grey, cv::Siz
   std::vector<cv::Point2f> corners;
   const int flags =
       cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
+  board_seen = true;
   if (!cv::findChessboardCorners(small, pattern, corners, flags) ||
       static_cast<int>(corners.size()) != pattern.area()) {
+    board_seen = cv::checkChessboard(small, pattern);
     return std::nullopt;
   }
   if (factor > 1) {
@@ -220,11 +222,20 @@ BoardDetection DetectChessboard(const Image8& image, const ChessboardPlate& plat
   const int h = plate.squares_y - 1;
   std::vector<cv::Point2f> corners;
   int factor = 1;
+  bool board_seen = true;
   if (options.classic_first) {
-    if (auto classic = FindClassic(grey, cv::Size(w, h), options.classic_max_side_px, factor)) {
+    if (auto classic =
+            FindClassic(grey, cv::Size(w, h), options.classic_max_side_px, factor, board_seen)) {
       corners = std::move(*classic);
       result.classic = true;
     }
+  }
+  if (!result.classic && options.sb_needs_check && !board_seen) {
+    result.message = "chessboard not found: OpenCV sees no chessboard pattern of " +
+                     std::to_string(w) + " x " + std::to_string(h) +
+                     " inner corners in the image. Make sure the whole board is in the image, "
+                     "sharp and evenly lit.";
+    return result;
   }
   if (!result.classic) {
     factor = 1;

@@ -41,6 +41,9 @@ struct BoardDetectionOptions {
                                    // findChessboardCornersSB (same accuracy after cornerSubPix)
   int classic_max_side_px = 1280;  // chessboard: the classic detector runs on a copy downscaled
                                    // by an integer factor so that its longer side is at most this
+  bool sb_needs_check = true;      // chessboard: where the classic detector fails, run the SB one
+                                   // only when OpenCV's quick checkChessboard sees a chessboard at
+                                   // all (a view without the board then costs ~10 ms, not ~1 s)
   bool corner_subpix = true;       // chessboard: refine the detector's corners with cornerSubPix
                                    // (halves the SB error on tilted boards in the simulator)
   int subpix_half_window_px = 4;   // largest cornerSubPix half window, px (smaller where squares

@@ -3,15 +3,16 @@
 // fails, cornerSubPix, orientation) against OpenCV's classic pipeline (findChessboardCorners +
 // cornerSubPix), and against our former pipeline (findChessboardCornersSB + cornerSubPix), timed
 // in the same run on the same simulator-rendered VGA images (640 x 480, 9 x 6 squares of 20 mm,
-// 0.35-0.6 m away, tilted up to 45° and turned any way, sensor noise and defocus), each scored
+// 0.35-0.5 m away, tilted up to 35° about each of two axes and turned any way, the whole board in
+// the image, sensor noise and defocus: the views of a calibration capture), each scored
 // against the ground truth: the renderer's as-built corners projected through the true camera.
 //
 //   board_detection_bench [--views=30] [--benchmark_min_time=1]
 //
-// Per benchmark: ms per image (one iteration = one image, the views in turn), the corner RMS and
-// largest error against the truth (px) over all views, the views found. At the end the ratio of
-// each of ours to OpenCV's time. The ctest smoke run uses 6 views and a short minimum time. Exit
-// status 1 when ours finds fewer views than OpenCV's classic pipeline.
+// Per benchmark: the time of one iteration (every view once), the corner RMS and largest error
+// against the truth (px) over all views, the views found; at the end the ms per image. At the end
+// the ratio of each of ours to OpenCV's time. The ctest smoke run uses 6 views and a short minimum
+// time. Exit status 1 when ours finds fewer views than OpenCV's classic pipeline.
 //
 // Fairness notes. OpenCV's classic call uses the flags of its calibration sample
 // (ADAPTIVE_THRESH | NORMALIZE_IMAGE | FAST_CHECK) and cornerSubPix with a half window of 4 px, the
@@ -69,6 +70,7 @@ const ChessboardPlate& Plate() {
 // The views, rendered once (seeded: the same images in every run).
 const std::vector<View>& Views() {
   static const std::vector<View> views = [] {
+    int attempts = 0;
     const pattern::PlanarPattern board = pattern::MakeChessboard(pattern::ChessboardOptions{}, 1);
     sim::Scene scene;
     scene.planes.push_back({"board", Pose::Identity(), board});
@@ -85,15 +87,20 @@ const std::vector<View>& Views() {
     Random rng(12);
     std::vector<View> out;
     while (static_cast<int>(out.size()) < g_views) {
-      const double distance = rng.Uniform(0.35, 0.6);
+      if (++attempts > 1000 * g_views) {
+        std::fprintf(stderr, "no pose shows the whole board; the view generator is broken\n");
+        std::exit(1);
+      }
+      const double distance = rng.Uniform(0.35, 0.5);
       const Eigen::Matrix3d plate_from_camera_r =
-          RotationFromEuler({RadFromDeg(rng.Uniform(-45.0, 45.0)),
-                             RadFromDeg(rng.Uniform(-45.0, 45.0)),
+          RotationFromEuler({RadFromDeg(rng.Uniform(-35.0, 35.0)),
+                             RadFromDeg(rng.Uniform(-35.0, 35.0)),
                              RadFromDeg(rng.Uniform(0.0, 360.0))}) *
           Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
-      const Eigen::Vector3d offset(rng.Uniform(-0.3, 0.3) * distance,
-                                   rng.Uniform(-0.2, 0.2) * distance, -distance);
-      const Pose world_from_camera(plate_from_camera_r, plate_from_camera_r * -offset);
+      // The board centre in the camera frame, the camera looking along its z axis.
+      const Eigen::Vector3d plate_in_camera(rng.Uniform(-0.3, 0.3) * distance,
+                                            rng.Uniform(-0.2, 0.2) * distance, distance);
+      const Pose world_from_camera(plate_from_camera_r, plate_from_camera_r * -plate_in_camera);
       const Pose camera_from_plate = world_from_camera.inverse();
       View view;
       bool inside = true;
@@ -108,9 +115,28 @@ const std::vector<View>& Views() {
           view.truth.push_back(p ? *p : Eigen::Vector2d::Zero());
         }
       }
+      // The board's outline (squares and light margin) in the image too.
+      const pattern::ChessboardOptions o;
+      const double hx = MFromMm(0.5 * o.squares_x * o.square_mm + o.margin_mm);
+      const double hy = MFromMm(0.5 * o.squares_y * o.square_mm + o.margin_mm);
+      for (const Eigen::Vector3d& q : {Eigen::Vector3d(-hx, -hy, 0), Eigen::Vector3d(hx, -hy, 0),
+                                       Eigen::Vector3d(hx, hy, 0), Eigen::Vector3d(-hx, hy, 0)}) {
+        const auto p = camera.Project(camera_from_plate * q);
+        inside = inside && p && p->x() > 5 && p->y() > 5 && p->x() < optics.width_px - 5 &&
+                 p->y() < optics.height_px - 5;
+      }
       if (!inside) continue;  // the whole board with its margin in the image
       const sim::RadianceImage radiance = renderer.RenderOptics(camera, optics, world_from_camera);
       view.image = sim::ExposeImage(radiance, sensor, 5000.0, 0.0, 1.5, 100 + out.size());
+      if (std::getenv("BOARD_BENCH_DUMP") != nullptr) {
+        const std::string file = std::string(std::getenv("BOARD_BENCH_DUMP")) + "/view_" +
+                                 std::to_string(out.size()) + ".pgm";
+        if (FILE* f = std::fopen(file.c_str(), "wb")) {
+          std::fprintf(f, "P5 %d %d 255\n", view.image.width, view.image.height);
+          std::fwrite(view.image.pixels.data(), 1, view.image.pixels.size(), f);
+          std::fclose(f);
+        }
+      }
       out.push_back(std::move(view));
     }
     return out;
@@ -187,7 +213,11 @@ void Score(benchmark::State& state, const std::string& name, Detector detect) {
   int found = 0;
   for (const View& view : Views()) {
     const std::vector<Eigen::Vector2d> c = detect(view);
-    if (c.empty()) continue;
+    if (c.empty()) {
+      std::fprintf(stderr, "%s: view %d not found\n", name.c_str(),
+                   static_cast<int>(&view - Views().data()));
+      continue;
+    }
     ++found;
     for (std::size_t id = 0; id < c.size(); ++id) {
       const double e = (c[id] - view.truth[id]).norm();
@@ -205,9 +235,8 @@ void Score(benchmark::State& state, const std::string& name, Detector detect) {
 
 void BM_OursClassicFirst(benchmark::State& state) {
   const auto& views = Views();
-  std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(DetectChessboard(views[i++ % views.size()].image, Plate()));
+    for (const View& v : views) benchmark::DoNotOptimize(DetectChessboard(v.image, Plate()));
   }
   Score(state, "ours", OursDefault);
 }
@@ -216,17 +245,17 @@ void BM_OursSbOnlyBefore(benchmark::State& state) {
   const auto& views = Views();
   BoardDetectionOptions sb;
   sb.classic_first = false;
-  std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(DetectChessboard(views[i++ % views.size()].image, Plate(), sb));
+    for (const View& v : views) benchmark::DoNotOptimize(DetectChessboard(v.image, Plate(), sb));
   }
   Score(state, "ours_sb", OursSbOnly);
 }
 
 void BM_OpenCvClassicSubPix(benchmark::State& state) {
   const auto& views = Views();
-  std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(OpenCvClassic(views[i++ % views.size()]));
+  for (auto _ : state) {
+    for (const View& v : views) benchmark::DoNotOptimize(OpenCvClassic(v));
+  }
   Score(state, "opencv", OpenCvLabelled);
 }
 
@@ -241,22 +270,25 @@ class RatioReporter : public benchmark::ConsoleReporter {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& run : runs) {
       if (run.run_type == Run::RT_Iteration && !run.error_occurred) {
-        ms_[run.benchmark_name()] = run.GetAdjustedRealTime();
+        const double n = static_cast<double>(Views().size());
+        ms_[run.benchmark_name()] = {run.GetAdjustedRealTime() / n, run.GetAdjustedCPUTime() / n};
       }
     }
   }
   void PrintRatios() const {
     const auto opencv = ms_.find("BM_OpenCvClassicSubPix/real_time");
-    if (opencv == ms_.end() || opencv->second <= 0.0) return;
-    std::printf("\nms per %dx%d image, ratio to OpenCV's findChessboardCorners + cornerSubPix:\n",
-                VgaCamera().width_px, VgaCamera().height_px);
+    if (opencv == ms_.end() || opencv->second.first <= 0.0 || opencv->second.second <= 0.0) return;
+    std::printf(
+        "\nper %dx%d image, ratio to OpenCV's findChessboardCorners + cornerSubPix (real, CPU):\n",
+        VgaCamera().width_px, VgaCamera().height_px);
     for (const auto& [name, ms] : ms_) {
-      std::printf("  %-36s %8.2f ms  x%.2f\n", name.c_str(), ms, ms / opencv->second);
+      std::printf("  %-36s %8.2f ms  x%.2f   CPU %8.2f ms  x%.2f\n", name.c_str(), ms.first,
+                  ms.first / opencv->second.first, ms.second, ms.second / opencv->second.second);
     }
   }
 
  private:
-  std::map<std::string, double> ms_;
+  std::map<std::string, std::pair<double, double>> ms_;  // real, CPU ms per image
 };
 
 }  // namespace
