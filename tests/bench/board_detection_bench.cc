@@ -7,7 +7,8 @@
 // the image, sensor noise and defocus: the views of a calibration capture), each scored
 // against the ground truth: the renderer's as-built corners projected through the true camera.
 //
-//   board_detection_bench [--views=30] [--benchmark_min_time=1]
+//   board_detection_bench [--views=30] [--benchmark_min_time=2]
+//   BOARD_BENCH_DUMP=DIR board_detection_bench ...   also writes the views to DIR/view_N.pgm
 //
 // Per benchmark: the time of one iteration (every view once), the corner RMS and largest error
 // against the truth (px) over all views, the views found; at the end the ms per image. At the end
