@@ -6,23 +6,23 @@
 //
 // Chessboard: OpenCV's classic findChessboardCorners first (quads of a thresholded image; fast
 // check; on a copy downscaled by an integer factor for large images), and only where it fails
-// findChessboardCornersSB (Duda & Frese's localised Radon transform, with its accuracy mode,
-// 10-20x slower); either way the corners are then refined by cornerSubPix at full resolution
-// (window a quarter of the local square), which sets the accuracy whatever the first detector
-// (tests/bench/board_detection_bench.cc measures both against the ground truth). OpenCV orders the
-// inner corners row by row but may start from any corner: the order is fixed here by the
-// handedness of the printed face (its +z faces the camera, so board x and y appear mirrored in the
-// image, y down) and by the dark square at the board's (-x, -y) corner (boards.h). A board whose
-// square counts have the same parity looks the same turned by 180° (ChessboardPlate::SymmetryDeg):
-// among the orientations the squares allow, the one whose x axis points closest to a reference
-// image direction is taken: the plate file's stated direction, or (first_view) the previous
-// view's x axis, given by the caller (PlateDetector keeps it from view to view), or the image's
-// right for the first view. A view whose x axis lies too near halfway between two orientations is
-// left out with a message rather than guessed. ChArUco (ArUco or AprilTag dictionaries):
-// OpenCV 4.6 aruco (contrib): detectMarkers, then interpolateCornersCharuco (local homographies and
-// cornerSubPix), then cornerSubPix again (4.6 returns the corners shifted by +0.5 px, OpenCV issue
-// 25539). Partial views are fine: each corner carries its own id. Units: pixels (raw, distorted,
-// pixel centres at integers), ids index PlateDescription::Points().
+// but checkChessboard sees a chessboard, findChessboardCornersSB (Duda & Frese's localised Radon
+// transform, with its accuracy mode, ~100x slower on VGA); either way the corners are then refined
+// by cornerSubPix at full resolution (window a quarter of the local square), which sets the
+// accuracy whatever the first detector (tests/bench/board_detection_bench.cc measures both against
+// the ground truth). OpenCV orders the inner corners row by row but may start from any corner: the
+// order is fixed here by the handedness of the printed face (its +z faces the camera, so board x
+// and y appear mirrored in the image, y down) and by the dark square at the board's (-x, -y) corner
+// (boards.h). A board whose square counts have the same parity looks the same turned by 180°
+// (ChessboardPlate::SymmetryDeg): among the orientations the squares allow, the one whose x axis
+// points closest to a reference image direction is taken: the plate file's stated direction, or
+// (first_view) the previous view's x axis, given by the caller (PlateDetector keeps it from view to
+// view), or the image's right for the first view. A view whose x axis lies too near halfway between
+// two orientations is left out with a message rather than guessed. ChArUco (ArUco or AprilTag
+// dictionaries): OpenCV 4.6 aruco (contrib): detectMarkers, then interpolateCornersCharuco (local
+// homographies and cornerSubPix), then cornerSubPix again (4.6 returns the corners shifted by +0.5
+// px, OpenCV issue 25539). Partial views are fine: each corner carries its own id. Units: pixels
+// (raw, distorted, pixel centres at integers), ids index PlateDescription::Points().
 
 #include <optional>
 #include <string>
