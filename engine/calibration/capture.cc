@@ -237,8 +237,10 @@ ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,
 }
 
 BoardDetection DetectCaptureImage(const Image8& image, const PlateDescription& plate,
-                                  const CaptureDetectionOptions& options, PlateDetection* circle) {
+                                  const CaptureDetectionOptions& options, PlateDetection* circle,
+                                  PlateDetector* boards) {
   if (plate.kind != PlateKind::kCircleMarks) {
+    if (boards) return boards->Detect(image);
     return DetectPlate(image, plate, options.board, options.circle);
   }
   PlateDetection local;
@@ -267,15 +269,18 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
   const ImageFileSize size = CheckCaptureImageSizes(directory, manifest, cameras);
   out.width = size.width;
   out.height = size.height;
+  // One detector per camera: a same-parity chessboard follows each camera's previous view.
+  PlateDetector left_boards(plate, options.board, options.circle);
+  PlateDetector right_boards(plate, options.board, options.circle);
   const auto detect = [&](const std::string& name, BoardDetection& detection,
-                          PlateDetection* circle) {
+                          PlateDetection* circle, PlateDetector& boards) {
     const std::filesystem::path file = directory / name;
     const Image8 image = LoadGreyImage(file);
     if (image.width != out.width || image.height != out.height) {  // header and pixels disagree
       ThrowBadInput(file.string() + ": image is " + Size(image.width, image.height) +
                     " but its header says " + Size(out.width, out.height));
     }
-    detection = DetectCaptureImage(image, plate, options, circle);
+    detection = DetectCaptureImage(image, plate, options, circle, &boards);
   };
   for (std::size_t i = 0; i < n; ++i) {
     cancel.ThrowIfCancelled();
@@ -284,10 +289,12 @@ CaptureDetections DetectCapture(const std::filesystem::path& directory,
         "detecting the plate in view " + std::to_string(i + 1) + " of " + std::to_string(n));
     const bool circle = plate.kind == PlateKind::kCircleMarks;
     if (cameras != CaptureCameras::kRight) {
-      detect(manifest.views[i].left, out.left[i], circle ? &out.left_circle[i] : nullptr);
+      detect(manifest.views[i].left, out.left[i], circle ? &out.left_circle[i] : nullptr,
+             left_boards);
     }
     if (cameras != CaptureCameras::kLeft) {
-      detect(manifest.views[i].right, out.right[i], circle ? &out.right_circle[i] : nullptr);
+      detect(manifest.views[i].right, out.right[i], circle ? &out.right_circle[i] : nullptr,
+             right_boards);
     }
   }
   progress.Report(1.0, "detection done");

@@ -81,10 +81,13 @@ struct CaptureDetections {
 };
 
 // The plate in one image, as DetectCapture finds it. `circle` (circle-mark plate only, else
-// ignored) receives the full detection.
+// ignored) receives the full detection. `boards` (chessboard and ChArUco plates), when given,
+// is the camera's detector that has seen the earlier views, so a same-parity chessboard keeps
+// the orientation of the previous view (board_detection.h PlateDetector); keep one per camera.
 BoardDetection DetectCaptureImage(const Image8& image, const PlateDescription& plate,
                                   const CaptureDetectionOptions& options = {},
-                                  PlateDetection* circle = nullptr);
+                                  PlateDetection* circle = nullptr,
+                                  PlateDetector* boards = nullptr);
 
 // Checks every image's size first (CheckCaptureImageSizes), then loads and detects every view.
 // Throws BadInput naming the file when an image is missing, unreadable or of a different size

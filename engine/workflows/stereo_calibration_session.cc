@@ -351,7 +351,11 @@ const StereoRig& StereoCalibrationSessionResult::rig() const {
 StereoCalibrationSession::StereoCalibrationSession(PlateDescription plate,
                                                    StereoCalibrationSessionOptions options,
                                                    store::Store* store)
-    : plate_(std::move(plate)), options_(std::move(options)), store_(store) {
+    : plate_(std::move(plate)),
+      options_(std::move(options)),
+      store_(store),
+      left_boards_(plate_, options_.detection.board, options_.detection.circle),
+      right_boards_(plate_, options_.detection.board, options_.detection.circle) {
   ThrowIfProblems("stereo calibration options", options_.Validate());
 }
 
@@ -388,8 +392,10 @@ const ViewFeedback& StereoCalibrationSession::Append(const Image8& left, const I
   const bool circle = plate_.kind == PlateKind::kCircleMarks;
   PlateDetection left_circle;
   PlateDetection right_circle;
-  detections_.left.push_back(DetectCaptureImage(left, plate_, options_.detection, &left_circle));
-  detections_.right.push_back(DetectCaptureImage(right, plate_, options_.detection, &right_circle));
+  detections_.left.push_back(
+      DetectCaptureImage(left, plate_, options_.detection, &left_circle, &left_boards_));
+  detections_.right.push_back(
+      DetectCaptureImage(right, plate_, options_.detection, &right_circle, &right_boards_));
   if (circle) {
     detections_.left_circle.push_back(std::move(left_circle));
     detections_.right_circle.push_back(std::move(right_circle));

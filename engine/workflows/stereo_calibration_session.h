@@ -177,6 +177,9 @@ class StereoCalibrationSession {
   StereoCalibrationSessionOptions options_;
   store::Store* store_ = nullptr;
   calibration::CaptureDetections detections_;
+  // Live views: one board detector per camera, so a same-parity chessboard keeps its orientation.
+  calibration::PlateDetector left_boards_;
+  calibration::PlateDetector right_boards_;
   std::vector<ViewFeedback> feedback_;
   std::filesystem::path directory_;                  // capture directory, empty for live views
   std::vector<calibration::CaptureView> files_;      // capture directory: file names per view
