@@ -54,13 +54,6 @@ void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureMa
 
 enum class CaptureCameras { kBoth, kLeft, kRight };
 
-struct ImageFileSize {
-  int width = 0;
-  int height = 0;
-};
-// The size of an image file, read from the PNG header (IHDR) without decoding the pixels; other
-// formats are decoded. Throws BadInput naming the file when it is missing or not an image.
-ImageFileSize ReadImageFileSize(const std::filesystem::path& file);
 // The fast pass before any detection: every image of `cameras` exists and has the size of the
 // first one. Returns that size; throws BadInput naming the file, its size and the expected size.
 ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,

@@ -2,6 +2,8 @@
 #include "engine/camera/image_io.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -35,6 +37,27 @@ void SaveGreyImage(const std::filesystem::path& file, const Image8& image) {
   if (!cv::imwrite(file.string(), mat)) {
     throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write " + file.string());
   }
+}
+
+ImageFileSize ReadImageFileSize(const std::filesystem::path& file) {
+  if (!std::filesystem::exists(file)) ThrowBadInput(file.string() + ": image file missing");
+  // PNG: 8-byte signature, then the IHDR chunk (length, "IHDR", width, height big-endian).
+  unsigned char header[24] = {};
+  std::ifstream in(file, std::ios::binary);
+  in.read(reinterpret_cast<char*>(header), sizeof(header));
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() == sizeof(header) && std::equal(kPng, kPng + 8, header) &&
+      std::equal(header + 12, header + 16, "IHDR")) {
+    const auto be32 = [&](int at) {
+      return static_cast<int>((std::uint32_t{header[at]} << 24) |
+                              (std::uint32_t{header[at + 1]} << 16) |
+                              (std::uint32_t{header[at + 2]} << 8) | std::uint32_t{header[at + 3]});
+    };
+    return {be32(16), be32(20)};
+  }
+  const cv::Mat mat = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (mat.empty()) ThrowBadInput(file.string() + ": not a readable image");
+  return {mat.cols, mat.rows};
 }
 
 }  // namespace waymark

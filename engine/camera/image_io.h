@@ -18,4 +18,12 @@ Image8 LoadGreyImage(const std::filesystem::path& file);
 // an extension no encoder knows, EnvironmentError (kFileSystem) when the file cannot be written.
 void SaveGreyImage(const std::filesystem::path& file, const Image8& image);
 
+struct ImageFileSize {
+  int width = 0;
+  int height = 0;
+};
+// The size of an image file, read from the PNG header (IHDR) without decoding the pixels; other
+// formats are decoded. Throws BadInput naming the file when it is missing or not an image.
+ImageFileSize ReadImageFileSize(const std::filesystem::path& file);
+
 }  // namespace waymark

@@ -42,6 +42,23 @@ TEST(ImageIo, PngRoundTripsEveryPixel) {
   EXPECT_EQ(back.pixels, image.pixels);
 }
 
+TEST(ImageIo, FileSizeFromThePngHeaderAndFromOtherFormats) {
+  const auto dir = FreshDirectory("size");
+  SaveGreyImage(dir / "a.png", Image8(321, 123));
+  SaveGreyImage(dir / "b.bmp", Image8(64, 48));  // no PNG header: decoded
+  const ImageFileSize png = ReadImageFileSize(dir / "a.png");
+  EXPECT_EQ(png.width, 321);
+  EXPECT_EQ(png.height, 123);
+  const ImageFileSize bmp = ReadImageFileSize(dir / "b.bmp");
+  EXPECT_EQ(bmp.width, 64);
+  EXPECT_EQ(bmp.height, 48);
+  EXPECT_EQ(BadInputMessage([&] { ReadImageFileSize(dir / "none.png"); }),
+            (dir / "none.png").string() + ": image file missing");
+  std::ofstream(dir / "junk.png") << "not a png";
+  EXPECT_EQ(BadInputMessage([&] { ReadImageFileSize(dir / "junk.png"); }),
+            (dir / "junk.png").string() + ": not a readable image");
+}
+
 TEST(ImageIoBadInput, MissingCorruptAndUnwritableFilesAreNamed) {
   const auto dir = FreshDirectory("bad");
   const auto missing = dir / "missing.png";

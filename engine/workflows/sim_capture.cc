@@ -270,8 +270,8 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
     const FramePair frames = pair.Grab();
     view.left = ViewName(k, "left");
     view.right = ViewName(k, "right");
-    calibration::SaveGreyImage(directory / view.left, frames.left);
-    calibration::SaveGreyImage(directory / view.right, frames.right);
+    SaveGreyImage(directory / view.left, frames.left);
+    SaveGreyImage(directory / view.right, frames.right);
     truth.left = view.left;
     truth.right = view.right;
     truth.left_from_plate = pair.TrueWorldFromLeft().inverse() * world_from_plate;
