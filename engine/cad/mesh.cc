@@ -1,17 +1,17 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/cad/mesh.h"
 
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <numeric>
-
-#include <Eigen/LU>
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -138,8 +138,8 @@ std::uint32_t Mesh::BuildNode(std::uint32_t begin, std::uint32_t end,
       lo.fill(Eigen::Vector3d::Constant(1e300));
       hi.fill(Eigen::Vector3d::Constant(-1e300));
       for (std::uint32_t i = begin; i < end; ++i) {
-        const int b = std::min(kBins - 1, static_cast<int>((centroids[order_[i]][a] - cmin[a]) /
-                                                           extent * kBins));
+        const int b = std::min(
+            kBins - 1, static_cast<int>((centroids[order_[i]][a] - cmin[a]) / extent * kBins));
         const auto& t = triangles_[order_[i]];
         for (const auto v : {t.a, t.b, t.c}) {
           lo[b] = lo[b].cwiseMin(vertices_[v]);
@@ -172,10 +172,9 @@ std::uint32_t Mesh::BuildNode(std::uint32_t begin, std::uint32_t end,
       }
     }
     if (best_axis >= 0) {
-      const auto it = std::partition(order_.begin() + begin, order_.begin() + end,
-                                     [&](std::uint32_t tri) {
-                                       return centroids[tri][best_axis] < best_split;
-                                     });
+      const auto it =
+          std::partition(order_.begin() + begin, order_.begin() + end,
+                         [&](std::uint32_t tri) { return centroids[tri][best_axis] < best_split; });
       const auto m = static_cast<std::uint32_t>(it - order_.begin());
       if (m > begin && m < end) {
         mid = m;
@@ -184,10 +183,9 @@ std::uint32_t Mesh::BuildNode(std::uint32_t begin, std::uint32_t end,
     }
   }
   if (axis >= 0) {
-    std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                     [&](std::uint32_t x, std::uint32_t y) {
-                       return centroids[x][axis] < centroids[y][axis];
-                     });
+    std::nth_element(
+        order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
+        [&](std::uint32_t x, std::uint32_t y) { return centroids[x][axis] < centroids[y][axis]; });
   }
   BuildNode(begin, mid, centroids);  // left child is index + 1
   node.first = BuildNode(mid, end, centroids);
@@ -197,8 +195,8 @@ std::uint32_t Mesh::BuildNode(std::uint32_t begin, std::uint32_t end,
 }
 
 template <bool kAnyHit>
-bool Mesh::Traverse(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                    double t_min, double t_max, RayHit* hit) const {
+bool Mesh::Traverse(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min,
+                    double t_max, RayHit* hit) const {
   if (nodes_.empty()) return false;
   const Eigen::Vector3d inv_d = direction.cwiseInverse();
   std::array<std::uint32_t, 64> stack{};
@@ -213,8 +211,8 @@ bool Mesh::Traverse(const Eigen::Vector3d& origin, const Eigen::Vector3d& direct
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
         const std::uint32_t tri = order_[i];
         const auto& t = triangles_[tri];
-        const double d = IntersectTriangle(origin, direction, vertices_[t.a], vertices_[t.b],
-                                           vertices_[t.c]);
+        const double d =
+            IntersectTriangle(origin, direction, vertices_[t.a], vertices_[t.b], vertices_[t.c]);
         if (d > t_min && d < best) {
           if constexpr (kAnyHit) return true;
           best = d;
@@ -252,8 +250,8 @@ std::optional<RayHit> Mesh::Intersect(const Eigen::Vector3d& origin,
   return std::nullopt;
 }
 
-bool Mesh::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                    double t_min, double t_max) const {
+bool Mesh::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min,
+                    double t_max) const {
   return Traverse<true>(origin, direction, t_min, t_max, nullptr);
 }
 
@@ -280,9 +278,9 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
                            "mesh file '" + path.string() + "' does not exist or is not a file");
   }
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_PreTransformVertices | aiProcess_DropNormals);
+  const aiScene* scene =
+      importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                           aiProcess_PreTransformVertices | aiProcess_DropNormals);
   if (scene == nullptr) {
     throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read mesh '" + path.string() +
                                                              "': " + importer.GetErrorString());
@@ -294,14 +292,13 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
     const auto base = static_cast<std::uint32_t>(vertices.size());
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
-      vertices.emplace_back(p.x * metres_per_unit, p.y * metres_per_unit,
-                            p.z * metres_per_unit);
+      vertices.emplace_back(p.x * metres_per_unit, p.y * metres_per_unit, p.z * metres_per_unit);
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines
-      triangles.push_back({base + face.mIndices[0], base + face.mIndices[1],
-                           base + face.mIndices[2]});
+      triangles.push_back(
+          {base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
     }
   }
   if (triangles.empty()) {
@@ -398,8 +395,9 @@ Mesh MakeDemoPart(const DemoPartOptions& o) {
   const double c = o.corner_cut_mm;
   Polygon2 outline = {{x0, y0}, {x1, y0}, {x1, y1 - c}, {x1 - c, y1}, {x0, y1}};
   outline = OffsetConvex(outline, o.outline_offset_mm);
-  for (const auto& p : outline) Require(p.norm() > r_hole + o.hole_chamfer_mm + 1.0,
-                                        "the hole must lie well inside the outline");
+  for (const auto& p : outline)
+    Require(p.norm() > r_hole + o.hole_chamfer_mm + 1.0,
+            "the hole must lie well inside the outline");
 
   // Outer profile from the top face edge down to the bottom: (inset mm, z mm).
   std::vector<std::pair<double, double>> outer;

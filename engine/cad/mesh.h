@@ -10,13 +10,12 @@
 // Frame and units: vertices in the part's object frame (OCS), metres. The demo part's origin is
 // the centre of the hole on the top face; +z points out of the top face.
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace waymark::cad {
 
@@ -27,8 +26,8 @@ struct Triangle {
 };
 
 struct RayHit {
-  double t = 0.0;                                  // distance along the (unit) ray, metres
-  int triangle = -1;                               // index of the triangle hit
+  double t = 0.0;                                    // distance along the (unit) ray, metres
+  int triangle = -1;                                 // index of the triangle hit
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit geometric normal (winding order)
 };
 
@@ -91,19 +90,19 @@ std::string ToObj(const Mesh& mesh, const std::string& comment, double metres_pe
 // The demo part of thesis section 5.4. Dimensions in mm; the outline is a rectangle with one
 // corner cut off (asymmetric), the hole off-centre at the origin.
 struct DemoPartOptions {
-  double length_mm = 100.0;           // along x
-  double width_mm = 60.0;             // along y
-  double thickness_mm = 20.0;         // along z (top face at z = 0, bottom at -thickness)
-  double hole_x_mm = 30.0;            // hole centre from the outline's -x edge, mm
-  double hole_y_mm = 20.0;            // hole centre from the outline's -y edge, mm
-  double corner_cut_mm = 20.0;        // 45° cut of the (+x, +y) corner, mm along each edge
-  double hole_diameter_mm = 7.0;      // Ø of the through-hole, mm
-  double hole_chamfer_mm = 1.0;       // 45° chamfer of the hole at the top face (in the CAD)
-  int hole_segments = 64;             // polygon segments of the hole circle
+  double length_mm = 100.0;       // along x
+  double width_mm = 60.0;         // along y
+  double thickness_mm = 20.0;     // along z (top face at z = 0, bottom at -thickness)
+  double hole_x_mm = 30.0;        // hole centre from the outline's -x edge, mm
+  double hole_y_mm = 20.0;        // hole centre from the outline's -y edge, mm
+  double corner_cut_mm = 20.0;    // 45° cut of the (+x, +y) corner, mm along each edge
+  double hole_diameter_mm = 7.0;  // Ø of the through-hole, mm
+  double hole_chamfer_mm = 1.0;   // 45° chamfer of the hole at the top face (in the CAD)
+  int hole_segments = 64;         // polygon segments of the hole circle
   // Real-part deviations (0 for the CAD model):
-  double edge_round_mm = 0.0;         // radius of the rounded top outline edges, mm
-  int edge_round_segments = 4;        // segments of the rounding arc
-  double outline_offset_mm = 0.0;     // outline grows by this (dimensional tolerance), mm
+  double edge_round_mm = 0.0;            // radius of the rounded top outline edges, mm
+  int edge_round_segments = 4;           // segments of the rounding arc
+  double outline_offset_mm = 0.0;        // outline grows by this (dimensional tolerance), mm
   double hole_diameter_offset_mm = 0.0;  // hole Ø deviation, mm
 };
 

@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/cad/mesh.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#include <gtest/gtest.h>
-
 #include "engine/core/errors.h"
-#include "engine/core/units.h"
 #include "engine/core/random.h"
+#include "engine/core/units.h"
 
 namespace waymark::cad {
 namespace {
@@ -49,8 +49,8 @@ TEST(DemoPartTest, CadModelIsClosedWithTheExpectedVolume) {
   // Outline 100 x 60 minus the 20 mm corner cut, minus the hole (polygon) and its chamfer cone.
   const double outline_mm2 = 100.0 * 60.0 - 0.5 * 20.0 * 20.0;
   const double r = 3.5, ch = 1.0;
-  const double hole_mm3 = kPi * r * r * (20.0 - ch) + kPi * ch / 3.0 *
-                          ((r + ch) * (r + ch) + (r + ch) * r + r * r);
+  const double hole_mm3 =
+      kPi * r * r * (20.0 - ch) + kPi * ch / 3.0 * ((r + ch) * (r + ch) + (r + ch) * r + r * r);
   const double expected_mm3 = outline_mm2 * 20.0 - hole_mm3;
   const double volume_mm3 = cad.Volume() * 1e9;
   // The hole is a polygon of >= 64 sides: its area is short by < 0.2 %.

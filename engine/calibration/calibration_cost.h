@@ -80,11 +80,17 @@ namespace waymark::calibration::detail {
 // X = flange_from_camera and Z = base_from_plate as 6-blocks [angle-axis, translation].
 struct HandEyePointCost {
   HandEyePointCost(const Eigen::Vector3d& p_in_plate, const Eigen::Vector2d& pixel,
-                   const Eigen::Matrix3d& flange_from_base_r, const Eigen::Vector3d& flange_from_base_t,
-                   bool right, const Eigen::Matrix3d& right_from_left_r,
+                   const Eigen::Matrix3d& flange_from_base_r,
+                   const Eigen::Vector3d& flange_from_base_t, bool right,
+                   const Eigen::Matrix3d& right_from_left_r,
                    const Eigen::Vector3d& right_from_left_t)
-      : p_(p_in_plate), pixel_(pixel), fb_r_(flange_from_base_r), fb_t_(flange_from_base_t),
-        right_(right), rl_r_(right_from_left_r), rl_t_(right_from_left_t) {}
+      : p_(p_in_plate),
+        pixel_(pixel),
+        fb_r_(flange_from_base_r),
+        fb_t_(flange_from_base_t),
+        right_(right),
+        rl_r_(right_from_left_r),
+        rl_t_(right_from_left_t) {}
 
   template <typename T>
   bool operator()(const T* intrinsics, const T* x, const T* z, T* residual) const {

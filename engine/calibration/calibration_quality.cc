@@ -84,10 +84,8 @@ UncertaintyMap ProjectionUncertainty(const MonoCalibrationResult& calibration,
     j_rigid.middleRows<2>(2 * k) = dq_dp * dp_dt;
   }
   // Projector onto the shifts a rigid frame change cannot produce.
-  const Eigen::MatrixXd rigid_pinv =
-      j_rigid.completeOrthogonalDecomposition().pseudoInverse();
-  const Eigen::MatrixXd aligned_j =
-      j_theta - j_rigid * (rigid_pinv * j_theta);
+  const Eigen::MatrixXd rigid_pinv = j_rigid.completeOrthogonalDecomposition().pseudoInverse();
+  const Eigen::MatrixXd aligned_j = j_theta - j_rigid * (rigid_pinv * j_theta);
   const Eigen::MatrixXd sigma_aligned = aligned_j * calibration.covariance * aligned_j.transpose();
   const Eigen::MatrixXd sigma_raw = j_theta * calibration.covariance * j_theta.transpose();
   map.std_px.assign(static_cast<std::size_t>(columns) * rows,
@@ -95,7 +93,8 @@ UncertaintyMap ProjectionUncertainty(const MonoCalibrationResult& calibration,
   double sum = 0.0;
   double sum_raw = 0.0;
   for (int k = 0; k < n; ++k) {
-    const double aligned = std::sqrt(std::max(0.0, sigma_aligned.block<2, 2>(2 * k, 2 * k).trace() / 2.0));
+    const double aligned =
+        std::sqrt(std::max(0.0, sigma_aligned.block<2, 2>(2 * k, 2 * k).trace() / 2.0));
     const double raw = std::sqrt(std::max(0.0, sigma_raw.block<2, 2>(2 * k, 2 * k).trace() / 2.0));
     map.std_px[grid_index[k]] = aligned;
     sum += aligned;
@@ -113,8 +112,8 @@ UncertaintyMap ProjectionUncertainty(const MonoCalibrationResult& calibration,
 
 CrossValidation CrossValidate(int width, int height,
                               const std::vector<Eigen::Vector3d>& plate_points,
-                              const std::vector<PlateObservation>& views,
-                              double working_distance_m, const CalibrationOptions& options) {
+                              const std::vector<PlateObservation>& views, double working_distance_m,
+                              const CalibrationOptions& options) {
   CrossValidation cv_result;
   std::vector<PlateObservation> first;
   std::vector<PlateObservation> second;
@@ -193,8 +192,9 @@ CrossValidation CrossValidate(int width, int height,
   cv_result.ok = count > 0;
   std::ostringstream message;
   message.precision(3);
-  message << "two halves of " << views.size() << " views disagree by " << cv_result.mean_difference_px
-          << " px on average, " << cv_result.max_difference_px << " px at worst (after aligning "
+  message << "two halves of " << views.size() << " views disagree by "
+          << cv_result.mean_difference_px << " px on average, " << cv_result.max_difference_px
+          << " px at worst (after aligning "
           << "their camera frames; " << cv_result.mean_unaligned_difference_px << " px without)";
   cv_result.message = message.str();
   return cv_result;
@@ -216,7 +216,8 @@ CoverageReport AssessCoverage(const CameraModel& camera,
     std::vector<cv::Point2d> img;
     for (std::size_t i = 0; i < obs.point_ids.size(); ++i) {
       const Eigen::Vector2d& px = obs.pixels[i];
-      const int cx = std::clamp(static_cast<int>(px.x() / camera.width() * kColumns), 0, kColumns - 1);
+      const int cx =
+          std::clamp(static_cast<int>(px.x() / camera.width() * kColumns), 0, kColumns - 1);
       const int cy = std::clamp(static_cast<int>(px.y() / camera.height() * kRows), 0, kRows - 1);
       ++hits[cy * kColumns + cx];
       const auto n = camera.UndistortPixel(px);
@@ -245,7 +246,8 @@ CoverageReport AssessCoverage(const CameraModel& camera,
     tilt_y_max = std::max(tilt_y_max, tilt_y);
     ++posed;
   }
-  const int covered = static_cast<int>(std::count_if(hits.begin(), hits.end(), [](int h) { return h > 0; }));
+  const int covered =
+      static_cast<int>(std::count_if(hits.begin(), hits.end(), [](int h) { return h > 0; }));
   report.area_fraction = static_cast<double>(covered) / hits.size();
   if (posed > 0) {
     report.tilt_x_range_deg = tilt_x_max - tilt_x_min;
@@ -261,7 +263,8 @@ CoverageReport AssessCoverage(const CameraModel& camera,
   // Advice: empty regions first (named by position), then tilts, then count.
   auto region_name = [&](int cx, int cy) {
     const char* vertical = cy < kRows / 2 ? "top" : (cy > kRows / 2 ? "bottom" : "middle");
-    const char* horizontal = cx < kColumns / 3 ? "left" : (cx >= 2 * kColumns / 3 ? "right" : "centre");
+    const char* horizontal =
+        cx < kColumns / 3 ? "left" : (cx >= 2 * kColumns / 3 ? "right" : "centre");
     std::string name = std::string(vertical) + "-" + horizontal;
     if (name == "middle-centre") name = "centre";
     return name;
@@ -281,12 +284,14 @@ CoverageReport AssessCoverage(const CameraModel& camera,
                             (region == "centre" ? " of the image." : " corner of the image."));
   }
   if (report.tilt_x_range_deg < kGoodTiltRangeDeg) {
-    report.advice.push_back("Tilt the plate about its X axis (top edge towards and away from the "
-                            "camera) by 20-35 degrees.");
+    report.advice.push_back(
+        "Tilt the plate about its X axis (top edge towards and away from the "
+        "camera) by 20-35 degrees.");
   }
   if (report.tilt_y_range_deg < kGoodTiltRangeDeg) {
-    report.advice.push_back("Tilt the plate about its Y axis (left edge towards and away from the "
-                            "camera) by 20-35 degrees.");
+    report.advice.push_back(
+        "Tilt the plate about its Y axis (left edge towards and away from the "
+        "camera) by 20-35 degrees.");
   }
   if (views.size() < 20) {
     report.advice.push_back("Capture " + std::to_string(20 - views.size()) +

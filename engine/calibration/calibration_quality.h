@@ -49,21 +49,21 @@ struct CrossValidation {
   double max_difference_px = 0.0;
   double mean_unaligned_difference_px = 0.0;  // same point in both camera frames, no alignment
   double max_unaligned_difference_px = 0.0;
-  double rms_first_px = 0.0;   // fit quality of the two halves
+  double rms_first_px = 0.0;  // fit quality of the two halves
   double rms_second_px = 0.0;
 };
 
 // Splits the views alternately (even / odd) and calibrates each half.
 CrossValidation CrossValidate(int width, int height,
                               const std::vector<Eigen::Vector3d>& plate_points,
-                              const std::vector<PlateObservation>& views,
-                              double working_distance_m, const CalibrationOptions& options = {});
+                              const std::vector<PlateObservation>& views, double working_distance_m,
+                              const CalibrationOptions& options = {});
 
 struct CoverageReport {
   double area_fraction = 0.0;     // share of image grid cells with at least one detected mark
   double tilt_x_range_deg = 0.0;  // spread of plate tilt about its X axis over the views
   double tilt_y_range_deg = 0.0;
-  double score = 0.0;             // 0..1; >= 0.8 is good enough to calibrate
+  double score = 0.0;               // 0..1; >= 0.8 is good enough to calibrate
   std::vector<std::string> advice;  // plain-English suggestions, most important first
 };
 

@@ -13,7 +13,8 @@ namespace {
 std::vector<PlateObservation> Views(int count, double sigma, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::vector<PlateObservation> views;
-  for (const Pose& p : PlatePoses(count, seed)) views.push_back(Observe(TrueLeft(), p, PlatePoints(), sigma, rng));
+  for (const Pose& p : PlatePoses(count, seed))
+    views.push_back(Observe(TrueLeft(), p, PlatePoints(), sigma, rng));
   return views;
 }
 

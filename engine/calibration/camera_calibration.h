@@ -12,11 +12,10 @@
 // Units: plate points in metres (plate frame, z = 0 for planar plates), pixels as in
 // camera_model.h (raw, distorted, pixel centres at integers).
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/camera_model.h"
 #include "engine/camera/stereo_rig.h"
@@ -32,16 +31,16 @@ struct PlateObservation {
 };
 
 struct CalibrationOptions {
-  bool fix_skew = true;          // skew = 0 (true for all modern sensors)
-  bool fix_k3 = false;           // estimate the 6th-order radial term
-  bool fix_tangential = false;   // estimate p1, p2
-  double huber_loss_px = 1.0;    // residuals beyond this (px) are down-weighted; <= 0: no robust loss
-  int max_iterations = 200;      // Ceres iterations
-  int min_views = 4;             // fewer usable views: refuse (status kTooFewViews)
-  int min_points_per_view = 6;   // a view with fewer detected points is not used
-  double outlier_view_factor = 3.0;     // view RMS above factor * median RMS: flagged outlier
-  double min_tilt_spread_deg = 5.0;     // plate normals must spread at least this much
-  bool compute_covariance = true;       // parameter covariance from the solver
+  bool fix_skew = true;         // skew = 0 (true for all modern sensors)
+  bool fix_k3 = false;          // estimate the 6th-order radial term
+  bool fix_tangential = false;  // estimate p1, p2
+  double huber_loss_px = 1.0;  // residuals beyond this (px) are down-weighted; <= 0: no robust loss
+  int max_iterations = 200;    // Ceres iterations
+  int min_views = 4;           // fewer usable views: refuse (status kTooFewViews)
+  int min_points_per_view = 6;       // a view with fewer detected points is not used
+  double outlier_view_factor = 3.0;  // view RMS above factor * median RMS: flagged outlier
+  double min_tilt_spread_deg = 5.0;  // plate normals must spread at least this much
+  bool compute_covariance = true;    // parameter covariance from the solver
 
   // Every problem at once, each naming the field, its value and the rule.
   std::vector<std::string> Validate() const;
@@ -49,21 +48,21 @@ struct CalibrationOptions {
 
 enum class CalibrationStatus {
   kOk,
-  kTooFewViews,      // not enough usable views
-  kDegenerate,       // all views nearly parallel; focal length and distortion undetermined
-  kNoConvergence,    // the solver failed
-  kInvalidInput,     // observation ids out of range, mismatched sizes, image size unknown
+  kTooFewViews,    // not enough usable views
+  kDegenerate,     // all views nearly parallel; focal length and distortion undetermined
+  kNoConvergence,  // the solver failed
+  kInvalidInput,   // observation ids out of range, mismatched sizes, image size unknown
 };
 std::string ToString(CalibrationStatus status);
 
 struct ViewReport {
-  int view = 0;                // index into the input views
-  bool used = false;           // entered the solve
-  bool outlier = false;        // flagged after the solve
-  std::string reason;          // why not used / why flagged, plain English
+  int view = 0;          // index into the input views
+  bool used = false;     // entered the solve
+  bool outlier = false;  // flagged after the solve
+  std::string reason;    // why not used / why flagged, plain English
   int points = 0;
-  double rms_px = 0.0;         // RMS reprojection error of this view (per point, 2D norm)
-  Pose camera_from_plate;      // camera_from_plate; for stereo the left camera
+  double rms_px = 0.0;     // RMS reprojection error of this view (per point, 2D norm)
+  Pose camera_from_plate;  // camera_from_plate; for stereo the left camera
 };
 
 struct MonoCalibrationResult {
@@ -71,8 +70,8 @@ struct MonoCalibrationResult {
   std::string message;
   CameraModel camera;
   std::vector<ViewReport> views;
-  double rms_px = 0.0;            // over all used points: sqrt(mean |r|^2)
-  double mean_error_px = 0.0;     // mean |r|, the figure HALCON reports (thesis Table 7)
+  double rms_px = 0.0;         // over all used points: sqrt(mean |r|^2)
+  double mean_error_px = 0.0;  // mean |r|, the figure HALCON reports (thesis Table 7)
   int iterations = 0;
   // Standard deviation of each of the 10 parameters (CameraModel::Parameters order); 0 for
   // fixed parameters. Empty when the covariance was not computed or is rank-deficient.
@@ -95,11 +94,11 @@ struct StereoCalibrationResult {
   CalibrationStatus status = CalibrationStatus::kInvalidInput;
   std::string message;
   std::optional<StereoRig> rig;
-  MonoCalibrationResult left_initial;   // the mono calibrations used as initialisation
+  MonoCalibrationResult left_initial;  // the mono calibrations used as initialisation
   MonoCalibrationResult right_initial;
-  std::vector<ViewReport> left_views;   // after the joint solve
+  std::vector<ViewReport> left_views;  // after the joint solve
   std::vector<ViewReport> right_views;
-  double mean_error_left_px = 0.0;      // Table 7 figure per camera after the joint solve
+  double mean_error_left_px = 0.0;  // Table 7 figure per camera after the joint solve
   double mean_error_right_px = 0.0;
   double rms_px = 0.0;
   // Eq. 39 with the joint solution: mean over views of the mean |v_left - v_right| (rectified).

@@ -5,13 +5,12 @@
 
 #include "engine/calibration/camera_calibration.h"
 
-#include "engine/calibration/synthetic_views_test_util.h"
-
 #include <gtest/gtest.h>
 
 #include <iostream>
 #include <random>
 
+#include "engine/calibration/synthetic_views_test_util.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
@@ -45,7 +44,7 @@ TEST(MonoCalibration, RecoversTheCameraWithinItsOwnUncertainty) {
         << "parameter " << i << " est " << est[i] << " true " << tru[i] << " std "
         << r.parameter_std[i];
   }
-  EXPECT_EQ(r.parameter_std[4], 0.0);  // skew fixed
+  EXPECT_EQ(r.parameter_std[4], 0.0);         // skew fixed
   EXPECT_LT(std::abs(est[0] - tru[0]), 1.0);  // focal length within 1 px of 2500
   for (const ViewReport& v : r.views) {
     EXPECT_TRUE(v.used);
@@ -109,8 +108,7 @@ TEST(MonoCalibration, BadInputGivesStatusAndPlainMessage) {
   EXPECT_EQ(CalibrateMono(2560, 2048, plate, bad_id).status, CalibrationStatus::kInvalidInput);
   std::vector<PlateObservation> bad_size = views;
   bad_size[1].pixels.pop_back();
-  EXPECT_NE(CalibrateMono(2560, 2048, plate, bad_size).message.find("ids but"),
-            std::string::npos);
+  EXPECT_NE(CalibrateMono(2560, 2048, plate, bad_size).message.find("ids but"), std::string::npos);
   EXPECT_EQ(CalibrateMono(0, 2048, plate, views).status, CalibrationStatus::kInvalidInput);
   CalibrationOptions bad_options;
   bad_options.min_views = 1;
@@ -125,7 +123,8 @@ TEST(MonoCalibration, CancelledSolveThrows) {
   const auto plate = PlatePoints();
   std::mt19937_64 rng(13);
   std::vector<PlateObservation> views;
-  for (const Pose& p : PlatePoses(10, 4)) views.push_back(Observe(TrueLeft(), p, plate, kSigmaPx, rng));
+  for (const Pose& p : PlatePoses(10, 4))
+    views.push_back(Observe(TrueLeft(), p, plate, kSigmaPx, rng));
   const CancellationToken token;
   token.Cancel();
   EXPECT_THROW(CalibrateMono(2560, 2048, plate, views, {}, token), Cancelled);
@@ -158,7 +157,8 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
     EXPECT_GT(r.extrinsic_std[i], 0.0);
     EXPECT_LT(std::abs(r_err[i]), 4.5 * r.extrinsic_std[i]) << "rotation axis " << i;
   }
-  const Eigen::Vector3d t_err = r.rig->right_from_left().translation() - right_from_left.translation();
+  const Eigen::Vector3d t_err =
+      r.rig->right_from_left().translation() - right_from_left.translation();
   for (int i = 0; i < 3; ++i) {
     EXPECT_GT(r.extrinsic_std[3 + i], 0.0);
     EXPECT_LT(std::abs(t_err[i]), 4.5 * r.extrinsic_std[3 + i]) << "axis " << i;
@@ -183,10 +183,10 @@ TEST(StereoCalibration, JointSolveRecoversTheRigAndBeatsTheBestSingleView) {
   EXPECT_LT(r.rectification_error_px, 2.0 * kSigmaPx);
   EXPECT_GE(r.best_single_view, 0);
   EXPECT_LE(r.rectification_error_px, r.best_single_view_rectification_error_px);
-  std::cout << "stereo: |dt| = " << MmFromM(d.translation_m) << " mm, |dR| = "
-            << DegFromRad(d.rotation_rad) << " deg, Eq. 39 joint " << r.rectification_error_px
-            << " px vs best single view (Eq. 40) " << r.best_single_view_rectification_error_px
-            << " px\n";
+  std::cout << "stereo: |dt| = " << MmFromM(d.translation_m)
+            << " mm, |dR| = " << DegFromRad(d.rotation_rad) << " deg, Eq. 39 joint "
+            << r.rectification_error_px << " px vs best single view (Eq. 40) "
+            << r.best_single_view_rectification_error_px << " px\n";
 }
 
 // The covariance's degrees of freedom count only the placements that entered the solve: unusable
@@ -208,7 +208,8 @@ TEST(StereoCalibration, UnusedViewsDoNotChangeTheReportedUncertainty) {
   ASSERT_TRUE(base.IsUsable()) << base.message;
   left_views.resize(left_views.size() + 10);  // ten placements where the plate was not found
   right_views.resize(right_views.size() + 10);
-  const StereoCalibrationResult padded = CalibrateStereo(2560, 2048, plate, left_views, right_views);
+  const StereoCalibrationResult padded =
+      CalibrateStereo(2560, 2048, plate, left_views, right_views);
   ASSERT_TRUE(padded.IsUsable()) << padded.message;
   ASSERT_EQ(base.extrinsic_std.size(), 6u);
   ASSERT_EQ(padded.extrinsic_std.size(), 6u);
@@ -222,9 +223,8 @@ TEST(StereoCalibration, UnusedViewsDoNotChangeTheReportedUncertainty) {
 
 TEST(StereoCalibration, MismatchedViewListsAreRejected) {
   const auto plate = PlatePoints();
-  const StereoCalibrationResult r =
-      CalibrateStereo(2560, 2048, plate, std::vector<PlateObservation>(5),
-                      std::vector<PlateObservation>(4));
+  const StereoCalibrationResult r = CalibrateStereo(
+      2560, 2048, plate, std::vector<PlateObservation>(5), std::vector<PlateObservation>(4));
   EXPECT_EQ(r.status, CalibrationStatus::kInvalidInput);
   EXPECT_NE(r.message.find("differ in length"), std::string::npos);
 }

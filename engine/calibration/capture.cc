@@ -28,15 +28,14 @@ Eigen::Vector3d ReadVector3(const nlohmann::json& v, const std::string& where) {
 }
 
 std::string ReadFileName(const nlohmann::json& view, const char* key, const std::string& where) {
-  if (!view.contains(key))
-    ThrowBadInput(where + "." + key + ": missing (expected a file name)");
+  if (!view.contains(key)) ThrowBadInput(where + "." + key + ": missing (expected a file name)");
   if (!view[key].is_string() || view[key].get<std::string>().empty()) {
     ThrowBadInput(where + "." + key + ": expected a non-empty file name");
   }
   const std::string name = view[key].get<std::string>();
   if (std::filesystem::path(name).is_absolute()) {
-    ThrowBadInput(where + "." + key + ": must be relative to the capture directory, got \"" +
-                         name + "\"");
+    ThrowBadInput(where + "." + key + ": must be relative to the capture directory, got \"" + name +
+                  "\"");
   }
   return name;
 }
@@ -79,16 +78,16 @@ std::string ToString(CaptureKind kind) {
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   if (!std::filesystem::is_directory(directory)) {
     ThrowBadInput(directory.string() +
-                         ": not a directory (expected a capture directory "
-                         "with " +
-                         kCaptureManifestName + ")");
+                  ": not a directory (expected a capture directory "
+                  "with " +
+                  kCaptureManifestName + ")");
   }
   const std::filesystem::path file = directory / kCaptureManifestName;
   const std::string where = file.string();
   if (!std::filesystem::exists(file)) {
     ThrowBadInput(where +
-                         ": missing; a capture directory needs a manifest listing its "
-                         "views (see docs/capture.md)");
+                  ": missing; a capture directory needs a manifest listing its "
+                  "views (see docs/capture.md)");
   }
   std::ifstream in(file);
   if (!in) throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read " + where);
@@ -112,9 +111,9 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   const int version = root["version"].get<int>();
   if (version < 1 || version > kCaptureFormatVersion) {
     ThrowBadInput(where + ": version: " + std::to_string(version) +
-                         " is not supported (this "
-                         "build reads version " +
-                         std::to_string(kCaptureFormatVersion) + ")");
+                  " is not supported (this "
+                  "build reads version " +
+                  std::to_string(kCaptureFormatVersion) + ")");
   }
   CaptureManifest manifest;
   const std::string kind = root.value("kind", "");
@@ -123,8 +122,7 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
   } else if (kind == "handeye") {
     manifest.kind = CaptureKind::kHandEye;
   } else {
-    ThrowBadInput(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind +
-                         "\"");
+    ThrowBadInput(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind + "\"");
   }
   if (root.contains("source")) {
     if (!root["source"].is_string()) ThrowBadInput(where + ": source: expected a string");
@@ -152,16 +150,15 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
       const nlohmann::json& p = v["base_from_flange"];
       const std::string pose_at = at + ".base_from_flange";
       if (!p.is_object() || !p.contains("xyz_mm") || !p.contains("rotvec_rad") || p.size() != 2) {
-        ThrowBadInput(pose_at +
-                             ": expected {\"xyz_mm\": [x, y, z], \"rotvec_rad\": [rx, ry, rz]}");
+        ThrowBadInput(pose_at + ": expected {\"xyz_mm\": [x, y, z], \"rotvec_rad\": [rx, ry, rz]}");
       }
       const Eigen::Vector3d t = ReadVector3(p["xyz_mm"], pose_at + ".xyz_mm");
       const Eigen::Vector3d r = ReadVector3(p["rotvec_rad"], pose_at + ".rotvec_rad");
       view.base_from_flange = Pose::FromTranslationRotationVector(t / 1000.0, r);
     } else if (manifest.kind == CaptureKind::kHandEye) {
       ThrowBadInput(at +
-                           ".base_from_flange: missing (a hand-eye capture needs the robot "
-                           "pose of every view)");
+                    ".base_from_flange: missing (a hand-eye capture needs the robot "
+                    "pose of every view)");
     }
     manifest.views.push_back(view);
   }

@@ -30,9 +30,9 @@
 namespace waymark::calibration {
 
 struct HandEyePose {
-  Pose base_from_flange;         // reported by the controller
-  PlateObservation left;         // plate marks seen by the left camera (may be empty)
-  PlateObservation right;        // and by the right camera
+  Pose base_from_flange;             // reported by the controller
+  PlateObservation left;             // plate marks seen by the left camera (may be empty)
+  PlateObservation right;            // and by the right camera
   std::optional<double> joint6_rad;  // reported wrist-3 joint angle (estimate_wrist_axis_tilt)
 };
 
@@ -53,16 +53,16 @@ enum class HandEyeRefinement { kAuto, kImageSpace, kRobotPose };
 std::string ToString(HandEyeRefinement refinement);
 
 struct HandEyeOptions {
-  int min_poses = 3;                 // fewer: status kTooFewPoses
-  int recommended_poses = 10;        // fewer: verdict asks for more
-  double min_axis_spread_deg = 10.0; // rotation axes of relative motions must spread this much
-  double huber_loss_px = 1.0;        // robust loss of the refinement; <= 0: none
-  bool refine = true;                // image-space refinement after the closed form
-  bool refine_intrinsics = false;    // also adjust the stereo intrinsics (image space only)
+  int min_poses = 3;                  // fewer: status kTooFewPoses
+  int recommended_poses = 10;         // fewer: verdict asks for more
+  double min_axis_spread_deg = 10.0;  // rotation axes of relative motions must spread this much
+  double huber_loss_px = 1.0;         // robust loss of the refinement; <= 0: none
+  bool refine = true;                 // image-space refinement after the closed form
+  bool refine_intrinsics = false;     // also adjust the stereo intrinsics (image space only)
   HandEyeRefinement refinement = HandEyeRefinement::kAuto;
-  double max_image_rms_px = 0.5;     // kAuto: image-space residual the stereo noise explains
-  double robot_sigma_mm = 0.5;       // kRobotPose: expected flange position error of the robot
-  double robot_sigma_deg = 0.1;      // and its orientation error (1 sigma, per axis)
+  double max_image_rms_px = 0.5;  // kAuto: image-space residual the stereo noise explains
+  double robot_sigma_mm = 0.5;    // kRobotPose: expected flange position error of the robot
+  double robot_sigma_deg = 0.1;   // and its orientation error (1 sigma, per axis)
   // kRobotPose: also estimate a tilt of the wrist-3 (joint 6) axis about the flange origin, two
   // angles in the link-5 frame — the kinematic error a factory calibration by position
   // measurements leaves behind, and the dominant one of the simulated UR10. The flange then
@@ -70,7 +70,7 @@ struct HandEyeOptions {
   // (rolls about the optical axis); needs joint6_rad in every pose. Off by default: on the
   // simulator it matches the injected error's form, so its gain there is an upper bound.
   bool estimate_wrist_axis_tilt = false;
-  double outlier_factor = 3.0;       // chain error above factor * median (and 1 mm / 0.2 deg)
+  double outlier_factor = 3.0;  // chain error above factor * median (and 1 mm / 0.2 deg)
   int max_iterations = 100;
 
   std::vector<std::string> Validate() const;
@@ -83,19 +83,19 @@ struct ChainError {
   int pose = 0;
   double translation_mm = 0.0;  // of Z^-1 * base_from_flange * X * camera_from_plate (Eq. 87)
   double rotation_deg = 0.0;
-  double x_mm = 0.0;            // components of the translation error, as Table 35 lists them
+  double x_mm = 0.0;  // components of the translation error, as Table 35 lists them
   double y_mm = 0.0;
   double z_mm = 0.0;
-  double alpha_deg = 0.0;       // Euler angles of the loop's rotation (Rx·Ry·Rz), as Table 35
+  double alpha_deg = 0.0;  // Euler angles of the loop's rotation (Rx·Ry·Rz), as Table 35
   double beta_deg = 0.0;
   double gamma_deg = 0.0;
   bool outlier = false;
 };
 
 struct HandEyeCandidate {
-  std::string method;           // "Tsai", "Park", ..., "Shah", "Li"
+  std::string method;  // "Tsai", "Park", ..., "Shah", "Li"
   bool valid = false;
-  std::string rejection;        // why not valid
+  std::string rejection;  // why not valid
   double mean_chain_translation_mm = 0.0;
   double mean_chain_rotation_deg = 0.0;
 };
@@ -103,9 +103,9 @@ struct HandEyeCandidate {
 struct HandEyeResult {
   HandEyeStatus status = HandEyeStatus::kInvalidInput;
   std::string message;
-  Pose flange_from_camera;      // X
-  Pose base_from_plate;         // Z
-  std::string initial_method;   // the closed-form candidate chosen
+  Pose flange_from_camera;     // X
+  Pose base_from_plate;        // Z
+  std::string initial_method;  // the closed-form candidate chosen
   HandEyeRefinement refinement_used = HandEyeRefinement::kImageSpace;  // kAuto resolved
   std::optional<Eigen::Vector2d> wrist_axis_tilt_deg;  // estimated (link-5 x, y), degrees
   std::vector<HandEyeCandidate> candidates;
@@ -114,7 +114,7 @@ struct HandEyeResult {
   double max_chain_translation_mm = 0.0;
   double mean_chain_rotation_deg = 0.0;
   double max_chain_rotation_deg = 0.0;
-  double rms_px = 0.0;          // reprojection RMS of the refinement (both cameras)
+  double rms_px = 0.0;  // reprojection RMS of the refinement (both cameras)
   // Standard deviations [rx, ry, rz (rad), tx, ty, tz (m)] of X and of Z from the refinement.
   std::vector<double> flange_from_camera_std;
   std::vector<double> base_from_plate_std;

@@ -64,7 +64,8 @@ Scene MakeScene(int count, std::uint64_t seed, double sigma_px = 0.05) {
     HandEyePose p;
     p.base_from_flange = base_from_flange;
     p.left = Observe(s.rig.left(), camera_from_plate, s.plate, sigma_px, rng);
-    p.right = Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, s.plate, sigma_px, rng);
+    p.right =
+        Observe(s.rig.right(), TrueRightFromLeft() * camera_from_plate, s.plate, sigma_px, rng);
     s.poses.push_back(p);
   }
   return s;
@@ -112,7 +113,8 @@ TEST(HandEye, RobotErrorsShowInTheChainAndAnOutlierPoseIsNamed) {
   }
   // Pose 5's reported pose belongs to another image: 15 mm off.
   s.poses[5].base_from_flange =
-      Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.015, 0.0, 0.0)) * s.poses[5].base_from_flange;
+      Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.015, 0.0, 0.0)) *
+      s.poses[5].base_from_flange;
   const HandEyeResult r = CalibrateHandEye(s.rig, s.plate, s.poses);
   ASSERT_TRUE(r.IsUsable()) << r.message;
   EXPECT_GT(r.mean_chain_translation_mm, 0.3);
@@ -135,8 +137,8 @@ TEST(HandEye, RobotErrorsShowInTheChainAndAnOutlierPoseIsNamed) {
 TEST(HandEye, RobotPoseRefinementKeepsRobotErrorsOutOfX) {
   Scene s = MakeScene(24, 7);
   std::mt19937_64 rng(8);
-  const double sigma_m = 0.0005;              // 0.5 mm per axis at the flange
-  const double sigma_rad = RadFromDeg(0.1);   // 0.1° per axis
+  const double sigma_m = 0.0005;             // 0.5 mm per axis at the flange
+  const double sigma_rad = RadFromDeg(0.1);  // 0.1° per axis
   std::normal_distribution<double> t_noise(0.0, sigma_m);
   std::normal_distribution<double> r_noise(0.0, sigma_rad);
   for (std::size_t i = 0; i < s.poses.size(); ++i) {
@@ -207,8 +209,8 @@ TEST(HandEye, WristAxisTiltIsEstimatedWhenAsked) {
   const PoseDifference dt = Difference(tilted.flange_from_camera, TrueX());
   std::cout << "wrist tilt 0.5/-0.3 deg: estimated " << tilted.wrist_axis_tilt_deg->transpose()
             << " deg; X error without " << MmFromM(dp.translation_m) << " mm / "
-            << DegFromRad(dp.rotation_rad) << " deg, with " << MmFromM(dt.translation_m)
-            << " mm / " << DegFromRad(dt.rotation_rad) << " deg\n";
+            << DegFromRad(dp.rotation_rad) << " deg, with " << MmFromM(dt.translation_m) << " mm / "
+            << DegFromRad(dt.rotation_rad) << " deg\n";
   // The remaining robot error (0.2 mm per axis, no rotation) leaves the tilt to about
   // 0.2 mm / (24^0.5 * 0.45 m lever) ~ 0.005°; bound 0.03°.
   EXPECT_NEAR(tilted.wrist_axis_tilt_deg->x(), 0.5, 0.03);
@@ -248,7 +250,8 @@ TEST(HandEye, BadInputGivesAClearStatus) {
   std::mt19937_64 rng(5);
   for (int i = 0; i < 8; ++i) {
     const Pose camera_from_plate =
-        Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.057, 0, 0)) * LookAt(20.0, 0.0, -25.0 + 7.0 * i, 0.45);
+        Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.057, 0, 0)) *
+        LookAt(20.0, 0.0, -25.0 + 7.0 * i, 0.45);
     HandEyePose p;
     p.base_from_flange = TrueZ() * camera_from_plate.inverse() * TrueX().inverse();
     p.left = Observe(s.rig.left(), camera_from_plate, s.plate, 0.05, rng);
@@ -277,8 +280,7 @@ TEST(HandEye, BadInputGivesAClearStatus) {
 
 TEST(HandEye, PlatePoseFromStereoMatchesTruth) {
   const Scene s = MakeScene(1, 6, 0.0);
-  const Pose camera_from_plate =
-      (s.true_base_from_flange[0] * TrueX()).inverse() * TrueZ();
+  const Pose camera_from_plate = (s.true_base_from_flange[0] * TrueX()).inverse() * TrueZ();
   const auto estimate = PlatePoseFromStereo(s.rig, s.plate, s.poses[0].left, s.poses[0].right);
   ASSERT_TRUE(estimate.has_value());
   EXPECT_TRUE(estimate->IsApprox(camera_from_plate, 1e-9, 1e-9));

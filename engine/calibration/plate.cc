@@ -63,9 +63,9 @@ CirclePlate LoadCirclePlate(const std::filesystem::path& path) {
   }
   const std::string where = path.string();
   if (!root.is_object()) ThrowBadInput(where + ": expected a JSON object");
-  static const std::set<std::string> kKnown = {"name",  "type",  "rows", "cols", "pitch_mm",
-                                               "mark_diameter_mm", "frame_size_mm",
-                                               "frame_width_mm", "tolerance_mm"};
+  static const std::set<std::string> kKnown = {
+      "name",          "type",           "rows",        "cols", "pitch_mm", "mark_diameter_mm",
+      "frame_size_mm", "frame_width_mm", "tolerance_mm"};
   for (const auto& [key, value] : root.items()) {
     if (kKnown.count(key) == 0) ThrowBadInput(where + ": unknown field '" + key + "'");
   }

@@ -10,12 +10,11 @@
 // id = row * cols + col, the simulator's "mark_<row>_<col>". P0 = (-h, -h), P1 = (+h, -h),
 // P2 = (-h, +h), P3 = (+h, +h) with h = frame_size / 2. Units: metres.
 
+#include <Eigen/Core>
 #include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace waymark::calibration {
 

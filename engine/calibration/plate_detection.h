@@ -24,11 +24,10 @@
 // Marks cut by the image border are rejected.
 // Every detection reports what it rejected and why.
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/calibration/camera_calibration.h"
 #include "engine/calibration/plate.h"
@@ -37,18 +36,18 @@
 namespace waymark::calibration {
 
 struct PlateDetectionOptions {
-  int min_marks = 12;                 // fewer identified marks: plate not found
-  double min_circularity = 0.55;      // 4 pi area / perimeter^2 of a mark blob (1 = circle)
-  int min_mark_area_px = 12;          // smaller blobs are noise
-  int rays = 64;                      // edge rays per mark
-  double max_ellipse_rms_px = 0.35;   // edge points further from their ellipse: mark rejected
+  int min_marks = 12;                     // fewer identified marks: plate not found
+  double min_circularity = 0.55;          // 4 pi area / perimeter^2 of a mark blob (1 = circle)
+  int min_mark_area_px = 12;              // smaller blobs are noise
+  int rays = 64;                          // edge rays per mark
+  double max_ellipse_rms_px = 0.35;       // edge points further from their ellipse: mark rejected
   double max_identification_error = 0.3;  // blob to predicted mark, fraction of the pitch
 
   std::vector<std::string> Validate() const;
 };
 
 struct DetectedMark {
-  int id = 0;                                     // row * cols + col
+  int id = 0;                                           // row * cols + col
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // best estimate (corrected when done)
   Eigen::Vector2d ellipse_centre_px = Eigen::Vector2d::Zero();  // raw ellipse-fit centre
   double semi_major_px = 0.0;
@@ -67,7 +66,7 @@ struct RejectedCandidate {
 struct PlateDetection {
   bool found = false;
   std::string message;  // plain English: what was found, or what is missing and what to do
-  std::vector<DetectedMark> marks;  // sorted by id
+  std::vector<DetectedMark> marks;                    // sorted by id
   std::array<Eigen::Vector2d, 4> frame_corners_px{};  // P0..P3, pixel accuracy (may lie
                                                       // outside the image when partial)
   bool partial = false;  // the frame was not wholly visible: marks identified as a grid, then

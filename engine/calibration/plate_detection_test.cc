@@ -14,14 +14,16 @@
 namespace waymark::calibration {
 namespace {
 
-std::vector<Eigen::Vector2d> EllipsePoints(const Ellipse& e, int n, double noise, std::uint64_t seed) {
+std::vector<Eigen::Vector2d> EllipsePoints(const Ellipse& e, int n, double noise,
+                                           std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, noise);
   std::vector<Eigen::Vector2d> points;
   const Eigen::Rotation2Dd r(e.angle_rad);
   for (int k = 0; k < n; ++k) {
     const double a = 2.0 * kPi * k / n;
-    points.push_back(e.centre + r * Eigen::Vector2d(e.semi_major * std::cos(a), e.semi_minor * std::sin(a)) +
+    points.push_back(e.centre +
+                     r * Eigen::Vector2d(e.semi_major * std::cos(a), e.semi_minor * std::sin(a)) +
                      Eigen::Vector2d(g(rng), g(rng)));
   }
   return points;
@@ -81,22 +83,25 @@ TEST(PerspectiveBias, CorrectionRecoversTheProjectedCentre) {
     std::vector<Eigen::Vector2d> rim;
     for (int k = 0; k < 256; ++k) {
       const double a = 2.0 * kPi * k / 256;
-      rim.push_back(*camera.Project(camera_from_plate *
-                                    (centres[id] + 0.003125 * Eigen::Vector3d(std::cos(a), std::sin(a), 0))));
+      rim.push_back(
+          *camera.Project(camera_from_plate *
+                          (centres[id] + 0.003125 * Eigen::Vector3d(std::cos(a), std::sin(a), 0))));
     }
     DetectedMark mark;
     mark.id = id;
     mark.ellipse_centre_px = FitEllipse(rim)->centre;
     mark.centre_px = mark.ellipse_centre_px;
-    worst_bias = std::max(worst_bias,
-                          (mark.ellipse_centre_px - *camera.Project(camera_from_plate * centres[id])).norm());
+    worst_bias = std::max(
+        worst_bias,
+        (mark.ellipse_centre_px - *camera.Project(camera_from_plate * centres[id])).norm());
     detection.marks.push_back(mark);
   }
   EXPECT_GT(worst_bias, 0.02);  // the bias is real at this tilt
   CorrectMarkCentres(detection, plate, camera, camera_from_plate);
   for (const DetectedMark& m : detection.marks) {
     EXPECT_TRUE(m.perspective_corrected);
-    EXPECT_LT((m.centre_px - *camera.Project(camera_from_plate * centres[m.id])).norm(), 2e-3) << m.id;
+    EXPECT_LT((m.centre_px - *camera.Project(camera_from_plate * centres[m.id])).norm(), 2e-3)
+        << m.id;
   }
 }
 

@@ -55,7 +55,8 @@ TEST(CirclePlate, BadFilesNameTheField) {
   const std::string base = R"("type": "circle_marks", "rows": 7, "cols": 7, "pitch_mm": 12.5,
       "mark_diameter_mm": 6.25, "frame_size_mm": 112.5, "frame_width_mm": 3.125, "tolerance_mm": 0.03)";
   EXPECT_EQ(message("{" + base + "}"), "");
-  EXPECT_NE(message("{" + base + R"(, "colour": 1})").find("unknown field 'colour'"), std::string::npos);
+  EXPECT_NE(message("{" + base + R"(, "colour": 1})").find("unknown field 'colour'"),
+            std::string::npos);
   EXPECT_NE(message(R"({"type": "chessboard"})").find(".type"), std::string::npos);
   std::string no_pitch = base;
   no_pitch.replace(no_pitch.find("\"pitch_mm\": 12.5,"), 17, "");

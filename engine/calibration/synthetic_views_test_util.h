@@ -16,7 +16,8 @@ namespace waymark::calibration {
 inline std::vector<Eigen::Vector3d> PlatePoints() {
   std::vector<Eigen::Vector3d> points;
   for (int r = 0; r < 7; ++r) {
-    for (int c = 0; c < 7; ++c) points.emplace_back(c * 0.01875 - 0.05625, r * 0.01875 - 0.05625, 0);
+    for (int c = 0; c < 7; ++c)
+      points.emplace_back(c * 0.01875 - 0.05625, r * 0.01875 - 0.05625, 0);
   }
   return points;
 }
@@ -48,16 +49,17 @@ inline std::vector<Pose> PlatePoses(int count, std::uint64_t seed) {
   std::vector<Pose> poses;
   for (int i = 0; i < count; ++i) {
     const bool flat = i < count / 3;
-    const Eigen::Matrix3d r = RotationFromEuler(
-        {RadFromDeg(flat ? 0.0 : tilt(rng)), RadFromDeg(flat ? 0.0 : tilt(rng)), RadFromDeg(spin(rng))});
+    const Eigen::Matrix3d r =
+        RotationFromEuler({RadFromDeg(flat ? 0.0 : tilt(rng)), RadFromDeg(flat ? 0.0 : tilt(rng)),
+                           RadFromDeg(spin(rng))});
     poses.emplace_back(r, Eigen::Vector3d(x(rng) + 0.057, y(rng), z(rng)));
   }
   return poses;
 }
 
 inline PlateObservation Observe(const CameraModel& cam, const Pose& camera_from_plate,
-                         const std::vector<Eigen::Vector3d>& plate, double sigma_px,
-                         std::mt19937_64& rng) {
+                                const std::vector<Eigen::Vector3d>& plate, double sigma_px,
+                                std::mt19937_64& rng) {
   std::normal_distribution<double> noise(0.0, sigma_px);
   PlateObservation obs;
   for (std::size_t i = 0; i < plate.size(); ++i) {

@@ -18,7 +18,9 @@ constexpr double kUndistortTolerance = 1e-13;  // normalized units (~3e-10 px at
 // inverted. Searched up to r = 3 (72° off-axis), far beyond any lens this product supports.
 double MonotonicRadius2(const Distortion& d) {
   constexpr double kSearchLimit = 9.0;
-  auto derivative = [&](double s) { return 1.0 + s * (3.0 * d.k1 + s * (5.0 * d.k2 + 7.0 * s * d.k3)); };
+  auto derivative = [&](double s) {
+    return 1.0 + s * (3.0 * d.k1 + s * (5.0 * d.k2 + 7.0 * s * d.k3));
+  };
   constexpr int kSteps = 9000;
   double previous = 0.0;
   for (int i = 1; i <= kSteps; ++i) {
@@ -40,8 +42,8 @@ double MonotonicRadius2(const Distortion& d) {
 
 void RequireFinitePositive(double value, const char* field) {
   if (!std::isfinite(value) || value <= 0.0) {
-    ThrowInvalidArgument(std::string("camera model: ") + field + " must be a positive number, got " +
-                         std::to_string(value));
+    ThrowInvalidArgument(std::string("camera model: ") + field +
+                         " must be a positive number, got " + std::to_string(value));
   }
 }
 
@@ -81,7 +83,7 @@ Eigen::Matrix3d CameraModel::K() const {
 }
 
 std::vector<double> CameraModel::Parameters() const {
-  return {intrinsics_.fx,  intrinsics_.fy,  intrinsics_.cx,  intrinsics_.cy,  intrinsics_.skew,
+  return {intrinsics_.fx, intrinsics_.fy, intrinsics_.cx, intrinsics_.cy, intrinsics_.skew,
           distortion_.k1, distortion_.k2, distortion_.k3, distortion_.p1, distortion_.p2};
 }
 

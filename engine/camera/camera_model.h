@@ -14,11 +14,10 @@
 //   u = fx x_d + skew y_d + cx,   v = fy y_d + cy
 // Detection works on raw (distorted) images; only feature coordinates are undistorted.
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace waymark {
 
@@ -63,7 +62,7 @@ class CameraModel {
   int height() const { return height_; }
   const Intrinsics& intrinsics() const { return intrinsics_; }
   const Distortion& distortion() const { return distortion_; }
-  Eigen::Matrix3d K() const;  // [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]
+  Eigen::Matrix3d K() const;               // [[fx, skew, cx], [0, fy, cy], [0, 0, 1]]
   std::vector<double> Parameters() const;  // kParameterCount values in the order above
   static CameraModel FromParameters(int width, int height, const std::vector<double>& p);
 

@@ -92,9 +92,9 @@ TEST(CameraModel, ParametersRoundTripAndPixelConvention) {
   const CameraModel copy = CameraModel::FromParameters(cam.width(), cam.height(), cam.Parameters());
   EXPECT_EQ(copy.Parameters(), cam.Parameters());
   // The optical axis hits the principal point; pixel centres are integers.
-  EXPECT_LT((*cam.Project({0, 0, 1}) - Eigen::Vector2d(cam.intrinsics().cx, cam.intrinsics().cy))
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (*cam.Project({0, 0, 1}) - Eigen::Vector2d(cam.intrinsics().cx, cam.intrinsics().cy)).norm(),
+      1e-12);
   EXPECT_TRUE(cam.Contains({-0.5, -0.5}));
   EXPECT_TRUE(cam.Contains({2559.5, 2047.5}));
   EXPECT_FALSE(cam.Contains({2559.6, 100}));
@@ -110,12 +110,17 @@ TEST(CameraModel, BadParametersNameTheField) {
     }
     return "";
   };
-  EXPECT_NE(message([] { CameraModel(0, 10, Intrinsics{1, 1, 0, 0}); }).find("width and height"),
+  EXPECT_NE(message([] {
+              CameraModel(0, 10, Intrinsics{1, 1, 0, 0});
+            }).find("width and height"),
             std::string::npos);
-  EXPECT_NE(message([] { CameraModel(10, 10, Intrinsics{-1, 1, 0, 0}); }).find("fx"),
+  EXPECT_NE(message([] {
+              CameraModel(10, 10, Intrinsics{-1, 1, 0, 0});
+            }).find("fx"),
             std::string::npos);
-  EXPECT_NE(message([] { CameraModel(10, 10, Intrinsics{1, 1, 0, 0}, Distortion{NAN}); })
-                .find("k1"),
+  EXPECT_NE(message([] {
+              CameraModel(10, 10, Intrinsics{1, 1, 0, 0}, Distortion{NAN});
+            }).find("k1"),
             std::string::npos);
   EXPECT_THROW(CameraModel::FromParameters(10, 10, {1, 2, 3}), std::invalid_argument);
 }

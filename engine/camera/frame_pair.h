@@ -24,10 +24,10 @@ struct Image8 {
 };
 
 struct FrameMetadata {
-  std::uint64_t sequence = 0;                     // frame counter of this camera
-  std::chrono::nanoseconds timestamp{0};          // exposure start, camera clock
-  double exposure_us = 0.0;                       // exposure time, microseconds
-  double gain_db = 0.0;                           // analogue gain, dB
+  std::uint64_t sequence = 0;             // frame counter of this camera
+  std::chrono::nanoseconds timestamp{0};  // exposure start, camera clock
+  double exposure_us = 0.0;               // exposure time, microseconds
+  double gain_db = 0.0;                   // analogue gain, dB
 };
 
 struct FramePair {

@@ -58,8 +58,8 @@ Rectification StereoRig::BuildRectification() const {
 
   // One focal length for both (the smaller one keeps the field of view), principal point chosen
   // so that the centres of both raw images land on average at the rectified image centre.
-  const double f = std::min({left_.intrinsics().fx, left_.intrinsics().fy,
-                             right_.intrinsics().fx, right_.intrinsics().fy});
+  const double f = std::min({left_.intrinsics().fx, left_.intrinsics().fy, right_.intrinsics().fx,
+                             right_.intrinsics().fy});
   Eigen::Vector2d centre_sum = Eigen::Vector2d::Zero();
   int used = 0;
   for (const bool is_left : {true, false}) {
@@ -72,8 +72,8 @@ Rectification StereoRig::BuildRectification() const {
     centre_sum += f * in_rect.head<2>() / in_rect.z();
     ++used;
   }
-  const Eigen::Vector2d mean_offset = used > 0 ? Eigen::Vector2d(centre_sum / used)
-                                               : Eigen::Vector2d::Zero();
+  const Eigen::Vector2d mean_offset =
+      used > 0 ? Eigen::Vector2d(centre_sum / used) : Eigen::Vector2d::Zero();
   const double cx = 0.5 * (rect.width - 1) - mean_offset.x();
   const double cy = 0.5 * (rect.height - 1) - mean_offset.y();
   Eigen::Matrix3d k;
@@ -90,8 +90,8 @@ RectificationMap StereoRig::ComputeRectificationMap(const Rectification& rect,
   const CameraModel& cam = for_left ? left_ : right_;
   const Eigen::Matrix3d raw_from_rect =
       (for_left ? rect.rect_from_left : rect.rect_from_right).transpose();
-  const Eigen::Matrix3d k_inv = RectifiedK(for_left ? rect.projection_left : rect.projection_right)
-                                    .inverse();
+  const Eigen::Matrix3d k_inv =
+      RectifiedK(for_left ? rect.projection_left : rect.projection_right).inverse();
   RectificationMap map;
   map.width = rect.width;
   map.height = rect.height;

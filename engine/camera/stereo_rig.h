@@ -6,10 +6,9 @@
 // (linear initialisation + Gauss–Newton), and the depth resolution of Eq. 41–42.
 // Units: metres, pixels. Pixel convention as in camera_model.h.
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/camera_model.h"
 #include "engine/geometry/pose.h"
@@ -19,8 +18,8 @@ namespace waymark {
 struct Rectification {
   Eigen::Matrix3d rect_from_left = Eigen::Matrix3d::Identity();   // rotation R1
   Eigen::Matrix3d rect_from_right = Eigen::Matrix3d::Identity();  // rotation R2
-  Eigen::Matrix<double, 3, 4> projection_left;   // P1 = K_rect [I | 0]
-  Eigen::Matrix<double, 3, 4> projection_right;  // P2 = K_rect [I | -b e_x]
+  Eigen::Matrix<double, 3, 4> projection_left;                    // P1 = K_rect [I | 0]
+  Eigen::Matrix<double, 3, 4> projection_right;                   // P2 = K_rect [I | -b e_x]
   int width = 0;
   int height = 0;
   double baseline_m = 0.0;
@@ -35,8 +34,8 @@ struct RectificationMap {
 };
 
 struct Triangulation {
-  Eigen::Vector3d p_in_left = Eigen::Vector3d::Zero();  // metres, left camera frame
-  Eigen::Vector2d residual_left = Eigen::Vector2d::Zero();   // measured - projected, px
+  Eigen::Vector3d p_in_left = Eigen::Vector3d::Zero();      // metres, left camera frame
+  Eigen::Vector2d residual_left = Eigen::Vector2d::Zero();  // measured - projected, px
   Eigen::Vector2d residual_right = Eigen::Vector2d::Zero();
   double rms_px = 0.0;
   int iterations = 0;

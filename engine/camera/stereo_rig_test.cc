@@ -45,9 +45,9 @@ TEST(StereoRig, BaselineAndFrames) {
   EXPECT_NEAR(rig.BaselineM(), 0.11451, 1e-4);  // |(113.68, 0.18, 13.70)| mm
   EXPECT_EQ(rig.right_from_left().target(), Frame::RightCamera());
   EXPECT_THROW(StereoRig(Camera(0, 0), Camera(0, 0), Pose()), std::invalid_argument);
-  EXPECT_THROW(StereoRig(Camera(0, 0), Camera(0, 0),
-                         Pose::Identity(Frame::Base(), Frame::Flange())),
-               std::invalid_argument);
+  EXPECT_THROW(
+      StereoRig(Camera(0, 0), Camera(0, 0), Pose::Identity(Frame::Base(), Frame::Flange())),
+      std::invalid_argument);
 }
 
 TEST(StereoRig, RectifiedEpipolarLinesAreHorizontal) {
@@ -55,8 +55,8 @@ TEST(StereoRig, RectifiedEpipolarLinesAreHorizontal) {
   const Rectification& rect = rig.ComputeRectification();
   // Both rectified cameras share one orientation; the right centre lies on the rectified x axis.
   const Eigen::Vector3d right_centre_in_rect =
-      rect.rect_from_left * (-rig.right_from_left().rotation().transpose() *
-                             rig.right_from_left().translation());
+      rect.rect_from_left *
+      (-rig.right_from_left().rotation().transpose() * rig.right_from_left().translation());
   EXPECT_NEAR(right_centre_in_rect.y(), 0.0, 1e-15);
   EXPECT_NEAR(right_centre_in_rect.z(), 0.0, 1e-15);
   EXPECT_GT(right_centre_in_rect.x(), 0.0);
@@ -100,8 +100,8 @@ TEST(StereoRig, RectificationMapPointsIntoTheRawImage) {
 TEST(StereoRig, NoiselessTriangulationIsExact) {
   const StereoRig rig = ThesisRig();
   for (const Eigen::Vector3d& p : CommonPoints(rig, 300, 2)) {
-    const auto t = rig.Triangulate(*rig.left().Project(p),
-                                   *rig.right().Project(rig.right_from_left() * p));
+    const auto t =
+        rig.Triangulate(*rig.left().Project(p), *rig.right().Project(rig.right_from_left() * p));
     ASSERT_TRUE(t.has_value());
     EXPECT_LT((t->p_in_left - p).norm(), 1e-9);
     EXPECT_LT(t->rms_px, 1e-6);

@@ -24,8 +24,7 @@ NullProgress& NullProgress::Instance() {
 
 SubProgress::SubProgress(ProgressSink& parent, double begin, double end)
     : parent_(parent), begin_(begin), end_(end) {
-  Require(begin >= 0.0 && end <= 1.0 && begin <= end,
-          "SubProgress needs 0 <= begin <= end <= 1");
+  Require(begin >= 0.0 && end <= 1.0 && begin <= end, "SubProgress needs 0 <= begin <= end <= 1");
 }
 
 void SubProgress::Report(double fraction, std::string_view stage) {

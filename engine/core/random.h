@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Small deterministic random numbers (simulator, manufacturing tolerances, experiments): SplitMix64 streams keyed by
-// (seed, purpose, index), so a result does not depend on thread scheduling or call order and is
-// the same on every platform (the standard distributions are implementation-defined).
+// Small deterministic random numbers (simulator, manufacturing tolerances, experiments): SplitMix64
+// streams keyed by (seed, purpose, index), so a result does not depend on thread scheduling or call
+// order and is the same on every platform (the standard distributions are implementation-defined).
 
 #include <cmath>
 #include <cstdint>

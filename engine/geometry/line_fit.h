@@ -12,8 +12,8 @@
 namespace waymark {
 
 struct LineFit {
-  double slope = 0.0;      // k
-  double intercept = 0.0;  // d
+  double slope = 0.0;             // k
+  double intercept = 0.0;         // d
   std::vector<double> residuals;  // eps_i = y_i - k x_i - d (Eq. 94)
   double rms = 0.0;
   double max_abs_residual = 0.0;

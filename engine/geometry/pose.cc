@@ -75,8 +75,7 @@ Pose Pose::operator*(const Pose& middle_from_other) const {
     ThrowInvalidArgument("pose composition " + waymark::ToString(target_) + "_from_" +
                          waymark::ToString(source_) + " * " +
                          waymark::ToString(middle_from_other.target_) + "_from_" +
-                         waymark::ToString(middle_from_other.source_) +
-                         ": inner frames differ");
+                         waymark::ToString(middle_from_other.source_) + ": inner frames differ");
   }
   Pose result;
   result.transform_ = transform_ * middle_from_other.transform_;
@@ -109,9 +108,8 @@ bool Pose::IsApprox(const Pose& other, double translation_tol_m, double rotation
 std::string Pose::ToString() const {
   const Vector6d v = ToXyzMmEulerDeg();
   char buffer[160];
-  std::snprintf(buffer, sizeof(buffer),
-                "[%.3f, %.3f, %.3f mm, %.4f, %.4f, %.4f deg]", v[0], v[1], v[2], v[3], v[4],
-                v[5]);
+  std::snprintf(buffer, sizeof(buffer), "[%.3f, %.3f, %.3f mm, %.4f, %.4f, %.4f deg]", v[0], v[1],
+                v[2], v[3], v[4], v[5]);
   return waymark::ToString(target_) + "_from_" + waymark::ToString(source_) + " " + buffer;
 }
 

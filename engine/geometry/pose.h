@@ -23,15 +23,14 @@ class Pose {
  public:
   // Identity between unspecified frames.
   Pose() = default;
-  explicit Pose(const Eigen::Isometry3d& target_from_source,
-                Frame target = Frame::Unspecified(), Frame source = Frame::Unspecified());
+  explicit Pose(const Eigen::Isometry3d& target_from_source, Frame target = Frame::Unspecified(),
+                Frame source = Frame::Unspecified());
   Pose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation_m,
        Frame target = Frame::Unspecified(), Frame source = Frame::Unspecified());
 
   static Pose Identity(Frame target = Frame::Unspecified(), Frame source = Frame::Unspecified());
   // From translation in mm and thesis Euler angles R = Rx(a)·Ry(b)·Rz(g) in degrees.
-  static Pose FromXyzMmEulerDeg(const Vector6d& xyz_mm_abg_deg,
-                                Frame target = Frame::Unspecified(),
+  static Pose FromXyzMmEulerDeg(const Vector6d& xyz_mm_abg_deg, Frame target = Frame::Unspecified(),
                                 Frame source = Frame::Unspecified());
   // From a UR-style pose: translation in metres and rotation vector (axis * angle, radians).
   static Pose FromTranslationRotationVector(const Eigen::Vector3d& translation_m,

@@ -29,9 +29,9 @@ Eigen::Quaterniond MeanRotation(const std::vector<Eigen::Quaterniond>& rotations
 
 PoseMean WeightedMeanPose(const std::vector<Pose>& poses, const std::vector<double>& weights) {
   Require(!poses.empty(), "mean of an empty pose set");
-  Require(poses.size() == weights.size(),
-          "weighted pose mean: " + std::to_string(weights.size()) + " weights for " +
-              std::to_string(poses.size()) + " poses");
+  Require(poses.size() == weights.size(), "weighted pose mean: " + std::to_string(weights.size()) +
+                                              " weights for " + std::to_string(poses.size()) +
+                                              " poses");
   double weight_sum = 0.0;
   for (const double w : weights) {
     Require(std::isfinite(w) && w >= 0.0, "pose weights must be finite and non-negative");

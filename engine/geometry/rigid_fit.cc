@@ -16,8 +16,8 @@ RigidFit FitRigidWeighted(const std::vector<Eigen::Vector3d>& source,
                                               std::to_string(source.size()) + " vs " +
                                               std::to_string(target.size()) + ")");
   Require(weights.size() == source.size(), "rigid fit: need one weight per point");
-  Require(source.size() >= 3, "rigid fit: need at least 3 points, got " +
-                                  std::to_string(source.size()));
+  Require(source.size() >= 3,
+          "rigid fit: need at least 3 points, got " + std::to_string(source.size()));
   double weight_sum = 0.0;
   for (std::size_t i = 0; i < source.size(); ++i) {
     Require(source[i].allFinite() && target[i].allFinite(), "rigid fit: non-finite point");

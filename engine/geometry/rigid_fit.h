@@ -5,9 +5,8 @@
 // reflection case corrected. Used for marker frames from triangulated corners, map building and
 // comparing estimates with ground truth.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "engine/geometry/pose.h"
 

@@ -25,7 +25,7 @@ EulerAngles EulerFromRotation(const Eigen::Matrix3d& r) {
   // Thesis indices are 1-based: R13 = r(0, 2), R23 = r(1, 2), R33 = r(2, 2).
   const double cos_beta = std::hypot(r(1, 2), r(2, 2));
   EulerAngles e;
-  e.beta = std::atan2(r(0, 2), cos_beta);  // Eq. 5
+  e.beta = std::atan2(r(0, 2), cos_beta);                                         // Eq. 5
   e.alpha = cos_beta < kGimbalLockCosBeta ? 0.0 : std::atan2(-r(1, 2), r(2, 2));  // Eq. 5 / 6
   // Rx(alpha)^T R = Ry(beta) Rz(gamma); its second row is [sin(gamma), cos(gamma), 0].
   const double ca = std::cos(e.alpha);

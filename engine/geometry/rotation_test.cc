@@ -19,8 +19,8 @@ TEST(Euler, MatchesThesisEquation4) {
   const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b),
                cg = std::cos(g), sg = std::sin(g);
   Eigen::Matrix3d eq4;
-  eq4 << cb * cg, -cb * sg, sb,                                    //
-      ca * sg + cg * sa * sb, ca * cg - sa * sb * sg, -cb * sa,    //
+  eq4 << cb * cg, -cb * sg, sb,                                  //
+      ca * sg + cg * sa * sb, ca * cg - sa * sb * sg, -cb * sa,  //
       sa * sg - ca * cg * sb, sa * cg + ca * sb * sg, ca * cb;
   EXPECT_LT(MatrixError(RotationFromEuler({a, b, g}), eq4), 1e-15);
 }

@@ -5,9 +5,8 @@
 // deviation from a best-fit plane, and worst/best-case absolute errors (Eq. 98–101).
 // Functions are unit-agnostic: values come out in the unit they went in.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 namespace waymark {
 

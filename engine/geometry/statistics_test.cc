@@ -3,10 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <random>
-
-#include <Eigen/Geometry>
 
 namespace waymark {
 namespace {
@@ -68,11 +67,10 @@ struct ThesisRow {
 
 // Rows with n = 70 measurements (Tables 10 and 17, Figure 99), tol printed as ±tol.
 constexpr ThesisRow kRows70[] = {
-    {"Table 10 X", 0.004, 0.005},   {"Table 10 Y", 0.004, 0.004},
-    {"Table 17 X", 0.04, 0.04},     {"Table 17 Y", 0.06, 0.06},
-    {"Table 17 Z", 0.37, 0.36},     {"Table 17 alpha", 0.34, 0.32},
-    {"Table 17 beta", 0.31, 0.30},  {"Figure 99 Z", 2.4, 2.3},
-    {"Figure 99 alpha", 1.7, 1.8},  {"Figure 99 beta", 1.4, 1.5},
+    {"Table 10 X", 0.004, 0.005},  {"Table 10 Y", 0.004, 0.004}, {"Table 17 X", 0.04, 0.04},
+    {"Table 17 Y", 0.06, 0.06},    {"Table 17 Z", 0.37, 0.36},   {"Table 17 alpha", 0.34, 0.32},
+    {"Table 17 beta", 0.31, 0.30}, {"Figure 99 Z", 2.4, 2.3},    {"Figure 99 alpha", 1.7, 1.8},
+    {"Figure 99 beta", 1.4, 1.5},
 };
 
 TEST(Capability, ThesisTablesAreConsistentWithTolOf5Sigma) {

@@ -74,9 +74,9 @@ MarkerLayout AprilTagDetector::Layout(int id) const {
 }
 
 ImageDetections AprilTagDetector::Detect(const Image8& image, const CameraModel& /*camera*/) const {
-  Require(!image.empty() && image.pixels.size() ==
-                                static_cast<std::size_t>(image.width) * image.height,
-          "AprilTag detection needs a non-empty 8-bit image");
+  Require(
+      !image.empty() && image.pixels.size() == static_cast<std::size_t>(image.width) * image.height,
+      "AprilTag detection needs a non-empty 8-bit image");
   image_u8_t im{image.width, image.height, image.width,
                 const_cast<std::uint8_t*>(image.pixels.data())};
   ImageDetections out;
@@ -100,15 +100,15 @@ ImageDetections AprilTagDetector::Detect(const Image8& image, const CameraModel&
     out.markers.push_back(std::move(d));
   }
   apriltag_detections_destroy(detections);
-  std::sort(out.markers.begin(), out.markers.end(),
-            [](const Detection2d& a, const Detection2d& b) {
-              return a.id != b.id ? a.id < b.id : a.confidence > b.confidence;
-            });
+  std::sort(out.markers.begin(), out.markers.end(), [](const Detection2d& a, const Detection2d& b) {
+    return a.id != b.id ? a.id < b.id : a.confidence > b.confidence;
+  });
   std::vector<Detection2d> unique;
   for (auto& m : out.markers) {
     if (!unique.empty() && unique.back().id == m.id) {
-      out.rejected.push_back({*m.points_px[0], m.outline_px,
-                              "tag " + std::to_string(m.id) + " seen twice; kept the more confident one"});
+      out.rejected.push_back(
+          {*m.points_px[0], m.outline_px,
+           "tag " + std::to_string(m.id) + " seen twice; kept the more confident one"});
       continue;
     }
     unique.push_back(std::move(m));
@@ -122,9 +122,9 @@ int AprilTag36h11Count() { return static_cast<int>(SharedFamily().family->ncodes
 pattern::PlanarPattern MakeAprilTagPattern(int id, double size_mm, double tolerance_mm,
                                            std::uint64_t seed) {
   const apriltag_family_t* family = SharedFamily().family;
-  Require(id >= 0 && id < static_cast<int>(family->ncodes),
-          "AprilTag 36h11 id must be 0.." + std::to_string(family->ncodes - 1) + ", got " +
-              std::to_string(id));
+  Require(id >= 0 && id < static_cast<int>(family->ncodes), "AprilTag 36h11 id must be 0.." +
+                                                                std::to_string(family->ncodes - 1) +
+                                                                ", got " + std::to_string(id));
   Require(size_mm > 0.0, "AprilTag size_mm must be > 0, got " + std::to_string(size_mm));
   // The cells as libapriltag's apriltag_to_image() lays them out (its image functions are not
   // exported): black everywhere, a one-cell white ring of side width_at_border + 2 (inside the

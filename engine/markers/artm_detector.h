@@ -22,23 +22,23 @@ namespace waymark::markers {
 
 struct ArtmDetectorOptions {
   MarkerType type = MarkerType::kArtmBinocular;  // kArtmMono or kArtmBinocular
-  double marker_size_mm = 60.0;     // outer side of the dark square, mm
-  std::vector<int> ids;             // trained ids (templates); empty: every id 0..kArtmMaxId
-  double min_side_px = 16.0;        // shortest side of a candidate, px
-  int threshold_window_px = 0;      // adaptive threshold window (odd); 0: image min side / 8
-  double threshold_offset_dn = 8.0; // a pixel is dark when this far below its window's mean
-  double max_line_fit_rms_px = 1.0; // RMS distance of a side's contour points to its line
-  double min_fill_ratio = 0.9;      // region area / quadrilateral area, lower and 1/upper bound
-  double min_rect_ratio = 0.5;      // quadrilateral area / minimal bounding rectangle area
-  bool refine_corners = true;       // Eq. 65 subpixel refinement on the raw image
-  int refine_half_window_px = 5;    // half side of the refinement window, px (capped by size)
-  double max_refine_shift_px = 2.5; // a refinement moving a corner further is refused
-  double min_template_score = 0.8;  // normalized cross-correlation of the code, 0..1
-  double min_score_margin = 0.2;    // best score minus the best other (id, orientation)
-  double min_contrast_dn = 20.0;    // light cells minus dark cells (and border), DN
+  double marker_size_mm = 60.0;                  // outer side of the dark square, mm
+  std::vector<int> ids;              // trained ids (templates); empty: every id 0..kArtmMaxId
+  double min_side_px = 16.0;         // shortest side of a candidate, px
+  int threshold_window_px = 0;       // adaptive threshold window (odd); 0: image min side / 8
+  double threshold_offset_dn = 8.0;  // a pixel is dark when this far below its window's mean
+  double max_line_fit_rms_px = 1.0;  // RMS distance of a side's contour points to its line
+  double min_fill_ratio = 0.9;       // region area / quadrilateral area, lower and 1/upper bound
+  double min_rect_ratio = 0.5;       // quadrilateral area / minimal bounding rectangle area
+  bool refine_corners = true;        // Eq. 65 subpixel refinement on the raw image
+  int refine_half_window_px = 5;     // half side of the refinement window, px (capped by size)
+  double max_refine_shift_px = 2.5;  // a refinement moving a corner further is refused
+  double min_template_score = 0.8;   // normalized cross-correlation of the code, 0..1
+  double min_score_margin = 0.2;     // best score minus the best other (id, orientation)
+  double min_contrast_dn = 20.0;     // light cells minus dark cells (and border), DN
 
   static ArtmDetectorOptions ForType(MarkerType type);  // kArtmMono or kArtmBinocular
-  std::vector<std::string> Validate() const;           // "field: rule, got value"
+  std::vector<std::string> Validate() const;            // "field: rule, got value"
 };
 
 class ArtmDetector : public MarkerDetector {
@@ -52,7 +52,7 @@ class ArtmDetector : public MarkerDetector {
 
  private:
   ArtmDetectorOptions options_;
-  std::vector<int> ids_;                // trained ids
+  std::vector<int> ids_;                        // trained ids
   std::vector<std::vector<double>> templates_;  // per id: 25 cell values, light 1, dark 0
 };
 

@@ -4,9 +4,9 @@
 // tests/integration/artm_sim_test.cc.
 #include "engine/markers/artm_detector.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/core/units.h"
 #include "engine/markers/marker_test_drawing.h"
@@ -39,10 +39,12 @@ TEST(ArtmDetectorTest, FindsIdCornersAndOrientationOnADrawnMarker) {
     const MarkerLayout layout = detector.Layout(11);
     for (std::size_t k = 0; k < 4; ++k) {
       const Eigen::Vector2d& xy = layout.points[k].position_m;
-      const Eigen::Vector2d expected = *camera.Project(truth * Eigen::Vector3d(xy.x(), xy.y(), 0.0));
+      const Eigen::Vector2d expected =
+          *camera.Project(truth * Eigen::Vector3d(xy.x(), xy.y(), 0.0));
       // No blur here: an Eq. 65 corner on 16-sample pixels is within a few hundredths of a pixel
       // up to the 1/16 coverage quantisation; 0.3 px leaves room for 1.5 DN noise.
-      EXPECT_LT((*d.markers[0].points_px[k] - expected).norm(), 0.3) << "spin " << spin << " corner " << k;
+      EXPECT_LT((*d.markers[0].points_px[k] - expected).norm(), 0.3)
+          << "spin " << spin << " corner " << k;
     }
   }
 }
@@ -52,13 +54,15 @@ TEST(ArtmDetectorTest, MarkerOfAnotherIdIsRejectedWithTheScore) {
   ArtmDetectorOptions o;
   o.ids = {3, 4};
   const ArtmDetector detector(o);
-  const ImageDetections d =
-      detector.Detect(Draw(pattern::MakeArtmMarker(12, {}, 1), camera, Looking(10.0, 30.0, 0.35), 1.0, 4), camera);
+  const ImageDetections d = detector.Detect(
+      Draw(pattern::MakeArtmMarker(12, {}, 1), camera, Looking(10.0, 30.0, 0.35), 1.0, 4), camera);
   EXPECT_TRUE(d.markers.empty());
   // The light sheet on the darker background is a candidate of its own; find the marker's.
   int named = 0;
   for (const auto& r : d.rejected) {
-    if (r.reason.find("best template score") != std::string::npos && r.reason.find("not trained") != std::string::npos) ++named;
+    if (r.reason.find("best template score") != std::string::npos &&
+        r.reason.find("not trained") != std::string::npos)
+      ++named;
   }
   EXPECT_EQ(named, 1);
 }
@@ -68,10 +72,12 @@ TEST(ArtmDetectorTest, DarkSquareWithoutCodeIsRejectedForContrast) {
   pattern::PlanarPattern blank("blank", {-0.04, -0.04}, {0.04, 0.04}, 0.85);
   blank.Add(pattern::Rectangle({-0.03, -0.03}, {0.03, 0.03}, 0.05));
   blank.Prepare();
-  const ImageDetections d = ArtmDetector().Detect(Draw(blank, camera, Looking(0.0, 0.0, 0.35), 1.0, 5), camera);
+  const ImageDetections d =
+      ArtmDetector().Detect(Draw(blank, camera, Looking(0.0, 0.0, 0.35), 1.0, 5), camera);
   EXPECT_TRUE(d.markers.empty());
   int named = 0;
-  for (const auto& r : d.rejected) named += r.reason.find("inner pattern has no contrast") != std::string::npos;
+  for (const auto& r : d.rejected)
+    named += r.reason.find("inner pattern has no contrast") != std::string::npos;
   EXPECT_EQ(named, 1);
 }
 

@@ -3,10 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
-
 #include <opencv2/aruco.hpp>
 #include <opencv2/core.hpp>
+#include <sstream>
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
@@ -49,9 +48,8 @@ ArucoDetector::ArucoDetector(ArucoDetectorOptions options)
   ThrowIfProblems("ArucoDetectorOptions", options_.Validate());
   impl_->dictionary = OpenCvDictionary(options_.dictionary);
   impl_->parameters = cv::aruco::DetectorParameters::create();
-  impl_->parameters->cornerRefinementMethod = options_.subpixel_corners
-                                                  ? cv::aruco::CORNER_REFINE_SUBPIX
-                                                  : cv::aruco::CORNER_REFINE_NONE;
+  impl_->parameters->cornerRefinementMethod =
+      options_.subpixel_corners ? cv::aruco::CORNER_REFINE_SUBPIX : cv::aruco::CORNER_REFINE_NONE;
   impl_->parameters->errorCorrectionRate =
       impl_->dictionary->maxCorrectionBits > 0
           ? static_cast<double>(options_.max_corrected_bits) / impl_->dictionary->maxCorrectionBits
@@ -65,10 +63,11 @@ MarkerLayout ArucoDetector::Layout(int id) const {
 }
 
 ImageDetections ArucoDetector::Detect(const Image8& image, const CameraModel& /*camera*/) const {
-  Require(!image.empty() && image.pixels.size() ==
-                                static_cast<std::size_t>(image.width) * image.height,
-          "ArUco detection needs a non-empty 8-bit image");
-  const cv::Mat mat(image.height, image.width, CV_8U, const_cast<std::uint8_t*>(image.pixels.data()));
+  Require(
+      !image.empty() && image.pixels.size() == static_cast<std::size_t>(image.width) * image.height,
+      "ArUco detection needs a non-empty 8-bit image");
+  const cv::Mat mat(image.height, image.width, CV_8U,
+                    const_cast<std::uint8_t*>(image.pixels.data()));
   std::vector<std::vector<cv::Point2f>> corners, rejected;
   std::vector<int> ids;
   cv::aruco::detectMarkers(mat, impl_->dictionary, corners, ids, impl_->parameters, rejected);
@@ -120,12 +119,13 @@ int ArucoDictionarySize(ArucoDictionary dictionary) {
 pattern::PlanarPattern MakeArucoPattern(ArucoDictionary dictionary, int id, double size_mm,
                                         double tolerance_mm, std::uint64_t seed) {
   const auto dict = OpenCvDictionary(dictionary);
-  Require(id >= 0 && id < dict->bytesList.rows,
-          "ArUco id must be 0.." + std::to_string(dict->bytesList.rows - 1) + ", got " +
-              std::to_string(id));
+  Require(id >= 0 && id < dict->bytesList.rows, "ArUco id must be 0.." +
+                                                    std::to_string(dict->bytesList.rows - 1) +
+                                                    ", got " + std::to_string(id));
   Require(size_mm > 0.0, "ArUco size_mm must be > 0, got " + std::to_string(size_mm));
   const int n = dict->markerSize;
-  const cv::Mat bits = cv::aruco::Dictionary::getBitsFromByteList(dict->bytesList.rowRange(id, id + 1), n);
+  const cv::Mat bits =
+      cv::aruco::Dictionary::getBitsFromByteList(dict->bytesList.rowRange(id, id + 1), n);
   pattern::BitGrid grid;
   grid.cells = n + 2;  // one black border cell on each side
   for (int row = 0; row < n + 2; ++row) {

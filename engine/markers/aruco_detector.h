@@ -20,7 +20,7 @@ namespace waymark::markers {
 enum class ArucoDictionary { k4x4_50, k5x5_100, k6x6_250 };
 
 struct ArucoDetectorOptions {
-  double marker_size_m = 0.06;                        // side of the black border, metres
+  double marker_size_m = 0.06;                             // side of the black border, metres
   ArucoDictionary dictionary = ArucoDictionary::k6x6_250;  // the ids printed
   bool subpixel_corners = true;  // cornerRefinementMethod SUBPIX (else none)
   int max_corrected_bits = 0;    // errorCorrectionRate is set so at most this many bits are

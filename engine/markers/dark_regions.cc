@@ -2,9 +2,8 @@
 #include "engine/markers/dark_regions.h"
 
 #include <algorithm>
-#include <string>
-
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "engine/core/errors.h"
 
@@ -17,8 +16,8 @@ DarkRegions FindDarkRegions(const Image8& image, const CameraModel& camera,
               std::to_string(image.height) + " does not match the camera " +
               std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
   DarkRegions out;
-  out.gray = cv::Mat(image.height, image.width, CV_8UC1,
-                     const_cast<std::uint8_t*>(image.pixels.data()));
+  out.gray =
+      cv::Mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
   int window = window_px;
   if (window == 0) window = std::max(15, std::min(image.width, image.height) / 8) | 1;
   cv::Mat dark;

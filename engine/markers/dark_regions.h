@@ -4,10 +4,9 @@
 // check the image against the camera, threshold it locally (dark = below the window mean) and
 // trace the boundaries of the dark regions with their holes.
 
+#include <opencv2/core.hpp>
 #include <string_view>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "engine/camera/camera_model.h"
 #include "engine/camera/frame_pair.h"

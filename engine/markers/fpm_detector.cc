@@ -41,7 +41,7 @@ struct Candidate {
   Eigen::Vector2d centroid_px;  // full resolution
   double a_px = 0.0;            // semi-axes of the moment ellipse, full resolution
   double b_px = 0.0;
-  double angle_rad = 0.0;       // major axis direction
+  double angle_rad = 0.0;  // major axis direction
   double circularity = 0.0;
   std::vector<Eigen::Vector2d> outline_px;
 };
@@ -231,8 +231,8 @@ SaddleResult FindSaddle(const Image8& image, const Eigen::Vector2d& guess, doubl
     result.failure = "no saddle point at the centre (propeller not found)";
     return result;
   }
-  // Distinct saddles: hits further apart than max(1.5 px, 2 sigma), at least a fifth as strong as the
-  // strongest (weak junction-like responses where a blade ends are not saddles of the pattern).
+  // Distinct saddles: hits further apart than max(1.5 px, 2 sigma), at least a fifth as strong as
+  // the strongest (weak junction-like responses where a blade ends are not saddles of the pattern).
   std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) { return a.det < b.det; });
   int distinct = 0;
   std::vector<Eigen::Vector2d> reps;
@@ -288,8 +288,7 @@ RimResult FitRim(const Image8& image, const Eigen::Vector2d& saddle, const Candi
     // Rim distance along this ray on the candidate's moment ellipse; the search starts above the
     // code ring's outer edge (0.78) and ends inside the black square (corner discs: 1.43).
     const double cu = std::cos(ang - c.angle_rad), cv_ = std::sin(ang - c.angle_rad);
-    const double rho =
-        1.0 / std::sqrt(cu * cu / (c.a_px * c.a_px) + cv_ * cv_ / (c.b_px * c.b_px));
+    const double rho = 1.0 / std::sqrt(cu * cu / (c.a_px * c.a_px) + cv_ * cv_ / (c.b_px * c.b_px));
     const double r0 = 0.84 * rho;
     const double r1 = 1.25 * rho + 1.0;
     profile.clear();
@@ -319,8 +318,8 @@ RimResult FitRim(const Image8& image, const Eigen::Vector2d& saddle, const Candi
     const double s0 = profile[best + 1] - profile[best - 1];
     const double sp = profile[best + 2] - profile[best];
     const double denom = sm - 2.0 * s0 + sp;
-    const double off = std::abs(denom) > 1e-12 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5)
-                                               : 0.0;
+    const double off =
+        std::abs(denom) > 1e-12 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
     const double rr = r0 - step + (best + off) * step;
     const Eigen::Vector2d p = saddle + rr * dir;
     points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
@@ -566,9 +565,9 @@ std::vector<Candidate> FindCandidates(const Image8& image, const FpmDetectorOpti
       worst = std::max(worst, std::abs(std::sqrt(u * u / (ea * ea) + v * v / (eb * eb)) - 1.0));
     }
     if (worst > 0.15) {
-      rejected.push_back({c.centroid_px, c.outline_px,
-                          "outline is not an ellipse (off by " + Fixed(100.0 * worst, 0) +
-                              " % of the radius)"});
+      rejected.push_back(
+          {c.centroid_px, c.outline_px,
+           "outline is not an ellipse (off by " + Fixed(100.0 * worst, 0) + " % of the radius)"});
       continue;
     }
     // Border pixel centres lie half a pixel inside the region's edge.
@@ -617,8 +616,8 @@ std::vector<std::string> FpmDetectorOptions::Validate() const {
   check(max_submarker_diameter_px > min_submarker_diameter_px, "max_submarker_diameter_px",
         max_submarker_diameter_px, "must exceed min_submarker_diameter_px");
   check(downsample >= 0 && downsample <= 8, "downsample", downsample, "must be 0 (auto) .. 8");
-  check(downsample == 0 || min_submarker_diameter_px / std::max(downsample, 1) >= 8.0,
-        "downsample", downsample, "leaves the smallest disc below 8 px in the search image");
+  check(downsample == 0 || min_submarker_diameter_px / std::max(downsample, 1) >= 8.0, "downsample",
+        downsample, "leaves the smallest disc below 8 px in the search image");
   check(min_circularity > 0.0 && min_circularity <= 1.0, "min_circularity", min_circularity,
         "must be in (0, 1]");
   check(threshold_offset_dn >= 0.0, "threshold_offset_dn", threshold_offset_dn, "must be >= 0");
@@ -736,7 +735,8 @@ FpmDetections FpmDetector::DetectWithSubmarkers(const Image8& image) const {
       if (corner[static_cast<std::size_t>(k - 1)]) ++n_corners;
     }
     const auto reject_centre = [&](const std::string& reason) {
-      rejected.push_back({centre.centre_px, {}, "marker " + std::to_string(centre.id) + ": " + reason});
+      rejected.push_back(
+          {centre.centre_px, {}, "marker " + std::to_string(centre.id) + ": " + reason});
     };
     if (n_corners < o.min_corner_submarkers) {
       reject_centre("only " + std::to_string(n_corners) + " corner sub-markers found (need " +
@@ -794,16 +794,17 @@ FpmDetections FpmDetector::DetectWithSubmarkers(const Image8& image) const {
         Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(0.5, 0.5),
         Eigen::Vector2d(-0.5, 0.5)};
     for (const auto& sq : square) {
-      d.outline_px.push_back(homography ? Apply(*homography, sq)
-                                        : Eigen::Vector2d(centre.centre_px +
-                                                          affine * (sq / G::kDiscRadius)));
+      d.outline_px.push_back(
+          homography ? Apply(*homography, sq)
+                     : Eigen::Vector2d(centre.centre_px + affine * (sq / G::kDiscRadius)));
     }
     d.confidence = confidence;
     found.push_back(std::move(d));
   }
   for (std::size_t j = 0; j < subs.size(); ++j) {
     if (!used[j] && subs[j].id < G::kFirstMarkerId) {
-      rejected.push_back({subs[j].centre_px, {},
+      rejected.push_back({subs[j].centre_px,
+                          {},
                           "corner sub-marker " + std::to_string(subs[j].id) +
                               " belongs to no marker (no centre sub-marker where expected)"});
     }
@@ -814,9 +815,9 @@ FpmDetections FpmDetector::DetectWithSubmarkers(const Image8& image) const {
   });
   for (std::size_t i = 0; i < found.size(); ++i) {
     if (i > 0 && found[i].id == found[i - 1].id) {
-      rejected.push_back({*found[i].points_px.back(), found[i].outline_px,
-                          "marker " + std::to_string(found[i].id) +
-                              " seen twice; kept the more confident one"});
+      rejected.push_back(
+          {*found[i].points_px.back(), found[i].outline_px,
+           "marker " + std::to_string(found[i].id) + " seen twice; kept the more confident one"});
       continue;
     }
     out.image.markers.push_back(found[i]);

@@ -34,32 +34,32 @@
 namespace waymark::markers {
 
 struct FpmDetectorOptions {
-  double marker_size_m = 0.06;            // side of the black square, metres (layout scale)
-  double min_submarker_diameter_px = 40;  // smallest sub-marker disc expected, px (full res)
-  double max_submarker_diameter_px = 600; // largest sub-marker disc expected, px
-  int downsample = 0;                     // candidate-search factor; 0: from the smallest disc
-  double min_circularity = 0.45;          // Eq. 74; an ellipse of axis ratio b/a has C = b/a
-  double threshold_offset_dn = 8.0;       // light = above the local mean by this, DN
-  double min_contrast_dn = 25.0;          // disc white minus square black, DN
-  double saddle_sigma_fraction = 0.07;    // Gaussian σ of the saddle filters, of the disc radius
-  double min_code_probability = 0.7;      // smallest bit probability of an accepted code
-  double min_propeller_score = 0.4;       // propeller blade amplitude over the ideal one
-  int min_corner_submarkers = 3;          // corner sub-markers (of 4) needed for a marker
-  double max_centre_error_fraction = 0.06;// centre vs corner prediction, of the disc radius
+  double marker_size_m = 0.06;              // side of the black square, metres (layout scale)
+  double min_submarker_diameter_px = 40;    // smallest sub-marker disc expected, px (full res)
+  double max_submarker_diameter_px = 600;   // largest sub-marker disc expected, px
+  int downsample = 0;                       // candidate-search factor; 0: from the smallest disc
+  double min_circularity = 0.45;            // Eq. 74; an ellipse of axis ratio b/a has C = b/a
+  double threshold_offset_dn = 8.0;         // light = above the local mean by this, DN
+  double min_contrast_dn = 25.0;            // disc white minus square black, DN
+  double saddle_sigma_fraction = 0.07;      // Gaussian σ of the saddle filters, of the disc radius
+  double min_code_probability = 0.7;        // smallest bit probability of an accepted code
+  double min_propeller_score = 0.4;         // propeller blade amplitude over the ideal one
+  int min_corner_submarkers = 3;            // corner sub-markers (of 4) needed for a marker
+  double max_centre_error_fraction = 0.06;  // centre vs corner prediction, of the disc radius
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 // One decoded sub-marker (exposed for tests and the GUI overlay).
 struct FpmSubmarker {
-  int id = 0;                                      // 1..4 corners, >= 5 marker ids
+  int id = 0;                                           // 1..4 corners, >= 5 marker ids
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // saddle point, raw pixels
   Eigen::Vector2d ellipse_centre_px = Eigen::Vector2d::Zero();
-  double ellipse_a_px = 0.0;                       // rim ellipse semi-axes, px
+  double ellipse_a_px = 0.0;  // rim ellipse semi-axes, px
   double ellipse_b_px = 0.0;
-  double ellipse_angle_rad = 0.0;                  // major axis direction in the image
-  double reading_offset_rad = 0.0;                 // ellipse parameter of the pattern's x axis
-  double code_probability = 0.0;                   // smallest bit probability
+  double ellipse_angle_rad = 0.0;   // major axis direction in the image
+  double reading_offset_rad = 0.0;  // ellipse parameter of the pattern's x axis
+  double code_probability = 0.0;    // smallest bit probability
   double circularity = 0.0;
 };
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/markers/fpm_detector.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/core/random.h"
 #include "engine/pattern/fpm_pattern.h"
@@ -54,9 +54,9 @@ TEST(FpmDetectorTest, OptionsValidateNamesEveryBadField) {
   o.saddle_sigma_fraction = 0.3;
   const auto problems = o.Validate();
   ASSERT_EQ(problems.size(), 6u);
-  for (const char* field : {"marker_size_m", "min_submarker_diameter_px", "min_circularity",
-                            "min_code_probability", "min_corner_submarkers",
-                            "saddle_sigma_fraction"}) {
+  for (const char* field :
+       {"marker_size_m", "min_submarker_diameter_px", "min_circularity", "min_code_probability",
+        "min_corner_submarkers", "saddle_sigma_fraction"}) {
     bool named = false;
     for (const auto& p : problems) named = named || p.rfind(field, 0) == 0;
     EXPECT_TRUE(named) << field;
@@ -102,7 +102,8 @@ TEST(FpmDetectorTest, RasterisedMarkerFoundAtTheHomographyImageOfItsCentres) {
     const Eigen::Vector2d truth =
         (h * pattern::FpmSubmarkerCentre(k + 1, 0.06).homogeneous()).hnormalized();
     ASSERT_TRUE(d.markers[0].points_px[static_cast<std::size_t>(k)].has_value())
-        << k << " at " << truth.transpose() << "\n" << reasons;
+        << k << " at " << truth.transpose() << "\n"
+        << reasons;
     // 2 DN noise on a 200 DN contrast: sigma ~ 0.01 px; 4 x 4 supersampling adds a few 0.01 px.
     EXPECT_LT((*d.markers[0].points_px[static_cast<std::size_t>(k)] - truth).norm(), 0.08) << k;
   }

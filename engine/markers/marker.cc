@@ -38,8 +38,8 @@ MarkerLayout SquareCornerLayout(MarkerType type, int id, double size_m) {
   layout.id = id;
   layout.size_m = size_m;
   const double h = 0.5 * size_m;
-  layout.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}},
-                   {"corner_3", {-h, h}}};
+  layout.points = {
+      {"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}}, {"corner_3", {-h, h}}};
   return layout;
 }
 

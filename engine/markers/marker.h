@@ -9,12 +9,11 @@
 // the printed sheet as seen from the front, z out of the sheet towards the viewer, metres.
 // Pixels are raw (distorted) image coordinates, pixel centres at integers (camera_model.h).
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/camera_model.h"
 #include "engine/camera/frame_pair.h"
@@ -37,7 +36,7 @@ const std::vector<MarkerType>& AllMarkerTypes();
 
 // One feature point of a marker layout (a corner, a sub-marker centre), in the marker frame.
 struct LayoutPoint {
-  std::string name;                               // "corner_0", "ref", "x_axis", "sub_1" ...
+  std::string name;                                      // "corner_0", "ref", "x_axis", "sub_1" ...
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();  // on the plane z = 0, metres
 };
 

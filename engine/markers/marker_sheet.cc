@@ -52,11 +52,20 @@ std::string XmlEscape(const std::string& text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -73,7 +82,8 @@ void ShapeSvg(const pattern::Shape& s, const PlacedMarker& marker, std::ostrings
   switch (s.kind) {
     case pattern::ShapeKind::kPolygon: {
       svg << "<polygon fill=\"" << fill << "\" points=\"";
-      for (std::size_t i = 0; i < s.vertices.size(); ++i) svg << (i ? " " : "") << point(s.vertices[i]);
+      for (std::size_t i = 0; i < s.vertices.size(); ++i)
+        svg << (i ? " " : "") << point(s.vertices[i]);
       svg << "\"/>\n";
       break;
     }
@@ -88,7 +98,8 @@ void ShapeSvg(const pattern::Shape& s, const PlacedMarker& marker, std::ostrings
         return "M" + Num(c.x() + r) + "," + Num(c.y()) + " a" + Num(r) + "," + Num(r) + " 0 1 0 " +
                Num(-2 * r) + ",0 a" + Num(r) + "," + Num(r) + " 0 1 0 " + Num(2 * r) + ",0 Z ";
       };
-      svg << "<path fill=\"" << fill << "\" fill-rule=\"evenodd\" d=\"" << circle(ro) << circle(ri) << "\"/>\n";
+      svg << "<path fill=\"" << fill << "\" fill-rule=\"evenodd\" d=\"" << circle(ro) << circle(ri)
+          << "\"/>\n";
       break;
     }
     case pattern::ShapeKind::kSector: {
@@ -104,8 +115,8 @@ void ShapeSvg(const pattern::Shape& s, const PlacedMarker& marker, std::ostrings
       const double a0 = s.start_angle_rad;
       const double a1 = s.start_angle_rad + sweep;
       std::ostringstream d;
-      d << "M" << at(ro, a0) << " A" << Num(MmFromM(ro)) << "," << Num(MmFromM(ro)) << " 0 " << large
-        << " 0 " << at(ro, a1);
+      d << "M" << at(ro, a0) << " A" << Num(MmFromM(ro)) << "," << Num(MmFromM(ro)) << " 0 "
+        << large << " 0 " << at(ro, a1);
       if (ri > 0.0) {
         d << " L" << at(ri, a1) << " A" << Num(MmFromM(ri)) << "," << Num(MmFromM(ri)) << " 0 "
           << large << " 1 " << at(ri, a0) << " Z";
@@ -214,18 +225,21 @@ std::vector<SheetPage> BuildMarkerSheet(const MarkerSheetOptions& o) {
     PlacedMarker m = std::move(markers[k]);
     const int col = slot % cols;
     const int row = slot / cols;
-    const Eigen::Vector2d top_left(o.page_margin_mm + col * cell_w, o.page_margin_mm + row * cell_h);
+    const Eigen::Vector2d top_left(o.page_margin_mm + col * cell_w,
+                                   o.page_margin_mm + row * cell_h);
     // Marker origin: its extent's top-left (min x, max y) goes to top_left.
     m.centre_mm = {top_left.x() - 1000.0 * m.pattern.extent_min().x(),
                    top_left.y() + 1000.0 * m.pattern.extent_max().y()};
-    m.label_mm = {top_left.x() + extent_mm.x() / 2.0, top_left.y() + extent_mm.y() + 0.75 * o.label_height_mm};
+    m.label_mm = {top_left.x() + extent_mm.x() / 2.0,
+                  top_left.y() + extent_mm.y() + 0.75 * o.label_height_mm};
     pages.back().markers.push_back(std::move(m));
   }
   return pages;
 }
 
 Eigen::Vector2d MarkerToPageMm(const PlacedMarker& marker, const Eigen::Vector2d& marker_m) {
-  return {marker.centre_mm.x() + MmFromM(marker_m.x()), marker.centre_mm.y() - MmFromM(marker_m.y())};
+  return {marker.centre_mm.x() + MmFromM(marker_m.x()),
+          marker.centre_mm.y() - MmFromM(marker_m.y())};
 }
 
 bool PrintsInk(double reflectance) { return reflectance <= 0.5; }
@@ -257,11 +271,11 @@ std::vector<SheetText> SheetTexts(const SheetPage& page) {
 std::string SheetPageSvg(const SheetPage& page) {
   std::ostringstream svg;
   svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Num(page.width_mm) << "mm\" height=\""
-      << Num(page.height_mm) << "mm\" viewBox=\"0 0 " << Num(page.width_mm) << " " << Num(page.height_mm)
-      << "\" stroke=\"none\">\n"
-      << "<rect x=\"0\" y=\"0\" width=\"" << Num(page.width_mm) << "\" height=\"" << Num(page.height_mm)
-      << "\" fill=\"#ffffff\"/>\n";
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Num(page.width_mm)
+      << "mm\" height=\"" << Num(page.height_mm) << "mm\" viewBox=\"0 0 " << Num(page.width_mm)
+      << " " << Num(page.height_mm) << "\" stroke=\"none\">\n"
+      << "<rect x=\"0\" y=\"0\" width=\"" << Num(page.width_mm) << "\" height=\""
+      << Num(page.height_mm) << "\" fill=\"#ffffff\"/>\n";
   for (const PlacedMarker& m : page.markers) {
     svg << "<g id=\"marker_" << m.id << "\">\n";
     const Eigen::Vector2d lo = m.pattern.extent_min();
@@ -294,7 +308,10 @@ std::vector<int> ParseIdList(const std::string& text) {
   std::stringstream parts(text);
   std::string part;
   const auto number = [&](const std::string& s) {
-    Require(!s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }) && s.size() <= 6,
+    Require(!s.empty() &&
+                std::all_of(s.begin(), s.end(),
+                            [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }) &&
+                s.size() <= 6,
             "ids: '" + text + "' is not a list like 5-8 or 3,7,9-11");
     return std::stoi(s);
   };
@@ -306,7 +323,8 @@ std::vector<int> ParseIdList(const std::string& text) {
     }
     const int lo = number(part.substr(0, dash));
     const int hi = number(part.substr(dash + 1));
-    Require(lo <= hi && hi - lo < 10000, "ids: range '" + part + "' must go upwards (at most 10000 ids)");
+    Require(lo <= hi && hi - lo < 10000,
+            "ids: range '" + part + "' must go upwards (at most 10000 ids)");
     for (int id = lo; id <= hi; ++id) ids.push_back(id);
   }
   Require(!ids.empty(), "ids: '" + text + "' names no id");

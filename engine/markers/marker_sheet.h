@@ -28,23 +28,23 @@ MarkerPatternResult MarkerPattern(MarkerType type, int id, double size_mm);
 
 struct MarkerSheetOptions {
   MarkerType type = MarkerType::kArtmBinocular;  // which marker
-  std::vector<int> ids;              // one marker per id, in this order
-  double size_mm = 60.0;             // outer side of the marker's dark square, mm
-  double page_width_mm = 210.0;      // A4 portrait
+  std::vector<int> ids;                          // one marker per id, in this order
+  double size_mm = 60.0;                         // outer side of the marker's dark square, mm
+  double page_width_mm = 210.0;                  // A4 portrait
   double page_height_mm = 297.0;
-  double page_margin_mm = 12.0;      // printers do not print to the edge
-  double gap_mm = 10.0;              // between neighbouring markers (their light margins apart)
-  double label_height_mm = 6.0;      // room under each marker for its id
-  double ruler_length_mm = 100.0;    // scale-check ruler on every page
+  double page_margin_mm = 12.0;    // printers do not print to the edge
+  double gap_mm = 10.0;            // between neighbouring markers (their light margins apart)
+  double label_height_mm = 6.0;    // room under each marker for its id
+  double ruler_length_mm = 100.0;  // scale-check ruler on every page
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 struct PlacedMarker {
   int id = 0;
-  pattern::PlanarPattern pattern;  // nominal geometry, marker frame, metres
+  pattern::PlanarPattern pattern;                       // nominal geometry, marker frame, metres
   Eigen::Vector2d centre_mm = Eigen::Vector2d::Zero();  // marker origin on the page, mm
-  std::string label;               // "ARTM id 5 · 60.0 mm"
+  std::string label;                                    // "ARTM id 5 · 60.0 mm"
   Eigen::Vector2d label_mm = Eigen::Vector2d::Zero();   // label anchor (centre of baseline)
 };
 
@@ -74,11 +74,11 @@ inline constexpr double kSheetStrokeMm = 0.15;  // ruler line width
 // The ruler: its line first, then one tick per mm (3 mm every 10, 2 mm every 5, else 1 mm).
 std::vector<SheetLine> SheetRulerLines(const SheetPage& page);
 
-struct SheetText {  // black sans-serif text, page mm
+struct SheetText {                                      // black sans-serif text, page mm
   Eigen::Vector2d anchor_mm = Eigen::Vector2d::Zero();  // baseline point
   double size_mm = 0.0;                                 // font size (em height)
-  bool centred = false;                                 // anchor at the baseline's centre, else left
-  std::string text;                                     // UTF-8
+  bool centred = false;  // anchor at the baseline's centre, else left
+  std::string text;      // UTF-8
 };
 // Marker labels, ruler numbers (every 10 mm) and the footer, in this order.
 std::vector<SheetText> SheetTexts(const SheetPage& page);

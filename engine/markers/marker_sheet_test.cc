@@ -46,7 +46,8 @@ TEST(MarkerSheetTest, ArtmSheetIsAtExactScaleWithLabelsAndRuler) {
     }
   }
   const std::string svg = SheetPageSvg(page);
-  EXPECT_NE(svg.find("width=\"210mm\" height=\"297mm\" viewBox=\"0 0 210 297\""), std::string::npos);
+  EXPECT_NE(svg.find("width=\"210mm\" height=\"297mm\" viewBox=\"0 0 210 297\""),
+            std::string::npos);
   EXPECT_NE(svg.find("ARTM id 7"), std::string::npos);
   // Outer square of the first marker: 60 mm wide, at its centre on the page (y flipped).
   const Eigen::Vector2d c = page.markers[0].centre_mm;
@@ -58,7 +59,8 @@ TEST(MarkerSheetTest, ArtmSheetIsAtExactScaleWithLabelsAndRuler) {
   ruler << "x2=\"" << page.ruler_start_mm.x() + 100.0 << "\"";
   EXPECT_NE(svg.find(ruler.str()), std::string::npos);
   std::size_t lines = 0;
-  for (std::size_t p = svg.find("<line"); p != std::string::npos; p = svg.find("<line", p + 1)) ++lines;
+  for (std::size_t p = svg.find("<line"); p != std::string::npos; p = svg.find("<line", p + 1))
+    ++lines;
   EXPECT_EQ(lines, 102u);
 }
 

@@ -15,8 +15,8 @@
 
 namespace waymark::markers {
 
-inline Image8 Draw(const pattern::PlanarPattern& p, const CameraModel& camera, const Pose& camera_from_marker,
-            double noise_dn, std::uint64_t seed) {
+inline Image8 Draw(const pattern::PlanarPattern& p, const CameraModel& camera,
+                   const Pose& camera_from_marker, double noise_dn, std::uint64_t seed) {
   Image8 image(camera.width(), camera.height());
   const Pose marker_from_camera = camera_from_marker.inverse();
   const Eigen::Vector3d origin = marker_from_camera.translation();

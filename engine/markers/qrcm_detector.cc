@@ -32,7 +32,8 @@ double Area(const std::vector<Eigen::Vector2d>& v) {
 
 // Sutherland–Hodgman: `subject` (any simple polygon) clipped by the convex `clip` (counter-
 // clockwise in its own axes, i.e. positive Area()). The area of the result is exact.
-std::vector<Eigen::Vector2d> Clip(std::vector<Eigen::Vector2d> subject, const std::vector<Eigen::Vector2d>& clip) {
+std::vector<Eigen::Vector2d> Clip(std::vector<Eigen::Vector2d> subject,
+                                  const std::vector<Eigen::Vector2d>& clip) {
   for (std::size_t e = 0; e < clip.size() && !subject.empty(); ++e) {
     const Eigen::Vector2d a = clip[e];
     const Eigen::Vector2d b = clip[(e + 1) % clip.size()];
@@ -82,7 +83,8 @@ std::string DecodeQr(const cv::Mat& gray) {
   zbar::zbar_image_scanner_set_config(scanner, zbar::ZBAR_QRCODE, zbar::ZBAR_CFG_ENABLE, 1);
   zbar::zbar_image_t* image = zbar::zbar_image_create();
   zbar::zbar_image_set_format(image, zbar_fourcc('Y', '8', '0', '0'));
-  zbar::zbar_image_set_size(image, static_cast<unsigned>(gray.cols), static_cast<unsigned>(gray.rows));
+  zbar::zbar_image_set_size(image, static_cast<unsigned>(gray.cols),
+                            static_cast<unsigned>(gray.rows));
   const cv::Mat continuous = gray.isContinuous() ? gray : gray.clone();
   zbar::zbar_image_set_data(image, continuous.data, continuous.total(), nullptr);
   std::string text;
@@ -111,7 +113,8 @@ std::optional<Eigen::Vector2d> TileCentre(const std::vector<cv::Point>& hole, co
   const double fx = camera.intrinsics().fx;
   std::vector<std::size_t> vertex;
   for (const cv::Point& v : approx) {
-    vertex.push_back(static_cast<std::size_t>(std::find(hole.begin(), hole.end(), v) - hole.begin()));
+    vertex.push_back(
+        static_cast<std::size_t>(std::find(hole.begin(), hole.end(), v) - hole.begin()));
   }
   const std::size_t n = hole.size();
   std::vector<std::pair<Eigen::Vector2d, double>> lines;  // unit normal, offset
@@ -139,7 +142,8 @@ std::optional<Eigen::Vector2d> TileCentre(const std::vector<cv::Point>& hole, co
     mean /= static_cast<double>(side.size());
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
     for (const auto& p : side) cov += (p - mean) * (p - mean).transpose();
-    const Eigen::Vector2d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvectors().col(0);
+    const Eigen::Vector2d normal =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvectors().col(0);
     double offset = normal.dot(mean);
     offset += normal.dot(mean_all) > offset ? 0.5 : -0.5;  // half a pixel towards the inside
     // The threshold contour is biased by the local window mean (the border and the gaps between
@@ -152,7 +156,8 @@ std::optional<Eigen::Vector2d> TileCentre(const std::vector<cv::Point>& hole, co
       for (int k = 0; k < 13; ++k) {
         const Eigen::Vector2d q = foot + (k - 6) * 0.5 * normal;
         const Eigen::Vector2d raw = camera.PixelFromNormalized(camera.Distort(q / fx));
-        if (raw.x() < 1 || raw.y() < 1 || raw.x() > camera.width() - 2 || raw.y() > camera.height() - 2) {
+        if (raw.x() < 1 || raw.y() < 1 || raw.x() > camera.width() - 2 ||
+            raw.y() > camera.height() - 2) {
           profile[0] = -1;
           break;
         }
@@ -171,7 +176,8 @@ std::optional<Eigen::Vector2d> TileCentre(const std::vector<cv::Point>& hole, co
       // The crossing nearest the profile's middle.
       double best = 1e9;
       for (int k = 0; k < 12; ++k) {
-        if ((profile[k] - half) * (profile[k + 1] - half) > 0 || profile[k] == profile[k + 1]) continue;
+        if ((profile[k] - half) * (profile[k + 1] - half) > 0 || profile[k] == profile[k + 1])
+          continue;
         const double t = k + (half - profile[k]) / (profile[k + 1] - profile[k]);
         if (std::abs(t - 6.0) < std::abs(best - 6.0)) best = t;
       }
@@ -184,7 +190,8 @@ std::optional<Eigen::Vector2d> TileCentre(const std::vector<cv::Point>& hole, co
       m2 /= static_cast<double>(edge.size());
       Eigen::Matrix2d c2 = Eigen::Matrix2d::Zero();
       for (const auto& p : edge) c2 += (p - m2) * (p - m2).transpose();
-      const Eigen::Vector2d n2 = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(c2).eigenvectors().col(0);
+      const Eigen::Vector2d n2 =
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(c2).eigenvectors().col(0);
       lines.emplace_back(n2, n2.dot(m2));
     } else {
       lines.emplace_back(normal, offset);
@@ -244,8 +251,9 @@ double Rectangularity(const std::vector<Eigen::Vector2d>& outline) {
   const double a3 = 4.0 * half_a * half_b;
   const auto rd_at = [&](const Eigen::Vector2d& u) {
     const Eigen::Vector2d v(-u.y(), u.x());
-    const std::vector<Eigen::Vector2d> rect = {c - half_a * u - half_b * v, c + half_a * u - half_b * v,
-                                               c + half_a * u + half_b * v, c - half_a * u + half_b * v};
+    const std::vector<Eigen::Vector2d> rect = {
+        c - half_a * u - half_b * v, c + half_a * u - half_b * v, c + half_a * u + half_b * v,
+        c - half_a * u + half_b * v};
     const double a2 = std::abs(Area(Clip(region, rect)));
     return 1.0 - ((a1 - a2) + (a3 - a2)) / a3;  // Eq. 72
   };
@@ -263,11 +271,13 @@ std::vector<std::string> QrcmDetectorOptions::Validate() const {
   std::vector<std::string> problems;
   const ProblemCollector check{problems};
   check(marker_size_mm > 0.0, "marker_size_mm", marker_size_mm, "must be > 0");
-  for (const int id : ids) check(id >= 0 && id <= pattern::kQrcmMaxId, "ids", id, "must be in [0, 99999]");
+  for (const int id : ids)
+    check(id >= 0 && id <= pattern::kQrcmMaxId, "ids", id, "must be in [0, 99999]");
   check(min_area_px >= 100.0, "min_area_px", min_area_px, "must be >= 100");
   check(max_area_fraction > 0.0 && max_area_fraction <= 1.0, "max_area_fraction", max_area_fraction,
         "must be in (0, 1]");
-  check(min_convexity > 0.0 && min_convexity <= 1.0, "min_convexity", min_convexity, "must be in (0, 1]");
+  check(min_convexity > 0.0 && min_convexity <= 1.0, "min_convexity", min_convexity,
+        "must be in (0, 1]");
   check(min_rectangularity > 0.0 && min_rectangularity <= 1.0, "min_rectangularity",
         min_rectangularity, "must be in (0, 1]");
   check(threshold_window_px == 0 || (threshold_window_px >= 3 && threshold_window_px % 2 == 1),
@@ -286,7 +296,11 @@ MarkerLayout QrcmDetector::Layout(int id) const {
   l.id = id;
   l.size_m = MFromMm(options_.marker_size_mm);
   const double a = pattern::kQrcmCornerOffsetFraction * l.size_m;
-  l.points = {{"ref", {-a, -a}}, {"x_axis", {a, -a}}, {"y_axis", {-a, a}}, {"diag", {a, a}}, {"code", {0.0, 0.0}}};
+  l.points = {{"ref", {-a, -a}},
+              {"x_axis", {a, -a}},
+              {"y_axis", {-a, a}},
+              {"diag", {a, a}},
+              {"code", {0.0, 0.0}}};
   return l;
 }
 
@@ -309,7 +323,9 @@ ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& cam
     for (const cv::Point& p : contour) outline.emplace_back(p.x, p.y);
     const cv::Rect box = cv::boundingRect(contour);
     const Eigen::Vector2d centre(box.x + box.width / 2.0, box.y + box.height / 2.0);
-    const auto reject = [&](std::string reason) { out.rejected.push_back({centre, outline, std::move(reason)}); };
+    const auto reject = [&](std::string reason) {
+      out.rejected.push_back({centre, outline, std::move(reason)});
+    };
     if (a1 > max_area) {
       reject("area " + Fixed(a1, 0) + " px² above " + Fixed(max_area, 0));
       continue;
@@ -323,7 +339,8 @@ ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& cam
     }
     const double rectangularity = Rectangularity(outline);  // Eq. 72
     if (rectangularity < options_.min_rectangularity) {
-      reject("rectangularity " + Fixed(rectangularity, 2) + " below " + Fixed(options_.min_rectangularity, 2));
+      reject("rectangularity " + Fixed(rectangularity, 2) + " below " +
+             Fixed(options_.min_rectangularity, 2));
       continue;
     }
     // The QR codes sit on the light tiles, the holes of the dark square. Each tile is decoded on
@@ -331,15 +348,16 @@ ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& cam
     // a white border is added, so the symbol has a full quiet zone; small symbols are upsampled.
     std::map<std::string, std::vector<Eigen::Vector2d>> decoded;
     std::vector<std::string> unknown;
-    for (int child = hierarchy[ci][2]; child >= 0; child = hierarchy[static_cast<std::size_t>(child)][0]) {
+    for (int child = hierarchy[ci][2]; child >= 0;
+         child = hierarchy[static_cast<std::size_t>(child)][0]) {
       const std::vector<cv::Point>& hole = contours[static_cast<std::size_t>(child)];
       if (cv::contourArea(hole) < 0.02 * a1) continue;
       const cv::Rect hole_box = cv::boundingRect(hole) & cv::Rect(0, 0, image.width, image.height);
       if (hole_box.width < 8 || hole_box.height < 8) continue;
       cv::Mat tile = gray(hole_box).clone();
       cv::Mat mask = cv::Mat::zeros(hole_box.size(), CV_8UC1);
-      cv::drawContours(mask, contours, child, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0,
-                       cv::Point(-hole_box.x, -hole_box.y));
+      cv::drawContours(mask, contours, child, cv::Scalar(255), cv::FILLED, cv::LINE_8,
+                       cv::noArray(), 0, cv::Point(-hole_box.x, -hole_box.y));
       // The hole's contour runs on the dark square's boundary pixels: keep only the inside.
       cv::erode(mask, mask, cv::Mat(), cv::Point(-1, -1), 1);
       // Paper white: the 90th percentile of the tile (most of a QR tile is light quiet zone).
@@ -350,14 +368,17 @@ ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& cam
         }
       }
       if (values.size() < 16) continue;
-      std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() * 9 / 10), values.end());
+      std::nth_element(values.begin(),
+                       values.begin() + static_cast<std::ptrdiff_t>(values.size() * 9 / 10),
+                       values.end());
       const double paper = values[values.size() * 9 / 10];
       tile.setTo(cv::Scalar(paper), ~mask);
       const double scale = hole_box.width < 120 ? 3.0 : 1.0;
       cv::Mat big;
       cv::resize(tile, big, cv::Size(), scale, scale, cv::INTER_CUBIC);
       const int border = static_cast<int>(big.cols / 4);
-      cv::copyMakeBorder(big, big, border, border, border, border, cv::BORDER_CONSTANT, cv::Scalar(paper));
+      cv::copyMakeBorder(big, big, border, border, border, border, cv::BORDER_CONSTANT,
+                         cv::Scalar(paper));
       const std::string text = DecodeQr(big);
       if (text.empty()) continue;
       const auto tile_centre = TileCentre(hole, image, camera);
@@ -388,7 +409,8 @@ ImageDetections QrcmDetector::Detect(const Image8& image, const CameraModel& cam
       reject("CodeX text '" + id_text + "' is not a marker id");
       continue;
     }
-    if (!options_.ids.empty() && std::find(options_.ids.begin(), options_.ids.end(), id) == options_.ids.end()) {
+    if (!options_.ids.empty() &&
+        std::find(options_.ids.begin(), options_.ids.end(), id) == options_.ids.end()) {
       reject("id " + std::to_string(id) + " not among the expected ids");
       continue;
     }

@@ -21,14 +21,14 @@
 namespace waymark::markers {
 
 struct QrcmDetectorOptions {
-  double marker_size_mm = 60.0;       // outer side of the dark square, mm
-  std::vector<int> ids;               // expected ids; empty: any id 0..kQrcmMaxId
-  double min_area_px = 2500.0;        // A_min of the dark square region, px²
-  double max_area_fraction = 0.5;     // A_max as a fraction of the image area
-  double min_convexity = 0.9;         // Eq. 70: C = A1 / A_convex
-  double min_rectangularity = 0.75;   // Eq. 72: R_D (1 for a perfect rectangle)
-  int threshold_window_px = 0;        // adaptive threshold window (odd); 0: image min side / 8
-  double threshold_offset_dn = 8.0;   // a pixel is dark when this far below its window's mean
+  double marker_size_mm = 60.0;      // outer side of the dark square, mm
+  std::vector<int> ids;              // expected ids; empty: any id 0..kQrcmMaxId
+  double min_area_px = 2500.0;       // A_min of the dark square region, px²
+  double max_area_fraction = 0.5;    // A_max as a fraction of the image area
+  double min_convexity = 0.9;        // Eq. 70: C = A1 / A_convex
+  double min_rectangularity = 0.75;  // Eq. 72: R_D (1 for a perfect rectangle)
+  int threshold_window_px = 0;       // adaptive threshold window (odd); 0: image min side / 8
+  double threshold_offset_dn = 8.0;  // a pixel is dark when this far below its window's mean
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };

@@ -13,7 +13,9 @@
 namespace waymark::markers {
 namespace {
 
-CameraModel Camera() { return CameraModel(480, 400, {1000.0, 1000.0, 240.0, 200.0, 0.0}, {-0.05, 0.0, 0.0, 0.0, 0.0}); }
+CameraModel Camera() {
+  return CameraModel(480, 400, {1000.0, 1000.0, 240.0, 200.0, 0.0}, {-0.05, 0.0, 0.0, 0.0, 0.0});
+}
 
 Pose Looking(double tilt_deg, double spin_deg) {
   Vector6d p;
@@ -58,11 +60,13 @@ TEST(QrcmDetectorTest, DecodesTheFiveCodesAndLocatesTheirCentres) {
       if (!d.markers[0].points_px[k]) continue;
       ++located;
       const Eigen::Vector2d& xy = layout.points[k].position_m;
-      const Eigen::Vector2d expected = *camera.Project(truth * Eigen::Vector3d(xy.x(), xy.y(), 0.0));
+      const Eigen::Vector2d expected =
+          *camera.Project(truth * Eigen::Vector3d(xy.x(), xy.y(), 0.0));
       // Tile centres from four fitted lines (~25 px sides) on drawn images without blur: the
       // line offsets carry the threshold contour's quantisation (< 0.5 px), which cancels
       // between opposite sides; 0.3 px.
-      std::cout << layout.points[k].name << " error " << (*d.markers[0].points_px[k] - expected).norm() << " px\n";
+      std::cout << layout.points[k].name << " error "
+                << (*d.markers[0].points_px[k] - expected).norm() << " px\n";
       EXPECT_LT((*d.markers[0].points_px[k] - expected).norm(), 0.3) << layout.points[k].name;
     }
     EXPECT_GE(located, 4) << "spin " << spin;
@@ -74,7 +78,8 @@ TEST(QrcmDetectorTest, UnexpectedIdIsRejectedAndNamed) {
   const CameraModel camera = Camera();
   QrcmDetectorOptions o = Options();
   o.ids = {1, 2};
-  const ImageDetections d = QrcmDetector(o).Detect(Draw(Marker(42), camera, Looking(0.0, 10.0), 1.0, 3), camera);
+  const ImageDetections d =
+      QrcmDetector(o).Detect(Draw(Marker(42), camera, Looking(0.0, 10.0), 1.0, 3), camera);
   EXPECT_TRUE(d.markers.empty());
   ASSERT_FALSE(d.rejected.empty());
   bool named = false;
@@ -87,10 +92,12 @@ TEST(QrcmDetectorTest, HiddenCodeXIsRejectedNotGuessed) {
   pattern::PlanarPattern covered = Marker(42);
   covered.Add(pattern::Rectangle({-0.008, -0.008}, {0.008, 0.008}, 0.85));  // label over CodeX
   covered.Prepare();
-  const ImageDetections d = QrcmDetector(Options()).Detect(Draw(covered, camera, Looking(0.0, 10.0), 1.0, 4), camera);
+  const ImageDetections d =
+      QrcmDetector(Options()).Detect(Draw(covered, camera, Looking(0.0, 10.0), 1.0, 4), camera);
   EXPECT_TRUE(d.markers.empty());
   bool named = false;
-  for (const auto& r : d.rejected) named = named || r.reason.find("CodeX unreadable") != std::string::npos;
+  for (const auto& r : d.rejected)
+    named = named || r.reason.find("CodeX unreadable") != std::string::npos;
   EXPECT_TRUE(named);
 }
 

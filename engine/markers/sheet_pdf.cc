@@ -24,12 +24,12 @@ std::string Num(double v) {
 
 // Helvetica advance widths (Adobe AFM, 1/1000 em) of the printable ASCII characters 32..126.
 constexpr int kHelveticaWidths[95] = {
-    278, 278, 355, 556, 556, 889, 667, 191, 333, 333, 389, 584, 278, 333, 278, 278,  // ' '../
-    556, 556, 556, 556, 556, 556, 556, 556, 556, 556, 278, 278, 584, 584, 584, 556,  // 0..?
+    278,  278, 355, 556, 556, 889, 667, 191, 333, 333, 389, 584, 278, 333, 278, 278,  // ' '../
+    556,  556, 556, 556, 556, 556, 556, 556, 556, 556, 278, 278, 584, 584, 584, 556,  // 0..?
     1015, 667, 667, 722, 722, 667, 611, 778, 722, 278, 500, 667, 556, 833, 722, 778,  // @..O
-    667, 778, 722, 667, 611, 722, 667, 944, 667, 667, 611, 278, 278, 278, 469, 556,   // P.._
-    333, 556, 556, 500, 556, 556, 278, 556, 556, 222, 222, 500, 222, 833, 556, 556,   // `..o
-    556, 556, 333, 500, 278, 556, 500, 722, 500, 500, 500, 334, 260, 334, 584};       // p..~
+    667,  778, 722, 667, 611, 722, 667, 944, 667, 667, 611, 278, 278, 278, 469, 556,  // P.._
+    333,  556, 556, 500, 556, 556, 278, 556, 556, 222, 222, 500, 222, 833, 556, 556,  // `..o
+    556,  556, 333, 500, 278, 556, 500, 722, 500, 500, 500, 334, 260, 334, 584};      // p..~
 
 // Decodes UTF-8 into WinAnsi bytes (U+0000..U+00FF kept, the rest '?').
 std::string WinAnsi(const std::string& utf8) {
@@ -44,7 +44,8 @@ std::string WinAnsi(const std::string& utf8) {
     int extra = b >= 0xf0 ? 3 : (b >= 0xe0 ? 2 : (b >= 0xc0 ? 1 : 0));
     unsigned code = extra == 1 ? (b & 0x1fu) : (extra == 2 ? (b & 0x0fu) : (b & 0x07u));
     ++i;
-    for (; extra > 0 && i < utf8.size(); --extra, ++i) code = (code << 6) | (static_cast<unsigned char>(utf8[i]) & 0x3fu);
+    for (; extra > 0 && i < utf8.size(); --extra, ++i)
+      code = (code << 6) | (static_cast<unsigned char>(utf8[i]) & 0x3fu);
     out += code >= 0xa0 && code <= 0xff ? static_cast<char>(code) : '?';
   }
   return out;
@@ -103,11 +104,13 @@ void Arc(PageContent& pdf, const PlacedMarker& m, const Eigen::Vector2d& c, doub
     const Eigen::Vector2d p0 = c + r * u0;
     const Eigen::Vector2d p1 = c + r * u1;
     pdf.CurveTo(MarkerToPageMm(m, p0 + k * Eigen::Vector2d(-u0.y(), u0.x())),
-                MarkerToPageMm(m, p1 - k * Eigen::Vector2d(-u1.y(), u1.x())), MarkerToPageMm(m, p1));
+                MarkerToPageMm(m, p1 - k * Eigen::Vector2d(-u1.y(), u1.x())),
+                MarkerToPageMm(m, p1));
   }
 }
 
-void FullCircle(PageContent& pdf, const PlacedMarker& m, const Eigen::Vector2d& c, double r, double direction) {
+void FullCircle(PageContent& pdf, const PlacedMarker& m, const Eigen::Vector2d& c, double r,
+                double direction) {
   pdf.MoveTo(MarkerToPageMm(m, c + Eigen::Vector2d(r, 0.0)));
   Arc(pdf, m, c, r, 0.0, direction * 2.0 * kPi);
   pdf.raw() << "h\n";
@@ -142,7 +145,9 @@ void ShapePdf(const pattern::Shape& s, const PlacedMarker& m, PageContent& pdf) 
       if (sweep <= 0.0) sweep += 2.0 * kPi;
       const double a0 = s.start_angle_rad;
       const double a1 = a0 + sweep;
-      const auto at = [&](double r, double a) -> Eigen::Vector2d { return s.center + r * Eigen::Vector2d(std::cos(a), std::sin(a)); };
+      const auto at = [&](double r, double a) -> Eigen::Vector2d {
+        return s.center + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+      };
       pdf.MoveTo(MarkerToPageMm(m, at(s.radius_m, a0)));
       Arc(pdf, m, s.center, s.radius_m, a0, sweep);
       if (s.inner_radius_m > 0.0) {
@@ -214,18 +219,21 @@ std::string SheetPdf(const std::vector<SheetPage>& pages) {
   std::vector<std::string> objects(static_cast<std::size_t>(count) + 1);
   objects[1] = "<< /Type /Catalog /Pages 2 0 R >>";
   std::string kids;
-  for (std::size_t k = 0; k < pages.size(); ++k) kids += (k ? " " : "") + std::to_string(4 + 2 * k) + " 0 R";
-  objects[2] = "<< /Type /Pages /Kids [" + kids + "] /Count " + std::to_string(pages.size()) + " >>";
+  for (std::size_t k = 0; k < pages.size(); ++k)
+    kids += (k ? " " : "") + std::to_string(4 + 2 * k) + " 0 R";
+  objects[2] =
+      "<< /Type /Pages /Kids [" + kids + "] /Count " + std::to_string(pages.size()) + " >>";
   objects[3] = "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica /Encoding /WinAnsiEncoding >>";
   for (std::size_t k = 0; k < pages.size(); ++k) {
     const SheetPage& page = pages[k];
     const std::size_t page_obj = 4 + 2 * k;
-    objects[page_obj] = "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + Num(page.width_mm * kPtPerMm) +
-                        " " + Num(page.height_mm * kPtPerMm) +
+    objects[page_obj] = "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " +
+                        Num(page.width_mm * kPtPerMm) + " " + Num(page.height_mm * kPtPerMm) +
                         "] /Resources << /Font << /F1 3 0 R >> >> /Contents " +
                         std::to_string(page_obj + 1) + " 0 R >>";
     const std::string stream = PageStream(page);
-    objects[page_obj + 1] = "<< /Length " + std::to_string(stream.size()) + " >>\nstream\n" + stream + "\nendstream";
+    objects[page_obj + 1] =
+        "<< /Length " + std::to_string(stream.size()) + " >>\nstream\n" + stream + "\nendstream";
   }
   // A binary comment after the header tells transfer tools the file is not plain text.
   std::string pdf = "%PDF-1.4\n%\xe2\xe3\xcf\xd3\n";

@@ -57,7 +57,8 @@ std::size_t Count(const std::string& text, const std::string& what) {
 // The content streams in page order: every stream's /Length must equal its byte count.
 std::vector<std::string> Streams(const std::string& pdf) {
   std::vector<std::string> streams;
-  for (std::size_t p = pdf.find("/Length "); p != std::string::npos; p = pdf.find("/Length ", p + 1)) {
+  for (std::size_t p = pdf.find("/Length "); p != std::string::npos;
+       p = pdf.find("/Length ", p + 1)) {
     const std::size_t length = std::stoul(pdf.substr(p + 8));
     const std::size_t begin = pdf.find("stream\n", p) + 7;
     const std::size_t end = pdf.find("\nendstream", begin);
@@ -216,9 +217,11 @@ TEST(SheetPdfTest, CirclesRingsAndSectorsAreBezierArcsOnTheirCircles) {
         if (e0 > 2e-4 || e3 > 2e-4) continue;
         found = true;
         EXPECT_LE(std::abs((mid - centres[k]).norm() - radii[k]), 2.8e-4 * radii[k] + 2e-4);
-        EXPECT_LE((p3 - p0).norm(), std::sqrt(2.0) * radii[k] + 2e-4) << "arc longer than 90 degrees";
+        EXPECT_LE((p3 - p0).norm(), std::sqrt(2.0) * radii[k] + 2e-4)
+            << "arc longer than 90 degrees";
       }
-      EXPECT_TRUE(found) << "curve ending at " << p3.transpose() << " is on no circle of the pattern";
+      EXPECT_TRUE(found) << "curve ending at " << p3.transpose()
+                         << " is on no circle of the pattern";
       ++arcs;
       current = p3;
     }

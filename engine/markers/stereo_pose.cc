@@ -57,13 +57,14 @@ std::vector<int> AxisRectangle(const MarkerLayout& layout) {
     }
     corners.push_back(best);
   }
-  const auto pos = [&](int k) { return layout.points[static_cast<std::size_t>(corners[k])].position_m; };
+  const auto pos = [&](int k) {
+    return layout.points[static_cast<std::size_t>(corners[k])].position_m;
+  };
   const double tol = 1e-9 + 1e-6 * layout.size_m;
-  const bool rectangle = std::abs(pos(0).y() - pos(1).y()) < tol &&
-                         std::abs(pos(3).y() - pos(2).y()) < tol &&
-                         std::abs(pos(0).x() - pos(3).x()) < tol &&
-                         std::abs(pos(1).x() - pos(2).x()) < tol && pos(1).x() > pos(0).x() + tol &&
-                         pos(3).y() > pos(0).y() + tol;
+  const bool rectangle =
+      std::abs(pos(0).y() - pos(1).y()) < tol && std::abs(pos(3).y() - pos(2).y()) < tol &&
+      std::abs(pos(0).x() - pos(3).x()) < tol && std::abs(pos(1).x() - pos(2).x()) < tol &&
+      pos(1).x() > pos(0).x() + tol && pos(3).y() > pos(0).y() + tol;
   if (!rectangle) return {};
   return corners;
 }
@@ -143,8 +144,8 @@ MarkerFrameEstimate RigidFrame(const MarkerLayout& layout,
 
 // Residual vector (2 per point) of raw pixels against the projection of the posed layout.
 bool Residuals(const CameraModel& camera, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
-               const std::vector<Eigen::Vector3d>& object, const std::vector<Eigen::Vector2d>& image,
-               Eigen::VectorXd& residual) {
+               const std::vector<Eigen::Vector3d>& object,
+               const std::vector<Eigen::Vector2d>& image, Eigen::VectorXd& residual) {
   residual.resize(static_cast<Eigen::Index>(2 * object.size()));
   for (std::size_t i = 0; i < object.size(); ++i) {
     const auto projected = camera.Project(r * object[i] + t);
@@ -232,7 +233,8 @@ StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& f
       if (!l || !r) continue;
       const double epipolar = rig.EpipolarDistancePx(*l, *r);
       if (!(epipolar <= options.max_epipolar_px)) {
-        dropped.push_back(layout.points[i].name + " " + Fixed(epipolar, 2) + " px off its epipolar line");
+        dropped.push_back(layout.points[i].name + " " + Fixed(epipolar, 2) +
+                          " px off its epipolar line");
         continue;
       }
       const auto tri = rig.Triangulate(*l, *r);
@@ -257,9 +259,11 @@ StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& f
                                   std::to_string(options.min_points) + dropped_text});
       continue;
     }
-    const MarkerFrameEstimate frame = EstimateMarkerFrame(layout, pose.points_camera_m, options.method);
+    const MarkerFrameEstimate frame =
+        EstimateMarkerFrame(layout, pose.points_camera_m, options.method);
     if (!frame.camera_from_marker) {
-      out.rejected.push_back({Centre(left), left.outline_px, id_text + ": " + frame.failure + dropped_text});
+      out.rejected.push_back(
+          {Centre(left), left.outline_px, id_text + ": " + frame.failure + dropped_text});
       continue;
     }
     pose.camera_from_marker =
@@ -267,7 +271,8 @@ StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& f
     double sum2 = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!pose.points_camera_m[i]) continue;
-      const double d = (*pose.points_camera_m[i] - pose.camera_from_marker * OnPlane(layout.points[i])).norm();
+      const double d =
+          (*pose.points_camera_m[i] - pose.camera_from_marker * OnPlane(layout.points[i])).norm();
       pose.fit_residual_m[i] = d;
       sum2 += d * d;
     }
@@ -341,7 +346,10 @@ std::optional<MarkerPose3d> PoseFromImagePoints(
       const double h = k < 3 ? 1e-7 : 1e-7 * std::max(1.0, t.norm());
       Eigen::Vector3d rv2 = rv;
       Eigen::Vector3d t2 = t;
-      if (k < 3) rv2[k] += h; else t2[k - 3] += h;
+      if (k < 3)
+        rv2[k] += h;
+      else
+        t2[k - 3] += h;
       Eigen::VectorXd r2;
       if (!Residuals(camera, rotation_of(rv2), t2, object, image, r2)) return std::nullopt;
       jacobian.col(k) = (r2 - residual) / h;

@@ -9,11 +9,10 @@
 // Frames: camera_from_marker maps MCS_i to the left camera frame CCS (Frame::Camera() from
 // Frame::Marker(id)); points in metres.
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/frame_pair.h"
 #include "engine/camera/stereo_rig.h"
@@ -30,9 +29,9 @@ enum class FrameMethod {
 
 struct StereoPoseOptions {
   FrameMethod method = FrameMethod::kRigidFit;
-  double max_epipolar_px = 2.0;       // a matched point further from its epipolar line is dropped
-  double max_fit_rms_mm = 1.0;        // a marker whose layout fit is worse is rejected
-  int min_points = 3;                 // fewest triangulated layout points for a pose
+  double max_epipolar_px = 2.0;  // a matched point further from its epipolar line is dropped
+  double max_fit_rms_mm = 1.0;   // a marker whose layout fit is worse is rejected
+  int min_points = 3;            // fewest triangulated layout points for a pose
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -89,7 +88,8 @@ StereoDetections DetectStereo(const MarkerDetector& detector, const FramePair& f
 // ARTM-M (4.4.1): pose of each marker from its four corners in one image (PnP, Eq. 61–64).
 // Markers with fewer than four located points, or a PnP residual above the option, are left out.
 std::vector<MarkerPose3d> DetectMono(const MarkerDetector& detector, const Image8& image,
-                                     const CameraModel& camera, const MonoPoseOptions& options = {});
+                                     const CameraModel& camera,
+                                     const MonoPoseOptions& options = {});
 // The PnP step alone, on raw pixels of the layout points (nullopt: not located).
 std::optional<MarkerPose3d> PoseFromImagePoints(
     const MarkerLayout& layout, const std::vector<std::optional<Eigen::Vector2d>>& points_px,

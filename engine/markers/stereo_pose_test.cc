@@ -4,10 +4,10 @@
 // the poses are compared with the ground truth.
 #include "engine/markers/stereo_pose.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
-
-#include <gtest/gtest.h>
 
 #include "engine/core/random.h"
 #include "engine/core/units.h"
@@ -40,14 +40,17 @@ MarkerLayout SquareLayout(double size_m, bool with_centre) {
   l.type = MarkerType::kArtmBinocular;
   l.size_m = size_m;
   const double h = size_m / 2.0;
-  l.points = {{"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}}, {"corner_3", {-h, h}}};
+  l.points = {
+      {"corner_0", {-h, -h}}, {"corner_1", {h, -h}}, {"corner_2", {h, h}}, {"corner_3", {-h, h}}};
   if (with_centre) l.points.push_back({"centre", {0.0, 0.0}});
   return l;
 }
 
 StereoRig MakeRig() {
-  const CameraModel left(640, 512, {800.0, 800.0, 320.0, 256.0, 0.0}, {-0.1, 0.05, 0.0, 1e-4, -1e-4});
-  const CameraModel right(640, 512, {805.0, 803.0, 318.0, 259.0, 0.0}, {-0.09, 0.04, 0.0, 0.0, 1e-4});
+  const CameraModel left(640, 512, {800.0, 800.0, 320.0, 256.0, 0.0},
+                         {-0.1, 0.05, 0.0, 1e-4, -1e-4});
+  const CameraModel right(640, 512, {805.0, 803.0, 318.0, 259.0, 0.0},
+                          {-0.09, 0.04, 0.0, 0.0, 1e-4});
   // Right camera 120 mm to the right of the left one, verged 8 degrees towards it.
   Vector6d p;
   p << -120.0, 0.5, 1.0, 0.3, -8.0, 0.2;
@@ -60,13 +63,16 @@ Pose TrueMarker(int variant) {
   return Pose::FromXyzMmEulerDeg(p, Frame::Camera(), Frame::Marker(5));
 }
 
-Detection2d Project(const MarkerLayout& layout, const CameraModel& camera, const Pose& camera_from_x,
-                    const Pose& camera_from_marker, double sigma_px, Random& random) {
+Detection2d Project(const MarkerLayout& layout, const CameraModel& camera,
+                    const Pose& camera_from_x, const Pose& camera_from_marker, double sigma_px,
+                    Random& random) {
   Detection2d d;
   d.type = layout.type;
   d.id = layout.id;
   for (const LayoutPoint& p : layout.points) {
-    const Eigen::Vector3d x = camera_from_x * (camera_from_marker * Eigen::Vector3d(p.position_m.x(), p.position_m.y(), 0.0));
+    const Eigen::Vector3d x =
+        camera_from_x *
+        (camera_from_marker * Eigen::Vector3d(p.position_m.x(), p.position_m.y(), 0.0));
     Eigen::Vector2d px = *camera.Project(x);
     px += sigma_px * Eigen::Vector2d(random.Normal(), random.Normal());
     d.points_px.push_back(px);
@@ -81,14 +87,15 @@ struct StereoCase {
   FramePair frames;
 };
 
-StereoCase MakeCase(const MarkerLayout& layout, const StereoRig& rig, const Pose& truth, double sigma_px,
-                    std::uint64_t seed) {
+StereoCase MakeCase(const MarkerLayout& layout, const StereoRig& rig, const Pose& truth,
+                    double sigma_px, std::uint64_t seed) {
   Random random(seed);
   StereoCase c{FakeDetector(layout), {}};
   MarkerLayout l = layout;
   l.id = 5;
   c.detector.by_fill_[1].markers.push_back(Project(l, rig.left(), Pose(), truth, sigma_px, random));
-  c.detector.by_fill_[2].markers.push_back(Project(l, rig.right(), rig.right_from_left(), truth, sigma_px, random));
+  c.detector.by_fill_[2].markers.push_back(
+      Project(l, rig.right(), rig.right_from_left(), truth, sigma_px, random));
   c.frames.left = Image8(4, 4, 1);
   c.frames.right = Image8(4, 4, 2);
   return c;
@@ -172,7 +179,8 @@ TEST(StereoPoseTest, PointOffItsEpipolarLineIsDroppedAndNamed) {
   const StereoDetections thesis = DetectStereo(c.detector, c.frames, rig, options);
   EXPECT_TRUE(thesis.markers.empty());
   ASSERT_EQ(thesis.rejected.size(), 1u);
-  EXPECT_NE(thesis.rejected[0].reason.find("corner_2 missing"), std::string::npos) << thesis.rejected[0].reason;
+  EXPECT_NE(thesis.rejected[0].reason.find("corner_2 missing"), std::string::npos)
+      << thesis.rejected[0].reason;
   EXPECT_NE(thesis.rejected[0].reason.find("epipolar"), std::string::npos);
 }
 
@@ -227,7 +235,8 @@ TEST(StereoPoseTest, OptionsValidateNamesEveryField) {
 TEST(StereoPoseTest, ThesisFrameNeedsAnAxisRectangle) {
   MarkerLayout triangle;
   triangle.size_m = 0.06;
-  triangle.points = {{"a", {0.0, 0.0}}, {"b", {0.03, 0.0}}, {"c", {0.0, 0.03}}, {"d", {0.01, 0.01}}};
+  triangle.points = {
+      {"a", {0.0, 0.0}}, {"b", {0.03, 0.0}}, {"c", {0.0, 0.03}}, {"d", {0.01, 0.01}}};
   const std::vector<std::optional<Eigen::Vector3d>> pts = {
       Eigen::Vector3d(0, 0, 0.4), Eigen::Vector3d(0.03, 0, 0.4), Eigen::Vector3d(0, 0.03, 0.4),
       Eigen::Vector3d(0.01, 0.01, 0.4)};
@@ -237,7 +246,8 @@ TEST(StereoPoseTest, ThesisFrameNeedsAnAxisRectangle) {
   const MarkerFrameEstimate fit = EstimateMarkerFrame(triangle, pts, FrameMethod::kRigidFit);
   ASSERT_TRUE(fit.camera_from_marker.has_value());
   EXPECT_NEAR(fit.camera_from_marker->translation().z(), 0.4, 1e-12);
-  EXPECT_THROW(EstimateMarkerFrame(triangle, {pts[0]}, FrameMethod::kRigidFit), std::invalid_argument);
+  EXPECT_THROW(EstimateMarkerFrame(triangle, {pts[0]}, FrameMethod::kRigidFit),
+               std::invalid_argument);
 }
 
 TEST(MonoPoseTest, NoiselessCornersGiveTheTruePose) {

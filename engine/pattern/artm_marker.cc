@@ -62,8 +62,8 @@ std::uint32_t RotateArtmCode(std::uint32_t code, int quarter_turns) {
 int ArtmCodeDistance(std::uint32_t a, std::uint32_t b) { return std::popcount(a ^ b); }
 
 std::uint32_t ArtmCode(int id) {
-  Require(id >= 0 && id <= kArtmMaxId, "ARTM id must be in [0, " + std::to_string(kArtmMaxId) +
-                                           "], got " + std::to_string(id));
+  Require(id >= 0 && id <= kArtmMaxId,
+          "ARTM id must be in [0, " + std::to_string(kArtmMaxId) + "], got " + std::to_string(id));
   return CodeTable()[static_cast<std::size_t>(id)];
 }
 

@@ -22,11 +22,11 @@
 
 namespace waymark::pattern {
 
-inline constexpr int kArtmCodeCells = 5;              // code grid is 5 x 5 cells
-inline constexpr double kArtmBorderFraction = 0.25;   // border width / outer side
-inline constexpr double kArtmMarginFraction = 0.15;   // light margin around the square / side
-inline constexpr int kArtmMaxId = 999;                // ids 0..kArtmMaxId
-inline constexpr int kArtmMinDistance = 5;            // cells between any two codes/rotations
+inline constexpr int kArtmCodeCells = 5;             // code grid is 5 x 5 cells
+inline constexpr double kArtmBorderFraction = 0.25;  // border width / outer side
+inline constexpr double kArtmMarginFraction = 0.15;  // light margin around the square / side
+inline constexpr int kArtmMaxId = 999;               // ids 0..kArtmMaxId
+inline constexpr int kArtmMinDistance = 5;           // cells between any two codes/rotations
 
 // The 25-bit code of marker `id` (throws std::invalid_argument outside 0..kArtmMaxId).
 std::uint32_t ArtmCode(int id);
@@ -36,10 +36,10 @@ std::uint32_t RotateArtmCode(std::uint32_t code, int quarter_turns);
 int ArtmCodeDistance(std::uint32_t a, std::uint32_t b);
 
 struct ArtmMarkerOptions {
-  double size_mm = 60.0;           // outer side of the dark square, mm
-  double tolerance_mm = 0.0;       // ± print tolerance between two features, mm
-  double dark_reflectance = 0.05;  // border and dark cells
-  double light_reflectance = 0.85; // paper
+  double size_mm = 60.0;            // outer side of the dark square, mm
+  double tolerance_mm = 0.0;        // ± print tolerance between two features, mm
+  double dark_reflectance = 0.05;   // border and dark cells
+  double light_reflectance = 0.85;  // paper
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };

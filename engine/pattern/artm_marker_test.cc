@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/artm_marker.h"
 
-#include <bit>
-
 #include <gtest/gtest.h>
+
+#include <bit>
 
 #include "engine/core/units.h"
 
@@ -16,10 +16,12 @@ TEST(ArtmCodeTest, CodesAreFarFromEachOtherAndFromTheirOwnRotations) {
     const std::uint32_t ca = ArtmCode(a);
     EXPECT_GE(std::popcount(ca), 7);
     EXPECT_LE(std::popcount(ca), 18);
-    for (int r = 1; r < 4; ++r) EXPECT_GE(ArtmCodeDistance(ca, RotateArtmCode(ca, r)), kArtmMinDistance);
+    for (int r = 1; r < 4; ++r)
+      EXPECT_GE(ArtmCodeDistance(ca, RotateArtmCode(ca, r)), kArtmMinDistance);
     for (int b = a + 1; b < 200; ++b) {
       for (int r = 0; r < 4; ++r) {
-        ASSERT_GE(ArtmCodeDistance(RotateArtmCode(ca, r), ArtmCode(b)), kArtmMinDistance) << a << " " << b;
+        ASSERT_GE(ArtmCodeDistance(RotateArtmCode(ca, r), ArtmCode(b)), kArtmMinDistance)
+            << a << " " << b;
       }
     }
   }
@@ -42,8 +44,9 @@ TEST(ArtmMarkerTest, GeometryMatchesTheCodeAndTheBorder) {
   const PlanarPattern p = MakeArtmMarker(42, o, 1);
   const std::uint32_t code = ArtmCode(42);
   const double h = 0.04;
-  EXPECT_NEAR((p.FindFeaturePoint("corner_2")->truth - p.FindFeaturePoint("corner_0")->truth).norm(),
-              2.0 * h * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(
+      (p.FindFeaturePoint("corner_2")->truth - p.FindFeaturePoint("corner_0")->truth).norm(),
+      2.0 * h * std::sqrt(2.0), 1e-12);
   // Border: dark everywhere in the outer quarter; margin light.
   EXPECT_NEAR(*p.Reflectance({-h + 0.001, 0.0}), o.dark_reflectance, 1e-12);
   EXPECT_NEAR(*p.Reflectance({0.0, h - 0.019}), o.dark_reflectance, 1e-12);
@@ -76,7 +79,8 @@ TEST(ArtmMarkerTest, BadOptionsNameTheField) {
   ASSERT_EQ(problems.size(), 3u);
   EXPECT_NE(problems[0].find("size_mm: must be > 0, got 0"), std::string::npos);
   EXPECT_NE(problems[1].find("tolerance_mm"), std::string::npos);
-  EXPECT_NE(problems[2].find("light_reflectance: must be above dark_reflectance"), std::string::npos);
+  EXPECT_NE(problems[2].find("light_reflectance: must be above dark_reflectance"),
+            std::string::npos);
   EXPECT_THROW(MakeArtmMarker(1, o, 1), std::invalid_argument);
   EXPECT_THROW(MakeArtmMarker(1000, ArtmMarkerOptions{}, 1), std::invalid_argument);
 }

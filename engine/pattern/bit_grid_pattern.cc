@@ -9,8 +9,8 @@ namespace waymark::pattern {
 PlanarPattern MakeBitGridMarker(const std::string& name, const BitGrid& grid, double grid_side_mm,
                                 int border_offset_cells, double quiet_zone_cells,
                                 double tolerance_mm, std::uint64_t seed) {
-  Require(grid.cells >= 3, "bit grid needs at least 3 cells per side, got " +
-                               std::to_string(grid.cells));
+  Require(grid.cells >= 3,
+          "bit grid needs at least 3 cells per side, got " + std::to_string(grid.cells));
   Require(grid.black.size() == static_cast<std::size_t>(grid.cells * grid.cells),
           "bit grid: cells * cells bits expected, got " + std::to_string(grid.black.size()));
   Require(grid_side_mm > 0.0, "bit grid side must be > 0 mm, got " + std::to_string(grid_side_mm));

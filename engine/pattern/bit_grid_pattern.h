@@ -17,8 +17,8 @@
 namespace waymark::pattern {
 
 struct BitGrid {
-  int cells = 0;              // cells per side (including the black border cells)
-  std::vector<bool> black;    // cells * cells, row-major from the top-left, true = black
+  int cells = 0;            // cells per side (including the black border cells)
+  std::vector<bool> black;  // cells * cells, row-major from the top-left, true = black
   bool at(int row, int col) const { return black[static_cast<std::size_t>(row * cells + col)]; }
 };
 

@@ -64,15 +64,20 @@ std::optional<int> FpmIdOfCode(std::uint16_t code) {
 }
 
 Eigen::Vector2d FpmSubmarkerCentre(int index, double size_m) {
-  Require(index >= 1 && index <= 5, "FPM sub-marker index must be 1..5, got " +
-                                        std::to_string(index));
+  Require(index >= 1 && index <= 5,
+          "FPM sub-marker index must be 1..5, got " + std::to_string(index));
   const double d = G::kCornerOffset * size_m;
   switch (index) {
-    case 1: return {-d, -d};
-    case 2: return {d, -d};
-    case 3: return {d, d};
-    case 4: return {-d, d};
-    default: return {0.0, 0.0};
+    case 1:
+      return {-d, -d};
+    case 2:
+      return {d, -d};
+    case 3:
+      return {d, d};
+    case 4:
+      return {-d, d};
+    default:
+      return {0.0, 0.0};
   }
 }
 
@@ -82,8 +87,7 @@ const std::vector<std::string>& FpmPointNames() {
 }
 
 Shape FpmBitSector(int submarker_index, int bit, double size_m, double reflectance) {
-  Require(bit >= 0 && bit < G::kCodeBits, "FPM code bit must be 0..15, got " +
-                                              std::to_string(bit));
+  Require(bit >= 0 && bit < G::kCodeBits, "FPM code bit must be 0..15, got " + std::to_string(bit));
   const double r = G::kDiscRadius * size_m;
   const double step = 2.0 * kPi / G::kCodeBits;
   return Sector(FpmSubmarkerCentre(submarker_index, size_m), G::kCodeInnerRadius * r,
@@ -93,8 +97,8 @@ Shape FpmBitSector(int submarker_index, int bit, double size_m, double reflectan
 
 PlanarPattern MakeFpmMarker(int id, double size_mm, double tolerance_mm, std::uint64_t seed) {
   Require(size_mm > 0.0, "FPM size_mm must be > 0, got " + std::to_string(size_mm));
-  Require(tolerance_mm >= 0.0, "FPM tolerance_mm must be >= 0, got " +
-                                   std::to_string(tolerance_mm));
+  Require(tolerance_mm >= 0.0,
+          "FPM tolerance_mm must be >= 0, got " + std::to_string(tolerance_mm));
   Require(id >= G::kFirstMarkerId && id <= FpmMaxMarkerId(),
           "FPM id must be " + std::to_string(G::kFirstMarkerId) + ".." +
               std::to_string(FpmMaxMarkerId()) + ", got " + std::to_string(id));

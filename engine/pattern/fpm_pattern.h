@@ -17,12 +17,11 @@
 // Each sub-marker is printed as one feature (moved together by the print tolerance); the black
 // square is another.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/pattern/planar_pattern.h"
 
@@ -30,14 +29,14 @@ namespace waymark::pattern {
 
 // Shape of an FPM in fractions of the black square's side (see the file comment).
 struct FpmGeometry {
-  static constexpr double kQuietZone = 0.1;            // white border outside the square, of S
-  static constexpr double kCornerOffset = 0.3;         // d: corner sub-marker centres at ±d S
-  static constexpr double kDiscRadius = 0.14;          // R, of S
-  static constexpr double kPropellerRadius = 0.38;     // of R
-  static constexpr double kCodeInnerRadius = 0.48;     // of R
-  static constexpr double kCodeOuterRadius = 0.78;     // of R
-  static constexpr int kCodeBits = 16;                 // sectors of the ring code
-  static constexpr int kFirstMarkerId = 5;             // ids 1..4 are the corner sub-markers
+  static constexpr double kQuietZone = 0.1;         // white border outside the square, of S
+  static constexpr double kCornerOffset = 0.3;      // d: corner sub-marker centres at ±d S
+  static constexpr double kDiscRadius = 0.14;       // R, of S
+  static constexpr double kPropellerRadius = 0.38;  // of R
+  static constexpr double kCodeInnerRadius = 0.48;  // of R
+  static constexpr double kCodeOuterRadius = 0.78;  // of R
+  static constexpr int kCodeBits = 16;              // sectors of the ring code
+  static constexpr int kFirstMarkerId = 5;          // ids 1..4 are the corner sub-markers
 };
 
 // The ring-code lookup table: entry k - 1 is the code of sub-marker id k (ids 1..size()).

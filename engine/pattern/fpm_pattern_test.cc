@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/fpm_pattern.h"
 
+#include <gtest/gtest.h>
+
 #include <bit>
 #include <cmath>
-
-#include <gtest/gtest.h>
 
 #include "engine/core/units.h"
 #include "engine/pattern/bit_grid_pattern.h"
@@ -63,8 +63,7 @@ TEST(FpmPatternTest, SubmarkersCarryPropellerAndCodeWhereTheLayoutSays) {
     for (int bit = 0; bit < G::kCodeBits; ++bit) {
       const double a = (bit + 0.5) * 2.0 * kPi / G::kCodeBits;
       const double rr = 0.63 * r;
-      const bool black =
-          *p.Reflectance(c + rr * Eigen::Vector2d(std::cos(a), std::sin(a))) < 0.5;
+      const bool black = *p.Reflectance(c + rr * Eigen::Vector2d(std::cos(a), std::sin(a))) < 0.5;
       EXPECT_EQ(black, ((code >> bit) & 1u) != 0) << index << " bit " << bit;
     }
   }
@@ -84,7 +83,7 @@ TEST(FpmPatternTest, PrintToleranceMovesEachSubmarkerWithinHalfTheTolerance) {
 }
 
 TEST(FpmPatternTest, BadArgumentsAreRejected) {
-  EXPECT_THROW(MakeFpmMarker(4, 60.0, 0.0, 1), std::invalid_argument);   // id of a corner
+  EXPECT_THROW(MakeFpmMarker(4, 60.0, 0.0, 1), std::invalid_argument);  // id of a corner
   EXPECT_THROW(MakeFpmMarker(FpmMaxMarkerId() + 1, 60.0, 0.0, 1), std::invalid_argument);
   EXPECT_THROW(MakeFpmMarker(5, 0.0, 0.0, 1), std::invalid_argument);
   EXPECT_THROW(MakeFpmMarker(5, 60.0, -0.1, 1), std::invalid_argument);

@@ -88,8 +88,8 @@ Shape Shape::Translated(const Eigen::Vector2d& offset) const {
 }
 
 Shape Polygon(std::vector<Eigen::Vector2d> vertices, double reflectance, int feature) {
-  Require(vertices.size() >= 3, "a polygon needs at least 3 vertices, got " +
-                                    std::to_string(vertices.size()));
+  Require(vertices.size() >= 3,
+          "a polygon needs at least 3 vertices, got " + std::to_string(vertices.size()));
   CheckReflectance(reflectance);
   Shape s;
   s.kind = ShapeKind::kPolygon;
@@ -153,8 +153,7 @@ void PlanarPattern::Add(Shape shape) {
   grid_.clear();
 }
 
-void PlanarPattern::AddFeaturePoint(std::string name, const Eigen::Vector2d& nominal,
-                                    int feature) {
+void PlanarPattern::AddFeaturePoint(std::string name, const Eigen::Vector2d& nominal, int feature) {
   points_.push_back({std::move(name), nominal, nominal, feature});
 }
 
@@ -185,12 +184,11 @@ PlanarPattern PlanarPattern::MakeManufactured(double tolerance_m, std::uint64_t 
   }
   for (std::size_t i = 0; i < nominal_.size(); ++i) {
     const int f = nominal_[i].feature;
-    out.shapes_[i] = f >= 0 ? nominal_[i].Translated(offsets[static_cast<std::size_t>(f)])
-                            : nominal_[i];
+    out.shapes_[i] =
+        f >= 0 ? nominal_[i].Translated(offsets[static_cast<std::size_t>(f)]) : nominal_[i];
   }
   for (auto& p : out.points_) {
-    p.truth = p.feature >= 0 ? p.nominal + offsets[static_cast<std::size_t>(p.feature)]
-                             : p.nominal;
+    p.truth = p.feature >= 0 ? p.nominal + offsets[static_cast<std::size_t>(p.feature)] : p.nominal;
   }
   return out;
 }
@@ -242,8 +240,8 @@ double PlanarPattern::MinFeatureSizeM() const {
 
 void PlanarPattern::Prepare() {
   const Eigen::Vector2d size = extent_max_ - extent_min_;
-  const int n = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(shapes_.size())) * 2),
-                           1, 64);
+  const int n =
+      std::clamp(static_cast<int>(std::sqrt(static_cast<double>(shapes_.size())) * 2), 1, 64);
   grid_nx_ = n;
   grid_ny_ = n;
   grid_.assign(static_cast<std::size_t>(n * n), {});
@@ -278,10 +276,10 @@ std::optional<double> PlanarPattern::Evaluate(const Eigen::Vector2d& p, int& reg
   }
   if (!grid_.empty()) {
     const Eigen::Vector2d size = extent_max_ - extent_min_;
-    const int x = std::min(static_cast<int>((p.x() - extent_min_.x()) / size.x() * grid_nx_),
-                           grid_nx_ - 1);
-    const int y = std::min(static_cast<int>((p.y() - extent_min_.y()) / size.y() * grid_ny_),
-                           grid_ny_ - 1);
+    const int x =
+        std::min(static_cast<int>((p.x() - extent_min_.x()) / size.x() * grid_nx_), grid_nx_ - 1);
+    const int y =
+        std::min(static_cast<int>((p.y() - extent_min_.y()) / size.y() * grid_ny_), grid_ny_ - 1);
     const auto& cell = grid_[static_cast<std::size_t>(y * grid_nx_ + x)];
     for (auto it = cell.rbegin(); it != cell.rend(); ++it) {
       if (shapes_[static_cast<std::size_t>(*it)].Contains(p)) {
@@ -306,8 +304,8 @@ std::vector<std::string> CalibrationPlateOptions::Validate() const {
   check(rows >= 2, "rows", rows, "must be >= 2");
   check(cols >= 2, "cols", cols, "must be >= 2");
   check(pitch_mm > 0.0, "pitch_mm", pitch_mm, "must be > 0");
-  check(mark_diameter_mm > 0.0 && mark_diameter_mm < pitch_mm, "mark_diameter_mm",
-        mark_diameter_mm, "must be > 0 and < pitch_mm");
+  check(mark_diameter_mm > 0.0 && mark_diameter_mm < pitch_mm, "mark_diameter_mm", mark_diameter_mm,
+        "must be > 0 and < pitch_mm");
   check(frame_width_mm > 0.0, "frame_width_mm", frame_width_mm, "must be > 0");
   const double marks_extent = std::max(rows - 1, cols - 1) * pitch_mm + mark_diameter_mm;
   check(frame_size_mm - 2.0 * frame_width_mm > marks_extent, "frame_size_mm", frame_size_mm,
@@ -315,8 +313,8 @@ std::vector<std::string> CalibrationPlateOptions::Validate() const {
   check(margin_mm >= 0.0, "margin_mm", margin_mm, "must be >= 0");
   check(light_reflectance >= 0.0 && light_reflectance <= 1.0, "light_reflectance",
         light_reflectance, "must be in [0, 1]");
-  check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance",
-        dark_reflectance, "must be in [0, 1]");
+  check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,
+        "must be in [0, 1]");
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
   return problems;
 }
@@ -346,8 +344,7 @@ PlanarPattern MakeCalibrationPlate(const CalibrationPlateOptions& o, std::uint64
                                    (r - (o.rows - 1) / 2.0) * pitch);
       const int feature = r * o.cols + c;
       plate.Add(Circle(centre, radius, o.dark_reflectance, feature));
-      plate.AddFeaturePoint("mark_" + std::to_string(r) + "_" + std::to_string(c), centre,
-                            feature);
+      plate.AddFeaturePoint("mark_" + std::to_string(r) + "_" + std::to_string(c), centre, feature);
     }
   }
   plate.AddFeaturePoint("P0", {-h, -h}, frame_feature);

@@ -14,13 +14,12 @@
 // radius tolerance/2, so the distance between any two features is off by at most the tolerance
 // (the way the thesis states plate tolerances: ±0.03 mm between two points, 5.2).
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace waymark::pattern {
 
@@ -33,13 +32,13 @@ enum class ShapeKind {
 
 struct Shape {
   ShapeKind kind = ShapeKind::kCircle;
-  double reflectance = 0.0;                              // 0 (black) .. 1 (white)
-  std::vector<Eigen::Vector2d> vertices;                 // kPolygon: corners, metres
-  Eigen::Vector2d center = Eigen::Vector2d::Zero();      // circle/ring/sector centre, metres
-  double radius_m = 0.0;                                 // outer radius, metres
-  double inner_radius_m = 0.0;                           // ring/sector inner radius, metres
-  double start_angle_rad = 0.0;                          // sector: from this angle (x axis = 0)
-  double end_angle_rad = 0.0;                            // sector: counter-clockwise to this
+  double reflectance = 0.0;                          // 0 (black) .. 1 (white)
+  std::vector<Eigen::Vector2d> vertices;             // kPolygon: corners, metres
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  // circle/ring/sector centre, metres
+  double radius_m = 0.0;                             // outer radius, metres
+  double inner_radius_m = 0.0;                       // ring/sector inner radius, metres
+  double start_angle_rad = 0.0;                      // sector: from this angle (x axis = 0)
+  double end_angle_rad = 0.0;                        // sector: counter-clockwise to this
   int feature = -1;  // index of the feature this shape belongs to (moved together), -1: none
 
   bool Contains(const Eigen::Vector2d& p) const;
@@ -60,7 +59,7 @@ Shape Sector(const Eigen::Vector2d& center, double inner_radius_m, double outer_
 
 // A named feature point of a pattern (a mark centre, a marker corner), nominal and as built.
 struct FeaturePoint {
-  std::string name;                                  // "mark_3_4", "P0", "corner_2"
+  std::string name;                                   // "mark_3_4", "P0", "corner_2"
   Eigen::Vector2d nominal = Eigen::Vector2d::Zero();  // design position, metres
   Eigen::Vector2d truth = Eigen::Vector2d::Zero();    // as-built position, metres
   int feature = -1;                                   // feature index it moves with (-1: none)
@@ -83,9 +82,9 @@ class PlanarPattern {
   // As-built geometry from a continuous map of nominal to true plane positions (for patterns
   // whose features share vertices, like a chessboard's corners): polygon vertices, disc centres
   // and feature points are mapped; `tolerance_m` is recorded as the pattern's tolerance.
-  PlanarPattern MakeWarped(double tolerance_m,
-                           const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>&
-                               true_from_nominal) const;
+  PlanarPattern MakeWarped(
+      double tolerance_m,
+      const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>& true_from_nominal) const;
 
   // Reflectance at a point of the plane (true geometry); nullopt outside the extent.
   std::optional<double> Reflectance(const Eigen::Vector2d& p) const;
@@ -97,8 +96,8 @@ class PlanarPattern {
   const Eigen::Vector2d& extent_min() const { return extent_min_; }
   const Eigen::Vector2d& extent_max() const { return extent_max_; }
   double background() const { return background_; }
-  const std::vector<Shape>& shapes() const { return shapes_; }            // as built
-  const std::vector<Shape>& nominal_shapes() const { return nominal_; }   // design
+  const std::vector<Shape>& shapes() const { return shapes_; }           // as built
+  const std::vector<Shape>& nominal_shapes() const { return nominal_; }  // design
   const std::vector<FeaturePoint>& feature_points() const { return points_; }
   std::optional<FeaturePoint> FindFeaturePoint(const std::string& name) const;
   double tolerance_m() const { return tolerance_m_; }
@@ -111,7 +110,6 @@ class PlanarPattern {
   void Prepare();
 
  private:
-
   std::string name_;
   Eigen::Vector2d extent_min_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d extent_max_ = Eigen::Vector2d::Zero();
@@ -132,23 +130,24 @@ class PlanarPattern {
 // outer corners are the plate points P0..P3, and a dark triangle in the frame's corner at P0 as
 // the orientation feature. Plate frame: x along columns, y along rows, origin at the centre mark.
 struct CalibrationPlateOptions {
-  int rows = 7;                      // marks per column
-  int cols = 7;                      // marks per row
-  double pitch_mm = 12.5;            // distance between neighbouring mark centres, mm
-  double mark_diameter_mm = 6.25;    // mark diameter, mm (HALCON: half the pitch)
-  double frame_size_mm = 112.5;      // distance between the frame corners P0..P3, mm
-  double frame_width_mm = 3.125;     // width of the dark frame, mm
-  double margin_mm = 6.0;            // light border outside the frame, mm
-  double light_reflectance = 0.85;   // plate background
-  double dark_reflectance = 0.04;    // marks, frame, orientation triangle
-  double tolerance_mm = 0.03;        // ± between two features (IDS/HALCON plate)
+  int rows = 7;                     // marks per column
+  int cols = 7;                     // marks per row
+  double pitch_mm = 12.5;           // distance between neighbouring mark centres, mm
+  double mark_diameter_mm = 6.25;   // mark diameter, mm (HALCON: half the pitch)
+  double frame_size_mm = 112.5;     // distance between the frame corners P0..P3, mm
+  double frame_width_mm = 3.125;    // width of the dark frame, mm
+  double margin_mm = 6.0;           // light border outside the frame, mm
+  double light_reflectance = 0.85;  // plate background
+  double dark_reflectance = 0.04;   // marks, frame, orientation triangle
+  double tolerance_mm = 0.03;       // ± between two features (IDS/HALCON plate)
 
   // Every problem at once: "field: rule, got value".
   std::vector<std::string> Validate() const;
 };
 
 // Feature points: "mark_R_C" (row R, column C from the top-left, as built) and "P0".."P3"
-// (frame corners: P0 (-x,-y), P1 (+x,-y), P2 (-x,+y), P3 (+x,+y)). Marks are features 0..rows*cols-1.
+// (frame corners: P0 (-x,-y), P1 (+x,-y), P2 (-x,+y), P3 (+x,+y)). Marks are features
+// 0..rows*cols-1.
 PlanarPattern MakeCalibrationPlate(const CalibrationPlateOptions& options, std::uint64_t seed,
                                    const std::string& name = "calibration_plate");
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/planar_pattern.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "engine/core/units.h"
 
@@ -131,8 +131,10 @@ TEST(CalibrationPlateTest, BadOptionsNameTheField) {
 TEST(SquareMarkerTest, HasCornersAndIdDependentCell) {
   const PlanarPattern a = MakeSquareMarker(5, 60.0, 0.0, 1);
   const PlanarPattern b = MakeSquareMarker(6, 60.0, 0.0, 1);
-  EXPECT_NEAR(MmFromM((a.FindFeaturePoint("corner_1")->truth -
-                       a.FindFeaturePoint("corner_0")->truth).norm()), 60.0, 1e-9);
+  EXPECT_NEAR(
+      MmFromM(
+          (a.FindFeaturePoint("corner_1")->truth - a.FindFeaturePoint("corner_0")->truth).norm()),
+      60.0, 1e-9);
   int differing = 0;
   for (double x = -0.017; x < 0.018; x += 0.002) {
     for (double y = -0.017; y < 0.018; y += 0.002) {

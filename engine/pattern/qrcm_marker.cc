@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/pattern/qrcm_marker.h"
 
-#include <sstream>
-
 #include <opencv2/core.hpp>
 #include <opencv2/objdetect.hpp>
+#include <sstream>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -13,8 +12,8 @@
 namespace waymark::pattern {
 
 std::string QrcmIdText(int id) {
-  Require(id >= 0 && id <= kQrcmMaxId, "QRCM id must be in [0, " + std::to_string(kQrcmMaxId) +
-                                           "], got " + std::to_string(id));
+  Require(id >= 0 && id <= kQrcmMaxId,
+          "QRCM id must be in [0, " + std::to_string(kQrcmMaxId) + "], got " + std::to_string(id));
   return "WM:ID:" + std::to_string(id);
 }
 
@@ -67,8 +66,9 @@ std::vector<std::string> QrcmMarkerOptions::Validate() const {
   check(tolerance_mm >= 0.0, "tolerance_mm", tolerance_mm, "must be >= 0");
   check(dark_reflectance >= 0.0 && dark_reflectance <= 1.0, "dark_reflectance", dark_reflectance,
         "must be in [0, 1]");
-  check(light_reflectance >= 0.0 && light_reflectance <= 1.0 && light_reflectance > dark_reflectance,
-        "light_reflectance", light_reflectance, "must be in [0, 1] and above dark_reflectance");
+  check(
+      light_reflectance >= 0.0 && light_reflectance <= 1.0 && light_reflectance > dark_reflectance,
+      "light_reflectance", light_reflectance, "must be in [0, 1] and above dark_reflectance");
   return problems;
 }
 
@@ -77,8 +77,8 @@ PlanarPattern MakeQrcmMarker(int id, const QrcmMarkerOptions& o, std::uint64_t s
   const double side = MFromMm(o.size_mm);
   const double h = side / 2.0;
   const double margin = 0.1 * side;
-  PlanarPattern p("qrcm_" + std::to_string(id), {-h - margin, -h - margin}, {h + margin, h + margin},
-                  o.light_reflectance);
+  PlanarPattern p("qrcm_" + std::to_string(id), {-h - margin, -h - margin},
+                  {h + margin, h + margin}, o.light_reflectance);
   p.Add(Rectangle({-h, -h}, {h, h}, o.dark_reflectance, 0));
   const double a = kQrcmCornerOffsetFraction * side;
   const double tile = kQrcmTileFraction * side;
@@ -100,7 +100,8 @@ PlanarPattern MakeQrcmMarker(int id, const QrcmMarkerOptions& o, std::uint64_t s
     const QrModules qr = EncodeQr(t.text);
     const double module = tile / (qr.size + 2 * kQrcmQuietModules);
     // Top-left corner of the symbol (row 0 is the top, +y on the sheet).
-    const Eigen::Vector2d top_left = t.centre + Eigen::Vector2d(-qr.size * module / 2.0, qr.size * module / 2.0);
+    const Eigen::Vector2d top_left =
+        t.centre + Eigen::Vector2d(-qr.size * module / 2.0, qr.size * module / 2.0);
     for (int r = 0; r < qr.size; ++r) {
       // Horizontal runs of dark modules become one rectangle each.
       for (int c = 0; c < qr.size;) {

@@ -18,10 +18,11 @@
 
 namespace waymark::pattern {
 
-inline constexpr double kQrcmBorderFraction = 0.06;   // dark border around the tiles / side
-inline constexpr double kQrcmTileFraction = 0.28;     // light tile (code + quiet zone) / side
-inline constexpr int kQrcmQuietModules = 2;           // light modules around each symbol
-inline constexpr double kQrcmCornerOffsetFraction = 0.5 - kQrcmBorderFraction - kQrcmTileFraction / 2;
+inline constexpr double kQrcmBorderFraction = 0.06;  // dark border around the tiles / side
+inline constexpr double kQrcmTileFraction = 0.28;    // light tile (code + quiet zone) / side
+inline constexpr int kQrcmQuietModules = 2;          // light modules around each symbol
+inline constexpr double kQrcmCornerOffsetFraction =
+    0.5 - kQrcmBorderFraction - kQrcmTileFraction / 2;
 inline constexpr int kQrcmMaxId = 99999;
 
 // Texts of the five codes; the centre code carries the id.
@@ -29,7 +30,7 @@ inline constexpr const char* kQrcmRefText = "WM:REF";
 inline constexpr const char* kQrcmXAxisText = "WM:X";
 inline constexpr const char* kQrcmYAxisText = "WM:Y";
 inline constexpr const char* kQrcmDiagText = "WM:DIAG";
-std::string QrcmIdText(int id);                        // "WM:ID:5"
+std::string QrcmIdText(int id);                               // "WM:ID:5"
 std::optional<int> ParseQrcmIdText(const std::string& text);  // nullopt unless exactly that form
 
 // QR modules of `text`, row-major from the top-left, true = dark, without quiet zone.
@@ -40,8 +41,8 @@ struct QrModules {
 QrModules EncodeQr(const std::string& text);
 
 struct QrcmMarkerOptions {
-  double size_mm = 60.0;            // outer side of the dark square, mm
-  double tolerance_mm = 0.0;        // ± print tolerance between two features, mm
+  double size_mm = 60.0;      // outer side of the dark square, mm
+  double tolerance_mm = 0.0;  // ± print tolerance between two features, mm
   double dark_reflectance = 0.05;
   double light_reflectance = 0.85;
 

@@ -19,11 +19,14 @@ TEST(QrcmMarkerTest, IdTextsRoundTripAndOtherTextsAreNotIds) {
 }
 
 TEST(QrcmMarkerTest, QrSymbolsAreVersionOneWithFinderPatterns) {
-  for (const std::string& text : {std::string(kQrcmRefText), std::string(kQrcmDiagText), QrcmIdText(99999)}) {
+  for (const std::string& text :
+       {std::string(kQrcmRefText), std::string(kQrcmDiagText), QrcmIdText(99999)}) {
     const QrModules m = EncodeQr(text);
     ASSERT_EQ(m.size, 21);
     // Finder pattern: 7 x 7 dark ring with a light ring and a 3 x 3 dark core, top-left corner.
-    const auto dark = [&](int r, int c) { return bool(m.dark[static_cast<std::size_t>(r * 21 + c)]); };
+    const auto dark = [&](int r, int c) {
+      return bool(m.dark[static_cast<std::size_t>(r * 21 + c)]);
+    };
     for (int k = 0; k < 7; ++k) {
       EXPECT_TRUE(dark(0, k) && dark(6, k) && dark(k, 0) && dark(k, 6));
       EXPECT_TRUE(dark(0, 20 - k) && dark(20 - k, 0));  // top-right and bottom-left finders
@@ -41,8 +44,11 @@ TEST(QrcmMarkerTest, FiveTilesAtTheLayoutPositions) {
   const PlanarPattern p = MakeQrcmMarker(7, o, 1);
   const double a = kQrcmCornerOffsetFraction * 0.1;
   EXPECT_NEAR(a, 0.03, 1e-12);
-  const std::pair<const char*, Eigen::Vector2d> expected[] = {
-      {"ref", {-a, -a}}, {"x_axis", {a, -a}}, {"y_axis", {-a, a}}, {"diag", {a, a}}, {"code", {0, 0}}};
+  const std::pair<const char*, Eigen::Vector2d> expected[] = {{"ref", {-a, -a}},
+                                                              {"x_axis", {a, -a}},
+                                                              {"y_axis", {-a, a}},
+                                                              {"diag", {a, a}},
+                                                              {"code", {0, 0}}};
   for (const auto& [name, position] : expected) {
     const auto f = p.FindFeaturePoint(name);
     ASSERT_TRUE(f.has_value()) << name;

@@ -33,7 +33,8 @@ TEST(FpmScenarioTest, FpmKindBuildsTheMarkerWithItsPrintTolerance) {
 TEST(FpmScenarioTest, IdOutsideTheCodeTableNamesTheField) {
   for (const int id : {4, pattern::FpmMaxMarkerId() + 1}) {
     const std::string json = R"({"workstation": {"patterns": [{"name": "m", "kind": "fpm",
-        "marker_id": )" + std::to_string(id) + "}]}}";
+        "marker_id": )" + std::to_string(id) +
+                             "}]}}";
     try {
       (void)ParseScenario(json, "bad.json", {});
       ADD_FAILURE() << "id " << id << " accepted";

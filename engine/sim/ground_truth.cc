@@ -55,9 +55,9 @@ GroundTruth ComputeGroundTruth(const Scenario& scenario, const Scene& scene,
     p.name = plane.name;
     p.world_from_plane = plane.world_from_plane;
     for (const auto& f : plane.pattern.feature_points()) {
-      p.features.push_back({f.name, f.nominal, f.truth,
-                            plane.world_from_plane *
-                                Eigen::Vector3d(f.truth.x(), f.truth.y(), 0.0)});
+      p.features.push_back(
+          {f.name, f.nominal, f.truth,
+           plane.world_from_plane * Eigen::Vector3d(f.truth.x(), f.truth.y(), 0.0)});
     }
     t.planes.push_back(std::move(p));
   }
@@ -81,7 +81,8 @@ std::string GroundTruthToJson(const GroundTruth& t) {
     for (const auto& f : p.features) {
       features.push_back(
           {{"name", f.name},
-           {"nominal_in_plane_mm", {MmFromM(f.nominal_in_plane.x()), MmFromM(f.nominal_in_plane.y())}},
+           {"nominal_in_plane_mm",
+            {MmFromM(f.nominal_in_plane.x()), MmFromM(f.nominal_in_plane.y())}},
            {"true_in_plane_mm", {MmFromM(f.true_in_plane.x()), MmFromM(f.true_in_plane.y())}},
            {"true_in_world_mm",
             {MmFromM(f.true_in_world.x()), MmFromM(f.true_in_world.y()),

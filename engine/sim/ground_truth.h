@@ -7,10 +7,9 @@
 //
 // Frames and units: world = workstation frame, metres (JSON output: mm and degrees).
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/camera_model.h"
 #include "engine/geometry/pose.h"
@@ -20,7 +19,7 @@
 namespace waymark::sim {
 
 struct FeatureTruth {
-  std::string name;                                   // "mark_3_4", "P0", "corner_2"
+  std::string name;                                            // "mark_3_4", "P0", "corner_2"
   Eigen::Vector2d nominal_in_plane = Eigen::Vector2d::Zero();  // design, metres
   Eigen::Vector2d true_in_plane = Eigen::Vector2d::Zero();     // as built, metres
   Eigen::Vector3d true_in_world = Eigen::Vector3d::Zero();     // as built, world, metres

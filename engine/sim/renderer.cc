@@ -25,8 +25,8 @@ struct Sample {
 };
 
 struct PlaneInCamera {
-  Eigen::Vector3d normal;          // camera frame
-  Eigen::Vector3d origin;          // camera frame
+  Eigen::Vector3d normal;                  // camera frame
+  Eigen::Vector3d origin;                  // camera frame
   Eigen::Matrix<double, 2, 3> to_local_r;  // first two rows of plane_from_camera rotation
   Eigen::Vector2d to_local_t;
   const pattern::PlanarPattern* pattern;
@@ -105,8 +105,8 @@ class View {
       const Eigen::Vector2d& a = plane.pattern.extent_min();
       const Eigen::Vector2d& b = plane.pattern.extent_max();
       std::vector<Eigen::Vector3d> corners;
-      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
-                                       Eigen::Vector2d(a.x(), b.y())}) {
+      for (const Eigen::Vector2d& c :
+           {a, Eigen::Vector2d(b.x(), a.y()), b, Eigen::Vector2d(a.x(), b.y())}) {
         corners.push_back(camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0));
       }
       p.has_bounds = NormalizedBounds(corners, p.lo, p.hi);
@@ -116,9 +116,15 @@ class View {
     for (const auto& part : scene.parts) {
       const Pose camera_from_object = camera_from_world * part.world_from_object;
       const Pose object_from_camera = camera_from_object.inverse();
-      PartInCamera pc{object_from_camera.rotation(), object_from_camera.translation(),
-                      camera_from_object.rotation(), part.real_mesh.get(), part.reflectance,
-                      {}, false, {}, {}};
+      PartInCamera pc{object_from_camera.rotation(),
+                      object_from_camera.translation(),
+                      camera_from_object.rotation(),
+                      part.real_mesh.get(),
+                      part.reflectance,
+                      {},
+                      false,
+                      {},
+                      {}};
       const Eigen::Vector3d lo = part.real_mesh->BoundsMin();
       const Eigen::Vector3d hi = part.real_mesh->BoundsMax();
       for (int c = 0; c < 8; ++c) {
@@ -212,8 +218,8 @@ class View {
     std::uint64_t key = kMissKey;
     for (std::size_t i = 0; i < planes_.size(); ++i) {
       const PlaneInCamera& p = planes_[i];
-      if (p.has_bounds && (dir.x() < p.lo.x() || dir.x() > p.hi.x() || dir.y() < p.lo.y() ||
-                           dir.y() > p.hi.y())) {
+      if (p.has_bounds &&
+          (dir.x() < p.lo.x() || dir.x() > p.hi.x() || dir.y() < p.lo.y() || dir.y() > p.hi.y())) {
         continue;
       }
       const double denom = p.normal.dot(dir);
@@ -317,12 +323,12 @@ class View {
       const Eigen::Vector2d& b = plane.pattern.extent_max();
       std::vector<Eigen::Vector3d> corners;
       double cos_factor = 1.0;
-      for (const Eigen::Vector2d& c : {a, Eigen::Vector2d(b.x(), a.y()), b,
-                                       Eigen::Vector2d(a.x(), b.y())}) {
+      for (const Eigen::Vector2d& c :
+           {a, Eigen::Vector2d(b.x(), a.y()), b, Eigen::Vector2d(a.x(), b.y())}) {
         const Eigen::Vector3d p = camera_from_plane * Eigen::Vector3d(c.x(), c.y(), 0.0);
         corners.push_back(p);
-        cos_factor = std::min(
-            cos_factor, std::abs(camera_from_plane.rotation().col(2).dot(p.normalized())));
+        cos_factor =
+            std::min(cos_factor, std::abs(camera_from_plane.rotation().col(2).dot(p.normalized())));
       }
       image_size(size, corners, cos_factor);
     }
@@ -378,7 +384,6 @@ void ParallelBlocks(int blocks, int threads, F&& body) {
   for (auto& t : pool) t.join();
 }
 
-
 struct Refined {
   float radiance = 0.0f;
   float depth = 0.0f;
@@ -393,10 +398,10 @@ struct Refined {
 // 2^-kBisections of a segment. Segments within one region use the trapezoid rule.
 Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[4], int n) {
   constexpr int kBisections = 7;
-  const double gx = (corners[1]->radiance + corners[3]->radiance) -
-                    (corners[0]->radiance + corners[2]->radiance);
-  const double gy = (corners[2]->radiance + corners[3]->radiance) -
-                    (corners[0]->radiance + corners[1]->radiance);
+  const double gx =
+      (corners[1]->radiance + corners[3]->radiance) - (corners[0]->radiance + corners[2]->radiance);
+  const double gy =
+      (corners[2]->radiance + corners[3]->radiance) - (corners[0]->radiance + corners[1]->radiance);
   // Scanlines along u when the radiance changes mostly along u (a near-vertical edge).
   const bool along_u = std::abs(gx) >= std::abs(gy);
   const auto trace = [&](double along, double across) {
@@ -410,7 +415,8 @@ Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[
   std::array<Sample, 17> line;  // n <= 16 (RenderOptions)
   for (int k = 0; k < n; ++k) {
     const double across = (k + 0.5) / n;
-    for (int i = 0; i <= n; ++i) line[static_cast<std::size_t>(i)] = trace(static_cast<double>(i) / n, across);
+    for (int i = 0; i <= n; ++i)
+      line[static_cast<std::size_t>(i)] = trace(static_cast<double>(i) / n, across);
     out.samples += n + 1;
     double line_sum = 0.0;
     for (int i = 0; i < n; ++i) {
@@ -429,8 +435,10 @@ Refined RefinePixel(const View& view, int x, int y, const Sample* const corners[
       for (int it = 0; it < kBisections; ++it) {
         const double mid = 0.5 * (lo + hi);
         const Sample m = trace(mid, across);
-        if (m.key == a.key) lo = mid;
-        else hi = mid;
+        if (m.key == a.key)
+          lo = mid;
+        else
+          hi = mid;
       }
       out.samples += kBisections;
       const double t = 0.5 * (lo + hi);
@@ -521,9 +529,8 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
     std::vector<unsigned char> cell_agrees(ncx * ncy, 1);
     for (std::size_t cy = 0; cy < ncy; ++cy) {
       for (std::size_t cx = 0; cx < ncx; ++cx) {
-        cell_agrees[cy * ncx + cx] =
-            agrees(at(xs[cx], ys[cy]), at(xs[cx + 1], ys[cy]), at(xs[cx], ys[cy + 1]),
-                   at(xs[cx + 1], ys[cy + 1]));
+        cell_agrees[cy * ncx + cx] = agrees(at(xs[cx], ys[cy]), at(xs[cx + 1], ys[cy]),
+                                            at(xs[cx], ys[cy + 1]), at(xs[cx + 1], ys[cy + 1]));
       }
     }
     // Trace the inner corners of disagreeing cells first (shared corners stay traced) ...
@@ -568,8 +575,8 @@ RadianceImage Renderer::RenderRadiance(const CameraModel& camera, const Pose& wo
         const Sample* c[4] = {&at(x, ry), &at(x + 1, ry), &at(x, ry + 1), &at(x + 1, ry + 1)};
         const std::size_t index = static_cast<std::size_t>(y) * w + x;
         if (agrees(*c[0], *c[1], *c[2], *c[3])) {
-          image.radiance[index] = 0.25f * (c[0]->radiance + c[1]->radiance + c[2]->radiance +
-                                           c[3]->radiance);
+          image.radiance[index] =
+              0.25f * (c[0]->radiance + c[1]->radiance + c[2]->radiance + c[3]->radiance);
           image.depth_m[index] = 0.25f * (c[0]->depth + c[1]->depth + c[2]->depth + c[3]->depth);
           continue;
         }
@@ -684,7 +691,8 @@ RadianceImage Renderer::ApplyDefocus(RadianceImage in, const CameraOptions& opti
   ParallelBlocks(blocks, threads_, [&](int block) {
     int local_max = -1;
     const std::size_t begin = static_cast<std::size_t>(block) * kRowsPerBlock * w;
-    const std::size_t end = std::min(level.size(), begin + static_cast<std::size_t>(kRowsPerBlock) * w);
+    const std::size_t end =
+        std::min(level.size(), begin + static_cast<std::size_t>(kRowsPerBlock) * w);
     for (std::size_t i = begin; i < end; ++i) {
       level[i] = -1;
       if (in.depth_m[i] <= 0.0f) continue;

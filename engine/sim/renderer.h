@@ -10,8 +10,8 @@
 // interpolated inside uniform 2 x 2 cells when every feature in view spans >= 4 px); a pixel
 // whose four corners hit the same region with (nearly) the same radiance is their mean, any
 // other pixel is integrated along N scanlines whose region transitions are found by bisection
-// (exact coverage for straight edges). Defocus is a thin-lens circle of confusion per pixel depth (a gather blur
-// with the receiver's blur disc), then noise (shot + read, scaled by gain) and 8-bit
+// (exact coverage for straight edges). Defocus is a thin-lens circle of confusion per pixel depth
+// (a gather blur with the receiver's blur disc), then noise (shot + read, scaled by gain) and 8-bit
 // quantisation. Rows are rendered by all hardware threads; the result does not depend on the
 // thread count.
 //

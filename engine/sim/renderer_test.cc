@@ -2,10 +2,10 @@
 // Renderer accuracy against the exact projection (small images, fixed seeds).
 #include "engine/sim/renderer.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
-
-#include <gtest/gtest.h>
 
 #include "engine/core/units.h"
 #include "engine/sim/scenario.h"
@@ -19,8 +19,8 @@ constexpr double kBackground = 0.8;
 Pose TiltedPlane(double ax_deg, double ay_deg, const Eigen::Vector3d& centre_m) {
   // Plane z axis towards the camera (camera frame = world here), tilted about x and y.
   Vector6d p;
-  p << MmFromM(centre_m.x()), MmFromM(centre_m.y()), MmFromM(centre_m.z()), 180.0 + ax_deg,
-      ay_deg, 7.0;
+  p << MmFromM(centre_m.x()), MmFromM(centre_m.y()), MmFromM(centre_m.z()), 180.0 + ax_deg, ay_deg,
+      7.0;
   return Pose::FromXyzMmEulerDeg(p);
 }
 
@@ -77,8 +77,8 @@ TEST(RendererTest, DiscCentroidsMatchTheExactProjectedCentroid) {
   const CameraModel camera = optics.Model();
   const Pose world_from_plane = TiltedPlane(25.0, -15.0, {0.01, -0.005, 0.45});
   const double radius = 0.015;
-  std::vector<Eigen::Vector2d> centres = {{0.0, 0.0}, {0.09, 0.07}, {-0.09, 0.07},
-                                          {0.09, -0.07}, {-0.09, -0.07}};
+  std::vector<Eigen::Vector2d> centres = {
+      {0.0, 0.0}, {0.09, 0.07}, {-0.09, 0.07}, {0.09, -0.07}, {-0.09, -0.07}};
   pattern::PlanarPattern pattern("discs", {-0.16, -0.13}, {0.16, 0.13}, kBackground);
   for (const auto& c : centres) pattern.Add(pattern::Circle(c, radius, 0.0));
   const Scene scene = PlaneScene(pattern, world_from_plane);
@@ -95,9 +95,9 @@ TEST(RendererTest, DiscCentroidsMatchTheExactProjectedCentroid) {
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e9), hi = -lo;
     for (int i = 0; i < 64; ++i) {
       const double a = 2.0 * kPi * i / 64;
-      const Eigen::Vector2d p = *camera.Project(
-          world_from_plane *
-          Eigen::Vector3d(c.x() + radius * std::cos(a), c.y() + radius * std::sin(a), 0.0));
+      const Eigen::Vector2d p =
+          *camera.Project(world_from_plane * Eigen::Vector3d(c.x() + radius * std::cos(a),
+                                                             c.y() + radius * std::sin(a), 0.0));
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
@@ -155,8 +155,10 @@ TEST(RendererTest, StraightEdgeLiesWhereTheProjectionPutsIt) {
     const bool increasing = v_at(b) > v_at(a);
     for (int it = 0; it < 80; ++it) {
       const double m = 0.5 * (a + b);
-      if ((v_at(m) < y) == increasing) a = m;
-      else b = m;
+      if ((v_at(m) < y) == increasing)
+        a = m;
+      else
+        b = m;
     }
     if (std::abs(a) > 0.14) continue;  // the edge does not reach this row inside the pattern
     const double exact = camera.Project(world_from_plane * Eigen::Vector3d(0.03, a, 0.0))->x();
@@ -174,8 +176,8 @@ TEST(RendererTest, StraightEdgeLiesWhereTheProjectionPutsIt) {
     EXPECT_LT(error, 0.02) << "row " << y << ": rendered " << rendered << ", exact " << exact;
   }
   ASSERT_GT(rows, 50);
-  std::printf("[ measured ] edge position max error %.4f px, rms %.4f px over %d rows\n",
-              max_error, std::sqrt(sum_sq / rows), rows);
+  std::printf("[ measured ] edge position max error %.4f px, rms %.4f px over %d rows\n", max_error,
+              std::sqrt(sum_sq / rows), rows);
 }
 
 // Full-resolution pixels (5 µm) on a small crop of the sensor, so blur is in real pixels.
@@ -222,7 +224,7 @@ TEST(RendererTest, DefocusGrowsOutsideTheDepthOfField) {
   }
   // In focus: the edge is one pixel's integration wide (10-90 % of a box = 0.8 px).
   EXPECT_NEAR(widths[0], 0.8, 0.1);
-  EXPECT_LT(widths[1], 1.3);             // inside the DoF: barely wider
+  EXPECT_LT(widths[1], 1.3);              // inside the DoF: barely wider
   EXPECT_GT(widths[3], widths[2] + 0.5);  // further out: wider
   EXPECT_GT(widths[2], widths[0] + 0.2);
   EXPECT_GT(widths[4], widths[1] + 0.5);
@@ -257,8 +259,9 @@ TEST(RendererTest, NoiseStatisticsMatchTheSensorModel) {
     const double sigma = std::sqrt(sum_sq / n - mean * mean);
     // Rounding adds a uniform error of variance 1/12.
     const double sigma_with_rounding = std::sqrt(sigma_expected * sigma_expected + 1.0 / 12.0);
-    std::printf("[ measured ] gain %.0f dB: mean %.3f DN (model %.3f), sigma %.3f DN (model %.3f)\n",
-                gain_db, mean, mean_expected, sigma, sigma_with_rounding);
+    std::printf(
+        "[ measured ] gain %.0f dB: mean %.3f DN (model %.3f), sigma %.3f DN (model %.3f)\n",
+        gain_db, mean, mean_expected, sigma, sigma_with_rounding);
     EXPECT_NEAR(mean, mean_expected, 0.05 + 4.0 * sigma_expected / std::sqrt(n));
     EXPECT_NEAR(sigma, sigma_with_rounding, 0.03 * sigma_with_rounding);
     EXPECT_GT(sigma_expected, 2.0);  // shot + read noise of a few DN
@@ -288,10 +291,10 @@ TEST(RendererTest, ResultDoesNotDependOnThreadCount) {
   RenderOptions two = s.render;
   two.threads = 3;
   const CameraModel camera = s.rig.left.Model();
-  const RadianceImage a = Renderer(scene, one).RenderOptics(camera, s.rig.left,
-                                                            s.world_from_camera_view);
-  const RadianceImage b = Renderer(scene, two).RenderOptics(camera, s.rig.left,
-                                                            s.world_from_camera_view);
+  const RadianceImage a =
+      Renderer(scene, one).RenderOptics(camera, s.rig.left, s.world_from_camera_view);
+  const RadianceImage b =
+      Renderer(scene, two).RenderOptics(camera, s.rig.left, s.world_from_camera_view);
   EXPECT_EQ(a.radiance, b.radiance);
 }
 
@@ -311,8 +314,8 @@ TEST(RendererTest, AdaptiveSamplingAgreesWithDenseSupersampling) {
     max_diff = std::max(max_diff, d);
   }
   const double mean_diff = sum / static_cast<double>(adaptive.radiance.size());
-  std::printf("[ measured ] adaptive vs 144-sample render: mean |diff| %.5f, max %.4f\n",
-              mean_diff, max_diff);
+  std::printf("[ measured ] adaptive vs 144-sample render: mean |diff| %.5f, max %.4f\n", mean_diff,
+              max_diff);
   EXPECT_LT(mean_diff, 0.002);
   EXPECT_LT(max_diff, 0.25);
 }
@@ -376,8 +379,8 @@ TEST(RendererTest, CoarseLatticeMatchesFullCornerSamplingWhenFeaturesAreLarge) {
   RenderStats coarse_stats, fine_stats;
   const RadianceImage a =
       Renderer(scene, coarse).RenderRadiance(camera, world_from_camera, &coarse_stats);
-  const RadianceImage b = Renderer(scene, fine).RenderRadiance(camera, world_from_camera,
-                                                               &fine_stats);
+  const RadianceImage b =
+      Renderer(scene, fine).RenderRadiance(camera, world_from_camera, &fine_stats);
   EXPECT_EQ(coarse_stats.coarse_step_px, 2);
   EXPECT_EQ(fine_stats.coarse_step_px, 1);
   EXPECT_LT(coarse_stats.samples, 0.7 * fine_stats.samples);
@@ -397,8 +400,8 @@ TEST(RendererTest, CoarseLatticeIsNotUsedWhenFeaturesAreSmall) {
   SetResolution(s, 160, 128);  // plate marks ~2 px: a 2 px lattice could miss them
   const Scene scene = BuildScene(s);
   RenderStats stats;
-  (void)Renderer(scene, s.render).RenderRadiance(s.rig.left.Model(), s.world_from_camera_view,
-                                                 &stats);
+  (void)Renderer(scene, s.render)
+      .RenderRadiance(s.rig.left.Model(), s.world_from_camera_view, &stats);
   EXPECT_EQ(stats.coarse_step_px, 1);
 }
 

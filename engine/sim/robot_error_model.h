@@ -44,9 +44,9 @@
 // worst of 20 robots), so the thesis's robot sits at the strong end of the population for
 // Table 36 and in its middle for Table 35. One tilt parameter cannot match both medians; the
 // thesis does not give the grid's extent (Figure 126), which scales Table 36, while Table 35's
-// pose spread (tilts, rolls) is standard, so Table 35 sets the default. Our chain translations in x/y stay
-// above Table 35 while its z (1.71 mm) is above ours: the thesis's stereo plate pose was noisier
-// in depth than our simulated one, which the robot model cannot and should not mimic.
+// pose spread (tilts, rolls) is standard, so Table 35 sets the default. Our chain translations in
+// x/y stay above Table 35 while its z (1.71 mm) is above ours: the thesis's stereo plate pose was
+// noisier in depth than our simulated one, which the robot model cannot and should not mimic.
 // Elasticity: joints 2–4 deflect by compliance × gravity torque, with the torque computed from
 // approximate UR10 link masses (Universal Robots' published URDF values) and the payload;
 // Table 3 attributes 3–8 % of the kinematic error to joint elasticity.

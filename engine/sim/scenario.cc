@@ -7,10 +7,9 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -42,9 +41,9 @@ struct Rule {
       case kNonNegative:
         return v >= 0.0 ? "" : "must be >= 0";
       case kRange:
-        return v >= lo && v <= hi ? ""
-                                  : "must be in [" + FormatNumber(lo) + ", " + FormatNumber(hi) +
-                                        "]";
+        return v >= lo && v <= hi
+                   ? ""
+                   : "must be in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]";
       case kAtLeast:
         return v >= lo ? "" : "must be >= " + FormatNumber(lo);
     }
@@ -168,9 +167,8 @@ class Walker {
   void Vector3(const char* key, Eigen::Vector3d& v, double scale, const char* unit,
                const char* meaning) {
     const Eigen::Vector3d shown = v / scale;
-    const std::string def =
-        "[" + FormatNumber(shown.x()) + ", " + FormatNumber(shown.y()) + ", " +
-        FormatNumber(shown.z()) + "]";
+    const std::string def = "[" + FormatNumber(shown.x()) + ", " + FormatNumber(shown.y()) + ", " +
+                            FormatNumber(shown.z()) + "]";
     Leaf(key, "[3 numbers]", def, unit, meaning, [&](const Json& j) {
       Eigen::Vector3d parsed;
       if (ReadTriple(Path(key), j, parsed)) v = parsed * scale;
@@ -192,11 +190,15 @@ class Walker {
            for (auto it = j.begin(); it != j.end(); ++it) {
              Eigen::Vector3d t;
              if (it.key() == "xyz_mm") {
-               if (ReadTriple(Path(key) + ".xyz_mm", it.value(), t)) q.head<3>() = t;
-               else ok = false;
+               if (ReadTriple(Path(key) + ".xyz_mm", it.value(), t))
+                 q.head<3>() = t;
+               else
+                 ok = false;
              } else if (it.key() == "abg_deg") {
-               if (ReadTriple(Path(key) + ".abg_deg", it.value(), t)) q.tail<3>() = t;
-               else ok = false;
+               if (ReadTriple(Path(key) + ".abg_deg", it.value(), t))
+                 q.tail<3>() = t;
+               else
+                 ok = false;
              } else {
                Problem(Path(key) + "." + it.key(), "unknown field (expected xyz_mm, abg_deg)");
                ok = false;
@@ -231,12 +233,11 @@ class Walker {
   }
 
   template <typename T>
-  void Array(const char* key, std::vector<T>& items, const T& element_default,
-             const char* meaning, const std::function<void(Walker&, T&)>& body) {
+  void Array(const char* key, std::vector<T>& items, const T& element_default, const char* meaning,
+             const std::function<void(Walker&, T&)>& body) {
     const std::string path = Path(key);
     if (mode_ == Mode::kSchema) {
-      ctx_->rows.push_back({path, "array", std::to_string(items.size()) + " entries", "",
-                            meaning});
+      ctx_->rows.push_back({path, "array", std::to_string(items.size()) + " entries", "", meaning});
       T element = element_default;
       Walker child(mode_, nullptr, nullptr, path + "[]", ctx_);
       body(child, element);
@@ -247,8 +248,8 @@ class Walker {
       slot = Json::array();
       for (auto& item : items) {
         Json element = Json::object();
-        Walker child(mode_, nullptr, &element, path + "[" + std::to_string(&item - items.data()) +
-                                                   "]", ctx_);
+        Walker child(mode_, nullptr, &element,
+                     path + "[" + std::to_string(&item - items.data()) + "]", ctx_);
         body(child, item);
         slot.push_back(std::move(element));
       }
@@ -409,7 +410,8 @@ void WalkCharuco(Walker& w, pattern::CharucoOptions& b) {
   w.Number("square_mm", b.square_mm, Positive(), "mm", "side of one square");
   w.Number("marker_mm", b.marker_mm, Positive(), "mm",
            "side of each ArUco marker (smaller than square_mm)");
-  w.String("dictionary", b.dictionary, true, "OpenCV predefined dictionary, e.g. DICT_4X4_50 or DICT_APRILTAG_36h11");
+  w.String("dictionary", b.dictionary, true,
+           "OpenCV predefined dictionary, e.g. DICT_4X4_50 or DICT_APRILTAG_36h11");
   w.Number("margin_mm", b.margin_mm, NonNegative(), "mm", "light border around the squares");
   w.Number("light_reflectance", b.light_reflectance, Range(0, 1), "", "light squares and border");
   w.Number("dark_reflectance", b.dark_reflectance, Range(0, 1), "", "dark squares and markers");
@@ -473,9 +475,8 @@ void WalkLight(Walker& w, LightOptions& l) {
 void WalkScenario(Walker& w, Scenario& s) {
   w.Seed("seed", s.seed, "seed of every random draw (tolerances, noise, robot, docking)");
   w.Object("cameras", "the stereo rig", [&](Walker& r) {
-    r.Object("left", "left camera (the camera frame CCS)", [&](Walker& c) {
-      WalkCamera(c, s.rig.left);
-    });
+    r.Object("left", "left camera (the camera frame CCS)",
+             [&](Walker& c) { WalkCamera(c, s.rig.left); });
     r.Object("right", "right camera", [&](Walker& c) { WalkCamera(c, s.rig.right); });
     r.PoseField("left_from_right", s.rig.left_from_right,
                 "the right camera in the left camera frame (thesis Table 9, ^{c1}T_{c2})");
@@ -542,8 +543,8 @@ void WalkScenario(Walker& w, Scenario& s) {
              "DH alpha error per link, σ");
     r.Number("wrist_axis_tilt_sigma_deg", o.wrist_axis_tilt_sigma_deg, NonNegative(), "deg",
              "tilt of the joint-6 axis about the flange origin, σ");
-    r.Number("joint_elasticity_deg_per_nm", o.joint_elasticity_deg_per_nm, NonNegative(),
-             "deg/Nm", "joint 2-4 deflection under gravity torque");
+    r.Number("joint_elasticity_deg_per_nm", o.joint_elasticity_deg_per_nm, NonNegative(), "deg/Nm",
+             "joint 2-4 deflection under gravity torque");
     r.Number("payload_kg", o.payload_kg, Range(0, 10), "kg",
              "camera pair, mount and gripper at the flange");
     r.Number("payload_com_mm", o.payload_com_mm, NonNegative(), "mm",
@@ -639,9 +640,8 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
         problems.push_back(path + ".charuco." + problem);
       }
     }
-    if (p.kind == PatternKind::kFpm &&
-        (p.marker_id < pattern::FpmGeometry::kFirstMarkerId ||
-         p.marker_id > pattern::FpmMaxMarkerId())) {
+    if (p.kind == PatternKind::kFpm && (p.marker_id < pattern::FpmGeometry::kFirstMarkerId ||
+                                        p.marker_id > pattern::FpmMaxMarkerId())) {
       problems.push_back(path + ".marker_id: kind fpm needs " +
                          std::to_string(pattern::FpmGeometry::kFirstMarkerId) + ".." +
                          std::to_string(pattern::FpmMaxMarkerId()) + ", got " +
@@ -651,8 +651,8 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
   for (std::size_t i = 0; i < s.workstation.parts.size(); ++i) {
     const auto& p = s.workstation.parts[i];
     if (!names.insert(p.name).second) {
-      problems.push_back("workstation.parts[" + std::to_string(i) + "].name: must be unique, got \"" +
-                         p.name + "\" twice");
+      problems.push_back("workstation.parts[" + std::to_string(i) +
+                         "].name: must be unique, got \"" + p.name + "\" twice");
     }
   }
   // The robot and docking options check themselves too (rules shared with their users).
@@ -825,9 +825,9 @@ std::string ScenarioSchemaMarkdown() {
 }
 
 void SetResolution(Scenario& scenario, int width_px, int height_px) {
-  Require(width_px >= 16 && height_px >= 16,
-          "resolution must be at least 16 x 16, got " + std::to_string(width_px) + " x " +
-              std::to_string(height_px));
+  Require(width_px >= 16 && height_px >= 16, "resolution must be at least 16 x 16, got " +
+                                                 std::to_string(width_px) + " x " +
+                                                 std::to_string(height_px));
   for (CameraOptions* c : {&scenario.rig.left, &scenario.rig.right}) {
     const double aspect_old = static_cast<double>(c->width_px) / c->height_px;
     const double aspect_new = static_cast<double>(width_px) / height_px;

@@ -14,12 +14,11 @@
 // Errors: unknown fields and out-of-range values are rejected with the field path, all at once:
 //   "demo.json: cameras.left.focal_length_mm: must be > 0, got -3".
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "engine/camera/camera_model.h"
 #include "engine/geometry/pose.h"
@@ -38,7 +37,7 @@ struct CameraOptions {
   double focus_distance_mm = 450.0;    // distance of the plane in focus, mm
   double principal_offset_x_px = 0.0;  // principal point minus sensor centre, px
   double principal_offset_y_px = 0.0;
-  Distortion distortion;               // Brown–Conrady coefficients (normalized coordinates)
+  Distortion distortion;  // Brown–Conrady coefficients (normalized coordinates)
 
   // The true pinhole + distortion model of this camera.
   CameraModel Model() const;
@@ -50,28 +49,28 @@ struct CameraOptions {
 };
 
 struct NoiseOptions {
-  bool enabled = true;              // false: noiseless (still 8-bit quantised)
-  double read_noise_dn = 2.0;       // σ of the read noise at 0 dB gain, DN
-  bool shot_noise = true;           // Poisson photon noise
-  double full_well_e = 10000.0;     // electrons that saturate the 8-bit range at 0 dB gain
-  double black_level_dn = 4.0;      // offset added to every pixel, DN
+  bool enabled = true;           // false: noiseless (still 8-bit quantised)
+  double read_noise_dn = 2.0;    // σ of the read noise at 0 dB gain, DN
+  bool shot_noise = true;        // Poisson photon noise
+  double full_well_e = 10000.0;  // electrons that saturate the 8-bit range at 0 dB gain
+  double black_level_dn = 4.0;   // offset added to every pixel, DN
 };
 
 struct ExposureOptions {
-  double exposure_us = 5000.0;      // exposure time, µs
-  double gain_db = 0.0;             // analogue gain, dB
-  double electrons_per_us = 1.5;    // photo-electrons per µs from a white Lambertian surface
-                                    // under unit irradiance
+  double exposure_us = 5000.0;    // exposure time, µs
+  double gain_db = 0.0;           // analogue gain, dB
+  double electrons_per_us = 1.5;  // photo-electrons per µs from a white Lambertian surface
+                                  // under unit irradiance
 };
 
 struct RenderOptions {
-  int coarse_step_px = 2;           // corner lattice spacing where regions are uniform (1 or 2);
-                                    // 2 may miss features narrower than ~3 px
-  int edge_samples_per_axis = 6;    // refined pixels: N scanlines of N segments
-  double agreement = 0.002;         // corner samples closer than this (radiance) skip refinement
-  bool defocus = true;              // thin-lens blur per depth
-  bool shadows = true;              // cast shadows of meshes
-  int threads = 0;                  // 0: all hardware threads
+  int coarse_step_px = 2;         // corner lattice spacing where regions are uniform (1 or 2);
+                                  // 2 may miss features narrower than ~3 px
+  int edge_samples_per_axis = 6;  // refined pixels: N scanlines of N segments
+  double agreement = 0.002;       // corner samples closer than this (radiance) skip refinement
+  bool defocus = true;            // thin-lens blur per depth
+  bool shadows = true;            // cast shadows of meshes
+  int threads = 0;                // 0: all hardware threads
 };
 
 enum class LightKind { kDirectional, kPoint };
@@ -80,7 +79,7 @@ struct LightOptions {
   LightKind kind = LightKind::kDirectional;
   Eigen::Vector3d direction = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();  // towards the light
   Eigen::Vector3d position_m = Eigen::Vector3d(0.0, 0.0, 1.0);  // point light position, world
-  double intensity = 0.8;           // irradiance on a surface facing the light (point: at 1 m)
+  double intensity = 0.8;  // irradiance on a surface facing the light (point: at 1 m)
 };
 
 enum class PatternKind {
@@ -94,28 +93,28 @@ enum class PatternKind {
 };
 
 struct PatternPlacement {
-  std::string name = "pattern";     // unique within the scenario
+  std::string name = "pattern";  // unique within the scenario
   PatternKind kind = PatternKind::kUniform;
-  Pose world_from_plane;            // plane frame: pattern in z = 0, visible towards +z
-  pattern::CalibrationPlateOptions plate;    // kind calibration_plate
-  pattern::ChessboardOptions chessboard;     // kind chessboard
-  pattern::CharucoOptions charuco;           // kind charuco
-  int marker_id = 0;                // kind square_marker, fpm (fpm: 5..max id of the code table)
-  double marker_size_mm = 60.0;     // kind square_marker, fpm: outer side, mm
-  double marker_tolerance_mm = 0.1; // kind square_marker, fpm: ± print tolerance, mm
-  double test_size_mm = 100.0;      // kind test_pattern: side, mm
-  double size_x_mm = 100.0;         // kind uniform: size, mm
+  Pose world_from_plane;                   // plane frame: pattern in z = 0, visible towards +z
+  pattern::CalibrationPlateOptions plate;  // kind calibration_plate
+  pattern::ChessboardOptions chessboard;   // kind chessboard
+  pattern::CharucoOptions charuco;         // kind charuco
+  int marker_id = 0;                 // kind square_marker, fpm (fpm: 5..max id of the code table)
+  double marker_size_mm = 60.0;      // kind square_marker, fpm: outer side, mm
+  double marker_tolerance_mm = 0.1;  // kind square_marker, fpm: ± print tolerance, mm
+  double test_size_mm = 100.0;       // kind test_pattern: side, mm
+  double size_x_mm = 100.0;          // kind uniform: size, mm
   double size_y_mm = 100.0;
-  double reflectance = 0.5;         // kind uniform
+  double reflectance = 0.5;  // kind uniform
 };
 
 struct PartPlacement {
   std::string name = "part";
   std::string cad_model = "demo_part_cad.obj";    // the CAD model algorithms get (path)
   std::string real_model = "demo_part_real.obj";  // what the renderer draws (path)
-  double metres_per_unit = 0.001;   // file units (mm)
-  Pose world_from_object;           // true pose of the part
-  double reflectance = 0.55;        // Lambertian albedo
+  double metres_per_unit = 0.001;                 // file units (mm)
+  Pose world_from_object;                         // true pose of the part
+  double reflectance = 0.55;                      // Lambertian albedo
 };
 
 struct WorkstationOptions {
@@ -129,21 +128,21 @@ struct WorkstationOptions {
 struct RigOptions {
   CameraOptions left;
   CameraOptions right;
-  Pose left_from_right;             // Table 9 (^{c1}T_{c2}): the right camera in the left frame
-  Pose flange_from_camera;          // hand-eye; inverse of Table 34's ^cT_f
+  Pose left_from_right;     // Table 9 (^{c1}T_{c2}): the right camera in the left frame
+  Pose flange_from_camera;  // hand-eye; inverse of Table 34's ^cT_f
 };
 
 struct Scenario {
-  std::uint64_t seed = 1;           // everything random derives from it
+  std::uint64_t seed = 1;  // everything random derives from it
   RigOptions rig;
   NoiseOptions noise;
   ExposureOptions exposure;
   RenderOptions render;
-  std::vector<LightOptions> lights; // default: one directional light
-  double ambient = 0.3;             // ambient irradiance
+  std::vector<LightOptions> lights;  // default: one directional light
+  double ambient = 0.3;              // ambient irradiance
   WorkstationOptions workstation;
-  Pose world_from_camera_view;      // left camera pose used when no robot pose is given
-  Pose world_from_base;             // nominal docking pose of the robot base
+  Pose world_from_camera_view;  // left camera pose used when no robot pose is given
+  Pose world_from_base;         // nominal docking pose of the robot base
   RobotErrorOptions robot;
   DockingOptions docking;
   // Folder that relative model paths are resolved against (the scenario file's folder).

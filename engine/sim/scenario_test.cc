@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/sim/scenario.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
@@ -96,8 +96,9 @@ TEST(ScenarioTest, RobotAndDockingSectionsParseIntoTheirOptions) {
   EXPECT_NE(ParseError(R"({"robot": {"max_speed_m_s": 0}})")
                 .find("robot.max_speed_m_s: must be > 0, got 0"),
             std::string::npos);
-  EXPECT_NE(ParseError(R"({"robot": {"payload_kg": 12}})").find("robot.payload_kg: must be in [0, 10]"),
-            std::string::npos);
+  EXPECT_NE(
+      ParseError(R"({"robot": {"payload_kg": 12}})").find("robot.payload_kg: must be in [0, 10]"),
+      std::string::npos);
   EXPECT_NE(ParseError(R"({"docking": {"tilt_spread_deg": -1}})")
                 .find("docking.tilt_spread_deg: must be >= 0, got -1"),
             std::string::npos);
@@ -129,8 +130,7 @@ TEST(ScenarioBadInputTest, WrongTypesAndEnumsNameTheField) {
   EXPECT_NE(ParseError(R"({"lights": [{"kind": "spot"}]})")
                 .find("lights[0].kind: must be one of directional, point, got \"spot\""),
             std::string::npos);
-  EXPECT_NE(ParseError(R"({"seed": -1})").find("seed: must be an integer >= 0"),
-            std::string::npos);
+  EXPECT_NE(ParseError(R"({"seed": -1})").find("seed: must be an integer >= 0"), std::string::npos);
   EXPECT_NE(ParseError(R"({"cameras": []})").find("cameras: must be a JSON object"),
             std::string::npos);
   EXPECT_NE(ParseError("[1]").find("(top level): must be a JSON object"), std::string::npos);
@@ -153,21 +153,24 @@ TEST(ScenarioBadInputTest, ArrayElementsAndCrossChecksNameTheField) {
   const std::string e = ParseError(R"({"workstation": {"patterns": [
       {"name": "a", "kind": "square_marker", "marker_size_mm": 0},
       {"name": "b", "kind": "calibration_plate", "plate": {"pitch_mm": 30}}]}})");
-  EXPECT_NE(e.find("workstation.patterns[0].marker_size_mm: must be > 0, got 0"),
-            std::string::npos) << e;
+  EXPECT_NE(e.find("workstation.patterns[0].marker_size_mm: must be > 0, got 0"), std::string::npos)
+      << e;
   const std::string dup = ParseError(R"({"workstation": {"patterns": [
       {"name": "a"}, {"name": "a"}]}})");
   EXPECT_NE(dup.find("workstation.patterns[1].name: must be unique"), std::string::npos) << dup;
   const std::string plate = ParseError(R"({"workstation": {"patterns": [
       {"name": "b", "kind": "calibration_plate", "plate": {"pitch_mm": 30}}]}})");
   EXPECT_NE(plate.find("workstation.patterns[0].plate.frame_size_mm: must leave room"),
-            std::string::npos) << plate;
+            std::string::npos)
+      << plate;
   const std::string size = ParseError(R"({"cameras": {"right": {"width_px": 1280}}})");
   EXPECT_NE(size.find("cameras.right.width_px: both cameras must have the same size"),
-            std::string::npos) << size;
+            std::string::npos)
+      << size;
   const std::string focus = ParseError(R"({"cameras": {"left": {"focus_distance_mm": 10}}})");
   EXPECT_NE(focus.find("cameras.left.focus_distance_mm: must exceed focal_length_mm"),
-            std::string::npos) << focus;
+            std::string::npos)
+      << focus;
 }
 
 TEST(ScenarioBadInputTest, MissingFileIsAnEnvironmentError) {

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/sim/scene.h"
 
-#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
+#include "engine/core/validation.h"
 #include "engine/pattern/fpm_pattern.h"
 
 namespace waymark::sim {
@@ -23,8 +23,9 @@ const ScenePart* Scene::FindPart(const std::string& name) const {
 }
 
 std::shared_ptr<const cad::Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
-                                          double metres_per_unit) {
-  if (model == "builtin:demo_cad") return std::make_shared<cad::Mesh>(cad::MakeDemoPart(cad::DemoCadPartOptions()));
+                                               double metres_per_unit) {
+  if (model == "builtin:demo_cad")
+    return std::make_shared<cad::Mesh>(cad::MakeDemoPart(cad::DemoCadPartOptions()));
   if (model == "builtin:demo_real") {
     return std::make_shared<cad::Mesh>(cad::MakeDemoPart(cad::DemoRealPartOptions()));
   }
@@ -36,10 +37,10 @@ Scene BuildScene(const Scenario& s) {
   Scene scene;
   scene.lights = s.lights;
   scene.ambient = s.ambient;
-  scene.planes.push_back({"table", Pose(),
-                          pattern::MakeUniformPlane("table", s.workstation.table_size_x_mm,
-                                           s.workstation.table_size_y_mm,
-                                           s.workstation.table_reflectance)});
+  scene.planes.push_back(
+      {"table", Pose(),
+       pattern::MakeUniformPlane("table", s.workstation.table_size_x_mm,
+                                 s.workstation.table_size_y_mm, s.workstation.table_reflectance)});
   for (const auto& p : s.workstation.patterns) {
     const std::uint64_t seed = MixSeed(s.seed, HashName("pattern:" + p.name));
     pattern::PlanarPattern built;
@@ -48,7 +49,8 @@ Scene BuildScene(const Scenario& s) {
         built = pattern::MakeCalibrationPlate(p.plate, seed, p.name);
         break;
       case PatternKind::kSquareMarker:
-        built = pattern::MakeSquareMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
+        built =
+            pattern::MakeSquareMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
         break;
       case PatternKind::kTestPattern:
         built = pattern::MakeTestPattern(p.test_size_mm);
@@ -69,10 +71,9 @@ Scene BuildScene(const Scenario& s) {
     scene.planes.push_back({p.name, p.world_from_plane, std::move(built)});
   }
   for (const auto& part : s.workstation.parts) {
-    scene.parts.push_back({part.name, part.world_from_object,
-                           LoadPartModel(s, part.real_model, part.metres_per_unit),
-                           LoadPartModel(s, part.cad_model, part.metres_per_unit),
-                           part.reflectance});
+    scene.parts.push_back(
+        {part.name, part.world_from_object, LoadPartModel(s, part.real_model, part.metres_per_unit),
+         LoadPartModel(s, part.cad_model, part.metres_per_unit), part.reflectance});
   }
   return scene;
 }

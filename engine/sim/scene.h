@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/pose.h"
 #include "engine/cad/mesh.h"
+#include "engine/geometry/pose.h"
 #include "engine/pattern/planar_pattern.h"
 #include "engine/sim/scenario.h"
 
@@ -47,6 +47,6 @@ Scene BuildScene(const Scenario& scenario);
 
 // Loads a part model by scenario name (file or builtin).
 std::shared_ptr<const cad::Mesh> LoadPartModel(const Scenario& scenario, const std::string& model,
-                                          double metres_per_unit);
+                                               double metres_per_unit);
 
 }  // namespace waymark::sim

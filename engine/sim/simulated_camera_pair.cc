@@ -10,7 +10,8 @@ namespace waymark::sim {
 
 SimulatedCameraPair::SimulatedCameraPair(Scenario scenario, PoseProvider world_from_left,
                                          Clock clock)
-    : scenario_(std::move(scenario)), provider_(std::move(world_from_left)),
+    : scenario_(std::move(scenario)),
+      provider_(std::move(world_from_left)),
       clock_(std::move(clock)) {
   scene_ = std::make_unique<Scene>(BuildScene(scenario_));
   renderer_ = std::make_unique<Renderer>(*scene_, scenario_.render);

@@ -109,8 +109,8 @@ TEST(SimulatedCameraPairTest, GroundTruthProjectionsLandOnTheRenderedMarks) {
   }
   EXPECT_EQ(checked_left, 49);
   EXPECT_GT(checked_right, 30);
-  const double dist = (truth.world_from_right.translation() - truth.world_from_left.translation())
-                          .norm();
+  const double dist =
+      (truth.world_from_right.translation() - truth.world_from_left.translation()).norm();
   EXPECT_NEAR(dist, s.rig.left_from_right.translation().norm(), 1e-12);
   EXPECT_FALSE(GroundTruthToJson(truth).empty());
 }

@@ -16,8 +16,8 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
-#include "engine/core/validation.h"
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/store/content_hash.h"
 #include "engine/store/image_files_impl.h"
 #include "engine/store/migrations_impl.h"

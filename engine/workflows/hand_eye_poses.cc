@@ -1,14 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/workflows/hand_eye_poses.h"
 
-#include "engine/core/text.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <sstream>
 
+#include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 
@@ -83,9 +82,11 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
   const Eigen::Vector3d plate_origin = base_from_plate_bare.translation();
 
   std::mt19937_64 rng(options.seed);
-  std::uniform_real_distribution<double> tilt(RadFromDeg(options.min_tilt_deg), RadFromDeg(options.max_tilt_deg));
+  std::uniform_real_distribution<double> tilt(RadFromDeg(options.min_tilt_deg),
+                                              RadFromDeg(options.max_tilt_deg));
   std::uniform_real_distribution<double> azimuth(-kPi, kPi);
-  std::uniform_real_distribution<double> roll(-RadFromDeg(options.max_roll_deg), RadFromDeg(options.max_roll_deg));
+  std::uniform_real_distribution<double> roll(-RadFromDeg(options.max_roll_deg),
+                                              RadFromDeg(options.max_roll_deg));
   std::uniform_real_distribution<double> distance(options.min_distance_m, options.max_distance_m);
   std::vector<Candidate> candidates;
   for (int i = 0; i < options.candidates; ++i) {
@@ -95,7 +96,8 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
     p.azimuth_deg = DegFromRad(a);
     p.roll_deg = DegFromRad(r);
     p.distance_m = d;
-    const Pose base_from_camera = base_from_plate_bare * PlateFromCamera(t, a, r, d, options.aim_offset_x_m);
+    const Pose base_from_camera =
+        base_from_plate_bare * PlateFromCamera(t, a, r, d, options.aim_offset_x_m);
     p.base_from_flange = base_from_camera * camera_from_flange;
     const double camera_height = plate_normal.dot(base_from_camera.translation() - plate_origin);
     const double flange_height = plate_normal.dot(p.base_from_flange.translation() - plate_origin);
@@ -103,13 +105,15 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
       ++plan.rejected_clearance;
       continue;
     }
-    const robot::IkResult ik = kinematics.Solve(p.base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
+    const robot::IkResult ik =
+        kinematics.Solve(p.base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
     bool found = false;
     double best = std::numeric_limits<double>::infinity();
     for (const robot::IkSolution& s : ik.solutions) {
       if ((std::sin(s.joints[4]) >= 0.0) != start_wrist_positive || s.wrist_singular) continue;
       // Same shoulder side and elbow sense as the start: small, safe reconfigurations only.
-      if (std::cos(s.joints[0] - start[0]) < 0.0 || (s.joints[2] >= 0.0) != (start[2] >= 0.0)) continue;
+      if (std::cos(s.joints[0] - start[0]) < 0.0 || (s.joints[2] >= 0.0) != (start[2] >= 0.0))
+        continue;
       const double dist = JointDistance(s.joints, start);
       if (dist < best) {
         best = dist;
@@ -126,7 +130,8 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
     c.feature << std::sin(t) * std::cos(a) / std::sin(RadFromDeg(options.max_tilt_deg)),
         std::sin(t) * std::sin(a) / std::sin(RadFromDeg(options.max_tilt_deg)),
         r / std::max(RadFromDeg(options.max_roll_deg), 1e-6),
-        (d - options.min_distance_m) / std::max(options.max_distance_m - options.min_distance_m, 1e-6),
+        (d - options.min_distance_m) /
+            std::max(options.max_distance_m - options.min_distance_m, 1e-6),
         (t - RadFromDeg(options.min_tilt_deg)) /
             std::max(RadFromDeg(options.max_tilt_deg - options.min_tilt_deg), 1e-6);
     candidates.push_back(c);
@@ -136,7 +141,8 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
     m << "only " << candidates.size() << " of " << options.candidates
       << " candidate poses are reachable without a wrist flip and above the table (need "
       << options.pose_count << "; " << plan.rejected_unreachable << " unreachable, "
-      << plan.rejected_clearance << " too low). Move the platform closer to the plate or place "
+      << plan.rejected_clearance
+      << " too low). Move the platform closer to the plate or place "
          "the plate nearer the robot's front.";
     plan.message = m.str();
     return plan;
@@ -154,7 +160,8 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
     chosen.push_back(added);
     double farthest = -1.0;
     for (std::size_t i = 0; i < candidates.size(); ++i) {
-      nearest[i] = std::min(nearest[i], (candidates[i].feature - candidates[added].feature).squaredNorm());
+      nearest[i] =
+          std::min(nearest[i], (candidates[i].feature - candidates[added].feature).squaredNorm());
       if (nearest[i] > farthest) {
         farthest = nearest[i];
         next = i;
@@ -189,10 +196,14 @@ HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVe
     improved = false;
     for (int i = 0; i + 1 < static_cast<int>(order.size()); ++i) {
       for (int j = i + 1; j < static_cast<int>(order.size()); ++j) {
-        const double before = JointDistance(joints_of(i - 1), joints_of(i)) +
-                              (j + 1 < static_cast<int>(order.size()) ? JointDistance(joints_of(j), joints_of(j + 1)) : 0.0);
-        const double after = JointDistance(joints_of(i - 1), joints_of(j)) +
-                             (j + 1 < static_cast<int>(order.size()) ? JointDistance(joints_of(i), joints_of(j + 1)) : 0.0);
+        const double before =
+            JointDistance(joints_of(i - 1), joints_of(i)) +
+            (j + 1 < static_cast<int>(order.size()) ? JointDistance(joints_of(j), joints_of(j + 1))
+                                                    : 0.0);
+        const double after =
+            JointDistance(joints_of(i - 1), joints_of(j)) +
+            (j + 1 < static_cast<int>(order.size()) ? JointDistance(joints_of(i), joints_of(j + 1))
+                                                    : 0.0);
         if (after + 1e-12 < before) {
           std::reverse(order.begin() + i, order.begin() + j + 1);
           improved = true;

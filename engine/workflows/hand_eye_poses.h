@@ -23,22 +23,22 @@ using robot::JointVector;
 using robot::Ur10Kinematics;
 
 struct HandEyePosePlanOptions {
-  int pose_count = 20;              // poses to plan
-  double min_tilt_deg = 15.0;       // angle between optical axis and plate normal, degrees
+  int pose_count = 20;         // poses to plan
+  double min_tilt_deg = 15.0;  // angle between optical axis and plate normal, degrees
   double max_tilt_deg = 35.0;
-  double max_roll_deg = 180.0;      // rotation about the optical axis, ± degrees. A full turn
-                                    // (the farthest-point selection spreads the rolls evenly)
-                                    // averages out orientation errors fixed in the wrist before
-                                    // joint 6 — a reversal measurement: with the simulated UR10
-                                    // the true X error drops from 0.99 mm / 0.27° (±45°) to
-                                    // 0.36 mm / 0.10° (60 poses, median of 6 robots)
-  double min_distance_m = 0.425;    // camera to plate centre, inside the depth of field (m)
+  double max_roll_deg = 180.0;    // rotation about the optical axis, ± degrees. A full turn
+                                  // (the farthest-point selection spreads the rolls evenly)
+                                  // averages out orientation errors fixed in the wrist before
+                                  // joint 6 — a reversal measurement: with the simulated UR10
+                                  // the true X error drops from 0.99 mm / 0.27° (±45°) to
+                                  // 0.36 mm / 0.10° (60 poses, median of 6 robots)
+  double min_distance_m = 0.425;  // camera to plate centre, inside the depth of field (m)
   double max_distance_m = 0.475;
-  double aim_offset_x_m = 0.057;    // aim the left camera this far left of the plate centre
-                                    // (half the baseline) so both cameras see the plate
-  double clearance_m = 0.08;        // flange and camera stay this high above the plate plane
-  int candidates = 800;             // random candidates drawn before selection
-  std::uint64_t seed = 1;           // candidates are deterministic for a seed
+  double aim_offset_x_m = 0.057;  // aim the left camera this far left of the plate centre
+                                  // (half the baseline) so both cameras see the plate
+  double clearance_m = 0.08;      // flange and camera stay this high above the plate plane
+  int candidates = 800;           // random candidates drawn before selection
+  std::uint64_t seed = 1;         // candidates are deterministic for a seed
 
   std::vector<std::string> Validate() const;
 };
@@ -46,19 +46,19 @@ struct HandEyePosePlanOptions {
 struct PlannedPose {
   Pose base_from_flange;
   JointVector joints{};
-  double tilt_deg = 0.0;      // optical axis vs plate normal
-  double azimuth_deg = 0.0;   // direction of the tilt around the plate normal
-  double roll_deg = 0.0;      // about the optical axis
-  double distance_m = 0.0;    // camera centre to plate centre
+  double tilt_deg = 0.0;     // optical axis vs plate normal
+  double azimuth_deg = 0.0;  // direction of the tilt around the plate normal
+  double roll_deg = 0.0;     // about the optical axis
+  double distance_m = 0.0;   // camera centre to plate centre
 };
 
 struct HandEyePosePlan {
   bool ok = false;
-  std::string message;                // plain words
-  std::vector<PlannedPose> poses;     // in driving order
-  double total_travel_rad = 0.0;      // sum over moves of the largest joint change
-  int rejected_unreachable = 0;       // candidates without an IK solution on the start branches
-  int rejected_clearance = 0;         // candidates too close to the table
+  std::string message;             // plain words
+  std::vector<PlannedPose> poses;  // in driving order
+  double total_travel_rad = 0.0;   // sum over moves of the largest joint change
+  int rejected_unreachable = 0;    // candidates without an IK solution on the start branches
+  int rejected_clearance = 0;      // candidates too close to the table
 };
 
 HandEyePosePlan PlanHandEyePoses(const Ur10Kinematics& kinematics, const JointVector& start,

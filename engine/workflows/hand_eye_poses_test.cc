@@ -25,7 +25,9 @@ Pose PlateOnTable() {
 Pose NominalHandEye() {
   Vector6d camera_from_flange;  // Table 34
   camera_from_flange << 68.69, 124.6, -57.47, 11.26, -7.42, 1.87;
-  return Pose::FromXyzMmEulerDeg(camera_from_flange).inverse().WithFrames(Frame::Flange(), Frame::Camera());
+  return Pose::FromXyzMmEulerDeg(camera_from_flange)
+      .inverse()
+      .WithFrames(Frame::Flange(), Frame::Camera());
 }
 
 // A start pose above the plate, tool down.
@@ -35,7 +37,8 @@ JointVector StartJoints(const Ur10Kinematics& kin) {
   const auto ik = kin.Solve(base_from_flange);
   EXPECT_FALSE(ik.solutions.empty());
   for (const auto& s : ik.solutions) {
-    if (s.shoulder == ShoulderBranch::kPlus && s.elbow == ElbowBranch::kPlus && s.wrist == WristBranch::kPlus) {
+    if (s.shoulder == ShoulderBranch::kPlus && s.elbow == ElbowBranch::kPlus &&
+        s.wrist == WristBranch::kPlus) {
       return s.joints;
     }
   }
@@ -54,7 +57,8 @@ TEST(HandEyePoses, TwentyReachableVariedPosesInTheDepthOfField) {
     // Reachable: the joints reproduce the flange pose.
     EXPECT_TRUE(kin.BaseFromFlange(p.joints).IsApprox(p.base_from_flange, 1e-9, 1e-9));
     // The camera looks at the plate from the promised tilt and distance.
-    const Pose plate_from_camera = base_from_plate.inverse() * p.base_from_flange * NominalHandEye();
+    const Pose plate_from_camera =
+        base_from_plate.inverse() * p.base_from_flange * NominalHandEye();
     const Eigen::Vector3d optical_axis = plate_from_camera.rotation().col(2);
     const double tilt = DegFromRad(std::acos(-optical_axis.z()));
     EXPECT_GE(tilt, 15.0 - 1e-6);
@@ -79,7 +83,8 @@ TEST(HandEyePoses, TwentyReachableVariedPosesInTheDepthOfField) {
   // Distinct poses: no two within 2 degrees and 5 mm of each other.
   for (std::size_t a = 0; a < plan.poses.size(); ++a) {
     for (std::size_t b = a + 1; b < plan.poses.size(); ++b) {
-      const PoseDifference d = Difference(plan.poses[a].base_from_flange, plan.poses[b].base_from_flange);
+      const PoseDifference d =
+          Difference(plan.poses[a].base_from_flange, plan.poses[b].base_from_flange);
       EXPECT_TRUE(d.rotation_rad > RadFromDeg(2.0) || d.translation_m > 0.005) << a << " vs " << b;
     }
   }

@@ -38,8 +38,9 @@ std::string Verdict::Headline() const {
 std::string Verdict::Report() const {
   std::vector<const VerdictReason*> sorted;
   for (const VerdictReason& reason : reasons_) sorted.push_back(&reason);
-  std::stable_sort(sorted.begin(), sorted.end(),
-                   [](const VerdictReason* a, const VerdictReason* b) { return a->level > b->level; });
+  std::stable_sort(
+      sorted.begin(), sorted.end(),
+      [](const VerdictReason* a, const VerdictReason* b) { return a->level > b->level; });
   std::string text = Headline() + "\n";
   for (const VerdictReason* reason : sorted) text += "  - " + reason->message + "\n";
   return text;

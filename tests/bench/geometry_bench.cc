@@ -46,8 +46,8 @@ void BM_FitRigid(benchmark::State& state) {
   std::uniform_real_distribution<double> u(-0.1, 0.1);
   std::vector<Eigen::Vector3d> a;
   std::vector<Eigen::Vector3d> b;
-  const Eigen::Isometry3d t = Eigen::Translation3d(0.1, 0.2, 0.3) *
-                              Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY());
+  const Eigen::Isometry3d t =
+      Eigen::Translation3d(0.1, 0.2, 0.3) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY());
   for (int i = 0; i < state.range(0); ++i) {
     a.emplace_back(u(rng), u(rng), u(rng));
     b.push_back(t * a.back());
@@ -61,8 +61,8 @@ void BM_EigenUmeyamaBaseline(benchmark::State& state) {
   std::uniform_real_distribution<double> u(-0.1, 0.1);
   Eigen::Matrix3Xd a(3, state.range(0));
   for (int i = 0; i < a.cols(); ++i) a.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  const Eigen::Isometry3d t = Eigen::Translation3d(0.1, 0.2, 0.3) *
-                              Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY());
+  const Eigen::Isometry3d t =
+      Eigen::Translation3d(0.1, 0.2, 0.3) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY());
   const Eigen::Matrix3Xd b = t * a;
   for (auto _ : state) benchmark::DoNotOptimize(Eigen::umeyama(a, b, false));
 }

@@ -53,7 +53,8 @@ Prepared& Prepare(markers::MarkerType type, int width) {
     slot = std::make_unique<Prepared>();
     slot->kit = *MakeMarkerKit(type, width);
     sim::Scenario scenario = sim::DefaultScenario();
-    if (width != scenario.rig.left.width_px) sim::SetResolution(scenario, width, width * 2048 / 2560);
+    if (width != scenario.rig.left.width_px)
+      sim::SetResolution(scenario, width, width * 2048 / 2560);
     const MarkerPlate plate = MakeMarkerPlate(slot->kit, MarkerPlateOptions{}, 7);
     slot->bench = std::make_unique<PlateBench>(scenario, plate, 0.45);
     slot->bench->SetPlatePose(slot->bench->WorldFromPlate(0.0, 0.0, 0.1));

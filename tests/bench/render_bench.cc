@@ -70,10 +70,16 @@ void RenderPair(benchmark::State& state) {
 void BM_RenderStereoPairAdaptive(benchmark::State& state) { RenderPair<true>(state); }
 void BM_RenderStereoPairFixed16Baseline(benchmark::State& state) { RenderPair<false>(state); }
 
-BENCHMARK(BM_RenderStereoPairAdaptive)->Arg(320)->Arg(2560)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_RenderStereoPairAdaptive)
+    ->Arg(320)
+    ->Arg(2560)
+    ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK(BM_RenderStereoPairFixed16Baseline)->Arg(320)->Arg(2560)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderStereoPairFixed16Baseline)
+    ->Arg(320)
+    ->Arg(2560)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -19,14 +19,13 @@
 // (CALIB_USE_INTRINSIC_GUESS), as our joint solve does. Ceres runs with 2 threads; OpenCV uses its
 // default thread pool.
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/features2d.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
 #include <string>
 
 #include "engine/core/units.h"
@@ -81,10 +80,10 @@ cv::Ptr<cv::FeatureDetector> BlobDetector(int width) {
   p.filterByColor = true;
   p.blobColor = 0;
   p.filterByArea = true;
-  p.minArea = static_cast<float>(150.0 * scale * scale);   // marks are ~900 px² at 2560 wide
+  p.minArea = static_cast<float>(150.0 * scale * scale);  // marks are ~900 px² at 2560 wide
   p.maxArea = static_cast<float>(4000.0 * scale * scale);
   p.filterByCircularity = true;
-  p.minCircularity = 0.8f;   // the orientation triangle is ~0.6
+  p.minCircularity = 0.8f;  // the orientation triangle is ~0.6
   p.filterByConvexity = true;
   p.minConvexity = 0.9f;
   p.filterByInertia = true;
@@ -94,12 +93,15 @@ cv::Ptr<cv::FeatureDetector> BlobDetector(int width) {
 
 // OpenCV's centres relabelled to plate ids by the nearest true projection (harness only).
 bool OpenCvDetect(const Image8& image, const CameraModel& truth, const Pose& camera_from_plate,
-                  const std::vector<Eigen::Vector3d>& marks, const cv::Ptr<cv::FeatureDetector>& blobs,
-                  std::vector<cv::Point2f>& ordered, double& seconds) {
-  const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+                  const std::vector<Eigen::Vector3d>& marks,
+                  const cv::Ptr<cv::FeatureDetector>& blobs, std::vector<cv::Point2f>& ordered,
+                  double& seconds) {
+  const cv::Mat mat(image.height, image.width, CV_8UC1,
+                    const_cast<std::uint8_t*>(image.pixels.data()));
   std::vector<cv::Point2f> centres;
   const auto start = Clock::now();
-  const bool found = cv::findCirclesGrid(mat, cv::Size(7, 7), centres, cv::CALIB_CB_SYMMETRIC_GRID, blobs);
+  const bool found =
+      cv::findCirclesGrid(mat, cv::Size(7, 7), centres, cv::CALIB_CB_SYMMETRIC_GRID, blobs);
   seconds += Seconds(start);
   if (!found || centres.size() != marks.size()) return false;
   ordered.assign(marks.size(), cv::Point2f(0, 0));
@@ -130,8 +132,8 @@ StereoRig RigFromOpenCv(const cv::Mat& k1, const cv::Mat& d1, const cv::Mat& k2,
                        Intrinsics{k.at<double>(0, 0), k.at<double>(1, 1), k.at<double>(0, 2),
                                   k.at<double>(1, 2), 0.0},
                        // OpenCV's order: k1 k2 p1 p2 k3.
-                       Distortion{d.at<double>(0), d.at<double>(1), d.at<double>(4), d.at<double>(2),
-                                  d.at<double>(3)});
+                       Distortion{d.at<double>(0), d.at<double>(1), d.at<double>(4),
+                                  d.at<double>(2), d.at<double>(3)});
   };
   Eigen::Matrix3d rotation;
   for (int i = 0; i < 3; ++i) {
@@ -146,7 +148,8 @@ int Run(int width, int height, int views, std::uint64_t seed) {
   options.views = views;
   options.seed = seed;
   options.scenario.seed = seed;
-  if (width != options.scenario.rig.left.width_px) sim::SetResolution(options.scenario, width, height);
+  if (width != options.scenario.rig.left.width_px)
+    sim::SetResolution(options.scenario, width, height);
   const experiments::PlateScene scene = experiments::MakePlateScene(options.scenario);
   const sim::Scenario& s = scene.scenario;
   const std::vector<Pose> placements = experiments::CalibrationPlacements(options);
@@ -166,7 +169,8 @@ int Run(int width, int height, int views, std::uint64_t seed) {
   std::vector<std::vector<cv::Point3f>> cv_object;
   std::vector<std::vector<cv::Point2f>> cv_left, cv_right;
   std::vector<cv::Point3f> object;
-  for (const auto& m : marks) object.emplace_back(static_cast<float>(m.x()), static_cast<float>(m.y()), 0.0f);
+  for (const auto& m : marks)
+    object.emplace_back(static_cast<float>(m.x()), static_cast<float>(m.y()), 0.0f);
   double render_s = 0.0;
   for (const Pose& left_from_plate : placements) {
     world_from_left = experiments::WorldFromPlate() * left_from_plate.inverse();
@@ -182,7 +186,8 @@ int Run(int width, int height, int views, std::uint64_t seed) {
       our_right.push_back(std::move(r));
     }
     std::vector<cv::Point2f> a, b;
-    const bool fa = OpenCvDetect(pair.left, true_left, left_from_plate, marks, blobs, a, cv_score.detect_s);
+    const bool fa =
+        OpenCvDetect(pair.left, true_left, left_from_plate, marks, blobs, a, cv_score.detect_s);
     const bool fb = OpenCvDetect(pair.right, true_right, right_from_left * left_from_plate, marks,
                                  blobs, b, cv_score.detect_s);
     if (fa && fb) {
@@ -210,12 +215,14 @@ int Run(int width, int height, int views, std::uint64_t seed) {
     const double rms1 = cv::calibrateCamera(cv_object, cv_left, size, k1, d1, rv, tv);
     const double rms2 = cv::calibrateCamera(cv_object, cv_right, size, k2, d2, rv, tv);
     const double rms = cv::stereoCalibrate(
-        cv_object, cv_left, cv_right, k1, d1, k2, d2, size, r, t, e, f, cv::CALIB_USE_INTRINSIC_GUESS,
+        cv_object, cv_left, cv_right, k1, d1, k2, d2, size, r, t, e, f,
+        cv::CALIB_USE_INTRINSIC_GUESS,
         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
     cv_score.calibrate_s = Seconds(start);
     cv_score.ok = std::isfinite(rms);
     char text[160];
-    std::snprintf(text, sizeof(text), "rms left %.4f px, right %.4f px, stereo %.4f px", rms1, rms2, rms);
+    std::snprintf(text, sizeof(text), "rms left %.4f px, right %.4f px, stereo %.4f px", rms1, rms2,
+                  rms);
     cv_score.message = text;
     if (cv_score.ok) ScoreRig(RigFromOpenCv(k1, d1, k2, d2, r, t, width, height), s, cv_score);
   } else {
@@ -226,7 +233,8 @@ int Run(int width, int height, int views, std::uint64_t seed) {
   std::printf("## stereo calibration benchmark, %dx%d, %d views (seed %llu), render %.1f s\n\n",
               width, height, views, static_cast<unsigned long long>(seed), render_s);
   std::printf("ours:   %s\nopencv: %s\n\n", ours.message.c_str(), cv_score.message.c_str());
-  std::printf("| |error| vs truth | ours | OpenCV | ours at least as accurate |\n|---|---|---|---|\n");
+  std::printf(
+      "| |error| vs truth | ours | OpenCV | ours at least as accurate |\n|---|---|---|---|\n");
   int worse = 0;
   auto line = [&](const char* name, double a, double b) {
     const bool better = a <= b;
@@ -240,13 +248,15 @@ int Run(int width, int height, int views, std::uint64_t seed) {
     line((n + " fy [px]").c_str(), ours.fy[c], cv_score.fy[c]);
     line((n + " cx [px]").c_str(), ours.cx[c], cv_score.cx[c]);
     line((n + " cy [px]").c_str(), ours.cy[c], cv_score.cy[c]);
-    line((n + " distortion effect rms [px]").c_str(), ours.distortion_rms[c], cv_score.distortion_rms[c]);
+    line((n + " distortion effect rms [px]").c_str(), ours.distortion_rms[c],
+         cv_score.distortion_rms[c]);
   }
   line("right_from_left translation [mm]", ours.t_mm, cv_score.t_mm);
   line("right_from_left rotation [deg]", ours.r_deg, cv_score.r_deg);
   std::printf("\n| time [s] | ours | OpenCV |\n|---|---|---|\n");
   std::printf("| views used | %d | %d |\n", ours.views, cv_score.views);
-  std::printf("| detection (%d images) | %.3f | %.3f |\n", 2 * views, ours.detect_s, cv_score.detect_s);
+  std::printf("| detection (%d images) | %.3f | %.3f |\n", 2 * views, ours.detect_s,
+              cv_score.detect_s);
   std::printf("| calibration | %.3f | %.3f |\n", ours.calibrate_s, cv_score.calibrate_s);
   const double total_ours = ours.detect_s + ours.calibrate_s;
   const double total_cv = cv_score.detect_s + cv_score.calibrate_s;
@@ -264,17 +274,22 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string name = argv[i];
     const long long value = std::atoll(argv[i + 1]);
-    if (name == "--width") width = static_cast<int>(value);
-    else if (name == "--height") height = static_cast<int>(value);
-    else if (name == "--views") views = static_cast<int>(value);
-    else if (name == "--seed") seed = static_cast<std::uint64_t>(value);
+    if (name == "--width")
+      width = static_cast<int>(value);
+    else if (name == "--height")
+      height = static_cast<int>(value);
+    else if (name == "--views")
+      views = static_cast<int>(value);
+    else if (name == "--seed")
+      seed = static_cast<std::uint64_t>(value);
     else {
       std::cerr << "unknown option " << name << " (expected --width, --height, --views, --seed)\n";
       return 2;
     }
   }
   if (argc % 2 == 0 || width < 320 || height < 256 || views < 6) {
-    std::cerr << "usage: stereo_calibration_bench [--width W --height H] [--views N >= 6] [--seed S]\n";
+    std::cerr
+        << "usage: stereo_calibration_bench [--width W --height H] [--views N >= 6] [--seed S]\n";
     return 2;
   }
   try {

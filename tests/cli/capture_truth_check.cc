@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
   try {
     const std::string mode = argc > 1 ? argv[1] : "";
     if (mode == "stereo" && argc == 8) {
-      const waymark::calibration::StereoCalibrationFile f = waymark::calibration::LoadStereoCalibration(argv[2]);
+      const waymark::calibration::StereoCalibrationFile f =
+          waymark::calibration::LoadStereoCalibration(argv[2]);
       const json truth = Read(argv[3]);
       const double max_f = std::stod(argv[4]);
       const double max_c = std::stod(argv[5]);

@@ -47,8 +47,9 @@ void AddPrimitive(pattern::PlanarPattern& p, Random& rng, double side_m) {
       break;
     }
     case 1:  // long straight edge / bar
-      p.Add(pattern::Polygon(RotatedRect(c, size * rng.Uniform(3.0, 8.0), size * rng.Uniform(0.05, 0.4), angle),
-                             Dark(rng)));
+      p.Add(pattern::Polygon(
+          RotatedRect(c, size * rng.Uniform(3.0, 8.0), size * rng.Uniform(0.05, 0.4), angle),
+          Dark(rng)));
       break;
     case 2:  // disc
       p.Add(pattern::Circle(c, size / 2.0, rng.Uniform() < 0.8 ? Dark(rng) : Light(rng)));
@@ -72,15 +73,15 @@ void AddPrimitive(pattern::PlanarPattern& p, Random& rng, double side_m) {
       p.Add(pattern::Polygon(RotatedRect(c, inner, inner, angle), Light(rng)));
       const int blobs = static_cast<int>(rng.Uniform(0.0, 5.0));
       for (int i = 0; i < blobs; ++i) {
-        const Eigen::Vector2d o = c + Rotate({rng.Uniform(-0.3, 0.3) * inner,
-                                              rng.Uniform(-0.3, 0.3) * inner}, angle);
+        const Eigen::Vector2d o =
+            c + Rotate({rng.Uniform(-0.3, 0.3) * inner, rng.Uniform(-0.3, 0.3) * inner}, angle);
         if (rng.Uniform() < 0.5) {
           p.Add(pattern::Circle(o, inner * rng.Uniform(0.05, 0.2), Dark(rng)));
         } else {
           const double r = inner * rng.Uniform(0.1, 0.25);
-          p.Add(pattern::Polygon({o + Rotate({-r, -r}, angle), o + Rotate({r, -r}, angle),
-                                  o + Rotate({0, r}, angle)},
-                                 Dark(rng)));
+          p.Add(pattern::Polygon(
+              {o + Rotate({-r, -r}, angle), o + Rotate({r, -r}, angle), o + Rotate({0, r}, angle)},
+              Dark(rng)));
         }
       }
       break;
@@ -91,7 +92,8 @@ void AddPrimitive(pattern::PlanarPattern& p, Random& rng, double side_m) {
       for (int y = 0; y < n; ++y) {
         for (int x = 0; x < n; ++x) {
           if (rng.Uniform() < 0.5) continue;
-          const Eigen::Vector2d o = c + Rotate({(x - n / 2.0 + 0.5) * cell, (y - n / 2.0 + 0.5) * cell}, angle);
+          const Eigen::Vector2d o =
+              c + Rotate({(x - n / 2.0 + 0.5) * cell, (y - n / 2.0 + 0.5) * cell}, angle);
           p.Add(pattern::Polygon(RotatedRect(o, cell, cell, angle), Dark(rng)));
         }
       }
@@ -107,8 +109,9 @@ void AddPrimitive(pattern::PlanarPattern& p, Random& rng, double side_m) {
           const double w = h * rng.Uniform(0.1, 0.2);
           const double len = h * rng.Uniform(0.3, 1.0);
           const double a = angle + (rng.Uniform() < 0.5 ? 0.0 : kPi / 2) + rng.Uniform(-0.3, 0.3);
-          p.Add(pattern::Polygon(RotatedRect(o + Rotate({rng.Uniform(-0.2, 0.2) * h, 0}, angle), w, len, a),
-                                 Dark(rng)));
+          p.Add(pattern::Polygon(
+              RotatedRect(o + Rotate({rng.Uniform(-0.2, 0.2) * h, 0}, angle), w, len, a),
+              Dark(rng)));
         }
         if (rng.Uniform() < 0.3) p.Add(pattern::Circle(o, h * 0.12, Dark(rng)));
       }
@@ -120,7 +123,8 @@ void AddPrimitive(pattern::PlanarPattern& p, Random& rng, double side_m) {
       for (int y = 0; y < n; ++y) {
         for (int x = 0; x < n; ++x) {
           if ((x + y) % 2 != 0) continue;
-          const Eigen::Vector2d o = c + Rotate({(x - n / 2.0 + 0.5) * cell, (y - n / 2.0 + 0.5) * cell}, angle);
+          const Eigen::Vector2d o =
+              c + Rotate({(x - n / 2.0 + 0.5) * cell, (y - n / 2.0 + 0.5) * cell}, angle);
           p.Add(pattern::Polygon(RotatedRect(o, cell, cell, angle), Dark(rng)));
         }
       }
@@ -157,7 +161,8 @@ pattern::PlanarPattern MakeClutterPattern(std::uint64_t seed, int shapes, double
   return p;
 }
 
-ClutterResult RunClutterExperiment(const sim::Scenario& base, const std::vector<const MarkerKit*>& kits,
+ClutterResult RunClutterExperiment(const sim::Scenario& base,
+                                   const std::vector<const MarkerKit*>& kits,
                                    const ClutterOptions& options) {
   const auto problems = options.Validate();
   if (!problems.empty()) ThrowInvalidArgument("marker-clutter options: " + problems.front());
@@ -187,7 +192,8 @@ ClutterResult RunClutterExperiment(const sim::Scenario& base, const std::vector<
     const double tilt = RadFromDeg(rng.Uniform(0.0, 25.0));
     const double axis = rng.Uniform(0.0, kTwoPi);
     const Eigen::Matrix3d r =
-        Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis), std::sin(axis), 0.0)).toRotationMatrix() *
+        Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis), std::sin(axis), 0.0))
+            .toRotationMatrix() *
         Eigen::AngleAxisd(rng.Uniform(0.0, kTwoPi), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     scene.planes.push_back({"clutter", Pose(r, Eigen::Vector3d(0.0, 0.0, 0.01)),
                             MakeClutterPattern(MixSeed(seed, HashName("clutter")),
@@ -226,7 +232,8 @@ ExperimentReport FormatClutter(const ClutterResult& result, const ClutterOptions
   std::ostringstream md;
   md << "## marker-clutter: " << result.scenes << " marker-free scenes, " << result.width_px << "x"
      << result.height_px << ", " << options.shapes_per_scene << " primitives each, seed "
-     << options.seed << "\n\n| type | images | images with detections | false markers | "
+     << options.seed
+     << "\n\n| type | images | images with detections | false markers | "
         "rejected candidates | detect ms/image |\n|---|---|---|---|---|---|\n";
   for (const auto& d : result.detectors) {
     const std::string name(markers::MarkerTypeName(d.type));

@@ -20,8 +20,8 @@
 namespace waymark::experiments {
 
 struct ClutterOptions {
-  int scenes = 1000;          // images per detector
-  int width_px = 640;         // rendering size (field of view of the full sensor kept)
+  int scenes = 1000;   // images per detector
+  int width_px = 640;  // rendering size (field of view of the full sensor kept)
   int height_px = 512;
   int shapes_per_scene = 60;  // clutter primitives per scene
   std::uint64_t seed = 1;
@@ -36,9 +36,9 @@ struct ClutterDetectorResult {
   markers::MarkerType type = markers::MarkerType::kFpm;
   int images = 0;
   int images_with_detections = 0;
-  int false_markers = 0;          // every reported marker is false: no marker is in the scene
+  int false_markers = 0;  // every reported marker is false: no marker is in the scene
   long long rejected_candidates = 0;
-  double detect_seconds = 0.0;    // total detection time
+  double detect_seconds = 0.0;        // total detection time
   std::vector<std::string> examples;  // first few false detections: "scene 17: id 5"
 };
 

@@ -27,7 +27,7 @@
 
 namespace waymark::experiments {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
-using namespace waymark::workflows;  // HandEyeSession
+using namespace waymark::workflows;    // HandEyeSession
 namespace {
 
 using nlohmann::json;
@@ -317,8 +317,8 @@ std::array<std::vector<double>, 6> Components(const std::vector<Pose>& poses) {
   return c;
 }
 
-const char* kComponent[6] = {"X [mm]", "Y [mm]", "Z [mm]", "alpha [deg]", "beta [deg]",
-                             "gamma [deg]"};
+const char* kComponent[6] = {"X [mm]",      "Y [mm]",     "Z [mm]",
+                             "alpha [deg]", "beta [deg]", "gamma [deg]"};
 const char* kKey[6] = {"x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"};
 
 // Line fits of each component over the grid: against the flange's offset along base x (grid
@@ -327,8 +327,8 @@ const char* kKey[6] = {"x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_d
 struct DriftLinearity {
   std::array<double, 6> slope_per_100mm_x{};
   std::array<double, 6> slope_per_100mm_y{};
-  std::array<double, 6> affine_rms{};   // RMS residual of the affine fit, component units
-  std::array<double, 6> nonlinearity{}; // affine_rms / range (0 = perfectly linear)
+  std::array<double, 6> affine_rms{};    // RMS residual of the affine fit, component units
+  std::array<double, 6> nonlinearity{};  // affine_rms / range (0 = perfectly linear)
 };
 
 DriftLinearity FitDrift(const std::array<std::vector<double>, 6>& c,
@@ -359,31 +359,40 @@ DriftLinearity FitDrift(const std::array<std::vector<double>, 6>& c,
 }
 
 json StatsJson(const SampleStats& s) {
-  return {{"mean", s.mean}, {"std_dev", s.std_dev}, {"min", s.min}, {"max", s.max},
-          {"range", s.range}};
+  return {
+      {"mean", s.mean}, {"std_dev", s.std_dev}, {"min", s.min}, {"max", s.max}, {"range", s.range}};
 }
 
 void Table36(std::ostringstream& md, const std::string& title,
-             const std::array<std::vector<double>, 6>& c, const DriftLinearity& lin,
-             json& out) {
+             const std::array<std::vector<double>, 6>& c, const DriftLinearity& lin, json& out) {
   std::array<SampleStats, 6> s;
   for (int k = 0; k < 6; ++k) s[k] = Describe(c[k]);
-  md << "\n" << title << "\n\n| | X [mm] | Y [mm] | Z [mm] | alpha [deg] | beta [deg] | gamma [deg] |\n"
+  md << "\n"
+     << title << "\n\n| | X [mm] | Y [mm] | Z [mm] | alpha [deg] | beta [deg] | gamma [deg] |\n"
      << "|---|---|---|---|---|---|---|\n";
   auto line = [&](const char* name, auto value, const char* format) {
     md << "| " << name;
     for (int k = 0; k < 6; ++k) md << " | " << Fmt(format, value(k));
     md << " |\n";
   };
-  line("mean", [&](int k) { return s[k].mean; }, "%.2f");
-  line("Std. Dev", [&](int k) { return s[k].std_dev; }, "%.3f");
-  line("Min", [&](int k) { return s[k].min; }, "%.2f");
-  line("Max", [&](int k) { return s[k].max; }, "%.2f");
-  line("R", [&](int k) { return s[k].range; }, "%.3f");
-  line("slope / 100 mm flange x", [&](int k) { return lin.slope_per_100mm_x[k]; }, "%.3f");
-  line("slope / 100 mm flange y", [&](int k) { return lin.slope_per_100mm_y[k]; }, "%.3f");
-  line("affine-fit RMS residual", [&](int k) { return lin.affine_rms[k]; }, "%.3f");
-  line("residual / R", [&](int k) { return lin.nonlinearity[k]; }, "%.2f");
+  line(
+      "mean", [&](int k) { return s[k].mean; }, "%.2f");
+  line(
+      "Std. Dev", [&](int k) { return s[k].std_dev; }, "%.3f");
+  line(
+      "Min", [&](int k) { return s[k].min; }, "%.2f");
+  line(
+      "Max", [&](int k) { return s[k].max; }, "%.2f");
+  line(
+      "R", [&](int k) { return s[k].range; }, "%.3f");
+  line(
+      "slope / 100 mm flange x", [&](int k) { return lin.slope_per_100mm_x[k]; }, "%.3f");
+  line(
+      "slope / 100 mm flange y", [&](int k) { return lin.slope_per_100mm_y[k]; }, "%.3f");
+  line(
+      "affine-fit RMS residual", [&](int k) { return lin.affine_rms[k]; }, "%.3f");
+  line(
+      "residual / R", [&](int k) { return lin.nonlinearity[k]; }, "%.2f");
   for (int k = 0; k < 6; ++k) {
     json j = StatsJson(s[k]);
     j["slope_per_100mm_flange_x"] = lin.slope_per_100mm_x[k];
@@ -447,7 +456,8 @@ class FpmDrift : public DriftObserver {
     const double h = 0.5 * o.drift_marker_spacing_m;
     // Plate order A, B, F, G: top-left, top-right, bottom-left, bottom-right (marker_plate.h).
     const std::array<Eigen::Vector2d, 4> centres = {Eigen::Vector2d(-h, h), Eigen::Vector2d(h, h),
-                                                    Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h)};
+                                                    Eigen::Vector2d(-h, -h),
+                                                    Eigen::Vector2d(h, -h)};
     sim::Scenario scenario = cell.scenario;
     scenario.workstation.patterns.clear();
     for (std::size_t k = 0; k < 4; ++k) {
@@ -457,9 +467,9 @@ class FpmDrift : public DriftObserver {
       p.marker_id = kit_.plate_ids[k];
       p.marker_size_mm = MmFromM(kit_.detector->Layout(p.marker_id).size_m);
       p.marker_tolerance_mm = 0.0;  // exactly printed: the truth is the placement
-      p.world_from_plane = world_from_plate.WithFrames({}, {}) *
-                           Pose(Eigen::Matrix3d::Identity(),
-                                Eigen::Vector3d(centres[k].x(), centres[k].y(), 0.0));
+      p.world_from_plane =
+          world_from_plate.WithFrames({}, {}) *
+          Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(centres[k].x(), centres[k].y(), 0.0));
       world_from_marker_.push_back(p.world_from_plane);
       scenario.workstation.patterns.push_back(p);
     }
@@ -506,8 +516,9 @@ class FpmDrift : public DriftObserver {
   }
   std::string Description() const override {
     return "static plate of four Fiducial Propeller markers (ids 5..8 = A, B, F, G, 60 mm) at " +
-           Fmt("%.0f", MmFromM((world_from_marker_[1].translation() -
-                                 world_from_marker_[0].translation()).norm())) +
+           Fmt("%.0f",
+               MmFromM((world_from_marker_[1].translation() - world_from_marker_[0].translation())
+                           .norm())) +
            " mm spacing (thesis: 170 mm, too wide for the stereo overlap over the grid); " +
            (mode_ == ObservationMode::kRendered
                 ? "poses from FpmDetector + DetectStereo (rigid fit); Table 36 of marker A (ID5)"
@@ -525,7 +536,8 @@ class FpmDrift : public DriftObserver {
     const Pose right_from_left = cell_.rig.right_from_left().WithFrames({}, {});
     std::vector<std::optional<Eigen::Vector3d>> points;
     for (const markers::LayoutPoint& lp : layout.points) {
-      const Eigen::Vector3d p = camera_from_marker * Eigen::Vector3d(lp.position_m.x(), lp.position_m.y(), 0.0);
+      const Eigen::Vector3d p =
+          camera_from_marker * Eigen::Vector3d(lp.position_m.x(), lp.position_m.y(), 0.0);
       const auto l = cell_.rig.left().Project(p);
       const auto r = cell_.rig.right().Project(right_from_left * p);
       if (!l || !r || !cell_.rig.left().Contains(*l) || !cell_.rig.right().Contains(*r)) {
@@ -575,8 +587,8 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
   const PoseDifference dx = Difference(x_est, x_true);
   row["x_error_mm"] = MmFromM(dx.translation_m);
   row["x_error_deg"] = DegFromRad(dx.rotation_rad);
-  md << "\nHand-eye (calibration plate) from " << calibration.poses_with_plate
-     << " poses: X error " << Fmt("%.3f", MmFromM(dx.translation_m)) << " mm / "
+  md << "\nHand-eye (calibration plate) from " << calibration.poses_with_plate << " poses: X error "
+     << Fmt("%.3f", MmFromM(dx.translation_m)) << " mm / "
      << Fmt("%.4f", DegFromRad(dx.rotation_rad)) << " deg.\n";
   // After the calibration, the static object is placed in the cell.
   std::unique_ptr<DriftObserver> object;
@@ -592,8 +604,8 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
   const std::size_t n = names.size();
   // Back to the start, then the grid (serpentine rows, linear moves, constant orientation).
   cell.robot->MoveJ(start);
-  std::vector<Pose> measured, robot_only;                // target 0 (Table 36)
-  std::vector<std::vector<Pose>> others(n);              // every target, where seen
+  std::vector<Pose> measured, robot_only;    // target 0 (Table 36)
+  std::vector<std::vector<Pose>> others(n);  // every target, where seen
   std::vector<double> offset_x_mm, offset_y_mm;
   std::vector<std::string> skipped;
   for (int r = 0; r < o.drift_rows; ++r) {
@@ -601,8 +613,8 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
       const int c = (r % 2 == 0) ? i : o.drift_cols - 1 - i;
       const Eigen::Vector3d offset((c - 0.5 * (o.drift_cols - 1)) * o.drift_spacing_m,
                                    (r - 0.5 * (o.drift_rows - 1)) * o.drift_spacing_m, 0.0);
-      const Pose target(start_flange.rotation(), start_flange.translation() + offset,
-                        Frame::Base(), Frame::Flange());
+      const Pose target(start_flange.rotation(), start_flange.translation() + offset, Frame::Base(),
+                        Frame::Flange());
       const std::string where = "grid " + std::to_string(r) + "," + std::to_string(c) + ": ";
       const robot::MoveResult move = cell.robot->MoveL(target);
       if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
@@ -623,18 +635,21 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
       }
       measured.push_back(reported * x_est * *seen[0]);
       // The robot's share alone: perfect hand-eye, exact object pose (true camera_from_object).
-      const Pose true_base_from_camera = cell.robot->TrueBaseFromFlange().WithFrames({}, {}) * x_true;
+      const Pose true_base_from_camera =
+          cell.robot->TrueBaseFromFlange().WithFrames({}, {}) * x_true;
       robot_only.push_back(reported * x_true * true_base_from_camera.inverse() * truths[0]);
       offset_x_mm.push_back(MmFromM(offset.x()));
       offset_y_mm.push_back(MmFromM(offset.y()));
     }
   }
-  row["grid"] = {{"rows", o.drift_rows}, {"cols", o.drift_cols},
+  row["grid"] = {{"rows", o.drift_rows},
+                 {"cols", o.drift_cols},
                  {"spacing_mm", MmFromM(o.drift_spacing_m)},
-                 {"points_used", measured.size()}, {"skipped", skipped}};
+                 {"points_used", measured.size()},
+                 {"skipped", skipped}};
   md << "Grid " << o.drift_rows << " x " << o.drift_cols << ", pitch "
-     << Fmt("%.0f", MmFromM(o.drift_spacing_m)) << " mm, constant orientation: "
-     << measured.size() << " points with " << names[0] << " observed";
+     << Fmt("%.0f", MmFromM(o.drift_spacing_m)) << " mm, constant orientation: " << measured.size()
+     << " points with " << names[0] << " observed";
   if (!skipped.empty()) md << " (" << skipped.size() << " skipped: " << skipped.front() << ")";
   md << ".\n";
   if (measured.size() < 3) {
@@ -644,8 +659,9 @@ json DriftRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
   const auto mc = Components(measured);
   const auto rc = Components(robot_only);
   json measured_json, robot_json;
-  Table36(md, "Measured base_from_" + std::string(n > 1 ? "marker A" : "plate") +
-                  " over the grid (as Table 36):",
+  Table36(md,
+          "Measured base_from_" + std::string(n > 1 ? "marker A" : "plate") +
+              " over the grid (as Table 36):",
           mc, FitDrift(mc, offset_x_mm, offset_y_mm), measured_json);
   Table36(md, "Robot share alone (true hand-eye, exact object pose):", rc,
           FitDrift(rc, offset_x_mm, offset_y_mm), robot_json);
@@ -721,7 +737,8 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
   }
   if (width_px < 320 || height_px < 256) p.push_back("width_px/height_px: below 320 x 256");
   if (!(projected_noise_px >= 0.0)) p.push_back("projected_noise_px: must be >= 0");
-  if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0)) p.push_back("max_roll_deg: must be within [0, 180]");
+  if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0))
+    p.push_back("max_roll_deg: must be within [0, 180]");
   if (drift_calibration_poses < 3) p.push_back("drift_calibration_poses: must be >= 3");
   if (drift_rows < 2 || drift_cols < 2) p.push_back("drift_rows/drift_cols: must be >= 2");
   if (!(drift_spacing_m > 0.0 && drift_spacing_m < 0.2)) {
@@ -779,8 +796,10 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
         }
       }
     }
-    if (options.drift_object == DriftObject::kPlate) root["drift_object"] = "plate";
-    else root["drift_object"] = "fpm";
+    if (options.drift_object == DriftObject::kPlate)
+      root["drift_object"] = "plate";
+    else
+      root["drift_object"] = "fpm";
     md << "\nThesis Table 36 (marker ID5, 100 grid points): mean 40.83 / -660.01 / 0.93 mm, "
           "178.89 / 0.23 / 178.93 deg; Std. Dev 1.80 / 1.06 / 0.86 mm, 0.10 / 0.16 / 0.02 deg; "
           "R 6.50 / 3.83 / 3.63 mm, 0.52 / 0.75 / 0.10 deg; X, Y, Z change almost linearly.\n";

@@ -79,20 +79,20 @@ namespace waymark::experiments {
 
 enum class HandEyeStudy { kChain, kDrift, kBoth };
 enum class ObservationMode { kRendered, kProjected };
-enum class DriftObject { kFpm, kPlate };  // what the drift study observes over the grid
+enum class DriftObject { kFpm, kPlate };           // what the drift study observes over the grid
 enum class StereoSource { kEstimated, kTrueRig };  // the stereo calibration the hand-eye is given
 std::string ToString(StereoSource source);         // "estimated", "true rig (reference)"
 
 struct HandEyeExperimentOptions {
   std::vector<int> pose_counts = {10, 20, 60};  // chain study: poses per calibration
   std::vector<bool> perfect_robot = {true, false};
-  std::vector<std::uint64_t> seeds = {1};       // one simulated robot (and scene noise) per seed
+  std::vector<std::uint64_t> seeds = {1};  // one simulated robot (and scene noise) per seed
   int width_px = 2560;
   int height_px = 2048;
   HandEyeStudy study = HandEyeStudy::kChain;
   ObservationMode images = ObservationMode::kRendered;
-  double projected_noise_px = 0.05;  // projected mode: pixel noise of a mark centre (1 sigma)
-  double max_roll_deg = 180.0;       // automatic poses: ± rotation about the optical axis
+  double projected_noise_px = 0.05;       // projected mode: pixel noise of a mark centre (1 sigma)
+  double max_roll_deg = 180.0;            // automatic poses: ± rotation about the optical axis
   bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
   // The stereo calibration of every row: estimated from rendered views (end to end) and the true
   // rig as a labelled reference row.
@@ -102,7 +102,7 @@ struct HandEyeExperimentOptions {
   int drift_calibration_poses = 60;  // the hand-eye used for the drift (the thesis's 60 poses)
   int drift_rows = 10;               // grid of flange positions (Figure 126: 10 × 10)
   int drift_cols = 10;
-  double drift_spacing_m = 0.02;     // grid pitch; the object stays in both images
+  double drift_spacing_m = 0.02;  // grid pitch; the object stays in both images
   DriftObject drift_object = DriftObject::kFpm;
   double drift_marker_spacing_m = 0.07;  // FPM plate: distance of neighbouring marker centres
 

@@ -22,7 +22,8 @@ MarkerKit FpmKit(int image_width_px) {
   o.marker_size_m = kMarkerSizeMm / 1000.0;
   // A sub-marker disc is 0.28 S = 16.8 mm: ~93 px at 450 mm and ~47 px at 900 mm on the full
   // sensor; the default 40 px lower bound is kept in proportion on smaller images.
-  o.min_submarker_diameter_px = std::max(12.0, o.min_submarker_diameter_px * image_width_px / 2560.0);
+  o.min_submarker_diameter_px =
+      std::max(12.0, o.min_submarker_diameter_px * image_width_px / 2560.0);
   o.max_submarker_diameter_px *= image_width_px / 2560.0;
   MarkerKit kit;
   kit.type = markers::MarkerType::kFpm;

@@ -30,8 +30,8 @@ MarkerPlate MakeMarkerPlate(const MarkerKit& kit, const MarkerPlateOptions& opti
                             std::uint64_t seed) {
   Require(kit.detector != nullptr && kit.make_marker != nullptr,
           "marker kit without detector or pattern");
-  Require(kit.plate_ids.size() == 4, "a measurement plate needs 4 marker ids, got " +
-                                         std::to_string(kit.plate_ids.size()));
+  Require(kit.plate_ids.size() == 4,
+          "a measurement plate needs 4 marker ids, got " + std::to_string(kit.plate_ids.size()));
   Require(options.spacing_mm > 0.0 && options.tolerance_mm >= 0.0 && options.margin_mm >= 0.0,
           "marker plate: spacing_mm > 0, tolerance_mm >= 0 and margin_mm >= 0 required");
   MarkerPlate plate;
@@ -41,19 +41,17 @@ MarkerPlate MakeMarkerPlate(const MarkerKit& kit, const MarkerPlateOptions& opti
           "marker size must be > 0 and below the plate spacing");
   const double s = MFromMm(options.spacing_mm) / 2.0;
   // Plate order A, B, F, G: top-left, top-right, bottom-left, bottom-right.
-  const std::array<Eigen::Vector2d, 4> centres = {
-      Eigen::Vector2d(-s, s), Eigen::Vector2d(s, s), Eigen::Vector2d(-s, -s),
-      Eigen::Vector2d(s, -s)};
+  const std::array<Eigen::Vector2d, 4> centres = {Eigen::Vector2d(-s, s), Eigen::Vector2d(s, s),
+                                                  Eigen::Vector2d(-s, -s), Eigen::Vector2d(s, -s)};
   double half = s + MFromMm(options.margin_mm);
   std::vector<pattern::PlanarPattern> markers;
   for (const int id : kit.plate_ids) {
     markers.push_back(kit.make_marker(id));
     const auto& m = markers.back();
-    half = std::max({half, s + m.extent_max().cwiseAbs().maxCoeff(),
-                     s + m.extent_min().cwiseAbs().maxCoeff()});
+    half = std::max(
+        {half, s + m.extent_max().cwiseAbs().maxCoeff(), s + m.extent_min().cwiseAbs().maxCoeff()});
   }
-  pattern::PlanarPattern nominal("marker_plate", {-half, -half}, {half, half},
-                                 options.reflectance);
+  pattern::PlanarPattern nominal("marker_plate", {-half, -half}, {half, half}, options.reflectance);
   for (int k = 0; k < 4; ++k) {
     const pattern::PlanarPattern& m = markers[static_cast<std::size_t>(k)];
     const Eigen::Vector2d& c = centres[static_cast<std::size_t>(k)];
@@ -82,8 +80,8 @@ MarkerPlate MakeMarkerPlate(const MarkerKit& kit, const MarkerPlateOptions& opti
 
 PlateBench::PlateBench(const sim::Scenario& scenario, MarkerPlate plate, double height_m)
     : scenario_(scenario), plate_(std::move(plate)), height_m_(height_m) {
-  Require(height_m > 0.05 && height_m < 5.0, "bench height must be in (0.05, 5) m, got " +
-                                                 std::to_string(height_m));
+  Require(height_m > 0.05 && height_m < 5.0,
+          "bench height must be in (0.05, 5) m, got " + std::to_string(height_m));
   scenario_.workstation.patterns.clear();
   scenario_.workstation.parts.clear();
   scene_ = sim::BuildScene(scenario_);
@@ -93,8 +91,7 @@ PlateBench::PlateBench(const sim::Scenario& scenario, MarkerPlate plate, double 
   rig_ = StereoRig(scenario_.rig.left.Model(), scenario_.rig.right.Model(),
                    scenario_.right_from_left());
   // Left optical axis vertical, image x along world x; the camera hangs above the table centre.
-  const Eigen::Matrix3d down =
-      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d down = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
   world_from_left_ = Pose(down, Eigen::Vector3d(0.0, 0.0, plate_z_m_ + height_m_));
   world_from_right_ = world_from_left_ * scenario_.rig.left_from_right.WithFrames({}, {});
   overlap_centre_ = 0.5 * (AxisOnPlane(world_from_left_, plate_z_m_) +
@@ -118,14 +115,12 @@ bool PlateBench::MarkersInView(const Pose& world_from_plate, const std::vector<i
       Eigen::Vector3d(-h, h, 0)};
   const auto inside = [&](const CameraModel& camera, const Pose& camera_from_world) {
     for (const int k : markers) {
-      const Pose camera_from_marker =
-          camera_from_world * world_from_plate *
-          plate_.true_plate_from_marker[static_cast<std::size_t>(k)];
+      const Pose camera_from_marker = camera_from_world * world_from_plate *
+                                      plate_.true_plate_from_marker[static_cast<std::size_t>(k)];
       for (const auto& c : corners) {
         const auto px = camera.Project(camera_from_marker * c);
         if (!px || px->x() < margin_px || px->y() < margin_px ||
-            px->x() > camera.width() - 1 - margin_px ||
-            px->y() > camera.height() - 1 - margin_px) {
+            px->x() > camera.width() - 1 - margin_px || px->y() > camera.height() - 1 - margin_px) {
           return false;
         }
       }
@@ -146,14 +141,12 @@ FramePair PlateBench::Expose(std::uint64_t exposure_index) const {
   FramePair pair;
   pair.pair_id = exposure_index;
   const auto& e = scenario_.exposure;
-  pair.left = sim::ExposeImage(left_, scenario_.noise, e.exposure_us, e.gain_db,
-                               e.electrons_per_us,
-                               MixSeed(MixSeed(scenario_.seed, HashName("bench:left")),
-                                       exposure_index));
-  pair.right = sim::ExposeImage(right_, scenario_.noise, e.exposure_us, e.gain_db,
-                                e.electrons_per_us,
-                                MixSeed(MixSeed(scenario_.seed, HashName("bench:right")),
-                                        exposure_index));
+  pair.left =
+      sim::ExposeImage(left_, scenario_.noise, e.exposure_us, e.gain_db, e.electrons_per_us,
+                       MixSeed(MixSeed(scenario_.seed, HashName("bench:left")), exposure_index));
+  pair.right =
+      sim::ExposeImage(right_, scenario_.noise, e.exposure_us, e.gain_db, e.electrons_per_us,
+                       MixSeed(MixSeed(scenario_.seed, HashName("bench:right")), exposure_index));
   return pair;
 }
 

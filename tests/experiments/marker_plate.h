@@ -25,10 +25,10 @@
 namespace waymark::experiments {
 
 struct MarkerPlateOptions {
-  double spacing_mm = 170.0;     // nominal distance between neighbouring marker centres, mm
-  double tolerance_mm = 0.1;     // ± print accuracy between two markers, mm (manufacturer)
-  double margin_mm = 15.0;       // light plate border outside the markers, mm
-  double reflectance = 0.85;     // plate background (white print)
+  double spacing_mm = 170.0;  // nominal distance between neighbouring marker centres, mm
+  double tolerance_mm = 0.1;  // ± print accuracy between two markers, mm (manufacturer)
+  double margin_mm = 15.0;    // light plate border outside the markers, mm
+  double reflectance = 0.85;  // plate background (white print)
 };
 
 struct MarkerPlate {
@@ -37,7 +37,7 @@ struct MarkerPlate {
   // Per marker (plate order): nominal and true (as printed) plate_from_marker.
   std::vector<Pose> nominal_plate_from_marker;
   std::vector<Pose> true_plate_from_marker;
-  double marker_size_m = 0.0;      // outer side of one marker (from the detector's layout)
+  double marker_size_m = 0.0;  // outer side of one marker (from the detector's layout)
 };
 
 // The four markers of `kit` on one plate; the print error is drawn from `seed`.

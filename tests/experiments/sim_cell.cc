@@ -38,7 +38,8 @@ SimCell MakePlateCell(const SimCellOptions& options) {
   robot::JointVector start = ik.solutions.front().joints;
   for (const auto& solution : ik.solutions) {
     if (solution.shoulder == robot::ShoulderBranch::kPlus &&
-        solution.elbow == robot::ElbowBranch::kPlus && solution.wrist == robot::WristBranch::kPlus) {
+        solution.elbow == robot::ElbowBranch::kPlus &&
+        solution.wrist == robot::WristBranch::kPlus) {
       start = solution.joints;
     }
   }

@@ -14,7 +14,7 @@
 namespace waymark::experiments {
 
 struct SimCellOptions {
-  int width_px = 2560;       // camera resolution; the field of view is kept when smaller
+  int width_px = 2560;  // camera resolution; the field of view is kept when smaller
   int height_px = 2048;
   bool perfect_robot = false;
   std::uint64_t seed = 1;

@@ -32,18 +32,18 @@ double Seconds(Clock::time_point since) {
 }
 
 // The thesis's figures (5.2–5.3), printed beside ours.
-constexpr double kThesisMeanErrorPx = 0.0968;         // Table 7, both cameras
-constexpr double kThesisRectificationPx = 0.071;      // Eq. 39
+constexpr double kThesisMeanErrorPx = 0.0968;                 // Table 7, both cameras
+constexpr double kThesisRectificationPx = 0.071;              // Eq. 39
 constexpr double kThesisRangeRep[3] = {0.004, 0.004, 0.015};  // Table 10
 constexpr double kThesisTolRep[3] = {0.005, 0.004, 0.02};
-constexpr double kThesisMaxMeanDeviationMm = 0.028;   // Eq. 98: |112.5 - 112.528|
-constexpr double kThesisDistanceTolMm = 0.05;         // Figure 77
-constexpr double kThesisTolXyWorstMm = 0.054;         // Eq. 98
-constexpr double kThesisTolXyBestMm = 0.025;          // Eq. 99
-constexpr double kThesisPlaneRangeMm = 0.203;         // Figure 79
+constexpr double kThesisMaxMeanDeviationMm = 0.028;  // Eq. 98: |112.5 - 112.528|
+constexpr double kThesisDistanceTolMm = 0.05;        // Figure 77
+constexpr double kThesisTolXyWorstMm = 0.054;        // Eq. 98
+constexpr double kThesisTolXyBestMm = 0.025;         // Eq. 99
+constexpr double kThesisPlaneRangeMm = 0.203;        // Figure 79
 constexpr double kThesisTolZMm = 0.155;
-constexpr double kThesisTolStereoWorstMm = 0.17;      // Eq. 100
-constexpr double kThesisTolStereoBestMm = 0.16;       // Eq. 101
+constexpr double kThesisTolStereoWorstMm = 0.17;  // Eq. 100
+constexpr double kThesisTolStereoBestMm = 0.16;   // Eq. 101
 // Table 8 (c1, c2; P0/P1, P2/P3, P0/P2, P1/P3) and Eq. 97.
 constexpr double kThesisTable8[2][4] = {{112.457, 112.505, 112.51, 112.537},
                                         {112.497, 112.471, 112.493, 112.543}};
@@ -65,12 +65,12 @@ CirclePlate PlateFromScenario(const pattern::CalibrationPlateOptions& o) {
   return plate;
 }
 
-
 // camera_from_plate facing the camera: plate +z towards the camera, tilted by (a, b) about the
 // plate's x and y axes, spun by `spin` about its normal, centre at t (left camera frame).
 Pose CameraFromPlate(double a_deg, double b_deg, double spin_deg, const Eigen::Vector3d& t) {
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                            RotationFromEuler({RadFromDeg(a_deg), RadFromDeg(b_deg), RadFromDeg(spin_deg)});
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+      RotationFromEuler({RadFromDeg(a_deg), RadFromDeg(b_deg), RadFromDeg(spin_deg)});
   return Pose(r, t);
 }
 
@@ -87,10 +87,13 @@ bool FullyVisible(const sim::Scenario& s, const pattern::CalibrationPlateOptions
     for (const double y : {-h, 0.0, h}) {
       const Eigen::Vector3d p_left = left_from_plate * Eigen::Vector3d(x, y, 0.0);
       if (p_left.z() < 0.40 || p_left.z() > 0.50) return false;
-      for (const auto& [camera, p] : {std::pair{&left, p_left}, std::pair{&right, Eigen::Vector3d(right_from_left * p_left)}}) {
+      for (const auto& [camera, p] :
+           {std::pair{&left, p_left},
+            std::pair{&right, Eigen::Vector3d(right_from_left * p_left)}}) {
         const auto pixel = camera->Project(p);
         if (!pixel || pixel->x() < margin || pixel->y() < margin ||
-            pixel->x() > camera->width() - 1 - margin || pixel->y() > camera->height() - 1 - margin) {
+            pixel->x() > camera->width() - 1 - margin ||
+            pixel->y() > camera->height() - 1 - margin) {
           return false;
         }
       }
@@ -133,9 +136,10 @@ std::vector<Pose> PlanePlacements(const StereoAccuracyOptions& o,
   for (int i = 0; i < count; ++i) {
     for (int attempt = 0;; ++attempt) {
       Require(attempt < 100000, "no placement in the measurement plane fits both images");
-      const Pose pose = CameraFromPlate(
-          0.0, 0.0, rng.Uniform(-180.0, 180.0),
-          Eigen::Vector3d(rng.Uniform(-0.12, 0.18), rng.Uniform(-0.10, 0.10), o.working_distance_m));
+      const Pose pose =
+          CameraFromPlate(0.0, 0.0, rng.Uniform(-180.0, 180.0),
+                          Eigen::Vector3d(rng.Uniform(-0.12, 0.18), rng.Uniform(-0.10, 0.10),
+                                          o.working_distance_m));
       if (FullyVisible(o.scenario, plate, pose)) {
         poses.push_back(pose);
         break;
@@ -157,8 +161,10 @@ Detected DetectBoth(const FramePair& pair, const CirclePlate& plate) {
   d.left = DetectCirclePlate(pair.left, plate);
   d.right = DetectCirclePlate(pair.right, plate);
   d.found = d.left.found && d.right.found;
-  if (!d.left.found) d.why = "left image: " + d.left.message;
-  else if (!d.right.found) d.why = "right image: " + d.right.message;
+  if (!d.left.found)
+    d.why = "left image: " + d.left.message;
+  else if (!d.right.found)
+    d.why = "right image: " + d.right.message;
   return d;
 }
 
@@ -196,17 +202,19 @@ Eigen::Matrix3d FitHomography(const std::vector<Eigen::Vector2d>& from,
 
 struct Measurement {
   std::vector<int> ids;
-  std::vector<Eigen::Vector3d> marks_in_left;   // triangulated, metres
+  std::vector<Eigen::Vector3d> marks_in_left;        // triangulated, metres
   std::array<Eigen::Vector3d, 4> corners_in_left{};  // P0..P3 through the plane homography
   std::array<double, 4> distances_m{};
 };
 
-std::optional<Measurement> Measure(const StereoRig& rig, const CirclePlate& plate,
-                                   Detected& d, std::string& why) {
+std::optional<Measurement> Measure(const StereoRig& rig, const CirclePlate& plate, Detected& d,
+                                   std::string& why) {
   const std::vector<Eigen::Vector3d> nominal = plate.MarkCentres();
-  if (const auto pose = PlatePoseFromStereo(rig, nominal, d.left.ToObservation(), d.right.ToObservation())) {
+  if (const auto pose =
+          PlatePoseFromStereo(rig, nominal, d.left.ToObservation(), d.right.ToObservation())) {
     CorrectMarkCentres(d.left, plate, rig.left(), *pose);
-    CorrectMarkCentres(d.right, plate, rig.right(), rig.right_from_left().WithFrames({}, {}) * *pose);
+    CorrectMarkCentres(d.right, plate, rig.right(),
+                       rig.right_from_left().WithFrames({}, {}) * *pose);
   }
   Measurement m;
   std::size_t j = 0;
@@ -245,8 +253,9 @@ std::optional<Measurement> Measure(const StereoRig& rig, const CirclePlate& plat
 }
 
 // Table 8: the four P0..P3 distances (m) from one camera alone (see MonoPlaneMeasurement).
-std::optional<std::array<double, 4>> MeasureMono(const CameraModel& camera, const CirclePlate& plate,
-                                                 PlateDetection d, std::string& why) {
+std::optional<std::array<double, 4>> MeasureMono(const CameraModel& camera,
+                                                 const CirclePlate& plate, PlateDetection d,
+                                                 std::string& why) {
   const std::vector<Eigen::Vector3d> nominal = plate.MarkCentres();
   std::optional<Pose> pose = PlatePoseFromMono(camera, nominal, d.ToObservation());
   if (pose) {
@@ -308,7 +317,8 @@ void DistortionEffectImpl(const CameraModel& truth, const CameraModel& estimate,
   max = 0.0;
   for (int gy = 0; gy <= 16; ++gy) {
     for (int gx = 0; gx <= 20; ++gx) {
-      const Eigen::Vector2d pixel((truth.width() - 1) * gx / 20.0, (truth.height() - 1) * gy / 16.0);
+      const Eigen::Vector2d pixel((truth.width() - 1) * gx / 20.0,
+                                  (truth.height() - 1) * gy / 16.0);
       const UndistortResult u = truth.Undistort(truth.NormalizedFromPixel(pixel));
       if (!u.converged) continue;
       const Eigen::Vector2d d = estimate.Distort(u.normalized) - truth.Distort(u.normalized);
@@ -350,8 +360,9 @@ void CompareWithTruth(StereoAccuracyResult& r, const StereoCalibrationResult& ca
     }
     (left ? r.fx_left_error_percent : r.fx_right_error_percent) = 100.0 * (e[0] - t[0]) / t[0];
     (left ? r.fy_left_error_percent : r.fy_right_error_percent) = 100.0 * (e[1] - t[1]) / t[1];
-    DistortionEffectImpl(truth, estimate, left ? r.distortion_rms_left_px : r.distortion_rms_right_px,
-                     left ? r.distortion_max_left_px : r.distortion_max_right_px);
+    DistortionEffectImpl(truth, estimate,
+                         left ? r.distortion_rms_left_px : r.distortion_rms_right_px,
+                         left ? r.distortion_max_left_px : r.distortion_max_right_px);
   }
   const Pose truth = s.right_from_left().WithFrames({}, {});
   const Pose estimate = calib.rig->right_from_left().WithFrames({}, {});
@@ -364,8 +375,8 @@ void CompareWithTruth(StereoAccuracyResult& r, const StereoCalibrationResult& ca
                  DegFromRad(re[i]), have_std ? DegFromRad(calib.extrinsic_std[i]) : 0.0);
   }
   for (int i = 0; i < 3; ++i) {
-    AddParameter(r, std::string("right_from_left.t") + axes[i], "mm", MmFromM(truth.translation()[i]),
-                 MmFromM(estimate.translation()[i]),
+    AddParameter(r, std::string("right_from_left.t") + axes[i], "mm",
+                 MmFromM(truth.translation()[i]), MmFromM(estimate.translation()[i]),
                  have_std ? MmFromM(calib.extrinsic_std[3 + i]) : 0.0);
   }
   const PoseDifference d = Difference(estimate, truth);
@@ -446,7 +457,8 @@ StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height
 std::vector<std::string> StereoAccuracyOptions::Validate() const {
   std::vector<std::string> problems;
   for (const auto& p : sim::ValidateScenario(scenario)) problems.push_back("scenario." + p);
-  if (views < 6 || views > 500) problems.push_back("views: must be within 6..500, got " + std::to_string(views));
+  if (views < 6 || views > 500)
+    problems.push_back("views: must be within 6..500, got " + std::to_string(views));
   if (static_measurements < 2 || static_measurements > 1000) {
     problems.push_back("static_measurements: must be within 2..1000, got " +
                        std::to_string(static_measurements));
@@ -466,7 +478,8 @@ std::vector<std::string> StereoAccuracyOptions::Validate() const {
                        std::to_string(perspective_iterations));
   }
   std::size_t plates = 0;
-  for (const auto& p : scenario.workstation.patterns) plates += p.kind == sim::PatternKind::kCalibrationPlate;
+  for (const auto& p : scenario.workstation.patterns)
+    plates += p.kind == sim::PatternKind::kCalibrationPlate;
   if (plates == 0) problems.push_back("scenario.workstation.patterns: needs a calibration_plate");
   return problems;
 }
@@ -631,8 +644,8 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
       t.err_calib_px = c == 0 ? calib.mean_error_left_px : calib.mean_error_right_px;
       t.active_area_px = camera.height();
       t.fov_mm = camera.height() * MmFromM(options.working_distance_m) / camera.intrinsics().fy;
-      t.err_meas_mm = t.fov_mm / t.active_area_px * t.err_calib_px;              // Eq. 96
-      t.tolerance_mm = MmFromM(plate.tolerance_m) + 2.0 * t.err_meas_mm;      // Eq. 97
+      t.err_meas_mm = t.fov_mm / t.active_area_px * t.err_calib_px;       // Eq. 96
+      t.tolerance_mm = MmFromM(plate.tolerance_m) + 2.0 * t.err_meas_mm;  // Eq. 97
       if (t.used >= 2) {
         for (int k = 0; k < 4; ++k) {
           t.distances.push_back(Stats(kPairNames[k], mono_dists[c][k], nominal_mm));
@@ -681,8 +694,7 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
       r.corner_error_max_mm = std::max(r.corner_error_max_mm, MmFromM(e.norm()));
       ++corner_n;
       dists[k].push_back(MmFromM(m->distances_m[k]));
-      const double true_distance =
-          (true_corners[kPairs[k][0]] - true_corners[kPairs[k][1]]).norm();
+      const double true_distance = (true_corners[kPairs[k][0]] - true_corners[kPairs[k][1]]).norm();
       const double de = MmFromM(m->distances_m[k] - true_distance);
       dist_sum2 += de * de;
       ++dist_n;
@@ -695,7 +707,8 @@ StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& op
   }
   r.mark_error_rms_mm = MmFromM(std::sqrt(mark_sum2 / mark_n));
   mark_bias /= mark_n;
-  r.mark_error_mean_xyz_mm = {MmFromM(mark_bias.x()), MmFromM(mark_bias.y()), MmFromM(mark_bias.z())};
+  r.mark_error_mean_xyz_mm = {MmFromM(mark_bias.x()), MmFromM(mark_bias.y()),
+                              MmFromM(mark_bias.z())};
   r.corner_error_rms_mm = MmFromM(std::sqrt(corner_sum2 / corner_n));
   r.distance_error_rms_mm = std::sqrt(dist_sum2 / dist_n);
   const double nominal_mm = MmFromM(plate.frame_size_m);
@@ -730,30 +743,47 @@ std::string StereoAccuracyJson(const StereoAccuracyResult& r) {
   auto stats = [](const std::vector<MeasurementStats>& list) {
     json rows = json::array();
     for (const auto& m : list) {
-      rows.push_back({{"name", m.name}, {"count", m.count}, {"mean_mm", m.mean},
-                      {"std_mm", m.std_dev}, {"min_mm", m.min}, {"max_mm", m.max},
-                      {"range_mm", m.range}, {"tol_mm", m.tol}, {"truth_mm", m.truth}});
+      rows.push_back({{"name", m.name},
+                      {"count", m.count},
+                      {"mean_mm", m.mean},
+                      {"std_mm", m.std_dev},
+                      {"min_mm", m.min},
+                      {"max_mm", m.max},
+                      {"range_mm", m.range},
+                      {"tol_mm", m.tol},
+                      {"truth_mm", m.truth}});
     }
     return rows;
   };
   json parameters = json::array();
   for (const auto& p : r.parameters) {
-    parameters.push_back({{"name", p.name}, {"unit", p.unit}, {"truth", p.truth},
-                          {"estimate", p.estimate}, {"error", p.error}, {"std", p.std_dev},
+    parameters.push_back({{"name", p.name},
+                          {"unit", p.unit},
+                          {"truth", p.truth},
+                          {"estimate", p.estimate},
+                          {"error", p.error},
+                          {"std", p.std_dev},
                           {"within_3_sigma", p.within_3_sigma}});
   }
-  json table8 = {{"method", "mean over the static grabs (thesis: one measurement); per camera "
-                             "PnP of its own perspective-corrected marks, marks' rays on the plate "
-                             "plane, plane homography to P0..P3"},
-                  {"thesis_tol_mm", kThesisTable8TolMm}, {"cameras", json::array()}};
+  json table8 = {{"method",
+                  "mean over the static grabs (thesis: one measurement); per camera "
+                  "PnP of its own perspective-corrected marks, marks' rays on the plate "
+                  "plane, plane homography to P0..P3"},
+                 {"thesis_tol_mm", kThesisTable8TolMm},
+                 {"cameras", json::array()}};
   for (std::size_t c = 0; c < r.table8.size(); ++c) {
     const MonoPlaneMeasurement& t = r.table8[c];
     table8["cameras"].push_back(
-        {{"camera", t.camera}, {"used", t.used}, {"distances", stats(t.distances)},
+        {{"camera", t.camera},
+         {"used", t.used},
+         {"distances", stats(t.distances)},
          {"thesis_mm", std::vector<double>(kThesisTable8[c], kThesisTable8[c] + 4)},
-         {"err_calib_px", t.err_calib_px}, {"active_area_px", t.active_area_px},
-         {"fov_mm", t.fov_mm}, {"eq96_err_meas_mm", t.err_meas_mm},
-         {"eq97_tol_mm", t.tolerance_mm}, {"max_abs_deviation_mm", t.max_abs_deviation_mm},
+         {"err_calib_px", t.err_calib_px},
+         {"active_area_px", t.active_area_px},
+         {"fov_mm", t.fov_mm},
+         {"eq96_err_meas_mm", t.err_meas_mm},
+         {"eq97_tol_mm", t.tolerance_mm},
+         {"max_abs_deviation_mm", t.max_abs_deviation_mm},
          {"within_tolerance", t.within_tolerance}});
   }
   json root = {
@@ -767,12 +797,15 @@ std::string StereoAccuracyJson(const StereoAccuracyResult& r) {
        {{"views_rendered", r.views_rendered},
         {"views_detected", r.views_detected},
         {"rejected_views", r.rejected_views},
-        {"table7_mean_error_px", {{"left", r.mean_error_left_px}, {"right", r.mean_error_right_px},
-                                  {"thesis", kThesisMeanErrorPx}}},
+        {"table7_mean_error_px",
+         {{"left", r.mean_error_left_px},
+          {"right", r.mean_error_right_px},
+          {"thesis", kThesisMeanErrorPx}}},
         {"rms_px", r.rms_px},
-        {"eq39_rectification_error_px", {{"ours", r.rectification_error_px},
-                                         {"true_rig_same_detections", r.rectification_error_truth_px},
-                                         {"thesis", kThesisRectificationPx}}},
+        {"eq39_rectification_error_px",
+         {{"ours", r.rectification_error_px},
+          {"true_rig_same_detections", r.rectification_error_truth_px},
+          {"thesis", kThesisRectificationPx}}},
         {"eq40_best_single_view_rectification_error_px", r.best_single_view_rectification_error_px},
         {"table9_left_from_right_xyz_mm_abg_deg",
          {{"ours", r.left_from_right_xyz_mm_abg_deg},
@@ -780,37 +813,48 @@ std::string StereoAccuracyJson(const StereoAccuracyResult& r) {
           {"thesis", std::vector<double>(kThesisLeftFromRight, kThesisLeftFromRight + 6)}}}}},
       {"ground_truth",
        {{"parameters", parameters},
-        {"fx_fy_error_percent", {{"left", {r.fx_left_error_percent, r.fy_left_error_percent}},
-                                 {"right", {r.fx_right_error_percent, r.fy_right_error_percent}}}},
-        {"distortion_effect_px", {{"left_rms", r.distortion_rms_left_px},
-                                  {"left_max", r.distortion_max_left_px},
-                                  {"right_rms", r.distortion_rms_right_px},
-                                  {"right_max", r.distortion_max_right_px}}},
+        {"fx_fy_error_percent",
+         {{"left", {r.fx_left_error_percent, r.fy_left_error_percent}},
+          {"right", {r.fx_right_error_percent, r.fy_right_error_percent}}}},
+        {"distortion_effect_px",
+         {{"left_rms", r.distortion_rms_left_px},
+          {"left_max", r.distortion_max_left_px},
+          {"right_rms", r.distortion_rms_right_px},
+          {"right_max", r.distortion_max_right_px}}},
         {"right_from_left_translation_error_mm", r.right_from_left_translation_error_mm},
         {"right_from_left_rotation_error_deg", r.right_from_left_rotation_error_deg},
-        {"triangulated_marks_error_mm", {{"rms", r.mark_error_rms_mm}, {"max", r.mark_error_max_mm},
-                                         {"mean_xyz", r.mark_error_mean_xyz_mm}}},
+        {"triangulated_marks_error_mm",
+         {{"rms", r.mark_error_rms_mm},
+          {"max", r.mark_error_max_mm},
+          {"mean_xyz", r.mark_error_mean_xyz_mm}}},
         {"p0_p3_error_mm", {{"rms", r.corner_error_rms_mm}, {"max", r.corner_error_max_mm}}},
         {"distance_error_rms_mm", r.distance_error_rms_mm}}},
       {"table8_mono_static", table8},
       {"table10_static",
-       {{"used", r.static_used}, {"axes", stats(r.static_axes)},
+       {{"used", r.static_used},
+        {"axes", stats(r.static_axes)},
         {"distances", stats(r.static_distances)},
         {"thesis_range_rep_xyz_mm", {kThesisRangeRep[0], kThesisRangeRep[1], kThesisRangeRep[2]}},
         {"thesis_tol_rep_xyz_mm", {kThesisTolRep[0], kThesisTolRep[1], kThesisTolRep[2]}}}},
       {"figure77_distances",
-       {{"used", r.placements_used}, {"rejected", r.rejected_measurements},
+       {{"used", r.placements_used},
+        {"rejected", r.rejected_measurements},
         {"distances", stats(r.distances)},
-        {"max_abs_mean_deviation_mm", {{"ours", r.max_abs_mean_deviation_mm}, {"thesis", kThesisMaxMeanDeviationMm}}},
+        {"max_abs_mean_deviation_mm",
+         {{"ours", r.max_abs_mean_deviation_mm}, {"thesis", kThesisMaxMeanDeviationMm}}},
         {"tol_mm", {{"ours", r.distance_tol_mm}, {"thesis", kThesisDistanceTolMm}}},
         {"mtol_mm", r.manufacturer_tol_mm}}},
-      {"figure79_plane", {{"points", r.plane_points},
-                          {"range_mm", {{"ours", r.plane_range_mm}, {"thesis", kThesisPlaneRangeMm}}},
-                          {"tol_z_mm", {{"ours", r.tol_z_mm}, {"thesis", kThesisTolZMm}}}}},
-      {"eq98_101", {{"tol_xy_worst_mm", {{"ours", r.tol_xy_worst_mm}, {"thesis", kThesisTolXyWorstMm}}},
-                    {"tol_xy_best_mm", {{"ours", r.tol_xy_best_mm}, {"thesis", kThesisTolXyBestMm}}},
-                    {"tol_stereo_worst_mm", {{"ours", r.tol_stereo_worst_mm}, {"thesis", kThesisTolStereoWorstMm}}},
-                    {"tol_stereo_best_mm", {{"ours", r.tol_stereo_best_mm}, {"thesis", kThesisTolStereoBestMm}}}}},
+      {"figure79_plane",
+       {{"points", r.plane_points},
+        {"range_mm", {{"ours", r.plane_range_mm}, {"thesis", kThesisPlaneRangeMm}}},
+        {"tol_z_mm", {{"ours", r.tol_z_mm}, {"thesis", kThesisTolZMm}}}}},
+      {"eq98_101",
+       {{"tol_xy_worst_mm", {{"ours", r.tol_xy_worst_mm}, {"thesis", kThesisTolXyWorstMm}}},
+        {"tol_xy_best_mm", {{"ours", r.tol_xy_best_mm}, {"thesis", kThesisTolXyBestMm}}},
+        {"tol_stereo_worst_mm",
+         {{"ours", r.tol_stereo_worst_mm}, {"thesis", kThesisTolStereoWorstMm}}},
+        {"tol_stereo_best_mm",
+         {{"ours", r.tol_stereo_best_mm}, {"thesis", kThesisTolStereoBestMm}}}}},
       {"seconds", {{"render", r.render_s}, {"detect", r.detect_s}, {"calibrate", r.calibrate_s}}}};
   return root.dump(2) + "\n";
 }
@@ -823,102 +867,129 @@ std::string StereoAccuracyMarkdown(const StereoAccuracyResult& r) {
     md << line;
   };
   md << "## stereo-accuracy (thesis 5.2-5.3), " << r.width_px << "x" << r.height_px << ", seed "
-     << r.seed << "\n\n" << r.message << "\n\n";
+     << r.seed << "\n\n"
+     << r.message << "\n\n";
   row("Calibration: %d views rendered, %d with the plate found in both images.\n\n",
       r.views_rendered, r.views_detected);
   for (const auto& why : r.rejected_views) md << "- " << why << "\n";
   md << "\n| figure | thesis | ours |\n|---|---|---|\n";
-  row("| Table 7: mean calibration error c1 [px] | %.4f | %.4f |\n", kThesisMeanErrorPx, r.mean_error_left_px);
-  row("| Table 7: mean calibration error c2 [px] | %.4f | %.4f |\n", kThesisMeanErrorPx, r.mean_error_right_px);
+  row("| Table 7: mean calibration error c1 [px] | %.4f | %.4f |\n", kThesisMeanErrorPx,
+      r.mean_error_left_px);
+  row("| Table 7: mean calibration error c2 [px] | %.4f | %.4f |\n", kThesisMeanErrorPx,
+      r.mean_error_right_px);
   row("| Eq. 39: rectification error (joint solve) [px] | %.3f | %.4f |\n", kThesisRectificationPx,
       r.rectification_error_px);
-  row("| Eq. 39 with the true rig, same detections [px] | - | %.4f |\n", r.rectification_error_truth_px);
+  row("| Eq. 39 with the true rig, same detections [px] | - | %.4f |\n",
+      r.rectification_error_truth_px);
   row("| Eq. 40: best single view's own extrinsics [px] | - | %.4f |\n",
       r.best_single_view_rectification_error_px);
   if (r.left_from_right_xyz_mm_abg_deg.size() == 6) {
-    md << "\nTable 9, c1_T_c2 (left_from_right):\n\n| | X [mm] | Y [mm] | Z [mm] | a [deg] | b [deg] | g [deg] |\n"
+    md << "\nTable 9, c1_T_c2 (left_from_right):\n\n| | X [mm] | Y [mm] | Z [mm] | a [deg] | b "
+          "[deg] | g [deg] |\n"
           "|---|---|---|---|---|---|---|\n";
     auto six = [&](const char* name, const double* v) {
-      row("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", name, v[0], v[1], v[2], v[3], v[4], v[5]);
+      row("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", name, v[0], v[1], v[2], v[3], v[4],
+          v[5]);
     };
     six("thesis", kThesisLeftFromRight);
     six("ours", r.left_from_right_xyz_mm_abg_deg.data());
     six("truth", r.left_from_right_truth_xyz_mm_abg_deg.data());
   }
   md << "\nGround truth (the thesis could not measure these):\n\n"
-        "| parameter | truth | ours | error | reported sigma | within 3 sigma |\n|---|---|---|---|---|---|\n";
+        "| parameter | truth | ours | error | reported sigma | within 3 sigma "
+        "|\n|---|---|---|---|---|---|\n";
   for (const auto& p : r.parameters) {
-    row("| %s%s%s%s | %.6g | %.6g | %.3g | %.3g | %s |\n", p.name.c_str(), p.unit.empty() ? "" : " [",
-        p.unit.c_str(), p.unit.empty() ? "" : "]", p.truth, p.estimate, p.error, p.std_dev,
-        p.within_3_sigma ? "yes" : "NO");
+    row("| %s%s%s%s | %.6g | %.6g | %.3g | %.3g | %s |\n", p.name.c_str(),
+        p.unit.empty() ? "" : " [", p.unit.c_str(), p.unit.empty() ? "" : "]", p.truth, p.estimate,
+        p.error, p.std_dev, p.within_3_sigma ? "yes" : "NO");
   }
-  row("\nfx/fy error: left %+.4f %% / %+.4f %%, right %+.4f %% / %+.4f %%.\n", r.fx_left_error_percent,
-      r.fy_left_error_percent, r.fx_right_error_percent, r.fy_right_error_percent);
-  row("Distortion effect over the image: left rms %.4f px (max %.4f), right rms %.4f px (max %.4f).\n",
-      r.distortion_rms_left_px, r.distortion_max_left_px, r.distortion_rms_right_px, r.distortion_max_right_px);
+  row("\nfx/fy error: left %+.4f %% / %+.4f %%, right %+.4f %% / %+.4f %%.\n",
+      r.fx_left_error_percent, r.fy_left_error_percent, r.fx_right_error_percent,
+      r.fy_right_error_percent);
+  row("Distortion effect over the image: left rms %.4f px (max %.4f), right rms %.4f px (max "
+      "%.4f).\n",
+      r.distortion_rms_left_px, r.distortion_max_left_px, r.distortion_rms_right_px,
+      r.distortion_max_right_px);
   row("right_from_left error: %.4f mm, %.5f deg.\n", r.right_from_left_translation_error_mm,
       r.right_from_left_rotation_error_deg);
   if (r.table8.size() == 2) {
-    md << "\nTable 8, each camera alone on the static plate (mean over the grabs; the thesis took one "
+    md << "\nTable 8, each camera alone on the static plate (mean over the grabs; the thesis took "
+          "one "
           "measurement), nominal 112.5 mm:\n\n"
-          "| [mm] | P0/P1 | P2/P3 | P0/P2 | P1/P3 | Eq. 96 err_meas | Eq. 97 tol | max dev | verdict |\n"
+          "| [mm] | P0/P1 | P2/P3 | P0/P2 | P1/P3 | Eq. 96 err_meas | Eq. 97 tol | max dev | "
+          "verdict |\n"
           "|---|---|---|---|---|---|---|---|---|\n";
     for (int c = 0; c < 2; ++c) {
       const MonoPlaneMeasurement& t = r.table8[c];
-      row("| %s thesis | %.3f | %.3f | %.3f | %.3f | 0.021 | ±%.3f | %.3f | within |\n", t.camera.c_str(),
-          kThesisTable8[c][0], kThesisTable8[c][1], kThesisTable8[c][2], kThesisTable8[c][3],
-          kThesisTable8TolMm, 0.043);  // 112.5 - 112.457 (c1), 112.543 - 112.5 (c2)
+      row("| %s thesis | %.3f | %.3f | %.3f | %.3f | 0.021 | ±%.3f | %.3f | within |\n",
+          t.camera.c_str(), kThesisTable8[c][0], kThesisTable8[c][1], kThesisTable8[c][2],
+          kThesisTable8[c][3], kThesisTable8TolMm,
+          0.043);  // 112.5 - 112.457 (c1), 112.543 - 112.5 (c2)
       if (t.distances.size() == 4) {
         row("| %s ours (%d grabs) | %.4f | %.4f | %.4f | %.4f | %.4f | ±%.4f | %.4f | %s |\n",
             t.camera.c_str(), t.used, t.distances[0].mean, t.distances[1].mean, t.distances[2].mean,
             t.distances[3].mean, t.err_meas_mm, t.tolerance_mm, t.max_abs_deviation_mm,
             t.within_tolerance ? "within" : "OUTSIDE");
         row("| %s ours std | %.4f | %.4f | %.4f | %.4f | | | | |\n", t.camera.c_str(),
-            t.distances[0].std_dev, t.distances[1].std_dev, t.distances[2].std_dev, t.distances[3].std_dev);
+            t.distances[0].std_dev, t.distances[1].std_dev, t.distances[2].std_dev,
+            t.distances[3].std_dev);
       }
     }
     row("\nEq. 96 inputs (thesis: 450 mm / 2048 px, 0.0968 px): FOV c1 %.1f mm, c2 %.1f mm (image "
-        "height at the working distance, calibrated fy) over %d px; err_calib c1 %.4f px, c2 %.4f px.\n",
-        r.table8[0].fov_mm, r.table8[1].fov_mm, r.table8[0].active_area_px, r.table8[0].err_calib_px,
-        r.table8[1].err_calib_px);
+        "height at the working distance, calibrated fy) over %d px; err_calib c1 %.4f px, c2 %.4f "
+        "px.\n",
+        r.table8[0].fov_mm, r.table8[1].fov_mm, r.table8[0].active_area_px,
+        r.table8[0].err_calib_px, r.table8[1].err_calib_px);
   }
   if (!r.static_axes.empty()) {
-    row("\nTable 10, static plate (%d measurements; worst of P0..P3 per axis, left camera frame):\n\n",
+    row("\nTable 10, static plate (%d measurements; worst of P0..P3 per axis, left camera "
+        "frame):\n\n",
         r.static_used);
     md << "| [mm] | X | Y | Z |\n|---|---|---|---|\n";
-    row("| range_rep thesis | %.3f | %.3f | %.3f |\n", kThesisRangeRep[0], kThesisRangeRep[1], kThesisRangeRep[2]);
+    row("| range_rep thesis | %.3f | %.3f | %.3f |\n", kThesisRangeRep[0], kThesisRangeRep[1],
+        kThesisRangeRep[2]);
     row("| range_rep ours | %.4f | %.4f | %.4f |\n", r.static_axes[0].range, r.static_axes[1].range,
         r.static_axes[2].range);
-    row("| tol_rep thesis | ±%.3f | ±%.3f | ±%.3f |\n", kThesisTolRep[0], kThesisTolRep[1], kThesisTolRep[2]);
+    row("| tol_rep thesis | ±%.3f | ±%.3f | ±%.3f |\n", kThesisTolRep[0], kThesisTolRep[1],
+        kThesisTolRep[2]);
     row("| tol_rep ours | ±%.4f | ±%.4f | ±%.4f |\n", r.static_axes[0].tol, r.static_axes[1].tol,
         r.static_axes[2].tol);
     md << "\nStatic distances: ";
-    for (const auto& d : r.static_distances) row("%s range %.4f tol ±%.4f; ", d.name.c_str(), d.range, d.tol);
+    for (const auto& d : r.static_distances)
+      row("%s range %.4f tol ±%.4f; ", d.name.c_str(), d.range, d.tol);
     md << "\n";
   }
-  row("\nFigure 77, %d placements in a plane (nominal 112.5 mm; true frame distances are nominal):\n\n",
+  row("\nFigure 77, %d placements in a plane (nominal 112.5 mm; true frame distances are "
+      "nominal):\n\n",
       r.placements_used);
   md << "| [mm] | mean | min | max | std | tol |\n|---|---|---|---|---|---|\n";
   for (const auto& d : r.distances) {
-    row("| %s | %.4f | %.4f | %.4f | %.4f | ±%.4f |\n", d.name.c_str(), d.mean, d.min, d.max, d.std_dev, d.tol);
+    row("| %s | %.4f | %.4f | %.4f | %.4f | ±%.4f |\n", d.name.c_str(), d.mean, d.min, d.max,
+        d.std_dev, d.tol);
   }
   for (const auto& why : r.rejected_measurements) md << "- rejected: " << why << "\n";
   md << "\n| figure | thesis | ours |\n|---|---|---|\n";
-  row("| max abs(nominal - mean) [mm] | %.3f | %.4f |\n", kThesisMaxMeanDeviationMm, r.max_abs_mean_deviation_mm);
+  row("| max abs(nominal - mean) [mm] | %.3f | %.4f |\n", kThesisMaxMeanDeviationMm,
+      r.max_abs_mean_deviation_mm);
   row("| tol of the distances [mm] | ±%.3f | ±%.4f |\n", kThesisDistanceTolMm, r.distance_tol_mm);
   row("| Eq. 98 tol_XY_w [mm] | ±%.3f | ±%.4f |\n", kThesisTolXyWorstMm, r.tol_xy_worst_mm);
   row("| Eq. 99 tol_XY_b [mm] | ±%.3f | ±%.4f |\n", kThesisTolXyBestMm, r.tol_xy_best_mm);
-  row("| Figure 79 range (%d points) [mm] | %.3f | %.4f |\n", r.plane_points, kThesisPlaneRangeMm, r.plane_range_mm);
+  row("| Figure 79 range (%d points) [mm] | %.3f | %.4f |\n", r.plane_points, kThesisPlaneRangeMm,
+      r.plane_range_mm);
   row("| Figure 79 tol_Z [mm] | ±%.3f | ±%.4f |\n", kThesisTolZMm, r.tol_z_mm);
-  row("| Eq. 100 tol_Stereo_w [mm] | ±%.2f | ±%.4f |\n", kThesisTolStereoWorstMm, r.tol_stereo_worst_mm);
-  row("| Eq. 101 tol_Stereo_b [mm] | ±%.2f | ±%.4f |\n", kThesisTolStereoBestMm, r.tol_stereo_best_mm);
+  row("| Eq. 100 tol_Stereo_w [mm] | ±%.2f | ±%.4f |\n", kThesisTolStereoWorstMm,
+      r.tol_stereo_worst_mm);
+  row("| Eq. 101 tol_Stereo_b [mm] | ±%.2f | ±%.4f |\n", kThesisTolStereoBestMm,
+      r.tol_stereo_best_mm);
   if (r.mark_error_mean_xyz_mm.size() == 3) {
     row("\nTrue 3D error (left camera frame): triangulated marks rms %.4f mm, max %.4f mm, mean "
         "(%+.4f, %+.4f, %+.4f) mm; P0..P3 rms %.4f mm, max %.4f mm; distances rms %.4f mm.\n",
-        r.mark_error_rms_mm, r.mark_error_max_mm, r.mark_error_mean_xyz_mm[0], r.mark_error_mean_xyz_mm[1],
-        r.mark_error_mean_xyz_mm[2], r.corner_error_rms_mm, r.corner_error_max_mm, r.distance_error_rms_mm);
+        r.mark_error_rms_mm, r.mark_error_max_mm, r.mark_error_mean_xyz_mm[0],
+        r.mark_error_mean_xyz_mm[1], r.mark_error_mean_xyz_mm[2], r.corner_error_rms_mm,
+        r.corner_error_max_mm, r.distance_error_rms_mm);
   }
-  row("\nTime: render %.1f s, detect %.1f s, calibrate %.1f s.\n", r.render_s, r.detect_s, r.calibrate_s);
+  row("\nTime: render %.1f s, detect %.1f s, calibrate %.1f s.\n", r.render_s, r.detect_s,
+      r.calibrate_s);
   return md.str();
 }
 

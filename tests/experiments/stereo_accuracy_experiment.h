@@ -48,25 +48,25 @@ namespace waymark::experiments {
 
 struct StereoAccuracyOptions {
   sim::Scenario scenario = sim::DefaultScenario();  // rig, noise, rendering; workstation replaced
-  int views = 60;                   // calibration placements (first third flat, rest tilted)
-  int static_measurements = 70;     // grabs of the static plate (Table 10)
-  int placements = 70;              // random placements in a plane (Figure 77, 79)
-  double max_tilt_deg = 30.0;       // tilt of the tilted calibration views, degrees
-  double working_distance_m = 0.45; // distance of the measurement plane from the left camera, m
-  int perspective_iterations = 2;   // correction + recalibration rounds (0: ellipse centres only)
-  std::uint64_t seed = 1;           // placements (the scenario's seed drives noise and the plate)
+  int views = 60;                    // calibration placements (first third flat, rest tilted)
+  int static_measurements = 70;      // grabs of the static plate (Table 10)
+  int placements = 70;               // random placements in a plane (Figure 77, 79)
+  double max_tilt_deg = 30.0;        // tilt of the tilted calibration views, degrees
+  double working_distance_m = 0.45;  // distance of the measurement plane from the left camera, m
+  int perspective_iterations = 2;    // correction + recalibration rounds (0: ellipse centres only)
+  std::uint64_t seed = 1;            // placements (the scenario's seed drives noise and the plate)
 
   std::vector<std::string> Validate() const;
 };
 
 // One calibration parameter against ground truth.
 struct ParameterCheck {
-  std::string name;          // "left.fx", "right_from_left.tx", ...
-  std::string unit;          // "px", "mm", "deg", "" (distortion coefficients)
+  std::string name;  // "left.fx", "right_from_left.tx", ...
+  std::string unit;  // "px", "mm", "deg", "" (distortion coefficients)
   double truth = 0.0;
   double estimate = 0.0;
-  double error = 0.0;        // estimate - truth
-  double std_dev = 0.0;      // reported by the solver (0: not reported)
+  double error = 0.0;    // estimate - truth
+  double std_dev = 0.0;  // reported by the solver (0: not reported)
   bool within_3_sigma = false;
 };
 
@@ -79,8 +79,8 @@ struct MeasurementStats {
   double min = 0.0;
   double max = 0.0;
   double range = 0.0;
-  double tol = 0.0;          // ThesisTol(std_dev): ± half-width at Cm = 1.67
-  double truth = 0.0;        // true value where one exists (distances)
+  double tol = 0.0;    // ThesisTol(std_dev): ± half-width at Cm = 1.67
+  double truth = 0.0;  // true value where one exists (distances)
 };
 
 // Table 8: monocular measurement in the calibration plane, one camera, over the static grabs.
@@ -110,15 +110,15 @@ struct StereoAccuracyResult {
 
   // Calibration.
   int views_rendered = 0;
-  int views_detected = 0;    // plate found in both images
+  int views_detected = 0;                   // plate found in both images
   std::vector<std::string> rejected_views;  // "view 12: left image: ..."
-  double mean_error_left_px = 0.0;   // Table 7
+  double mean_error_left_px = 0.0;          // Table 7
   double mean_error_right_px = 0.0;
   double rms_px = 0.0;
-  double rectification_error_px = 0.0;              // Eq. 39, joint solution
+  double rectification_error_px = 0.0;                   // Eq. 39, joint solution
   double best_single_view_rectification_error_px = 0.0;  // Eq. 40
-  double rectification_error_truth_px = 0.0;        // Eq. 39 with the TRUE rig, same detections
-  std::vector<double> left_from_right_xyz_mm_abg_deg;   // Table 9, ours
+  double rectification_error_truth_px = 0.0;           // Eq. 39 with the TRUE rig, same detections
+  std::vector<double> left_from_right_xyz_mm_abg_deg;  // Table 9, ours
   std::vector<double> left_from_right_truth_xyz_mm_abg_deg;
 
   // Ground truth.
@@ -127,7 +127,7 @@ struct StereoAccuracyResult {
   double fy_left_error_percent = 0.0;
   double fx_right_error_percent = 0.0;
   double fy_right_error_percent = 0.0;
-  double distortion_rms_left_px = 0.0;   // effect of the distortion error over the image
+  double distortion_rms_left_px = 0.0;  // effect of the distortion error over the image
   double distortion_max_left_px = 0.0;
   double distortion_rms_right_px = 0.0;
   double distortion_max_right_px = 0.0;
@@ -145,26 +145,26 @@ struct StereoAccuracyResult {
   // Figure 77 (placements in a plane).
   int placements_used = 0;
   std::vector<std::string> rejected_measurements;
-  std::vector<MeasurementStats> distances;         // P0/P1, P2/P3, P0/P2, P1/P3
-  double max_abs_mean_deviation_mm = 0.0;          // max |112.5 - mean|
-  double distance_tol_mm = 0.0;                    // ± (max over the four distances)
-  double manufacturer_tol_mm = 0.0;                // ± between two plate features
-  double tol_xy_worst_mm = 0.0;                    // Eq. 98
-  double tol_xy_best_mm = 0.0;                     // Eq. 99
+  std::vector<MeasurementStats> distances;  // P0/P1, P2/P3, P0/P2, P1/P3
+  double max_abs_mean_deviation_mm = 0.0;   // max |112.5 - mean|
+  double distance_tol_mm = 0.0;             // ± (max over the four distances)
+  double manufacturer_tol_mm = 0.0;         // ± between two plate features
+  double tol_xy_worst_mm = 0.0;             // Eq. 98
+  double tol_xy_best_mm = 0.0;              // Eq. 99
   // Figure 79.
   int plane_points = 0;
   double plane_range_mm = 0.0;
   double tol_z_mm = 0.0;
-  double tol_stereo_worst_mm = 0.0;                // Eq. 100
-  double tol_stereo_best_mm = 0.0;                 // Eq. 101
+  double tol_stereo_worst_mm = 0.0;  // Eq. 100
+  double tol_stereo_best_mm = 0.0;   // Eq. 101
   // Truth the thesis could not see: triangulated marks and P0..P3 against their true positions
   // in the left camera frame, over all placements.
   double mark_error_rms_mm = 0.0;
   double mark_error_max_mm = 0.0;
-  std::vector<double> mark_error_mean_xyz_mm;      // bias
+  std::vector<double> mark_error_mean_xyz_mm;  // bias
   double corner_error_rms_mm = 0.0;
   double corner_error_max_mm = 0.0;
-  double distance_error_rms_mm = 0.0;              // measured distance - true distance
+  double distance_error_rms_mm = 0.0;  // measured distance - true distance
 
   // Wall-clock seconds.
   double render_s = 0.0;
@@ -189,11 +189,10 @@ Pose WorldFromPlate();
 std::vector<Pose> CalibrationPlacements(const StereoAccuracyOptions& options);
 // CalibrateStereo on the detections, then `iterations` rounds of CorrectMarkCentres with the
 // calibrated cameras and plate poses and recalibration. left[i], right[i]: one placement.
-calibration::StereoCalibrationResult CalibrateWithPerspectiveCorrection(int width, int height,
-                                                           const calibration::CirclePlate& plate,
-                                                           std::vector<calibration::PlateDetection>& left,
-                                                           std::vector<calibration::PlateDetection>& right,
-                                                           int iterations);
+calibration::StereoCalibrationResult CalibrateWithPerspectiveCorrection(
+    int width, int height, const calibration::CirclePlate& plate,
+    std::vector<calibration::PlateDetection>& left, std::vector<calibration::PlateDetection>& right,
+    int iterations);
 // Effect of a distortion error in pixels over a 21 x 17 grid of the image: the true and the
 // estimated distortion applied to the same undistorted point, scaled by the true focal lengths.
 void DistortionEffect(const CameraModel& truth, const CameraModel& estimate, double& rms_px,

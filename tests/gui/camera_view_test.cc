@@ -6,13 +6,13 @@
 #include <QSignalSpy>
 #include <QWheelEvent>
 
+#include "engine/sim/scenario.h"
+#include "engine/sim/simulated_camera_pair.h"
 #include "gui_test_support.h"
 #include "widgets/camera_view/image_view.h"
 #include "widgets/camera_view/live_frame_source.h"
 #include "widgets/camera_view/pattern_camera_pair.h"
 #include "widgets/camera_view/stereo_camera_view.h"
-#include "engine/sim/scenario.h"
-#include "engine/sim/simulated_camera_pair.h"
 
 using waymark::widgets::ImageOverlay;
 using waymark::widgets::ImageView;

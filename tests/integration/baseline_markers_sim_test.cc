@@ -17,14 +17,14 @@ using markers::ImageDetections;
 
 // Largest distance of the detected corners from the projected as-built corners, px; and the
 // mean offset (a pixel-convention error would show as a common shift).
-double CornerError(const markers::Detection2d& d, const Shot& shot,
-                   const pattern::PlanarPattern& p, Eigen::Vector2d* mean = nullptr) {
+double CornerError(const markers::Detection2d& d, const Shot& shot, const pattern::PlanarPattern& p,
+                   Eigen::Vector2d* mean = nullptr) {
   double max = 0.0;
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   for (int k = 0; k < 4; ++k) {
     const auto fp = p.FindFeaturePoint("corner_" + std::to_string(k));
-    const Eigen::Vector2d truth =
-        *shot.camera.Project(shot.camera_from_plane * Eigen::Vector3d(fp->truth.x(), fp->truth.y(), 0));
+    const Eigen::Vector2d truth = *shot.camera.Project(
+        shot.camera_from_plane * Eigen::Vector3d(fp->truth.x(), fp->truth.y(), 0));
     const Eigen::Vector2d e = *d.points_px[static_cast<std::size_t>(k)] - truth;
     sum += e;
     max = std::max(max, e.norm());
@@ -35,8 +35,8 @@ double CornerError(const markers::Detection2d& d, const Shot& shot,
 
 TEST(BaselineMarkersSim, AprilTagDetectsItsRenderedTagsCornersInLayoutOrder) {
   const markers::AprilTagDetector detector;
-  for (const auto& [id, spin] : std::vector<std::pair<int, double>>{{0, 10.0}, {17, 100.0},
-                                                                    {586, 200.0}}) {
+  for (const auto& [id, spin] :
+       std::vector<std::pair<int, double>>{{0, 10.0}, {17, 100.0}, {586, 200.0}}) {
     const auto p = markers::MakeAprilTagPattern(id, 60.0, 0.0, 1);
     const Shot shot = Render(p, View{0.45, 20.0, spin, 0.0, 0.0}, true, 2 + id);
     const ImageDetections d = detector.Detect(shot.image, shot.camera);
@@ -56,8 +56,8 @@ TEST(BaselineMarkersSim, AprilTagDetectsItsRenderedTagsCornersInLayoutOrder) {
 
 TEST(BaselineMarkersSim, ArucoDetectsItsRenderedMarkersCornersInLayoutOrder) {
   const markers::ArucoDetector detector;
-  for (const auto& [id, spin] : std::vector<std::pair<int, double>>{{3, -15.0}, {111, 80.0},
-                                                                    {249, 170.0}}) {
+  for (const auto& [id, spin] :
+       std::vector<std::pair<int, double>>{{3, -15.0}, {111, 80.0}, {249, 170.0}}) {
     const auto p = markers::MakeArucoPattern(markers::ArucoDictionary::k6x6_250, id, 60.0, 0.0, 1);
     const Shot shot = Render(p, View{0.45, 20.0, spin, 0.0, 0.0}, true, 9 + id);
     const ImageDetections d = detector.Detect(shot.image, shot.camera);

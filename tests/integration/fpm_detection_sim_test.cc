@@ -9,9 +9,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 
@@ -20,9 +20,9 @@
 #include "engine/geometry/rotation.h"
 #include "engine/markers/fpm_detector.h"
 #include "engine/markers/stereo_pose.h"
-#include "engine/sim/scenario.h"
 #include "engine/pattern/fpm_pattern.h"
 #include "engine/sim/renderer.h"
+#include "engine/sim/scenario.h"
 #include "engine/sim/scene.h"
 #include "tests/integration/marker_sim_util.h"
 
@@ -155,14 +155,14 @@ TEST(FpmDetectionSim, CorruptedCentreBitIsRejectedNeverGuessed) {
     p.Add(pattern::FpmBitSector(5, bit, 0.06, black ? 0.85 : 0.05));
     const Shot shot = Render(p, View{0.45, 10.0, 33.0 * bit, 0.0, 0.0}, true, 60 + bit);
     const auto d = detector.DetectWithSubmarkers(shot.image);
-    EXPECT_TRUE(d.image.markers.empty()) << "bit " << bit << ": found id "
-                                         << d.image.markers[0].id;
+    EXPECT_TRUE(d.image.markers.empty()) << "bit " << bit << ": found id " << d.image.markers[0].id;
     // The four corners were read, the centre was rejected as a code off the table.
     EXPECT_EQ(d.submarkers.size(), 4u) << Reasons(d.image);
     bool code_rejected = false;
     for (const auto& r : d.image.rejected) {
-      code_rejected = code_rejected || r.reason.find("not in the table (nearest: id 8, 1 bits off)") !=
-                                           std::string::npos;
+      code_rejected =
+          code_rejected ||
+          r.reason.find("not in the table (nearest: id 8, 1 bits off)") != std::string::npos;
     }
     EXPECT_TRUE(code_rejected) << Reasons(d.image);
   }
@@ -265,8 +265,8 @@ TEST(FpmDetectionSim, ClutterWithoutMarkersGivesNoDetection) {
 TEST(FpmDetectionSim, FourMarkersOnAPlate) {
   // Four markers at 70 mm spacing (the measurement plate, scaled to the small image).
   pattern::PlanarPattern plate("plate", {-0.11, -0.11}, {0.11, 0.11}, 0.85);
-  const std::vector<Eigen::Vector2d> offsets = {{-0.035, -0.035}, {0.035, -0.035},
-                                                {-0.035, 0.035}, {0.035, 0.035}};
+  const std::vector<Eigen::Vector2d> offsets = {
+      {-0.035, -0.035}, {0.035, -0.035}, {-0.035, 0.035}, {0.035, 0.035}};
   for (int i = 0; i < 4; ++i) {
     const auto m = pattern::MakeFpmMarker(5 + i, 50.0, 0.0, 90);
     for (const auto& s : m.shapes()) plate.Add(s.Translated(offsets[static_cast<std::size_t>(i)]));
@@ -278,10 +278,9 @@ TEST(FpmDetectionSim, FourMarkersOnAPlate) {
   ASSERT_EQ(d.markers.size(), 4u) << Reasons(d);
   for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(d.markers[static_cast<std::size_t>(i)].id, 5 + i);
-    const Eigen::Vector2d truth_centre =
-        *shot.camera.Project(shot.camera_from_plane *
-                             Eigen::Vector3d(offsets[static_cast<std::size_t>(i)].x(),
-                                             offsets[static_cast<std::size_t>(i)].y(), 0.0));
+    const Eigen::Vector2d truth_centre = *shot.camera.Project(
+        shot.camera_from_plane * Eigen::Vector3d(offsets[static_cast<std::size_t>(i)].x(),
+                                                 offsets[static_cast<std::size_t>(i)].y(), 0.0));
     EXPECT_LT((*d.markers[static_cast<std::size_t>(i)].points_px[4] - truth_centre).norm(), 0.3);
   }
 }
@@ -297,7 +296,6 @@ TEST(FpmDetectionSim, MarkerCutByTheImageBorderIsNotReported) {
   }
   EXPECT_FALSE(d.rejected.empty());
 }
-
 
 TEST(FpmDetectionSim, StereoPoseOfAnFpmAgainstTheTruth) {
   // The thesis rig (Table 9 baseline and convergence) with the small cameras; the marker sits
@@ -329,16 +327,16 @@ TEST(FpmDetectionSim, StereoPoseOfAnFpmAgainstTheTruth) {
     EXPECT_EQ(d.markers[0].id, 5);
     const Pose truth = left.camera_from_plane;
     const Eigen::Vector3d dt = d.markers[0].camera_from_marker.translation() - truth.translation();
-    const double angle_deg = DegFromRad(Eigen::AngleAxisd(d.markers[0].camera_from_marker.rotation() *
-                                                          truth.rotation().transpose())
-                                            .angle());
+    const double angle_deg = DegFromRad(
+        Eigen::AngleAxisd(d.markers[0].camera_from_marker.rotation() * truth.rotation().transpose())
+            .angle());
     // Noise: sub-marker centres to ~0.02 px per axis (tests above); depth resolution
     // z^2 / (f b) = 1.4 µm per 0.001 px of disparity at 450 mm, 1250 px, 114 mm: ~0.04 mm per
     // point, ~0.02 mm for the centre of 5 points; the tilt from points 18 mm apart: ~0.1°.
     // Bounds at 4 sigma.
     std::cout << (method == markers::FrameMethod::kRigidFit ? "rigid fit" : "thesis frame")
-              << ": translation error " << 1000.0 * dt.norm() << " mm, rotation error "
-              << angle_deg << " deg, fit rms " << 1000.0 * d.markers[0].fit_rms_m << " mm\n";
+              << ": translation error " << 1000.0 * dt.norm() << " mm, rotation error " << angle_deg
+              << " deg, fit rms " << 1000.0 * d.markers[0].fit_rms_m << " mm\n";
     EXPECT_LT(dt.norm(), 0.00016);
     EXPECT_LT(angle_deg, 0.5);
   }
@@ -366,8 +364,8 @@ TEST(FpmDetectionSim, DetectedFromCloseAndFarDiscSizes) {
 //   fpm_detection_sim_test --gtest_also_run_disabled_tests --gtest_filter=*FullSize*
 TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
   pattern::PlanarPattern plate("plate", {-0.2, -0.2}, {0.2, 0.2}, 0.85);
-  const std::vector<Eigen::Vector2d> offsets = {{-0.085, -0.085}, {0.085, -0.085},
-                                                {-0.085, 0.085}, {0.085, 0.085}};
+  const std::vector<Eigen::Vector2d> offsets = {
+      {-0.085, -0.085}, {0.085, -0.085}, {-0.085, 0.085}, {0.085, 0.085}};
   for (int i = 0; i < 4; ++i) {
     const auto m = pattern::MakeFpmMarker(5 + i, 60.0, 0.1, 110);
     for (const auto& s : m.shapes()) plate.Add(s.Translated(offsets[static_cast<std::size_t>(i)]));
@@ -390,7 +388,8 @@ TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
     wall_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
   }
-  const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC / repeats;
+  const double cpu_ms =
+      1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC / repeats;
   std::sort(wall_ms.begin(), wall_ms.end());
   const double per_image_ms = wall_ms.front();
   std::cout << "render " << std::chrono::duration<double>(t1 - t0).count()
@@ -399,10 +398,9 @@ TEST(FpmDetectionSim, DISABLED_FullSizeFourMarkerTiming) {
             << " markers\n";
   ASSERT_EQ(d.markers.size(), 4u) << Reasons(d);
   for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector2d truth_centre =
-        *shot.camera.Project(shot.camera_from_plane *
-                             Eigen::Vector3d(offsets[static_cast<std::size_t>(i)].x(),
-                                             offsets[static_cast<std::size_t>(i)].y(), 0.0));
+    const Eigen::Vector2d truth_centre = *shot.camera.Project(
+        shot.camera_from_plane * Eigen::Vector3d(offsets[static_cast<std::size_t>(i)].x(),
+                                                 offsets[static_cast<std::size_t>(i)].y(), 0.0));
     std::cout << "marker " << d.markers[static_cast<std::size_t>(i)].id << " centre error "
               << (*d.markers[static_cast<std::size_t>(i)].points_px[4] - truth_centre).norm()
               << " px (print tolerance included)\n";

@@ -15,8 +15,8 @@
 #include "engine/core/units.h"
 #include "engine/geometry/rotation.h"
 #include "engine/markers/artm_detector.h"
-#include "engine/markers/stereo_pose.h"
 #include "engine/markers/qrcm_detector.h"
+#include "engine/markers/stereo_pose.h"
 #include "engine/pattern/artm_marker.h"
 #include "engine/pattern/qrcm_marker.h"
 #include "engine/sim/renderer.h"
@@ -41,8 +41,8 @@ sim::Scenario Resolution(int width) {
 
 // The marker lies in the world's z = 0 plane; the left camera looks at a point half a baseline
 // beside it (so both cameras see it), tilted by tilt_deg about x and spun by spin_deg.
-StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_deg, std::uint64_t seed,
-                  int width = 640) {
+StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_deg,
+                  std::uint64_t seed, int width = 640) {
   const sim::Scenario s = Resolution(width);
   sim::Scene scene;
   scene.planes.push_back({"marker", Pose::Identity(), marker});
@@ -57,7 +57,8 @@ StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_de
   // Aim between the two cameras: shift the left camera by half the baseline to its own -x side.
   const Eigen::Vector3d half_baseline = 0.5 * left_from_right.translation();
   const Eigen::Vector3d position =
-      world_from_left_r * (Eigen::Vector3d(0, 0, -0.45) - Eigen::Vector3d(half_baseline.x(), half_baseline.y(), 0));
+      world_from_left_r *
+      (Eigen::Vector3d(0, 0, -0.45) - Eigen::Vector3d(half_baseline.x(), half_baseline.y(), 0));
   const Pose world_from_left(world_from_left_r, position);
   const Pose world_from_right = world_from_left * left_from_right;
   StereoShot shot;
@@ -65,9 +66,12 @@ StereoShot Render(pattern::PlanarPattern marker, double tilt_deg, double spin_de
   shot.camera_from_marker = world_from_left.inverse();
   shot.marker = marker;
   const sim::Renderer renderer(scene, s.render);
-  const auto expose = [&](const sim::CameraOptions& optics, const Pose& world_from_camera, std::uint64_t k) {
-    const sim::RadianceImage radiance = renderer.RenderOptics(optics.Model(), optics, world_from_camera);
-    return sim::ExposeImage(radiance, s.noise, s.exposure.exposure_us, s.exposure.gain_db, 1.5, MixSeed(seed, k));
+  const auto expose = [&](const sim::CameraOptions& optics, const Pose& world_from_camera,
+                          std::uint64_t k) {
+    const sim::RadianceImage radiance =
+        renderer.RenderOptics(optics.Model(), optics, world_from_camera);
+    return sim::ExposeImage(radiance, s.noise, s.exposure.exposure_us, s.exposure.gain_db, 1.5,
+                            MixSeed(seed, k));
   };
   shot.frames.left = expose(s.rig.left, world_from_left, 1);
   shot.frames.right = expose(s.rig.right, world_from_right, 2);
@@ -94,8 +98,9 @@ std::vector<double> CornerErrors(const Detection2d& d, const StereoShot& shot, b
     const auto truth2d = shot.marker.FindFeaturePoint("corner_" + std::to_string(k));
     const Eigen::Vector3d p_marker(truth2d->truth.x(), truth2d->truth.y(), 0.0);
     Eigen::Vector3d p_left = shot.camera_from_marker * p_marker;
-    const Eigen::Vector2d px = left ? *shot.rig.left().Project(p_left)
-                                    : *shot.rig.right().Project(shot.rig.right_from_left() * p_left);
+    const Eigen::Vector2d px = left
+                                   ? *shot.rig.left().Project(p_left)
+                                   : *shot.rig.right().Project(shot.rig.right_from_left() * p_left);
     e.push_back((*d.points_px[static_cast<std::size_t>(k)] - px).norm());
   }
   return e;
@@ -119,10 +124,12 @@ const Case kCases[] = {{0.0, 10.0}, {25.0, -35.0}, {-35.0, 120.0}};
 // corners (threshold-contour half-pixel quantisation).
 TEST(ArtmSim, CornersAreSubpixelAndIdsAndOrientationAreRight) {
   for (const bool refine : {true, false}) {
-    const ArtmDetector detector = Detector(refine ? MarkerType::kArtmBinocular : MarkerType::kArtmMono);
+    const ArtmDetector detector =
+        Detector(refine ? MarkerType::kArtmBinocular : MarkerType::kArtmMono);
     std::vector<double> all;
     for (int c = 0; c < 3; ++c) {
-      const StereoShot shot = Render(Marker(6, 3 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 10 + c);
+      const StereoShot shot =
+          Render(Marker(6, 3 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 10 + c);
       for (const bool left : {true, false}) {
         const ImageDetections d = detector.Detect(left ? shot.frames.left : shot.frames.right,
                                                   left ? shot.rig.left() : shot.rig.right());
@@ -132,7 +139,8 @@ TEST(ArtmSim, CornersAreSubpixelAndIdsAndOrientationAreRight) {
         const std::vector<double> e = CornerErrors(d.markers[0], shot, left);
         for (const double x : e) {
           all.push_back(x);
-          EXPECT_LT(x, refine ? 0.6 : 1.2) << "case " << c;  // orientation: a wrong corner is ~80 px off
+          EXPECT_LT(x, refine ? 0.6 : 1.2)
+              << "case " << c;  // orientation: a wrong corner is ~80 px off
         }
       }
     }
@@ -150,7 +158,8 @@ TEST(ArtmSim, CornersAreSubpixelAndIdsAndOrientationAreRight) {
 TEST(ArtmSim, StereoPoseMatchesTheTruthWithBothFrameMethods) {
   const ArtmDetector detector = Detector(MarkerType::kArtmBinocular);
   for (int c = 0; c < 3; ++c) {
-    const StereoShot shot = Render(Marker(5, 20 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 30 + c);
+    const StereoShot shot =
+        Render(Marker(5, 20 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 30 + c);
     const double z = shot.camera_from_marker.translation().z();
     const double bound_m = 2.0 * (shot.rig.DepthResolutionM(z, 0.25 * std::sqrt(2.0)) / 2.0 + 1e-4);
     for (const FrameMethod method : {FrameMethod::kRigidFit, FrameMethod::kThesisFrame}) {
@@ -160,8 +169,9 @@ TEST(ArtmSim, StereoPoseMatchesTheTruthWithBothFrameMethods) {
       ASSERT_EQ(d.markers.size(), 1u) << (d.rejected.empty() ? "" : d.rejected[0].reason);
       EXPECT_EQ(d.markers[0].id, 5);
       const PoseDifference e = Difference(shot.camera_from_marker, d.markers[0].camera_from_marker);
-      std::cout << "ARTM-B case " << c << (method == FrameMethod::kRigidFit ? " rigid fit" : " thesis frame")
-                << ": " << MmFromM(e.translation_m) << " mm, " << DegFromRad(e.rotation_rad)
+      std::cout << "ARTM-B case " << c
+                << (method == FrameMethod::kRigidFit ? " rigid fit" : " thesis frame") << ": "
+                << MmFromM(e.translation_m) << " mm, " << DegFromRad(e.rotation_rad)
                 << " deg (bound " << MmFromM(bound_m) << " mm), fit RMS "
                 << MmFromM(d.markers[0].fit_rms_m) << " mm\n";
       EXPECT_LT(e.translation_m, bound_m);
@@ -175,7 +185,8 @@ TEST(ArtmSim, StereoPoseMatchesTheTruthWithBothFrameMethods) {
 TEST(ArtmSim, MonocularPoseIsCoarserButBounded) {
   const ArtmDetector detector = Detector(MarkerType::kArtmMono);
   for (int c = 0; c < 3; ++c) {
-    const StereoShot shot = Render(Marker(7, 40 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 50 + c);
+    const StereoShot shot =
+        Render(Marker(7, 40 + c), kCases[c].tilt_deg, kCases[c].spin_deg, 50 + c);
     const std::vector<MarkerPose3d> poses = DetectMono(detector, shot.frames.left, shot.rig.left());
     ASSERT_EQ(poses.size(), 1u);
     EXPECT_EQ(poses[0].id, 7);
@@ -198,7 +209,8 @@ TEST(ArtmSim, UntrainedIdIsRejectedNotGuessed) {
   const ImageDetections d = detector.Detect(shot.frames.left, shot.rig.left());
   EXPECT_TRUE(d.markers.empty());
   bool named = false;
-  for (const RejectedCandidate& r : d.rejected) named = named || r.reason.find("not trained") != std::string::npos;
+  for (const RejectedCandidate& r : d.rejected)
+    named = named || r.reason.find("not trained") != std::string::npos;
   EXPECT_TRUE(named);
   const StereoDetections s = DetectStereo(detector, shot.frames, shot.rig);
   EXPECT_TRUE(s.markers.empty());
@@ -222,7 +234,8 @@ TEST(ArtmSim, PartlyCoveredCodeIsRejectedNotGuessed) {
   covered.Add(pattern::Rectangle({-0.015, 0.003}, {0.015, 0.015}, 0.85));
   covered.Prepare();
   const StereoShot shot = Render(covered, 10.0, 0.0, 61);
-  const ImageDetections d = Detector(MarkerType::kArtmBinocular).Detect(shot.frames.left, shot.rig.left());
+  const ImageDetections d =
+      Detector(MarkerType::kArtmBinocular).Detect(shot.frames.left, shot.rig.left());
   EXPECT_TRUE(d.markers.empty());
   ASSERT_FALSE(d.rejected.empty());
 }
@@ -260,8 +273,8 @@ TEST(QrcmSim, CentresAndStereoPoseMatchTheTruth) {
     for (std::size_t k = 0; k < 5; ++k) {
       if (!left.markers[0].points_px[k]) continue;
       const auto truth2d = marker.FindFeaturePoint(layout.points[k].name);
-      const Eigen::Vector2d px =
-          *shot.rig.left().Project(shot.camera_from_marker * Eigen::Vector3d(truth2d->truth.x(), truth2d->truth.y(), 0.0));
+      const Eigen::Vector2d px = *shot.rig.left().Project(
+          shot.camera_from_marker * Eigen::Vector3d(truth2d->truth.x(), truth2d->truth.y(), 0.0));
       errors.push_back((*left.markers[0].points_px[k] - px).norm());
       EXPECT_LT(errors.back(), 0.3) << layout.points[k].name;
     }
@@ -271,8 +284,9 @@ TEST(QrcmSim, CentresAndStereoPoseMatchTheTruth) {
     const PoseDifference e = Difference(shot.camera_from_marker, d.markers[0].camera_from_marker);
     const double z = shot.camera_from_marker.translation().z();
     const double bound_m = 2.0 * (shot.rig.DepthResolutionM(z, 0.3 * std::sqrt(2.0)) / 2.0 + 1e-4);
-    std::cout << "QRCM case " << c << ": centres RMS " << Rms(errors) << " px, pose " << MmFromM(e.translation_m)
-              << " mm, " << DegFromRad(e.rotation_rad) << " deg (bound " << MmFromM(bound_m) << " mm)\n";
+    std::cout << "QRCM case " << c << ": centres RMS " << Rms(errors) << " px, pose "
+              << MmFromM(e.translation_m) << " mm, " << DegFromRad(e.rotation_rad) << " deg (bound "
+              << MmFromM(bound_m) << " mm)\n";
     EXPECT_LT(e.translation_m, bound_m);
     EXPECT_LT(e.rotation_rad, 2.0 * bound_m / 0.048);
   }

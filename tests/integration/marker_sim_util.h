@@ -83,9 +83,8 @@ inline Pose WorldFromCamera(const View& view) {
   const Eigen::Matrix3d plane_from_camera_r =
       RotationFromEuler({RadFromDeg(view.tilt_deg), 0.0, RadFromDeg(view.spin_deg)}) *
       Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Vector3d position =
-      Eigen::Vector3d(view.offset_x_m, view.offset_y_m, 0.0) +
-      plane_from_camera_r * Eigen::Vector3d(0, 0, -view.distance_m);
+  const Eigen::Vector3d position = Eigen::Vector3d(view.offset_x_m, view.offset_y_m, 0.0) +
+                                   plane_from_camera_r * Eigen::Vector3d(0, 0, -view.distance_m);
   return Pose(plane_from_camera_r, position);
 }
 

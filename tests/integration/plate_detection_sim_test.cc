@@ -84,7 +84,8 @@ Errors Compare(const PlateDetection& d, const Shot& shot, bool corrected) {
   for (const DetectedMark& m : d.marks) {
     const int row = m.id / 7;
     const int col = m.id % 7;
-    const auto truth2d = shot.plate.FindFeaturePoint("mark_" + std::to_string(row) + "_" + std::to_string(col));
+    const auto truth2d =
+        shot.plate.FindFeaturePoint("mark_" + std::to_string(row) + "_" + std::to_string(col));
     const Eigen::Vector3d truth(truth2d->truth.x(), truth2d->truth.y(), 0.0);
     const Eigen::Vector2d projected = *shot.camera.Project(shot.camera_from_plate * truth);
     const Eigen::Vector2d error = (corrected ? m.centre_px : m.ellipse_centre_px) - projected;
@@ -108,7 +109,8 @@ TEST(PlateDetectionSim, FrontalPlateAllMarksSubpixel) {
   ASSERT_TRUE(d.found) << d.message;
   EXPECT_EQ(d.marks.size(), 49u);
   const Errors raw = Compare(d, shot, false);
-  std::cout << "frontal, noiseless: ellipse centres rms " << raw.rms << " px, max " << raw.max << "\n";
+  std::cout << "frontal, noiseless: ellipse centres rms " << raw.rms << " px, max " << raw.max
+            << "\n";
   EXPECT_LT(raw.rms, 0.05);
 }
 
@@ -190,7 +192,8 @@ TEST(PlateDetectionSim, CutPlateIsNeverMisidentifiedWhateverTheSpin) {
       EXPECT_LT(Compare(d, shot, false).max, 1.0) << "spin " << spin;
     } else {
       // Only an honest "cannot tell" is acceptable: the triangle's corner is out of view.
-      EXPECT_NE(d.message.find("not identified"), std::string::npos) << "spin " << spin << ": " << d.message;
+      EXPECT_NE(d.message.find("not identified"), std::string::npos)
+          << "spin " << spin << ": " << d.message;
       EXPECT_TRUE(HasReason(d, "ambiguous")) << "spin " << spin;
     }
     if (spin == 0.0) {

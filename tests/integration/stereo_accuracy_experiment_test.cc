@@ -5,6 +5,8 @@
 // numbers agree with the ground truth and with the uncertainties it reports; the full-size run
 // lives in `waymark-cli experiment stereo-accuracy`.
 
+#include "tests/experiments/stereo_accuracy_experiment.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +15,6 @@
 
 #include "engine/camera/stereo_rig.h"
 #include "engine/core/units.h"
-#include "tests/experiments/stereo_accuracy_experiment.h"
 
 namespace waymark::experiments {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
@@ -46,8 +47,8 @@ void CheckCalibration(const StereoAccuracyResult& r) {
   EXPECT_EQ(r.parameters.size(), 24u);
   for (const ParameterCheck& p : r.parameters) {
     EXPECT_GT(p.std_dev, 0.0) << p.name;
-    EXPECT_LT(std::abs(p.error), 4.0 * p.std_dev) << p.name << ": truth " << p.truth << ", ours "
-                                                  << p.estimate;
+    EXPECT_LT(std::abs(p.error), 4.0 * p.std_dev)
+        << p.name << ": truth " << p.truth << ", ours " << p.estimate;
   }
 }
 
@@ -77,7 +78,8 @@ void CheckThesisFigures(const StereoAccuracyResult& r) {
   EXPECT_LT(r.distance_error_rms_mm, 0.03);
   // Eq. 98 / 99 take full widths: (max deviation + mtol + tol) / 2 and tol / 2 in half-widths.
   EXPECT_NEAR(r.tol_xy_worst_mm,
-              (r.max_abs_mean_deviation_mm + r.manufacturer_tol_mm + r.distance_tol_mm) / 2.0, 1e-12);
+              (r.max_abs_mean_deviation_mm + r.manufacturer_tol_mm + r.distance_tol_mm) / 2.0,
+              1e-12);
   EXPECT_NEAR(r.tol_xy_best_mm, r.distance_tol_mm / 2.0, 1e-12);
   EXPECT_DOUBLE_EQ(r.manufacturer_tol_mm, 0.03);
   // Table 10: a static plate repeats far better than the placements in the plane vary.
@@ -99,7 +101,8 @@ void CheckTable8(const StereoAccuracyResult& r) {
     EXPECT_EQ(t.active_area_px, 1024);
     EXPECT_NEAR(t.err_meas_mm, t.fov_mm / t.active_area_px * t.err_calib_px, 1e-12);
     EXPECT_NEAR(t.tolerance_mm, 0.03 + 2.0 * t.err_meas_mm, 1e-12);
-    const double sigma_plane_mm = t.err_calib_px / std::sqrt(kPi / 2.0) * t.fov_mm / t.active_area_px;
+    const double sigma_plane_mm =
+        t.err_calib_px / std::sqrt(kPi / 2.0) * t.fov_mm / t.active_area_px;
     const double sigma_mfg_mm = 0.03 / 4.0;
     const double bound_mm =
         4.0 * std::sqrt(sigma_plane_mm * sigma_plane_mm / t.used + sigma_mfg_mm * sigma_mfg_mm);
@@ -117,8 +120,10 @@ void CheckReport(const StereoAccuracyResult& r) {
   const nlohmann::json j = nlohmann::json::parse(StereoAccuracyJson(r));
   EXPECT_EQ(j["experiment"], "stereo-accuracy");
   EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["thesis"].get<double>(), 0.0968);
-  EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["left"].get<double>(), r.mean_error_left_px);
-  EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["ours"].get<double>(), r.tol_stereo_worst_mm);
+  EXPECT_DOUBLE_EQ(j["calibration"]["table7_mean_error_px"]["left"].get<double>(),
+                   r.mean_error_left_px);
+  EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["ours"].get<double>(),
+                   r.tol_stereo_worst_mm);
   EXPECT_DOUBLE_EQ(j["eq98_101"]["tol_stereo_worst_mm"]["thesis"].get<double>(), 0.17);
   EXPECT_EQ(j["ground_truth"]["parameters"].size(), 24u);
   EXPECT_EQ(j["figure77_distances"]["distances"].size(), 4u);

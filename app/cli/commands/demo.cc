@@ -17,11 +17,11 @@ namespace {
 int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(raw_args, OptionSpec{{"workstation"}, {}});
   if (!args.positionals().empty()) {
-    ThrowBadInput("demo takes no positional arguments, got '" + args.positionals()[0] +
-                         "'");
+    ThrowBadInput("demo takes no positional arguments, got '" + args.positionals()[0] + "'");
   }
-  const auto file = args.Value("workstation").value_or(
-      (app::ResourceDirectory() / "demo" / "workstation.json").string());
+  const auto file =
+      args.Value("workstation")
+          .value_or((app::ResourceDirectory() / "demo" / "workstation.json").string());
   const app::DemoWorkstation workstation = app::LoadDemoWorkstation(file);
 
   context.out << "Waymark " << VersionString() << " (headless demo)\n\nBuilt with:\n";

@@ -33,7 +33,7 @@ std::vector<int> ParseList(const std::string& text, const std::string& option, i
       values.push_back(v);
     } catch (const std::exception&) {
       ThrowBadInput("option --" + option + " expects comma-separated integers >= " +
-                           std::to_string(min) + ", got '" + text + "'");
+                    std::to_string(min) + ", got '" + text + "'");
     }
   }
   if (values.empty()) ThrowBadInput("option --" + option + " is empty");
@@ -71,8 +71,9 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
 }
 
 int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
-  RefuseOptions(args, "stereo-accuracy", {"poses", "robot", "study", "images", "roll", "drift-poses", "drift-object",
-                                           "grid", "spacing", "wrist-tilt"});
+  RefuseOptions(args, "stereo-accuracy",
+                {"poses", "robot", "study", "images", "roll", "drift-poses", "drift-object", "grid",
+                 "spacing", "wrist-tilt"});
   experiments::StereoAccuracyOptions options;
   if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
   if (const auto seed = args.Integer("seed")) {
@@ -83,14 +84,15 @@ int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
   }
   const auto [width, height] =
       Resolution(args, options.scenario.rig.left.width_px, options.scenario.rig.left.height_px);
-  if (width != options.scenario.rig.left.width_px || height != options.scenario.rig.left.height_px) {
+  if (width != options.scenario.rig.left.width_px ||
+      height != options.scenario.rig.left.height_px) {
     sim::SetResolution(options.scenario, width, height);
   }
   auto count = [&](const char* option, int& value) {
     if (const auto v = args.Integer(option)) {
       if (*v < 1 || *v > 1000) {
         ThrowBadInput(std::string("option --") + option + " must be within 1..1000, got " +
-                             std::to_string(*v));
+                      std::to_string(*v));
       }
       value = static_cast<int>(*v);
     }
@@ -98,7 +100,8 @@ int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
   count("views", options.views);
   count("static", options.static_measurements);
   count("placements", options.placements);
-  WriteReport(args, experiments::StereoAccuracyReport(experiments::RunStereoAccuracyExperiment(options)),
+  WriteReport(args,
+              experiments::StereoAccuracyReport(experiments::RunStereoAccuracyExperiment(options)),
               context);
   return kExitOk;
 }
@@ -108,32 +111,45 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
   experiments::HandEyeExperimentOptions options;
   if (const auto poses = args.Value("poses")) options.pose_counts = ParseList(*poses, "poses");
   if (const auto robot = args.Value("robot")) {
-    if (*robot == "perfect") options.perfect_robot = {true};
-    else if (*robot == "default") options.perfect_robot = {false};
-    else if (*robot == "both") options.perfect_robot = {true, false};
-    else ThrowBadInput("option --robot expects perfect, default or both, got '" + *robot + "'");
+    if (*robot == "perfect")
+      options.perfect_robot = {true};
+    else if (*robot == "default")
+      options.perfect_robot = {false};
+    else if (*robot == "both")
+      options.perfect_robot = {true, false};
+    else
+      ThrowBadInput("option --robot expects perfect, default or both, got '" + *robot + "'");
   }
   const auto [width, height] = Resolution(args, 2560, 2048);
   options.width_px = width;
   options.height_px = height;
   if (const auto seeds = args.Value("seed")) {
     options.seeds.clear();
-    for (const int s : ParseList(*seeds, "seed", 0)) options.seeds.push_back(static_cast<std::uint64_t>(s));
+    for (const int s : ParseList(*seeds, "seed", 0))
+      options.seeds.push_back(static_cast<std::uint64_t>(s));
   }
   if (const auto study = args.Value("study")) {
-    if (*study == "chain") options.study = experiments::HandEyeStudy::kChain;
-    else if (*study == "drift") options.study = experiments::HandEyeStudy::kDrift;
-    else if (*study == "both") options.study = experiments::HandEyeStudy::kBoth;
-    else ThrowBadInput("option --study expects chain, drift or both, got '" + *study + "'");
+    if (*study == "chain")
+      options.study = experiments::HandEyeStudy::kChain;
+    else if (*study == "drift")
+      options.study = experiments::HandEyeStudy::kDrift;
+    else if (*study == "both")
+      options.study = experiments::HandEyeStudy::kBoth;
+    else
+      ThrowBadInput("option --study expects chain, drift or both, got '" + *study + "'");
   }
   if (const auto images = args.Value("images")) {
-    if (*images == "rendered") options.images = experiments::ObservationMode::kRendered;
-    else if (*images == "projected") options.images = experiments::ObservationMode::kProjected;
-    else ThrowBadInput("option --images expects rendered or projected, got '" + *images + "'");
+    if (*images == "rendered")
+      options.images = experiments::ObservationMode::kRendered;
+    else if (*images == "projected")
+      options.images = experiments::ObservationMode::kProjected;
+    else
+      ThrowBadInput("option --images expects rendered or projected, got '" + *images + "'");
   }
   options.estimate_wrist_axis_tilt = args.Has("wrist-tilt");
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
-  if (const auto poses = args.Integer("drift-poses")) options.drift_calibration_poses = static_cast<int>(*poses);
+  if (const auto poses = args.Integer("drift-poses"))
+    options.drift_calibration_poses = static_cast<int>(*poses);
   if (const auto grid = args.Value("grid")) {
     const std::vector<int> n = ParseList(*grid, "grid", 2);
     if (n.size() != 2) ThrowBadInput("option --grid expects ROWS,COLS, got '" + *grid + "'");
@@ -141,11 +157,15 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
     options.drift_cols = n[1];
   }
   if (const auto object = args.Value("drift-object")) {
-    if (*object == "fpm") options.drift_object = experiments::DriftObject::kFpm;
-    else if (*object == "plate") options.drift_object = experiments::DriftObject::kPlate;
-    else ThrowBadInput("option --drift-object expects fpm or plate, got '" + *object + "'");
+    if (*object == "fpm")
+      options.drift_object = experiments::DriftObject::kFpm;
+    else if (*object == "plate")
+      options.drift_object = experiments::DriftObject::kPlate;
+    else
+      ThrowBadInput("option --drift-object expects fpm or plate, got '" + *object + "'");
   }
-  if (const auto spacing = args.Integer("spacing")) options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
+  if (const auto spacing = args.Integer("spacing"))
+    options.drift_spacing_m = MFromMm(static_cast<double>(*spacing));
   WriteReport(args, experiments::RunHandEyeExperiment(options), context);
   return kExitOk;
 }
@@ -161,22 +181,27 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
     if (IsMarkerExperiment(raw_args[i])) return RunMarkerExperiment(raw_args, context);
     break;
   }
-  const ParsedArgs args(raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed",
-                                              "scenario", "views", "static", "placements", "study",
-                                              "images", "roll", "drift-poses", "grid", "spacing",
-                                              "drift-object"},
-                                             {"wrist-tilt"}});
+  const ParsedArgs args(
+      raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed", "scenario", "views",
+                            "static", "placements", "study", "images", "roll", "drift-poses",
+                            "grid", "spacing", "drift-object"},
+                           {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
-    ThrowBadInput("experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
+    ThrowBadInput(
+        "experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, "
+        "marker-clutter)");
   }
   const std::string name = args.positionals()[0];
   if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
   if (name == "handeye") return RunHandEye(args, context);
-  ThrowBadInput("unknown experiment '" + name + "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
+  ThrowBadInput("unknown experiment '" + name +
+                "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
-    {"experiment", "re-run a thesis experiment on the simulator (stereo-accuracy, handeye, marker-accuracy, marker-clutter)",
+    {"experiment",
+     "re-run a thesis experiment on the simulator (stereo-accuracy, handeye, marker-accuracy, "
+     "marker-clutter)",
      "Usage: waymark-cli experiment stereo-accuracy [--scenario S.json] [--seed N]\n"
      "                                  [--width W --height H] [--views 60] [--static 70]\n"
      "                                  [--placements 70] [--out R.json]\n"

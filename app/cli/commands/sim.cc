@@ -11,19 +11,18 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <ostream>
-#include <sstream>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <ostream>
+#include <sstream>
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "app/cli/commands/sim_capture.h"
+#include "engine/cad/mesh.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/ground_truth.h"
-#include "engine/cad/mesh.h"
 #include "engine/sim/scenario.h"
 #include "engine/sim/simulated_camera_pair.h"
 
@@ -38,7 +37,7 @@ void ApplyResolutionAndSeed(const ParsedArgs& args, int min_side_px, sim::Scenar
     const long long h = *args.Integer("height");
     if (w < min_side_px || h < min_side_px || w > 20000 || h > 20000) {
       ThrowBadInput("--width/--height must be in [" + std::to_string(min_side_px) +
-                           ", 20000], got " + std::to_string(w) + " x " + std::to_string(h));
+                    ", 20000], got " + std::to_string(w) + " x " + std::to_string(h));
     }
     sim::SetResolution(scenario, static_cast<int>(w), static_cast<int>(h));
   }
@@ -67,7 +66,7 @@ std::vector<double> ParseNumbers(const std::string& option, const std::string& t
   }
   if (values.size() != count) {
     ThrowBadInput("--" + option + " expects " + std::to_string(count) +
-                         " comma-separated numbers, got " + std::to_string(values.size()));
+                  " comma-separated numbers, got " + std::to_string(values.size()));
   }
   return values;
 }
@@ -81,16 +80,16 @@ void WriteFile(const std::filesystem::path& path, const std::string& text) {
 }
 
 void WritePng(const std::filesystem::path& path, const Image8& image) {
-  const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  const cv::Mat mat(image.height, image.width, CV_8UC1,
+                    const_cast<std::uint8_t*>(image.pixels.data()));
   if (!cv::imwrite(path.string(), mat)) {
     throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
   }
 }
 
 int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(raw, OptionSpec{{"scenario", "out", "robot-pose", "view", "width",
-                                         "height", "seed"},
-                                        {}});
+  const ParsedArgs args(
+      raw, OptionSpec{{"scenario", "out", "robot-pose", "view", "width", "height", "seed"}, {}});
   if (args.positionals().size() != 1) ThrowBadInput("sim render takes no extra arguments");
   sim::Scenario scenario = sim::LoadScenario(args.Required("scenario"));
   const std::filesystem::path out = args.Required("out");
@@ -156,10 +155,9 @@ int RunDemoPart(const std::vector<std::string>& raw, CommandContext& context) {
   const auto real = cad::MakeDemoPart(cad::DemoRealPartOptions());
   WriteFile(out / "demo_part_cad.obj", cad::ToObj(cad, cad::kDemoCadComment));
   WriteFile(out / "demo_part_real.obj", cad::ToObj(real, cad::kDemoRealComment));
-  context.out << "wrote " << (out / "demo_part_cad.obj").string() << " ("
-              << cad.triangles().size() << " triangles) and "
-              << (out / "demo_part_real.obj").string() << " (" << real.triangles().size()
-              << " triangles)\n";
+  context.out << "wrote " << (out / "demo_part_cad.obj").string() << " (" << cad.triangles().size()
+              << " triangles) and " << (out / "demo_part_real.obj").string() << " ("
+              << real.triangles().size() << " triangles)\n";
   return kExitOk;
 }
 
@@ -176,7 +174,7 @@ int RunSim(const std::vector<std::string>& args, CommandContext& context) {
     return kExitOk;
   }
   ThrowBadInput("unknown sim subcommand '" + args[0] +
-                       "' (expected render, capture, schema or demo-part)");
+                "' (expected render, capture, schema or demo-part)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
@@ -194,8 +192,8 @@ int RunSim(const std::vector<std::string>& args, CommandContext& context) {
      "      Prints the scenario file's field table (see docs/scenario.md).\n"
      "  waymark-cli sim demo-part --out DIR\n"
      "      Writes the generated demo part (demo_part_cad.obj, demo_part_real.obj).\n"
-     "sim capture:\n"
-     + std::string(kSimCaptureUsage),
+     "sim capture:\n" +
+         std::string(kSimCaptureUsage),
      RunSim});
 
 }  // namespace
