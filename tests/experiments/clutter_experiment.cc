@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
 #include "engine/sim/renderer.h"
@@ -165,7 +166,7 @@ ClutterResult RunClutterExperiment(const sim::Scenario& base,
                                    const std::vector<const MarkerKit*>& kits,
                                    const ClutterOptions& options) {
   const auto problems = options.Validate();
-  if (!problems.empty()) ThrowInvalidArgument("marker-clutter options: " + problems.front());
+  ThrowIfProblems("marker-clutter options", problems);
   const auto start = std::chrono::steady_clock::now();
   sim::Scenario scenario = base;
   if (scenario.rig.left.width_px != options.width_px ||

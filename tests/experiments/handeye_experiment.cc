@@ -14,6 +14,7 @@
 #include "engine/calibration/plate_detection.h"
 #include "engine/calibration/stereo_perspective.h"
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/geometry/line_fit.h"
@@ -751,9 +752,7 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
 }
 
 ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
-  if (const auto problems = options.Validate(); !problems.empty()) {
-    ThrowInvalidArgument("hand-eye experiment options: " + Join(problems, "; "));
-  }
+  ThrowIfProblems("hand-eye experiment options", options.Validate());
   const bool projected = options.images == ObservationMode::kProjected;
   std::ostringstream md;
   json root = {{"experiment", "handeye"},

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
@@ -397,12 +398,7 @@ std::string_view RigSourceLabel(RigSource source) {
 namespace {
 
 void ThrowIfBadOptions(const MarkerAccuracyOptions& options) {
-  const auto problems = options.Validate();
-  if (!problems.empty()) {
-    std::string text = "marker-accuracy options:";
-    for (const auto& p : problems) text += " " + p + ";";
-    ThrowInvalidArgument(text);
-  }
+  ThrowIfProblems("marker-accuracy options", options.Validate());
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "engine/calibration/camera_calibration.h"
 #include "engine/calibration/plate_detection.h"
+#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/text.h"
 #include "engine/core/units.h"
@@ -35,10 +36,7 @@ std::vector<std::string> RenderedCalibrationOptions::Validate() const {
 RenderedCalibration CalibrateRigFromRenders(const sim::Scenario& scenario,
                                             const RenderedCalibrationOptions& options,
                                             ProgressSink& progress) {
-  const auto problems = options.Validate();
-  if (!problems.empty()) {
-    ThrowInvalidArgument("rendered calibration options: " + Join(problems, "; "));
-  }
+  ThrowIfProblems("rendered calibration options", options.Validate());
   const auto start = std::chrono::steady_clock::now();
   // The stereo-accuracy experiment's views: same placements, same plate, same renderer.
   StereoAccuracyOptions placement_options;

@@ -14,6 +14,7 @@
 #include "engine/calibration/hand_eye.h"
 #include "engine/calibration/plate.h"
 #include "engine/calibration/plate_detection.h"
+#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
@@ -485,12 +486,7 @@ std::vector<std::string> StereoAccuracyOptions::Validate() const {
 }
 
 StereoAccuracyResult RunStereoAccuracyExperiment(const StereoAccuracyOptions& options) {
-  const std::vector<std::string> problems = options.Validate();
-  if (!problems.empty()) {
-    std::string text = "stereo-accuracy options:";
-    for (const auto& p : problems) text += "\n  " + p;
-    ThrowInvalidArgument(text);
-  }
+  ThrowIfProblems("stereo-accuracy options", options.Validate());
   StereoAccuracyResult r;
   const PlateScene plate_scene = MakePlateScene(options.scenario);
   const sim::Scenario& s = plate_scene.scenario;

@@ -11,8 +11,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <ostream>
 #include <sstream>
 
@@ -20,6 +18,7 @@
 #include "app/cli/command.h"
 #include "app/cli/commands/sim_capture.h"
 #include "engine/cad/mesh.h"
+#include "engine/camera/image_io.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/ground_truth.h"
@@ -79,14 +78,6 @@ void WriteFile(const std::filesystem::path& path, const std::string& text) {
   }
 }
 
-void WritePng(const std::filesystem::path& path, const Image8& image) {
-  const cv::Mat mat(image.height, image.width, CV_8UC1,
-                    const_cast<std::uint8_t*>(image.pixels.data()));
-  if (!cv::imwrite(path.string(), mat)) {
-    throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot write '" + path.string() + "'");
-  }
-}
-
 int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(
       raw, OptionSpec{{"scenario", "out", "robot-pose", "view", "width", "height", "seed"}, {}});
@@ -132,8 +123,8 @@ int RunRender(const std::vector<std::string>& raw, CommandContext& context) {
   const FramePair frames = pair.Grab();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  WritePng(out / "left.png", frames.left);
-  WritePng(out / "right.png", frames.right);
+  SaveGreyImage(out / "left.png", frames.left);
+  SaveGreyImage(out / "right.png", frames.right);
   WriteFile(out / "ground_truth.json", sim::GroundTruthToJson(pair.Truth()));
   WriteFile(out / "scenario.json", sim::ScenarioToJson(scenario));
   context.out << "rendered " << frames.left.width << " x " << frames.left.height
