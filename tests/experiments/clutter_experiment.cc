@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
-#include "engine/core/validation.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/sim/renderer.h"
 #include "engine/sim/scene.h"
 

@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 
 namespace waymark::experiments {
 namespace {

@@ -9,10 +9,10 @@
 
 #include "engine/calibration/camera_calibration.h"
 #include "engine/calibration/plate_detection.h"
-#include "engine/core/validation.h"
 #include "engine/core/errors.h"
 #include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/core/validation.h"
 #include "engine/sim/simulated_camera_pair.h"
 #include "tests/experiments/stereo_accuracy_experiment.h"
 
