@@ -67,7 +67,7 @@ check 'grep -q "12 placements of .plate. (4 flat, 8 tilted .*each seen whole by 
 check 'grep -q "\[100%\] done" "$tmp/c16.err"' "sim capture progress stops short of 100 %"
 "$cli" calibrate stereo --images "$tmp/c16" --plate "$tmp/c16/plate.json" --out "$tmp/c16.json" \
   >"$tmp/c16_calib.out" 2>/dev/null
-whole=$(grep -cE '^\| [0-9]+ \| 49 \| [0-9.]+ \| 49 \| [0-9.]+ \| ok \|$' "$tmp/c16_calib.out")
+whole=$(grep -cE '^\| [0-9]+ \| 49 \| [0-9.]+ \| 49 \| [0-9.]+ \| [0-9.]+ \| ok \|$' "$tmp/c16_calib.out")
 check '[[ $whole -eq 12 ]]' "only $whole of 12 views show all 49 marks in both cameras: $(cat "$tmp/c16_calib.out")"
 # A board larger than the view both cameras share: exit 2, the sizes in the message, nothing written.
 cat >"$tmp/big_board.json" <<'JSON'
