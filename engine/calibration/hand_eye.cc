@@ -180,28 +180,6 @@ double ReprojectionRmsPx(const StereoRig& rig, const std::vector<Eigen::Vector3d
   return count > 0 ? std::sqrt(sum2 / count) : 0.0;
 }
 
-// Largest angle between the rotation axes of the relative motions between consecutive poses
-// (Eq. 81 needs at least two non-parallel axes).
-double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
-  std::vector<Eigen::Vector3d> axes;
-  for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
-    for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
-      const Eigen::Vector3d rv = RotationVectorFromRotation(
-          base_from_flange[i].rotation().transpose() * base_from_flange[j].rotation());
-      if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
-    }
-  }
-  double spread = 0.0;
-  for (std::size_t a = 0; a < axes.size(); ++a) {
-    for (std::size_t b = a + 1; b < axes.size(); ++b) {
-      // Axes are lines: a and -a are the same axis.
-      spread =
-          std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
-    }
-  }
-  return spread;
-}
-
 // Runs one refinement problem quietly to the given tolerance; the summary says whether it is
 // usable.
 ceres::Solver::Summary SolveRefinement(ceres::Problem& problem, int max_iterations,
@@ -708,6 +686,26 @@ std::string SuccessMessage(std::size_t pose_count, const std::string& initial_me
 
 }  // namespace
 
+double MotionAxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
+  std::vector<Eigen::Vector3d> axes;
+  for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
+    for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
+      const Eigen::Vector3d rv = RotationVectorFromRotation(
+          base_from_flange[i].rotation().transpose() * base_from_flange[j].rotation());
+      if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
+    }
+  }
+  double spread = 0.0;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    for (std::size_t b = a + 1; b < axes.size(); ++b) {
+      // Axes are lines: a and -a are the same axis.
+      spread =
+          std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
+    }
+  }
+  return spread;
+}
+
 std::vector<std::string> HandEyeOptions::Validate() const {
   std::vector<std::string> problems;
   if (min_poses < 3) {
@@ -831,7 +829,7 @@ HandEyeResult CalibrateHandEye(const StereoRig& rig,
                    MeasurePlatePoses(rig, plate_points, poses, result.unusable_poses)};
   progress.Report(0.1, "plate poses");
   if (TooFewPoses(p, result)) return result;
-  const double spread_deg = AxisSpreadDeg(p.usable.base_from_flange);
+  const double spread_deg = MotionAxisSpreadDeg(p.usable.base_from_flange);
   if (DegenerateMotion(spread_deg, options, result)) return result;
 
   const std::optional<ClosedForm> closed_form = BestClosedForm(p, result);

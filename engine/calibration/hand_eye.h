@@ -125,6 +125,11 @@ struct HandEyeResult {
   bool IsUsable() const { return status == HandEyeStatus::kOk; }
 };
 
+// Largest angle (deg) between the rotation axes of the relative motions between any two poses
+// (axes are lines: a and -a are one axis); motions below 2 degrees have no usable axis. Thesis
+// 4.5.1 / Eq. 81: with parallel axes the rotation about them is undetermined.
+double MotionAxisSpreadDeg(const std::vector<Pose>& base_from_flange);
+
 HandEyeResult CalibrateHandEye(const StereoRig& rig,
                                const std::vector<Eigen::Vector3d>& plate_points,
                                const std::vector<HandEyePose>& poses,

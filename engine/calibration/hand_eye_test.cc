@@ -287,5 +287,22 @@ TEST(HandEye, PlatePoseFromStereoMatchesTruth) {
   EXPECT_FALSE(PlatePoseFromStereo(s.rig, s.plate, {}, {}).has_value());
 }
 
+TEST(MotionAxisSpread, ParallelAxesGiveNoSpreadAndAQuarterTurnBetweenAxesGivesNinety) {
+  const auto about = [](const Eigen::Vector3d& axis, double deg) {
+    return Pose(Eigen::AngleAxisd(RadFromDeg(deg), axis.normalized()).toRotationMatrix(),
+                Eigen::Vector3d::Zero());
+  };
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  // Every motion about z (in either sense): one axis, nothing to resolve the rotation about it.
+  EXPECT_NEAR(MotionAxisSpreadDeg({about(z, 0), about(z, 20), about(z, -15)}), 0.0, 1e-9);
+  // One motion about z, one about x: the axes are 90 degrees apart.
+  const Pose start = about(z, 0);
+  EXPECT_NEAR(MotionAxisSpreadDeg({start, about(z, 20), about(Eigen::Vector3d::UnitX(), 20)}), 90.0,
+              1e-6);
+  // Motions below 2 degrees have no usable axis (1 deg about z, 1 deg about x, 1.4 deg between).
+  EXPECT_NEAR(MotionAxisSpreadDeg({start, about(z, 1), about(Eigen::Vector3d::UnitX(), 1)}), 0.0,
+              1e-9);
+}
+
 }  // namespace
 }  // namespace waymark::calibration

@@ -36,28 +36,6 @@ std::vector<std::string> PlateProblems(const PlateDescription& plate) {
   return plate.circle.Validate();
 }
 
-// Largest angle between the rotation axes of the relative motions (lines, so a and -a are one
-// axis); motions below 2 degrees have no usable axis. Thesis 4.5.1: with parallel axes the
-// rotation about them is undetermined.
-double AxisSpreadDeg(const std::vector<Pose>& base_from_flange) {
-  std::vector<Eigen::Vector3d> axes;
-  for (std::size_t i = 0; i + 1 < base_from_flange.size(); ++i) {
-    for (std::size_t j = i + 1; j < base_from_flange.size(); ++j) {
-      const Eigen::Vector3d rv = RotationVectorFromRotation(
-          base_from_flange[i].rotation().transpose() * base_from_flange[j].rotation());
-      if (rv.norm() > RadFromDeg(2.0)) axes.push_back(rv.normalized());
-    }
-  }
-  double spread = 0.0;
-  for (std::size_t a = 0; a < axes.size(); ++a) {
-    for (std::size_t b = a + 1; b < axes.size(); ++b) {
-      spread =
-          std::max(spread, DegFromRad(std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b]))))));
-    }
-  }
-  return spread;
-}
-
 // Observes with the cameras: grab, detect the plate in both images, correct the circle marks.
 class CameraObserver final : public HandEyeObserver {
  public:
@@ -436,7 +414,7 @@ void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessi
     used_flanges.push_back(v.base_from_flange);
   }
   for (const ChainError& e : result.calibration.chain_errors) result.views[e.pose].chain = e;
-  result.axis_spread_deg = AxisSpreadDeg(used_flanges);
+  result.axis_spread_deg = MotionAxisSpreadDeg(used_flanges);
   result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
                                                 : HandEyeSessionStatus::kSolveFailed;
   result.verdict = JudgeHandEye(result, options_.solve, options_.rules);
