@@ -24,6 +24,7 @@
 #include "engine/sim/sim_robot.h"
 #include "engine/sim/simulated_camera_pair.h"
 #include "engine/workflows/hand_eye_session.h"
+#include "engine/workflows/sim_capture.h"
 #include "tests/experiments/sim_cell.h"
 
 namespace waymark {
@@ -62,26 +63,7 @@ SimCell MakeBoardCell(sim::PatternKind kind) {
 
 // The plate description matching the cell's pattern (as `sim capture` writes plate.json).
 PlateDescription PlateOf(const SimCell& cell) {
-  const sim::PatternPlacement& p = cell.scenario.workstation.patterns.front();
-  PlateDescription plate;
-  if (p.kind == sim::PatternKind::kChessboard) {
-    plate.kind = PlateKind::kChessboard;
-    plate.chessboard.name = p.name;
-    plate.chessboard.squares_x = p.chessboard.squares_x;
-    plate.chessboard.squares_y = p.chessboard.squares_y;
-    plate.chessboard.square_m = MFromMm(p.chessboard.square_mm);
-    plate.chessboard.tolerance_m = MFromMm(p.chessboard.tolerance_mm);
-  } else if (p.kind == sim::PatternKind::kCharuco) {
-    plate.kind = PlateKind::kCharuco;
-    plate.charuco.name = p.name;
-    plate.charuco.squares_x = p.charuco.squares_x;
-    plate.charuco.squares_y = p.charuco.squares_y;
-    plate.charuco.square_m = MFromMm(p.charuco.square_mm);
-    plate.charuco.marker_m = MFromMm(p.charuco.marker_mm);
-    plate.charuco.dictionary = p.charuco.dictionary;
-    plate.charuco.tolerance_m = MFromMm(p.charuco.tolerance_mm);
-  }
-  return plate;  // otherwise the circle-mark plate CirclePlate{} the cell renders
+  return workflows::DescribeScenarioPlate(cell.scenario.workstation.patterns.front());
 }
 
 Pose NominalFlangeFromCamera() {
