@@ -41,7 +41,12 @@ class CameraObserver final : public HandEyeObserver {
  public:
   CameraObserver(CameraPair& cameras, const StereoRig& rig, const PlateDescription& plate,
                  const HandEyeSessionOptions& options)
-      : cameras_(cameras), rig_(rig), plate_(plate), options_(options) {}
+      : cameras_(cameras),
+        rig_(rig),
+        plate_(plate),
+        options_(options),
+        left_boards_(plate, options.detection.board, options.detection.circle),
+        right_boards_(plate, options.detection.board, options.detection.circle) {}
 
   bool Observe(HandEyeViewInput& view, std::string& why) override {
     FramePair pair = cameras_.Grab();
@@ -56,10 +61,8 @@ class CameraObserver final : public HandEyeObserver {
       view.left = l.ToObservation();
       view.right = r.ToObservation();
     } else {
-      const BoardDetection l =
-          DetectPlate(pair.left, plate_, options_.detection.board, options_.detection.circle);
-      const BoardDetection r =
-          DetectPlate(pair.right, plate_, options_.detection.board, options_.detection.circle);
+      const BoardDetection l = left_boards_.Detect(pair.left);
+      const BoardDetection r = right_boards_.Detect(pair.right);
       if (!l.found || !r.found) {
         why = !l.found ? "left image: " + l.message : "right image: " + r.message;
         return false;
@@ -76,6 +79,10 @@ class CameraObserver final : public HandEyeObserver {
   const StereoRig& rig_;
   const PlateDescription& plate_;
   const HandEyeSessionOptions& options_;
+  // One board detector per camera: a same-parity chessboard keeps the previous pose's
+  // orientation (board_detection.h PlateDetector).
+  PlateDetector left_boards_;
+  PlateDetector right_boards_;
 };
 
 std::string SizeText(int w, int h) { return std::to_string(w) + " x " + std::to_string(h); }
