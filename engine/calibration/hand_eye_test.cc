@@ -14,32 +14,6 @@
 namespace waymark::calibration {
 namespace {
 
-Pose TrueX() {
-  Vector6d camera_from_flange;  // Table 34 (^c T_f), angles signed
-  camera_from_flange << 68.69, 124.6, -57.47, 11.26, 352.58 - 360.0, 1.87;
-  return Pose::FromXyzMmEulerDeg(camera_from_flange).inverse();
-}
-
-Pose TrueZ() {
-  return Pose(RotationFromEuler({0.0, 0.0, RadFromDeg(25.0)}), Eigen::Vector3d(0.75, 0.12, 0.02));
-}
-
-// camera_from_plate looking at the plate centre from a tilt (deg) and azimuth, at ~450 mm.
-Pose LookAt(double tilt_deg, double azimuth_deg, double roll_deg, double distance_m) {
-  const double t = RadFromDeg(tilt_deg);
-  const double a = RadFromDeg(azimuth_deg);
-  const Eigen::Vector3d centre(std::sin(t) * std::cos(a), std::sin(t) * std::sin(a), std::cos(t));
-  const Eigen::Vector3d camera = distance_m * centre;
-  const Eigen::Vector3d z_axis = -centre;  // towards the plate centre
-  Eigen::Vector3d x_axis = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z_axis) * z_axis;
-  x_axis.normalize();
-  const Eigen::Vector3d y_axis = z_axis.cross(x_axis);
-  Eigen::Matrix3d plate_from_camera;
-  plate_from_camera << x_axis, y_axis, z_axis;
-  plate_from_camera = plate_from_camera * RotationFromEuler({0, 0, RadFromDeg(roll_deg)});
-  return Pose(plate_from_camera, camera).inverse();
-}
-
 struct Scene {
   StereoRig rig{TrueLeft(), TrueRight(), TrueRightFromLeft()};
   std::vector<Eigen::Vector3d> plate = PlatePoints();

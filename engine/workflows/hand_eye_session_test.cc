@@ -21,30 +21,6 @@ using namespace waymark::calibration;  // the calibration vocabulary, used throu
 
 constexpr double kNoisePx = 0.05;
 
-Pose TrueX() {
-  Vector6d camera_from_flange;  // Table 34 (^c T_f)
-  camera_from_flange << 68.69, 124.6, -57.47, 11.26, -7.42, 1.87;
-  return Pose::FromXyzMmEulerDeg(camera_from_flange).inverse();
-}
-
-Pose TrueZ() {
-  return Pose(RotationFromEuler({0.0, 0.0, RadFromDeg(25.0)}), Eigen::Vector3d(0.75, 0.12, 0.02));
-}
-
-// camera_from_plate looking at the plate centre from a tilt and azimuth (degrees), rolled.
-Pose LookAt(double tilt_deg, double azimuth_deg, double roll_deg, double distance_m) {
-  const double t = RadFromDeg(tilt_deg);
-  const double a = RadFromDeg(azimuth_deg);
-  const Eigen::Vector3d centre(std::sin(t) * std::cos(a), std::sin(t) * std::sin(a), std::cos(t));
-  const Eigen::Vector3d z_axis = -centre;
-  Eigen::Vector3d x_axis = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(z_axis) * z_axis;
-  x_axis.normalize();
-  Eigen::Matrix3d plate_from_camera;
-  plate_from_camera << x_axis, z_axis.cross(x_axis), z_axis;
-  plate_from_camera = plate_from_camera * RotationFromEuler({0, 0, RadFromDeg(roll_deg)});
-  return Pose(plate_from_camera, distance_m * centre).inverse();
-}
-
 struct Scene {
   StereoRig rig{TrueLeft(), TrueRight(), TrueRightFromLeft()};
   PlateDescription plate;  // the circle-mark plate
