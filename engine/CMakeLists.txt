@@ -10,6 +10,7 @@ add_subdirectory(cad)
 add_subdirectory(camera)
 add_subdirectory(calibration)
 add_subdirectory(markers)
+add_subdirectory(detection)
 add_subdirectory(sim)
 add_subdirectory(workflows)
 
