@@ -11,6 +11,7 @@ add_subdirectory(camera)
 add_subdirectory(calibration)
 add_subdirectory(markers)
 add_subdirectory(detection)
+add_subdirectory(mapping)
 add_subdirectory(sim)
 add_subdirectory(workflows)
 
