@@ -62,9 +62,6 @@ Prediction Predict(const ViewSummary& view, const std::vector<MarkerRelation>& r
   return out;
 }
 
-std::string Mm(double m) { return Fixed(MmFromM(m), 2) + " mm"; }
-std::string Deg(double rad) { return Fixed(DegFromRad(rad), 2) + "°"; }
-
 // Relations from every candidate view except `skip`.
 std::vector<MarkerRelation> LeaveOneOut(const std::vector<ViewRecord>& records,
                                         const std::set<std::size_t>& candidates, std::size_t skip,
@@ -115,8 +112,8 @@ ViewSummary SummariseView(const MapBuildInput& input, const ViewObservation& vie
   ViewSummary summary;
   summary.grabs = static_cast<int>(view.grabs.size());
   std::map<MarkerKey, std::vector<Pose>> marker_poses;
-  std::vector<Pose> object_poses;
-  Matrix6d left_covariance_sum = Matrix6d::Zero();
+  std::vector<Pose> object_poses, flagged_poses;
+  Matrix6d left_covariance_sum = Matrix6d::Zero(), flagged_covariance_sum = Matrix6d::Zero();
   for (const GrabObservation& grab : view.grabs) {
     for (const markers::MarkerPose3d& m : grab.markers.markers) {
       marker_poses[KeyOf(m)].push_back(
@@ -127,6 +124,8 @@ ViewSummary SummariseView(const MapBuildInput& input, const ViewObservation& vie
       for (const detection::DetectionFlag& flag : grab.object->flags) {
         if (summary.flagged_grabs[flag.rule]++ == 0) summary.flags.push_back(flag);
       }
+      flagged_poses.push_back(CameraFromObject(grab.object->camera_from_object));
+      flagged_covariance_sum += grab.object->covariance;
       continue;
     }
     object_poses.push_back(CameraFromObject(grab.object->camera_from_object));
@@ -138,6 +137,13 @@ ViewSummary SummariseView(const MapBuildInput& input, const ViewObservation& vie
     }
   }
   if (input.kind == MapKind::kMarkerToObject) {
+    if (static_cast<int>(object_poses.size()) < options.min_grabs && !flagged_poses.empty()) {
+      // Too few clean grabs: the mean over every grab, so that the technician can still accept
+      // the view against the proposal (which rejects it for the flags).
+      summary.object_from_flagged_grabs = true;
+      object_poses.insert(object_poses.end(), flagged_poses.begin(), flagged_poses.end());
+      left_covariance_sum += flagged_covariance_sum;
+    }
     summary.object_grabs = static_cast<int>(object_poses.size());
     if (summary.object_grabs >= options.min_grabs) {
       summary.camera_from_object = MeanPose(object_poses);
@@ -202,7 +208,7 @@ std::vector<ViewRecord> ProposeViews(const MapBuildInput& input, const MapBuildO
     record.summary = SummariseView(input, input.views[j], options);
     const ViewSummary& s = record.summary;
     ViewProposal& p = record.proposal;
-    if (!s.camera_from_object) {
+    if (!s.camera_from_object || s.object_from_flagged_grabs) {
       if (!s.flags.empty()) {
         // The detection's own suspicion: name the most frequent rule.
         const auto worst = std::max_element(

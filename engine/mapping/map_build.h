@@ -70,9 +70,12 @@ struct MapBuildOptions {
 struct ViewSummary {
   int grabs = 0;                             // grabs in the view
   int object_grabs = 0;                      // grabs whose object pose entered the mean
+  // Fewer than min_grabs unflagged grabs: the mean is over every grab, flagged ones included.
+  bool object_from_flagged_grabs = false;
   std::optional<PoseMean> camera_from_object;  // mean over the usable grabs
   Matrix6d object_covariance = Matrix6d::Zero();  // right perturbation of the mean (OCS)
-  // Detection flags of the object detections left out, per rule id, how many grabs had it.
+  // Detection flags of the object detections, per rule id, how many grabs had it (flagged
+  // grabs are left out of the mean while enough clean ones remain).
   std::map<std::string, int> flagged_grabs;
   std::vector<detection::DetectionFlag> flags;  // one example flag per rule (for the message)
   std::map<MarkerKey, PoseMean> camera_from_marker;  // markers in >= min_grabs grabs

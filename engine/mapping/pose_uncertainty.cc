@@ -73,26 +73,36 @@ std::optional<Matrix6d> MarkerPoseCovariance(const StereoRig& rig,
   const Eigen::Vector3d t = marker.camera_from_marker.translation();
   const Eigen::Matrix3d r_rl = rig.right_from_left().rotation();
   const Eigen::Vector3d t_rl = rig.right_from_left().translation();
-  Matrix6d information = Matrix6d::Zero();
+  // The pose is an unweighted rigid fit of the triangulated points (markers::DetectStereo):
+  // delta = (J^T J)^-1 J^T dX with J = dX/dxi stacked over the points, each dX with the
+  // covariance of its triangulation sigma^2 (P^T P)^-1 (P: its 4x3 projection Jacobian in both
+  // images). The sandwich (J^T J)^-1 J^T Sigma_X J (J^T J)^-1 is the fit's covariance; the
+  // fit is not the maximum-likelihood estimate (depth noise leaks into the tilt angles).
+  Matrix6d jtj = Matrix6d::Zero();
+  Matrix6d middle = Matrix6d::Zero();
   int points = 0;
   for (const auto& point : marker.points_camera_m) {
     if (!point || point->z() <= 0.0) continue;
+    const Eigen::Vector3d in_right = r_rl * *point + t_rl;
+    if (in_right.z() <= 0.0) continue;
     // X = T Delta(xi) p: dX/dw = -R [p]x = -[X - t]x R, dX/dv = R.
     Eigen::Matrix<double, 3, 6> dx;
     dx.leftCols<3>() = -Skew(*point - t) * r;
     dx.rightCols<3>() = r;
-    const Eigen::Vector3d in_right = r_rl * *point + t_rl;
-    if (in_right.z() <= 0.0) continue;
-    const Eigen::Matrix<double, 2, 6> jl = rig.left().ProjectionJacobian(*point) * dx;
-    const Eigen::Matrix<double, 2, 6> jr = rig.right().ProjectionJacobian(in_right) * r_rl * dx;
-    information += jl.transpose() * jl + jr.transpose() * jr;
+    Eigen::Matrix<double, 4, 3> projection;
+    projection.topRows<2>() = rig.left().ProjectionJacobian(*point);
+    projection.bottomRows<2>() = rig.right().ProjectionJacobian(in_right) * r_rl;
+    const Eigen::Matrix3d point_covariance =
+        (projection.transpose() * projection).inverse() * (sigma_px * sigma_px);
+    jtj += dx.transpose() * dx;
+    middle += dx.transpose() * point_covariance * dx;
     ++points;
   }
   if (points < 3) return std::nullopt;
-  information /= sigma_px * sigma_px;
-  const Eigen::LDLT<Matrix6d> ldlt(information);
+  const Eigen::LDLT<Matrix6d> ldlt(jtj);
   if (ldlt.info() != Eigen::Success) return std::nullopt;
-  return Matrix6d(ldlt.solve(Matrix6d::Identity()));
+  const Matrix6d jtj_inverse = ldlt.solve(Matrix6d::Identity());
+  return Matrix6d(jtj_inverse * middle * jtj_inverse);
 }
 
 double EffectiveSigmaPx(const markers::MarkerPose3d& marker, double nominal_sigma_px) {

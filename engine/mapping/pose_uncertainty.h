@@ -32,10 +32,11 @@ Matrix6d ThroughRight(const Pose& b, const Matrix6d& cov_a);
 // as a right perturbation of T.
 Matrix6d RightFromLeftCovariance(const Pose& pose, const Matrix6d& left_covariance);
 
-// Covariance (right perturbation, MCS) of a stereo marker pose: the Jacobian of every
-// triangulated layout point's projection into both raw images, each pixel coordinate with
-// standard deviation `sigma_px` (the points_camera_m stand in for the posed layout points).
-// Returns nullopt with fewer than three points (the pose is then unobservable).
+// Covariance (right perturbation, MCS) of a stereo marker pose as markers::DetectStereo makes
+// it (kRigidFit: unweighted rigid fit of the triangulated layout points): every point's
+// triangulation covariance from both raw images' pixel noise `sigma_px`, propagated through the
+// fit (the points_camera_m stand in for the posed layout points). nullopt with fewer than three
+// points (the pose is then unobservable).
 std::optional<Matrix6d> MarkerPoseCovariance(const StereoRig& rig,
                                              const markers::MarkerPose3d& marker,
                                              double sigma_px);
