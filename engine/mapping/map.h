@@ -67,7 +67,8 @@ struct MarkerMap {
   // M2M: the marker that stands for the object (it has no relation of its own: it IS the
   // object); nullopt with kMarkerToMarker means the virtual frame of `virtual_frame_markers`.
   std::optional<MarkerKey> reference_marker;
-  // M2M virtual frame: the markers whose SE(3) mean defines the object frame in every view.
+  // M2M virtual frame: the markers that define the object frame in every view (origin at the
+  // centroid of their origins, axes of the first of them).
   std::vector<MarkerKey> virtual_frame_markers;
   RelationMethod method = RelationMethod::kViewMean;
   std::vector<MarkerRelation> relations;  // sorted by marker key, one per marker

@@ -30,15 +30,20 @@ void SummariseMarkerObject(const MapBuildInput& input, ViewSummary& summary) {
     summary.object_grabs = summary.grabs;
     return;
   }
-  std::vector<Pose> frames;
+  // The virtual frame: origin at the centroid of the markers' origins, axes of the first
+  // marker (a rotation mean of markers turned 0/90/180/270° about z, the thesis's layout, is
+  // degenerate).
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const MarkerKey& key : input.virtual_frame_markers) {
     const auto it = summary.camera_from_marker.find(key);
     if (it == summary.camera_from_marker.end()) return;
-    frames.push_back(it->second.mean.WithFrames(Frame::Camera(), Frame::Unspecified()));
+    centroid += it->second.mean.translation();
   }
-  if (frames.empty()) return;
-  PoseMean mean = MeanPose(frames);
-  mean.mean = CameraFromObject(mean.mean);
+  if (input.virtual_frame_markers.empty()) return;
+  centroid /= static_cast<double>(input.virtual_frame_markers.size());
+  PoseMean mean;
+  mean.mean = Pose(summary.camera_from_marker.at(input.virtual_frame_markers.front()).mean.rotation(),
+                   centroid, Frame::Camera(), Frame::Object());
   summary.camera_from_object = mean;
   summary.object_grabs = summary.grabs;
 }

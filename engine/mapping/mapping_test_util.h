@@ -6,7 +6,7 @@
 // Marker points are projected into both raw images with Gaussian pixel noise of the FPM's
 // measured sub-pixel noise (docs/results/marker_experiments.md: 0.026 px at 450 mm, full size),
 // triangulated and fitted exactly as markers::DetectStereo does. The object detection is the
-// true pose with a per-view systematic error (left-multiplied, camera frame; grabs of one view
+// true pose with a per-view systematic error (about the object, camera axes; grabs of one view
 // share it, as the real detector's chamfer bias) and a small per-grab noise; its reported
 // covariance is the error's true covariance.
 
@@ -42,17 +42,32 @@ inline Pose Xyz(double x_mm, double y_mm, double z_mm, double a_deg, double b_de
   return Pose::FromXyzMmEulerDeg(v);
 }
 
-// Sides of the object error, 1 sigma: rotation (deg) and translation (mm), camera frame.
+// The object error, 1 sigma: a rotation about the object's origin and a translation, both
+// along the camera axes (rotation in deg, translation in mm; depth is the worst, as for the
+// real detector). The detector reports it left-multiplied (about the camera centre), so the
+// reported covariance carries the rotation-translation coupling of a lever arm t.
 struct ObjectNoise {
   double rot_deg_xy = 0.04, rot_deg_z = 0.03;
   double lateral_mm = 0.03, depth_mm = 0.10;
   double grab_fraction = 0.25;  // per-grab noise as a fraction of the per-view one
-  Matrix6d Covariance() const {
+  // Covariance of the centred error [w; v] (rotation about the object origin, camera axes).
+  Matrix6d CentredCovariance() const {
     Vector6d d;
     d << RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_z),
         MFromMm(lateral_mm), MFromMm(lateral_mm), MFromMm(depth_mm);
     d = d.cwiseProduct(d) * (1.0 + grab_fraction * grab_fraction);
     return d.asDiagonal();
+  }
+  // The same error as a left perturbation of camera_from_object: Exp(w) (R, t) + v_L with
+  // v_L = v - w x t.
+  Matrix6d Covariance(const Pose& camera_from_object) const {
+    const Eigen::Vector3d t = camera_from_object.translation();
+    Eigen::Matrix3d skew;
+    skew << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
+    Matrix6d b = Matrix6d::Identity();
+    b.bottomLeftCorner<3, 3>() = skew;
+    // v_L = v - w x t = v + t x w = v + [t]x w.
+    return b * CentredCovariance() * b.transpose();
   }
 };
 
@@ -159,12 +174,12 @@ class SyntheticScene {
     return out;
   }
 
-  // A left-multiplied error Exp(xi) applied to `pose`.
-  static Pose LeftError(const Pose& pose, const Vector6d& xi) {
+  // A centred error (rotation about the object origin along the camera axes, translation).
+  static Pose CentredError(const Pose& pose, const Vector6d& xi) {
     const Eigen::Matrix3d r = Eigen::Matrix3d(
         xi.head<3>().norm() > 0 ? Eigen::AngleAxisd(xi.head<3>().norm(), xi.head<3>().normalized())
                                 : Eigen::AngleAxisd::Identity());
-    return Pose(r * pose.rotation(), r * pose.translation() + xi.tail<3>(), pose.target(),
+    return Pose(r * pose.rotation(), pose.translation() + xi.tail<3>(), pose.target(),
                 pose.source());
   }
 
@@ -177,7 +192,7 @@ class SyntheticScene {
     return xi * scale;
   }
 
-  // A view of K grabs. `object_offset` (camera frame, left-multiplied) is added to the view's
+  // A view of K grabs. `object_offset` (centred, as ObjectNoise) is added to the view's
   // object detections (a wrong detection); `with_object` false for M2M.
   ViewObservation View(const Pose& camera_from_object, int grabs, const ObjectNoise& noise,
                        bool with_object = true, const Vector6d& object_offset = Vector6d::Zero(),
@@ -190,8 +205,8 @@ class SyntheticScene {
       if (with_object) {
         detection::StereoObjectDetection d;
         d.camera_from_object =
-            LeftError(camera_from_object, systematic + Draw(noise, noise.grab_fraction));
-        d.covariance = noise.Covariance();
+            CentredError(camera_from_object, systematic + Draw(noise, noise.grab_fraction));
+        d.covariance = noise.Covariance(camera_from_object);
         grab.object = d;
       }
       view.grabs.push_back(std::move(grab));

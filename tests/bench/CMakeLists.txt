@@ -50,3 +50,10 @@ waymark_set_warnings(board_detection_bench)
 add_test(NAME bench.board_detection
   COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
 set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(mapping_bench mapping_bench.cc)
+target_link_libraries(mapping_bench PRIVATE waymark::mapping benchmark::benchmark)
+waymark_set_warnings(mapping_bench)
+# Target (issue 14): the object pose from a map given the marker detections <= 1 ms.
+add_test(NAME bench.mapping COMMAND mapping_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.mapping PROPERTIES LABELS "bench")
