@@ -76,8 +76,8 @@ JointMapResult EstimateJointMap(const MapBuildInput& input,
     }
   }
   if (input.reference_marker && !layouts.count(*input.reference_marker)) {
-    out.report = "not estimated: no layout for the reference marker " +
-                 input.reference_marker->ToString();
+    out.report =
+        "not estimated: no layout for the reference marker " + input.reference_marker->ToString();
     return out;
   }
 
@@ -118,8 +118,8 @@ JointMapResult EstimateJointMap(const MapBuildInput& input,
         return out;
       }
       prior_blocks.push_back(problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<ObjectPriorCost, 6, 6>(new ObjectPriorCost(*s)),
-          nullptr, co));
+          new ceres::AutoDiffCostFunction<ObjectPriorCost, 6, 6>(new ObjectPriorCost(*s)), nullptr,
+          co));
     }
     for (const GrabObservation& grab : views[j]->grabs) {
       for (int side = 0; side < 2; ++side) {
@@ -132,10 +132,10 @@ JointMapResult EstimateJointMap(const MapBuildInput& input,
             if (!d.points_px[p]) continue;
             const Eigen::Vector3d point(layout.points[p].position_m.x(),
                                         layout.points[p].position_m.y(), 0.0);
-            auto* cost = new MarkerPointCost(
-                point, *d.points_px[p], side == 0 ? left_params.data() : right_params.data(),
-                side == 0 ? nullptr : &right_from_left, &view_base[j], &marker_base[mi->second],
-                sigma);
+            auto* cost = new MarkerPointCost(point, *d.points_px[p],
+                                             side == 0 ? left_params.data() : right_params.data(),
+                                             side == 0 ? nullptr : &right_from_left, &view_base[j],
+                                             &marker_base[mi->second], sigma);
             marker_blocks.push_back(problem.AddResidualBlock(
                 new ceres::AutoDiffCostFunction<MarkerPointCost, 2, 6, 6>(cost),
                 new ceres::HuberLoss(3.0), co, marker_delta[mi->second].data()));
@@ -193,8 +193,9 @@ JointMapResult EstimateJointMap(const MapBuildInput& input,
   // Re-centre the relation bases on the solution, so the covariance of the (zero) deltas is the
   // right-perturbation covariance of the solved relations.
   for (std::size_t i = 0; i < marker_base.size(); ++i) {
-    const Pose solved = Perturb(FromBase(marker_base[i], Frame::Unspecified(), Frame::Unspecified()),
-                                FromArray(marker_delta[i]));
+    const Pose solved =
+        Perturb(FromBase(marker_base[i], Frame::Unspecified(), Frame::Unspecified()),
+                FromArray(marker_delta[i]));
     marker_base[i] = ToBase(solved);
     marker_delta[i] = {};
   }
@@ -213,20 +214,18 @@ JointMapResult EstimateJointMap(const MapBuildInput& input,
   }
 
   for (std::size_t j = 0; j < views.size(); ++j) {
-    out.camera_from_object.push_back(
-        Perturb(FromBase(view_base[j], Frame::Camera(), Frame::Object()),
-                FromArray(view_delta[j])));
+    out.camera_from_object.push_back(Perturb(
+        FromBase(view_base[j], Frame::Camera(), Frame::Object()), FromArray(view_delta[j])));
   }
   for (const MarkerRelation& init : initial) {
     const std::size_t i = marker_index.at(init.marker);
     MarkerRelation r;
     r.marker = init.marker;
-    r.marker_from_object =
-        FromBase(marker_base[i], Frame::Marker(init.marker.id), Frame::Object());
+    r.marker_from_object = FromBase(marker_base[i], Frame::Marker(init.marker.id), Frame::Object());
     double c[36];
     covariance.GetCovarianceBlock(marker_delta[i].data(), marker_delta[i].data(), c);
-    r.covariance = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c) *
-                   variance_factor;
+    r.covariance =
+        Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c) * variance_factor;
     // Evidence: the per-view relations (Eq. 51) about the joint one.
     double st2 = 0.0, sr2 = 0.0;
     for (const ViewSummary* s : summaries) {

@@ -19,12 +19,12 @@
 namespace waymark::mapping {
 
 struct JointMapResult {
-  bool usable = false;                  // converged and the covariance was computed
-  std::string report;                   // Ceres brief report, or why it failed
+  bool usable = false;                    // converged and the covariance was computed
+  std::string report;                     // Ceres brief report, or why it failed
   std::vector<MarkerRelation> relations;  // sorted by key
   std::vector<Pose> camera_from_object;   // per view given, refined
-  double marker_rms_px = 0.0;           // RMS of the marker reprojection residuals
-  double prior_chi2_per_dof = 0.0;      // the priors' reduced chi-square
+  double marker_rms_px = 0.0;             // RMS of the marker reprojection residuals
+  double prior_chi2_per_dof = 0.0;        // the priors' reduced chi-square
 };
 
 // `views` are the accepted views (observation and summary side by side), `initial` the Eq. 52

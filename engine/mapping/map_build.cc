@@ -17,7 +17,9 @@ namespace {
 
 MarkerKey KeyOf(const markers::MarkerPose3d& m) { return {m.type, m.id}; }
 
-Pose CameraFromObject(const Pose& pose) { return pose.WithFrames(Frame::Camera(), Frame::Object()); }
+Pose CameraFromObject(const Pose& pose) {
+  return pose.WithFrames(Frame::Camera(), Frame::Object());
+}
 
 // A view's object frame for M2M: the reference marker or the virtual frame of its markers.
 void SummariseMarkerObject(const MapBuildInput& input, ViewSummary& summary) {
@@ -42,15 +44,16 @@ void SummariseMarkerObject(const MapBuildInput& input, ViewSummary& summary) {
   if (input.virtual_frame_markers.empty()) return;
   centroid /= static_cast<double>(input.virtual_frame_markers.size());
   PoseMean mean;
-  mean.mean = Pose(summary.camera_from_marker.at(input.virtual_frame_markers.front()).mean.rotation(),
-                   centroid, Frame::Camera(), Frame::Object());
+  mean.mean =
+      Pose(summary.camera_from_marker.at(input.virtual_frame_markers.front()).mean.rotation(),
+           centroid, Frame::Camera(), Frame::Object());
   summary.camera_from_object = mean;
   summary.object_grabs = summary.grabs;
 }
 
 struct Prediction {
-  std::optional<Pose> object;                  // mean over the markers' predictions
-  std::map<MarkerKey, Pose> through_marker;    // per marker: camera_from_marker * relation
+  std::optional<Pose> object;                // mean over the markers' predictions
+  std::map<MarkerKey, Pose> through_marker;  // per marker: camera_from_marker * relation
 };
 
 Prediction Predict(const ViewSummary& view, const std::vector<MarkerRelation>& relations) {
@@ -94,8 +97,8 @@ std::vector<std::string> MapBuildOptions::Validate() const {
         "must be > 0");
   check(max_relation_change_deg > 0.0, "max_relation_change_deg", max_relation_change_deg,
         "must be > 0");
-  check(marker_sigma_px > 0.0 && std::isfinite(marker_sigma_px), "marker_sigma_px",
-        marker_sigma_px, "must be > 0");
+  check(marker_sigma_px > 0.0 && std::isfinite(marker_sigma_px), "marker_sigma_px", marker_sigma_px,
+        "must be > 0");
   check(max_joint_iterations >= 1, "max_joint_iterations", max_joint_iterations, "must be >= 1");
   return problems;
 }
@@ -163,8 +166,7 @@ ViewSummary SummariseView(const MapBuildInput& input, const ViewObservation& vie
   for (const auto& [key, mean] : summary.camera_from_marker) {
     if (input.reference_marker && key == *input.reference_marker) continue;
     // Eq. 51: marker_ij_from_object = camera_j_from_marker_i^-1 * camera_j_from_object.
-    summary.marker_from_object[key] =
-        mean.mean.inverse() * summary.camera_from_object->mean;
+    summary.marker_from_object[key] = mean.mean.inverse() * summary.camera_from_object->mean;
   }
   return summary;
 }
@@ -216,12 +218,11 @@ std::vector<ViewRecord> ProposeViews(const MapBuildInput& input, const MapBuildO
     if (!s.camera_from_object || s.object_from_flagged_grabs) {
       if (!s.flags.empty()) {
         // The detection's own suspicion: name the most frequent rule.
-        const auto worst = std::max_element(
-            s.flagged_grabs.begin(), s.flagged_grabs.end(),
-            [](const auto& a, const auto& b) { return a.second < b.second; });
-        const auto flag = std::find_if(s.flags.begin(), s.flags.end(), [&](const auto& f) {
-          return f.rule == worst->first;
-        });
+        const auto worst =
+            std::max_element(s.flagged_grabs.begin(), s.flagged_grabs.end(),
+                             [](const auto& a, const auto& b) { return a.second < b.second; });
+        const auto flag = std::find_if(s.flags.begin(), s.flags.end(),
+                                       [&](const auto& f) { return f.rule == worst->first; });
         p.reasons.push_back({flag->rule, flag->value, flag->limit, flag->unit, std::nullopt,
                              std::to_string(worst->second) + " of " + std::to_string(s.grabs) +
                                  " grabs flagged: " + flag->message +
@@ -237,13 +238,12 @@ std::vector<ViewRecord> ProposeViews(const MapBuildInput& input, const MapBuildO
                  "); bring it fully into both images"});
       }
     } else if (static_cast<int>(s.marker_from_object.size()) < options.min_markers_per_view) {
-      p.reasons.push_back({"too_few_markers", static_cast<double>(s.marker_from_object.size()),
-                           static_cast<double>(options.min_markers_per_view), "markers",
-                           std::nullopt,
-                           std::to_string(s.marker_from_object.size()) +
-                               " markers seen in enough grabs (need " +
-                               std::to_string(options.min_markers_per_view) +
-                               "); turn the camera so more markers are in both images"});
+      p.reasons.push_back(
+          {"too_few_markers", static_cast<double>(s.marker_from_object.size()),
+           static_cast<double>(options.min_markers_per_view), "markers", std::nullopt,
+           std::to_string(s.marker_from_object.size()) + " markers seen in enough grabs (need " +
+               std::to_string(options.min_markers_per_view) +
+               "); turn the camera so more markers are in both images"});
     } else {
       candidates.insert(j);
     }
@@ -263,7 +263,8 @@ std::vector<ViewRecord> ProposeViews(const MapBuildInput& input, const MapBuildO
       const Prediction prediction =
           Predict(record.summary, LeaveOneOut(records, candidates, j, options));
       if (!prediction.object) continue;
-      const PoseDifference d = Difference(record.summary.camera_from_object->mean, *prediction.object);
+      const PoseDifference d =
+          Difference(record.summary.camera_from_object->mean, *prediction.object);
       record.proposal.predicted_camera_from_object = *prediction.object;
       record.proposal.error_mm = MmFromM(d.translation_m);
       record.proposal.error_deg = DegFromRad(d.rotation_rad);
@@ -279,12 +280,11 @@ std::vector<ViewRecord> ProposeViews(const MapBuildInput& input, const MapBuildO
         p.error_deg / options.max_view_error_deg > p.error_mm / options.max_view_error_mm;
     p.reasons.push_back(
         {"inconsistent_view", by_angle ? p.error_deg : p.error_mm,
-         by_angle ? options.max_view_error_deg : options.max_view_error_mm,
-         by_angle ? "deg" : "mm", std::nullopt,
+         by_angle ? options.max_view_error_deg : options.max_view_error_mm, by_angle ? "deg" : "mm",
+         std::nullopt,
          "the object pose of this view is " + Fixed(p.error_mm, 2) + " mm / " +
              Fixed(p.error_deg, 2) + "° from the pose the other views' relations give (limit " +
-             Fixed(options.max_view_error_mm, 2) + " mm / " +
-             Fixed(options.max_view_error_deg, 2) +
+             Fixed(options.max_view_error_mm, 2) + " mm / " + Fixed(options.max_view_error_deg, 2) +
              "°); check the projected contours: the object detection is probably wrong"});
     candidates.erase(worst);
   }

@@ -51,33 +51,33 @@ struct MapBuildInput {
 };
 
 struct MapBuildOptions {
-  int min_grabs = 3;                  // fewest usable grabs for a view's means
-  int min_markers_per_view = 1;       // fewest map markers a view must show
-  int min_views_per_marker = 2;       // a marker seen in fewer accepted views gets no relation
-  double max_view_error_mm = 0.35;    // view's object pose vs the others' relations (origin)
-  double max_view_error_deg = 0.25;   // same, rotation
+  int min_grabs = 3;                      // fewest usable grabs for a view's means
+  int min_markers_per_view = 1;           // fewest map markers a view must show
+  int min_views_per_marker = 2;           // a marker seen in fewer accepted views gets no relation
+  double max_view_error_mm = 0.35;        // view's object pose vs the others' relations (origin)
+  double max_view_error_deg = 0.25;       // same, rotation
   double max_relation_change_mm = 0.35;   // one marker's relation in a view vs the others'
   double max_relation_change_deg = 0.25;  // same, rotation
-  double marker_sigma_px = 0.03;      // pixel noise of the marker points (FPM at 450 mm: 0.026)
-  bool joint = true;                  // also estimate the joint relations (joint_map.h)
+  double marker_sigma_px = 0.03;          // pixel noise of the marker points (FPM at 450 mm: 0.026)
+  bool joint = true;                      // also estimate the joint relations (joint_map.h)
   RelationMethod map_method = RelationMethod::kJoint;  // which relations the map carries
-  int max_joint_iterations = 50;      // Ceres iterations of the joint estimate
+  int max_joint_iterations = 50;                       // Ceres iterations of the joint estimate
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 // The means of one view (step 1).
 struct ViewSummary {
-  int grabs = 0;                             // grabs in the view
-  int object_grabs = 0;                      // grabs whose object pose entered the mean
+  int grabs = 0;         // grabs in the view
+  int object_grabs = 0;  // grabs whose object pose entered the mean
   // Fewer than min_grabs unflagged grabs: the mean is over every grab, flagged ones included.
   bool object_from_flagged_grabs = false;
-  std::optional<PoseMean> camera_from_object;  // mean over the usable grabs
+  std::optional<PoseMean> camera_from_object;     // mean over the usable grabs
   Matrix6d object_covariance = Matrix6d::Zero();  // right perturbation of the mean (OCS)
   // Detection flags of the object detections, per rule id, how many grabs had it (flagged
   // grabs are left out of the mean while enough clean ones remain).
   std::map<std::string, int> flagged_grabs;
-  std::vector<detection::DetectionFlag> flags;  // one example flag per rule (for the message)
+  std::vector<detection::DetectionFlag> flags;       // one example flag per rule (for the message)
   std::map<MarkerKey, PoseMean> camera_from_marker;  // markers in >= min_grabs grabs
   std::map<MarkerKey, Pose> marker_from_object;      // Eq. 51 for the view
 };
@@ -119,20 +119,20 @@ struct ViewRecord {
 };
 
 enum class MapBuildStatus {
-  kBuilt,            // relations for every marker seen in enough accepted views
-  kTooFewViews,      // fewer than two accepted views
-  kNoRelations,      // no marker in enough accepted views
+  kBuilt,        // relations for every marker seen in enough accepted views
+  kTooFewViews,  // fewer than two accepted views
+  kNoRelations,  // no marker in enough accepted views
 };
 const char* ToString(MapBuildStatus status);
 
 struct MapBuildResult {
   MapBuildStatus status = MapBuildStatus::kTooFewViews;
-  std::string message;                  // plain words
-  std::vector<ViewRecord> views;        // every view, accepted or rejected, in input order
-  MarkerMap map;                        // the relations of options.map_method (empty unless built)
+  std::string message;            // plain words
+  std::vector<ViewRecord> views;  // every view, accepted or rejected, in input order
+  MarkerMap map;                  // the relations of options.map_method (empty unless built)
   std::vector<MarkerRelation> view_mean;  // Eq. 52 relations
   std::vector<MarkerRelation> joint;      // joint relations (empty when not run or failed)
-  std::string joint_report;             // Ceres brief report or why the joint was not used
+  std::string joint_report;               // Ceres brief report or why the joint was not used
   // Markers left without a relation and why ("fpm 9: seen in 1 accepted view, need 2").
   std::vector<std::string> unmapped;
   bool IsUsable() const { return status == MapBuildStatus::kBuilt; }

@@ -133,9 +133,10 @@ TEST(MapBuild, ViewsWithAWrongObjectDetectionAreRejected) {
     }
     EXPECT_LT(MmFromM(ThroughMap(result.map.relations, scene, truth[4]).translation_m), 0.10);
   }
-  std::printf("views > 0.5 mm off: %d, all rejected; planted 0.6 mm offsets rejected: %d of 10; "
-              "good views (< 0.3 mm off) rejected: %d of %d\n",
-              bad_views, planted_rejected, good_rejected, good_views);
+  std::printf(
+      "views > 0.5 mm off: %d, all rejected; planted 0.6 mm offsets rejected: %d of 10; "
+      "good views (< 0.3 mm off) rejected: %d of %d\n",
+      bad_views, planted_rejected, good_rejected, good_views);
   EXPECT_GE(bad_views, 8);
   EXPECT_LE(good_rejected * 10, good_views);  // at most one good view in 10
 }

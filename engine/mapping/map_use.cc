@@ -18,9 +18,9 @@ namespace {
 
 // One usable term of Eq. 53.
 struct Term {
-  std::size_t use = 0;            // index into LocateResult::markers
+  std::size_t use = 0;  // index into LocateResult::markers
   Pose camera_from_marker;
-  Pose relation;                  // marker_from_object (identity for the reference marker)
+  Pose relation;  // marker_from_object (identity for the reference marker)
   Pose camera_from_object;
   Matrix6d detection = Matrix6d::Zero();  // detection part, moved to OCS
   Matrix6d relation_cov = Matrix6d::Zero();
@@ -101,8 +101,8 @@ LocateResult Locate(const MarkerMap& map, const StereoRig& rig,
     const markers::MarkerPose3d& m = seen[k];
     MarkerUse use;
     use.marker = {m.type, m.id};
-    const bool is_reference = options.use_reference_marker && map.reference_marker &&
-                              *map.reference_marker == use.marker;
+    const bool is_reference =
+        options.use_reference_marker && map.reference_marker && *map.reference_marker == use.marker;
     const MarkerRelation* relation = map.Find(use.marker);
     use.in_map = relation != nullptr || is_reference;
     use.sigma_px = EffectiveSigmaPx(m, options.marker_sigma_px);
@@ -110,8 +110,8 @@ LocateResult Locate(const MarkerMap& map, const StereoRig& rig,
     if (!use.in_map) continue;
     const auto detection = MarkerPoseCovariance(rig, m, use.sigma_px);
     if (!detection) {
-      result.markers.back().message = "marker " + use.marker.ToString() +
-                                      ": fewer than three triangulated points; not used";
+      result.markers.back().message =
+          "marker " + use.marker.ToString() + ": fewer than three triangulated points; not used";
       continue;
     }
     Term term;
@@ -172,11 +172,10 @@ LocateResult Locate(const MarkerMap& map, const StereoRig& rig,
       for (const std::size_t k : used) {
         MarkerUse& use = result.markers[terms[k].use];
         Record(use, c);
-        use.message = "markers " + result.markers[terms[used[0]].use].marker.ToString() +
-                      " and " + result.markers[terms[used[1]].use].marker.ToString() +
-                      " disagree by " + Fixed(use.object_error_mm, 2) + " mm / " +
-                      Fixed(use.object_error_deg, 2) + "° (" + Fixed(c.mahalanobis, 1) +
-                      " sigma); one of them has moved";
+        use.message = "markers " + result.markers[terms[used[0]].use].marker.ToString() + " and " +
+                      result.markers[terms[used[1]].use].marker.ToString() + " disagree by " +
+                      Fixed(use.object_error_mm, 2) + " mm / " + Fixed(use.object_error_deg, 2) +
+                      "° (" + Fixed(c.mahalanobis, 1) + " sigma); one of them has moved";
         result.dropped.push_back(use.marker);
       }
       used.clear();
@@ -190,8 +189,9 @@ LocateResult Locate(const MarkerMap& map, const StereoRig& rig,
     std::vector<std::string> names;
     for (const MarkerKey& k : result.dropped) names.push_back(k.ToString());
     result.message = name_count(used.size()) + " consistent map marker(s) (need " +
-                     std::to_string(options.min_markers) + "); left out as inconsistent: " +
-                     Join(names) + "; no pose. Check whether markers were moved";
+                     std::to_string(options.min_markers) +
+                     "); left out as inconsistent: " + Join(names) +
+                     "; no pose. Check whether markers were moved";
     return result;
   }
 
@@ -232,8 +232,8 @@ LocateResult Locate(const MarkerMap& map, const StereoRig& rig,
 std::vector<std::string> LocateOptions::Validate() const {
   std::vector<std::string> problems;
   const ProblemCollector check{problems};
-  check(marker_sigma_px > 0.0 && std::isfinite(marker_sigma_px), "marker_sigma_px",
-        marker_sigma_px, "must be > 0");
+  check(marker_sigma_px > 0.0 && std::isfinite(marker_sigma_px), "marker_sigma_px", marker_sigma_px,
+        "must be > 0");
   check(min_markers >= 1, "min_markers", min_markers, "must be >= 1");
   check(max_mahalanobis > 0.0, "max_mahalanobis", max_mahalanobis, "must be > 0");
   check(min_drop_mm >= 0.0, "min_drop_mm", min_drop_mm, "must be >= 0");
@@ -323,8 +323,8 @@ MapCheckResult CheckMap(const MarkerMap& map, const StereoRig& rig,
       check.moved_mm = use.moved_mm;
       check.moved_deg = use.moved_deg;
       check.mahalanobis = use.mahalanobis;
-      check.moved = std::find(result.located.dropped.begin(), result.located.dropped.end(),
-                              key) != result.located.dropped.end();
+      check.moved = std::find(result.located.dropped.begin(), result.located.dropped.end(), key) !=
+                    result.located.dropped.end();
       check.message = use.message;
     }
     if (!check.seen) {
@@ -348,8 +348,8 @@ MapCheckResult CheckMap(const MarkerMap& map, const StereoRig& rig,
                      "again";
   } else {
     result.status = MapCheckStatus::kHolds;
-    result.message = "the map holds: all " + std::to_string(expected.size()) +
-                     " markers agree with it";
+    result.message =
+        "the map holds: all " + std::to_string(expected.size()) + " markers agree with it";
   }
   return result;
 }

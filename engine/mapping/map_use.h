@@ -21,20 +21,20 @@
 namespace waymark::mapping {
 
 struct LocateOptions {
-  double marker_sigma_px = 0.03;   // pixel noise of the marker points (FPM at 450 mm: 0.026)
-  int min_markers = 2;             // fewest consistent markers for a pose (1: no cross-check)
-  double max_mahalanobis = 5.0;    // a marker beyond this many sigmas of the others is dropped..
-  double min_drop_mm = 0.1;        // ..and only when it also moves the object by this much..
-  double min_drop_deg = 0.05;      // ..or turns it by this much (below: within the target)
+  double marker_sigma_px = 0.03;     // pixel noise of the marker points (FPM at 450 mm: 0.026)
+  int min_markers = 2;               // fewest consistent markers for a pose (1: no cross-check)
+  double max_mahalanobis = 5.0;      // a marker beyond this many sigmas of the others is dropped..
+  double min_drop_mm = 0.1;          // ..and only when it also moves the object by this much..
+  double min_drop_deg = 0.05;        // ..or turns it by this much (below: within the target)
   bool use_reference_marker = true;  // M2M: a seen reference marker is the object pose itself
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 enum class LocateStatus {
-  kLocated,               // a pose from at least min_markers consistent markers
-  kTooFewMarkers,         // fewer map markers seen than min_markers
-  kTooFewConsistent,      // markers dropped as inconsistent left fewer than min_markers
+  kLocated,           // a pose from at least min_markers consistent markers
+  kTooFewMarkers,     // fewer map markers seen than min_markers
+  kTooFewConsistent,  // markers dropped as inconsistent left fewer than min_markers
 };
 const char* ToString(LocateStatus status);
 
@@ -71,10 +71,10 @@ LocateResult LocateObject(const MarkerMap& map, const StereoRig& rig,
                           const LocateOptions& options = {});
 
 enum class MapCheckStatus {
-  kHolds,          // every map marker seen, none moved
-  kMarkersMoved,   // some markers disagree with the others (named, with how far)
-  kMarkersMissing, // some map markers were not seen: the check is incomplete
-  kNotLocated,     // too few consistent markers to judge
+  kHolds,           // every map marker seen, none moved
+  kMarkersMoved,    // some markers disagree with the others (named, with how far)
+  kMarkersMissing,  // some map markers were not seen: the check is incomplete
+  kNotLocated,      // too few consistent markers to judge
 };
 const char* ToString(MapCheckStatus status);
 
@@ -90,8 +90,8 @@ struct MarkerCheck {
 struct MapCheckResult {
   MapCheckStatus status = MapCheckStatus::kNotLocated;
   std::string message;
-  LocateResult located;             // the object pose the check found
-  std::vector<MarkerCheck> markers; // one per map marker, in key order
+  LocateResult located;              // the object pose the check found
+  std::vector<MarkerCheck> markers;  // one per map marker, in key order
   bool holds() const { return status == MapCheckStatus::kHolds; }
 };
 

@@ -56,9 +56,10 @@ TEST_F(MapUse, SeventyStaticDetectionsMeetTheTarget) {
   double mean = 0.0, var = 0.0;
   for (const double z : z_mm) mean += z / 70.0;
   for (const double z : z_mm) var += (z - mean) * (z - mean) / 69.0;
-  std::printf("through the map, 70 static detections: true error mean %.4f mm / %.4f deg, "
-              "Z sd %.4f mm (tol_rep = 5.01 sd = ±%.4f mm)\n",
-              sum_mm, sum_deg, std::sqrt(var), 5.01 * std::sqrt(var));
+  std::printf(
+      "through the map, 70 static detections: true error mean %.4f mm / %.4f deg, "
+      "Z sd %.4f mm (tol_rep = 5.01 sd = ±%.4f mm)\n",
+      sum_mm, sum_deg, std::sqrt(var), 5.01 * std::sqrt(var));
   EXPECT_LT(sum_mm, 0.10);  // issue target 0.10 mm / 0.05°
   EXPECT_LT(sum_deg, 0.05);
   EXPECT_LT(5.01 * std::sqrt(var), 0.05);  // M2O tol_rep Z target ±0.05 mm

@@ -29,14 +29,13 @@ inline StereoRig ThesisRig() {
   const CameraModel right(2560, 2048, {2502.0, 2501.0, 1282.0, 1020.0, 0.0},
                           {-0.048, 0.018, 0.0, -5e-5, 1e-4});
   // Right camera 114 mm to the right, turned 13.7° towards the left camera's axis.
-  const Pose left_from_right(Eigen::Matrix3d(Eigen::AngleAxisd(RadFromDeg(-13.7),
-                                                               Eigen::Vector3d::UnitY())),
-                             Eigen::Vector3d(0.114, 0.0, 0.0));
+  const Pose left_from_right(
+      Eigen::Matrix3d(Eigen::AngleAxisd(RadFromDeg(-13.7), Eigen::Vector3d::UnitY())),
+      Eigen::Vector3d(0.114, 0.0, 0.0));
   return StereoRig(left, right, left_from_right.inverse());
 }
 
-inline Pose Xyz(double x_mm, double y_mm, double z_mm, double a_deg, double b_deg,
-                double g_deg) {
+inline Pose Xyz(double x_mm, double y_mm, double z_mm, double a_deg, double b_deg, double g_deg) {
   Vector6d v;
   v << x_mm, y_mm, z_mm, a_deg, b_deg, g_deg;
   return Pose::FromXyzMmEulerDeg(v);
@@ -53,8 +52,8 @@ struct ObjectNoise {
   // Covariance of the centred error [w; v] (rotation about the object origin, camera axes).
   Matrix6d CentredCovariance() const {
     Vector6d d;
-    d << RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_z),
-        MFromMm(lateral_mm), MFromMm(lateral_mm), MFromMm(depth_mm);
+    d << RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_xy), RadFromDeg(rot_deg_z), MFromMm(lateral_mm),
+        MFromMm(lateral_mm), MFromMm(depth_mm);
     d = d.cwiseProduct(d) * (1.0 + grab_fraction * grab_fraction);
     return d.asDiagonal();
   }
@@ -80,9 +79,8 @@ class SyntheticScene {
     for (std::size_t k = 0; k < ids_.size(); ++k) {
       const double a = RadFromDeg(yaw[k % 6] + 10.0);
       const double radius = 95.0 + 5.0 * static_cast<double>(k % 3);
-      object_from_marker_[ids_[k]] =
-          Xyz(radius * std::cos(a), radius * std::sin(a), 3.5 + 0.1 * k, 0.2 * (k % 2),
-              -0.15 * (k % 3), yaw[k % 6]);
+      object_from_marker_[ids_[k]] = Xyz(radius * std::cos(a), radius * std::sin(a), 3.5 + 0.1 * k,
+                                         0.2 * (k % 2), -0.15 * (k % 3), yaw[k % 6]);
     }
   }
 
@@ -170,7 +168,8 @@ class SyntheticScene {
                                        const std::vector<int>& only = {},
                                        double sigma_px = kFpmSigmaPx) {
     markers::StereoDetections out;
-    for (const int id : only.empty() ? ids_ : only) SeeMarker(camera_from_object, id, out, sigma_px);
+    for (const int id : only.empty() ? ids_ : only)
+      SeeMarker(camera_from_object, id, out, sigma_px);
     return out;
   }
 
@@ -186,7 +185,8 @@ class SyntheticScene {
   Vector6d Draw(const ObjectNoise& noise, double scale) {
     Vector6d xi;
     xi << RadFromDeg(noise.rot_deg_xy) * random_.Normal(),
-        RadFromDeg(noise.rot_deg_xy) * random_.Normal(), RadFromDeg(noise.rot_deg_z) * random_.Normal(),
+        RadFromDeg(noise.rot_deg_xy) * random_.Normal(),
+        RadFromDeg(noise.rot_deg_z) * random_.Normal(),
         MFromMm(noise.lateral_mm) * random_.Normal(), MFromMm(noise.lateral_mm) * random_.Normal(),
         MFromMm(noise.depth_mm) * random_.Normal();
     return xi * scale;

@@ -66,8 +66,7 @@ Matrix6d RightFromLeftCovariance(const Pose& pose, const Matrix6d& left_covarian
 }
 
 std::optional<Matrix6d> MarkerPoseCovariance(const StereoRig& rig,
-                                             const markers::MarkerPose3d& marker,
-                                             double sigma_px) {
+                                             const markers::MarkerPose3d& marker, double sigma_px) {
   Require(sigma_px > 0.0, "MarkerPoseCovariance needs a positive pixel sigma");
   const Eigen::Matrix3d r = marker.camera_from_marker.rotation();
   const Eigen::Vector3d t = marker.camera_from_marker.translation();

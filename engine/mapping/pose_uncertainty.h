@@ -38,8 +38,7 @@ Matrix6d RightFromLeftCovariance(const Pose& pose, const Matrix6d& left_covarian
 // fit (the points_camera_m stand in for the posed layout points). nullopt with fewer than three
 // points (the pose is then unobservable).
 std::optional<Matrix6d> MarkerPoseCovariance(const StereoRig& rig,
-                                             const markers::MarkerPose3d& marker,
-                                             double sigma_px);
+                                             const markers::MarkerPose3d& marker, double sigma_px);
 
 // Pixel noise of one marker detection from its own evidence: the nominal sigma, raised where
 // the triangulation residuals say the detection was worse (each point's rms over its four pixel
@@ -50,7 +49,7 @@ double EffectiveSigmaPx(const markers::MarkerPose3d& marker, double nominal_sigm
 // pose_i) by Gauss–Newton from the scalar-weighted eigenvector mean (geometry/pose_stats.h).
 struct FusedPose {
   Pose mean;
-  Matrix6d information = Matrix6d::Zero();  // sum of the W_i (right perturbation of `mean`)
+  Matrix6d information = Matrix6d::Zero();         // sum of the W_i (right perturbation of `mean`)
   std::vector<Eigen::Matrix<double, 6, 6>> gains;  // A_i = (sum W)^-1 W_i: dmean = sum A_i dxi_i
   int iterations = 0;
 };

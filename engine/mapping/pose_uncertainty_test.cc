@@ -39,8 +39,7 @@ TEST(PoseUncertainty, MarkerCovarianceMatchesMonteCarlo) {
   markers::StereoDetections first;
   const auto reference = scene.SeeMarker(camera_from_object, 5, first);
   ASSERT_TRUE(reference.has_value());
-  const auto predicted =
-      MarkerPoseCovariance(scene.rig(), *reference, testing::kFpmSigmaPx);
+  const auto predicted = MarkerPoseCovariance(scene.rig(), *reference, testing::kFpmSigmaPx);
   ASSERT_TRUE(predicted.has_value());
   const Pose truth = camera_from_object * scene.object_from_marker(5);
   const int n = 400;
