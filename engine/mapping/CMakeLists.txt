@@ -10,4 +10,7 @@ waymark_add_module(NAME mapping
   SOURCES ${WAYMARK_MAPPING_SOURCES}
   PUBLIC_DEPS waymark::markers waymark::detection
   PRIVATE_DEPS Ceres::ceres)
-waymark_add_gtest(NAME mapping_test SOURCES ${WAYMARK_MAPPING_TESTS} DEPS waymark::mapping)
+# Unit tests: synthetic observations, and one test on simulator renders (tests may use sim; the
+# module may not).
+waymark_add_gtest(NAME mapping_test SOURCES ${WAYMARK_MAPPING_TESTS}
+  DEPS waymark::mapping waymark::sim)
