@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // An M2M map (thesis 5.6, Tables 28–30) on simulator renders read by the FPM detector: five FPM
 // markers (13 in the middle is the object, 10, 11, 12 and 14 around it) printed without
-// tolerance, four views of two grabs at 1280 x 1024 (half the sensor, field of view kept), the
-// true rig. The relations against the scene's truth, the object found without seeing marker 13,
-// and the map check on a new view.
+// tolerance 0.2 mm above the table top, four views of two grabs at 1280 x 1024 (half the sensor,
+// field of view kept), the true rig. The relations against the scene's truth, the object found
+// without seeing marker 13, and the map check on a new view.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -25,17 +25,15 @@ std::string Marker(int id, double x_mm, double y_mm, double yaw_deg) {
   return R"({"name": "m)" + std::to_string(id) + R"(", "kind": "fpm", "marker_id": )" +
          std::to_string(id) +
          R"(, "marker_size_mm": 60, "marker_tolerance_mm": 0, "world_from_plane": {"xyz_mm": [)" +
-         std::to_string(x_mm) + ", " + std::to_string(y_mm) + R"(, 0], "abg_deg": [0, 0, )" +
+         std::to_string(x_mm) + ", " + std::to_string(y_mm) + R"(, 0.2], "abg_deg": [0, 0, )" +
          std::to_string(yaw_deg) + "]}}";
 }
 
 sim::Scenario M2mScenario() {
-  const std::string json =
-      R"({"seed": 3, "workstation": {"patterns": [
-        {"name": "table", "kind": "uniform", "size_x_mm": 500, "size_y_mm": 500,
-         "reflectance": 0.45, "world_from_plane": {"xyz_mm": [0, 0, -0.5]}}, )" +
-      Marker(13, 0, 0, 0) + ", " + Marker(10, -85, 5, 90) + ", " + Marker(11, 5, -85, 0) + ", " +
-      Marker(12, 85, -5, 270) + ", " + Marker(14, -5, 85, 180) + "]}}";
+  const std::string json = R"({"seed": 3, "workstation": {"parts": [], "patterns": [)" +
+                           Marker(13, 0, 0, 0) + ", " + Marker(10, -85, 5, 90) + ", " +
+                           Marker(11, 5, -85, 0) + ", " + Marker(12, 85, -5, 270) + ", " +
+                           Marker(14, -5, 85, 180) + "]}}";
   sim::Scenario s = sim::ParseScenario(json, "m2m.json", {});
   sim::SetResolution(s, 1280, 1024);
   return s;
@@ -54,13 +52,15 @@ MarkerKey Fpm(int id) { return {markers::MarkerType::kFpm, id}; }
 
 TEST(MapRender, MarkerToMarkerMapFromRenderedViews) {
   const sim::Scenario scenario = M2mScenario();
-  Pose world_from_left = scenario.view_world_from_camera;
+  Pose world_from_left = scenario.world_from_camera_view;
   const Pose default_view = world_from_left;
   sim::SimulatedCameraPair pair(scenario, [&] { return world_from_left; });
   pair.Open();
   const sim::GroundTruth truth = pair.Truth();
   const StereoRig rig(truth.left, truth.right, truth.right_from_left);
-  const markers::FpmDetector detector;
+  markers::FpmDetectorOptions fpm;
+  fpm.min_submarker_diameter_px = 20.0;  // half resolution: the discs are half as large
+  const markers::FpmDetector detector(fpm);
 
   MapBuildInput input;
   input.kind = MapKind::kMarkerToMarker;
@@ -72,7 +72,8 @@ TEST(MapRender, MarkerToMarkerMapFromRenderedViews) {
     ViewObservation view;
     for (int k = 0; k < 2; ++k) {
       GrabObservation grab;
-      grab.markers = markers::DetectStereo(detector, pair.Grab(), rig);
+      const FramePair frames = pair.Grab();
+      grab.markers = markers::DetectStereo(detector, frames, rig);
       EXPECT_EQ(grab.markers.markers.size(), 5u) << "view " << j << " grab " << k;
       view.grabs.push_back(std::move(grab));
     }
@@ -102,9 +103,13 @@ TEST(MapRender, MarkerToMarkerMapFromRenderedViews) {
   const double eq52 = error_mm(result.view_mean), joint = error_mm(result.joint);
   std::printf("rendered M2M relations, largest error vs truth: Eq.52 %.4f mm, joint %.4f mm (%s)\n",
               eq52, joint, result.joint_report.c_str());
-  // Half resolution: FPM tol_rep Z ±0.05 mm (5 sigma) per grab, relations from 8 grabs.
-  EXPECT_LT(eq52, 0.05);
-  EXPECT_LT(joint, 0.05);
+  // Eq. 52 composes each grab's marker pose: its tilt noise (half resolution: tol_rep α/β
+  // ±0.17°, σ ≈ 0.034°) swings the 85 mm lever to marker 13 by σ ≈ 0.05 mm per axis; over 8
+  // grabs 0.018 mm per axis, 0.025 mm over both: 3σ = 0.075 mm. The joint estimate fits the
+  // pixels of all grabs at once and must meet the M2M target (±0.03 mm) and be no worse.
+  EXPECT_LT(eq52, 0.075);
+  EXPECT_LE(joint, eq52);
+  EXPECT_LT(joint, 0.03);
 
   // A new view: the object (marker 13) found through the four others, and the map check.
   world_from_left = ViewAround(default_view, 5.0, 45.0);
