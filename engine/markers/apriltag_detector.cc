@@ -13,7 +13,6 @@ extern "C" {
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
-#include "engine/pattern/bit_grid_pattern.h"
 
 namespace waymark::markers {
 namespace {
@@ -21,16 +20,6 @@ namespace {
 // libapriltag reports pixel positions with pixel corners at integers (a pixel's centre at +0.5);
 // Waymark puts pixel centres at integers (camera_model.h).
 constexpr double kPixelCentreOffset = 0.5;
-
-struct Family {
-  apriltag_family_t* family = tag36h11_create();
-  ~Family() { tag36h11_destroy(family); }
-};
-
-const Family& SharedFamily() {
-  static const Family family;
-  return family;
-}
 
 }  // namespace
 
@@ -115,49 +104,6 @@ ImageDetections AprilTagDetector::Detect(const Image8& image, const CameraModel&
   }
   out.markers = std::move(unique);
   return out;
-}
-
-int AprilTag36h11Count() { return static_cast<int>(SharedFamily().family->ncodes); }
-
-pattern::PlanarPattern MakeAprilTagPattern(int id, double size_mm, double tolerance_mm,
-                                           std::uint64_t seed) {
-  const apriltag_family_t* family = SharedFamily().family;
-  Require(id >= 0 && id < static_cast<int>(family->ncodes), "AprilTag 36h11 id must be 0.." +
-                                                                std::to_string(family->ncodes - 1) +
-                                                                ", got " + std::to_string(id));
-  Require(size_mm > 0.0, "AprilTag size_mm must be > 0, got " + std::to_string(size_mm));
-  // The cells as libapriltag's apriltag_to_image() lays them out (its image functions are not
-  // exported): black everywhere, a one-cell white ring of side width_at_border + 2 (inside the
-  // border for reversed-border families), and the code's bits (MSB first) white where set, at
-  // (bit_x, bit_y) inside the black border.
-  pattern::BitGrid grid;
-  const int n = static_cast<int>(family->total_width);
-  grid.cells = n;
-  grid.black.assign(static_cast<std::size_t>(n * n), true);
-  const int ring = static_cast<int>(family->width_at_border) + (family->reversed_border ? 0 : 2);
-  const int ring_start = (n - ring) / 2;
-  const auto set_white = [&](int row, int col) {
-    grid.black[static_cast<std::size_t>(row * n + col)] = false;
-  };
-  for (int i = 0; i < ring - 1; ++i) {
-    set_white(ring_start, ring_start + i);
-    set_white(ring_start + i, ring_start + ring - 1);
-    set_white(ring_start + ring - 1, ring_start + ring - 1 - i);
-    set_white(ring_start + ring - 1 - i, ring_start);
-  }
-  const int border_start = (n - static_cast<int>(family->width_at_border)) / 2;
-  const std::uint64_t code = family->codes[id];
-  for (unsigned i = 0; i < family->nbits; ++i) {
-    if ((code >> (family->nbits - i - 1)) & 1u) {
-      set_white(static_cast<int>(family->bit_y[i]) + border_start,
-                static_cast<int>(family->bit_x[i]) + border_start);
-    }
-  }
-  // tag36h11: 10 cells, the black border spans the inner 8 (width_at_border).
-  const int border_offset = (family->total_width - family->width_at_border) / 2;
-  const double grid_side_mm = size_mm * family->total_width / family->width_at_border;
-  return pattern::MakeBitGridMarker("apriltag_" + std::to_string(id), grid, grid_side_mm,
-                                    border_offset, 1.0, tolerance_mm, seed);
 }
 
 }  // namespace waymark::markers

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 // AprilTag 3 (family tag36h11, libapriltag) as a comparison baseline of the 3D markers: the
-// library's detector behind the MarkerDetector interface, and the tag's vector pattern built from
-// the library's own family table (so the simulator renders exactly what the library decodes).
+// library's detector behind the MarkerDetector interface. The tag's vector pattern, built from
+// the library's own family table (so the simulator renders exactly what the library decodes),
+// is in engine/pattern/baseline_markers.h, below the simulator.
 //
 // Layout: the four corners of the black border, "corner_0".."corner_3" counter-clockwise from
 // (-x,-y) in the marker frame (x right, y up, metres); size_m is the black border's side (the
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "engine/markers/marker.h"
+#include "engine/pattern/baseline_markers.h"
 #include "engine/pattern/planar_pattern.h"
 
 namespace waymark::markers {
@@ -47,11 +49,8 @@ class AprilTagDetector : public MarkerDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// Number of ids of tag36h11 (valid ids 0..count-1).
-int AprilTag36h11Count();
-// The printed tag36h11 tag `id`: black border of side size_mm inside a one-cell white ring,
-// cells from libapriltag's family table. Feature points corner_0..3 (black border corners).
-pattern::PlanarPattern MakeAprilTagPattern(int id, double size_mm, double tolerance_mm,
-                                           std::uint64_t seed);
+// The family's size and the printed tag (engine/pattern/baseline_markers.h).
+using pattern::AprilTag36h11Count;
+using pattern::MakeAprilTagPattern;
 
 }  // namespace waymark::markers

@@ -9,21 +9,17 @@
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
-#include "engine/pattern/bit_grid_pattern.h"
+#include "engine/pattern/boards.h"
 
 namespace waymark::markers {
 namespace {
 
+// OpenCV's dictionary of the one name table (engine/pattern/boards.h).
 cv::Ptr<cv::aruco::Dictionary> OpenCvDictionary(ArucoDictionary d) {
-  switch (d) {
-    case ArucoDictionary::k4x4_50:
-      return cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
-    case ArucoDictionary::k5x5_100:
-      return cv::aruco::getPredefinedDictionary(cv::aruco::DICT_5X5_100);
-    case ArucoDictionary::k6x6_250:
-      break;
-  }
-  return cv::aruco::getPredefinedDictionary(cv::aruco::DICT_6X6_250);
+  const std::optional<int> id =
+      pattern::ArucoDictionaryId(std::string(pattern::ArucoDictionaryName(d)));
+  Require(id.has_value(), "ArUco dictionary without an OpenCV id");
+  return cv::aruco::getPredefinedDictionary(*id);
 }
 
 }  // namespace
@@ -110,35 +106,6 @@ ImageDetections ArucoDetector::Detect(const Image8& image, const CameraModel& /*
   }
   out.markers = std::move(unique);
   return out;
-}
-
-int ArucoDictionarySize(ArucoDictionary dictionary) {
-  return OpenCvDictionary(dictionary)->bytesList.rows;
-}
-
-pattern::PlanarPattern MakeArucoPattern(ArucoDictionary dictionary, int id, double size_mm,
-                                        double tolerance_mm, std::uint64_t seed) {
-  const auto dict = OpenCvDictionary(dictionary);
-  Require(id >= 0 && id < dict->bytesList.rows, "ArUco id must be 0.." +
-                                                    std::to_string(dict->bytesList.rows - 1) +
-                                                    ", got " + std::to_string(id));
-  Require(size_mm > 0.0, "ArUco size_mm must be > 0, got " + std::to_string(size_mm));
-  const int n = dict->markerSize;
-  const cv::Mat bits =
-      cv::aruco::Dictionary::getBitsFromByteList(dict->bytesList.rowRange(id, id + 1), n);
-  pattern::BitGrid grid;
-  grid.cells = n + 2;  // one black border cell on each side
-  for (int row = 0; row < n + 2; ++row) {
-    for (int col = 0; col < n + 2; ++col) {
-      const bool border = row == 0 || col == 0 || row == n + 1 || col == n + 1;
-      grid.black.push_back(border || bits.at<unsigned char>(row - 1, col - 1) == 0);
-    }
-  }
-  // Two cells of white quiet zone: with one, the sheet's own edge on a darker table is a square
-  // so close to the marker's border that OpenCV keeps only the outer one of the two candidates
-  // (minMarkerDistanceRate) and then fails to decode it.
-  return pattern::MakeBitGridMarker("aruco_" + std::to_string(id), grid, size_mm, 0, 2.0,
-                                    tolerance_mm, seed);
 }
 
 }  // namespace waymark::markers

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 // OpenCV ArUco (contrib aruco module, 4.6) as a comparison baseline of the 3D markers: the
-// library's detector (with subpixel corner refinement) behind the MarkerDetector interface, and
-// the marker's vector pattern built from the same OpenCV dictionary.
+// library's detector (with subpixel corner refinement) behind the MarkerDetector interface. The
+// marker's vector pattern, built from the same OpenCV dictionary, is in
+// engine/pattern/baseline_markers.h (so the simulator renders it without this module).
 //
 // Layout: the four outer corners of the black border, "corner_0".."corner_3" counter-clockwise
 // from (-x,-y) in the marker frame (x right, y up, metres); size_m is the border's side.
@@ -13,11 +14,12 @@
 #include <vector>
 
 #include "engine/markers/marker.h"
+#include "engine/pattern/baseline_markers.h"
 #include "engine/pattern/planar_pattern.h"
 
 namespace waymark::markers {
 
-enum class ArucoDictionary { k4x4_50, k5x5_100, k6x6_250 };
+using pattern::ArucoDictionary;  // k4x4_50, k5x5_100, k6x6_250
 
 struct ArucoDetectorOptions {
   double marker_size_m = 0.06;                             // side of the black border, metres
@@ -46,11 +48,8 @@ class ArucoDetector : public MarkerDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// Number of ids of a dictionary (valid ids 0..count-1).
-int ArucoDictionarySize(ArucoDictionary dictionary);
-// The printed ArUco marker `id`: black border of side size_mm (one border cell around the code
-// cells), on a white quiet zone of two cells. Feature points corner_0..3 (border corners).
-pattern::PlanarPattern MakeArucoPattern(ArucoDictionary dictionary, int id, double size_mm,
-                                        double tolerance_mm, std::uint64_t seed);
+// The dictionary's size and printed pattern (engine/pattern/baseline_markers.h).
+using pattern::ArucoDictionarySize;
+using pattern::MakeArucoPattern;
 
 }  // namespace waymark::markers

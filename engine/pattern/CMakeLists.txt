@@ -11,3 +11,6 @@ waymark_add_module(NAME pattern
   PRIVATE_DEPS opencv_core opencv_aruco)
 waymark_add_gtest(NAME pattern_test SOURCES ${WAYMARK_PATTERN_TESTS} DEPS waymark::pattern)
 target_link_libraries(waymark_pattern PRIVATE opencv_core opencv_objdetect)
+# AprilTag: the tag36h11 bit table of libapriltag (baseline_markers.cc), so the simulator renders
+# what the AprilTag detector (engine/markers) decodes.
+target_link_libraries(waymark_pattern PRIVATE PkgConfig::APRILTAG)

@@ -12,8 +12,12 @@
 #include <sstream>
 
 #include "engine/core/errors.h"
+#include "engine/core/text.h"
 #include "engine/core/units.h"
+#include "engine/pattern/artm_marker.h"
+#include "engine/pattern/baseline_markers.h"
 #include "engine/pattern/fpm_pattern.h"
+#include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::sim {
 namespace {
@@ -419,17 +423,25 @@ void WalkCharuco(Walker& w, pattern::CharucoOptions& b) {
            "± print tolerance between two corners");
 }
 
+// The file names of the pattern kinds, the one list the walk and PatternKindName use.
+const std::vector<std::pair<std::string, PatternKind>>& PatternKindNames() {
+  static const std::vector<std::pair<std::string, PatternKind>> kNames = {
+      {"calibration_plate", PatternKind::kCalibrationPlate},
+      {"square_marker", PatternKind::kSquareMarker},
+      {"test_pattern", PatternKind::kTestPattern},
+      {"uniform", PatternKind::kUniform},
+      {"chessboard", PatternKind::kChessboard},
+      {"charuco", PatternKind::kCharuco},
+      {"fpm", PatternKind::kFpm},
+      {"apriltag", PatternKind::kAprilTag},
+      {"aruco", PatternKind::kAruco},
+      {"qrcm", PatternKind::kQrcm}};
+  return kNames;
+}
+
 void WalkPattern(Walker& w, PatternPlacement& p) {
   w.String("name", p.name, true, "unique name (ground truth key)");
-  w.Enum<PatternKind>("kind", p.kind,
-                      {{"calibration_plate", PatternKind::kCalibrationPlate},
-                       {"square_marker", PatternKind::kSquareMarker},
-                       {"test_pattern", PatternKind::kTestPattern},
-                       {"uniform", PatternKind::kUniform},
-                       {"chessboard", PatternKind::kChessboard},
-                       {"charuco", PatternKind::kCharuco},
-                       {"fpm", PatternKind::kFpm}},
-                      "what is printed on the plane");
+  w.Enum<PatternKind>("kind", p.kind, PatternKindNames(), "what is printed on the plane");
   w.PoseField("world_from_plane", p.world_from_plane,
               "true pose of the pattern plane (pattern in z = 0, visible side +z)");
   w.Object("plate", "kind calibration_plate: HALCON-style circle-mark plate",
@@ -439,11 +451,19 @@ void WalkPattern(Walker& w, PatternPlacement& p) {
   w.Object("charuco", "kind charuco: ChArUco calibration board (OpenCV 4.6 aruco layout)",
            [&](Walker& c) { WalkCharuco(c, p.charuco); });
   w.Integer("marker_id", p.marker_id, Range(0, 1000000), "",
-            "kind square_marker: ARToolKit id (code table 0..999); fpm: 5..43 (centre sub-marker)");
+            "kind square_marker: ARToolKit id (code table 0..999); fpm: 5..43 (centre "
+            "sub-marker); apriltag: 0..586 (tag36h11); aruco: 0..size-1 of the dictionary "
+            "(DICT_4X4_50: 49, DICT_5X5_100: 99, DICT_6X6_250: 249); qrcm: 0..99999 (the id "
+            "CodeX carries)");
   w.Number("marker_size_mm", p.marker_size_mm, Positive(), "mm",
-           "kind square_marker, fpm: side of the dark square");
+           "marker kinds: side of the dark square (apriltag, aruco: of the black border; the "
+           "printed tag adds its white quiet zone)");
   w.Number("marker_tolerance_mm", p.marker_tolerance_mm, NonNegative(), "mm",
-           "kind square_marker, fpm: ± print tolerance between two features");
+           "marker kinds: ± print tolerance between two features");
+  w.String("family", p.family, true, "kind apriltag: AprilTag family (tag36h11)");
+  w.String("dictionary", p.dictionary, true,
+           "kind aruco: OpenCV ArUco dictionary (DICT_4X4_50, DICT_5X5_100 or DICT_6X6_250, "
+           "the ones the ArUco detector reads)");
   w.Number("test_size_mm", p.test_size_mm, Positive(), "mm", "kind test_pattern: side");
   w.Number("size_x_mm", p.size_x_mm, Positive(), "mm", "kind uniform: size along x");
   w.Number("size_y_mm", p.size_y_mm, Positive(), "mm", "kind uniform: size along y");
@@ -589,6 +609,46 @@ void WalkScenario(Walker& w, Scenario& s) {
   });
 }
 
+// "must be in [first, last] for <what>, got id": the id check of the marker kinds.
+void CheckMarkerId(const PatternPlacement& p, const std::string& path, int first, int last,
+                   const std::string& what, std::vector<std::string>& problems) {
+  if (p.marker_id >= first && p.marker_id <= last) return;
+  problems.push_back(path + ".marker_id: kind " + PatternKindName(p.kind) + " (" + what +
+                     ") has ids " + std::to_string(first) + ".." + std::to_string(last) + ", got " +
+                     std::to_string(p.marker_id));
+}
+
+// The family / dictionary and id of the AprilTag, ArUco and QRCM kinds.
+void MarkerKindChecks(const PatternPlacement& p, const std::string& path,
+                      std::vector<std::string>& problems) {
+  if (p.kind == PatternKind::kAprilTag) {
+    const auto family = pattern::ParseAprilTagFamily(p.family);
+    if (!family) {
+      problems.push_back(path + ".family: unknown AprilTag family \"" + p.family +
+                         "\" (supported: " + Join(pattern::AprilTagFamilyNames(), ", ") + ")");
+    } else {
+      CheckMarkerId(p, path, 0, pattern::AprilTagFamilySize(*family) - 1, p.family, problems);
+    }
+  }
+  if (p.kind == PatternKind::kAruco) {
+    const auto dictionary = pattern::ParseArucoDictionary(p.dictionary);
+    if (!dictionary) {
+      problems.push_back(
+          path + ".dictionary: unknown or unsupported ArUco dictionary \"" + p.dictionary +
+          "\" (supported: " + Join(pattern::SupportedArucoDictionaryNames(), ", ") + ")");
+    } else {
+      CheckMarkerId(p, path, 0, pattern::ArucoDictionarySize(*dictionary) - 1, p.dictionary,
+                    problems);
+    }
+  }
+  if (p.kind == PatternKind::kQrcm) {
+    CheckMarkerId(p, path, 0, pattern::kQrcmMaxId, "the id CodeX carries", problems);
+  }
+  if (p.kind == PatternKind::kSquareMarker) {
+    CheckMarkerId(p, path, 0, pattern::kArtmMaxId, "ARToolKit code table", problems);
+  }
+}
+
 // Checks that span fields (the walk checks each field on its own).
 void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
   const auto camera = [&](const char* side, const CameraOptions& c) {
@@ -640,6 +700,7 @@ void CrossChecks(const Scenario& s, std::vector<std::string>& problems) {
         problems.push_back(path + ".charuco." + problem);
       }
     }
+    MarkerKindChecks(p, path, problems);
     if (p.kind == PatternKind::kFpm && (p.marker_id < pattern::FpmGeometry::kFirstMarkerId ||
                                         p.marker_id > pattern::FpmMaxMarkerId())) {
       problems.push_back(path + ".marker_id: kind fpm needs " +
@@ -673,6 +734,13 @@ std::string JoinProblems(const std::string& source, const std::vector<std::strin
 }
 
 }  // namespace
+
+std::string PatternKindName(PatternKind kind) {
+  for (const auto& [name, value] : PatternKindNames()) {
+    if (value == kind) return name;
+  }
+  return "unknown";
+}
 
 CameraModel CameraOptions::Model() const {
   Intrinsics k;

@@ -90,7 +90,13 @@ enum class PatternKind {
   kChessboard,
   kCharuco,
   kFpm,
+  kAprilTag,  // AprilTag 3 tag of `family` (engine/pattern/baseline_markers.h)
+  kAruco,     // OpenCV ArUco marker of `dictionary` (engine/pattern/baseline_markers.h)
+  kQrcm,      // 3D QR-code marker (engine/pattern/qrcm_marker.h)
 };
+
+// The scenario file's name of a pattern kind ("calibration_plate", "square_marker", ...).
+std::string PatternKindName(PatternKind kind);
 
 struct PatternPlacement {
   std::string name = "pattern";  // unique within the scenario
@@ -99,11 +105,16 @@ struct PatternPlacement {
   pattern::CalibrationPlateOptions plate;  // kind calibration_plate
   pattern::ChessboardOptions chessboard;   // kind chessboard
   pattern::CharucoOptions charuco;         // kind charuco
-  int marker_id = 0;                 // kind square_marker, fpm (fpm: 5..max id of the code table)
-  double marker_size_mm = 60.0;      // kind square_marker, fpm: outer side, mm
-  double marker_tolerance_mm = 0.1;  // kind square_marker, fpm: ± print tolerance, mm
-  double test_size_mm = 100.0;       // kind test_pattern: side, mm
-  double size_x_mm = 100.0;          // kind uniform: size, mm
+  // Marker kinds (square_marker, fpm, apriltag, aruco, qrcm): id in the kind's table (fpm:
+  // 5..max id of the code table; apriltag: 0..586 for tag36h11; aruco: 0..size-1 of the
+  // dictionary; qrcm: 0..kQrcmMaxId).
+  int marker_id = 0;
+  double marker_size_mm = 60.0;             // marker kinds: outer side of the dark square, mm
+  double marker_tolerance_mm = 0.1;         // marker kinds: ± print tolerance, mm
+  std::string family = "tag36h11";          // kind apriltag: the AprilTag family
+  std::string dictionary = "DICT_6X6_250";  // kind aruco: the OpenCV ArUco dictionary
+  double test_size_mm = 100.0;              // kind test_pattern: side, mm
+  double size_x_mm = 100.0;                 // kind uniform: size, mm
   double size_y_mm = 100.0;
   double reflectance = 0.5;  // kind uniform
 };

@@ -4,7 +4,9 @@
 #include "engine/core/errors.h"
 #include "engine/core/random.h"
 #include "engine/core/validation.h"
+#include "engine/pattern/baseline_markers.h"
 #include "engine/pattern/fpm_pattern.h"
+#include "engine/pattern/qrcm_marker.h"
 
 namespace waymark::sim {
 
@@ -67,6 +69,22 @@ Scene BuildScene(const Scenario& s) {
       case PatternKind::kFpm:
         built = pattern::MakeFpmMarker(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm, seed);
         break;
+      case PatternKind::kAprilTag:
+        // ValidateScenario checked the family (tag36h11 is the only one) and the id.
+        built = pattern::MakeAprilTagPattern(p.marker_id, p.marker_size_mm, p.marker_tolerance_mm,
+                                             seed);
+        break;
+      case PatternKind::kAruco:
+        built = pattern::MakeArucoPattern(*pattern::ParseArucoDictionary(p.dictionary), p.marker_id,
+                                          p.marker_size_mm, p.marker_tolerance_mm, seed);
+        break;
+      case PatternKind::kQrcm: {
+        pattern::QrcmMarkerOptions o;
+        o.size_mm = p.marker_size_mm;
+        o.tolerance_mm = p.marker_tolerance_mm;
+        built = pattern::MakeQrcmMarker(p.marker_id, o, seed);
+        break;
+      }
     }
     scene.planes.push_back({p.name, p.world_from_plane, std::move(built)});
   }

@@ -85,6 +85,12 @@ add_test(NAME cli.markers_detect
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/markers_detect.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:marker_pair_tool>)
 set_tests_properties(cli.markers_detect PROPERTIES LABELS "cli" TIMEOUT 300)
+# `markers detect --images DIR [--calibration RIG.json]` on a two-view capture rendered from a
+# scenario with the apriltag, aruco and qrcm kinds, against the ground truth; bad input.
+add_test(NAME cli.markers_detect_images
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/markers_images.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:marker_pair_tool> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.markers_detect_images PROPERTIES LABELS "cli" TIMEOUT 600)
 # scripts/check-format on misformatted and formatted temporary files (exit codes, list, --fix).
 add_test(NAME scripts.check_format
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})

@@ -16,6 +16,11 @@ waymark_add_gtest(NAME marker_sim_test
   SOURCES marker_sim_test.cc
   DEPS waymark::markers waymark::sim
   LABELS integration TIMEOUT 600)
+# Scenario kinds apriltag / aruco / qrcm rendered by the camera pair and read by MakeDetector.
+waymark_add_gtest(NAME marker_scenario_sim_test
+  SOURCES marker_scenario_sim_test.cc
+  DEPS waymark::markers waymark::sim
+  LABELS integration TIMEOUT 600)
 waymark_add_gtest(NAME plate_boards_sim_test
   SOURCES plate_boards_sim_test.cc
   DEPS waymark::calibration waymark::sim

@@ -3,6 +3,7 @@
 //   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf
 //   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
 //   markers detect --type T --image I.png --calib calib.json (monocular, left camera)
+//   markers detect --images DIR [--type T] [--calibration RIG.json] [--json] (markers_images.cc)
 
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/markers_commands.h"
 #include "engine/calibration/calibration_io.h"
 #include "engine/camera/image_io.h"
 #include "engine/core/errors.h"
@@ -27,25 +29,15 @@
 
 namespace waymark::cli {
 using namespace waymark::calibration;  // the calibration vocabulary, used throughout
-namespace {
 
 // "artm-m, artm-b, qrcm, fpm, apriltag, aruco": every type, from the one list of them.
-std::string TypeNames() {
+std::string MarkerTypeNames() {
   std::vector<std::string> names;
   for (const auto t : markers::AllMarkerTypes()) names.emplace_back(markers::MarkerTypeName(t));
   return Join(names, ", ");
 }
 
-markers::MarkerType TypeArg(const ParsedArgs& args) {
-  const std::string name = args.Required("type");
-  const auto type = markers::ParseMarkerType(name);
-  if (!type) {
-    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + TypeNames() + ")");
-  }
-  return *type;
-}
-
-double SizeArg(const ParsedArgs& args) {
+double MarkerSizeArg(const ParsedArgs& args) {
   const std::string text = args.Value("size-mm").value_or("60");
   std::size_t used = 0;
   double v = 0.0;
@@ -59,11 +51,40 @@ double SizeArg(const ParsedArgs& args) {
   return v;
 }
 
+nlohmann::json MarkerPoseJson(const markers::MarkerPose3d& m) {
+  const Vector6d p = m.camera_from_marker.ToXyzMmEulerDeg();
+  nlohmann::json j;
+  j["id"] = m.id;
+  j["type"] = std::string(markers::MarkerTypeName(m.type));
+  j["camera_from_marker_xyz_mm_abg_deg"] = {p[0], p[1], p[2], p[3], p[4], p[5]};
+  j["fit_rms_mm"] = MmFromM(m.fit_rms_m);
+  j["reprojection_rms_px"] = m.reprojection_rms_px;
+  return j;
+}
+
+nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejected) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rejected)
+    a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
+  return a;
+}
+
+namespace {
+
+markers::MarkerType TypeArg(const ParsedArgs& args) {
+  const std::string name = args.Required("type");
+  const auto type = markers::ParseMarkerType(name);
+  if (!type) {
+    ThrowBadInput("--type: unknown marker type '" + name + "' (one of " + MarkerTypeNames() + ")");
+  }
+  return *type;
+}
+
 int RunSheet(const ParsedArgs& args, CommandContext& context) {
   markers::MarkerSheetOptions o;
   o.type = TypeArg(args);
   o.ids = markers::ParseIdList(args.Required("ids"));
-  o.size_mm = SizeArg(args);
+  o.size_mm = MarkerSizeArg(args);
   const std::filesystem::path out = args.Required("out");
   if (out.extension() != ".svg" && out.extension() != ".pdf") {
     ThrowBadInput("--out: '" + out.string() + "' must end in .svg or .pdf");
@@ -92,30 +113,12 @@ int RunSheet(const ParsedArgs& args, CommandContext& context) {
   return kExitOk;
 }
 
-nlohmann::json MarkerJson(const markers::MarkerPose3d& m) {
-  const Vector6d p = m.camera_from_marker.ToXyzMmEulerDeg();
-  nlohmann::json j;
-  j["id"] = m.id;
-  j["type"] = std::string(markers::MarkerTypeName(m.type));
-  j["camera_from_marker_xyz_mm_abg_deg"] = {p[0], p[1], p[2], p[3], p[4], p[5]};
-  j["fit_rms_mm"] = MmFromM(m.fit_rms_m);
-  j["reprojection_rms_px"] = m.reprojection_rms_px;
-  return j;
-}
-
-nlohmann::json RejectedJson(const std::vector<markers::RejectedCandidate>& rejected) {
-  nlohmann::json a = nlohmann::json::array();
-  for (const auto& r : rejected)
-    a.push_back({{"u", r.position_px.x()}, {"v", r.position_px.y()}, {"reason", r.reason}});
-  return a;
-}
-
 // The detector request of the options; its problems (ids outside the type's range) are
 // reported before any file is read.
 markers::DetectorRequest Request(const ParsedArgs& args) {
   markers::DetectorRequest request;
   request.type = TypeArg(args);
-  request.size_mm = SizeArg(args);
+  request.size_mm = MarkerSizeArg(args);
   if (const auto ids = args.Value("ids")) request.ids = markers::ParseIdList(*ids);
   ThrowIfProblems("markers detect", request.Validate());
   return request;
@@ -131,6 +134,14 @@ std::unique_ptr<markers::MarkerDetector> Detector(markers::DetectorRequest reque
 }
 
 int RunDetect(const ParsedArgs& args, CommandContext& context) {
+  if (args.Has("images")) return RunDetectImages(args, context);
+  for (const char* option : {"calibration", "json"}) {
+    if (args.Has(option)) {
+      ThrowBadInput(std::string("--") + option +
+                    " belongs to the --images form (the --image and --left/--right forms take "
+                    "--calib and always print JSON)");
+    }
+  }
   const markers::DetectorRequest request = Request(args);
   if (args.Has("image") && (args.Has("left") || args.Has("right"))) {
     ThrowBadInput("give either --image (one camera) or --left and --right, not both");
@@ -142,7 +153,7 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
     const Image8 image = LoadGreyImage(*image_path);
     const auto detector = Detector(request, image.width);
     for (const auto& m : markers::DetectMono(*detector, image, calib.rig.left()))
-      out["markers"].push_back(MarkerJson(m));
+      out["markers"].push_back(MarkerPoseJson(m));
     out["rejected"] = RejectedJson(detector->Detect(image, calib.rig.left()).rejected);
   } else {
     FramePair frames;
@@ -150,7 +161,7 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
     frames.right = LoadGreyImage(args.Required("right"));
     const auto detector = Detector(request, frames.left.width);
     const markers::StereoDetections d = markers::DetectStereo(*detector, frames, calib.rig);
-    for (const auto& m : d.markers) out["markers"].push_back(MarkerJson(m));
+    for (const auto& m : d.markers) out["markers"].push_back(MarkerPoseJson(m));
     out["rejected_left"] = RejectedJson(d.left.rejected);
     out["rejected_right"] = RejectedJson(d.right.rejected);
     out["rejected_stereo"] = RejectedJson(d.rejected);
@@ -160,8 +171,9 @@ int RunDetect(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(
-      raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image", "calib"}, {}});
+  const ParsedArgs args(raw, OptionSpec{{"type", "ids", "size-mm", "out", "left", "right", "image",
+                                         "calib", "images", "calibration"},
+                                        {"json"}});
   if (args.positionals().size() != 1) {
     ThrowBadInput("markers needs one action (sheet or detect), got " +
                   std::to_string(args.positionals().size()));
@@ -186,8 +198,19 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
      "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
      "      candidates with their reasons as JSON. --image: one camera (the calibration's\n"
      "      left), pose from the image points (PnP); any type.\n"
+     "  waymark-cli markers detect --images DIR [--type T[,T...]] [--size-mm 60] [--ids 5-8]\n"
+     "                             [--calibration RIG.json] [--json]\n"
+     "      Detects in every image of DIR (png, jpg, bmp, tif, pgm; sorted by name) and prints\n"
+     "      per image the markers found: type, id, quality (0..1) and the raw pixel position of\n"
+     "      each layout point. Without --type every type is tried (artm-b standing for both\n"
+     "      ARTM forms). With --calibration (a stereo calibration file) DIR is a capture\n"
+     "      directory (capture.json listing left/right pairs, docs/capture.md, as `sim capture`\n"
+     "      writes it): both images of each pair are searched and the markers seen in both get\n"
+     "      their pose camera_from_marker (left camera, mm and thesis Euler degrees). --json\n"
+     "      prints one JSON document instead of the text. Exit 0 when some marker was found,\n"
+     "      1 when none was found in any image, 2 on bad input.\n"
      "  Types: " +
-         TypeNames() + ".",
+         MarkerTypeNames() + ".",
      RunMarkers});
 
 }  // namespace
