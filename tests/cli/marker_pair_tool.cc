@@ -212,7 +212,7 @@ int CheckCapture(const std::filesystem::path& dir, const std::filesystem::path& 
   const json found = Read(out);
   int failures = 0;
   for (std::size_t i = 0; i < manifest.views.size(); ++i) {
-    char name[32];
+    char name[48];
     std::snprintf(name, sizeof(name), "view_%03zu_truth.json", i);
     const json truth = Read(dir / name);
     const auto& view = manifest.views[i];

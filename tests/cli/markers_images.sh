@@ -38,19 +38,20 @@ echo "$manifest]}" > "$cap/capture.json"
 # points within 0.51 px of their true projection (ArUco's, the largest: noise and sub-pixel
 # sampling 0.15 px, the distortion's bending of the edges ~0.1 px, cornerSubPix's rounding of a
 # blurred corner 0.23 px): bound 0.6 px, also without the calibration (the stand-in pinhole
-# only adds the QRCM tiles' own sagitta of < 0.05 px); poses within 0.3 mm and 0.35°.
+# only adds the QRCM tiles' own sagitta of < 0.05 px); poses within 0.4 mm and 0.65°.
 # Every image on its own, every type tried: exactly the three markers in each of the 4 images.
-if "$cli" markers detect --images "$cap" --json >"$tmp/mono.json" 2>"$tmp/mono.err"; then
-  "$tool" check-capture "$cap" "$tmp/mono.json" 0.6 0.3 0.35 || {
+if "$cli" markers detect --images "$cap" --size-mm 50,qrcm=80 --json >"$tmp/mono.json" \
+     2>"$tmp/mono.err"; then
+  "$tool" check-capture "$cap" "$tmp/mono.json" 0.6 0.4 0.65 || {
     echo "FAIL: markers detect --images (every type, no calibration)" >&2; fail=1; }
 else
   echo "FAIL: markers detect --images exited $?: $(cat "$tmp/mono.err")" >&2; fail=1
 fi
 grep -q '\[100%\] done' "$tmp/mono.err" || { echo "FAIL: no [100%] done on stderr" >&2; fail=1; }
 # With the rig: both images of each pair and the stereo poses.
-if "$cli" markers detect --images "$cap" --type apriltag,aruco,qrcm --calibration "$tmp/rig.json" \
-     --json >"$tmp/stereo.json" 2>"$tmp/stereo.err"; then
-  "$tool" check-capture "$cap" "$tmp/stereo.json" 0.6 0.3 0.35 || {
+if "$cli" markers detect --images "$cap" --type apriltag,aruco,qrcm --size-mm 50,qrcm=80 \
+     --calibration "$tmp/rig.json" --json >"$tmp/stereo.json" 2>"$tmp/stereo.err"; then
+  "$tool" check-capture "$cap" "$tmp/stereo.json" 0.6 0.4 0.65 || {
     echo "FAIL: markers detect --images --calibration" >&2; fail=1; }
 else
   echo "FAIL: markers detect --images --calibration exited $?: $(cat "$tmp/stereo.err")" >&2; fail=1
@@ -102,7 +103,12 @@ expect_bad "markers detect: ids: must be in \[0, 586\] for apriltag" \
 expect_bad "size-mm: must be a number > 0" markers detect --images "$cap" --size-mm -5
 expect_bad "has no capture.json; with --calibration the directory must be a capture directory" \
   markers detect --images "$tmp/broken" --calibration "$tmp/rig.json"
-expect_bad "missing.json" markers detect --images "$cap" --calibration "$tmp/missing.json"
+expect_bad "--calibration: file '$tmp/missing.json' does not exist" \
+  markers detect --images "$cap" --calibration "$tmp/missing.json"
+expect_bad "--size-mm: unknown marker type 'qr' in 'qr=80'" \
+  markers detect --images "$cap" --size-mm 50,qr=80
+expect_bad "--size-mm: must be a number > 0 or TYPE=MM entries (\"50,qrcm=80\"), got 'qrcm=0'" \
+  markers detect --images "$cap" --size-mm qrcm=0
 # A calibration of other cameras than the images'.
 "$tool" render apriltag 0 "$tmp/other" >/dev/null 2>&1
 expect_bad "the images are 1280 x 1024, but $tmp/other/calib.json calibrates cameras of 640 x 512" \

@@ -22,11 +22,10 @@
 //   model and pose (EdgeSagittaPx). The QRCM detector fits its lines on undistorted
 //   coordinates, so it gets no such term.
 // - Pose: the rig is the true one, so only the point errors count. At z ≈ 0.34 m, f = 1250 px and
-//   a 114 mm baseline a disparity error of e px moves depth by z²·e/(f·b) ≈ 0.8·e mm; points good
-//   to 0.5 px (the largest tolerance above, ArUco's) give ≤ 0.4 mm per point, about half of it
-//   after the rigid fit of 4–5 points (and ArUco's inward pull shrinks the square in both images
-//   alike, it does not move it): bound 0.3 mm; rotation 0.2 mm over the ≥ 45 mm between the
-//   points: 0.35°.
+//   a 114 mm baseline a disparity error of e px moves depth by z²·e/(f·b) ≈ 0.8·e mm; points
+//   within 0.5 px (the largest tolerance above, ArUco's) are within 0.4 mm, and so is their
+//   mean, the fitted origin: bound 0.4 mm. Two opposite corners off by 0.4 mm in opposite
+//   directions tilt the fit by at most 2·0.4 mm over the 70 mm diagonal of a 50 mm marker: 0.65°.
 
 #include <gtest/gtest.h>
 
@@ -44,8 +43,8 @@ namespace waymark {
 namespace {
 
 constexpr double kNoiseAndSamplingPx = 0.15;
-constexpr double kMaxPoseErrorMm = 0.3;
-constexpr double kMaxPoseErrorDeg = 0.35;
+constexpr double kMaxPoseErrorMm = 0.4;
+constexpr double kMaxPoseErrorDeg = 0.65;
 
 // One marker of each new kind, tilted and turned, in the view both cameras share at 350 mm.
 constexpr const char* kScenario = R"({

@@ -3,7 +3,8 @@
 //   markers sheet  --type T --ids 5-8 [--size-mm 60] --out sheet.svg|sheet.pdf
 //   markers detect --type T --left L.png --right R.png --calib calib.json [--size-mm 60] [--ids ..]
 //   markers detect --type T --image I.png --calib calib.json (monocular, left camera)
-//   markers detect --images DIR [--type T] [--calibration RIG.json] [--json] (markers_images.cc)
+//   markers detect --images DIR [--type T,..] [--size-mm S,T=S..] [--calibration RIG.json] [--json]
+//     (markers_images.cc)
 
 #include <filesystem>
 #include <fstream>
@@ -198,15 +199,16 @@ int RunMarkers(const std::vector<std::string>& raw, CommandContext& context) {
      "      Prints the poses camera_from_marker (mm, thesis Euler degrees) and the rejected\n"
      "      candidates with their reasons as JSON. --image: one camera (the calibration's\n"
      "      left), pose from the image points (PnP); any type.\n"
-     "  waymark-cli markers detect --images DIR [--type T[,T...]] [--size-mm 60] [--ids 5-8]\n"
-     "                             [--calibration RIG.json] [--json]\n"
+     "  waymark-cli markers detect --images DIR [--type T[,T...]] [--size-mm 60[,T=MM...]]\n"
+     "                             [--ids 5-8] [--calibration RIG.json] [--json]\n"
      "      Detects in every image of DIR (png, jpg, bmp, tif, pgm; sorted by name) and prints\n"
      "      per image the markers found: type, id, quality (0..1) and the raw pixel position of\n"
      "      each layout point. Without --type every type is tried (artm-b standing for both\n"
-     "      ARTM forms). With --calibration (a stereo calibration file) DIR is a capture\n"
-     "      directory (capture.json listing left/right pairs, docs/capture.md, as `sim capture`\n"
-     "      writes it): both images of each pair are searched and the markers seen in both get\n"
-     "      their pose camera_from_marker (left camera, mm and thesis Euler degrees). --json\n"
+     "      ARTM forms); --size-mm 50,qrcm=80 gives the types their own sizes. With\n"
+     "      --calibration (a stereo calibration file) DIR is a capture directory (capture.json\n"
+     "      listing left/right pairs, docs/capture.md, as `sim capture` writes it): both images\n"
+     "      of each pair are searched and the markers seen in both get their pose\n"
+     "      camera_from_marker (left camera, mm and thesis Euler degrees). --json\n"
      "      prints one JSON document instead of the text. Exit 0 when some marker was found,\n"
      "      1 when none was found in any image, 2 on bad input.\n"
      "  Types: " +

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// `waymark-cli markers detect --images DIR [--type T[,T...]] [--size-mm S] [--ids ..]
+// `waymark-cli markers detect --images DIR [--type T[,T...]] [--size-mm S[,TYPE=S...]] [--ids ..]
 //                             [--calibration RIG.json] [--json]`
 // Detection in every image of a directory, for looking at what the detectors see in a set of
 // pictures: per image the markers found (type, id, quality, raw pixel positions of the layout
@@ -65,6 +65,58 @@ std::vector<markers::MarkerType> TypesArg(const ParsedArgs& args) {
   return types;
 }
 
+// --size-mm for several types: "50" (every type), "50,qrcm=80" (qrcm 80 mm, the others 50),
+// "apriltag=40,aruco=50" (the types not named keep the 60 mm default).
+struct MarkerSizes {
+  double default_mm = 60.0;
+  std::map<markers::MarkerType, double> by_type;
+  double For(markers::MarkerType type) const {
+    const auto it = by_type.find(type);
+    return it == by_type.end() ? default_mm : it->second;
+  }
+};
+
+double PositiveMm(const std::string& text, const std::string& entry) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || !(v > 0.0)) {
+    ThrowBadInput("--size-mm: must be a number > 0 or TYPE=MM entries (\"50,qrcm=80\"), got '" +
+                  entry + "'");
+  }
+  return v;
+}
+
+MarkerSizes SizesArg(const ParsedArgs& args) {
+  MarkerSizes sizes;
+  const auto text = args.Value("size-mm");
+  if (!text) return sizes;
+  std::stringstream in(*text);
+  std::string entry;
+  bool any = false;
+  while (std::getline(in, entry, ',')) {
+    any = true;
+    const auto eq = entry.find('=');
+    if (eq == std::string::npos) {
+      sizes.default_mm = PositiveMm(entry, entry);
+      continue;
+    }
+    const std::string name = entry.substr(0, eq);
+    const auto type = markers::ParseMarkerType(name);
+    if (!type) {
+      ThrowBadInput("--size-mm: unknown marker type '" + name + "' in '" + entry + "' (one of " +
+                    MarkerTypeNames() + ")");
+    }
+    sizes.by_type[*type] = PositiveMm(entry.substr(eq + 1), entry);
+  }
+  if (!any) PositiveMm("", *text);
+  return sizes;
+}
+
 bool IsImageFile(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -98,8 +150,8 @@ std::vector<std::filesystem::path> ImagesIn(const std::filesystem::path& directo
 // One detector per type and image width (the detectors' pixel limits scale with the width).
 class Detectors {
  public:
-  Detectors(std::vector<markers::MarkerType> types, double size_mm, std::vector<int> ids)
-      : types_(std::move(types)), size_mm_(size_mm), ids_(std::move(ids)) {
+  Detectors(std::vector<markers::MarkerType> types, MarkerSizes sizes, std::vector<int> ids)
+      : types_(std::move(types)), sizes_(std::move(sizes)), ids_(std::move(ids)) {
     // Every problem of every type's request before any image is read.
     std::vector<std::string> problems;
     for (const markers::MarkerType type : types_) {
@@ -111,6 +163,7 @@ class Detectors {
   }
 
   const std::vector<markers::MarkerType>& types() const { return types_; }
+  double SizeMm(markers::MarkerType type) const { return sizes_.For(type); }
 
   const markers::MarkerDetector& Get(markers::MarkerType type, int width_px) {
     auto& slot = detectors_[{type, width_px}];
@@ -126,14 +179,14 @@ class Detectors {
   markers::DetectorRequest Request(markers::MarkerType type, int width_px) const {
     markers::DetectorRequest r;
     r.type = type;
-    r.size_mm = size_mm_;
+    r.size_mm = sizes_.For(type);
     r.ids = ids_;
     r.image_width_px = width_px;
     return r;
   }
 
   std::vector<markers::MarkerType> types_;
-  double size_mm_;
+  MarkerSizes sizes_;
   std::vector<int> ids_;
   std::map<std::pair<markers::MarkerType, int>, std::unique_ptr<markers::MarkerDetector>>
       detectors_;
@@ -267,6 +320,11 @@ int RunMono(const std::filesystem::path& directory, Detectors& detectors, bool j
 // Stereo: the capture's left/right pairs with the calibration's rig.
 int RunStereo(const std::filesystem::path& directory, const std::filesystem::path& calibration,
               Detectors& detectors, bool json, Json& root, CommandContext& context) {
+  if (!std::filesystem::exists(calibration)) {
+    ThrowBadInput("--calibration: file '" + calibration.string() +
+                  "' does not exist (a stereo calibration file, as `waymark-cli calibrate stereo "
+                  "--out` writes it)");
+  }
   const calibration::StereoCalibrationFile calib = calibration::LoadStereoCalibration(calibration);
   if (!std::filesystem::exists(directory / calibration::kCaptureManifestName)) {
     ThrowBadInput("--images: '" + directory.string() + "' has no " +
@@ -372,14 +430,17 @@ int RunDetectImages(const ParsedArgs& args, CommandContext& context) {
   }
   std::vector<int> ids;
   if (const auto text = args.Value("ids")) ids = markers::ParseIdList(*text);
-  Detectors detectors(TypesArg(args), MarkerSizeArg(args), ids);
+  Detectors detectors(TypesArg(args), SizesArg(args), ids);
   const std::filesystem::path directory = args.Required("images");
   const bool json = args.Has("json");
   Json root;
   root["directory"] = directory.string();
   root["types"] = Json::array();
-  for (const auto t : detectors.types()) root["types"].push_back(markers::MarkerTypeName(t));
-  root["size_mm"] = MarkerSizeArg(args);
+  root["size_mm"] = Json::object();
+  for (const auto t : detectors.types()) {
+    root["types"].push_back(markers::MarkerTypeName(t));
+    root["size_mm"][std::string(markers::MarkerTypeName(t))] = detectors.SizeMm(t);
+  }
   if (const auto calibration = args.Value("calibration")) {
     return RunStereo(directory, *calibration, detectors, json, root, context);
   }
