@@ -77,6 +77,15 @@ grep -q "no marker (aruco) found in any of the 4 images" "$tmp/none.err" || {
   echo "FAIL: no-marker message: $(cat "$tmp/none.err")" >&2; fail=1; }
 grep -q "id 42 is not among the requested ids" "$tmp/none.json" || {
   echo "FAIL: the rejected id 42 is not named" >&2; fail=1; }
+# Without --type, --ids leaves out the types that do not have those ids, and says so.
+"$cli" markers detect --images "$cap" --ids 2,17,42 --size-mm 50 --json >"$tmp/ids.json" \
+  2>"$tmp/ids.err"
+got=$?
+[[ $got -eq 0 ]] || { echo "FAIL: --ids 2,17,42 exited $got: $(cat "$tmp/ids.err")" >&2; fail=1; }
+grep -q "not searching for fpm: ids: must be in \[5, 43\] for fpm, got 2" "$tmp/ids.err" || {
+  echo "FAIL: --ids 2,17,42 does not say why fpm is left out: $(cat "$tmp/ids.err")" >&2; fail=1; }
+grep -q '"fpm"' "$tmp/ids.json" && { echo "FAIL: --ids 2,17,42 still searched for fpm" >&2; fail=1; }
+grep -q '"aruco"' "$tmp/ids.json" || { echo "FAIL: --ids 2,17,42 left out aruco" >&2; fail=1; }
 
 expect_bad() {
   local pattern="$1"; shift
@@ -101,6 +110,8 @@ expect_bad "--type: unknown marker type 'apriltags' (one of artm-m, artm-b, qrcm
 expect_bad "markers detect: ids: must be in \[0, 586\] for apriltag" \
   markers detect --images "$cap" --type apriltag --ids 600
 expect_bad "size-mm: must be a number > 0" markers detect --images "$cap" --size-mm -5
+expect_bad "ids: must be in \[0, 99999\] for qrcm, got 100000" \
+  markers detect --images "$cap" --ids 100000
 expect_bad "has no capture.json; with --calibration the directory must be a capture directory" \
   markers detect --images "$tmp/broken" --calibration "$tmp/rig.json"
 expect_bad "--calibration: file '$tmp/missing.json' does not exist" \

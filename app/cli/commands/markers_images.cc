@@ -117,6 +117,30 @@ MarkerSizes SizesArg(const ParsedArgs& args) {
   return sizes;
 }
 
+// Without --type, --ids keeps the types that have all those ids ("--ids 1-3" cannot be FPM,
+// whose ids start at 5); the others are left out with a note. None left is bad input.
+std::vector<markers::MarkerType> TypesWithIds(const std::vector<markers::MarkerType>& types,
+                                              const std::vector<int>& ids,
+                                              CommandContext& context) {
+  std::vector<markers::MarkerType> kept;
+  std::vector<std::string> problems;
+  for (const markers::MarkerType type : types) {
+    markers::DetectorRequest request;
+    request.type = type;
+    request.ids = ids;
+    const std::vector<std::string> why = request.Validate();
+    if (why.empty()) {
+      kept.push_back(type);
+      continue;
+    }
+    context.err << "not searching for " << markers::MarkerTypeName(type) << ": " << why.front()
+                << "\n";
+    problems.push_back(why.front());
+  }
+  if (kept.empty()) ThrowIfProblems("markers detect", problems);
+  return kept;
+}
+
 bool IsImageFile(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -430,7 +454,9 @@ int RunDetectImages(const ParsedArgs& args, CommandContext& context) {
   }
   std::vector<int> ids;
   if (const auto text = args.Value("ids")) ids = markers::ParseIdList(*text);
-  Detectors detectors(TypesArg(args), SizesArg(args), ids);
+  std::vector<markers::MarkerType> types = TypesArg(args);
+  if (!args.Has("type") && !ids.empty()) types = TypesWithIds(types, ids, context);
+  Detectors detectors(types, SizesArg(args), ids);
   const std::filesystem::path directory = args.Required("images");
   const bool json = args.Has("json");
   Json root;
