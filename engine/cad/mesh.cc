@@ -271,8 +271,10 @@ double Mesh::Volume() const {
   return volume;
 }
 
-Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
+Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit,
+              std::int64_t max_triangles) {
   Require(metres_per_unit > 0.0, "metres_per_unit must be > 0");
+  Require(max_triangles > 0, "max_triangles must be > 0");
   if (!std::filesystem::is_regular_file(path)) {
     throw EnvironmentError(EnvironmentKind::kFileSystem,
                            "mesh file '" + path.string() + "' does not exist or is not a file");
@@ -282,8 +284,16 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
       importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                            aiProcess_PreTransformVertices | aiProcess_DropNormals);
   if (scene == nullptr) {
-    throw EnvironmentError(EnvironmentKind::kFileSystem, "cannot read mesh '" + path.string() +
-                                                             "': " + importer.GetErrorString());
+    // The file is there (checked above): what assimp cannot parse is the file's content.
+    ThrowBadInput("cannot read mesh file '" + path.string() + "': " + importer.GetErrorString() +
+                  "; expected a triangle mesh (STL, OBJ or PLY) exported from the CAD program");
+  }
+  std::int64_t faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += scene->mMeshes[m]->mNumFaces;
+  if (faces > max_triangles) {
+    ThrowBadInput("mesh file '" + path.string() + "' has " + std::to_string(faces) +
+                  " faces, more than the limit of " + std::to_string(max_triangles) +
+                  " triangles; decimate the mesh (or export it with a coarser tolerance)");
   }
   std::vector<Eigen::Vector3d> vertices;
   std::vector<Triangle> triangles;
@@ -292,6 +302,10 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
     const auto base = static_cast<std::uint32_t>(vertices.size());
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        ThrowBadInput("mesh file '" + path.string() +
+                      "' has a vertex with a coordinate that is not a finite number");
+      }
       vertices.emplace_back(p.x * metres_per_unit, p.y * metres_per_unit, p.z * metres_per_unit);
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
@@ -302,7 +316,8 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit) {
     }
   }
   if (triangles.empty()) {
-    ThrowInvalidArgument("mesh file '" + path.string() + "' contains no triangles");
+    ThrowBadInput("mesh file '" + path.string() +
+                  "' contains no triangles; expected the part's surface as a triangle mesh");
   }
   return Mesh(std::move(vertices), std::move(triangles));
 }

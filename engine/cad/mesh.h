@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,9 +80,12 @@ class Mesh {
 
 // Loads a triangle mesh through assimp (STL, OBJ, PLY, ...). File units are converted to metres
 // with metres_per_unit (CAD files are usually in mm: 0.001). Throws EnvironmentError
-// (kFileSystem) when the file cannot be read and std::invalid_argument when it holds no
-// triangles.
-Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit = 0.001);
+// (kFileSystem) when the file does not exist, and BadInput (a std::invalid_argument) when assimp
+// cannot parse it, it holds no triangles, a coordinate is not finite or it has more than
+// max_triangles triangles (checked before the mesh is built). cad_model.h's ImportCadModel adds
+// the checks a CAD part needs (closed, manifold, plausible size).
+Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit = 0.001,
+              std::int64_t max_triangles = std::numeric_limits<std::int64_t>::max());
 
 // Wavefront OBJ text of a mesh (vertices scaled by 1 / metres_per_unit), deterministic so that
 // generated resource files can be compared byte for byte.
