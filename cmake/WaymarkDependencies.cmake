@@ -9,6 +9,9 @@ find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(assimp 5.2 REQUIRED)  # CAD meshes (STL/OBJ/PLY) for the simulator and detection
+# STEP import (engine/cad/step_import.cc, linked privately, modelling and data-exchange toolkits
+# only: the visualisation ones bring X11/OpenGL). Debian 12: 7.6, libocct-*-dev.
+find_package(OpenCASCADE REQUIRED CONFIG)  # its version file accepts only exact versions
 
 # Only the OpenCV modules DESIGN.md allows. highgui, ccalib and cvv pull Qt5 into the process
 # on Debian 12 and crash a Qt6 application: they are never linked.

@@ -2,10 +2,9 @@
 # engine/cad: CAD meshes (loading through assimp, ray hits, the demo part) and CAD models (STEP
 # through Open CASCADE, checks, fingerprint, circular holes), shared by the simulator, object
 # detection and the GUI.
-# Open CASCADE (Debian 12: libocct-*-dev, 7.6) stays private: only step_import.cc includes it.
-# Only the modelling and data-exchange toolkits are linked, none of the visualisation ones
-# (TKService/TKOpenGl bring X11 and OpenGL).
-find_package(OpenCASCADE REQUIRED CONFIG)
+# Open CASCADE (found in cmake/WaymarkDependencies.cmake) stays private: only step_import.cc
+# includes it. Only modelling and data-exchange toolkits are linked, none of the visualisation
+# ones (TKService/TKOpenGl bring X11 and OpenGL).
 waymark_add_module(NAME cad
   SOURCES mesh.cc cad_model.cc step_import.cc
   PUBLIC_DEPS waymark::geometry

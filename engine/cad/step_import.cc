@@ -77,6 +77,10 @@ StepTriangles ReadStepTriangles(const std::filesystem::path& path, double chorda
   SilenceOcctMessagesOnce();
   const std::string file = "STEP file '" + path.string() + "'";
   StepTriangles out;
+  // The STEP reader keeps its unit factors in process-wide statics (StepData_GlobalFactors,
+  // Interface_Static): one import at a time.
+  static std::mutex mutex;
+  const std::lock_guard<std::mutex> lock(mutex);
   try {
     STEPControl_Reader reader;
     const IFSelect_ReturnStatus status = reader.ReadFile(path.string().c_str());

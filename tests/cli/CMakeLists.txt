@@ -95,3 +95,15 @@ add_test(NAME cli.calibrate_handeye_contract
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_handeye_contract.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIMEOUT 600)
+# `waymark-cli cad info` on the demo part (OBJ) and on STEP parts written by OCCT in mm and in
+# metres (cad_step_writer): extent, holes, feature hole, JSON; bad input exits 2.
+add_executable(cad_step_writer cad_step_writer.cc ${PROJECT_SOURCE_DIR}/engine/cad/step_test_util.cc)
+target_include_directories(cad_step_writer PRIVATE ${PROJECT_SOURCE_DIR})
+target_include_directories(cad_step_writer SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
+target_link_libraries(cad_step_writer PRIVATE Eigen3::Eigen TKSTEP TKXSBase TKPrim TKBO TKFillet
+                      TKTopAlgo TKBRep TKG3d TKMath TKernel)
+waymark_set_warnings(cad_step_writer)
+add_test(NAME cli.cad_info
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cad_info.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:cad_step_writer> ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
+set_tests_properties(cli.cad_info PROPERTIES LABELS "cli")
