@@ -459,12 +459,20 @@ TEST_F(CadModelTest, AnEmptyFileIsBadInput) {
 }
 
 TEST_F(CadModelTest, AFileWithoutTrianglesIsBadInput) {
-  const auto path = WriteText("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
-  const std::string message = BadInputMessage([&] { ImportCadModel(path); });
-  EXPECT_NE(message.find(path.string()), std::string::npos) << message;
-  EXPECT_TRUE(message.find("contains no triangles") != std::string::npos ||
-              message.find("cannot read mesh file") != std::string::npos)
-      << message;
+  // Points only, a line only, an empty STL solid, a PLY with no faces.
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n";
+  for (const auto& path :
+       {WriteText("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"),
+        WriteText("line.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\n"),
+        WriteText("empty_solid.stl", "solid x\nendsolid x\n"), WriteText("points.ply", ply)}) {
+    const std::string message = BadInputMessage([&] { ImportCadModel(path); });
+    EXPECT_NE(message.find("mesh file '" + path.string() + "' contains no triangles"),
+              std::string::npos)
+        << message;
+  }
 }
 
 TEST_F(CadModelTest, AGarbageMeshFileIsBadInput) {

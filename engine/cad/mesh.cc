@@ -283,7 +283,15 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit,
   const aiScene* scene =
       importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                            aiProcess_PreTransformVertices | aiProcess_DropNormals);
+  const std::string no_triangles = "mesh file '" + path.string() +
+                                   "' contains no triangles; expected the part's surface as a "
+                                   "triangle mesh";
   if (scene == nullptr) {
+    // assimp's post-processing refuses a file without faces with this text (points only, an
+    // empty STL solid): the person needs to hear that there are no triangles.
+    if (std::string(importer.GetErrorString()).find("No output meshes") != std::string::npos) {
+      ThrowBadInput(no_triangles);
+    }
     // The file is there (checked above): what assimp cannot parse is the file's content.
     ThrowBadInput("cannot read mesh file '" + path.string() + "': " + importer.GetErrorString() +
                   "; expected a triangle mesh (STL, OBJ or PLY) exported from the CAD program");
@@ -315,10 +323,7 @@ Mesh LoadMesh(const std::filesystem::path& path, double metres_per_unit,
           {base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
     }
   }
-  if (triangles.empty()) {
-    ThrowBadInput("mesh file '" + path.string() +
-                  "' contains no triangles; expected the part's surface as a triangle mesh");
-  }
+  if (triangles.empty()) ThrowBadInput(no_triangles);
   return Mesh(std::move(vertices), std::move(triangles));
 }
 

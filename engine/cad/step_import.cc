@@ -85,8 +85,10 @@ StepTriangles ReadStepTriangles(const std::filesystem::path& path, double chorda
     STEPControl_Reader reader;
     const IFSelect_ReturnStatus status = reader.ReadFile(path.string().c_str());
     if (status != IFSelect_RetDone) {
-      ThrowBadInput(file + " cannot be read as STEP (ISO 10303-21): Open CASCADE reports status " +
-                    std::to_string(static_cast<int>(status)) +
+      const char* names[] = {"void", "done", "error", "fail", "stop"};
+      const int code = static_cast<int>(status);
+      ThrowBadInput(file + " cannot be read as STEP (ISO 10303-21): Open CASCADE's reader " +
+                    "reports '" + (code >= 0 && code <= 4 ? names[code] : "unknown") + "'" +
                     "; expected a STEP AP203/AP214/AP242 file exported from the CAD program");
     }
     // Transfer in millimetres (OCCT's default, set here so that nothing global changes it; the
