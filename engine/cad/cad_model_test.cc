@@ -112,6 +112,22 @@ TEST_F(CadModelTest, StepBlockWithChamferedHoleHasItsExtentVolumeAndHoles) {
   const MeshCheck check = CheckMesh(model.mesh);
   EXPECT_TRUE(check.problems.empty()) << check.problems.front();
   EXPECT_EQ(check.boundary_edges, 0);
+  // The hole's wall is a reversed face in the B-rep (the cut's cylinder): its triangles must
+  // still face the axis (outwards from the material).
+  int wall_triangles = 0;
+  for (const Triangle& t : model.mesh.triangles()) {
+    const auto& v = model.mesh.vertices();
+    if (std::abs(MmFromM(Rho(v[t.a])) - 3.5) > 1e-6 ||
+        std::abs(MmFromM(Rho(v[t.b])) - 3.5) > 1e-6 ||
+        std::abs(MmFromM(Rho(v[t.c])) - 3.5) > 1e-6) {
+      continue;
+    }
+    ++wall_triangles;
+    const Eigen::Vector3d n = (v[t.b] - v[t.a]).cross(v[t.c] - v[t.a]);
+    const Eigen::Vector3d centroid = (v[t.a] + v[t.b] + v[t.c]) / 3.0;
+    EXPECT_LT(n.dot(Eigen::Vector3d(centroid.x(), centroid.y(), 0.0)), 0.0);
+  }
+  EXPECT_GT(wall_triangles, 72);
   // The rims: chamfer outer (Ø9, z = 0), chamfer inner (Ø7, z = -1), bottom exit (Ø7, z = -20).
   ASSERT_EQ(model.holes.size(), 3U);
   EXPECT_NEAR(MmFromM(model.holes[0].radius_m), 4.5, 1e-6);
@@ -254,6 +270,24 @@ TEST(DemoCadModelTest, TheChamferRimIsTheFeatureHoleAtTheOrigin) {
   EXPECT_GT(inner->axis.z(), 1.0 - 1e-12);
   ASSERT_NE(HoleAt(model, 3.5, -20.0), nullptr);
   EXPECT_FALSE(rim.confirmed);
+}
+
+TEST(DemoCadModelTest, CoarseAndFineHolePolygonsGiveTheSameHoles) {
+  // 16 segments (22.5° between wall facets, below the 30° feature angle) up to 2048.
+  for (const int segments : {16, 2048}) {
+    DemoPartOptions o = DemoCadPartOptions();
+    o.hole_segments = segments;
+    const auto start = std::chrono::steady_clock::now();
+    const CadModel model = ModelFromMesh(MakeDemoPart(o), "demo");
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cout << "[ timing ] ModelFromMesh, " << model.mesh.triangles().size()
+              << " triangles: " << seconds << " s\n";
+    ASSERT_EQ(model.holes.size(), 3U) << segments;
+    ASSERT_EQ(model.feature_hole, 0) << segments;
+    EXPECT_NEAR(MmFromM(model.holes[0].radius_m), 4.5, 1e-9) << segments;
+    EXPECT_LT(MmFromM(model.holes[0].centre_m.norm()), 1e-9) << segments;
+  }
 }
 
 TEST(DemoCadModelTest, TheRealPartsRoundedEdgesDoNotHideTheHole) {
