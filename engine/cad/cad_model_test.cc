@@ -476,9 +476,10 @@ TEST(MeshFingerprintTest, SameMeshSameDigestAnyChangeAnother) {
   v = a.vertices();
   v[0].x() = -0.0;
   EXPECT_EQ(MeshFingerprint(Mesh(v, a.triangles())), digest);
-  // A fixed value: the digest must not change between builds (shape-model caches use it).
+  // A fixed value (FNV-1a 64 computed independently): the digest must not change between
+  // builds or platforms, shape-model caches are keyed by it.
   EXPECT_EQ(MeshFingerprint(Mesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}})),
-            MeshFingerprint(Mesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}})));
+            "e194bc34165e5df2");
 }
 
 // ---- Bad input: each case with its message ---------------------------------------------------
