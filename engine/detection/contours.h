@@ -9,6 +9,8 @@
 // camera_model.h (raw image, distortion applied).
 
 #include <Eigen/Core>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/cad/mesh.h"
@@ -18,9 +20,9 @@
 namespace waymark::detection {
 
 struct ContourOptions {
-  double feature_angle_deg = 30.0;  // an edge is a feature edge above this dihedral angle
-  double sample_step_px = 1.0;      // spacing of projected samples along an edge, px
-  bool remove_hidden = true;        // drop samples occluded by the mesh itself
+  double feature_angle_deg = 30.0;    // an edge is a feature edge above this dihedral angle
+  double sample_step_px = 1.0;        // spacing of projected samples along an edge, px
+  bool remove_hidden = true;          // drop samples occluded by the mesh itself
   double occlusion_epsilon_m = 1e-5;  // ray start offset for the visibility test
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -46,6 +48,9 @@ struct ContourSample {
 // is then cheap enough for every refinement iteration.
 class ContourProjector {
  public:
+  // Throws BadInput when the options are invalid (every problem listed) and
+  // std::invalid_argument when the mesh has no triangles. Vertices are welded by position first
+  // (meshes from STL files are unwelded), so mesh() is the welded copy.
   explicit ContourProjector(const cad::Mesh& mesh, const ContourOptions& options = {});
 
   // Visible contours as polylines (for overlays).
@@ -61,13 +66,21 @@ class ContourProjector {
 
  private:
   struct Edge {
-    int a = 0, b = 0;          // vertex indices
+    int a = 0, b = 0;           // vertex indices
     int left = -1, right = -1;  // adjacent triangles (right -1: boundary)
-    bool feature = false;      // dihedral angle above the threshold (or boundary)
+    bool feature = false;       // dihedral angle above the threshold (or boundary)
   };
+  // Contour edges at a pose (camera centre in OCS): silhouette or feature, both faces not
+  // turned away.
+  std::vector<std::pair<int, ContourKind>> ContourEdges(
+      const Eigen::Vector3d& centre_in_object) const;
+  // Whether the ray from p (OCS) towards the camera centre is free of the mesh.
+  bool Visible(const Eigen::Vector3d& p_object, const Eigen::Vector3d& centre_in_object) const;
+
   cad::Mesh mesh_;  // own copy (with its BVH for the visibility rays)
   ContourOptions options_;
   std::vector<Edge> edges_;
+  std::vector<Eigen::Vector3d> normals_;  // per triangle of mesh_ (zero when degenerate)
 };
 
 }  // namespace waymark::detection
