@@ -61,20 +61,20 @@ struct ShapeView {
   Pose camera_from_object;  // reference point on the optical axis, roll 0
   double longitude_deg = 0.0, latitude_deg = 0.0, distance_m = 0.0;
   std::vector<std::vector<ModelPoint>> levels;  // points per pyramid level (empty: unused)
-  int hierarchy_level = 0;     // 0: leaf views; higher: merged views searched first
-  int parent = -1;             // view one hierarchy level up; -1 for roots
-  std::vector<int> children;   // views one hierarchy level down
+  int hierarchy_level = 0;    // 0: leaf views; higher: merged views searched first
+  int parent = -1;            // view one hierarchy level up; -1 for roots
+  std::vector<int> children;  // views one hierarchy level down
 };
 
 struct ShapeModel {
-  std::string key;               // ShapeModelKey of what it was built from
-  std::string cad_fingerprint;   // cad::MeshFingerprint of the model mesh
-  CameraModel camera;            // the model camera (intrinsics; distortion ignored)
+  std::string key;              // ShapeModelKey of what it was built from
+  std::string cad_fingerprint;  // cad::MeshFingerprint of the model mesh
+  CameraModel camera;           // the model camera (intrinsics; distortion ignored)
   ShapeModelOptions options;
   Eigen::Vector3d reference_object_m = Eigen::Vector3d::Zero();  // the views' look-at point, OCS
   std::vector<ShapeView> views;
-  std::vector<int> roots;        // views at the top hierarchy level
-  double build_seconds = 0.0;    // how long CreateShapeModel took
+  std::vector<int> roots;      // views at the top hierarchy level
+  double build_seconds = 0.0;  // how long CreateShapeModel took
 
   std::size_t PointCount() const;
 };
