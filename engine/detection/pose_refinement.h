@@ -32,6 +32,7 @@ struct RefineOptions {
   int max_iterations = 10;          // correspondence re-searches (each an LM solve)
   double sample_step_px = 2.0;      // contour sample spacing
   double converged_px = 0.01;       // stop when the largest sample moves less than this
+  double min_support = 0.5;         // converged only when this fraction of samples has an edge
   EdgeOptions edges;                // edge extraction of the images
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -46,6 +47,8 @@ struct RefinedPose {
   int supported = 0;          // of them with a supporting image edge
   Matrix6d covariance = Matrix6d::Zero();  // of [rx ry rz tx ty tz] (rad, m), left-multiplied
   int iterations = 0;
+  // The iteration settled (largest sample move below converged_px) with enough support
+  // (edge_support >= min_support, at least 12 supported samples): the pose is usable.
   bool converged = false;
   // Stereo: the same per image (left, right); mono: only left filled.
   double residual_left_px = 0.0, residual_right_px = 0.0;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdlib>
 
 #include "engine/cad/mesh.h"
 #include "engine/camera/camera_model.h"
@@ -30,6 +31,8 @@ struct TestSceneOptions {
   double tilt_deg = -1.0;
   double distance_m = 0.47;
   std::uint64_t seed = 7;
+  int edge_samples_per_axis = 6;  // renderer scanlines per edge pixel (the scenario's 6 leaves
+                                  // up to 1/12 px coverage error on near-axis edges)
 };
 
 struct TestScene {
@@ -63,6 +66,9 @@ inline TestScene MakeTestScene(const TestSceneOptions& o = {}) {
   s.seed = o.seed;
   s.noise.enabled = o.noise;
   s.render.defocus = o.defocus;
+  s.render.edge_samples_per_axis = o.edge_samples_per_axis;
+  if (std::getenv("COARSE1")) s.render.coarse_step_px = 1;
+  if (std::getenv("NOSHADOW")) s.render.shadows = false;
   if (!o.patterns) s.workstation.patterns.clear();
   if (o.draw_cad) s.workstation.parts[0].real_model = "builtin:demo_cad";
   const Pose world_from_object = s.workstation.parts[0].world_from_object;
