@@ -46,10 +46,9 @@ std::vector<std::string> RefineOptions::Validate() const {
 
 namespace {
 
-constexpr int kMinSupported = 12;      // 6 parameters, twice over
-constexpr double kInlierHubers = 3.0;  // |residual| below this many Huber scales is an inlier
-constexpr int kRimSamples = 720;       // projected points of the hole's rim circle
-constexpr double kGateSigmas = 3.0;    // outlier gate in robust standard deviations
+constexpr int kMinSupported = 12;    // 6 parameters, twice over
+constexpr int kRimSamples = 720;     // projected points of the hole's rim circle
+constexpr double kGateSigmas = 3.0;  // outlier gate in robust standard deviations
 
 // One camera of the refinement: its model, its edges, where it sits relative to the left camera.
 struct View {
@@ -350,12 +349,12 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
     }
   }
 
-  // Evidence at the final pose: correspondences found afresh, the inlier residuals, and the
+  // Evidence at the final pose: correspondences found afresh and gated as in the iterations
+  // (the inliers), their RMS distance, and the
   // covariance sigma^2 (J^T J)^-1 of δ (Gauss–Newton at the optimum, residual variance from the
   // inliers; neighbouring samples share image pixels, so it is a lower bound).
-  const auto final_correspondences =
-      FindCorrespondences(projector, views, pose, hole, options, &counts);
-  const double inlier_px = std::min(kInlierHubers * options.huber_px, options.search_distance_px);
+  const auto final_correspondences = GateOutliers(
+      views, pose, FindCorrespondences(projector, views, pose, hole, options, &counts), options);
   Matrix6d jtj = Matrix6d::Zero();
   double sum_r2 = 0.0;
   int inliers = 0;
@@ -364,7 +363,7 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
   for (const Correspondence& c : final_correspondences) {
     Eigen::Matrix<double, 1, 6> j;
     const double r = ResidualAndJacobian(views[c.view], pose, c, &j);
-    if (!std::isfinite(r) || std::abs(r) > inlier_px) continue;
+    if (!std::isfinite(r)) continue;
     jtj += j.transpose() * j;
     sum_r2 += r * r;
     ++inliers;

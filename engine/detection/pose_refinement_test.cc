@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 
 #include "engine/core/errors.h"
 #include "engine/detection/refinement_test_scene.h"
@@ -71,39 +70,71 @@ TEST(RefineOptions, BadOptionsAreRefusedWithEveryProblem) {
                std::invalid_argument);
 }
 
-TEST(RefinePose, ConvergesFromAPerturbedPoseToTheTruePose) {
-  // The CAD model drawn with sensor noise, 640 x 512 (f = 625 px). Start 1 mm and 1° off.
+// Standard deviations the covariance predicts for the errors ErrorOf measures: rotation angle,
+// object-frame translation, and the depth of the object origin in the camera.
+struct PredictedSigma {
+  double rotation_deg, translation_mm, depth_mm;
+};
+PredictedSigma Predicted(const RefinedPose& r) {
+  const Eigen::Vector3d t = r.camera_from_object.translation();
+  Eigen::Matrix3d skew;
+  skew << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
+  Eigen::Matrix<double, 3, 6> j_camera;  // origin shift in the camera: δr × t + δt
+  j_camera << -skew, Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d c = j_camera * r.covariance * j_camera.transpose();
+  return {std::sqrt(r.covariance.topLeftCorner<3, 3>().trace()) * 180.0 / M_PI,
+          std::sqrt(c.trace()) * 1e3, std::sqrt(c(2, 2)) * 1e3};
+}
+
+// 1280 x 1024 (f = 1250 px), the CAD model drawn with sensor noise, no cast shadows (see
+// TestSceneOptions::shadows). At 640 x 512 the hole's rims (1 mm apart) merge into one blurred
+// ring and mono tilt is too weakly observed to test convergence to the truth.
+TestSceneOptions ExactScene() {
   TestSceneOptions o;
+  o.width_px = 1280;
+  o.height_px = 1024;
   o.noise = true;
-  const TestScene scene = MakeTestScene(o);
+  return o;
+}
+
+TEST(RefinePose, ConvergesFromAPerturbedPoseToTheTruePose) {
+  const TestScene scene = MakeTestScene(ExactScene());
   const ContourProjector projector(DemoCad());
   const EdgeImage edges(scene.left);
+  const RefinedPose from_truth =
+      RefinePose(projector, scene.left_camera, edges, scene.left_from_object);
   for (int variant = 0; variant < 3; ++variant) {
     const Pose start = Perturbed(scene.left_from_object, 1.0, 1.0, variant);
     const RefinedPose r = RefinePose(projector, scene.left_camera, edges, start);
     const PoseError e = ErrorOf(r.camera_from_object, scene.left_from_object);
-    const Eigen::Vector<double, 6> sigma = r.covariance.diagonal().cwiseSqrt();
+    const PredictedSigma sigma = Predicted(r);
+    const PoseDifference spread = Difference(r.camera_from_object, from_truth.camera_from_object);
     std::printf(
-        "[ measured ] mono 640x512 variant %d: %d it, converged %d, support %.3f (%d/%d), "
-        "residual %.3f px, error %.4f mm %.4f deg (depth %.4f mm); sigma t %.4f %.4f %.4f mm, "
-        "r %.4f deg\n",
+        "[ measured ] mono 1280x1024 start 1 mm 1 deg (variant %d): %d it, converged %d, "
+        "support %.3f (%d/%d), residual %.3f px, error %.4f mm %.4f deg (depth %.4f mm); "
+        "predicted sigma %.4f mm %.4f deg; from the truth-start optimum %.5f mm\n",
         variant, r.iterations, r.converged, r.edge_support, r.supported, r.samples, r.residual_px,
-        e.translation_mm, e.rotation_deg, e.depth_mm, sigma[3] * 1e3, sigma[4] * 1e3,
-        sigma[5] * 1e3, sigma.head<3>().norm() * 180.0 / M_PI);
+        e.translation_mm, e.rotation_deg, e.depth_mm, sigma.translation_mm, sigma.rotation_deg,
+        spread.translation_m * 1e3);
     EXPECT_TRUE(r.converged);
-    EXPECT_GT(r.edge_support, 0.8);
+    EXPECT_GT(r.edge_support, 0.9);
     EXPECT_LT(r.residual_px, 0.5);
     EXPECT_EQ(r.residual_left_px, r.residual_px);
+    EXPECT_EQ(r.support_left, r.edge_support);
     EXPECT_EQ(r.support_right, 0.0);
-    EXPECT_LT(e.translation_mm, 0.2);
-    EXPECT_LT(e.rotation_deg, 0.1);
+    // Converged: the same optimum as when starting at the truth (re-found correspondences may
+    // differ by a sample or two).
+    EXPECT_LT(spread.translation_m * 1e3, 0.01);
+    EXPECT_LT(spread.rotation_rad * 180.0 / M_PI, 0.01);
+    // At the truth within the noise: 4 predicted sigmas. The covariance ignores that
+    // neighbouring samples share pixels (about 2 samples per smoothing width), hence x sqrt(2).
+    EXPECT_LT(e.translation_mm, 4.0 * std::sqrt(2.0) * sigma.translation_mm);
+    EXPECT_LT(e.rotation_deg, 4.0 * std::sqrt(2.0) * sigma.rotation_deg);
   }
 }
 
 TEST(RefinePoseStereo, BeatsMonoInDepth) {
-  TestSceneOptions o;
-  o.noise = true;
-  const TestScene scene = MakeTestScene(o);
+  const TestScene scene = MakeTestScene(ExactScene());
   const ContourProjector projector(DemoCad());
   const EdgeImage left(scene.left);
   const EdgeImage right(scene.right);
@@ -114,20 +145,120 @@ TEST(RefinePoseStereo, BeatsMonoInDepth) {
     const RefinedPose stereo = RefinePoseStereo(projector, scene.rig, left, right, start);
     const PoseError em = ErrorOf(mono.camera_from_object, scene.left_from_object);
     const PoseError es = ErrorOf(stereo.camera_from_object, scene.left_from_object);
+    const PredictedSigma sm = Predicted(mono);
+    const PredictedSigma ss = Predicted(stereo);
     std::printf(
-        "[ measured ] variant %d: mono depth %.4f mm (sigma %.4f), stereo depth %.4f mm (sigma "
-        "%.4f), stereo %.4f mm %.4f deg, support L %.3f R %.3f, residual L %.3f R %.3f px\n",
-        variant, em.depth_mm, std::sqrt(mono.covariance(5, 5)) * 1e3, es.depth_mm,
-        std::sqrt(stereo.covariance(5, 5)) * 1e3, es.translation_mm, es.rotation_deg,
-        stereo.support_left, stereo.support_right, stereo.residual_left_px,
-        stereo.residual_right_px);
+        "[ measured ] variant %d: mono depth error %.4f mm (sigma %.4f), stereo depth error "
+        "%.4f mm (sigma %.4f); stereo error %.4f mm %.4f deg, %d it, support L %.3f R %.3f, "
+        "residual L %.3f R %.3f px\n",
+        variant, em.depth_mm, sm.depth_mm, es.depth_mm, ss.depth_mm, es.translation_mm,
+        es.rotation_deg, stereo.iterations, stereo.support_left, stereo.support_right,
+        stereo.residual_left_px, stereo.residual_right_px);
     EXPECT_TRUE(stereo.converged);
-    EXPECT_GT(stereo.support_right, 0.8);
-    EXPECT_LT(stereo.covariance(5, 5), mono.covariance(5, 5));
+    EXPECT_GT(stereo.support_left, 0.9);
+    EXPECT_GT(stereo.support_right, 0.9);
+    EXPECT_EQ(stereo.samples, static_cast<int>(std::lround(stereo.supported /
+                                                           std::max(stereo.edge_support, 1e-9))));
+    EXPECT_LT(ss.depth_mm, 0.7 * sm.depth_mm);  // the baseline adds depth information
+    EXPECT_LT(es.translation_mm, 4.0 * std::sqrt(2.0) * ss.translation_mm);
+    EXPECT_LT(es.rotation_deg, 4.0 * std::sqrt(2.0) * ss.rotation_deg);
     mono_depth += em.depth_mm;
     stereo_depth += es.depth_mm;
   }
   EXPECT_LT(stereo_depth, mono_depth);
+}
+
+TEST(RefinePoseStereo, HoleRimTermKeepsThePose) {
+  const TestScene scene = MakeTestScene(ExactScene());
+  const ContourProjector projector(DemoCad());
+  const EdgeImage left(scene.left);
+  const EdgeImage right(scene.right);
+  // The rim seen sharply is the chamfer's lower edge: Ø 7 mm, 1 mm below the top face. Its
+  // image points stand in for the fitted ellipse's edge points: edge points within 1 px of the
+  // projected circle.
+  HoleObservation hole;
+  hole.centre_object_m = Eigen::Vector3d(0.0, 0.0, -0.001);
+  hole.radius_m = 0.0035;
+  const auto rim_points = [&](const EdgeImage& edges, const CameraModel& camera,
+                              const Pose& camera_from_object) {
+    std::vector<Eigen::Vector2d> rim;
+    std::vector<Eigen::Vector2d> circle;
+    for (int i = 0; i < 360; ++i) {
+      const double a = i * M_PI / 180.0;
+      circle.push_back(*camera.Project(
+          camera_from_object *
+          (hole.centre_object_m + hole.radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0))));
+    }
+    for (const EdgePoint& p : edges.points()) {
+      double nearest = 1e9;
+      for (const auto& c : circle) nearest = std::min(nearest, (c - p.pixel).norm());
+      if (nearest < 1.0) rim.push_back(p.pixel);
+    }
+    return rim;
+  };
+  hole.rim_left_px = rim_points(left, scene.left_camera, scene.left_from_object);
+  hole.rim_right_px =
+      rim_points(right, scene.right_camera, scene.rig.right_from_left() * scene.left_from_object);
+  ASSERT_GT(hole.rim_left_px.size(), 25u);
+  ASSERT_GT(hole.rim_right_px.size(), 25u);
+  const Pose start = Perturbed(scene.left_from_object, 1.0, 1.0, 0);
+  const RefinedPose with_hole = RefinePoseStereo(projector, scene.rig, left, right, start, hole);
+  const RefinedPose without = RefinePoseStereo(projector, scene.rig, left, right, start);
+  const PoseError e = ErrorOf(with_hole.camera_from_object, scene.left_from_object);
+  const PoseError e0 = ErrorOf(without.camera_from_object, scene.left_from_object);
+  const PredictedSigma sigma = Predicted(with_hole);
+  std::printf(
+      "[ measured ] stereo + hole rim (%zu + %zu points): error %.4f mm %.4f deg (without "
+      "%.4f mm %.4f deg), predicted sigma %.4f mm %.4f deg\n",
+      hole.rim_left_px.size(), hole.rim_right_px.size(), e.translation_mm, e.rotation_deg,
+      e0.translation_mm, e0.rotation_deg, sigma.translation_mm, sigma.rotation_deg);
+  EXPECT_TRUE(with_hole.converged);
+  EXPECT_LT(e.translation_mm, 4.0 * std::sqrt(2.0) * sigma.translation_mm);
+  EXPECT_LT(e.rotation_deg, 4.0 * std::sqrt(2.0) * sigma.rotation_deg);
+  // The rim points take part: the optimum moves.
+  EXPECT_GT(Difference(with_hole.camera_from_object, without.camera_from_object).translation_m,
+            1e-7);
+  // A rim of the wrong size (the top edge, 1 mm = 2.8 px larger): its points are outside the
+  // outlier gate, so the result is the contour-only one.
+  HoleObservation wrong = hole;
+  wrong.radius_m = 0.0045;
+  wrong.centre_object_m.z() = 0.0;
+  const RefinedPose gated = RefinePoseStereo(projector, scene.rig, left, right, start, wrong);
+  EXPECT_LT(Difference(gated.camera_from_object, without.camera_from_object).translation_m, 1e-6);
+}
+
+// Open: the "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
+// defocus and noise, the algorithm given the CAD model. The pose should stay within the model
+// mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°); measured at 1280 x 1024 from a 1 mm / 1° start:
+// mono 2.3 mm 0.72°, stereo 1.4 mm 1.0° (without shadows and blur: stereo 1.35 mm 1.5°). The
+// rounded edges' soft shading has no counterpart in the sharp CAD contours; this needs either
+// the contour model to skip feature edges the real part rounds, or a weaker weight for
+// feature (non-silhouette) edges. Kept disabled rather than loosened.
+TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
+  TestSceneOptions o = ExactScene();
+  o.draw_cad = false;
+  o.shadows = true;
+  o.defocus = true;
+  const TestScene scene = MakeTestScene(o);
+  const ContourProjector projector(DemoCad());
+  const EdgeImage left(scene.left);
+  const EdgeImage right(scene.right);
+  const Pose start = Perturbed(scene.left_from_object, 1.0, 1.0, 1);
+  const RefinedPose mono = RefinePose(projector, scene.left_camera, left, start);
+  const RefinedPose stereo = RefinePoseStereo(projector, scene.rig, left, right, start);
+  const PoseError em = ErrorOf(mono.camera_from_object, scene.left_from_object);
+  const PoseError es = ErrorOf(stereo.camera_from_object, scene.left_from_object);
+  std::printf(
+      "[ measured ] real part: mono %.4f mm %.4f deg (support %.3f, residual %.3f px), stereo "
+      "%.4f mm %.4f deg (support %.3f / %.3f, residual %.3f px)\n",
+      em.translation_mm, em.rotation_deg, mono.edge_support, mono.residual_px, es.translation_mm,
+      es.rotation_deg, stereo.support_left, stereo.support_right, stereo.residual_px);
+  EXPECT_TRUE(mono.converged);
+  EXPECT_TRUE(stereo.converged);
+  EXPECT_LT(es.translation_mm, 0.8);
+  EXPECT_LT(es.rotation_deg, 0.9);
+  EXPECT_LT(em.translation_mm, 0.8 * 3.0);  // mono: depth is weakly observed
+  EXPECT_LT(em.rotation_deg, 0.9);
 }
 
 TEST(RefinePose, FarOffPoseOrEmptyImageIsNotConverged) {
@@ -143,7 +274,7 @@ TEST(RefinePose, FarOffPoseOrEmptyImageIsNotConverged) {
   const PoseError e = ErrorOf(far.camera_from_object, scene.left_from_object);
   std::printf("[ measured ] far off: converged %d, support %.3f, error %.2f mm %.2f deg\n",
               far.converged, far.edge_support, e.translation_mm, e.rotation_deg);
-  EXPECT_FALSE(far.converged && e.translation_mm > 1.0);
+  EXPECT_FALSE(far.converged);
   EXPECT_LT(far.edge_support, 0.5);
   // No part in the image.
   TestSceneOptions empty = o;
@@ -161,106 +292,8 @@ TEST(RefinePose, FarOffPoseOrEmptyImageIsNotConverged) {
   EXPECT_FALSE(blank.converged);
   EXPECT_EQ(blank.supported, 0);
   EXPECT_EQ(blank.edge_support, 0.0);
+  EXPECT_EQ(blank.iterations, 0);
 }
 
 }  // namespace
-}  // namespace waymark::detection
-namespace waymark::detection {
-TEST(RefineDebug, FromTruth) {
-  for (int w : {640, 1280}) {
-    const bool noise = true;
-    TestSceneOptions o;
-    o.width_px = w;
-    o.height_px = w * 4 / 5;
-    o.noise = noise;
-    const TestScene scene = MakeTestScene(o);
-    const ContourProjector projector(DemoCad());
-    const EdgeImage edges(scene.left);
-    for (int it : {1, 2, 3, 5, 10}) {
-      RefineOptions ro;
-      ro.max_iterations = it;
-      const RefinedPose r =
-          RefinePose(projector, scene.left_camera, edges, scene.left_from_object, ro);
-      const PoseError e = ErrorOf(r.camera_from_object, scene.left_from_object);
-      std::printf("noise %d it %d: support %.3f residual %.3f err %.4f mm %.4f deg\n", noise, it,
-                  r.edge_support, r.residual_px, e.translation_mm, e.rotation_deg);
-    }
-  }
-}
-}  // namespace waymark::detection
-namespace waymark::detection {
-TEST(RefineDebug, ResidualsAtTruth) {
-  TestSceneOptions o;
-  o.width_px = 1280;
-  o.height_px = 1024;
-  o.noise = true;
-  const TestScene scene = MakeTestScene(o);
-  const ContourProjector projector(DemoCad());
-  const EdgeImage edges(scene.left);
-  const auto samples = projector.Samples(scene.left_camera, scene.left_from_object, 2.0);
-  int hist[8] = {0};
-  for (const auto& s : samples) {
-    const auto e = edges.SearchAlong(s.pixel, s.normal, 6.0, 30 * M_PI / 180);
-    if (!e) continue;
-    const double d = std::abs((e->pixel - s.pixel).dot(s.normal));
-    hist[std::min(7, int(d / 0.5))]++;
-    if (d > 1.0 && std::getenv("FAR"))
-      std::printf("far: p (%.1f %.1f) obj (%.4f %.4f %.4f) d %.2f kind %d\n", s.pixel.x(),
-                  s.pixel.y(), s.point_object_m.x(), s.point_object_m.y(), s.point_object_m.z(), d,
-                  int(s.kind));
-  }
-  for (int i = 0; i < 8; ++i) std::printf("hist %.1f: %d\n", i * 0.5, hist[i]);
-}
-}  // namespace waymark::detection
-namespace waymark::detection {
-TEST(RefineDebug, Groups) {
-  TestSceneOptions o;
-  o.width_px = 1280;
-  o.height_px = 1024;
-  const TestScene scene = MakeTestScene(o);
-  const ContourProjector projector(DemoCad());
-  EdgeOptions eo;
-  eo.min_amplitude = 4;
-  const EdgeImage edges(scene.left, eo);
-  const auto samples = projector.Samples(scene.left_camera, scene.left_from_object, 1.0);
-  std::map<std::string, std::vector<double>> g;
-  for (const auto& s : samples) {
-    const auto e = edges.SearchAlong(s.pixel, s.normal, 2.0, 30 * M_PI / 180);
-    const auto& p = s.point_object_m;
-    std::string name =
-        p.head<2>().norm() < 0.006
-            ? "hole"
-            : (std::abs(p.z()) < 1e-6 ? "top"
-                                      : (std::abs(p.z() + 0.02) < 1e-6 ? "bottom" : "vertical"));
-    name += s.kind == ContourKind::kSilhouette ? "-sil" : "-feat";
-    if (!e) {
-      g[name + "-missing"].push_back(0);
-      continue;
-    }
-    static int shown = 0;
-    if (name == "bottom-sil" && shown++ % 40 == 0) {
-      std::printf("sample (%.2f %.2f) n (%.2f %.2f) edge (%.2f %.2f) obj (%.4f %.4f)\n",
-                  s.pixel.x(), s.pixel.y(), s.normal.x(), s.normal.y(), e->pixel.x(), e->pixel.y(),
-                  p.x(), p.y());
-      const bool horiz = std::abs(s.normal.x()) > std::abs(s.normal.y());
-      for (int k = -5; k <= 5; ++k) {
-        const int x = int(std::lround(s.pixel.x())) + (horiz ? k : 0);
-        const int y = int(std::lround(s.pixel.y())) + (horiz ? 0 : k);
-        std::printf("  %s=%d: %d\n", horiz ? "x" : "y", horiz ? x : y, scene.left.at(x, y));
-      }
-    }
-    // signed along the direction of the image gradient (dark->bright)
-    const double d = (e->pixel - s.pixel).dot(e->direction);
-    g[name].push_back(d);
-  }
-  for (auto& [k, v] : g) {
-    double m = 0, a = 0;
-    for (double x : v) {
-      m += x;
-      a += std::abs(x);
-    }
-    std::printf("%-22s n %4zu mean %+.3f mean|d| %.3f\n", k.c_str(), v.size(), m / v.size(),
-                a / v.size());
-  }
-}
 }  // namespace waymark::detection

@@ -5,7 +5,6 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <cstdlib>
 
 #include "engine/cad/mesh.h"
 #include "engine/camera/camera_model.h"
@@ -21,9 +20,13 @@ namespace waymark::detection::testing {
 struct TestSceneOptions {
   int width_px = 640;  // both cameras; the field of view of the 2560 x 2048 sensor
   int height_px = 512;
-  bool draw_cad = true;   // draw the CAD model itself (exactness) or the "real part" (realism)
-  bool noise = false;     // sensor noise
-  bool defocus = false;   // thin-lens blur
+  bool draw_cad = true;  // draw the CAD model itself (exactness) or the "real part" (realism)
+  bool noise = false;    // sensor noise
+  bool defocus = false;  // thin-lens blur
+  // Cast shadows. Off for exactness tests: with shadows on, the simulator draws the part's
+  // silhouette against its own shadow about 0.4 px inside the true edge (measured on the -x
+  // top edge seen by the right camera, 1280 x 1024), which no contour model can follow.
+  bool shadows = false;
   bool patterns = false;  // keep the scenario's markers and plate (clutter)
   bool draw_part = true;  // false: the workstation without the part
   // Left camera: tilt (deg) of the viewing direction from the part's -z axis, about the part's
@@ -67,8 +70,7 @@ inline TestScene MakeTestScene(const TestSceneOptions& o = {}) {
   s.noise.enabled = o.noise;
   s.render.defocus = o.defocus;
   s.render.edge_samples_per_axis = o.edge_samples_per_axis;
-  if (std::getenv("COARSE1")) s.render.coarse_step_px = 1;
-  if (std::getenv("NOSHADOW")) s.render.shadows = false;
+  s.render.shadows = o.shadows;
   if (!o.patterns) s.workstation.patterns.clear();
   if (o.draw_cad) s.workstation.parts[0].real_model = "builtin:demo_cad";
   const Pose world_from_object = s.workstation.parts[0].world_from_object;

@@ -50,3 +50,12 @@ waymark_set_warnings(board_detection_bench)
 add_test(NAME bench.board_detection
   COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
 set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(refinement_bench refinement_bench.cc)
+target_link_libraries(refinement_bench PRIVATE waymark::detection waymark::sim opencv_core
+                      opencv_imgproc benchmark::benchmark)
+waymark_set_warnings(refinement_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.refinement
+  COMMAND refinement_bench --benchmark_filter=/640 --benchmark_min_time=0.01)
+set_tests_properties(bench.refinement PROPERTIES LABELS "bench")
