@@ -46,69 +46,93 @@ double PeakOffset(double a, double b, double c) {
 }  // namespace
 
 EdgeImage::EdgeImage(const Image8& image, const EdgeOptions& options)
+    : EdgeImage(image, PixelRegion{0, 0, image.width, image.height}, options) {}
+
+EdgeImage::EdgeImage(const Image8& image, const PixelRegion& region, const EdgeOptions& options)
     : width_(image.width), height_(image.height) {
   ThrowIfProblems("edge options", options.Validate());
   Require(width_ >= 0 && height_ >= 0 &&
               image.pixels.size() == static_cast<std::size_t>(width_) * height_,
           "EdgeImage: image pixels do not match width x height");
-  const std::size_t count = static_cast<std::size_t>(width_) * height_;
+  const int x0 = std::clamp(region.x, 0, width_);
+  const int y0 = std::clamp(region.y, 0, height_);
+  const int x1 = std::clamp(region.x + std::max(region.width, 0), x0, width_);
+  const int y1 = std::clamp(region.y + std::max(region.height, 0), y0, height_);
+  region_ = PixelRegion{x0, y0, x1 - x0, y1 - y0};
+  const std::size_t count = static_cast<std::size_t>(region_.width) * region_.height;
   gx_.assign(count, 0.0f);
   gy_.assign(count, 0.0f);
   point_index_.assign(count, -1);
-  if (width_ < 3 || height_ < 3) return;
+  if (region_.width < 1 || region_.height < 1 || width_ < 3 || height_ < 3) return;
 
-  const cv::Mat src(height_, width_, CV_8U, const_cast<std::uint8_t*>(image.pixels.data()));
+  // Filter a padded window so that the region's gradients equal those of the whole image.
+  const int border = static_cast<int>(std::ceil(3.0 * options.smoothing_sigma_px)) + 2;
+  const int px0 = std::max(0, x0 - border);
+  const int py0 = std::max(0, y0 - border);
+  const int px1 = std::min(width_, x1 + border);
+  const int py1 = std::min(height_, y1 + border);
+  const cv::Mat whole(height_, width_, CV_8U, const_cast<std::uint8_t*>(image.pixels.data()));
   cv::Mat smooth;
-  src.convertTo(smooth, CV_32F);
+  whole(cv::Rect(px0, py0, px1 - px0, py1 - py0)).convertTo(smooth, CV_32F);
   if (options.smoothing_sigma_px > 0.0) {
     cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options.smoothing_sigma_px,
                      options.smoothing_sigma_px, cv::BORDER_REPLICATE);
   }
-  cv::Mat gx(height_, width_, CV_32F, gx_.data());
-  cv::Mat gy(height_, width_, CV_32F, gy_.data());
+  cv::Mat gx, gy;
   // Sobel / 8: grey levels per pixel for a ramp.
   cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  const cv::Rect inner(x0 - px0, y0 - py0, region_.width, region_.height);
+  gx(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gx_.data()));
+  gy(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gy_.data()));
   cv::Mat magnitude;
   cv::magnitude(gx, gy, magnitude);
 
   const float threshold = static_cast<float>(options.min_amplitude);
-  for (int y = 1; y < height_ - 1; ++y) {
-    const float* m0 = magnitude.ptr<float>(y);
-    const float* mu = magnitude.ptr<float>(y - 1);
-    const float* md = magnitude.ptr<float>(y + 1);
-    const float* rx = gx.ptr<float>(y);
-    const float* ry = gy.ptr<float>(y);
-    for (int x = 1; x < width_ - 1; ++x) {
-      const float m = m0[x];
+  // The image's outermost pixels have no neighbour on one side: never edge points.
+  for (int y = std::max(y0, 1); y < std::min(y1, height_ - 1); ++y) {
+    const int wy = y - py0;  // row in the padded window
+    const float* m0 = magnitude.ptr<float>(wy);
+    const float* mu = magnitude.ptr<float>(wy - 1);
+    const float* md = magnitude.ptr<float>(wy + 1);
+    const float* rx = gx.ptr<float>(wy);
+    const float* ry = gy.ptr<float>(wy);
+    for (int x = std::max(x0, 1); x < std::min(x1, width_ - 1); ++x) {
+      const int wx = x - px0;
+      const float m = m0[wx];
       if (m < threshold) continue;
-      const float ax = std::abs(rx[x]);
-      const float ay = std::abs(ry[x]);
+      const float ax = std::abs(rx[wx]);
+      const float ay = std::abs(ry[wx]);
       Eigen::Vector2d pixel(x, y);
       if (ax >= ay) {  // edge more vertical: the maximum is along x
-        const float l = m0[x - 1];
-        const float r = m0[x + 1];
+        const float l = m0[wx - 1];
+        const float r = m0[wx + 1];
         if (!(m > l && m >= r)) continue;
         pixel.x() += PeakOffset(l, m, r);
       } else {
-        const float u = mu[x];
-        const float d = md[x];
+        const float u = mu[wx];
+        const float d = md[wx];
         if (!(m > u && m >= d)) continue;
         pixel.y() += PeakOffset(u, m, d);
       }
       EdgePoint point;
       point.pixel = pixel;
-      point.direction = Eigen::Vector2d(rx[x], ry[x]) / m;
+      point.direction = Eigen::Vector2d(rx[wx], ry[wx]) / m;
       point.amplitude = m;
-      point_index_[static_cast<std::size_t>(y) * width_ + x] = static_cast<int>(points_.size());
+      point_index_[static_cast<std::size_t>(y - y0) * region_.width + (x - x0)] =
+          static_cast<int>(points_.size());
       points_.push_back(point);
     }
   }
 }
 
 Eigen::Vector2d EdgeImage::Gradient(int x, int y) const {
-  if (x < 0 || y < 0 || x >= width_ || y >= height_) return Eigen::Vector2d::Zero();
-  const std::size_t i = static_cast<std::size_t>(y) * width_ + x;
+  const int lx = x - region_.x;
+  const int ly = y - region_.y;
+  if (lx < 0 || ly < 0 || lx >= region_.width || ly >= region_.height) {
+    return Eigen::Vector2d::Zero();
+  }
+  const std::size_t i = static_cast<std::size_t>(ly) * region_.width + lx;
   return {gx_[i], gy_[i]};
 }
 
@@ -137,12 +161,12 @@ std::optional<EdgePoint> EdgeImage::SearchAlong(const Eigen::Vector2d& from,
     last_x = cx;
     last_y = cy;
     for (int dy = -1; dy <= 1; ++dy) {
-      const int y = cy + dy;
-      if (y < 0 || y >= height_) continue;
+      const int y = cy + dy - region_.y;
+      if (y < 0 || y >= region_.height) continue;
       for (int dx = -1; dx <= 1; ++dx) {
-        const int x = cx + dx;
-        if (x < 0 || x >= width_) continue;
-        const int index = point_index_[static_cast<std::size_t>(y) * width_ + x];
+        const int x = cx + dx - region_.x;
+        if (x < 0 || x >= region_.width) continue;
+        const int index = point_index_[static_cast<std::size_t>(y) * region_.width + x];
         if (index < 0) continue;
         const EdgePoint& q = points_[index];
         const Eigen::Vector2d d = q.pixel - from;

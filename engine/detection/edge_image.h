@@ -25,10 +25,22 @@ struct EdgePoint {
   double amplitude = 0.0;                                // gradient magnitude
 };
 
+// A rectangle of pixels: columns [x, x + width), rows [y, y + height).
+struct PixelRegion {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
+
 // Gradients and subpixel edge points of an image (or of a region of interest of it).
 class EdgeImage {
  public:
   EdgeImage(const Image8& image, const EdgeOptions& options = {});
+  // Only inside `region` (clipped to the image): gradients are zero and there are no edge
+  // points outside it. A detection refines where the model projects, so the rest of a
+  // 2560 x 2048 image need not be filtered (see RefinementRegion in pose_refinement.h).
+  EdgeImage(const Image8& image, const PixelRegion& region, const EdgeOptions& options = {});
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -44,8 +56,9 @@ class EdgeImage {
  private:
   int width_ = 0;
   int height_ = 0;
-  std::vector<float> gx_, gy_;    // row-major gradients
-  std::vector<int> point_index_;  // per pixel: index into points_ or -1
+  PixelRegion region_;            // where gradients and points were computed (clipped)
+  std::vector<float> gx_, gy_;    // row-major gradients of region_
+  std::vector<int> point_index_;  // per pixel of region_: index into points_ or -1
   std::vector<EdgePoint> points_;
 };
 

@@ -130,6 +130,37 @@ TEST(EdgeImage, SearchAlongFindsTheNearestEdgeWithinRangeAndAngle) {
                   .has_value());
 }
 
+TEST(EdgeImage, RegionGivesTheWholeImagesPointsInsideItAndNothingOutside) {
+  const Eigen::Vector2d n(std::cos(0.4), std::sin(0.4));
+  const Image8 image = RenderStepEdge(60, 50, n, Eigen::Vector2d(30.3, 24.8), 40.0, 200.0);
+  const EdgeImage whole(image);
+  const PixelRegion region{12, 10, 30, 25};
+  const EdgeImage part(image, region);
+  const auto inside = [&](const Eigen::Vector2d& p) {
+    const int x = static_cast<int>(std::lround(p.x()));
+    const int y = static_cast<int>(std::lround(p.y()));
+    return x >= region.x && x < region.x + region.width && y >= region.y &&
+           y < region.y + region.height;
+  };
+  std::size_t expected = 0;
+  for (const EdgePoint& p : whole.points()) expected += inside(p.pixel) ? 1 : 0;
+  ASSERT_GT(expected, 10u);
+  // NMS assigns each point to the pixel it was found at, which rounds to within half a pixel.
+  std::size_t matched = 0;
+  for (const EdgePoint& p : part.points()) {
+    for (const EdgePoint& q : whole.points()) {
+      if ((p.pixel - q.pixel).norm() < 1e-9) ++matched;
+    }
+  }
+  EXPECT_EQ(matched, part.points().size());
+  EXPECT_NEAR(static_cast<double>(part.points().size()), static_cast<double>(expected), 2.0);
+  EXPECT_EQ(part.Gradient(region.x + 5, region.y + 5), whole.Gradient(region.x + 5, region.y + 5));
+  EXPECT_EQ(part.Gradient(region.x - 1, region.y + 5), Eigen::Vector2d::Zero());
+  EXPECT_EQ(part.width(), 60);
+  // A region outside the image is empty, not an error.
+  EXPECT_TRUE(EdgeImage(image, PixelRegion{100, 100, 10, 10}).points().empty());
+}
+
 TEST(EdgeImage, UniformImageHasNoEdges) {
   const EdgeImage edges(Image8(64, 48, 120));
   EXPECT_TRUE(edges.points().empty());

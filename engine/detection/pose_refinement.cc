@@ -397,6 +397,25 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
 
 }  // namespace
 
+PixelRegion RefinementRegion(const ContourProjector& projector, const CameraModel& camera,
+                             const Pose& camera_from_object, const RefineOptions& options,
+                             double margin_px) {
+  const auto samples = projector.Samples(camera, camera_from_object, options.sample_step_px);
+  if (samples.empty()) return PixelRegion{};
+  Eigen::Vector2d lo = samples.front().pixel;
+  Eigen::Vector2d hi = lo;
+  for (const ContourSample& s : samples) {
+    lo = lo.cwiseMin(s.pixel);
+    hi = hi.cwiseMax(s.pixel);
+  }
+  const double grow = options.search_distance_px + std::max(margin_px, 0.0) + 2.0;
+  const int x0 = std::max(0, static_cast<int>(std::floor(lo.x() - grow)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(lo.y() - grow)));
+  const int x1 = std::min(camera.width(), static_cast<int>(std::ceil(hi.x() + grow)) + 1);
+  const int y1 = std::min(camera.height(), static_cast<int>(std::ceil(hi.y() + grow)) + 1);
+  return PixelRegion{x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
+}
+
 RefinedPose RefinePose(const ContourProjector& projector, const CameraModel& camera,
                        const EdgeImage& edges, const Pose& initial_camera_from_object,
                        const RefineOptions& options) {

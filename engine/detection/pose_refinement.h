@@ -61,6 +61,13 @@ RefinedPose RefinePose(const ContourProjector& projector, const CameraModel& cam
                        const EdgeImage& edges, const Pose& initial_camera_from_object,
                        const RefineOptions& options = {});
 
+// The image region a refinement from this pose can look at: the bounding box of the projected
+// contour samples grown by the search distance plus margin_px (for the start pose's own error),
+// clipped to the image. Build the EdgeImage of this region to skip the rest of the image.
+PixelRegion RefinementRegion(const ContourProjector& projector, const CameraModel& camera,
+                             const Pose& camera_from_object, const RefineOptions& options = {},
+                             double margin_px = 16.0);
+
 // An ellipse term for the joint refinement: the hole's rim circle (OCS) should project onto the
 // ellipse fitted in each image.
 struct HoleObservation {

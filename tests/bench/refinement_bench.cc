@@ -3,7 +3,8 @@
 // refinement, mono and joint stereo, on the demo part rendered by the simulator (the CAD model
 // drawn, sensor noise). The target for a whole stereo detection with refinement is <= 300 ms on
 // 2 cores at 2560 x 2048; BM_StereoEdgesAndRefinement is the refinement's share (both edge
-// images + RefinePoseStereo from a start 1 mm and 1° off). Baseline in the same run: OpenCV's
+// images of the regions the start pose projects to + RefinePoseStereo from a start 1 mm and 1°
+// off). Baseline in the same run: OpenCV's
 // Canny (pixel edges only, no subpixel positions) on the same image. Run the binary directly for
 // real figures:
 //   build/default/tests/bench/refinement_bench --benchmark_filter=/2560
@@ -113,12 +114,28 @@ void BM_RefinePoseStereo(benchmark::State& state) {
   Report(state, r, scene.left_from_object);
 }
 
+void BM_EdgeImageRegion(benchmark::State& state) {
+  const auto& scene = Scene(static_cast<int>(state.range(0)));
+  const Pose start = Start(scene.left_from_object);
+  PixelRegion region;
+  for (auto _ : state) {
+    region = RefinementRegion(Projector(), scene.left_camera, start);
+    const EdgeImage edges(scene.left, region);
+    benchmark::DoNotOptimize(edges.points().data());
+  }
+  state.counters["region_px"] = static_cast<double>(region.width) * region.height;
+}
+
+// What a stereo detection spends after the search: the edge images of the regions the start
+// pose projects to, and the joint refinement.
 void BM_StereoEdgesAndRefinement(benchmark::State& state) {
   const auto& scene = Scene(static_cast<int>(state.range(0)));
   RefinedPose r;
   for (auto _ : state) {
-    const EdgeImage left(scene.left);
-    const EdgeImage right(scene.right);
+    const Pose start = Start(scene.left_from_object);
+    const EdgeImage left(scene.left, RefinementRegion(Projector(), scene.left_camera, start));
+    const EdgeImage right(scene.right, RefinementRegion(Projector(), scene.right_camera,
+                                                        scene.rig.right_from_left() * start));
     r = RefinePoseStereo(Projector(), scene.rig, left, right, Start(scene.left_from_object));
     benchmark::DoNotOptimize(r.residual_px);
   }
@@ -128,6 +145,7 @@ void BM_StereoEdgesAndRefinement(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_EdgeImage)->Arg(640)->Arg(2560)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EdgeImageRegion)->Arg(640)->Arg(2560)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OpenCvCanny)->Arg(640)->Arg(2560)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ContourSamples)->Arg(640)->Arg(2560)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RefinePose)->Arg(640)->Arg(2560)->Unit(benchmark::kMillisecond)->UseRealTime();
