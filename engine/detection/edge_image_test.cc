@@ -83,7 +83,7 @@ TEST(EdgeImage, SubpixelPositionOfAStraightEdgeIsUnbiased) {
   std::printf("[ measured ] straight edge: worst mean bias %.4f px, worst point %.4f px\n",
               worst_bias, worst_abs);
   EXPECT_LT(worst_bias, 0.05);
-  EXPECT_LT(worst_abs, 0.08);
+  EXPECT_LT(worst_abs, 0.05);
 }
 
 TEST(EdgeImage, NoisyEdgeScatterMatchesTheNoise) {

@@ -230,10 +230,12 @@ TEST(RefinePoseStereo, HoleRimTermKeepsThePose) {
 // Open: the "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
 // defocus and noise, the algorithm given the CAD model. The pose should stay within the model
 // mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°); measured at 1280 x 1024 from a 1 mm / 1° start:
-// mono 2.3 mm 0.72°, stereo 1.4 mm 1.0° (without shadows and blur: stereo 1.35 mm 1.5°). The
-// rounded edges' soft shading has no counterpart in the sharp CAD contours; this needs either
-// the contour model to skip feature edges the real part rounds, or a weaker weight for
-// feature (non-silhouette) edges. Kept disabled rather than loosened.
+// mono 2.3 mm 0.72°, stereo 1.4 mm 1.0° (without shadows and blur: stereo 1.35 mm 1.5°). Cause:
+// the rounding darkens the top face's rim, so every image edge of the outline lies 0.6-0.7 px
+// (about 0.2 mm) inside the sharp CAD contour (mean over the top silhouette at the true pose,
+// both cameras); a uniformly smaller outline reads as a 0.4 % larger distance. It needs either
+// a contour model of the rounding or a method that does not rest on the outline's scale
+// (SBM-ECT's hole centre). Kept disabled rather than loosened.
 TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
   TestSceneOptions o = ExactScene();
   o.draw_cad = false;
