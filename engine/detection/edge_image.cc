@@ -58,10 +58,12 @@ EdgeImage::EdgeImage(const Image8& image, const PixelRegion& region, const EdgeO
   const int y1 = std::clamp(region.y + std::max(region.height, 0), y0, height_);
   region_ = PixelRegion{x0, y0, x1 - x0, y1 - y0};
   const std::size_t count = static_cast<std::size_t>(region_.width) * region_.height;
-  gx_.assign(count, 0.0f);
-  gy_.assign(count, 0.0f);
-  point_index_.assign(count, -1);
-  if (region_.width < 1 || region_.height < 1 || width_ < 3 || height_ < 3) return;
+  row_begin_.assign(static_cast<std::size_t>(region_.height) + 1, 0);
+  if (region_.width < 1 || region_.height < 1 || width_ < 3 || height_ < 3) {
+    gx_.assign(count, 0.0f);
+    gy_.assign(count, 0.0f);
+    return;
+  }
 
   // Filter a padded window so that the region's gradients equal those of the whole image.
   const int border = static_cast<int>(std::ceil(3.0 * options.smoothing_sigma_px)) + 2;
@@ -76,23 +78,51 @@ EdgeImage::EdgeImage(const Image8& image, const PixelRegion& region, const EdgeO
     cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options.smoothing_sigma_px,
                      options.smoothing_sigma_px, cv::BORDER_REPLICATE);
   }
+  // Sobel / 8: grey levels per pixel for a ramp. When the window is the region (the whole
+  // image), the gradients are written straight into the stored arrays.
+  gx_.resize(count);
+  gy_.resize(count);
+  const bool direct = px0 == x0 && py0 == y0 && px1 == x1 && py1 == y1;
   cv::Mat gx, gy;
-  // Sobel / 8: grey levels per pixel for a ramp.
+  if (direct) {
+    gx = cv::Mat(region_.height, region_.width, CV_32F, gx_.data());
+    gy = cv::Mat(region_.height, region_.width, CV_32F, gy_.data());
+  }
   cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
-  const cv::Rect inner(x0 - px0, y0 - py0, region_.width, region_.height);
-  gx(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gx_.data()));
-  gy(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gy_.data()));
-  cv::Mat magnitude;
-  cv::magnitude(gx, gy, magnitude);
+  if (!direct) {
+    const cv::Rect inner(x0 - px0, y0 - py0, region_.width, region_.height);
+    gx(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gx_.data()));
+    gy(inner).copyTo(cv::Mat(region_.height, region_.width, CV_32F, gy_.data()));
+  }
+  smooth.release();
 
+  // Magnitudes of three window rows at a time (a full magnitude image would be another
+  // 20 MB to fault in at 2560 x 2048).
+  const int ww = px1 - px0;
+  std::vector<float> rows(3 * static_cast<std::size_t>(ww));
+  const auto magnitude_row = [&](int wy) {
+    float* out = rows.data() + static_cast<std::size_t>(wy % 3) * ww;
+    const float* rx = gx.ptr<float>(wy);
+    const float* ry = gy.ptr<float>(wy);
+    for (int i = 0; i < ww; ++i) out[i] = std::sqrt(rx[i] * rx[i] + ry[i] * ry[i]);
+    return out;
+  };
   const float threshold = static_cast<float>(options.min_amplitude);
   // The image's outermost pixels have no neighbour on one side: never edge points.
-  for (int y = std::max(y0, 1); y < std::min(y1, height_ - 1); ++y) {
+  const int ya = std::max(y0, 1);
+  const int yb = std::min(y1, height_ - 1);
+  if (ya < yb) {
+    magnitude_row(ya - 1 - py0);
+    magnitude_row(ya - py0);
+  }
+  for (int y = y0; y < y1; ++y) {
+    row_begin_[y - y0] = static_cast<int>(points_.size());
+    if (y < ya || y >= yb) continue;
     const int wy = y - py0;  // row in the padded window
-    const float* m0 = magnitude.ptr<float>(wy);
-    const float* mu = magnitude.ptr<float>(wy - 1);
-    const float* md = magnitude.ptr<float>(wy + 1);
+    const float* md = magnitude_row(wy + 1);
+    const float* m0 = rows.data() + static_cast<std::size_t>(wy % 3) * ww;
+    const float* mu = rows.data() + static_cast<std::size_t>((wy + 2) % 3) * ww;
     const float* rx = gx.ptr<float>(wy);
     const float* ry = gy.ptr<float>(wy);
     for (int x = std::max(x0, 1); x < std::min(x1, width_ - 1); ++x) {
@@ -117,11 +147,11 @@ EdgeImage::EdgeImage(const Image8& image, const PixelRegion& region, const EdgeO
       point.pixel = pixel;
       point.direction = Eigen::Vector2d(rx[wx], ry[wx]) / m;
       point.amplitude = m;
-      point_index_[static_cast<std::size_t>(y - y0) * region_.width + (x - x0)] =
-          static_cast<int>(points_.size());
       points_.push_back(point);
+      point_x_.push_back(x);
     }
   }
+  row_begin_[region_.height] = static_cast<int>(points_.size());
 }
 
 Eigen::Vector2d EdgeImage::Gradient(int x, int y) const {
@@ -161,12 +191,11 @@ std::optional<EdgePoint> EdgeImage::SearchAlong(const Eigen::Vector2d& from,
     for (int dy = -1; dy <= 1; ++dy) {
       const int y = cy + dy - region_.y;
       if (y < 0 || y >= region_.height) continue;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = cx + dx - region_.x;
-        if (x < 0 || x >= region_.width) continue;
-        const int index = point_index_[static_cast<std::size_t>(y) * region_.width + x];
-        if (index < 0) continue;
-        const EdgePoint& q = points_[index];
+      // The row's points are in increasing x: find those at cx - 1 .. cx + 1.
+      const auto first = point_x_.begin() + row_begin_[y];
+      const auto last = point_x_.begin() + row_begin_[y + 1];
+      for (auto it = std::lower_bound(first, last, cx - 1); it != last && *it <= cx + 1; ++it) {
+        const EdgePoint& q = points_[static_cast<std::size_t>(it - point_x_.begin())];
         const Eigen::Vector2d d = q.pixel - from;
         const double along = d.dot(n);
         const double lateral = std::abs(d.x() * n.y() - d.y() * n.x());

@@ -56,9 +56,10 @@ class EdgeImage {
  private:
   int width_ = 0;
   int height_ = 0;
-  PixelRegion region_;            // where gradients and points were computed (clipped)
-  std::vector<float> gx_, gy_;    // row-major gradients of region_
-  std::vector<int> point_index_;  // per pixel of region_: index into points_ or -1
+  PixelRegion region_;          // where gradients and points were computed (clipped)
+  std::vector<float> gx_, gy_;  // row-major gradients of region_
+  std::vector<int> row_begin_;  // per row of region_ (and one past): first index into points_
+  std::vector<int> point_x_;    // column of each point's pixel (rows' points in increasing x)
   std::vector<EdgePoint> points_;
 };
 
