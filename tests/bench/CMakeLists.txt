@@ -59,3 +59,10 @@ waymark_set_warnings(refinement_bench)
 add_test(NAME bench.refinement
   COMMAND refinement_bench --benchmark_filter=/640 --benchmark_min_time=0.01)
 set_tests_properties(bench.refinement PROPERTIES LABELS "bench")
+
+add_executable(mapping_bench mapping_bench.cc)
+target_link_libraries(mapping_bench PRIVATE waymark::mapping benchmark::benchmark)
+waymark_set_warnings(mapping_bench)
+# Target (issue 14): the object pose from a map given the marker detections <= 1 ms.
+add_test(NAME bench.mapping COMMAND mapping_bench --benchmark_min_time=0.01)
+set_tests_properties(bench.mapping PROPERTIES LABELS "bench")
