@@ -32,6 +32,7 @@ struct RefineOptions {
   int max_iterations = 10;          // correspondence re-searches (each an LM solve)
   double sample_step_px = 2.0;      // contour sample spacing
   double converged_px = 0.01;       // stop when the largest sample moves less than this
+  double min_support = 0.5;         // converged only when this fraction of samples has an edge
   EdgeOptions edges;                // edge extraction of the images
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -40,12 +41,14 @@ struct RefineOptions {
 // The evidence every refined pose carries.
 struct RefinedPose {
   Pose camera_from_object;
-  double residual_px = 0.0;     // RMS of the inlier edge distances after the last iteration
-  double edge_support = 0.0;    // fraction of visible model samples with a supporting edge
-  int samples = 0;              // visible model samples used (both images for stereo)
-  int supported = 0;            // of them with a supporting image edge
+  double residual_px = 0.0;   // RMS of the inlier edge distances after the last iteration
+  double edge_support = 0.0;  // fraction of visible model samples with a supporting edge
+  int samples = 0;            // visible model samples used (both images for stereo)
+  int supported = 0;          // of them with a supporting image edge
   Matrix6d covariance = Matrix6d::Zero();  // of [rx ry rz tx ty tz] (rad, m), left-multiplied
   int iterations = 0;
+  // The iteration settled (largest sample move below converged_px) with enough support
+  // (edge_support >= min_support, at least 12 supported samples): the pose is usable.
   bool converged = false;
   // Stereo: the same per image (left, right); mono: only left filled.
   double residual_left_px = 0.0, residual_right_px = 0.0;
@@ -58,13 +61,20 @@ RefinedPose RefinePose(const ContourProjector& projector, const CameraModel& cam
                        const EdgeImage& edges, const Pose& initial_camera_from_object,
                        const RefineOptions& options = {});
 
+// The image region a refinement from this pose can look at: the bounding box of the projected
+// contour samples grown by the search distance plus margin_px (for the start pose's own error),
+// clipped to the image. Build the EdgeImage of this region to skip the rest of the image.
+PixelRegion RefinementRegion(const ContourProjector& projector, const CameraModel& camera,
+                             const Pose& camera_from_object, const RefineOptions& options = {},
+                             double margin_px = 16.0);
+
 // An ellipse term for the joint refinement: the hole's rim circle (OCS) should project onto the
 // ellipse fitted in each image.
 struct HoleObservation {
   Eigen::Vector3d centre_object_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d axis_object = Eigen::Vector3d::UnitZ();
   double radius_m = 0.0;
-  std::vector<Eigen::Vector2d> rim_left_px;   // subpixel rim edge points, raw pixels
+  std::vector<Eigen::Vector2d> rim_left_px;  // subpixel rim edge points, raw pixels
   std::vector<Eigen::Vector2d> rim_right_px;
 };
 
