@@ -22,6 +22,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <numeric>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
@@ -243,7 +244,7 @@ std::vector<float> GreedyBounds(int n, double s_min, double greediness) {
 struct Candidate {
   int view = -1;
   double roll = 0.0;         // rad
-  Eigen::Vector2d position;  // reference point, raw px at `level`
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // reference point, raw px at `level`
   int level = 0;
   double score = 0.0;
 };
