@@ -12,3 +12,4 @@ target_link_libraries(waymark-cli PRIVATE waymark::sim opencv_core opencv_imgcod
 target_link_libraries(waymark-cli PRIVATE waymark_experiments)
 target_link_libraries(waymark-cli PRIVATE waymark::markers waymark::calibration)
 target_link_libraries(waymark-cli PRIVATE waymark::calibration waymark::workflows nlohmann_json::nlohmann_json)
+target_link_libraries(waymark-cli PRIVATE waymark::detection waymark::cad)

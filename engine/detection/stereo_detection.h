@@ -57,6 +57,7 @@ struct FlagLimits {
   double min_edge_support = 0.6;      // fraction of model samples with an image edge
   double max_ellipse_residual_px = 0.3;
   double max_residual_px = 1.0;       // refinement RMS
+  double min_rim_coverage = 0.7;      // fraction of the visible rim with an edge point (ECT)
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };

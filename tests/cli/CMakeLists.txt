@@ -95,3 +95,8 @@ add_test(NAME cli.calibrate_handeye_contract
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_handeye_contract.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIMEOUT 600)
+# `waymark-cli detect object`: bad input (exit 2, before any shape model is built).
+add_test(NAME cli.detect_object_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
+          ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
+set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")

@@ -1,0 +1,457 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The stereo methods of object detection (thesis 4.3.2–4.3.3 and the joint refinement beyond
+// it) and their automatic outlier flags.
+//
+// Flag rules (ids stable; limits in FlagLimits):
+//   left_right_disagreement  the SBM poses of the two images, both mapped into the left camera,
+//                            disagree: their feature points do not triangulate consistently
+//                            (RMS reprojection of the triangulated point, converted to mm at its
+//                            depth, above max_left_right_mm), or their rotations differ by more
+//                            than max_left_right_deg, or a mono depth differs from the
+//                            triangulated depth by more than 10 x max_left_right_mm (mono depth
+//                            is the weak direction of SBM; a wrong right image moves it by cm).
+//   low_edge_support         the fraction of model contour samples with an image edge is below
+//                            min_edge_support in an image (or in the joint refinement).
+//   ellipse_residual         the RMS distance of the rim inliers from their fitted ellipse is
+//                            above max_ellipse_residual_px in an image.
+//   shadowed_chamfer         the hole's rim is not cleanly seen: edge points on less than
+//                            min_rim_coverage of the visible rim samples (a shadow or glare over
+//                            part of the chamfer), or a fitted semi-major axis off the projected
+//                            rim's by more than max(1 px, 5 %) — the other ring of the chamfer
+//                            (or the bore's far edge) was taken for the rim. ECT then falls back
+//                            to the SOT position.
+//   high_residual            the refinement RMS is above max_residual_px (SBM per image, joint).
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "engine/core/errors.h"
+#include "engine/core/text.h"
+#include "engine/core/validation.h"
+#include "engine/detection/stereo_geometry_impl.h"
+#include "engine/geometry/pose_stats.h"
+
+namespace waymark::detection {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+// Rim search along the projected normal: the SBM pose puts the rim within a pixel or two; the
+// chamfer's other ring is about its width away (5.5 px for the demo part's 1 mm at 450 mm and
+// f = 2500 px), so the search stays inside half of that.
+constexpr double kRimSearchPx = 2.5;
+constexpr double kRimMaxAngleRad = 30.0 * std::numbers::pi / 180.0;
+// Ring confusion: the fitted semi-major axis may differ from the projected rim's by this much.
+constexpr double kRimAxisTolerancePx = 1.0;
+constexpr double kRimAxisTolerance = 0.05;
+
+struct RimObservation {
+  std::vector<Eigen::Vector2d> found_raw_px;  // edge points found along the rim normals
+  int visible = 0;                            // rim samples in the image, facing the camera
+  double model_semi_major_px = 0.0;           // of the rim projected with the SBM pose
+};
+
+// Searches the rim circle of `hole`, projected with camera_from_object, along its image normals.
+RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
+                         const Pose& camera_from_object, const cad::HoleFeature& hole) {
+  RimObservation rim;
+  const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
+  const Eigen::Vector3d axis = camera_from_object.rotation() * hole.axis.normalized();
+  if (axis.dot(-centre) <= 0.0) return rim;  // the face of the hole looks away
+  const Eigen::Vector3d u = hole.axis.normalized().unitOrthogonal();
+  const Eigen::Vector3d v = hole.axis.normalized().cross(u);
+  // About one sample per pixel of circumference, at least 36.
+  const auto c = camera.Project(centre);
+  if (!c) return rim;
+  const double radius_px = camera.intrinsics().fx * hole.radius_m / centre.z();
+  const int n = std::clamp(static_cast<int>(2 * std::numbers::pi * radius_px), 36, 720);
+  const double delta = 0.01 * hole.radius_m;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * std::numbers::pi * i / n;
+    const Eigen::Vector3d radial = std::cos(t) * u + std::sin(t) * v;
+    const auto p = camera.Project(camera_from_object * (hole.centre_m + hole.radius_m * radial));
+    const auto p_out =
+        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m + delta) * radial));
+    const auto p_in =
+        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m - delta) * radial));
+    if (!p || !p_out || !p_in || !camera.Contains(*p)) continue;
+    const Eigen::Vector2d normal = (*p_out - *p_in).normalized();
+    if (!normal.allFinite()) continue;
+    ++rim.visible;
+    const auto found = edges.SearchAlong(*p, normal, kRimSearchPx, kRimMaxAngleRad);
+    if (found) rim.found_raw_px.push_back(found->pixel);
+  }
+  // The semi-major axis of the projected rim (ideal pixels): the exact fit of projected samples.
+  std::vector<Eigen::Vector2d> ideal;
+  for (int i = 0; i < 36; ++i) {
+    const double t = 2 * std::numbers::pi * i / 36;
+    const Eigen::Vector3d x =
+        camera_from_object * (hole.centre_m + hole.radius_m * (std::cos(t) * u + std::sin(t) * v));
+    ideal.push_back(internal::IdealFromNormalized(camera, x.head<2>() / x.z()));
+  }
+  if (const auto projected = FitEllipseDirect(ideal))
+    rim.model_semi_major_px = projected->semi_major;
+  return rim;
+}
+
+// The corrected ellipse centre (raw pixels) of one image: the fitted centre minus the offset of
+// an ellipse centre from the projected circle centre, predicted with `camera_from_object`.
+Eigen::Vector2d CorrectedCentreRaw(const CameraModel& camera, const Conic& fit_ideal,
+                                   const Pose& camera_from_object, const cad::HoleFeature& hole) {
+  const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
+  const Eigen::Vector3d axis = camera_from_object.rotation() * hole.axis.normalized();
+  const Eigen::Vector2d offset = internal::EllipseCentreOffset(centre, axis, hole.radius_m);
+  const Eigen::Vector2d m = internal::NormalizedFromIdeal(camera, fit_ideal.centre) - offset;
+  return camera.PixelFromNormalized(camera.Distort(m));
+}
+
+std::optional<Eigen::Vector2d> ProjectPoint(const CameraModel& camera, const Pose& pose,
+                                            const Eigen::Vector3d& point_object) {
+  return camera.Project(pose * point_object);
+}
+
+DetectionFlag MakeFlag(std::string rule, double value, double limit, std::string unit,
+                       std::string message) {
+  return DetectionFlag{std::move(rule), value, limit, std::move(unit), std::move(message)};
+}
+
+void SupportAndResidualFlags(const RefinedPose& refined, const std::string& where,
+                             const FlagLimits& limits, std::vector<DetectionFlag>& flags) {
+  if (refined.edge_support < limits.min_edge_support) {
+    flags.push_back(MakeFlag(
+        "low_edge_support", 100.0 * refined.edge_support, 100.0 * limits.min_edge_support, "%",
+        "Only " + Fixed(100.0 * refined.edge_support, 0) + " % of the model's edges were found " +
+            where + " (expected at least " + Fixed(100.0 * limits.min_edge_support, 0) +
+            " %). The part may be occluded, out of focus or poorly lit; check the view and the "
+            "light."));
+  }
+  if (refined.residual_px > limits.max_residual_px) {
+    flags.push_back(MakeFlag(
+        "high_residual", refined.residual_px, limits.max_residual_px, "px",
+        "The model's edges lie " + Fixed(refined.residual_px, 2) + " px (RMS) from the image " +
+            "edges " + where + " (expected at most " + Fixed(limits.max_residual_px, 2) +
+            " px). The pose may be wrong or the part differ from its CAD model; check the "
+            "overlay."));
+  }
+}
+
+// The rotation angle (deg) between two rotations.
+double AngleBetweenDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() * kRadToDeg;
+}
+
+Pose WithRotationAndAnchor(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& anchor_object,
+                           const Eigen::Vector3d& anchor_in_camera, const Pose& frames_from) {
+  return Pose(rotation, anchor_in_camera - rotation * anchor_object, frames_from.target(),
+              frames_from.source());
+}
+
+}  // namespace
+
+std::vector<std::string> FlagLimits::Validate() const {
+  std::vector<std::string> problems;
+  const ProblemCollector check{problems};
+  check(max_left_right_mm > 0.0, "max_left_right_mm", max_left_right_mm, "must be > 0");
+  check(max_left_right_deg > 0.0, "max_left_right_deg", max_left_right_deg, "must be > 0");
+  check(min_edge_support >= 0.0 && min_edge_support <= 1.0, "min_edge_support", min_edge_support,
+        "must be in [0, 1]");
+  check(max_ellipse_residual_px > 0.0, "max_ellipse_residual_px", max_ellipse_residual_px,
+        "must be > 0");
+  check(max_residual_px > 0.0, "max_residual_px", max_residual_px, "must be > 0");
+  check(min_rim_coverage >= 0.0 && min_rim_coverage <= 1.0, "min_rim_coverage", min_rim_coverage,
+        "must be in [0, 1]");
+  return problems;
+}
+
+std::vector<std::string> StereoDetectionOptions::Validate() const {
+  std::vector<std::string> problems;
+  for (const auto& p : search.Validate()) problems.push_back("search." + p);
+  for (const auto& p : flags.Validate()) problems.push_back("flags." + p);
+  if (prior) {
+    const ProblemCollector check{problems};
+    check(prior->position_range_m > 0.0, "prior.position_range_m", prior->position_range_m,
+          "must be > 0");
+    check(prior->angle_range_deg > 0.0 && prior->angle_range_deg <= 180.0, "prior.angle_range_deg",
+          prior->angle_range_deg, "must be in (0, 180]");
+  }
+  return problems;
+}
+
+ObjectDetector::ObjectDetector(cad::CadModel model, ShapeModel left_model, ShapeModel right_model,
+                               StereoRig rig)
+    : model_(std::move(model)),
+      left_model_(std::move(left_model)),
+      right_model_(std::move(right_model)),
+      rig_(std::move(rig)),
+      projector_(model_.mesh) {
+  if (model_.feature_hole >= static_cast<int>(model_.holes.size()) || model_.feature_hole < -1) {
+    ThrowInvalidArgument("ObjectDetector: feature_hole " + std::to_string(model_.feature_hole) +
+                         " is not an index into the model's " +
+                         std::to_string(model_.holes.size()) + " holes");
+  }
+}
+
+std::optional<StereoObjectDetection> ObjectDetector::Detect(
+    const FramePair& frames, const StereoDetectionOptions& options) const {
+  const auto start = std::chrono::steady_clock::now();
+  ThrowIfProblems("object detection options", options.Validate());
+  const StereoMethod method = options.method;
+  const bool stereo = method != StereoMethod::kSbm;
+  {
+    std::vector<std::string> problems;
+    auto check_image = [&](const Image8& image, const CameraModel& camera, const char* side) {
+      if (image.width != camera.width() || image.height != camera.height()) {
+        problems.push_back(std::string(side) + " image: expected " +
+                           std::to_string(camera.width()) + " x " +
+                           std::to_string(camera.height()) + " px (the calibration), got " +
+                           std::to_string(image.width) + " x " + std::to_string(image.height));
+      }
+    };
+    check_image(frames.left, rig_.left(), "left");
+    if (stereo) check_image(frames.right, rig_.right(), "right");
+    if ((method == StereoMethod::kEct || method == StereoMethod::kJoint) &&
+        model_.feature_hole < 0) {
+      problems.push_back("method " + std::string(ToString(method)) + ": the CAD model '" +
+                         model_.name +
+                         "' has no feature hole to triangulate; confirm a hole or use sbm-sot");
+    }
+    ThrowIfProblems("object detection", problems);
+  }
+
+  StereoObjectDetection result;
+  result.method = method;
+  const FlagLimits& limits = options.flags;
+  auto finish = [&]() {
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  };
+
+  // SBM in the left image (4.3.1).
+  SearchOptions left_search = options.search;
+  left_search.prior = options.prior;
+  const std::vector<ObjectMatch> left =
+      FindShapeModel(left_model_, projector_, frames.left, rig_.left(), left_search);
+  if (left.empty()) return std::nullopt;
+  result.left = left.front();
+  const Pose& a = result.left->camera_from_object;  // ^{c1}A_o
+  if (method == StereoMethod::kSbm) {
+    result.camera_from_object = a;
+    result.covariance = result.left->refined.covariance;
+    SupportAndResidualFlags(result.left->refined, "in the left image", limits, result.flags);
+    return finish();
+  }
+
+  // SBM in the right image, on its own (a prior mapped into the right camera).
+  SearchOptions right_search = options.search;
+  right_search.prior = std::nullopt;
+  if (options.prior) {
+    PosePrior prior = *options.prior;
+    prior.camera_from_object = rig_.right_from_left() * prior.camera_from_object;
+    right_search.prior = prior;
+  }
+  const std::vector<ObjectMatch> right =
+      FindShapeModel(right_model_, projector_, frames.right, rig_.right(), right_search);
+  if (right.empty()) return std::nullopt;
+  result.right = right.front();
+  const Pose& b = result.right->camera_from_object;          // ^{c2}B_o
+  const Pose b_left = rig_.right_from_left().inverse() * b;  // ^{c1}B_o
+  SupportAndResidualFlags(result.left->refined, "in the left image", limits, result.flags);
+  SupportAndResidualFlags(result.right->refined, "in the right image", limits, result.flags);
+
+  // SOT (4.3.2): the object origin of both poses projected (Eq. 55) and triangulated; the
+  // orientation the proper rotation mean of ^{c1}A_o and ^{c1}B_o (not Eq. 56's Euler mean).
+  const Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  const auto a1 = ProjectPoint(rig_.left(), a, origin);
+  const auto b2 = ProjectPoint(rig_.right(), b, origin);
+  std::optional<Triangulation> origin_tri;
+  if (a1 && b2) origin_tri = rig_.Triangulate(*a1, *b2);
+  const Eigen::Quaterniond mean_rotation = MeanRotation(
+      {Eigen::Quaterniond(a.rotation()), Eigen::Quaterniond(b_left.rotation())}, {1.0, 1.0});
+  const Eigen::Matrix3d sot_rotation = mean_rotation.toRotationMatrix();
+  const Eigen::Matrix3d rot_cov_a = result.left->refined.covariance.topLeftCorner<3, 3>();
+  const Eigen::Matrix3d rot_cov_b =
+      internal::RotationCovarianceInLeft(rig_, result.right->refined.covariance);
+
+  // left_right_disagreement.
+  {
+    const double angle_deg = AngleBetweenDeg(a.rotation(), b_left.rotation());
+    double lateral_mm = std::numeric_limits<double>::infinity();
+    double depth_mm = std::numeric_limits<double>::infinity();
+    if (origin_tri) {
+      const double z = origin_tri->p_in_left.z();
+      lateral_mm = 1000.0 * origin_tri->rms_px * z / rig_.left().intrinsics().fx;
+      depth_mm =
+          1000.0 * std::max(std::abs((a * origin).z() - z), std::abs(b_left.translation().z() - z));
+    }
+    const double depth_limit_mm = 10.0 * limits.max_left_right_mm;
+    if (!(lateral_mm <= limits.max_left_right_mm) || !(depth_mm <= depth_limit_mm)) {
+      const bool lateral = !(lateral_mm <= limits.max_left_right_mm);
+      result.flags.push_back(MakeFlag(
+          "left_right_disagreement", lateral ? lateral_mm : depth_mm,
+          lateral ? limits.max_left_right_mm : depth_limit_mm, "mm",
+          lateral
+              ? "The part found in the left and the right image is not the same point in "
+                "space: their origins are " +
+                    Fixed(lateral_mm, 2) + " mm apart across the line of sight (expected at most " +
+                    Fixed(limits.max_left_right_mm, 2) +
+                    " mm). One image may show another part or a wrong match; check both "
+                    "overlays and the calibration."
+              : "The left and right images put the part at depths " + Fixed(depth_mm, 1) +
+                    " mm apart from the triangulated depth (expected at most " +
+                    Fixed(depth_limit_mm, 1) +
+                    " mm). One image may show a wrong match; check both overlays."));
+    } else if (angle_deg > limits.max_left_right_deg) {
+      result.flags.push_back(MakeFlag(
+          "left_right_disagreement", angle_deg, limits.max_left_right_deg, "deg",
+          "The part's orientation found in the left and the right image differs by " +
+              Fixed(angle_deg, 2) + "° (expected at most " + Fixed(limits.max_left_right_deg, 2) +
+              "°). One match may be flipped or wrong; check both overlays."));
+    }
+  }
+  if (!origin_tri) {
+    // Nothing to triangulate: keep the left pose, flagged above.
+    result.camera_from_object = a;
+    result.covariance = result.left->refined.covariance;
+    return finish();
+  }
+  const Pose sot = WithRotationAndAnchor(sot_rotation, origin, origin_tri->p_in_left, a);
+  {
+    Eigen::Matrix3d point_cov = Eigen::Matrix3d::Identity() * 1e-6;
+    if (const auto j = internal::TriangulationJacobian(rig_, *a1, *b2)) {
+      Eigen::Matrix4d pixel_cov = Eigen::Matrix4d::Zero();
+      pixel_cov.topLeftCorner<2, 2>() = internal::ProjectedPointCovariance(
+          rig_.left(), a, result.left->refined.covariance, origin);
+      pixel_cov.bottomRightCorner<2, 2>() = internal::ProjectedPointCovariance(
+          rig_.right(), b, result.right->refined.covariance, origin);
+      point_cov = *j * pixel_cov * j->transpose();
+    }
+    // The equal-weight mean of two independent rotation estimates.
+    const Eigen::Matrix3d rotation_cov = 0.25 * (rot_cov_a + rot_cov_b);
+    result.covariance = internal::ComposeCovariance(rotation_cov, point_cov, origin_tri->p_in_left);
+  }
+  result.camera_from_object = sot;
+  if (method == StereoMethod::kSot) return finish();
+
+  // ECT (4.3.3): the rim ellipse in both images, from each image's own SBM pose.
+  const cad::HoleFeature& hole = model_.holes[static_cast<std::size_t>(model_.feature_hole)];
+  const EdgeImage left_edges(frames.left, options.search.refinement.edges);
+  const EdgeImage right_edges(frames.right, options.search.refinement.edges);
+  const RimObservation rim_left = SearchRim(rig_.left(), left_edges, a, hole);
+  const RimObservation rim_right = SearchRim(rig_.right(), right_edges, b, hole);
+  const auto fit_left = internal::FitRimEllipse(rig_.left(), rim_left.found_raw_px);
+  const auto fit_right = internal::FitRimEllipse(rig_.right(), rim_right.found_raw_px);
+  if (fit_left) result.ellipse_left = fit_left->fit;
+  if (fit_right) result.ellipse_right = fit_right->fit;
+
+  // shadowed_chamfer and ellipse_residual, per image.
+  bool rim_usable = fit_left.has_value() && fit_right.has_value();
+  auto rim_flags = [&](const RimObservation& rim, const std::optional<internal::RimEllipse>& fit,
+                       const std::string& side) {
+    const double coverage =
+        rim.visible > 0 ? static_cast<double>(fit ? fit->fit.points : 0) / rim.visible : 0.0;
+    if (coverage < limits.min_rim_coverage) {
+      rim_usable = false;
+      result.flags.push_back(MakeFlag(
+          "shadowed_chamfer", 100.0 * coverage, 100.0 * limits.min_rim_coverage, "%",
+          "The hole's rim was found on only " + Fixed(100.0 * coverage, 0) + " % of its circle " +
+              "in the " + side + " image (expected at least " +
+              Fixed(100.0 * limits.min_rim_coverage, 0) +
+              " %). A shadow or glare may cover the chamfer; light the hole more evenly."));
+      return;
+    }
+    const double axis_error = std::abs(fit->fit.semi_major_px - rim.model_semi_major_px);
+    const double axis_limit =
+        std::max(kRimAxisTolerancePx, kRimAxisTolerance * rim.model_semi_major_px);
+    if (axis_error > axis_limit) {
+      rim_usable = false;
+      result.flags.push_back(MakeFlag(
+          "shadowed_chamfer", axis_error, axis_limit, "px",
+          "The ellipse found at the hole in the " + side + " image is " + Fixed(axis_error, 1) +
+              " px larger or smaller than the hole's rim (expected within " + Fixed(axis_limit, 1) +
+              " px): the other edge of the chamfer or a shadow edge was taken for the rim. "
+              "Light the hole more evenly."));
+    }
+    if (fit->fit.residual_px > limits.max_ellipse_residual_px) {
+      result.flags.push_back(
+          MakeFlag("ellipse_residual", fit->fit.residual_px, limits.max_ellipse_residual_px, "px",
+                   "The hole's rim points lie " + Fixed(fit->fit.residual_px, 2) +
+                       " px (RMS) from their ellipse in the " + side + " image (expected at most " +
+                       Fixed(limits.max_ellipse_residual_px, 2) +
+                       " px). The rim may be damaged, dirty or partly hidden; check the hole."));
+    }
+  };
+  rim_flags(rim_left, fit_left, "left");
+  rim_flags(rim_right, fit_right, "right");
+
+  Pose ect = sot;
+  if (rim_usable) {
+    // Triangulate the corrected centres; the correction depends (weakly) on the pose, so it is
+    // recomputed once from the triangulated position.
+    Pose current = WithRotationAndAnchor(sot_rotation, hole.centre_m, sot * hole.centre_m, sot);
+    std::optional<Triangulation> centre_tri;
+    Eigen::Vector2d cl, cr;
+    for (int round = 0; round < 2; ++round) {
+      cl = CorrectedCentreRaw(rig_.left(), fit_left->conic_ideal, current, hole);
+      cr = CorrectedCentreRaw(rig_.right(), fit_right->conic_ideal,
+                              rig_.right_from_left() * current, hole);
+      centre_tri = rig_.Triangulate(cl, cr);
+      if (!centre_tri) break;
+      current = WithRotationAndAnchor(sot_rotation, hole.centre_m, centre_tri->p_in_left, sot);
+    }
+    if (centre_tri) {
+      // Eq. 59: the orientation weighted by how well each SBM pose agrees with the triangulated
+      // feature point; a weighted proper rotation mean (not Euler angles).
+      const internal::Eq59Weights w =
+          internal::Eq59(rig_, a, b, hole.centre_m, centre_tri->p_in_left);
+      const Eigen::Matrix3d rotation =
+          MeanRotation({Eigen::Quaterniond(a.rotation()), Eigen::Quaterniond(b_left.rotation())},
+                       {w.w_a, w.w_b})
+              .toRotationMatrix();
+      ect = WithRotationAndAnchor(rotation, hole.centre_m, centre_tri->p_in_left, sot);
+      // Covariance: the centre from the rim fit (a full-circle fit's centre has variance about
+      // 2 sigma^2 / N per axis), the rotation the weighted combination of both.
+      Eigen::Matrix3d point_cov = Eigen::Matrix3d::Identity() * 1e-8;
+      if (const auto j = internal::TriangulationJacobian(rig_, cl, cr)) {
+        Eigen::Matrix4d pixel_cov = Eigen::Matrix4d::Zero();
+        const double sl = std::max(fit_left->fit.residual_px, 0.05);
+        const double sr = std::max(fit_right->fit.residual_px, 0.05);
+        pixel_cov.topLeftCorner<2, 2>() =
+            Eigen::Matrix2d::Identity() * 2 * sl * sl / fit_left->fit.points;
+        pixel_cov.bottomRightCorner<2, 2>() =
+            Eigen::Matrix2d::Identity() * 2 * sr * sr / fit_right->fit.points;
+        point_cov = *j * pixel_cov * j->transpose();
+      }
+      const double sum = w.w_a + w.w_b;
+      const Eigen::Matrix3d rotation_cov =
+          (w.w_a * w.w_a * rot_cov_a + w.w_b * w.w_b * rot_cov_b) / (sum * sum);
+      result.covariance =
+          internal::ComposeCovariance(rotation_cov, point_cov, centre_tri->p_in_left);
+    }
+  }
+  result.camera_from_object = ect;
+  if (method == StereoMethod::kEct) return finish();
+
+  // Joint: all six parameters on the edge distances of both images and the rim points.
+  std::optional<HoleObservation> hole_obs;
+  if (rim_usable) {
+    HoleObservation h;
+    h.centre_object_m = hole.centre_m;
+    h.axis_object = hole.axis.normalized();
+    h.radius_m = hole.radius_m;
+    h.rim_left_px = fit_left->fit.rim_px;
+    h.rim_right_px = fit_right->fit.rim_px;
+    hole_obs = std::move(h);
+  }
+  const RefinedPose joint = RefinePoseStereo(projector_, rig_, left_edges, right_edges, ect,
+                                             hole_obs, options.search.refinement);
+  result.joint = joint;
+  result.camera_from_object = joint.camera_from_object;
+  result.covariance = joint.covariance;
+  SupportAndResidualFlags(joint, "in the joint stereo refinement", limits, result.flags);
+  return finish();
+}
+
+}  // namespace waymark::detection
