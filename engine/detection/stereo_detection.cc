@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "engine/core/errors.h"
@@ -38,75 +39,9 @@ namespace waymark::detection {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-// Rim search along the projected normal: the SBM pose puts the rim within a pixel or two; the
-// chamfer's other ring is about its width away (5.5 px for the demo part's 1 mm at 450 mm and
-// f = 2500 px), so the search stays inside half of that.
-constexpr double kRimSearchPx = 2.5;
-constexpr double kRimMaxAngleRad = 30.0 * std::numbers::pi / 180.0;
 // Ring confusion: the fitted semi-major axis may differ from the projected rim's by this much.
 constexpr double kRimAxisTolerancePx = 1.0;
 constexpr double kRimAxisTolerance = 0.05;
-
-struct RimObservation {
-  std::vector<Eigen::Vector2d> found_raw_px;  // edge points found along the rim normals
-  int visible = 0;                            // rim samples in the image, facing the camera
-  double model_semi_major_px = 0.0;           // of the rim projected with the SBM pose
-};
-
-// Searches the rim circle of `hole`, projected with camera_from_object, along its image normals.
-RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
-                         const Pose& camera_from_object, const cad::HoleFeature& hole) {
-  RimObservation rim;
-  const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
-  const Eigen::Vector3d axis = camera_from_object.rotation() * hole.axis.normalized();
-  if (axis.dot(-centre) <= 0.0) return rim;  // the face of the hole looks away
-  const Eigen::Vector3d u = hole.axis.normalized().unitOrthogonal();
-  const Eigen::Vector3d v = hole.axis.normalized().cross(u);
-  // About one sample per pixel of circumference, at least 36.
-  const auto c = camera.Project(centre);
-  if (!c) return rim;
-  const double radius_px = camera.intrinsics().fx * hole.radius_m / centre.z();
-  const int n = std::clamp(static_cast<int>(2 * std::numbers::pi * radius_px), 36, 720);
-  const double delta = 0.01 * hole.radius_m;
-  for (int i = 0; i < n; ++i) {
-    const double t = 2 * std::numbers::pi * i / n;
-    const Eigen::Vector3d radial = std::cos(t) * u + std::sin(t) * v;
-    const auto p = camera.Project(camera_from_object * (hole.centre_m + hole.radius_m * radial));
-    const auto p_out =
-        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m + delta) * radial));
-    const auto p_in =
-        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m - delta) * radial));
-    if (!p || !p_out || !p_in || !camera.Contains(*p)) continue;
-    const Eigen::Vector2d normal = (*p_out - *p_in).normalized();
-    if (!normal.allFinite()) continue;
-    ++rim.visible;
-    const auto found = edges.SearchAlong(*p, normal, kRimSearchPx, kRimMaxAngleRad);
-    if (found) rim.found_raw_px.push_back(found->pixel);
-  }
-  // The semi-major axis of the projected rim (ideal pixels): the exact fit of projected samples.
-  std::vector<Eigen::Vector2d> ideal;
-  for (int i = 0; i < 36; ++i) {
-    const double t = 2 * std::numbers::pi * i / 36;
-    const Eigen::Vector3d x =
-        camera_from_object * (hole.centre_m + hole.radius_m * (std::cos(t) * u + std::sin(t) * v));
-    ideal.push_back(internal::IdealFromNormalized(camera, x.head<2>() / x.z()));
-  }
-  if (const auto projected = FitEllipseDirect(ideal))
-    rim.model_semi_major_px = projected->semi_major;
-  return rim;
-}
-
-// The corrected ellipse centre (raw pixels) of one image: the fitted centre minus the offset of
-// an ellipse centre from the projected circle centre, predicted with `camera_from_object`.
-Eigen::Vector2d CorrectedCentreRaw(const CameraModel& camera, const Conic& fit_ideal,
-                                   const Pose& camera_from_object, const cad::HoleFeature& hole) {
-  const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
-  const Eigen::Vector3d axis = camera_from_object.rotation() * hole.axis.normalized();
-  const Eigen::Vector2d offset = internal::EllipseCentreOffset(centre, axis, hole.radius_m);
-  const Eigen::Vector2d m = internal::NormalizedFromIdeal(camera, fit_ideal.centre) - offset;
-  return camera.PixelFromNormalized(camera.Distort(m));
-}
-
 std::optional<Eigen::Vector2d> ProjectPoint(const CameraModel& camera, const Pose& pose,
                                             const Eigen::Vector3d& point_object) {
   return camera.Project(pose * point_object);
@@ -339,8 +274,9 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
   const cad::HoleFeature& hole = model_.holes[static_cast<std::size_t>(model_.feature_hole)];
   const EdgeImage left_edges(frames.left, options.search.refinement.edges);
   const EdgeImage right_edges(frames.right, options.search.refinement.edges);
-  const RimObservation rim_left = SearchRim(rig_.left(), left_edges, a, hole);
-  const RimObservation rim_right = SearchRim(rig_.right(), right_edges, b, hole);
+  const internal::RimObservation rim_left = internal::SearchRim(rig_.left(), left_edges, a, hole);
+  const internal::RimObservation rim_right =
+      internal::SearchRim(rig_.right(), right_edges, b, hole);
   const auto fit_left = internal::FitRimEllipse(rig_.left(), rim_left.found_raw_px);
   const auto fit_right = internal::FitRimEllipse(rig_.right(), rim_right.found_raw_px);
   if (fit_left) result.ellipse_left = fit_left->fit;
@@ -348,8 +284,8 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
 
   // shadowed_chamfer and ellipse_residual, per image.
   bool rim_usable = fit_left.has_value() && fit_right.has_value();
-  auto rim_flags = [&](const RimObservation& rim, const std::optional<internal::RimEllipse>& fit,
-                       const std::string& side) {
+  auto rim_flags = [&](const internal::RimObservation& rim,
+                       const std::optional<internal::RimEllipse>& fit, const std::string& side) {
     const double coverage =
         rim.visible > 0 ? static_cast<double>(fit ? fit->fit.points : 0) / rim.visible : 0.0;
     if (coverage < limits.min_rim_coverage) {
@@ -388,19 +324,14 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
 
   Pose ect = sot;
   if (rim_usable) {
-    // Triangulate the corrected centres; the correction depends (weakly) on the pose, so it is
-    // recomputed once from the triangulated position.
-    Pose current = WithRotationAndAnchor(sot_rotation, hole.centre_m, sot * hole.centre_m, sot);
-    std::optional<Triangulation> centre_tri;
-    Eigen::Vector2d cl, cr;
-    for (int round = 0; round < 2; ++round) {
-      cl = CorrectedCentreRaw(rig_.left(), fit_left->conic_ideal, current, hole);
-      cr = CorrectedCentreRaw(rig_.right(), fit_right->conic_ideal,
-                              rig_.right_from_left() * current, hole);
-      centre_tri = rig_.Triangulate(cl, cr);
-      if (!centre_tri) break;
-      current = WithRotationAndAnchor(sot_rotation, hole.centre_m, centre_tri->p_in_left, sot);
-    }
+    // Triangulate the corrected centres (the ellipse centre is not the projected circle centre).
+    const auto centre =
+        internal::TriangulateRimCentre(rig_, fit_left->conic_ideal, fit_right->conic_ideal,
+                                       sot_rotation, sot * hole.centre_m, hole);
+    const std::optional<Triangulation> centre_tri =
+        centre ? std::optional<Triangulation>(centre->triangulation) : std::nullopt;
+    const Eigen::Vector2d cl = centre ? centre->left_px : Eigen::Vector2d::Zero();
+    const Eigen::Vector2d cr = centre ? centre->right_px : Eigen::Vector2d::Zero();
     if (centre_tri) {
       // Eq. 59: the orientation weighted by how well each SBM pose agrees with the triangulated
       // feature point; a weighted proper rotation mean (not Euler angles).

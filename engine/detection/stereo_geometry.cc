@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "engine/detection/stereo_geometry_impl.h"
 
@@ -204,6 +205,72 @@ Matrix6d ComposeCovariance(const Eigen::Matrix3d& rotation_cov, const Eigen::Mat
 Eigen::Matrix3d RotationCovarianceInLeft(const StereoRig& rig, const Matrix6d& right_covariance) {
   const Eigen::Matrix3d r = rig.right_from_left().inverse().rotation();
   return r * right_covariance.topLeftCorner<3, 3>() * r.transpose();
+}
+
+RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
+                         const Pose& camera_from_object, const cad::HoleFeature& hole,
+                         double search_px) {
+  RimObservation rim;
+  const Eigen::Vector3d axis_object = hole.axis.normalized();
+  const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
+  const Eigen::Vector3d axis = camera_from_object.rotation() * axis_object;
+  if (axis.dot(-centre) <= 0.0 || centre.z() <= 0.0) return rim;  // the hole's face looks away
+  const Eigen::Vector3d u = axis_object.unitOrthogonal();
+  const Eigen::Vector3d v = axis_object.cross(u);
+  const double radius_px = camera.intrinsics().fx * hole.radius_m / centre.z();
+  const int n = std::clamp(static_cast<int>(2 * std::numbers::pi * radius_px), 36, 720);
+  const double delta = 0.01 * hole.radius_m;
+  const double max_angle_rad = kRimMaxAngleDeg * std::numbers::pi / 180.0;
+  std::vector<Eigen::Vector2d> ideal;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * std::numbers::pi * i / n;
+    const Eigen::Vector3d radial = std::cos(t) * u + std::sin(t) * v;
+    const Eigen::Vector3d x = camera_from_object * (hole.centre_m + hole.radius_m * radial);
+    ideal.push_back(IdealFromNormalized(camera, x.head<2>() / x.z()));
+    const auto p = camera.Project(x);
+    const auto p_out =
+        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m + delta) * radial));
+    const auto p_in =
+        camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m - delta) * radial));
+    if (!p || !p_out || !p_in || !camera.Contains(*p)) continue;
+    const Eigen::Vector2d normal = (*p_out - *p_in).normalized();
+    if (!normal.allFinite()) continue;
+    ++rim.visible;
+    const auto found = edges.SearchAlong(*p, normal, search_px, max_angle_rad);
+    if (found) rim.found_raw_px.push_back(found->pixel);
+  }
+  if (const auto projected = FitEllipseDirect(ideal))
+    rim.model_semi_major_px = projected->semi_major;
+  return rim;
+}
+
+std::optional<RimCentre> TriangulateRimCentre(const StereoRig& rig, const Conic& left_ideal,
+                                              const Conic& right_ideal,
+                                              const Eigen::Matrix3d& rotation,
+                                              const Eigen::Vector3d& initial_centre_in_left,
+                                              const cad::HoleFeature& hole, bool correct) {
+  const Eigen::Vector3d axis_left = rotation * hole.axis.normalized();
+  const Eigen::Matrix3d right_rotation = rig.right_from_left().rotation();
+  auto centre_raw = [&](const CameraModel& camera, const Conic& fit, const Eigen::Vector3d& c,
+                        const Eigen::Vector3d& axis) {
+    Eigen::Vector2d m = NormalizedFromIdeal(camera, fit.centre);
+    if (correct) m -= EllipseCentreOffset(c, axis, hole.radius_m);
+    return camera.PixelFromNormalized(camera.Distort(m));
+  };
+  Eigen::Vector3d centre = initial_centre_in_left;
+  std::optional<RimCentre> out;
+  for (int round = 0; round < (correct ? 2 : 1); ++round) {
+    RimCentre r;
+    r.left_px = centre_raw(rig.left(), left_ideal, centre, axis_left);
+    r.right_px = centre_raw(rig.right(), right_ideal, rig.right_from_left() * centre,
+                            right_rotation * axis_left);
+    const auto tri = rig.Triangulate(r.left_px, r.right_px);
+    if (!tri) return std::nullopt;
+    r.triangulation = *tri;
+    centre = tri->p_in_left;
+    out = r;
+  }
+  return out;
 }
 
 }  // namespace waymark::detection::internal

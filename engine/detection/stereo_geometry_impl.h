@@ -13,8 +13,10 @@
 #include <optional>
 #include <vector>
 
+#include "engine/cad/cad_model.h"
 #include "engine/camera/camera_model.h"
 #include "engine/camera/stereo_rig.h"
+#include "engine/detection/edge_image.h"
 #include "engine/detection/stereo_detection.h"
 #include "engine/geometry/pose.h"
 
@@ -95,5 +97,41 @@ Matrix6d ComposeCovariance(const Eigen::Matrix3d& rotation_cov, const Eigen::Mat
 // The rotation block of a covariance given for right_from_object, expressed for
 // left_from_object = left_from_right * right_from_object (the adjoint: w_left = R_lr w_right).
 Eigen::Matrix3d RotationCovarianceInLeft(const StereoRig& rig, const Matrix6d& right_covariance);
+
+// ---- SBM-ECT: the rim of the feature hole in one image, its centre in both ----------------------
+
+// Rim search along the projected normal: the SBM pose puts the rim within a pixel or two; the
+// chamfer's other ring is about its width away (5.5 px for the demo part's 1 mm at 450 mm and
+// f = 2500 px), so the search stays inside half of that.
+inline constexpr double kRimSearchPx = 2.5;
+inline constexpr double kRimMaxAngleDeg = 30.0;
+
+struct RimObservation {
+  std::vector<Eigen::Vector2d> found_raw_px;  // edge points found along the rim normals
+  int visible = 0;                            // rim samples in the image, facing the camera
+  double model_semi_major_px = 0.0;           // of the rim projected with the pose (ideal px)
+};
+
+// Samples the rim circle of `hole` (about one sample per pixel of circumference, at least 36),
+// projected with camera_from_object, and searches the nearest image edge along each sample's
+// image normal within search_px.
+RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
+                         const Pose& camera_from_object, const cad::HoleFeature& hole,
+                         double search_px = kRimSearchPx);
+
+// The rim centre triangulated from the ellipses fitted in both images (ideal pixels). With
+// `correct`, each fitted centre is first moved by -EllipseCentreOffset, predicted with the
+// rotation and the current centre (twice: from `initial_centre_in_left`, then from the first
+// triangulation); without it the ellipse centres are triangulated as they are (the thesis).
+struct RimCentre {
+  Triangulation triangulation;
+  Eigen::Vector2d left_px = Eigen::Vector2d::Zero();  // raw pixels triangulated
+  Eigen::Vector2d right_px = Eigen::Vector2d::Zero();
+};
+std::optional<RimCentre> TriangulateRimCentre(const StereoRig& rig, const Conic& left_ideal,
+                                              const Conic& right_ideal,
+                                              const Eigen::Matrix3d& left_from_object_rotation,
+                                              const Eigen::Vector3d& initial_centre_in_left,
+                                              const cad::HoleFeature& hole, bool correct = true);
 
 }  // namespace waymark::detection::internal
