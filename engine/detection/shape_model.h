@@ -9,10 +9,20 @@
 // the bottom). The model is a file, cached by a key of the CAD fingerprint, the camera and the
 // pose range, so it is built once per workstation.
 //
-// Frames: a view's camera_from_object puts the object's reference point on the optical axis at
-// the view's distance, with roll 0; in-plane rotation is applied at search time. Model point
-// coordinates are pixels at their pyramid level, relative to the projection of the reference
-// point (the image centre of the model camera).
+// Frames: a view's camera_from_object puts the object's reference point (the centre of the mesh's
+// axis-aligned bounding box, ShapeModel::reference_object_m) on the optical axis at the view's
+// distance, with roll 0; in-plane rotation is applied at search time. Roll 0 is the top view's
+// camera frame (x_camera = +x_OCS, y_camera = -y_OCS, looking down -z_OCS) carried to the view's
+// position by the shortest rotation, so neighbouring views differ by small in-plane rotations
+// only. Model point coordinates are pixels at their pyramid level, relative to the projection of
+// the reference point (the principal point of the model camera); level k pixel coordinates are
+// level 0 ones divided by 2^k (about the reference point).
+//
+// Sampling: neighbouring view directions differ by view_step_px / R (R: the object's projected
+// radius at the nearest distance, px), so the outline moves by about view_step_px at level 0;
+// the pose refinement converges from a few pixels. Distances are sampled coarsely
+// (distance_step_px): between two distance samples the search scales the points by
+// view.distance_m / distance.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -39,13 +49,19 @@ struct PoseRange {
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
+// The pose range of the demo workstation (thesis 5.4): the camera 0.42–0.50 m from the part,
+// looking down within 30° of the part's +z (latitude 60–90°, any longitude), any rotation about
+// its view axis. For other code (map wizard, experiments) to build the demo part's model with.
+PoseRange DemoPartPoseRange();
+
 struct ShapeModelOptions {
   PoseRange range;
   int pyramid_levels = 4;            // level 0 full resolution, each level halves
   double min_face_angle_deg = 30.0;  // normal-image edges between faces below this are dropped
   double min_contrast = 0.3;         // amplitude threshold on the normal image (unit normals)
   int min_points_per_level = 12;     // coarser levels with fewer points are not used
-  double view_step_px = 2.0;         // neighbouring views differ by about this at level 0
+  double view_step_px = 8.0;         // neighbouring view directions differ by about this, level 0
+  double distance_step_px = 40.0;    // scale step between distance samples at the outline, px
   double merge_similarity = 0.9;     // views this similar are merged one hierarchy level up
   int max_points_per_view = 600;     // edge points kept per view and level (evenly thinned)
 
@@ -61,20 +77,20 @@ struct ShapeView {
   Pose camera_from_object;  // reference point on the optical axis, roll 0
   double longitude_deg = 0.0, latitude_deg = 0.0, distance_m = 0.0;
   std::vector<std::vector<ModelPoint>> levels;  // points per pyramid level (empty: unused)
-  int hierarchy_level = 0;     // 0: leaf views; higher: merged views searched first
-  int parent = -1;             // view one hierarchy level up; -1 for roots
-  std::vector<int> children;   // views one hierarchy level down
+  int hierarchy_level = 0;    // 0: leaf views; higher: merged views searched first
+  int parent = -1;            // view one hierarchy level up; -1 for roots
+  std::vector<int> children;  // views one hierarchy level down
 };
 
 struct ShapeModel {
-  std::string key;               // ShapeModelKey of what it was built from
-  std::string cad_fingerprint;   // cad::MeshFingerprint of the model mesh
-  CameraModel camera;            // the model camera (intrinsics; distortion ignored)
+  std::string key;              // ShapeModelKey of what it was built from
+  std::string cad_fingerprint;  // cad::MeshFingerprint of the model mesh
+  CameraModel camera;           // the model camera (intrinsics; distortion ignored)
   ShapeModelOptions options;
-  Eigen::Vector3d reference_object_m = Eigen::Vector3d::Zero();  // the views' look-at point, OCS
+  Eigen::Vector3d reference_object_m = Eigen::Vector3d::Zero();  // look-at point: bbox centre, OCS
   std::vector<ShapeView> views;
-  std::vector<int> roots;        // views at the top hierarchy level
-  double build_seconds = 0.0;    // how long CreateShapeModel took
+  std::vector<int> roots;      // views at the top hierarchy level
+  double build_seconds = 0.0;  // how long CreateShapeModel took
 
   std::size_t PointCount() const;
 };
