@@ -14,12 +14,15 @@
 //                            min_edge_support in an image (or in the joint refinement).
 //   ellipse_residual         the RMS distance of the rim inliers from their fitted ellipse is
 //                            above max_ellipse_residual_px in an image.
-//   shadowed_chamfer         the hole's rim is not cleanly seen: edge points on less than
-//                            min_rim_coverage of the visible rim samples (a shadow or glare over
-//                            part of the chamfer), or a fitted semi-major axis off the projected
-//                            rim's by more than max(1 px, 5 %) — the other ring of the chamfer
-//                            (or the bore's far edge) was taken for the rim. ECT then falls back
-//                            to the SOT position.
+//   shadowed_chamfer         the hole's rim is not cleanly seen. ECT searches every rim on the
+//                            feature's axis (both rings of a chamfer: which one shows depends on
+//                            the light) and uses the one found on more of its circle; the flag
+//                            is raised when that rim has edge points on less than
+//                            min_rim_coverage of its visible samples in an image (a shadow or
+//                            glare over part of the chamfer), or when its fitted semi-major axis
+//                            is off the projected rim's by more than max(1 px, 5 %) (the other
+//                            ring or a shadow edge was taken for the rim). ECT then keeps the
+//                            SOT position.
 //   high_residual            the refinement RMS is above max_residual_px (SBM per image, joint).
 
 #include <Eigen/Dense>
@@ -270,15 +273,42 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
   result.camera_from_object = sot;
   if (method == StereoMethod::kSot) return finish();
 
-  // ECT (4.3.3): the rim ellipse in both images, from each image's own SBM pose.
-  const cad::HoleFeature& hole = model_.holes[static_cast<std::size_t>(model_.feature_hole)];
-  const EdgeImage left_edges(frames.left, options.search.refinement.edges);
-  const EdgeImage right_edges(frames.right, options.search.refinement.edges);
-  const internal::RimObservation rim_left = internal::SearchRim(rig_.left(), left_edges, a, hole);
-  const internal::RimObservation rim_right =
-      internal::SearchRim(rig_.right(), right_edges, b, hole);
-  const auto fit_left = internal::FitRimEllipse(rig_.left(), rim_left.found_raw_px);
-  const auto fit_right = internal::FitRimEllipse(rig_.right(), rim_right.found_raw_px);
+  // ECT (4.3.3): the rim ellipse in both images, from each image's own SBM pose. The rim
+  // edges are taken from an unsmoothed edge image: a chamfer is a few pixels wide, and smoothing
+  // makes its two rings pull on each other (0.15–0.3 px of centre bias at 1280 x 1024). Of the
+  // rims on the feature's axis (both rings of a chamfer) the one seen on more of its circle is
+  // used: which ring shows depends on the light.
+  EdgeOptions rim_edge_options = options.search.refinement.edges;
+  rim_edge_options.smoothing_sigma_px = 0.0;
+  const EdgeImage left_rim_edges(frames.left, rim_edge_options);
+  const EdgeImage right_rim_edges(frames.right, rim_edge_options);
+  struct RimCandidate {
+    int hole = -1;
+    internal::RimObservation left, right;
+    std::optional<internal::RimEllipse> fit_left, fit_right;
+    double coverage = 0.0;  // the smaller of both images
+  };
+  auto coverage_of = [](const internal::RimObservation& rim,
+                        const std::optional<internal::RimEllipse>& fit) {
+    return rim.visible > 0 ? static_cast<double>(fit ? fit->fit.points : 0) / rim.visible : 0.0;
+  };
+  std::optional<RimCandidate> chosen;
+  for (int index : internal::CoaxialRims(model_, model_.feature_hole)) {
+    const cad::HoleFeature& rim = model_.holes[static_cast<std::size_t>(index)];
+    RimCandidate c;
+    c.hole = index;
+    c.left = internal::SearchRim(rig_.left(), left_rim_edges, a, rim, &projector_.mesh());
+    c.right = internal::SearchRim(rig_.right(), right_rim_edges, b, rim, &projector_.mesh());
+    c.fit_left = internal::FitRimEllipse(rig_.left(), c.left.found_raw_px);
+    c.fit_right = internal::FitRimEllipse(rig_.right(), c.right.found_raw_px);
+    c.coverage = std::min(coverage_of(c.left, c.fit_left), coverage_of(c.right, c.fit_right));
+    if (!chosen || c.coverage > chosen->coverage + 0.05) chosen = std::move(c);
+  }
+  const cad::HoleFeature& hole = model_.holes[static_cast<std::size_t>(chosen->hole)];
+  const internal::RimObservation& rim_left = chosen->left;
+  const internal::RimObservation& rim_right = chosen->right;
+  const std::optional<internal::RimEllipse>& fit_left = chosen->fit_left;
+  const std::optional<internal::RimEllipse>& fit_right = chosen->fit_right;
   if (fit_left) result.ellipse_left = fit_left->fit;
   if (fit_right) result.ellipse_right = fit_right->fit;
 
@@ -286,8 +316,7 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
   bool rim_usable = fit_left.has_value() && fit_right.has_value();
   auto rim_flags = [&](const internal::RimObservation& rim,
                        const std::optional<internal::RimEllipse>& fit, const std::string& side) {
-    const double coverage =
-        rim.visible > 0 ? static_cast<double>(fit ? fit->fit.points : 0) / rim.visible : 0.0;
+    const double coverage = coverage_of(rim, fit);
     if (coverage < limits.min_rim_coverage) {
       rim_usable = false;
       result.flags.push_back(MakeFlag(
@@ -376,6 +405,8 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
     h.rim_right_px = fit_right->fit.rim_px;
     hole_obs = std::move(h);
   }
+  const EdgeImage left_edges(frames.left, options.search.refinement.edges);
+  const EdgeImage right_edges(frames.right, options.search.refinement.edges);
   const RefinedPose joint = RefinePoseStereo(projector_, rig_, left_edges, right_edges, ect,
                                              hole_obs, options.search.refinement);
   result.joint = joint;

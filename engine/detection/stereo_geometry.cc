@@ -209,7 +209,7 @@ Eigen::Matrix3d RotationCovarianceInLeft(const StereoRig& rig, const Matrix6d& r
 
 RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
                          const Pose& camera_from_object, const cad::HoleFeature& hole,
-                         double search_px) {
+                         const cad::Mesh* occluder, double search_px) {
   RimObservation rim;
   const Eigen::Vector3d axis_object = hole.axis.normalized();
   const Eigen::Vector3d centre = camera_from_object * hole.centre_m;
@@ -221,6 +221,7 @@ RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
   const int n = std::clamp(static_cast<int>(2 * std::numbers::pi * radius_px), 36, 720);
   const double delta = 0.01 * hole.radius_m;
   const double max_angle_rad = kRimMaxAngleDeg * std::numbers::pi / 180.0;
+  const Eigen::Vector3d eye_object = camera_from_object.inverse().translation();
   std::vector<Eigen::Vector2d> ideal;
   for (int i = 0; i < n; ++i) {
     const double t = 2 * std::numbers::pi * i / n;
@@ -233,6 +234,12 @@ RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
     const auto p_in =
         camera.Project(camera_from_object * (hole.centre_m + (hole.radius_m - delta) * radial));
     if (!p || !p_out || !p_in || !camera.Contains(*p)) continue;
+    if (occluder) {
+      const Eigen::Vector3d rim_point = hole.centre_m + hole.radius_m * radial;
+      const Eigen::Vector3d to_eye = eye_object - rim_point;
+      constexpr double kStartM = 1e-5;  // off the rim's own faces
+      if (occluder->Occluded(rim_point, to_eye.normalized(), kStartM, to_eye.norm())) continue;
+    }
     const Eigen::Vector2d normal = (*p_out - *p_in).normalized();
     if (!normal.allFinite()) continue;
     ++rim.visible;
@@ -242,6 +249,24 @@ RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
   if (const auto projected = FitEllipseDirect(ideal))
     rim.model_semi_major_px = projected->semi_major;
   return rim;
+}
+
+std::vector<int> CoaxialRims(const cad::CadModel& model, int feature_hole) {
+  std::vector<int> rims;
+  if (feature_hole < 0 || feature_hole >= static_cast<int>(model.holes.size())) return rims;
+  rims.push_back(feature_hole);
+  const cad::HoleFeature& f = model.holes[static_cast<std::size_t>(feature_hole)];
+  const Eigen::Vector3d axis = f.axis.normalized();
+  for (int i = 0; i < static_cast<int>(model.holes.size()); ++i) {
+    if (i == feature_hole) continue;
+    const cad::HoleFeature& h = model.holes[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d d = h.centre_m - f.centre_m;
+    const bool same_direction =
+        h.axis.normalized().dot(axis) > std::cos(1.0 * std::numbers::pi / 180);
+    const bool on_axis = (d - d.dot(axis) * axis).norm() < 0.02 * f.radius_m;
+    if (same_direction && on_axis) rims.push_back(i);
+  }
+  return rims;
 }
 
 std::optional<RimCentre> TriangulateRimCentre(const StereoRig& rig, const Conic& left_ideal,

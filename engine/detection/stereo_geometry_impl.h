@@ -114,10 +114,16 @@ struct RimObservation {
 
 // Samples the rim circle of `hole` (about one sample per pixel of circumference, at least 36),
 // projected with camera_from_object, and searches the nearest image edge along each sample's
-// image normal within search_px.
+// image normal within search_px. With `occluder` (the model mesh, OCS), samples hidden by the
+// part itself (the bore's far rim, the near side of a deep rim) are not counted as visible.
 RimObservation SearchRim(const CameraModel& camera, const EdgeImage& edges,
                          const Pose& camera_from_object, const cad::HoleFeature& hole,
-                         double search_px = kRimSearchPx);
+                         const cad::Mesh* occluder = nullptr, double search_px = kRimSearchPx);
+
+// The rims SBM-ECT may use for the feature hole: the feature's own rim first, then every other
+// rim on the same axis line (the other ring of a chamfer, a counterbore's step) facing the same
+// way. Indices into model.holes.
+std::vector<int> CoaxialRims(const cad::CadModel& model, int feature_hole);
 
 // The rim centre triangulated from the ellipses fitted in both images (ideal pixels). With
 // `correct`, each fitted centre is first moved by -EllipseCentreOffset, predicted with the
