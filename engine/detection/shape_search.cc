@@ -26,6 +26,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <cstdio>
+#include <cstdlib>
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
@@ -76,6 +78,8 @@ constexpr double kCoarseSlackPerLevel = 0.07;
 constexpr int kMaxScanPoints = 96;
 // The top-level scan warps the model exactly at the centre of tiles of this size (level-0 px).
 constexpr int kTileSizeLevel0Px = 256;
+// Views each candidate may continue with at the next level.
+constexpr std::size_t kBranches = 3;
 
 double ThresholdAtLevel(double min_score, int level) {
   return min_score * std::max(0.5, 1.0 - kCoarseSlackPerLevel * level);
@@ -95,6 +99,16 @@ Eigen::Matrix3d RotZ(double angle_rad) {
 Eigen::Matrix3d RotationToRay(const Eigen::Vector3d& ray) {
   return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray.normalized())
       .toRotationMatrix();
+}
+
+// The in-plane rotation best aligning b's pose with a's: Rz(roll)·R_b ≈ R_a.
+double RollToAlign(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d q = a * b.transpose();
+  return std::atan2(q(1, 0) - q(0, 1), q(0, 0) + q(1, 1));
+}
+
+double RollBetween(const ShapeView& parent, const ShapeView& child) {
+  return RollToAlign(parent.camera_from_object.rotation(), child.camera_from_object.rotation());
 }
 
 // Unit gradient directions of one pyramid level over a rectangle (level px; zero outside the
@@ -258,13 +272,17 @@ bool BetterCandidate(const Candidate& a, const Candidate& b) {
 }
 
 // Sorted best first; drops candidates near a better one in both position and roll.
+// With same_view_only, only candidates of the same view suppress each other (tracking keeps
+// the competing views until level 0).
 std::vector<Candidate> SuppressNonMaxima(std::vector<Candidate> c, double radius_px,
-                                         double roll_rad, std::size_t keep) {
+                                         double roll_rad, std::size_t keep,
+                                         bool same_view_only = false) {
   std::sort(c.begin(), c.end(), BetterCandidate);
   std::vector<Candidate> kept;
   for (const Candidate& x : c) {
     bool suppressed = false;
     for (const Candidate& k : kept) {
+      if (same_view_only && k.view != x.view) continue;
       if ((k.position - x.position).norm() < radius_px &&
           std::abs(WrapRad(k.roll - x.roll)) < roll_rad) {
         suppressed = true;
@@ -314,6 +332,8 @@ class Search {
                                const ViewSelection& views) const;
   double Score(const std::vector<WarpedPoint>& w, std::size_t n, const GradientLevel& g, int dx,
                int dy) const;
+  // Candidates followed from the top level (and kept per level while tracking).
+  std::size_t MaxCandidates() const { return 10 + 5 * static_cast<std::size_t>(options_.max_matches); }
   Eigen::Matrix3d MatchRotation(const Eigen::Vector2d& level_position, int level,
                                 double roll) const;
 
@@ -578,9 +598,8 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
 
   std::vector<Candidate> all;
   for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
-  const std::size_t keep = 10 + 5 * static_cast<std::size_t>(options_.max_matches);
-  return SuppressNonMaxima(std::move(all), std::max(2.0, 0.3 * radius), 20.0 * std::numbers::pi / 180.0,
-                           keep);
+  return SuppressNonMaxima(std::move(all), std::max(2.0, 0.3 * radius),
+                           20.0 * std::numbers::pi / 180.0, MaxCandidates());
 }
 
 std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level,
@@ -589,8 +608,9 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   const double radius = ModelRadiusAtLevel(level);
   const double roll_step = kRollStepPx / std::max(1.0, radius);
   const double threshold = ThresholdAtLevel(options_.min_score, level);
-  std::vector<Candidate> out(in.size());
-  std::vector<char> ok(in.size(), 0);
+  // Per input candidate, the best pose of each view tested (several children may continue: the
+  // best child at a coarse level is not always on the path to the best leaf).
+  std::vector<std::vector<Candidate>> out(in.size());
   std::atomic<int> next{0};
   auto work = [&]() {
     std::vector<WarpedPoint> warped;
@@ -605,16 +625,18 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         }
       }
       if (test.empty()) test.push_back(c.view);
-      Candidate best;
-      best.score = -1.0;
       for (int view : test) {
         const std::vector<ModelPoint>& points = model_.views[view].levels[level];
         if (points.empty()) continue;
+        // A child may have its own in-plane convention: continue with the roll that aligns it
+        // with the parent's pose.
+        const double aligned = c.roll + RollBetween(v, model_.views[view]);
+        Candidate best;
+        best.score = -1.0;
         for (int k = -1; k <= 1; ++k) {
-          const double roll = c.roll + k * roll_step;
+          const double roll = aligned + k * roll_step;
+          // Warped for the ray through `position`; the neighbouring positions are shifts of it.
           warper_.Warp(points, level, MatchRotation(position, level, roll), warped);
-          // Warped positions are relative to where the view puts the reference point; shift
-          // them to `position` (they were computed for the ray through it).
           for (int dy = -1; dy <= 1; ++dy) {
             for (int dx = -1; dx <= 1; ++dx) {
               const double s = Score(warped, points.size(), g, dx, dy);
@@ -628,11 +650,10 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
             }
           }
         }
+        if (best.score >= threshold) out[ci].push_back(best);
       }
-      if (best.score >= threshold) {
-        out[ci] = best;
-        ok[ci] = 1;
-      }
+      std::sort(out[ci].begin(), out[ci].end(), BetterCandidate);
+      if (out[ci].size() > kBranches) out[ci].resize(kBranches);
     }
   };
   std::vector<std::thread> pool;
@@ -640,11 +661,9 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   work();
   for (std::thread& th : pool) th.join();
   std::vector<Candidate> kept;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    if (ok[i]) kept.push_back(out[i]);
-  }
+  for (const auto& o : out) kept.insert(kept.end(), o.begin(), o.end());
   return SuppressNonMaxima(std::move(kept), std::max(2.0, 0.1 * radius), 3.0 * roll_step,
-                           kept.size());
+                           MaxCandidates(), true);
 }
 
 cv::Rect2d Search::Box(const Candidate& c) const {
@@ -662,6 +681,7 @@ cv::Rect2d Search::Box(const Candidate& c) const {
 }
 
 std::vector<Candidate> Search::Run() {
+  const auto run_start = Clock::now();
   threads_ = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1U, 8U));
   for (const ShapeView& v : model_.views) {
     if (v.levels.empty()) continue;
@@ -675,6 +695,25 @@ std::vector<Candidate> Search::Run() {
   gradients_.resize(top + 1);
   const ViewSelection views = SelectViews();
   std::vector<Candidate> candidates = ScanTopLevel(views, top);
+  const bool debug = std::getenv("WAYMARK_SBM_DEBUG") != nullptr;
+  auto dump = [&](const char* what, int level) {
+    if (!debug) return;
+    std::fprintf(stderr, "[sbm] %.1f ms %s level %d: %zu candidates",
+                 std::chrono::duration<double>(Clock::now() - run_start).count() * 1e3, what, level,
+                 candidates.size());
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, candidates.size()); ++i) {
+      const Candidate& c = candidates[i];
+      std::fprintf(stderr, " | v%d r%.1f (%.1f,%.1f) %.3f", c.view, c.roll * 180 / std::numbers::pi,
+                   c.position.x(), c.position.y(), c.score);
+    }
+    std::fprintf(stderr, "\n");
+  };
+  if (debug) {
+    std::fprintf(stderr, "[sbm] top %d, roots %zu, radius0 %.1f, top points %zu\n", top,
+                 views.roots.size(), radius0_,
+                 views.roots.empty() ? 0 : model_.views[views.roots[0]].levels[top].size());
+  }
+  dump("scan", top);
   for (int level = top; level >= 0 && !candidates.empty(); --level) {
     if (level < top) {
       // Gradients over the region the candidates can reach at this level.
@@ -692,6 +731,7 @@ std::vector<Candidate> Search::Run() {
           pyramid_[level], region, level == 0 ? options_.refinement.edges.smoothing_sigma_px : 0.0,
           options_.refinement.edges.min_amplitude);
       candidates = Track(candidates, level, false, views);
+      dump("track", level);
     }
     // Descend the view tree at this level where it is deeper than the pyramid.
     for (int guard = 0; guard < 32 && !candidates.empty(); ++guard) {
@@ -701,6 +741,7 @@ std::vector<Candidate> Search::Run() {
       });
       if (!deeper) break;
       candidates = Track(candidates, level, true, views);
+      dump("tree", level);
     }
   }
   std::vector<Candidate> final;
