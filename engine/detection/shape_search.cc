@@ -194,10 +194,11 @@ class Warper {
     return camera_.Project(ray);
   }
 
+  // `zoom` scales the view about the reference point (the object at view distance / zoom).
   void Warp(const std::vector<ModelPoint>& points, int level, const Eigen::Matrix3d& rotation,
-            std::vector<WarpedPoint>& out, std::size_t max_points = 0) const {
-    const double scale = std::ldexp(1.0, level);
-    const double inv_scale = 1.0 / scale;
+            double zoom, std::vector<WarpedPoint>& out, std::size_t max_points = 0) const {
+    const double scale = std::ldexp(1.0, level) * zoom;
+    const double inv_scale = 1.0 / std::ldexp(1.0, level);
     const std::size_t n = points.size();
     const std::size_t used = (max_points == 0 || n <= max_points) ? n : max_points;
     out.resize(used);
@@ -209,7 +210,7 @@ class Warper {
       const double u = m.x * scale, v = m.y * scale;
       const auto p = Pixel(rotation * ModelRay(u, v));
       // The normal is perpendicular to the warped tangent (tangent (-ny, nx)).
-      const double step = scale;
+      const double step = std::ldexp(1.0, level);
       const auto t = Pixel(rotation * ModelRay(u - m.dy * step, v + m.dx * step));
       WarpedPoint& w = out[k];
       w.valid = false;
@@ -258,6 +259,7 @@ std::vector<float> GreedyBounds(int n, double s_min, double greediness) {
 struct Candidate {
   int view = -1;
   double roll = 0.0;         // rad
+  double zoom = 1.0;         // scale of the view about the reference (distance = view's / zoom)
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // reference point, raw px at `level`
   int level = 0;
   double score = 0.0;
@@ -268,6 +270,7 @@ bool BetterCandidate(const Candidate& a, const Candidate& b) {
   if (a.position.y() != b.position.y()) return a.position.y() < b.position.y();
   if (a.position.x() != b.position.x()) return a.position.x() < b.position.x();
   if (a.view != b.view) return a.view < b.view;
+  if (a.zoom != b.zoom) return a.zoom < b.zoom;
   return a.roll < b.roll;
 }
 
@@ -337,6 +340,10 @@ class Search {
   Eigen::Matrix3d MatchRotation(const Eigen::Vector2d& level_position, int level,
                                 double roll) const;
 
+  // The zooms a view covers: from its distance to the midpoints to the neighbouring distance
+  // samples (the model samples distance coarsely, shape_model.h).
+  void ZoomRange(int view, double& lo, double& hi) const;
+
   const ShapeModel& model_;
   const Image8& image_;
   const CameraModel& camera_;
@@ -345,8 +352,22 @@ class Search {
   std::vector<cv::Mat> pyramid_;
   std::vector<GradientLevel> gradients_;
   double radius0_ = 0.0;  // largest model point radius at level 0 (px)
+  std::vector<double> distances_;  // distinct view distances, ascending
   int threads_ = 1;
 };
+
+void Search::ZoomRange(int view, double& lo, double& hi) const {
+  const double d = model_.views[view].distance_m;
+  double d_lo = model_.options.range.distance_min_m, d_hi = model_.options.range.distance_max_m;
+  for (std::size_t i = 0; i < distances_.size(); ++i) {
+    if (distances_[i] < d - 1e-9) d_lo = std::max(d_lo, 0.5 * (distances_[i] + d));
+    if (distances_[i] > d + 1e-9) d_hi = std::min(d_hi, 0.5 * (distances_[i] + d));
+  }
+  d_lo = std::min(d_lo, d);
+  d_hi = std::max(d_hi, d);
+  lo = d / d_hi;
+  hi = d / d_lo;
+}
 
 int Search::TopLevel() const {
   // The coarsest level at which every root view has points.
@@ -538,8 +559,14 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
         if (n == 0) continue;
         const std::vector<float> bounds = GreedyBounds(n, threshold, options_.greediness);
         const std::vector<int> order = SpreadOrder(n);
+        double zoom_lo = 1.0, zoom_hi = 1.0;
+        ZoomRange(view, zoom_lo, zoom_hi);
+        const int zooms = 1 + static_cast<int>(std::floor((zoom_hi - zoom_lo) / roll_step));
+        for (int zi = 0; zi < zooms; ++zi) {
+        const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
+                                       : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
         for (double roll : rolls[r]) {
-          warper_.Warp(points, level, r_p * RotZ(roll), warped, kMaxScanPoints);
+          warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
           offsets.clear();
           nx.clear();
           ny.clear();
@@ -581,12 +608,14 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
               Candidate c;
               c.view = view;
               c.roll = roll;
+              c.zoom = zoom;
               c.position = Eigen::Vector2d(x, y);
               c.level = level;
               c.score = score;
               found[t].push_back(c);
             }
           }
+        }
         }
       }
     }
@@ -631,12 +660,16 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         // A child may have its own in-plane convention: continue with the roll that aligns it
         // with the parent's pose.
         const double aligned = c.roll + RollBetween(v, model_.views[view]);
+        // The child continues at the same distance.
+        const double zoom0 = c.zoom * model_.views[view].distance_m / v.distance_m;
         Candidate best;
         best.score = -1.0;
+        for (int kz = -1; kz <= 1; ++kz) {
+        const double zoom = zoom0 * (1.0 + kz * roll_step);
         for (int k = -1; k <= 1; ++k) {
           const double roll = aligned + k * roll_step;
           // Warped for the ray through `position`; the neighbouring positions are shifts of it.
-          warper_.Warp(points, level, MatchRotation(position, level, roll), warped);
+          warper_.Warp(points, level, MatchRotation(position, level, roll), zoom, warped);
           for (int dy = -1; dy <= 1; ++dy) {
             for (int dx = -1; dx <= 1; ++dx) {
               const double s = Score(warped, points.size(), g, dx, dy);
@@ -644,11 +677,13 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
                 best.score = s;
                 best.view = view;
                 best.roll = roll;
+                best.zoom = zoom;
                 best.position = position + Eigen::Vector2d(dx, dy);
                 best.level = level;
               }
             }
           }
+        }
         }
         if (best.score >= threshold) out[ci].push_back(best);
       }
@@ -668,7 +703,8 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
 
 cv::Rect2d Search::Box(const Candidate& c) const {
   std::vector<WarpedPoint> warped;
-  warper_.Warp(model_.views[c.view].levels[0], 0, MatchRotation(c.position, 0, c.roll), warped);
+  warper_.Warp(model_.views[c.view].levels[0], 0, MatchRotation(c.position, 0, c.roll), c.zoom,
+               warped);
   double x0 = c.position.x(), y0 = c.position.y(), x1 = x0, y1 = y0;
   for (const WarpedPoint& p : warped) {
     if (!p.valid) continue;
@@ -690,6 +726,11 @@ std::vector<Candidate> Search::Run() {
     }
   }
   if (model_.roots.empty() || radius0_ <= 0.0) return {};
+  for (const ShapeView& v : model_.views) distances_.push_back(v.distance_m);
+  std::sort(distances_.begin(), distances_.end());
+  distances_.erase(std::unique(distances_.begin(), distances_.end(),
+                               [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                   distances_.end());
   BuildPyramid();
   const int top = static_cast<int>(pyramid_.size()) - 1;
   gradients_.resize(top + 1);
@@ -803,7 +844,10 @@ std::vector<ObjectMatch> FindShapeModel(const ShapeModel& model, const ContourPr
     const auto ray = camera.Unproject(c.position);
     const Eigen::Matrix3d r_p = ray ? RotationToRay(*ray) : Eigen::Matrix3d::Identity();
     const Pose turn(r_p * RotZ(c.roll), Eigen::Vector3d::Zero());
-    m.camera_from_object = turn * view.camera_from_object;
+    // The view moved along its axis to the matched distance (view distance / zoom).
+    const Pose shift(Eigen::Matrix3d::Identity(),
+                     Eigen::Vector3d(0.0, 0.0, view.distance_m / c.zoom - view.distance_m));
+    m.camera_from_object = turn * shift * view.camera_from_object;
     m.score = c.score;
     m.view = c.view;
     m.position_px = c.position;

@@ -162,7 +162,25 @@ class ShapeSearchTest : public ::testing::Test {
     mesh_ = new cad::Mesh(cad::MakeDemoPart(cad::DemoCadPartOptions()));
     projector_ = new ContourProjector(*mesh_);
     cell_ = new Cell(MakeCell(640));
-    model_ = new ShapeModel(MakeTestModel(*projector_, cell_->model_camera, 3));
+    if (std::getenv("WAYMARK_TEST_MODEL")) {
+      model_ = new ShapeModel(MakeTestModel(*projector_, cell_->model_camera, 3));
+    } else {
+      ShapeModelOptions o;
+      o.range.longitude_min_deg = -180.0;
+      o.range.longitude_max_deg = 180.0;
+      o.range.latitude_min_deg = 70.0;
+      o.range.latitude_max_deg = 90.0;
+      o.range.distance_min_m = 0.44;
+      o.range.distance_max_m = 0.48;
+      o.pyramid_levels = 3;
+      o.view_step_px = std::getenv("VSTEP") ? std::atof(std::getenv("VSTEP")) : 4.0;
+      o.distance_step_px = 8.0;
+      const auto t0 = std::chrono::steady_clock::now();
+      model_ = new ShapeModel(CreateShapeModel(*mesh_, "demo-cad", cell_->model_camera, o));
+      std::printf("model: %zu views, %zu roots, %zu points, %.2f s\n", model_->views.size(),
+                  model_->roots.size(), model_->PointCount(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
   }
   static void TearDownTestSuite() {
     delete model_;
@@ -191,7 +209,7 @@ TEST_F(ShapeSearchTest, FindsThePartAtSeveralPlacementsAndRotations) {
     double x_mm, y_mm, yaw_deg;
   };
   for (const Placement& p : {Placement{-20.0, -10.0, 10.0}, Placement{-60.0, 10.0, 95.0},
-                             Placement{-40.0, -20.0, -150.0}}) {
+                             Placement{-40.0, -20.0, -150.0}, Placement{40.0, 0.0, 30.0}, Placement{-150.0, 40.0, 0.0}}) {
     sim::Scenario s = cell_->scenario;
     PlacePart(s, p.x_mm, p.y_mm, p.yaw_deg);
     const Image8 image = Render(s);
