@@ -26,6 +26,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
+#include <cstdio>
+#include <cstdlib>
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
@@ -76,6 +78,8 @@ constexpr double kCoarseSlackPerLevel = 0.07;
 constexpr int kMaxScanPoints = 96;
 // The top-level scan warps the model exactly at the centre of tiles of this size (level-0 px).
 constexpr int kTileSizeLevel0Px = 256;
+// Views each candidate may continue with at the next level.
+constexpr std::size_t kBranches = 3;
 
 double ThresholdAtLevel(double min_score, int level) {
   return min_score * std::max(0.5, 1.0 - kCoarseSlackPerLevel * level);
@@ -95,6 +99,16 @@ Eigen::Matrix3d RotZ(double angle_rad) {
 Eigen::Matrix3d RotationToRay(const Eigen::Vector3d& ray) {
   return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray.normalized())
       .toRotationMatrix();
+}
+
+// The in-plane rotation best aligning b's pose with a's: Rz(roll)·R_b ≈ R_a.
+double RollToAlign(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d q = a * b.transpose();
+  return std::atan2(q(1, 0) - q(0, 1), q(0, 0) + q(1, 1));
+}
+
+double RollBetween(const ShapeView& parent, const ShapeView& child) {
+  return RollToAlign(parent.camera_from_object.rotation(), child.camera_from_object.rotation());
 }
 
 // Unit gradient directions of one pyramid level over a rectangle (level px; zero outside the
@@ -180,10 +194,11 @@ class Warper {
     return camera_.Project(ray);
   }
 
+  // `zoom` scales the view about the reference point (the object at view distance / zoom).
   void Warp(const std::vector<ModelPoint>& points, int level, const Eigen::Matrix3d& rotation,
-            std::vector<WarpedPoint>& out, std::size_t max_points = 0) const {
-    const double scale = std::ldexp(1.0, level);
-    const double inv_scale = 1.0 / scale;
+            double zoom, std::vector<WarpedPoint>& out, std::size_t max_points = 0) const {
+    const double scale = std::ldexp(1.0, level) * zoom;
+    const double inv_scale = 1.0 / std::ldexp(1.0, level);
     const std::size_t n = points.size();
     const std::size_t used = (max_points == 0 || n <= max_points) ? n : max_points;
     out.resize(used);
@@ -195,7 +210,7 @@ class Warper {
       const double u = m.x * scale, v = m.y * scale;
       const auto p = Pixel(rotation * ModelRay(u, v));
       // The normal is perpendicular to the warped tangent (tangent (-ny, nx)).
-      const double step = scale;
+      const double step = std::ldexp(1.0, level);
       const auto t = Pixel(rotation * ModelRay(u - m.dy * step, v + m.dx * step));
       WarpedPoint& w = out[k];
       w.valid = false;
@@ -244,6 +259,7 @@ std::vector<float> GreedyBounds(int n, double s_min, double greediness) {
 struct Candidate {
   int view = -1;
   double roll = 0.0;         // rad
+  double zoom = 1.0;         // scale of the view about the reference (distance = view's / zoom)
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // reference point, raw px at `level`
   int level = 0;
   double score = 0.0;
@@ -254,17 +270,22 @@ bool BetterCandidate(const Candidate& a, const Candidate& b) {
   if (a.position.y() != b.position.y()) return a.position.y() < b.position.y();
   if (a.position.x() != b.position.x()) return a.position.x() < b.position.x();
   if (a.view != b.view) return a.view < b.view;
+  if (a.zoom != b.zoom) return a.zoom < b.zoom;
   return a.roll < b.roll;
 }
 
 // Sorted best first; drops candidates near a better one in both position and roll.
+// With same_view_only, only candidates of the same view suppress each other (tracking keeps
+// the competing views until level 0).
 std::vector<Candidate> SuppressNonMaxima(std::vector<Candidate> c, double radius_px,
-                                         double roll_rad, std::size_t keep) {
+                                         double roll_rad, std::size_t keep,
+                                         bool same_view_only = false) {
   std::sort(c.begin(), c.end(), BetterCandidate);
   std::vector<Candidate> kept;
   for (const Candidate& x : c) {
     bool suppressed = false;
     for (const Candidate& k : kept) {
+      if (same_view_only && k.view != x.view) continue;
       if ((k.position - x.position).norm() < radius_px &&
           std::abs(WrapRad(k.roll - x.roll)) < roll_rad) {
         suppressed = true;
@@ -314,8 +335,14 @@ class Search {
                                const ViewSelection& views) const;
   double Score(const std::vector<WarpedPoint>& w, std::size_t n, const GradientLevel& g, int dx,
                int dy) const;
+  // Candidates followed from the top level (and kept per level while tracking).
+  std::size_t MaxCandidates() const { return 10 + 5 * static_cast<std::size_t>(options_.max_matches); }
   Eigen::Matrix3d MatchRotation(const Eigen::Vector2d& level_position, int level,
                                 double roll) const;
+
+  // The zooms a view covers: from its distance to the midpoints to the neighbouring distance
+  // samples (the model samples distance coarsely, shape_model.h).
+  void ZoomRange(int view, double& lo, double& hi) const;
 
   const ShapeModel& model_;
   const Image8& image_;
@@ -325,8 +352,22 @@ class Search {
   std::vector<cv::Mat> pyramid_;
   std::vector<GradientLevel> gradients_;
   double radius0_ = 0.0;  // largest model point radius at level 0 (px)
+  std::vector<double> distances_;  // distinct view distances, ascending
   int threads_ = 1;
 };
+
+void Search::ZoomRange(int view, double& lo, double& hi) const {
+  const double d = model_.views[view].distance_m;
+  double d_lo = model_.options.range.distance_min_m, d_hi = model_.options.range.distance_max_m;
+  for (std::size_t i = 0; i < distances_.size(); ++i) {
+    if (distances_[i] < d - 1e-9) d_lo = std::max(d_lo, 0.5 * (distances_[i] + d));
+    if (distances_[i] > d + 1e-9) d_hi = std::min(d_hi, 0.5 * (distances_[i] + d));
+  }
+  d_lo = std::min(d_lo, d);
+  d_hi = std::max(d_hi, d);
+  lo = d / d_hi;
+  hi = d / d_lo;
+}
 
 int Search::TopLevel() const {
   // The coarsest level at which every root view has points.
@@ -518,8 +559,14 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
         if (n == 0) continue;
         const std::vector<float> bounds = GreedyBounds(n, threshold, options_.greediness);
         const std::vector<int> order = SpreadOrder(n);
+        double zoom_lo = 1.0, zoom_hi = 1.0;
+        ZoomRange(view, zoom_lo, zoom_hi);
+        const int zooms = 1 + static_cast<int>(std::floor((zoom_hi - zoom_lo) / roll_step));
+        for (int zi = 0; zi < zooms; ++zi) {
+        const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
+                                       : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
         for (double roll : rolls[r]) {
-          warper_.Warp(points, level, r_p * RotZ(roll), warped, kMaxScanPoints);
+          warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
           offsets.clear();
           nx.clear();
           ny.clear();
@@ -561,12 +608,14 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
               Candidate c;
               c.view = view;
               c.roll = roll;
+              c.zoom = zoom;
               c.position = Eigen::Vector2d(x, y);
               c.level = level;
               c.score = score;
               found[t].push_back(c);
             }
           }
+        }
         }
       }
     }
@@ -578,9 +627,8 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
 
   std::vector<Candidate> all;
   for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
-  const std::size_t keep = 10 + 5 * static_cast<std::size_t>(options_.max_matches);
-  return SuppressNonMaxima(std::move(all), std::max(2.0, 0.3 * radius), 20.0 * std::numbers::pi / 180.0,
-                           keep);
+  return SuppressNonMaxima(std::move(all), std::max(2.0, 0.3 * radius),
+                           20.0 * std::numbers::pi / 180.0, MaxCandidates());
 }
 
 std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level,
@@ -589,8 +637,9 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   const double radius = ModelRadiusAtLevel(level);
   const double roll_step = kRollStepPx / std::max(1.0, radius);
   const double threshold = ThresholdAtLevel(options_.min_score, level);
-  std::vector<Candidate> out(in.size());
-  std::vector<char> ok(in.size(), 0);
+  // Per input candidate, the best pose of each view tested (several children may continue: the
+  // best child at a coarse level is not always on the path to the best leaf).
+  std::vector<std::vector<Candidate>> out(in.size());
   std::atomic<int> next{0};
   auto work = [&]() {
     std::vector<WarpedPoint> warped;
@@ -605,16 +654,22 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         }
       }
       if (test.empty()) test.push_back(c.view);
-      Candidate best;
-      best.score = -1.0;
       for (int view : test) {
         const std::vector<ModelPoint>& points = model_.views[view].levels[level];
         if (points.empty()) continue;
+        // A child may have its own in-plane convention: continue with the roll that aligns it
+        // with the parent's pose.
+        const double aligned = c.roll + RollBetween(v, model_.views[view]);
+        // The child continues at the same distance.
+        const double zoom0 = c.zoom * model_.views[view].distance_m / v.distance_m;
+        Candidate best;
+        best.score = -1.0;
+        for (int kz = -1; kz <= 1; ++kz) {
+        const double zoom = zoom0 * (1.0 + kz * roll_step);
         for (int k = -1; k <= 1; ++k) {
-          const double roll = c.roll + k * roll_step;
-          warper_.Warp(points, level, MatchRotation(position, level, roll), warped);
-          // Warped positions are relative to where the view puts the reference point; shift
-          // them to `position` (they were computed for the ray through it).
+          const double roll = aligned + k * roll_step;
+          // Warped for the ray through `position`; the neighbouring positions are shifts of it.
+          warper_.Warp(points, level, MatchRotation(position, level, roll), zoom, warped);
           for (int dy = -1; dy <= 1; ++dy) {
             for (int dx = -1; dx <= 1; ++dx) {
               const double s = Score(warped, points.size(), g, dx, dy);
@@ -622,17 +677,18 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
                 best.score = s;
                 best.view = view;
                 best.roll = roll;
+                best.zoom = zoom;
                 best.position = position + Eigen::Vector2d(dx, dy);
                 best.level = level;
               }
             }
           }
         }
+        }
+        if (best.score >= threshold) out[ci].push_back(best);
       }
-      if (best.score >= threshold) {
-        out[ci] = best;
-        ok[ci] = 1;
-      }
+      std::sort(out[ci].begin(), out[ci].end(), BetterCandidate);
+      if (out[ci].size() > kBranches) out[ci].resize(kBranches);
     }
   };
   std::vector<std::thread> pool;
@@ -640,16 +696,15 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   work();
   for (std::thread& th : pool) th.join();
   std::vector<Candidate> kept;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    if (ok[i]) kept.push_back(out[i]);
-  }
+  for (const auto& o : out) kept.insert(kept.end(), o.begin(), o.end());
   return SuppressNonMaxima(std::move(kept), std::max(2.0, 0.1 * radius), 3.0 * roll_step,
-                           kept.size());
+                           MaxCandidates(), true);
 }
 
 cv::Rect2d Search::Box(const Candidate& c) const {
   std::vector<WarpedPoint> warped;
-  warper_.Warp(model_.views[c.view].levels[0], 0, MatchRotation(c.position, 0, c.roll), warped);
+  warper_.Warp(model_.views[c.view].levels[0], 0, MatchRotation(c.position, 0, c.roll), c.zoom,
+               warped);
   double x0 = c.position.x(), y0 = c.position.y(), x1 = x0, y1 = y0;
   for (const WarpedPoint& p : warped) {
     if (!p.valid) continue;
@@ -662,6 +717,7 @@ cv::Rect2d Search::Box(const Candidate& c) const {
 }
 
 std::vector<Candidate> Search::Run() {
+  const auto run_start = Clock::now();
   threads_ = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1U, 8U));
   for (const ShapeView& v : model_.views) {
     if (v.levels.empty()) continue;
@@ -670,11 +726,35 @@ std::vector<Candidate> Search::Run() {
     }
   }
   if (model_.roots.empty() || radius0_ <= 0.0) return {};
+  for (const ShapeView& v : model_.views) distances_.push_back(v.distance_m);
+  std::sort(distances_.begin(), distances_.end());
+  distances_.erase(std::unique(distances_.begin(), distances_.end(),
+                               [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                   distances_.end());
   BuildPyramid();
   const int top = static_cast<int>(pyramid_.size()) - 1;
   gradients_.resize(top + 1);
   const ViewSelection views = SelectViews();
   std::vector<Candidate> candidates = ScanTopLevel(views, top);
+  const bool debug = std::getenv("WAYMARK_SBM_DEBUG") != nullptr;
+  auto dump = [&](const char* what, int level) {
+    if (!debug) return;
+    std::fprintf(stderr, "[sbm] %.1f ms %s level %d: %zu candidates",
+                 std::chrono::duration<double>(Clock::now() - run_start).count() * 1e3, what, level,
+                 candidates.size());
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, candidates.size()); ++i) {
+      const Candidate& c = candidates[i];
+      std::fprintf(stderr, " | v%d r%.1f (%.1f,%.1f) %.3f", c.view, c.roll * 180 / std::numbers::pi,
+                   c.position.x(), c.position.y(), c.score);
+    }
+    std::fprintf(stderr, "\n");
+  };
+  if (debug) {
+    std::fprintf(stderr, "[sbm] top %d, roots %zu, radius0 %.1f, top points %zu\n", top,
+                 views.roots.size(), radius0_,
+                 views.roots.empty() ? 0 : model_.views[views.roots[0]].levels[top].size());
+  }
+  dump("scan", top);
   for (int level = top; level >= 0 && !candidates.empty(); --level) {
     if (level < top) {
       // Gradients over the region the candidates can reach at this level.
@@ -692,6 +772,7 @@ std::vector<Candidate> Search::Run() {
           pyramid_[level], region, level == 0 ? options_.refinement.edges.smoothing_sigma_px : 0.0,
           options_.refinement.edges.min_amplitude);
       candidates = Track(candidates, level, false, views);
+      dump("track", level);
     }
     // Descend the view tree at this level where it is deeper than the pyramid.
     for (int guard = 0; guard < 32 && !candidates.empty(); ++guard) {
@@ -701,6 +782,7 @@ std::vector<Candidate> Search::Run() {
       });
       if (!deeper) break;
       candidates = Track(candidates, level, true, views);
+      dump("tree", level);
     }
   }
   std::vector<Candidate> final;
@@ -762,7 +844,10 @@ std::vector<ObjectMatch> FindShapeModel(const ShapeModel& model, const ContourPr
     const auto ray = camera.Unproject(c.position);
     const Eigen::Matrix3d r_p = ray ? RotationToRay(*ray) : Eigen::Matrix3d::Identity();
     const Pose turn(r_p * RotZ(c.roll), Eigen::Vector3d::Zero());
-    m.camera_from_object = turn * view.camera_from_object;
+    // The view moved along its axis to the matched distance (view distance / zoom).
+    const Pose shift(Eigen::Matrix3d::Identity(),
+                     Eigen::Vector3d(0.0, 0.0, view.distance_m / c.zoom - view.distance_m));
+    m.camera_from_object = turn * shift * view.camera_from_object;
     m.score = c.score;
     m.view = c.view;
     m.position_px = c.position;
