@@ -13,7 +13,9 @@
 //   low_edge_support         the fraction of model contour samples with an image edge is below
 //                            min_edge_support in an image (or in the joint refinement).
 //   ellipse_residual         the RMS distance of the rim inliers from their fitted ellipse is
-//                            above max_ellipse_residual_px in an image.
+//                            above max_ellipse_residual_px in an image; or (joint) the refined
+//                            pose puts the hole more than max_left_right_mm from the centre
+//                            triangulated from both rim ellipses.
 //   shadowed_chamfer         the hole's rim is not cleanly seen. ECT searches every rim on the
 //                            feature's axis (both rings of a chamfer: which one shows depends on
 //                            the light) and uses the one found on more of its circle; the flag
@@ -352,6 +354,7 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
   rim_flags(rim_right, fit_right, "right");
 
   Pose ect = sot;
+  std::optional<Eigen::Vector3d> rim_centre_in_left;  // triangulated, when the rim was usable
   if (rim_usable) {
     // Triangulate the corrected centres (the ellipse centre is not the projected circle centre).
     const auto centre =
@@ -371,6 +374,7 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
                        {w.w_a, w.w_b})
               .toRotationMatrix();
       ect = WithRotationAndAnchor(rotation, hole.centre_m, centre_tri->p_in_left, sot);
+      rim_centre_in_left = centre_tri->p_in_left;
       // Covariance: the centre from the rim fit (a full-circle fit's centre has variance about
       // 2 sigma^2 / N per axis), the rotation the weighted combination of both.
       Eigen::Matrix3d point_cov = Eigen::Matrix3d::Identity() * 1e-8;
@@ -413,6 +417,20 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
   result.camera_from_object = joint.camera_from_object;
   result.covariance = joint.covariance;
   SupportAndResidualFlags(joint, "in the joint stereo refinement", limits, result.flags);
+  if (rim_centre_in_left) {
+    // The refined pose must keep the hole where both rim ellipses triangulate it.
+    const double moved_mm =
+        1000.0 * (joint.camera_from_object * hole.centre_m - *rim_centre_in_left).norm();
+    if (moved_mm > limits.max_left_right_mm) {
+      result.flags.push_back(MakeFlag(
+          "ellipse_residual", moved_mm, limits.max_left_right_mm, "mm",
+          "The joint refinement puts the hole " + Fixed(moved_mm, 2) +
+              " mm from where its rim ellipses in both images place it (expected at most " +
+              Fixed(limits.max_left_right_mm, 2) +
+              " mm). The part's edges may differ from the CAD model (rounded or worn edges); "
+              "prefer the sbm-ect pose or check the overlay."));
+    }
+  }
   return finish();
 }
 

@@ -108,7 +108,7 @@ bool HasFlag(const StereoObjectDetection& d, const std::string& rule) {
   return false;
 }
 
-TEST(StereoDetection, MethodsAgainstGroundTruthWithoutFlags) {
+TEST(StereoDetection, MethodsAgainstGroundTruthAndTheirFlags) {
   const Fixture& f = Shared();
   const FramePair frames = Pair(f.scene);
   std::map<StereoMethod, Errors> errors;
@@ -123,7 +123,15 @@ TEST(StereoDetection, MethodsAgainstGroundTruthWithoutFlags) {
     std::printf("[ info ] %-7s error %.4f mm %.4f deg, %.2f s, flags: %s\n", ToString(method),
                 errors[method].translation_mm, errors[method].rotation_deg, d->seconds,
                 FlagRules(*d).c_str());
-    EXPECT_FALSE(d->flagged()) << ToString(method) << ": " << FlagRules(*d);
+    // The stereo methods are flagged exactly when their true error is above 1 mm (the issue's
+    // outlier definition); SBM alone has only its own evidence, which is good here (its 2 mm
+    // are the mono depth, not a wrong match).
+    if (method == StereoMethod::kSbm) {
+      EXPECT_FALSE(d->flagged()) << FlagRules(*d);
+    } else {
+      EXPECT_EQ(d->flagged(), errors[method].translation_mm > 1.0)
+          << ToString(method) << ": " << FlagRules(*d);
+    }
     // The covariance is a covariance.
     EXPECT_TRUE(d->covariance.allFinite());
     for (int k = 0; k < 6; ++k) EXPECT_GE(d->covariance(k, k), 0.0) << ToString(method);
