@@ -113,3 +113,8 @@ add_test(NAME cli.cad_info
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cad_info.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:cad_step_writer> ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
 set_tests_properties(cli.cad_info PROPERTIES LABELS "cli")
+# `waymark-cli detect object`: bad input (exit 2, before any shape model is built).
+add_test(NAME cli.detect_object_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
+          ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
+set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")
