@@ -40,20 +40,22 @@ std::vector<Eigen::Vector3f> CameraFacingNormals(const cad::Mesh& mesh,
 }
 
 void RasterizeFaces(const cad::Mesh& mesh, const Pose& camera_from_object, const Pinhole& camera,
-                    FaceBuffer* buffer) {
+                    bool cull_back_faces, FaceBuffer* buffer) {
   const int width = camera.width;
   const int height = camera.height;
   buffer->width = width;
   buffer->height = height;
-  buffer->face.assign(static_cast<std::size_t>(width) * height, -1);
+  buffer->face.resize(static_cast<std::size_t>(width) * height);  // valid where 1/z > 0
   buffer->inverse_depth.assign(static_cast<std::size_t>(width) * height, 0.0f);
 
   // Vertices in the camera frame and their pixels.
   const auto& vertices = mesh.vertices();
   std::vector<Eigen::Vector3d> screen(vertices.size());  // (u, v, 1/z); z <= 0: 1/z = 0
+  std::vector<Eigen::Vector3d> in_camera(cull_back_faces ? vertices.size() : 0);
   constexpr double kMinDepth = 1e-6;
   for (std::size_t i = 0; i < vertices.size(); ++i) {
     const Eigen::Vector3d p = camera_from_object * vertices[i];
+    if (cull_back_faces) in_camera[i] = p;
     if (p.z() <= kMinDepth) {
       screen[i] = Eigen::Vector3d(0.0, 0.0, 0.0);
       continue;
@@ -71,6 +73,11 @@ void RasterizeFaces(const cad::Mesh& mesh, const Pose& camera_from_object, const
     const Eigen::Vector3d& p2 = screen[triangles[t].c];
     // Faces reaching behind the camera are not drawn (views keep the object well in front).
     if (p0.z() <= 0.0 || p1.z() <= 0.0 || p2.z() <= 0.0) continue;
+    if (cull_back_faces) {
+      const Eigen::Vector3d& a = in_camera[triangles[t].a];
+      if ((in_camera[triangles[t].b] - a).cross(in_camera[triangles[t].c] - a).dot(a) >= 0.0)
+        continue;
+    }
     const double area =
         (p1.x() - p0.x()) * (p2.y() - p0.y()) - (p2.x() - p0.x()) * (p1.y() - p0.y());
     if (!(std::abs(area) > 1e-12)) continue;
@@ -138,7 +145,7 @@ NormalImage RenderNormalImage(const cad::Mesh& mesh, const CameraModel& camera,
   const Intrinsics& k = camera.intrinsics();
   const internal::Pinhole pinhole{k.fx, k.fy, k.cx, k.cy, k.skew, camera.width(), camera.height()};
   internal::FaceBuffer buffer;
-  internal::RasterizeFaces(mesh, camera_from_object, pinhole, &buffer);
+  internal::RasterizeFaces(mesh, camera_from_object, pinhole, /*cull_back_faces=*/false, &buffer);
   const std::vector<Eigen::Vector3f> normals =
       internal::CameraFacingNormals(mesh, internal::FaceNormals(mesh), camera_from_object);
   NormalImage image;
@@ -146,7 +153,8 @@ NormalImage RenderNormalImage(const cad::Mesh& mesh, const CameraModel& camera,
   image.height = camera.height();
   image.normals.resize(buffer.face.size(), Eigen::Vector3f::Zero());
   for (std::size_t i = 0; i < buffer.face.size(); ++i) {
-    if (buffer.face[i] >= 0) image.normals[i] = normals[buffer.face[i]];
+    const int face = buffer.FaceAt(i);
+    if (face >= 0) image.normals[i] = normals[face];
   }
   return image;
 }

@@ -20,20 +20,25 @@ struct Pinhole {
   int width = 0, height = 0;
 };
 
-// Per pixel: the nearest face (-1: background) and its inverse depth 1/z (0: background).
+// Per pixel: the nearest face and its inverse depth 1/z; background where the inverse depth is 0
+// (the face entry is then stale: read it through FaceAt).
 struct FaceBuffer {
   int width = 0, height = 0;
   std::vector<std::int32_t> face;
   std::vector<float> inverse_depth;
+
+  int FaceAt(std::size_t index) const { return inverse_depth[index] > 0.0f ? face[index] : -1; }
 };
 
 // Unit face normals of the mesh in its own frame (zero for degenerate triangles).
 std::vector<Eigen::Vector3d> FaceNormals(const cad::Mesh& mesh);
 
-// Rasterises every triangle (either winding) at the pixel centres; scanline spans are exact, so
-// large thin faces cost only the pixels they cover.
+// Rasterises the triangles at the pixel centres; scanline spans are exact, so large thin faces
+// cost only the pixels they cover. cull_back_faces skips faces whose winding turns away from the
+// camera: only for closed, outward-wound meshes seen from outside (IsClosedOutward), where they
+// are hidden anyway; otherwise every face is drawn, whatever its winding.
 void RasterizeFaces(const cad::Mesh& mesh, const Pose& camera_from_object, const Pinhole& camera,
-                    FaceBuffer* buffer);
+                    bool cull_back_faces, FaceBuffer* buffer);
 
 // The face normals in the camera frame, each turned to face the camera (a mis-wound face still
 // shows its visible side). face_normals from FaceNormals.

@@ -48,8 +48,10 @@ constexpr std::size_t kMaxViews = 60000;  // larger samplings are refused (optio
 // Smooth patches: faces joined across manifold edges whose face normals differ by less than
 // min_face_angle_deg share a patch (a tessellated cylinder wall or a rounded edge is one patch).
 // Labels are the smallest face index of the patch (deterministic).
+// closed_outward: every edge has exactly two faces that traverse it in opposite directions and the
+// enclosed volume is positive (back faces may then be culled).
 std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::Vector3d>& normals,
-                               double min_face_angle_deg) {
+                               double min_face_angle_deg, bool* closed_outward) {
   const auto& vertices = mesh.vertices();
   const auto& triangles = mesh.triangles();
   // Weld coincident vertices (STL files repeat them per face).
@@ -63,6 +65,7 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     welded[i] = weld.emplace(key, static_cast<int>(weld.size())).first->second;
   }
   std::unordered_map<std::uint64_t, std::vector<int>> edge_faces;
+  std::unordered_map<std::uint64_t, int> edge_direction;  // +1 per a->b with a < b, -1 per b->a
   edge_faces.reserve(triangles.size() * 2);
   const auto edge_key = [](int a, int b) {
     if (a > b) std::swap(a, b);
@@ -72,7 +75,9 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     const int ids[3] = {welded[triangles[t].a], welded[triangles[t].b], welded[triangles[t].c]};
     for (int i = 0; i < 3; ++i) {
       if (ids[i] == ids[(i + 1) % 3]) continue;
-      edge_faces[edge_key(ids[i], ids[(i + 1) % 3])].push_back(static_cast<int>(t));
+      const std::uint64_t key = edge_key(ids[i], ids[(i + 1) % 3]);
+      edge_faces[key].push_back(static_cast<int>(t));
+      edge_direction[key] += ids[i] < ids[(i + 1) % 3] ? 1 : -1;
     }
   }
   std::vector<int> parent(triangles.size());
@@ -81,6 +86,10 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
+  bool closed = true;
+  for (const auto& [key, faces] : edge_faces)
+    closed = closed && faces.size() == 2 && edge_direction[key] == 0;
+  *closed_outward = closed && mesh.Volume() > 0.0;
   const double min_cos = std::cos(min_face_angle_deg * kDegToRad);
   for (const auto& [key, faces] : edge_faces) {
     if (faces.size() != 2) continue;  // boundary or non-manifold: always an edge
@@ -99,7 +108,8 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
 struct PreparedMesh {
   const cad::Mesh* mesh = nullptr;
   std::vector<Eigen::Vector3d> face_normals;
-  std::vector<int> patch;  // per face
+  std::vector<int> patch;       // per face
+  bool closed_outward = false;  // back faces may be culled
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();
   double radius_m = 0.0;                   // largest vertex distance from the reference
   std::array<Eigen::Vector3d, 8> corners;  // bounding box
@@ -109,7 +119,8 @@ PreparedMesh PrepareMesh(const cad::Mesh& mesh, double min_face_angle_deg) {
   PreparedMesh prepared;
   prepared.mesh = &mesh;
   prepared.face_normals = internal::FaceNormals(mesh);
-  prepared.patch = SmoothPatches(mesh, prepared.face_normals, min_face_angle_deg);
+  prepared.patch =
+      SmoothPatches(mesh, prepared.face_normals, min_face_angle_deg, &prepared.closed_outward);
   const Eigen::Vector3d lo = mesh.BoundsMin();
   const Eigen::Vector3d hi = mesh.BoundsMax();
   prepared.reference = 0.5 * (lo + hi);
@@ -208,8 +219,7 @@ struct LevelImage {
   std::vector<Eigen::Vector3f> normals;
 };
 
-LevelImage Downsample(const LevelImage& fine) {
-  LevelImage coarse;
+void Downsample(const LevelImage& fine, LevelImage& coarse) {
   coarse.width = fine.width / 2;
   coarse.height = fine.height / 2;
   coarse.cx = (fine.cx - 0.5) / 2.0;
@@ -223,7 +233,6 @@ LevelImage Downsample(const LevelImage& fine) {
           0.25f * (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1]);
     }
   }
-  return coarse;
 }
 
 // Everything the edge extraction needs to look at the supersampled render.
@@ -242,10 +251,19 @@ struct RenderedView {
     if (xs < 0 || ys < 0 || xs >= buffer.width || ys >= buffer.height) return -1;
     return static_cast<std::ptrdiff_t>(ys) * buffer.width + xs;
   }
-  int Face(std::ptrdiff_t index) const { return index < 0 ? -1 : buffer.face[index]; }
+  int Face(std::ptrdiff_t index) const { return index < 0 ? -1 : buffer.FaceAt(index); }
   float InverseDepth(std::ptrdiff_t index) const {
     return index < 0 ? 0.0f : buffer.inverse_depth[index];
   }
+};
+
+// Buffers of one worker thread, reused from view to view (fresh multi-megabyte buffers per view
+// cost more in page faults than the rendering itself).
+struct Workspace {
+  RenderedView view;
+  std::vector<LevelImage> images;  // per pyramid level
+  std::vector<std::uint8_t> changed;
+  std::vector<float> amplitude, dir_x, dir_y;
 };
 
 float Bilinear(const std::vector<float>& image, int width, int height, double x, double y) {
@@ -264,14 +282,16 @@ float Bilinear(const std::vector<float>& image, int width, int height, double x,
 // n1 and n2 has amplitude |n1 - n2|; the silhouette 1), direction = its eigenvector; non-maximum
 // suppression along it with a parabolic subpixel peak; points between two places of one smooth
 // patch dropped. Coordinates relative to the reference point's projection.
-std::vector<ModelPoint> LevelEdges(const LevelImage& image, const RenderedView& view, int level,
-                                   double min_contrast) {
+std::vector<ModelPoint> LevelEdges(const LevelImage& image, int level, double min_contrast,
+                                   Workspace& ws) {
+  const RenderedView& view = ws.view;
   const int w = image.width;
   const int h = image.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   // Active pixels: a 3x3 neighbourhood that is not constant (most of the image is one face or
   // background and has no gradient).
-  std::vector<std::uint8_t> changed(n, 0);
+  std::vector<std::uint8_t>& changed = ws.changed;
+  changed.assign(n, 0);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
@@ -280,7 +300,12 @@ std::vector<ModelPoint> LevelEdges(const LevelImage& image, const RenderedView& 
       if (right || down) changed[i] = 1;
     }
   }
-  std::vector<float> amplitude(n, 0.0f), dir_x(n, 0.0f), dir_y(n, 0.0f);
+  std::vector<float>& amplitude = ws.amplitude;
+  std::vector<float>& dir_x = ws.dir_x;
+  std::vector<float>& dir_y = ws.dir_y;
+  amplitude.assign(n, 0.0f);
+  dir_x.resize(n);
+  dir_y.resize(n);
   for (int y = 1; y + 1 < h; ++y) {
     for (int x = 1; x + 1 < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
@@ -394,7 +419,8 @@ struct ViewEdges {
 };
 
 ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from_object,
-                           const Intrinsics& intrinsics, const ShapeModelOptions& options) {
+                           const Intrinsics& intrinsics, const ShapeModelOptions& options,
+                           Workspace& ws) {
   const int levels = options.pyramid_levels;
   // Region of interest: the projected bounding box with a margin, the reference point (on the
   // optical axis) at an integer pixel, sides a multiple of 2^(levels-1).
@@ -420,7 +446,7 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
   const int width0 = round_up(cx0 + u_max + margin);
   const int height0 = round_up(cy0 + v_max + margin);
 
-  RenderedView view;
+  RenderedView& view = ws.view;
   view.patch = &prepared.patch;
   constexpr int s = kSupersampling;
   const internal::Pinhole pinhole{s * intrinsics.fx,
@@ -430,16 +456,18 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
                                   s * intrinsics.skew,
                                   s * width0,
                                   s * height0};
-  internal::RasterizeFaces(*prepared.mesh, camera_from_object, pinhole, &view.buffer);
+  internal::RasterizeFaces(*prepared.mesh, camera_from_object, pinhole, prepared.closed_outward,
+                           &view.buffer);
   const std::vector<Eigen::Vector3f> normals =
       internal::CameraFacingNormals(*prepared.mesh, prepared.face_normals, camera_from_object);
 
-  LevelImage image;
+  ws.images.resize(levels);
+  LevelImage& image = ws.images[0];
   image.width = width0;
   image.height = height0;
   image.cx = cx0;
   image.cy = cy0;
-  image.normals.assign(static_cast<std::size_t>(width0) * height0, Eigen::Vector3f::Zero());
+  image.normals.resize(static_cast<std::size_t>(width0) * height0);
   const float weight = 1.0f / (s * s);
   for (int y = 0; y < height0; ++y) {
     for (int x = 0; x < width0; ++x) {
@@ -447,7 +475,7 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
       for (int sy = 0; sy < s; ++sy) {
         const std::size_t row = static_cast<std::size_t>(s * y + sy) * view.buffer.width;
         for (int sx = 0; sx < s; ++sx) {
-          const int face = view.buffer.face[row + s * x + sx];
+          const int face = view.buffer.FaceAt(row + s * x + sx);
           if (face >= 0) sum += normals[face];
         }
       }
@@ -459,8 +487,8 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
   edges.levels.resize(levels);
   edges.dense.resize(levels);
   for (int level = 0; level < levels; ++level) {
-    if (level > 0) image = Downsample(image);
-    std::vector<ModelPoint> points = LevelEdges(image, view, level, options.min_contrast);
+    if (level > 0) Downsample(ws.images[level - 1], ws.images[level]);
+    std::vector<ModelPoint> points = LevelEdges(ws.images[level], level, options.min_contrast, ws);
     if (static_cast<int>(points.size()) < options.min_points_per_level) continue;
     edges.levels[level] = Thin(points, options.max_points_per_view);
     if (level > 0) edges.dense[level] = std::move(points);
@@ -913,12 +941,14 @@ ShapeModel CreateShapeModel(const cad::Mesh& mesh, const std::string& cad_finger
   std::exception_ptr failure;
   std::mutex failure_mutex;
   const auto worker = [&] {
+    Workspace workspace;
     for (;;) {
       if (stop.load() || cancel.IsCancelled()) return;
       const std::size_t i = next.fetch_add(1);
       if (i >= view_count) return;
       try {
-        edges[i] = ExtractViewEdges(prepared, model.views[i].camera_from_object, k, options);
+        edges[i] =
+            ExtractViewEdges(prepared, model.views[i].camera_from_object, k, options, workspace);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();
@@ -1068,10 +1098,13 @@ void SaveShapeModel(const ShapeModel& model, const std::filesystem::path& path) 
 }
 
 ShapeModel LoadShapeModel(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) ThrowFileError("read", path);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) ThrowFileError("read", path);
+  const std::streamoff size = in.tellg();
+  if (size < 0) ThrowFileError("read", path);
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(bytes.data(), size)) ThrowFileError("read", path);
   const std::string name = path.string();
   constexpr std::size_t kHeader = sizeof(kMagic) + sizeof(std::uint32_t);
   if (bytes.size() < kHeader + sizeof(std::uint64_t) ||

@@ -186,9 +186,10 @@ TEST(ShapeModelTest, BoxEdgePointsLieOnTheProjectedEdges) {
     }
     const double rms = std::sqrt(sum2 / view.levels[level].size());
     // Level 0 is rendered at 2x2 samples per pixel: a step lands within a quarter pixel, the peak
-    // fit adds little; coarser levels are averages of it.
-    EXPECT_LT(rms, 0.3) << "level " << level;
-    EXPECT_LT(worst, 1.0) << "level " << level;
+    // fit adds little (measured: rms 0.10, worst 0.31 px); level 1 averages level 0 (rms 0.07,
+    // worst 0.46 px at the corners, where two edges meet).
+    EXPECT_LT(rms, 0.2) << "level " << level;
+    EXPECT_LT(worst, level == 0 ? 0.5 : 0.75) << "level " << level;
   }
   // Every visible edge (faces +x, +y, +z face the camera) is covered at level 0.
   const Eigen::Vector3d eye = view.camera_from_object.inverse().translation();

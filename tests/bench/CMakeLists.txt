@@ -50,3 +50,11 @@ waymark_set_warnings(board_detection_bench)
 add_test(NAME bench.board_detection
   COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
 set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(shape_model_bench shape_model_bench.cc)
+target_link_libraries(shape_model_bench PRIVATE waymark::detection waymark::cad)
+waymark_set_warnings(shape_model_bench)
+# Smoke run only (640 x 512, quarter focal length); the full-size build is run by hand.
+add_test(NAME bench.shape_model
+  COMMAND shape_model_bench --width 640 --height 512 --focal 625 --levels 3)
+set_tests_properties(bench.shape_model PROPERTIES LABELS "bench" TIMEOUT 300)
