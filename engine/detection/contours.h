@@ -18,9 +18,9 @@
 namespace waymark::detection {
 
 struct ContourOptions {
-  double feature_angle_deg = 30.0;    // an edge is a feature edge above this dihedral angle
-  double sample_step_px = 1.0;        // spacing of projected samples along an edge, px
-  bool remove_hidden = true;          // drop samples occluded by the mesh itself
+  double feature_angle_deg = 30.0;  // an edge is a feature edge above this dihedral angle
+  double sample_step_px = 1.0;      // spacing of projected samples along an edge, px
+  bool remove_hidden = true;        // drop samples occluded by the mesh itself
   double occlusion_epsilon_m = 1e-5;  // ray start offset for the visibility test
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -61,9 +61,9 @@ class ContourProjector {
 
  private:
   struct Edge {
-    int a = 0, b = 0;           // vertex indices
+    int a = 0, b = 0;          // vertex indices
     int left = -1, right = -1;  // adjacent triangles (right -1: boundary)
-    bool feature = false;       // dihedral angle above the threshold (or boundary)
+    bool feature = false;      // dihedral angle above the threshold (or boundary)
   };
   cad::Mesh mesh_;  // own copy (with its BVH for the visibility rays)
   ContourOptions options_;

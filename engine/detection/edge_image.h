@@ -13,14 +13,14 @@
 namespace waymark::detection {
 
 struct EdgeOptions {
-  double min_amplitude = 12.0;      // gradient magnitude (grey levels per px, Sobel / 8) of an edge
+  double min_amplitude = 12.0;  // gradient magnitude (grey levels per px, Sobel / 8) of an edge
   double smoothing_sigma_px = 1.0;  // Gaussian pre-smoothing; 0: none
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 struct EdgePoint {
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();       // subpixel position, raw pixels
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();      // subpixel position, raw pixels
   Eigen::Vector2d direction = Eigen::Vector2d::UnitX();  // unit gradient direction (dark->bright)
   double amplitude = 0.0;                                // gradient magnitude
 };
@@ -44,7 +44,7 @@ class EdgeImage {
  private:
   int width_ = 0;
   int height_ = 0;
-  std::vector<float> gx_, gy_;    // row-major gradients
+  std::vector<float> gx_, gy_;   // row-major gradients
   std::vector<int> point_index_;  // per pixel: index into points_ or -1
   std::vector<EdgePoint> points_;
 };

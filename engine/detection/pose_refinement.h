@@ -40,10 +40,10 @@ struct RefineOptions {
 // The evidence every refined pose carries.
 struct RefinedPose {
   Pose camera_from_object;
-  double residual_px = 0.0;   // RMS of the inlier edge distances after the last iteration
-  double edge_support = 0.0;  // fraction of visible model samples with a supporting edge
-  int samples = 0;            // visible model samples used (both images for stereo)
-  int supported = 0;          // of them with a supporting image edge
+  double residual_px = 0.0;     // RMS of the inlier edge distances after the last iteration
+  double edge_support = 0.0;    // fraction of visible model samples with a supporting edge
+  int samples = 0;              // visible model samples used (both images for stereo)
+  int supported = 0;            // of them with a supporting image edge
   Matrix6d covariance = Matrix6d::Zero();  // of [rx ry rz tx ty tz] (rad, m), left-multiplied
   int iterations = 0;
   bool converged = false;
@@ -64,7 +64,7 @@ struct HoleObservation {
   Eigen::Vector3d centre_object_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d axis_object = Eigen::Vector3d::UnitZ();
   double radius_m = 0.0;
-  std::vector<Eigen::Vector2d> rim_left_px;  // subpixel rim edge points, raw pixels
+  std::vector<Eigen::Vector2d> rim_left_px;   // subpixel rim edge points, raw pixels
   std::vector<Eigen::Vector2d> rim_right_px;
 };
 

@@ -25,18 +25,18 @@
 namespace waymark::detection {
 
 struct PosePrior {
-  Pose camera_from_object;         // predicted pose
-  double position_range_m = 0.01;  // the true pose is within this distance
-  double angle_range_deg = 5.0;    // and this rotation angle
+  Pose camera_from_object;             // predicted pose
+  double position_range_m = 0.01;      // the true pose is within this distance
+  double angle_range_deg = 5.0;        // and this rotation angle
 };
 
 struct SearchOptions {
-  double min_score = 0.7;    // similarity a match must reach at level 0
-  double greediness = 0.8;   // 0: exhaustive, 1: stop a candidate as soon as it cannot make it
-  int max_matches = 1;       // best matches returned (non-overlapping)
-  double max_overlap = 0.5;  // two matches overlapping more are one
+  double min_score = 0.7;      // similarity a match must reach at level 0
+  double greediness = 0.8;     // 0: exhaustive, 1: stop a candidate as soon as it cannot make it
+  int max_matches = 1;         // best matches returned (non-overlapping)
+  double max_overlap = 0.5;    // two matches overlapping more are one
   std::optional<PosePrior> prior;
-  bool refine = true;  // run RefinePose on each match
+  bool refine = true;          // run RefinePose on each match
   RefineOptions refinement;
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -47,8 +47,8 @@ struct ObjectMatch {
   double score = 0.0;       // similarity at level 0, [0, 1]
   int view = -1;            // matched view of the model
   Eigen::Vector2d position_px = Eigen::Vector2d::Zero();  // reference point in the raw image
-  double roll_deg = 0.0;                                  // in-plane rotation of the match
-  RefinedPose refined;  // evidence of the refinement (residual, support, covariance)
+  double roll_deg = 0.0;    // in-plane rotation of the match
+  RefinedPose refined;      // evidence of the refinement (residual, support, covariance)
   double search_seconds = 0.0;
 };
 

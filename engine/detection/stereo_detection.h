@@ -28,7 +28,7 @@
 namespace waymark::detection {
 
 enum class StereoMethod { kSbm, kSot, kEct, kJoint };
-const char* ToString(StereoMethod method);  // "sbm", "sbm-sot", "sbm-ect", "joint"
+const char* ToString(StereoMethod method);                  // "sbm", "sbm-sot", "sbm-ect", "joint"
 std::optional<StereoMethod> StereoMethodFromString(const std::string& text);
 
 // Why a detection is suspect (rule ids are stable: tests, the map's proposals and the GUI use
@@ -52,11 +52,11 @@ struct EllipseFit {
 };
 
 struct FlagLimits {
-  double max_left_right_mm = 0.5;   // left/right SBM origin disagreement after triangulation
-  double max_left_right_deg = 1.0;  // left/right SBM orientation disagreement
-  double min_edge_support = 0.6;    // fraction of model samples with an image edge
+  double max_left_right_mm = 0.5;     // left/right SBM origin disagreement after triangulation
+  double max_left_right_deg = 1.0;    // left/right SBM orientation disagreement
+  double min_edge_support = 0.6;      // fraction of model samples with an image edge
   double max_ellipse_residual_px = 0.3;
-  double max_residual_px = 1.0;  // refinement RMS
+  double max_residual_px = 1.0;       // refinement RMS
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -72,13 +72,13 @@ struct StereoDetectionOptions {
 
 struct StereoObjectDetection {
   StereoMethod method = StereoMethod::kEct;
-  Pose camera_from_object;                 // OCS -> CCS
+  Pose camera_from_object;  // OCS -> CCS
   Matrix6d covariance = Matrix6d::Zero();  // [rx ry rz tx ty tz], rad and m
   std::optional<ObjectMatch> left, right;  // the per-image SBM matches (right in its own frame)
   std::optional<EllipseFit> ellipse_left, ellipse_right;
-  std::optional<RefinedPose> joint;  // kJoint's refinement evidence
-  std::vector<DetectionFlag> flags;  // empty: no suspicion
-  double seconds = 0.0;              // wall time of Detect
+  std::optional<RefinedPose> joint;        // kJoint's refinement evidence
+  std::vector<DetectionFlag> flags;        // empty: no suspicion
+  double seconds = 0.0;                    // wall time of Detect
   bool flagged() const { return !flags.empty(); }
 };
 
@@ -86,7 +86,8 @@ struct StereoObjectDetection {
 // (Detect is const).
 class ObjectDetector {
  public:
-  ObjectDetector(cad::CadModel model, ShapeModel left_model, ShapeModel right_model, StereoRig rig);
+  ObjectDetector(cad::CadModel model, ShapeModel left_model, ShapeModel right_model,
+                 StereoRig rig);
 
   // nullopt when the object is not found (in the left image, or in both for kSot/kEct/kJoint).
   std::optional<StereoObjectDetection> Detect(const FramePair& frames,
