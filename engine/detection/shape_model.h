@@ -23,6 +23,18 @@
 // the pose refinement converges from a few pixels. Distances are sampled coarsely
 // (distance_step_px): between two distance samples the search scales the points by
 // view.distance_m / distance.
+//
+// Edges: amplitude = square root of the largest eigenvalue of the 3-channel structure tensor of
+// the normal image (Sobel / 4 derivatives: a step between normals n1 and n2 has amplitude
+// |n1 - n2|, the silhouette 1), direction = its eigenvector (pointing to the farther side, for the
+// silhouette to the background; the search ignores the sign). Faces joined across mesh edges
+// below min_face_angle_deg form one smooth patch (a tessellated hole wall, a rounded edge); edges
+// with the same patch on both sides are dropped, so only sharp edges and the silhouette remain.
+//
+// Hierarchy: views[0, leaf count) are the sampled views (hierarchy level 0); then come the merged
+// views of level 1, 2, ... up to the top level whose views are `roots`. A merged view is a copy of
+// one of its children (pose and points); views hold points from their hierarchy level up (lower
+// levels are empty), so a view at level h is compared at pyramid level h and above.
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -241,13 +241,17 @@ struct SideClassifier {
   }
 };
 
-int WallInteriorPoints(const cad::Mesh& mesh, const ShapeModel& model) {
+// Model points of a pyramid level with the hole wall on both sides (2 px of that level away).
+int WallInteriorPoints(const cad::Mesh& mesh, const ShapeModel& model, int level = 0) {
   const ShapeView& view = model.views[0];
   const SideClassifier classify{mesh, model, view};
+  const double scale = std::ldexp(1.0, level);  // level k coordinates * 2^k = level 0 ones
   int count = 0;
-  for (const ModelPoint& p : view.levels[0]) {
-    const Eigen::Vector2d at(p.x, p.y), normal(p.dx, p.dy);
-    if (classify.Classify(at - 2.0 * normal) == 1 && classify.Classify(at + 2.0 * normal) == 1)
+  for (const ModelPoint& p : view.levels[level]) {
+    const Eigen::Vector2d at = scale * Eigen::Vector2d(p.x, p.y);
+    const Eigen::Vector2d normal(p.dx, p.dy);
+    if (classify.Classify(at - 2.0 * scale * normal) == 1 &&
+        classify.Classify(at + 2.0 * scale * normal) == 1)
       ++count;
   }
   return count;
@@ -263,7 +267,10 @@ TEST(ShapeModelTest, CurvedHoleWallHasNoEdgesButOutlineAndRimDo) {
   const ShapeModel model = CreateShapeModel(part, "demo", camera, options);
   ASSERT_EQ(LeafCount(model), 1);  // one leaf (and its single-child parents up the pyramid)
   const ShapeView& view = model.views[0];
-  EXPECT_EQ(WallInteriorPoints(part, model), 0);
+  for (int level = 0; level < 4; ++level) {
+    ASSERT_FALSE(view.levels[level].empty()) << level;
+    EXPECT_EQ(WallInteriorPoints(part, model, level), 0) << "level " << level;
+  }
 
   // The outer chamfer rim (r = 4.5 mm) and the top outline edges are found.
   const auto near_curve = [&](const std::function<Eigen::Vector3d(double)>& curve, double length) {
@@ -333,6 +340,25 @@ TEST(ShapeModelTest, RoundedEdgesGiveNoEdgeBetweenTopAndSide) {
   };
   EXPECT_GT(count_near_top_edge(sharp), 55);
   EXPECT_EQ(count_near_top_edge(model), 0);
+}
+
+TEST(ShapeModelTest, LevelsWithTooFewPointsAreNotUsed) {
+  // A 4 x 3 x 2 cm box at 0.5 m through a 150 px focal length: 12 px across at level 0 (about 40
+  // edge points), 6 px at level 1 (about 18), 3 px at level 2 (fewer than min_points_per_level =
+  // 12): the hierarchy stops at level 1.
+  ShapeModelOptions options = OneView(0.0, 80.0, 0.5);
+  options.pyramid_levels = 4;
+  options.max_points_per_view = 600;
+  const ShapeModel model =
+      CreateShapeModel(Box(0.04, 0.03, 0.02), "box", SmallCamera(64, 48, 150.0), options);
+  int top = 0;
+  for (const ShapeView& v : model.views) top = std::max(top, v.hierarchy_level);
+  EXPECT_EQ(top, 1);
+  EXPECT_FALSE(model.views[0].levels[1].empty());
+  for (const ShapeView& v : model.views) {
+    EXPECT_TRUE(v.levels[2].empty());
+    EXPECT_TRUE(v.levels[3].empty());
+  }
 }
 
 // ---- views and hierarchy -----------------------------------------------------------------------
