@@ -111,8 +111,7 @@ struct PreparedMesh {
   std::vector<int> patch;       // per face
   bool closed_outward = false;  // back faces may be culled
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();
-  double radius_m = 0.0;                   // largest vertex distance from the reference
-  std::array<Eigen::Vector3d, 8> corners;  // bounding box
+  double radius_m = 0.0;  // largest vertex distance from the reference
 };
 
 PreparedMesh PrepareMesh(const cad::Mesh& mesh, double min_face_angle_deg) {
@@ -126,10 +125,6 @@ PreparedMesh PrepareMesh(const cad::Mesh& mesh, double min_face_angle_deg) {
   prepared.reference = 0.5 * (lo + hi);
   for (const Eigen::Vector3d& v : mesh.vertices())
     prepared.radius_m = std::max(prepared.radius_m, (v - prepared.reference).norm());
-  for (int i = 0; i < 8; ++i) {
-    prepared.corners[i] = Eigen::Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
-                                          (i & 4) ? hi.z() : lo.z());
-  }
   return prepared;
 }
 
@@ -422,11 +417,12 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
                            const Intrinsics& intrinsics, const ShapeModelOptions& options,
                            Workspace& ws) {
   const int levels = options.pyramid_levels;
-  // Region of interest: the projected bounding box with a margin, the reference point (on the
-  // optical axis) at an integer pixel, sides a multiple of 2^(levels-1).
+  // Region of interest: the projected mesh with a margin, the reference point (on the optical
+  // axis) at an integer pixel, sides a multiple of 2^(levels-1). Every vertex is in front of the
+  // camera (the nearest distance exceeds the mesh's radius about the reference point).
   double u_min = 0.0, u_max = 0.0, v_min = 0.0, v_max = 0.0;
-  for (const Eigen::Vector3d& corner : prepared.corners) {
-    const Eigen::Vector3d p = camera_from_object * corner;
+  for (const Eigen::Vector3d& vertex : prepared.mesh->vertices()) {
+    const Eigen::Vector3d p = camera_from_object * vertex;
     const double x = p.x() / p.z();
     const double y = p.y() / p.z();
     const double u = intrinsics.fx * x + intrinsics.skew * y;
