@@ -226,6 +226,33 @@ class Warper {
     }
   }
 
+  // Warp (all points) plus, per point, the Jacobian of its image position (level px) with
+  // respect to its model position (level-0 model px): small changes of roll and zoom then move
+  // the points without projecting them again.
+  void WarpWithJacobian(const std::vector<ModelPoint>& points, int level,
+                        const Eigen::Matrix3d& rotation, double zoom, std::vector<WarpedPoint>& out,
+                        std::vector<Eigen::Matrix2f>& jacobians) const {
+    Warp(points, level, rotation, zoom, out);
+    const double scale = std::ldexp(1.0, level) * zoom;
+    const double inv_level = 1.0 / std::ldexp(1.0, level);
+    jacobians.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (!out[i].valid) continue;
+      const double u = points[i].x * scale, v = points[i].y * scale;
+      const auto pu = Pixel(rotation * ModelRay(u + 1.0, v));
+      const auto pv = Pixel(rotation * ModelRay(u, v + 1.0));
+      if (!pu || !pv) {
+        out[i].valid = false;
+        continue;
+      }
+      const Eigen::Vector2f q(out[i].x, out[i].y);
+      Eigen::Matrix2f j;
+      j.col(0) = (pu->cast<float>() * static_cast<float>(inv_level)) - q;
+      j.col(1) = (pv->cast<float>() * static_cast<float>(inv_level)) - q;
+      jacobians[i] = j;
+    }
+  }
+
  private:
   const CameraModel& camera_;
   double fx_ = 1.0, fy_ = 1.0, skew_ = 0.0;
@@ -642,7 +669,8 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   std::vector<std::vector<Candidate>> out(in.size());
   std::atomic<int> next{0};
   auto work = [&]() {
-    std::vector<WarpedPoint> warped;
+    std::vector<WarpedPoint> warped, moved;
+    std::vector<Eigen::Matrix2f> jacobians;
     for (int ci = next++; ci < static_cast<int>(in.size()); ci = next++) {
       const Candidate& c = in[ci];
       const Eigen::Vector2d position = same_level ? c.position : 2.0 * c.position;
@@ -662,28 +690,43 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         const double aligned = c.roll + RollBetween(v, model_.views[view]);
         // The child continues at the same distance.
         const double zoom0 = c.zoom * model_.views[view].distance_m / v.distance_m;
+        const double model_scale = std::ldexp(1.0, level) * zoom0;  // level-0 model px per point unit
+        // Warped once for the ray through `position`; neighbouring rolls and zooms move the points
+        // through their Jacobians, neighbouring positions are shifts.
+        warper_.WarpWithJacobian(points, level, MatchRotation(position, level, aligned), zoom0,
+                                 warped, jacobians);
         Candidate best;
         best.score = -1.0;
         for (int kz = -1; kz <= 1; ++kz) {
-        const double zoom = zoom0 * (1.0 + kz * roll_step);
-        for (int k = -1; k <= 1; ++k) {
-          const double roll = aligned + k * roll_step;
-          // Warped for the ray through `position`; the neighbouring positions are shifts of it.
-          warper_.Warp(points, level, MatchRotation(position, level, roll), zoom, warped);
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
-              const double s = Score(warped, points.size(), g, dx, dy);
-              if (s > best.score) {
-                best.score = s;
-                best.view = view;
-                best.roll = roll;
-                best.zoom = zoom;
-                best.position = position + Eigen::Vector2d(dx, dy);
-                best.level = level;
+          for (int k = -1; k <= 1; ++k) {
+            const double ds = kz * roll_step, dr = k * roll_step;
+            // (1 + ds) Rot(dr) - I, to first order.
+            const float a = static_cast<float>(ds), b = static_cast<float>(dr);
+            moved.resize(warped.size());
+            for (std::size_t i = 0; i < warped.size(); ++i) {
+              moved[i] = warped[i];
+              if (!warped[i].valid || (kz == 0 && k == 0)) continue;
+              const float mx = static_cast<float>(points[i].x * model_scale);
+              const float my = static_cast<float>(points[i].y * model_scale);
+              const Eigen::Vector2f dm(a * mx - b * my, b * mx + a * my);
+              const Eigen::Vector2f dq = jacobians[i] * dm;
+              moved[i].x += dq.x();
+              moved[i].y += dq.y();
+            }
+            for (int dy = -1; dy <= 1; ++dy) {
+              for (int dx = -1; dx <= 1; ++dx) {
+                const double sc = Score(moved, points.size(), g, dx, dy);
+                if (sc > best.score) {
+                  best.score = sc;
+                  best.view = view;
+                  best.roll = aligned + dr;
+                  best.zoom = zoom0 * (1.0 + ds);
+                  best.position = position + Eigen::Vector2d(dx, dy);
+                  best.level = level;
+                }
               }
             }
           }
-        }
         }
         if (best.score >= threshold) out[ci].push_back(best);
       }

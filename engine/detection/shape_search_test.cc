@@ -1,11 +1,21 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// FindShapeModel on rendered images of the demo part (320 x 256 and 640 x 512: small, the
-// search's logic does not depend on the size) against the simulator's ground truth.
+// FindShapeModel on rendered images of the demo part (640 x 512, the field of view of the
+// 2560 x 2048 sensor: small, the search's logic does not depend on the size) against the
+// simulator's ground truth, with a model of a narrow pose range (seen from within 20° of above,
+// 0.44–0.48 m) built by CreateShapeModel.
 //
-// The search is tested on its own here: the test builds its shape model directly from the
-// contour projector (views on a narrow sphere patch around "seen from above", a two-level view
-// tree), so a search failure cannot hide behind a model-creation problem.
-
+// Tolerances of the unrefined match follow from the model's sampling at level 0 (R ≈ 81 px, the
+// part's projected radius; 1 px ≈ 0.74 mm at 0.46 m):
+//   - image position of the reference point: tracking ends on the integer pixel grid, ±0.5 px,
+//     plus the view's sampling (view_step_px = 4: the outline of the nearest view is within
+//     ~2 px, which the position shares): 2 px;
+//   - rotation about the line of sight (roll): the roll step at level 0 is 2 px / R = 1.4°, ±0.7°,
+//     plus the view step's in-plane part (4 px / R = 2.8°, half of it): 2.5°;
+//   - distance: the zoom step at level 0 is 2 px / R = 2.5 % (±1.25 %) and a tilted view
+//     foreshortens like a zoom (cos 5° = 0.996): 2 %, i.e. 9 mm;
+//   - tilt of the line of sight: a tilt δ shows only through the 20 mm side walls (20 mm · sin δ
+//     · 1.36 px/mm = 27 sin δ px) and the silhouettes' shift; with ±1 px discretisation walls of
+//     < 2 px are not resolved (δ < 4.2°), plus one view step (2.8°): 7°.
 #include "engine/detection/shape_search.h"
 
 #include <gtest/gtest.h>
@@ -13,9 +23,9 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <set>
 
 #include "engine/cad/mesh.h"
+#include "engine/camera/image_io.h"
 #include "engine/core/errors.h"
 #include "engine/sim/renderer.h"
 #include "engine/sim/scenario.h"
@@ -25,100 +35,6 @@ namespace waymark::detection {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-
-// Latitude/longitude sampling of the test model, degrees (at level 0 of a 640 px image a step
-// of 3° moves the part's outline by about 2 px: the model's view_step_px).
-constexpr double kLatStepDeg = 3.0;
-constexpr double kLatMinDeg = 75.0;
-constexpr double kDistances[] = {0.42, 0.43, 0.44, 0.45, 0.46, 0.47, 0.48};
-
-Pose ViewPose(const Eigen::Vector3d& reference, double lon_deg, double lat_deg, double d) {
-  const double lon = lon_deg * kDeg, lat = lat_deg * kDeg;
-  const Eigen::Vector3d u(std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon),
-                          std::sin(lat));
-  const Eigen::Vector3d z = -u;
-  const Eigen::Vector3d x(-std::sin(lon), std::cos(lon), 0.0);
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d object_from_camera;
-  object_from_camera << x, y, z;
-  const Eigen::Vector3d c = reference + d * u;
-  const Eigen::Matrix3d r = object_from_camera.transpose();
-  return Pose(r, -r * c);
-}
-
-// Edge points of one view at each level: the visible contour samples, about one level pixel
-// apart, relative to the reference point's projection (the principal point).
-std::vector<std::vector<ModelPoint>> ViewLevels(const ContourProjector& projector,
-                                                const CameraModel& camera, const Pose& pose,
-                                                int levels) {
-  std::vector<std::vector<ModelPoint>> out(levels);
-  const Eigen::Vector2d c(camera.intrinsics().cx, camera.intrinsics().cy);
-  for (int l = 0; l < levels; ++l) {
-    const double scale = std::ldexp(1.0, l);
-    std::set<std::pair<long, long>> taken;  // one point per level pixel
-    for (const ContourSample& s : projector.Samples(camera, pose, 0.5 * scale)) {
-      const Eigen::Vector2d p = (s.pixel - c) / scale;
-      if (!taken.insert({std::lround(p.x()), std::lround(p.y())}).second) continue;
-      out[l].push_back({static_cast<float>(p.x()), static_cast<float>(p.y()),
-                        static_cast<float>(s.normal.x()), static_cast<float>(s.normal.y())});
-    }
-  }
-  return out;
-}
-
-// A narrow model: latitude 75..90°, all longitudes (seen from above, longitude is nearly an
-// in-plane rotation), three distances; leaves grouped by latitude band under two roots.
-ShapeModel MakeTestModel(const ContourProjector& projector, const CameraModel& camera,
-                         int levels) {
-  ShapeModel model;
-  model.camera = camera;
-  model.options.pyramid_levels = levels;
-  model.options.range.latitude_min_deg = kLatMinDeg;
-  model.options.range.latitude_max_deg = 90.0;
-  model.options.range.longitude_min_deg = -180.0;
-  model.options.range.longitude_max_deg = 180.0;
-  model.options.range.distance_min_m = kDistances[0];
-  model.options.range.distance_max_m = kDistances[6];
-  const Eigen::Vector3d lo = projector.mesh().BoundsMin(), hi = projector.mesh().BoundsMax();
-  model.reference_object_m = 0.5 * (lo + hi);
-  const auto add_view = [&](double lon, double lat, double d, int hierarchy) {
-    ShapeView v;
-    v.camera_from_object = ViewPose(model.reference_object_m, lon, lat, d);
-    v.longitude_deg = lon;
-    v.latitude_deg = lat;
-    v.distance_m = d;
-    v.levels = ViewLevels(projector, camera, v.camera_from_object, levels);
-    v.hierarchy_level = hierarchy;
-    model.views.push_back(std::move(v));
-    return static_cast<int>(model.views.size()) - 1;
-  };
-  // Roots (hierarchy level 2): latitude bands [75, 84) and [84, 90] at the middle distance;
-  // below them (level 1) one view per latitude ring and distance triple; leaves (level 0) all
-  // longitudes of the ring at each distance.
-  const int root_low = add_view(0.0, 79.5, kDistances[3], 2);
-  const int root_high = add_view(0.0, 87.0, kDistances[3], 2);
-  model.roots = {root_low, root_high};
-  for (double lat = kLatMinDeg; lat <= 90.0 + 1e-9; lat += kLatStepDeg) {
-    const int root = lat < 84.0 ? root_low : root_high;
-    const int n_lon = std::max(
-        1, static_cast<int>(std::ceil(360.0 * std::cos(lat * kDeg) / kLatStepDeg)));
-    for (int group = 0; group < 3; ++group) {
-      const int mid = add_view(0.0, lat, kDistances[1 + 2 * group], 1);
-      model.views[mid].parent = root;
-      model.views[root].children.push_back(mid);
-      for (int di = 2 * group; di <= 2 * group + 2 && di < 7; ++di) {
-        if (group > 0 && di == 2 * group) continue;  // each distance under one group
-        for (int k = 0; k < n_lon; ++k) {
-          const double lon = -180.0 + (k + 0.5) * 360.0 / n_lon;
-          const int leaf = add_view(lon, lat, kDistances[di], 0);
-          model.views[leaf].parent = mid;
-          model.views[mid].children.push_back(leaf);
-        }
-      }
-    }
-  }
-  return model;
-}
 
 struct Cell {
   sim::Scenario scenario;
@@ -156,31 +72,73 @@ Pose TruePose(const sim::Scenario& s) {
   return s.world_from_camera_view.inverse() * s.workstation.parts.at(0).world_from_object;
 }
 
+
+// The errors of a found pose split as the search determines them (see the file comment).
+struct MatchError {
+  double position_px = 0.0;   // image distance of the reference point's projections
+  double roll_deg = 0.0;      // rotation about the line of sight
+  double tilt_deg = 0.0;      // rotation of the line of sight
+  double distance_rel = 0.0;  // |distance ratio - 1|
+  double translation_mm = 0.0, rotation_deg = 0.0;  // of the whole pose
+};
+
+MatchError ErrorOf(const ShapeModel& model, const CameraModel& camera, const Pose& truth,
+                   const Pose& found) {
+  MatchError e;
+  const Eigen::Vector3d ref_true = truth * model.reference_object_m;
+  const Eigen::Vector3d ref_found = found * model.reference_object_m;
+  e.position_px = (*camera.Project(ref_found) - *camera.Project(ref_true)).norm();
+  e.distance_rel = std::abs(ref_found.norm() / ref_true.norm() - 1.0);
+  // Swing-twist of the error rotation about the line of sight.
+  const Eigen::Quaterniond q(found.rotation() * truth.rotation().transpose());
+  const Eigen::Vector3d axis = ref_true.normalized();
+  const double along = q.vec().dot(axis);
+  const Eigen::Quaterniond twist =
+      Eigen::Quaterniond(q.w(), along * axis.x(), along * axis.y(), along * axis.z()).normalized();
+  e.roll_deg = Eigen::AngleAxisd(twist).angle() / kDeg;
+  e.roll_deg = std::min(e.roll_deg, 360.0 - e.roll_deg);
+  e.tilt_deg = Eigen::AngleAxisd(q * twist.inverse()).angle() / kDeg;
+  e.tilt_deg = std::min(e.tilt_deg, 360.0 - e.tilt_deg);
+  const PoseDifference d = Difference(truth, found);
+  e.translation_mm = d.translation_m * 1e3;
+  e.rotation_deg = d.rotation_rad / kDeg;
+  return e;
+}
+
+void ExpectWithinSampling(const MatchError& e, const std::string& what) {
+  EXPECT_LT(e.position_px, 2.0) << what;
+  EXPECT_LT(e.roll_deg, 2.5) << what;
+  EXPECT_LT(e.distance_rel, 0.02) << what;
+  EXPECT_LT(e.tilt_deg, 7.0) << what;
+}
+
+std::string Describe(const ObjectMatch& m, const MatchError& e) {
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "score %.3f, %.0f ms; error %.2f px, roll %.2f°, tilt %.2f°, distance %.2f %% "
+                "(pose %.2f mm, %.2f°)",
+                m.score, m.search_seconds * 1e3, e.position_px, e.roll_deg, e.tilt_deg,
+                e.distance_rel * 100.0, e.translation_mm, e.rotation_deg);
+  return text;
+}
+
 class ShapeSearchTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     mesh_ = new cad::Mesh(cad::MakeDemoPart(cad::DemoCadPartOptions()));
     projector_ = new ContourProjector(*mesh_);
     cell_ = new Cell(MakeCell(640));
-    if (std::getenv("WAYMARK_TEST_MODEL")) {
-      model_ = new ShapeModel(MakeTestModel(*projector_, cell_->model_camera, 3));
-    } else {
-      ShapeModelOptions o;
-      o.range.longitude_min_deg = -180.0;
-      o.range.longitude_max_deg = 180.0;
-      o.range.latitude_min_deg = 70.0;
-      o.range.latitude_max_deg = 90.0;
-      o.range.distance_min_m = 0.44;
-      o.range.distance_max_m = 0.48;
-      o.pyramid_levels = 3;
-      o.view_step_px = std::getenv("VSTEP") ? std::atof(std::getenv("VSTEP")) : 4.0;
-      o.distance_step_px = 8.0;
-      const auto t0 = std::chrono::steady_clock::now();
-      model_ = new ShapeModel(CreateShapeModel(*mesh_, "demo-cad", cell_->model_camera, o));
-      std::printf("model: %zu views, %zu roots, %zu points, %.2f s\n", model_->views.size(),
-                  model_->roots.size(), model_->PointCount(),
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
+    ShapeModelOptions o;
+    o.range.longitude_min_deg = -180.0;
+    o.range.longitude_max_deg = 180.0;
+    o.range.latitude_min_deg = 70.0;
+    o.range.latitude_max_deg = 90.0;
+    o.range.distance_min_m = 0.44;
+    o.range.distance_max_m = 0.48;
+    o.pyramid_levels = 3;
+    o.view_step_px = 4.0;
+    o.distance_step_px = 8.0;
+    model_ = new ShapeModel(CreateShapeModel(*mesh_, "demo-cad", cell_->model_camera, o));
   }
   static void TearDownTestSuite() {
     delete model_;
@@ -188,6 +146,24 @@ class ShapeSearchTest : public ::testing::Test {
     delete projector_;
     delete mesh_;
   }
+
+  // Renders the scenario, searches it and returns the matches (printing the best one's errors).
+  std::vector<ObjectMatch> Find(const sim::Scenario& s, const SearchOptions& options,
+                                MatchError* error = nullptr) const {
+    const Image8 image = Render(s);
+    if (const char* dir = std::getenv("WAYMARK_SBM_SAVE")) {
+      static int count = 0;
+      SaveGreyImage(std::string(dir) + "/search-" + std::to_string(count++) + ".png", image);
+    }
+    auto matches = FindShapeModel(*model_, *projector_, image, cell_->camera, options);
+    if (!matches.empty() && !s.workstation.parts.empty()) {
+      const MatchError e = ErrorOf(*model_, cell_->camera, TruePose(s), matches[0].camera_from_object);
+      std::printf("    %s\n", Describe(matches[0], e).c_str());
+      if (error) *error = e;
+    }
+    return matches;
+  }
+
   static cad::Mesh* mesh_;
   static ContourProjector* projector_;
   static Cell* cell_;
@@ -204,37 +180,168 @@ SearchOptions Unrefined() {
   return o;
 }
 
+struct Placement {
+  double x_mm, y_mm, yaw_deg;
+};
+
+std::string Name(const Placement& p) {
+  return "placement (" + std::to_string(p.x_mm) + ", " + std::to_string(p.y_mm) + ", " +
+         std::to_string(p.yaw_deg) + "°)";
+}
+
 TEST_F(ShapeSearchTest, FindsThePartAtSeveralPlacementsAndRotations) {
-  struct Placement {
-    double x_mm, y_mm, yaw_deg;
-  };
   for (const Placement& p : {Placement{-20.0, -10.0, 10.0}, Placement{-60.0, 10.0, 95.0},
-                             Placement{-40.0, -20.0, -150.0}, Placement{40.0, 0.0, 30.0}, Placement{-150.0, 40.0, 0.0}}) {
+                             Placement{-40.0, -20.0, -150.0}}) {
     sim::Scenario s = cell_->scenario;
     PlacePart(s, p.x_mm, p.y_mm, p.yaw_deg);
-    const Image8 image = Render(s);
-    const auto matches = FindShapeModel(*model_, *projector_, image, cell_->camera, Unrefined());
-    ASSERT_EQ(matches.size(), 1u) << "placement " << p.x_mm << ", " << p.y_mm << ", " << p.yaw_deg;
-    const Pose truth = TruePose(s);
-    const PoseDifference e = Difference(truth, matches[0].camera_from_object);
-    std::printf("placement (%.0f, %.0f, %.0f°): score %.3f, view %d, roll %.1f°, %.1f ms, error %.2f mm "
-                "%.2f°\n",
-                p.x_mm, p.y_mm, p.yaw_deg, matches[0].score, matches[0].view, matches[0].roll_deg,
-                matches[0].search_seconds * 1e3, e.translation_m * 1e3, e.rotation_rad / kDeg);
-    const Eigen::AngleAxisd err(truth.rotation().transpose() * matches[0].camera_from_object.rotation());
-    const Eigen::Vector3d dir_true = (truth.inverse().translation() - model_->reference_object_m).normalized();
-    const Eigen::Vector3d dir_found = (matches[0].camera_from_object.inverse().translation() - model_->reference_object_m).normalized();
-    std::printf("  true lon %.1f, found direction lat %.1f lon %.1f\n", std::atan2(dir_true.y(), dir_true.x()) / kDeg,
-                std::asin(dir_found.z()) / kDeg, std::atan2(dir_found.y(), dir_found.x()) / kDeg);
-    std::printf("  error axis (object) %.2f %.2f %.2f, true view lat %.1f, matched lat %.1f lon %.1f d %.3f, true d %.3f\n",
-                err.axis().x(), err.axis().y(), err.axis().z(),
-                std::asin((truth.inverse().translation() - model_->reference_object_m).normalized().z()) / kDeg,
-                model_->views[matches[0].view].latitude_deg, model_->views[matches[0].view].longitude_deg,
-                model_->views[matches[0].view].distance_m, (truth * model_->reference_object_m).norm());
-    EXPECT_GT(matches[0].score, 0.7);
-    EXPECT_LT(e.rotation_rad / kDeg, 3.0);
-    EXPECT_LT(e.translation_m * 1e3, 20.0);
+    MatchError e;
+    const auto matches = Find(s, Unrefined(), &e);
+    ASSERT_EQ(matches.size(), 1u) << Name(p);
+    EXPECT_GT(matches[0].score, 0.8) << Name(p);
+    ExpectWithinSampling(e, Name(p));
+    // The match's own fields agree with its pose.
+    const auto ref_px = cell_->camera.Project(matches[0].camera_from_object *
+                                              model_->reference_object_m);
+    EXPECT_LT((*ref_px - matches[0].position_px).norm(), 1e-6);
+    EXPECT_GE(matches[0].view, 0);
+    EXPECT_GT(matches[0].search_seconds, 0.0);
   }
+}
+
+// 15° off the optical axis a view modelled at the centre is stretched by 1/cos²15° - 1 = 7 %
+// radially (6 px at the outline): without the perspective warp the score would drop below the
+// threshold at level 0. With it the match is as good as at the centre.
+TEST_F(ShapeSearchTest, FindsThePartOffCentreThroughThePerspectiveWarp) {
+  for (const Placement& p : {Placement{50.0, -20.0, 30.0}, Placement{-190.0, 0.0, 90.0}}) {
+    sim::Scenario s = cell_->scenario;
+    PlacePart(s, p.x_mm, p.y_mm, p.yaw_deg);
+    MatchError e;
+    const auto matches = Find(s, Unrefined(), &e);
+    ASSERT_EQ(matches.size(), 1u) << Name(p);
+    EXPECT_GT(matches[0].score, 0.8) << Name(p);
+    ExpectWithinSampling(e, Name(p));
+  }
+}
+
+// The refined pose, on a render of the CAD model itself (no model/part difference, so the error
+// is the noise's): edge points at 1 px spacing have a subpixel σ of about 0.1 px (noise 2 DN on
+// an edge of ~60 DN); over ~400 samples of a 160 px outline the lateral position is then known
+// to ~0.01 px and the in-plane angle to ~0.01°, the depth (from the 2 % scale over 81 px) to
+// ~0.5 mm and the tilt, observed through the 20 mm walls only, to ~0.3°. Tolerances: 3 σ.
+TEST_F(ShapeSearchTest, RefinementBringsThePoseToTheEdges) {
+  sim::Scenario s = cell_->scenario;
+  PlacePart(s, -40.0, -20.0, -150.0);
+  s.workstation.parts[0].real_model = s.workstation.parts[0].cad_model;
+  SearchOptions o;
+  MatchError e;
+  const auto matches = Find(s, o, &e);
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_LT(e.position_px, 0.1);
+  EXPECT_LT(e.roll_deg, 0.1);
+  EXPECT_LT(e.distance_rel * 460.0, 1.5);  // mm
+  EXPECT_LT(e.tilt_deg, 1.0);
+  EXPECT_GT(matches[0].refined.edge_support, 0.8);
+}
+
+TEST_F(ShapeSearchTest, PriorGivesTheSameMatchFaster) {
+  sim::Scenario s = cell_->scenario;
+  PlacePart(s, -20.0, -10.0, 10.0);
+  const Image8 image = Render(s);
+  const auto whole = FindShapeModel(*model_, *projector_, image, cell_->camera, Unrefined());
+  ASSERT_EQ(whole.size(), 1u);
+  // A prior as the map gives: the truth, off by 3 mm and 2°, within 10 mm and 5°.
+  SearchOptions o = Unrefined();
+  const Pose off = Pose::FromXyzMmEulerDeg((Vector6d() << 2.0, -2.0, 1.0, 1.0, -1.0, 1.0).finished());
+  // The range covers the whole-image match's own error (its tilt is only known to 7°, see the
+  // file comment), so the prior's search space contains it and must find the same.
+  o.prior = PosePrior{TruePose(s) * off, 0.010, 10.0};
+  const auto prior = FindShapeModel(*model_, *projector_, image, cell_->camera, o);
+  ASSERT_EQ(prior.size(), 1u);
+  std::printf("    whole image %.1f ms, with prior %.1f ms\n", whole[0].search_seconds * 1e3,
+              prior[0].search_seconds * 1e3);
+  EXPECT_NEAR(prior[0].score, whole[0].score, 1e-9);
+  EXPECT_EQ(prior[0].view, whole[0].view);
+  EXPECT_LT((prior[0].position_px - whole[0].position_px).norm(), 1e-9);
+  const MatchError e = ErrorOf(*model_, cell_->camera, TruePose(s), prior[0].camera_from_object);
+  ExpectWithinSampling(e, "with prior");
+  EXPECT_LT(prior[0].search_seconds, whole[0].search_seconds);
+  // A prior elsewhere in the image: the part is not found there.
+  const Pose moved(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.08, 0.06, 0.0));
+  o.prior = PosePrior{moved * TruePose(s), 0.010, 10.0};
+  EXPECT_TRUE(FindShapeModel(*model_, *projector_, image, cell_->camera, o).empty());
+}
+
+TEST_F(ShapeSearchTest, FindsThePartPartlyCoveredByAPlate) {
+  sim::Scenario s = cell_->scenario;
+  PlacePart(s, -20.0, -10.0, 10.0);
+  // A bright 50 x 50 mm plate 10 mm above the part over its (-x, -y) corner (object x -30..0,
+  // y -20..5 of -30..70, -20..40 and the bottom silhouette beside them): about a quarter of the
+  // outline.
+  sim::PatternPlacement plate;
+  plate.name = "cover";
+  plate.kind = sim::PatternKind::kUniform;
+  plate.size_x_mm = 50.0;
+  plate.size_y_mm = 50.0;
+  plate.reflectance = 0.8;
+  plate.world_from_plane = s.workstation.parts[0].world_from_object *
+                           Pose::FromXyzMmEulerDeg((Vector6d() << -25.0, -20.0, 10.0, 0, 0, 0).finished());
+  s.workstation.patterns.push_back(plate);
+  SearchOptions o = Unrefined();
+  o.min_score = 0.5;  // the visible 70 % must carry the match
+  MatchError e;
+  const auto matches = Find(s, o, &e);
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_LT(matches[0].score, 0.85);  // the cover does remove support
+  ExpectWithinSampling(e, "covered");
+}
+
+TEST_F(ShapeSearchTest, FindsADarkPartOnABrightTable) {
+  sim::Scenario s = cell_->scenario;
+  PlacePart(s, -20.0, -10.0, 10.0);
+  s.workstation.parts[0].reflectance = 0.12;
+  s.workstation.table_reflectance = 0.7;
+  MatchError e;
+  const auto matches = Find(s, Unrefined(), &e);
+  ASSERT_EQ(matches.size(), 1u);
+  EXPECT_GT(matches[0].score, 0.8);
+  ExpectWithinSampling(e, "inverted contrast");
+}
+
+TEST_F(ShapeSearchTest, NoPartNoMatch) {
+  sim::Scenario s = cell_->scenario;  // table, four markers, the calibration plate
+  s.workstation.parts.clear();
+  EXPECT_TRUE(Find(s, Unrefined()).empty());
+  // Nor with a lower threshold and several matches asked for.
+  SearchOptions o = Unrefined();
+  o.min_score = 0.6;
+  o.max_matches = 3;
+  EXPECT_TRUE(Find(s, o).empty());
+}
+
+TEST_F(ShapeSearchTest, BadInputIsRefused) {
+  SearchOptions o;
+  o.min_score = 0.0;
+  o.greediness = 1.5;
+  o.max_matches = 0;
+  o.max_overlap = -0.1;
+  o.prior = PosePrior{Pose(), -1.0, 200.0};
+  const auto problems = o.Validate();
+  const std::string all = ::testing::PrintToString(problems);
+  for (const char* field : {"min_score", "greediness", "max_matches", "max_overlap",
+                            "prior.position_range_m", "prior.angle_range_deg",
+                            "prior.camera_from_object.z_m"}) {
+    EXPECT_NE(all.find(field), std::string::npos) << field << " in " << all;
+  }
+  EXPECT_TRUE(SearchOptions{}.Validate().empty());
+  const Image8 image(cell_->camera.width(), cell_->camera.height(), 80);
+  EXPECT_THROW(FindShapeModel(*model_, *projector_, image, cell_->camera, o), BadInput);
+  // An image of another size than the calibration.
+  EXPECT_THROW(FindShapeModel(*model_, *projector_, Image8(320, 256, 80), cell_->camera), BadInput);
+  // A model built for another camera.
+  const CameraModel other(320, 256, cell_->camera.intrinsics());
+  EXPECT_THROW(FindShapeModel(*model_, *projector_, Image8(320, 256, 80), other), BadInput);
+  // A blank image: nothing.
+  EXPECT_TRUE(FindShapeModel(*model_, *projector_, image, cell_->camera, Unrefined()).empty());
 }
 
 }  // namespace
