@@ -76,8 +76,10 @@ constexpr double kRollStepPx = 2.0;
 constexpr double kCoarseSlackPerLevel = 0.07;
 // Points used by the exhaustive top-level scan (evenly thinned; tracking uses all).
 constexpr int kMaxScanPoints = 96;
-// The top-level scan warps the model exactly at the centre of tiles of this size (level-0 px).
-constexpr int kTileSizeLevel0Px = 256;
+// The top-level scan warps the model exactly at the centre of tiles of this angular size (rad;
+// 200 px at 2560 x 2048 with f = 2500 px): across half a tile the perspective stretch changes by
+// at most 2·tanθ/cos²θ · 0.04 ≈ 6 % at the corner (θ = 33°), below a pixel at the top level.
+constexpr double kTileAngleRad = 0.08;
 // Views each candidate may continue with at the next level.
 constexpr std::size_t kBranches = 3;
 
@@ -550,14 +552,25 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
       const int count = static_cast<int>(std::ceil(2.0 * std::numbers::pi / roll_step));
       for (int k = 0; k < count; ++k) rolls[r].push_back(k * 2.0 * std::numbers::pi / count);
     } else {
-      const int half = static_cast<int>(std::ceil(views.roll_half[r] / roll_step));
-      for (int k = -half; k <= half; ++k) rolls[r].push_back(views.roll_centre[r] + k * roll_step);
+      // On the whole circle's grid (a prior scans a subset of the whole-image rolls).
+      const int count = static_cast<int>(std::ceil(2.0 * std::numbers::pi / roll_step));
+      const double step = 2.0 * std::numbers::pi / count;
+      const int k0 = static_cast<int>(std::floor((views.roll_centre[r] - views.roll_half[r]) / step));
+      const int k1 = static_cast<int>(std::ceil((views.roll_centre[r] + views.roll_half[r]) / step));
+      for (int k = k0; k <= std::min(k1, k0 + count - 1); ++k) {
+        const int wrapped = ((k % count) + count) % count;
+        rolls[r].push_back(wrapped * step);
+      }
     }
   }
 
-  const int tile = std::max(8, kTileSizeLevel0Px >> level);
-  const int tiles_x = (window.width + tile - 1) / tile;
-  const int tiles_y = (window.height + tile - 1) / tile;
+  const int tile = std::max(
+      8, static_cast<int>(kTileAngleRad * camera_.intrinsics().fx / std::ldexp(1.0, level)));
+  // Tiles on one grid for the whole image, so that a window (prior) scores its positions exactly
+  // as the whole-image search does.
+  const int tx0 = window.x / tile, ty0 = window.y / tile;
+  const int tiles_x = (window.x + window.width + tile - 1) / tile - tx0;
+  const int tiles_y = (window.y + window.height + tile - 1) / tile - ty0;
   const int tile_count = tiles_x * tiles_y;
   std::vector<std::vector<Candidate>> found(tile_count);
   std::atomic<int> next{0};
@@ -567,11 +580,10 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
     std::vector<int> offsets;
     std::vector<float> nx, ny;
     for (int t = next++; t < tile_count; t = next++) {
-      const cv::Rect cell = cv::Rect(window.x + (t % tiles_x) * tile,
-                                     window.y + (t / tiles_x) * tile, tile, tile) &
-                            window;
-      const Eigen::Vector2d centre(cell.x + 0.5 * (cell.width - 1),
-                                   cell.y + 0.5 * (cell.height - 1));
+      const cv::Rect full_cell((tx0 + t % tiles_x) * tile, (ty0 + t / tiles_x) * tile, tile, tile);
+      const cv::Rect cell = full_cell & window;
+      if (cell.area() == 0) continue;
+      const Eigen::Vector2d centre(full_cell.x + 0.5 * (tile - 1), full_cell.y + 0.5 * (tile - 1));
       const Eigen::Vector2d raw_centre = centre * std::ldexp(1.0, level);
       const auto ray = camera_.Unproject(raw_centre);
       if (!ray) continue;
