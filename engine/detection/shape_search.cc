@@ -26,8 +26,6 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
-#include <cstdio>
-#include <cstdlib>
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
@@ -73,7 +71,7 @@ constexpr double kRollStepPx = 2.0;
 // Scores at coarse levels are lower than at level 0 (blur, pose discretisation, the tile
 // approximation of the perspective warp): level l keeps candidates above
 // min_score · (1 - kCoarseSlackPerLevel · l).
-constexpr double kCoarseSlackPerLevel = 0.07;
+constexpr double kCoarseSlackPerLevel = 0.12;
 // Points used by the exhaustive top-level scan (evenly thinned; tracking uses all).
 constexpr int kMaxScanPoints = 96;
 // The top-level scan warps the model exactly at the centre of tiles of this angular size (rad;
@@ -140,10 +138,9 @@ GradientLevel ComputeGradients(const cv::Mat& image, const cv::Rect& rect, doubl
   if (inside.area() == 0) return g;
   // Filter a margin around the rectangle so that its border sees its true neighbours.
   const int margin = 3 + static_cast<int>(std::ceil(3.0 * sigma_px));
-  const cv::Rect outer =
-      cv::Rect(inside.x - margin, inside.y - margin, inside.width + 2 * margin,
-               inside.height + 2 * margin) &
-      cv::Rect(0, 0, image.cols, image.rows);
+  const cv::Rect outer = cv::Rect(inside.x - margin, inside.y - margin, inside.width + 2 * margin,
+                                  inside.height + 2 * margin) &
+                         cv::Rect(0, 0, image.cols, image.rows);
   cv::Mat src;
   image(outer).convertTo(src, CV_32F);
   if (sigma_px > 0.0) cv::GaussianBlur(src, src, cv::Size(0, 0), sigma_px, sigma_px);
@@ -177,8 +174,7 @@ struct WarpedPoint {
 // into the raw image of the calibrated camera for a match of rotation R = R_p·Rz(roll).
 class Warper {
  public:
-  Warper(const CameraModel& model_camera, const CameraModel& camera)
-      : camera_(camera) {
+  Warper(const CameraModel& model_camera, const CameraModel& camera) : camera_(camera) {
     const Intrinsics& k = model_camera.intrinsics();
     fx_ = k.fx;
     fy_ = k.fy;
@@ -287,8 +283,8 @@ std::vector<float> GreedyBounds(int n, double s_min, double greediness) {
 
 struct Candidate {
   int view = -1;
-  double roll = 0.0;         // rad
-  double zoom = 1.0;         // scale of the view about the reference (distance = view's / zoom)
+  double roll = 0.0;  // rad
+  double zoom = 1.0;  // scale of the view about the reference (distance = view's / zoom)
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // reference point, raw px at `level`
   int level = 0;
   double score = 0.0;
@@ -365,7 +361,9 @@ class Search {
   double Score(const std::vector<WarpedPoint>& w, std::size_t n, const GradientLevel& g, int dx,
                int dy) const;
   // Candidates followed from the top level (and kept per level while tracking).
-  std::size_t MaxCandidates() const { return 10 + 5 * static_cast<std::size_t>(options_.max_matches); }
+  std::size_t MaxCandidates() const {
+    return 10 + 5 * static_cast<std::size_t>(options_.max_matches);
+  }
   Eigen::Matrix3d MatchRotation(const Eigen::Vector2d& level_position, int level,
                                 double roll) const;
 
@@ -380,7 +378,7 @@ class Search {
   Warper warper_;
   std::vector<cv::Mat> pyramid_;
   std::vector<GradientLevel> gradients_;
-  double radius0_ = 0.0;  // largest model point radius at level 0 (px)
+  double radius0_ = 0.0;           // largest model point radius at level 0 (px)
   std::vector<double> distances_;  // distinct view distances, ascending
   int threads_ = 1;
 };
@@ -419,8 +417,8 @@ double Search::ModelRadiusAtLevel(int level) const { return radius0_ / std::ldex
 void Search::BuildPyramid() {
   const int levels = TopLevel() + 1;
   pyramid_.resize(levels);
-  pyramid_[0] = cv::Mat(image_.height, image_.width, CV_8U,
-                        const_cast<std::uint8_t*>(image_.pixels.data()));
+  pyramid_[0] =
+      cv::Mat(image_.height, image_.width, CV_8U, const_cast<std::uint8_t*>(image_.pixels.data()));
   for (int l = 1; l < levels; ++l) cv::pyrDown(pyramid_[l - 1], pyramid_[l]);
 }
 
@@ -555,8 +553,10 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
       // On the whole circle's grid (a prior scans a subset of the whole-image rolls).
       const int count = static_cast<int>(std::ceil(2.0 * std::numbers::pi / roll_step));
       const double step = 2.0 * std::numbers::pi / count;
-      const int k0 = static_cast<int>(std::floor((views.roll_centre[r] - views.roll_half[r]) / step));
-      const int k1 = static_cast<int>(std::ceil((views.roll_centre[r] + views.roll_half[r]) / step));
+      const int k0 =
+          static_cast<int>(std::floor((views.roll_centre[r] - views.roll_half[r]) / step));
+      const int k1 =
+          static_cast<int>(std::ceil((views.roll_centre[r] + views.roll_half[r]) / step));
       for (int k = k0; k <= std::min(k1, k0 + count - 1); ++k) {
         const int wrapped = ((k % count) + count) % count;
         rolls[r].push_back(wrapped * step);
@@ -602,59 +602,59 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
         ZoomRange(view, zoom_lo, zoom_hi);
         const int zooms = 1 + static_cast<int>(std::floor((zoom_hi - zoom_lo) / roll_step));
         for (int zi = 0; zi < zooms; ++zi) {
-        const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
-                                       : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
-        for (double roll : rolls[r]) {
-          warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
-          offsets.clear();
-          nx.clear();
-          ny.clear();
-          for (int k : order) {
-            const WarpedPoint& p = warped[k];
-            if (!p.valid) {
-              offsets.push_back(std::numeric_limits<int>::min());
-              nx.push_back(0.0f);
-              ny.push_back(0.0f);
-              continue;
-            }
-            const int ox = static_cast<int>(std::lround(p.x - ref_level.x()));
-            const int oy = static_cast<int>(std::lround(p.y - ref_level.y()));
-            if (std::abs(ox) > pad || std::abs(oy) > pad) {
-              offsets.push_back(std::numeric_limits<int>::min());
-            } else {
-              offsets.push_back(oy * g.width + ox);
-            }
-            nx.push_back(p.nx);
-            ny.push_back(p.ny);
-          }
-          // Points whose offset left the padded area count as zero (a sentinel offset).
-          for (int y = cell.y; y < cell.y + cell.height; ++y) {
-            for (int x = cell.x; x < cell.x + cell.width; ++x) {
-              const long long base = static_cast<long long>(g.Index(x, y));
-              float sum = 0.0f;
-              int j = 0;
-              for (; j < n; ++j) {
-                const int o = offsets[j];
-                if (o != std::numeric_limits<int>::min()) {
-                  const std::size_t i = static_cast<std::size_t>(base + o);
-                  sum += std::abs(g.gx[i] * nx[j] + g.gy[i] * ny[j]);
-                }
-                if (sum < bounds[j]) break;
+          const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
+                                         : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
+          for (double roll : rolls[r]) {
+            warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
+            offsets.clear();
+            nx.clear();
+            ny.clear();
+            for (int k : order) {
+              const WarpedPoint& p = warped[k];
+              if (!p.valid) {
+                offsets.push_back(std::numeric_limits<int>::min());
+                nx.push_back(0.0f);
+                ny.push_back(0.0f);
+                continue;
               }
-              if (j < n) continue;
-              const double score = sum / n;
-              if (score < threshold) continue;
-              Candidate c;
-              c.view = view;
-              c.roll = roll;
-              c.zoom = zoom;
-              c.position = Eigen::Vector2d(x, y);
-              c.level = level;
-              c.score = score;
-              found[t].push_back(c);
+              const int ox = static_cast<int>(std::lround(p.x - ref_level.x()));
+              const int oy = static_cast<int>(std::lround(p.y - ref_level.y()));
+              if (std::abs(ox) > pad || std::abs(oy) > pad) {
+                offsets.push_back(std::numeric_limits<int>::min());
+              } else {
+                offsets.push_back(oy * g.width + ox);
+              }
+              nx.push_back(p.nx);
+              ny.push_back(p.ny);
+            }
+            // Points whose offset left the padded area count as zero (a sentinel offset).
+            for (int y = cell.y; y < cell.y + cell.height; ++y) {
+              for (int x = cell.x; x < cell.x + cell.width; ++x) {
+                const long long base = static_cast<long long>(g.Index(x, y));
+                float sum = 0.0f;
+                int j = 0;
+                for (; j < n; ++j) {
+                  const int o = offsets[j];
+                  if (o != std::numeric_limits<int>::min()) {
+                    const std::size_t i = static_cast<std::size_t>(base + o);
+                    sum += std::abs(g.gx[i] * nx[j] + g.gy[i] * ny[j]);
+                  }
+                  if (sum < bounds[j]) break;
+                }
+                if (j < n) continue;
+                const double score = sum / n;
+                if (score < threshold) continue;
+                Candidate c;
+                c.view = view;
+                c.roll = roll;
+                c.zoom = zoom;
+                c.position = Eigen::Vector2d(x, y);
+                c.level = level;
+                c.score = score;
+                found[t].push_back(c);
+              }
             }
           }
-        }
         }
       }
     }
@@ -670,8 +670,8 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
                            20.0 * std::numbers::pi / 180.0, MaxCandidates());
 }
 
-std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level,
-                                     bool same_level, const ViewSelection& views) const {
+std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level, bool same_level,
+                                     const ViewSelection& views) const {
   const GradientLevel& g = gradients_[level];
   const double radius = ModelRadiusAtLevel(level);
   const double roll_step = kRollStepPx / std::max(1.0, radius);
@@ -702,7 +702,8 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         const double aligned = c.roll + RollBetween(v, model_.views[view]);
         // The child continues at the same distance.
         const double zoom0 = c.zoom * model_.views[view].distance_m / v.distance_m;
-        const double model_scale = std::ldexp(1.0, level) * zoom0;  // level-0 model px per point unit
+        const double model_scale =
+            std::ldexp(1.0, level) * zoom0;  // level-0 model px per point unit
         // Warped once for the ray through `position`; neighbouring rolls and zooms move the points
         // through their Jacobians, neighbouring positions are shifts.
         warper_.WarpWithJacobian(points, level, MatchRotation(position, level, aligned), zoom0,
@@ -772,7 +773,6 @@ cv::Rect2d Search::Box(const Candidate& c) const {
 }
 
 std::vector<Candidate> Search::Run() {
-  const auto run_start = Clock::now();
   threads_ = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1U, 8U));
   for (const ShapeView& v : model_.views) {
     if (v.levels.empty()) continue;
@@ -791,25 +791,6 @@ std::vector<Candidate> Search::Run() {
   gradients_.resize(top + 1);
   const ViewSelection views = SelectViews();
   std::vector<Candidate> candidates = ScanTopLevel(views, top);
-  const bool debug = std::getenv("WAYMARK_SBM_DEBUG") != nullptr;
-  auto dump = [&](const char* what, int level) {
-    if (!debug) return;
-    std::fprintf(stderr, "[sbm] %.1f ms %s level %d: %zu candidates",
-                 std::chrono::duration<double>(Clock::now() - run_start).count() * 1e3, what, level,
-                 candidates.size());
-    for (std::size_t i = 0; i < std::min<std::size_t>(5, candidates.size()); ++i) {
-      const Candidate& c = candidates[i];
-      std::fprintf(stderr, " | v%d r%.1f (%.1f,%.1f) %.3f", c.view, c.roll * 180 / std::numbers::pi,
-                   c.position.x(), c.position.y(), c.score);
-    }
-    std::fprintf(stderr, "\n");
-  };
-  if (debug) {
-    std::fprintf(stderr, "[sbm] top %d, roots %zu, radius0 %.1f, top points %zu\n", top,
-                 views.roots.size(), radius0_,
-                 views.roots.empty() ? 0 : model_.views[views.roots[0]].levels[top].size());
-  }
-  dump("scan", top);
   for (int level = top; level >= 0 && !candidates.empty(); --level) {
     if (level < top) {
       // Gradients over the region the candidates can reach at this level.
@@ -827,17 +808,16 @@ std::vector<Candidate> Search::Run() {
           pyramid_[level], region, level == 0 ? options_.refinement.edges.smoothing_sigma_px : 0.0,
           options_.refinement.edges.min_amplitude);
       candidates = Track(candidates, level, false, views);
-      dump("track", level);
     }
     // Descend the view tree at this level where it is deeper than the pyramid.
     for (int guard = 0; guard < 32 && !candidates.empty(); ++guard) {
-      const bool deeper = std::any_of(candidates.begin(), candidates.end(), [&](const Candidate& c) {
-        const ShapeView& v = model_.views[c.view];
-        return v.hierarchy_level > level && !v.children.empty();
-      });
+      const bool deeper =
+          std::any_of(candidates.begin(), candidates.end(), [&](const Candidate& c) {
+            const ShapeView& v = model_.views[c.view];
+            return v.hierarchy_level > level && !v.children.empty();
+          });
       if (!deeper) break;
       candidates = Track(candidates, level, true, views);
-      dump("tree", level);
     }
   }
   std::vector<Candidate> final;
