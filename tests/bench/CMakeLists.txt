@@ -50,3 +50,11 @@ waymark_set_warnings(board_detection_bench)
 add_test(NAME bench.board_detection
   COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
 set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(shape_search_bench shape_search_bench.cc)
+target_link_libraries(shape_search_bench PRIVATE waymark::detection waymark::sim benchmark::benchmark)
+waymark_set_warnings(shape_search_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.shape_search
+  COMMAND shape_search_bench --width 640 --benchmark_min_time=0.01)
+set_tests_properties(bench.shape_search PROPERTIES LABELS "bench" TIMEOUT 600)
