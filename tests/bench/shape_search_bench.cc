@@ -65,6 +65,16 @@ const Fixture& Get() {
 void Report(benchmark::State& state, const Fixture& f, const std::vector<ObjectMatch>& m) {
   state.counters["found"] = static_cast<double>(m.size());
   state.counters["views"] = static_cast<double>(f.model.views.size());
+  state.counters["roots"] = static_cast<double>(f.model.roots.size());
+  if (!f.model.roots.empty()) {
+    const auto& levels = f.model.views[f.model.roots[0]].levels;
+    int top = 0;
+    for (int l = 0; l < static_cast<int>(levels.size()); ++l) {
+      if (!levels[l].empty()) top = l;
+    }
+    state.counters["top_level"] = top;
+    state.counters["root0_top_points"] = static_cast<double>(levels[top].size());
+  }
   state.counters["model_build_s"] = f.model.build_seconds;
   if (!m.empty()) {
     const PoseDifference d = Difference(f.truth, m[0].camera_from_object);
