@@ -78,6 +78,10 @@ constexpr int kMaxScanPoints = 96;
 // 200 px at 2560 x 2048 with f = 2500 px): across half a tile the perspective stretch changes by
 // at most 2·tanθ/cos²θ · 0.04 ≈ 6 % at the corner (θ = 33°), below a pixel at the top level.
 constexpr double kTileAngleRad = 0.08;
+// When the model's top level still shows the part this large (radius, px), the scan runs one
+// level higher on the root views' top-level points halved (one per pixel): 4x fewer positions,
+// 2x fewer rolls and zooms.
+constexpr double kMinScanRadiusPx = 16.0;
 // Views each candidate may continue with at the next level.
 constexpr std::size_t kBranches = 3;
 
@@ -350,7 +354,9 @@ class Search {
   cv::Rect2d Box(const Candidate& c) const;
 
  private:
-  void BuildPyramid();
+  void BuildPyramid(int levels);
+  // The points a view is scanned with at `level` (above the model's top: halved top points).
+  const std::vector<ModelPoint>& PointsAt(int view, int level) const;
   int TopLevel() const;
   double ModelRadiusAtLevel(int level) const;
   ViewSelection SelectViews() const;
@@ -380,6 +386,8 @@ class Search {
   std::vector<GradientLevel> gradients_;
   double radius0_ = 0.0;           // largest model point radius at level 0 (px)
   std::vector<double> distances_;  // distinct view distances, ascending
+  int model_top_ = 0;              // the model's top level (TopLevel())
+  std::vector<std::vector<ModelPoint>> coarse_points_;  // per view, at model_top_ + 1 (roots)
   int threads_ = 1;
 };
 
@@ -414,8 +422,12 @@ int Search::TopLevel() const {
 
 double Search::ModelRadiusAtLevel(int level) const { return radius0_ / std::ldexp(1.0, level); }
 
-void Search::BuildPyramid() {
-  const int levels = TopLevel() + 1;
+const std::vector<ModelPoint>& Search::PointsAt(int view, int level) const {
+  if (level > model_top_) return coarse_points_[view];
+  return model_.views[view].levels[level];
+}
+
+void Search::BuildPyramid(int levels) {
   pyramid_.resize(levels);
   pyramid_[0] =
       cv::Mat(image_.height, image_.width, CV_8U, const_cast<std::uint8_t*>(image_.pixels.data()));
@@ -593,7 +605,7 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
       const Eigen::Vector2d ref_level = *ref / std::ldexp(1.0, level);
       for (std::size_t r = 0; r < views.roots.size(); ++r) {
         const int view = views.roots[r];
-        const std::vector<ModelPoint>& points = model_.views[view].levels[level];
+        const std::vector<ModelPoint>& points = PointsAt(view, level);
         const int n = static_cast<int>(std::min<std::size_t>(points.size(), kMaxScanPoints));
         if (n == 0) continue;
         const std::vector<float> bounds = GreedyBounds(n, threshold, options_.greediness);
@@ -786,8 +798,26 @@ std::vector<Candidate> Search::Run() {
   distances_.erase(std::unique(distances_.begin(), distances_.end(),
                                [](double a, double b) { return std::abs(a - b) < 1e-9; }),
                    distances_.end());
-  BuildPyramid();
-  const int top = static_cast<int>(pyramid_.size()) - 1;
+  model_top_ = TopLevel();
+  int top = model_top_;
+  if (ModelRadiusAtLevel(top + 1) >= kMinScanRadiusPx && (image_.width >> (top + 1)) >= 16 &&
+      (image_.height >> (top + 1)) >= 16) {
+    top = model_top_ + 1;
+    coarse_points_.assign(model_.views.size(), {});
+    for (int r : model_.roots) {
+      std::vector<std::pair<long, long>> taken;
+      for (const ModelPoint& p : model_.views[r].levels[model_top_]) {
+        ModelPoint q = p;
+        q.x *= 0.5f;
+        q.y *= 0.5f;
+        const std::pair<long, long> cell{std::lround(q.x), std::lround(q.y)};
+        if (std::find(taken.begin(), taken.end(), cell) != taken.end()) continue;
+        taken.push_back(cell);
+        coarse_points_[r].push_back(q);
+      }
+    }
+  }
+  BuildPyramid(top + 1);
   gradients_.resize(top + 1);
   const ViewSelection views = SelectViews();
   std::vector<Candidate> candidates = ScanTopLevel(views, top);
