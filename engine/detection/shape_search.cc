@@ -70,13 +70,15 @@ using Clock = std::chrono::steady_clock;
 constexpr double kRollStepPx = 2.0;
 // Scores at coarse levels are lower than at level 0 (blur, pose discretisation, the tile
 // approximation of the perspective warp): level l keeps candidates above
-// min_score · (1 - kCoarseSlackPerLevel · l).
+// min_score · max(0.5, 1 - kCoarseSlackPerLevel · l) (tuned on the rendered demo part: at 0.07
+// a part 15° off the axis was lost at level 2).
 constexpr double kCoarseSlackPerLevel = 0.12;
 // Points used by the exhaustive top-level scan (evenly thinned; tracking uses all).
 constexpr int kMaxScanPoints = 96;
 // The top-level scan warps the model exactly at the centre of tiles of this angular size (rad;
 // 200 px at 2560 x 2048 with f = 2500 px): across half a tile the perspective stretch changes by
-// at most 2·tanθ/cos²θ · 0.04 ≈ 6 % at the corner (θ = 33°), below a pixel at the top level.
+// at most 2·tanθ/cos²θ · 0.04 ≈ 6 % at the image corner (θ = 33°): ~1 px at the outline of the
+// ~20 px top-level part (full sensor, scan level 4), less nearer the centre.
 constexpr double kTileAngleRad = 0.08;
 // When the model's top level still shows the part this large (radius, px), the scan runs one
 // level higher on the root views' top-level points halved (one per pixel): 4x fewer positions,

@@ -4,6 +4,10 @@
 // longitude and roll): the whole image, and with a prior (the true pose off by 3 mm / 2°,
 // range 10 mm / 10°) as the map and the servo loop give. Unrefined search (the refinement has
 // its own cost). Targets on 2 cores: whole image <= 1.5 s, with a prior <= 150 ms.
+// Measured 2026-12-17 (2-core VM, load average 12–20 from other builds, so wall times are
+// inflated; CPU is the benchmark thread's, the search runs on 2 threads): model 4685 views,
+// 64 roots, built in 302 s; whole image 20.3 s wall / 3.4 s CPU (target 1.5 s: NOT met), with a
+// prior 140 ms wall / 44 ms CPU (target 150 ms); both find the part, unrefined error 2.6 mm, 2.0°.
 // The model is cached in $WAYMARK_MODEL_CACHE (default /tmp/waymark-bench-models) so it is
 // built once. Run by hand:
 //   build/release/tests/bench/shape_search_bench
