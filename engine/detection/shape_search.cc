@@ -26,8 +26,6 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <thread>
-#include <cstdio>
-#include <cstdlib>
 
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
@@ -72,12 +70,20 @@ using Clock = std::chrono::steady_clock;
 constexpr double kRollStepPx = 2.0;
 // Scores at coarse levels are lower than at level 0 (blur, pose discretisation, the tile
 // approximation of the perspective warp): level l keeps candidates above
-// min_score · (1 - kCoarseSlackPerLevel · l).
-constexpr double kCoarseSlackPerLevel = 0.07;
+// min_score · max(0.5, 1 - kCoarseSlackPerLevel · l) (tuned on the rendered demo part: at 0.07
+// a part 15° off the axis was lost at level 2).
+constexpr double kCoarseSlackPerLevel = 0.12;
 // Points used by the exhaustive top-level scan (evenly thinned; tracking uses all).
 constexpr int kMaxScanPoints = 96;
-// The top-level scan warps the model exactly at the centre of tiles of this size (level-0 px).
-constexpr int kTileSizeLevel0Px = 256;
+// The top-level scan warps the model exactly at the centre of tiles of this angular size (rad;
+// 200 px at 2560 x 2048 with f = 2500 px): across half a tile the perspective stretch changes by
+// at most 2·tanθ/cos²θ · 0.04 ≈ 6 % at the image corner (θ = 33°): ~1 px at the outline of the
+// ~20 px top-level part (full sensor, scan level 4), less nearer the centre.
+constexpr double kTileAngleRad = 0.08;
+// When the model's top level still shows the part this large (radius, px), the scan runs one
+// level higher on the root views' top-level points halved (one per pixel): 4x fewer positions,
+// 2x fewer rolls and zooms.
+constexpr double kMinScanRadiusPx = 16.0;
 // Views each candidate may continue with at the next level.
 constexpr std::size_t kBranches = 3;
 
@@ -138,10 +144,9 @@ GradientLevel ComputeGradients(const cv::Mat& image, const cv::Rect& rect, doubl
   if (inside.area() == 0) return g;
   // Filter a margin around the rectangle so that its border sees its true neighbours.
   const int margin = 3 + static_cast<int>(std::ceil(3.0 * sigma_px));
-  const cv::Rect outer =
-      cv::Rect(inside.x - margin, inside.y - margin, inside.width + 2 * margin,
-               inside.height + 2 * margin) &
-      cv::Rect(0, 0, image.cols, image.rows);
+  const cv::Rect outer = cv::Rect(inside.x - margin, inside.y - margin, inside.width + 2 * margin,
+                                  inside.height + 2 * margin) &
+                         cv::Rect(0, 0, image.cols, image.rows);
   cv::Mat src;
   image(outer).convertTo(src, CV_32F);
   if (sigma_px > 0.0) cv::GaussianBlur(src, src, cv::Size(0, 0), sigma_px, sigma_px);
@@ -175,8 +180,7 @@ struct WarpedPoint {
 // into the raw image of the calibrated camera for a match of rotation R = R_p·Rz(roll).
 class Warper {
  public:
-  Warper(const CameraModel& model_camera, const CameraModel& camera)
-      : camera_(camera) {
+  Warper(const CameraModel& model_camera, const CameraModel& camera) : camera_(camera) {
     const Intrinsics& k = model_camera.intrinsics();
     fx_ = k.fx;
     fy_ = k.fy;
@@ -226,6 +230,33 @@ class Warper {
     }
   }
 
+  // Warp (all points) plus, per point, the Jacobian of its image position (level px) with
+  // respect to its model position (level-0 model px): small changes of roll and zoom then move
+  // the points without projecting them again.
+  void WarpWithJacobian(const std::vector<ModelPoint>& points, int level,
+                        const Eigen::Matrix3d& rotation, double zoom, std::vector<WarpedPoint>& out,
+                        std::vector<Eigen::Matrix2f>& jacobians) const {
+    Warp(points, level, rotation, zoom, out);
+    const double scale = std::ldexp(1.0, level) * zoom;
+    const double inv_level = 1.0 / std::ldexp(1.0, level);
+    jacobians.resize(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (!out[i].valid) continue;
+      const double u = points[i].x * scale, v = points[i].y * scale;
+      const auto pu = Pixel(rotation * ModelRay(u + 1.0, v));
+      const auto pv = Pixel(rotation * ModelRay(u, v + 1.0));
+      if (!pu || !pv) {
+        out[i].valid = false;
+        continue;
+      }
+      const Eigen::Vector2f q(out[i].x, out[i].y);
+      Eigen::Matrix2f j;
+      j.col(0) = (pu->cast<float>() * static_cast<float>(inv_level)) - q;
+      j.col(1) = (pv->cast<float>() * static_cast<float>(inv_level)) - q;
+      jacobians[i] = j;
+    }
+  }
+
  private:
   const CameraModel& camera_;
   double fx_ = 1.0, fy_ = 1.0, skew_ = 0.0;
@@ -258,8 +289,8 @@ std::vector<float> GreedyBounds(int n, double s_min, double greediness) {
 
 struct Candidate {
   int view = -1;
-  double roll = 0.0;         // rad
-  double zoom = 1.0;         // scale of the view about the reference (distance = view's / zoom)
+  double roll = 0.0;  // rad
+  double zoom = 1.0;  // scale of the view about the reference (distance = view's / zoom)
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // reference point, raw px at `level`
   int level = 0;
   double score = 0.0;
@@ -325,7 +356,9 @@ class Search {
   cv::Rect2d Box(const Candidate& c) const;
 
  private:
-  void BuildPyramid();
+  void BuildPyramid(int levels);
+  // The points a view is scanned with at `level` (above the model's top: halved top points).
+  const std::vector<ModelPoint>& PointsAt(int view, int level) const;
   int TopLevel() const;
   double ModelRadiusAtLevel(int level) const;
   ViewSelection SelectViews() const;
@@ -336,7 +369,9 @@ class Search {
   double Score(const std::vector<WarpedPoint>& w, std::size_t n, const GradientLevel& g, int dx,
                int dy) const;
   // Candidates followed from the top level (and kept per level while tracking).
-  std::size_t MaxCandidates() const { return 10 + 5 * static_cast<std::size_t>(options_.max_matches); }
+  std::size_t MaxCandidates() const {
+    return 10 + 5 * static_cast<std::size_t>(options_.max_matches);
+  }
   Eigen::Matrix3d MatchRotation(const Eigen::Vector2d& level_position, int level,
                                 double roll) const;
 
@@ -351,8 +386,10 @@ class Search {
   Warper warper_;
   std::vector<cv::Mat> pyramid_;
   std::vector<GradientLevel> gradients_;
-  double radius0_ = 0.0;  // largest model point radius at level 0 (px)
+  double radius0_ = 0.0;           // largest model point radius at level 0 (px)
   std::vector<double> distances_;  // distinct view distances, ascending
+  int model_top_ = 0;              // the model's top level (TopLevel())
+  std::vector<std::vector<ModelPoint>> coarse_points_;  // per view, at model_top_ + 1 (roots)
   int threads_ = 1;
 };
 
@@ -387,11 +424,15 @@ int Search::TopLevel() const {
 
 double Search::ModelRadiusAtLevel(int level) const { return radius0_ / std::ldexp(1.0, level); }
 
-void Search::BuildPyramid() {
-  const int levels = TopLevel() + 1;
+const std::vector<ModelPoint>& Search::PointsAt(int view, int level) const {
+  if (level > model_top_) return coarse_points_[view];
+  return model_.views[view].levels[level];
+}
+
+void Search::BuildPyramid(int levels) {
   pyramid_.resize(levels);
-  pyramid_[0] = cv::Mat(image_.height, image_.width, CV_8U,
-                        const_cast<std::uint8_t*>(image_.pixels.data()));
+  pyramid_[0] =
+      cv::Mat(image_.height, image_.width, CV_8U, const_cast<std::uint8_t*>(image_.pixels.data()));
   for (int l = 1; l < levels; ++l) cv::pyrDown(pyramid_[l - 1], pyramid_[l]);
 }
 
@@ -523,14 +564,27 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
       const int count = static_cast<int>(std::ceil(2.0 * std::numbers::pi / roll_step));
       for (int k = 0; k < count; ++k) rolls[r].push_back(k * 2.0 * std::numbers::pi / count);
     } else {
-      const int half = static_cast<int>(std::ceil(views.roll_half[r] / roll_step));
-      for (int k = -half; k <= half; ++k) rolls[r].push_back(views.roll_centre[r] + k * roll_step);
+      // On the whole circle's grid (a prior scans a subset of the whole-image rolls).
+      const int count = static_cast<int>(std::ceil(2.0 * std::numbers::pi / roll_step));
+      const double step = 2.0 * std::numbers::pi / count;
+      const int k0 =
+          static_cast<int>(std::floor((views.roll_centre[r] - views.roll_half[r]) / step));
+      const int k1 =
+          static_cast<int>(std::ceil((views.roll_centre[r] + views.roll_half[r]) / step));
+      for (int k = k0; k <= std::min(k1, k0 + count - 1); ++k) {
+        const int wrapped = ((k % count) + count) % count;
+        rolls[r].push_back(wrapped * step);
+      }
     }
   }
 
-  const int tile = std::max(8, kTileSizeLevel0Px >> level);
-  const int tiles_x = (window.width + tile - 1) / tile;
-  const int tiles_y = (window.height + tile - 1) / tile;
+  const int tile = std::max(
+      8, static_cast<int>(kTileAngleRad * camera_.intrinsics().fx / std::ldexp(1.0, level)));
+  // Tiles on one grid for the whole image, so that a window (prior) scores its positions exactly
+  // as the whole-image search does.
+  const int tx0 = window.x / tile, ty0 = window.y / tile;
+  const int tiles_x = (window.x + window.width + tile - 1) / tile - tx0;
+  const int tiles_y = (window.y + window.height + tile - 1) / tile - ty0;
   const int tile_count = tiles_x * tiles_y;
   std::vector<std::vector<Candidate>> found(tile_count);
   std::atomic<int> next{0};
@@ -540,11 +594,10 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
     std::vector<int> offsets;
     std::vector<float> nx, ny;
     for (int t = next++; t < tile_count; t = next++) {
-      const cv::Rect cell = cv::Rect(window.x + (t % tiles_x) * tile,
-                                     window.y + (t / tiles_x) * tile, tile, tile) &
-                            window;
-      const Eigen::Vector2d centre(cell.x + 0.5 * (cell.width - 1),
-                                   cell.y + 0.5 * (cell.height - 1));
+      const cv::Rect full_cell((tx0 + t % tiles_x) * tile, (ty0 + t / tiles_x) * tile, tile, tile);
+      const cv::Rect cell = full_cell & window;
+      if (cell.area() == 0) continue;
+      const Eigen::Vector2d centre(full_cell.x + 0.5 * (tile - 1), full_cell.y + 0.5 * (tile - 1));
       const Eigen::Vector2d raw_centre = centre * std::ldexp(1.0, level);
       const auto ray = camera_.Unproject(raw_centre);
       if (!ray) continue;
@@ -554,7 +607,7 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
       const Eigen::Vector2d ref_level = *ref / std::ldexp(1.0, level);
       for (std::size_t r = 0; r < views.roots.size(); ++r) {
         const int view = views.roots[r];
-        const std::vector<ModelPoint>& points = model_.views[view].levels[level];
+        const std::vector<ModelPoint>& points = PointsAt(view, level);
         const int n = static_cast<int>(std::min<std::size_t>(points.size(), kMaxScanPoints));
         if (n == 0) continue;
         const std::vector<float> bounds = GreedyBounds(n, threshold, options_.greediness);
@@ -563,59 +616,59 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
         ZoomRange(view, zoom_lo, zoom_hi);
         const int zooms = 1 + static_cast<int>(std::floor((zoom_hi - zoom_lo) / roll_step));
         for (int zi = 0; zi < zooms; ++zi) {
-        const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
-                                       : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
-        for (double roll : rolls[r]) {
-          warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
-          offsets.clear();
-          nx.clear();
-          ny.clear();
-          for (int k : order) {
-            const WarpedPoint& p = warped[k];
-            if (!p.valid) {
-              offsets.push_back(std::numeric_limits<int>::min());
-              nx.push_back(0.0f);
-              ny.push_back(0.0f);
-              continue;
-            }
-            const int ox = static_cast<int>(std::lround(p.x - ref_level.x()));
-            const int oy = static_cast<int>(std::lround(p.y - ref_level.y()));
-            if (std::abs(ox) > pad || std::abs(oy) > pad) {
-              offsets.push_back(std::numeric_limits<int>::min());
-            } else {
-              offsets.push_back(oy * g.width + ox);
-            }
-            nx.push_back(p.nx);
-            ny.push_back(p.ny);
-          }
-          // Points whose offset left the padded area count as zero (a sentinel offset).
-          for (int y = cell.y; y < cell.y + cell.height; ++y) {
-            for (int x = cell.x; x < cell.x + cell.width; ++x) {
-              const long long base = static_cast<long long>(g.Index(x, y));
-              float sum = 0.0f;
-              int j = 0;
-              for (; j < n; ++j) {
-                const int o = offsets[j];
-                if (o != std::numeric_limits<int>::min()) {
-                  const std::size_t i = static_cast<std::size_t>(base + o);
-                  sum += std::abs(g.gx[i] * nx[j] + g.gy[i] * ny[j]);
-                }
-                if (sum < bounds[j]) break;
+          const double zoom = zooms == 1 ? 0.5 * (zoom_lo + zoom_hi)
+                                         : zoom_lo + (zoom_hi - zoom_lo) * (zi + 0.5) / zooms;
+          for (double roll : rolls[r]) {
+            warper_.Warp(points, level, r_p * RotZ(roll), zoom, warped, kMaxScanPoints);
+            offsets.clear();
+            nx.clear();
+            ny.clear();
+            for (int k : order) {
+              const WarpedPoint& p = warped[k];
+              if (!p.valid) {
+                offsets.push_back(std::numeric_limits<int>::min());
+                nx.push_back(0.0f);
+                ny.push_back(0.0f);
+                continue;
               }
-              if (j < n) continue;
-              const double score = sum / n;
-              if (score < threshold) continue;
-              Candidate c;
-              c.view = view;
-              c.roll = roll;
-              c.zoom = zoom;
-              c.position = Eigen::Vector2d(x, y);
-              c.level = level;
-              c.score = score;
-              found[t].push_back(c);
+              const int ox = static_cast<int>(std::lround(p.x - ref_level.x()));
+              const int oy = static_cast<int>(std::lround(p.y - ref_level.y()));
+              if (std::abs(ox) > pad || std::abs(oy) > pad) {
+                offsets.push_back(std::numeric_limits<int>::min());
+              } else {
+                offsets.push_back(oy * g.width + ox);
+              }
+              nx.push_back(p.nx);
+              ny.push_back(p.ny);
+            }
+            // Points whose offset left the padded area count as zero (a sentinel offset).
+            for (int y = cell.y; y < cell.y + cell.height; ++y) {
+              for (int x = cell.x; x < cell.x + cell.width; ++x) {
+                const long long base = static_cast<long long>(g.Index(x, y));
+                float sum = 0.0f;
+                int j = 0;
+                for (; j < n; ++j) {
+                  const int o = offsets[j];
+                  if (o != std::numeric_limits<int>::min()) {
+                    const std::size_t i = static_cast<std::size_t>(base + o);
+                    sum += std::abs(g.gx[i] * nx[j] + g.gy[i] * ny[j]);
+                  }
+                  if (sum < bounds[j]) break;
+                }
+                if (j < n) continue;
+                const double score = sum / n;
+                if (score < threshold) continue;
+                Candidate c;
+                c.view = view;
+                c.roll = roll;
+                c.zoom = zoom;
+                c.position = Eigen::Vector2d(x, y);
+                c.level = level;
+                c.score = score;
+                found[t].push_back(c);
+              }
             }
           }
-        }
         }
       }
     }
@@ -631,8 +684,8 @@ std::vector<Candidate> Search::ScanTopLevel(const ViewSelection& views, int leve
                            20.0 * std::numbers::pi / 180.0, MaxCandidates());
 }
 
-std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level,
-                                     bool same_level, const ViewSelection& views) const {
+std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level, bool same_level,
+                                     const ViewSelection& views) const {
   const GradientLevel& g = gradients_[level];
   const double radius = ModelRadiusAtLevel(level);
   const double roll_step = kRollStepPx / std::max(1.0, radius);
@@ -642,7 +695,8 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
   std::vector<std::vector<Candidate>> out(in.size());
   std::atomic<int> next{0};
   auto work = [&]() {
-    std::vector<WarpedPoint> warped;
+    std::vector<WarpedPoint> warped, moved;
+    std::vector<Eigen::Matrix2f> jacobians;
     for (int ci = next++; ci < static_cast<int>(in.size()); ci = next++) {
       const Candidate& c = in[ci];
       const Eigen::Vector2d position = same_level ? c.position : 2.0 * c.position;
@@ -662,28 +716,44 @@ std::vector<Candidate> Search::Track(const std::vector<Candidate>& in, int level
         const double aligned = c.roll + RollBetween(v, model_.views[view]);
         // The child continues at the same distance.
         const double zoom0 = c.zoom * model_.views[view].distance_m / v.distance_m;
+        const double model_scale =
+            std::ldexp(1.0, level) * zoom0;  // level-0 model px per point unit
+        // Warped once for the ray through `position`; neighbouring rolls and zooms move the points
+        // through their Jacobians, neighbouring positions are shifts.
+        warper_.WarpWithJacobian(points, level, MatchRotation(position, level, aligned), zoom0,
+                                 warped, jacobians);
         Candidate best;
         best.score = -1.0;
         for (int kz = -1; kz <= 1; ++kz) {
-        const double zoom = zoom0 * (1.0 + kz * roll_step);
-        for (int k = -1; k <= 1; ++k) {
-          const double roll = aligned + k * roll_step;
-          // Warped for the ray through `position`; the neighbouring positions are shifts of it.
-          warper_.Warp(points, level, MatchRotation(position, level, roll), zoom, warped);
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
-              const double s = Score(warped, points.size(), g, dx, dy);
-              if (s > best.score) {
-                best.score = s;
-                best.view = view;
-                best.roll = roll;
-                best.zoom = zoom;
-                best.position = position + Eigen::Vector2d(dx, dy);
-                best.level = level;
+          for (int k = -1; k <= 1; ++k) {
+            const double ds = kz * roll_step, dr = k * roll_step;
+            // (1 + ds) Rot(dr) - I, to first order.
+            const float a = static_cast<float>(ds), b = static_cast<float>(dr);
+            moved.resize(warped.size());
+            for (std::size_t i = 0; i < warped.size(); ++i) {
+              moved[i] = warped[i];
+              if (!warped[i].valid || (kz == 0 && k == 0)) continue;
+              const float mx = static_cast<float>(points[i].x * model_scale);
+              const float my = static_cast<float>(points[i].y * model_scale);
+              const Eigen::Vector2f dm(a * mx - b * my, b * mx + a * my);
+              const Eigen::Vector2f dq = jacobians[i] * dm;
+              moved[i].x += dq.x();
+              moved[i].y += dq.y();
+            }
+            for (int dy = -1; dy <= 1; ++dy) {
+              for (int dx = -1; dx <= 1; ++dx) {
+                const double sc = Score(moved, points.size(), g, dx, dy);
+                if (sc > best.score) {
+                  best.score = sc;
+                  best.view = view;
+                  best.roll = aligned + dr;
+                  best.zoom = zoom0 * (1.0 + ds);
+                  best.position = position + Eigen::Vector2d(dx, dy);
+                  best.level = level;
+                }
               }
             }
           }
-        }
         }
         if (best.score >= threshold) out[ci].push_back(best);
       }
@@ -717,7 +787,6 @@ cv::Rect2d Search::Box(const Candidate& c) const {
 }
 
 std::vector<Candidate> Search::Run() {
-  const auto run_start = Clock::now();
   threads_ = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1U, 8U));
   for (const ShapeView& v : model_.views) {
     if (v.levels.empty()) continue;
@@ -731,30 +800,29 @@ std::vector<Candidate> Search::Run() {
   distances_.erase(std::unique(distances_.begin(), distances_.end(),
                                [](double a, double b) { return std::abs(a - b) < 1e-9; }),
                    distances_.end());
-  BuildPyramid();
-  const int top = static_cast<int>(pyramid_.size()) - 1;
+  model_top_ = TopLevel();
+  int top = model_top_;
+  if (ModelRadiusAtLevel(top + 1) >= kMinScanRadiusPx && (image_.width >> (top + 1)) >= 16 &&
+      (image_.height >> (top + 1)) >= 16) {
+    top = model_top_ + 1;
+    coarse_points_.assign(model_.views.size(), {});
+    for (int r : model_.roots) {
+      std::vector<std::pair<long, long>> taken;
+      for (const ModelPoint& p : model_.views[r].levels[model_top_]) {
+        ModelPoint q = p;
+        q.x *= 0.5f;
+        q.y *= 0.5f;
+        const std::pair<long, long> cell{std::lround(q.x), std::lround(q.y)};
+        if (std::find(taken.begin(), taken.end(), cell) != taken.end()) continue;
+        taken.push_back(cell);
+        coarse_points_[r].push_back(q);
+      }
+    }
+  }
+  BuildPyramid(top + 1);
   gradients_.resize(top + 1);
   const ViewSelection views = SelectViews();
   std::vector<Candidate> candidates = ScanTopLevel(views, top);
-  const bool debug = std::getenv("WAYMARK_SBM_DEBUG") != nullptr;
-  auto dump = [&](const char* what, int level) {
-    if (!debug) return;
-    std::fprintf(stderr, "[sbm] %.1f ms %s level %d: %zu candidates",
-                 std::chrono::duration<double>(Clock::now() - run_start).count() * 1e3, what, level,
-                 candidates.size());
-    for (std::size_t i = 0; i < std::min<std::size_t>(5, candidates.size()); ++i) {
-      const Candidate& c = candidates[i];
-      std::fprintf(stderr, " | v%d r%.1f (%.1f,%.1f) %.3f", c.view, c.roll * 180 / std::numbers::pi,
-                   c.position.x(), c.position.y(), c.score);
-    }
-    std::fprintf(stderr, "\n");
-  };
-  if (debug) {
-    std::fprintf(stderr, "[sbm] top %d, roots %zu, radius0 %.1f, top points %zu\n", top,
-                 views.roots.size(), radius0_,
-                 views.roots.empty() ? 0 : model_.views[views.roots[0]].levels[top].size());
-  }
-  dump("scan", top);
   for (int level = top; level >= 0 && !candidates.empty(); --level) {
     if (level < top) {
       // Gradients over the region the candidates can reach at this level.
@@ -772,17 +840,16 @@ std::vector<Candidate> Search::Run() {
           pyramid_[level], region, level == 0 ? options_.refinement.edges.smoothing_sigma_px : 0.0,
           options_.refinement.edges.min_amplitude);
       candidates = Track(candidates, level, false, views);
-      dump("track", level);
     }
     // Descend the view tree at this level where it is deeper than the pyramid.
     for (int guard = 0; guard < 32 && !candidates.empty(); ++guard) {
-      const bool deeper = std::any_of(candidates.begin(), candidates.end(), [&](const Candidate& c) {
-        const ShapeView& v = model_.views[c.view];
-        return v.hierarchy_level > level && !v.children.empty();
-      });
+      const bool deeper =
+          std::any_of(candidates.begin(), candidates.end(), [&](const Candidate& c) {
+            const ShapeView& v = model_.views[c.view];
+            return v.hierarchy_level > level && !v.children.empty();
+          });
       if (!deeper) break;
       candidates = Track(candidates, level, true, views);
-      dump("tree", level);
     }
   }
   std::vector<Candidate> final;

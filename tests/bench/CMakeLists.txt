@@ -74,3 +74,11 @@ waymark_set_warnings(shape_model_bench)
 add_test(NAME bench.shape_model
   COMMAND shape_model_bench --width 640 --height 512 --focal 625 --levels 3)
 set_tests_properties(bench.shape_model PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(shape_search_bench shape_search_bench.cc)
+target_link_libraries(shape_search_bench PRIVATE waymark::detection waymark::sim benchmark::benchmark)
+waymark_set_warnings(shape_search_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.shape_search
+  COMMAND shape_search_bench --width 640 --benchmark_min_time=0.01)
+set_tests_properties(bench.shape_search PROPERTIES LABELS "bench" TIMEOUT 600)
