@@ -95,3 +95,8 @@ add_test(NAME cli.calibrate_handeye_contract
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_handeye_contract.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:capture_truth_check> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIMEOUT 600)
+# Object experiment (thesis 5.4), quick mode (quarter resolution, 3 grabs): the report's
+# structure and finite numbers, not its values.
+add_test(NAME cli.experiment_object_accuracy_quick
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/object_accuracy_quick.sh $<TARGET_FILE:waymark-cli>)
+set_tests_properties(cli.experiment_object_accuracy_quick PROPERTIES LABELS "cli" TIMEOUT 900)

@@ -14,3 +14,7 @@ target_sources(waymark_experiments PRIVATE marker_kits.cc marker_plate.cc
 target_link_libraries(waymark_experiments PUBLIC waymark::markers)
 waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.cc
                   DEPS waymark_experiments)
+# Object detection experiment (thesis 5.4) with the LINE-2D baseline (cv::linemod, rgbd module).
+target_sources(waymark_experiments PRIVATE object_accuracy_experiment.cc line2d_baseline.cc)
+target_link_libraries(waymark_experiments PUBLIC waymark::detection waymark::cad
+                      PRIVATE opencv_core opencv_imgproc opencv_rgbd)

@@ -2,7 +2,7 @@
 // `waymark-cli experiment NAME`: re-runs a thesis experiment on the simulator and prints its
 // table (Markdown), optionally writing it as JSON. Implemented so far: stereo-accuracy (5.2–5.3)
 // handeye (5.7.2 chain study, 5.7.3 drift study), marker-accuracy (5.5) and marker-clutter
-// (marker_experiment.cc).
+// (marker_experiment.cc), object-accuracy (5.4, object_experiment.cc).
 
 #include <fstream>
 #include <ostream>
@@ -11,6 +11,7 @@
 #include "app/cli/args.h"
 #include "app/cli/command.h"
 #include "app/cli/commands/marker_experiment.h"
+#include "app/cli/commands/object_experiment.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/sim/scenario.h"
@@ -175,10 +176,12 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   // marker experiments parse their own options.
   for (std::size_t i = 0; i < raw_args.size(); ++i) {
     if (raw_args[i].rfind("--", 0) == 0) {
-      if (raw_args[i] != "--wrist-tilt") ++i;  // the only flag without a value
+      // Flags take no value.
+      if (raw_args[i] != "--wrist-tilt" && !IsObjectExperimentFlag(raw_args[i])) ++i;
       continue;
     }
     if (IsMarkerExperiment(raw_args[i])) return RunMarkerExperiment(raw_args, context);
+    if (IsObjectExperiment(raw_args[i])) return RunObjectExperiment(raw_args, context);
     break;
   }
   const ParsedArgs args(
@@ -189,19 +192,20 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   if (args.positionals().size() != 1) {
     ThrowBadInput(
         "experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, "
-        "marker-clutter)");
+        "marker-clutter, object-accuracy)");
   }
   const std::string name = args.positionals()[0];
   if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
   if (name == "handeye") return RunHandEye(args, context);
   ThrowBadInput("unknown experiment '" + name +
-                "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter)");
+                "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter, "
+                "object-accuracy)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
     {"experiment",
      "re-run a thesis experiment on the simulator (stereo-accuracy, handeye, marker-accuracy, "
-     "marker-clutter)",
+     "marker-clutter, object-accuracy)",
      "Usage: waymark-cli experiment stereo-accuracy [--scenario S.json] [--seed N]\n"
      "                                  [--width W --height H] [--views 60] [--static 70]\n"
      "                                  [--placements 70] [--out R.json]\n"
@@ -222,7 +226,7 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
      "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
      "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n\n" +
-         std::string(kMarkerExperimentUsage),
+         std::string(kMarkerExperimentUsage) + "\n" + kObjectExperimentUsage,
      RunExperiment});
 
 }  // namespace
