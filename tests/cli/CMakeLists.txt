@@ -100,3 +100,8 @@ set_tests_properties(cli.calibrate_handeye_contract PROPERTIES LABELS "cli" TIME
 add_test(NAME cli.experiment_object_accuracy_quick
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/object_accuracy_quick.sh $<TARGET_FILE:waymark-cli>)
 set_tests_properties(cli.experiment_object_accuracy_quick PROPERTIES LABELS "cli" TIMEOUT 900)
+# `waymark-cli detect object`: bad input (exit 2, before any shape model is built).
+add_test(NAME cli.detect_object_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
+          ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
+set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")
