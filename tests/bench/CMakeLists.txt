@@ -50,3 +50,11 @@ waymark_set_warnings(board_detection_bench)
 add_test(NAME bench.board_detection
   COMMAND board_detection_bench --views=6 --benchmark_min_time=0.01)
 set_tests_properties(bench.board_detection PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(object_detection_bench object_detection_bench.cc)
+target_link_libraries(object_detection_bench PRIVATE waymark_experiments benchmark::benchmark)
+waymark_set_warnings(object_detection_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.object_detection
+  COMMAND object_detection_bench --benchmark_filter=/640/ --benchmark_min_time=0.01)
+set_tests_properties(bench.object_detection PROPERTIES LABELS "bench" TIMEOUT 600)

@@ -152,10 +152,10 @@ struct ObjectAccuracyOptions {
   double outlier_mm = 1.0;               // a pose with a larger true error is a true outlier
   double focal_error_mm = 0.1;           // 5.4.4: focal length shortened in the calibration
   PartBenchOptions bench;
-  detection::PoseRange pose_range;              // shape models (the demo part's pose range)
-  detection::ShapeModelOptions model;           // range replaced by pose_range
-  detection::StereoDetectionOptions detection;  // method replaced per row
-  std::filesystem::path model_cache;            // shape-model cache folder; empty: build every run
+  detection::PoseRange pose_range = detection::DemoPartPoseRange();  // shape models (5.4)
+  detection::ShapeModelOptions model;                                // range replaced by pose_range
+  detection::StereoDetectionOptions detection;                       // method replaced per row
+  std::filesystem::path model_cache;  // shape-model cache folder; empty: build every run
   RenderedCalibrationOptions calibration;
   std::uint64_t seed = 1;  // placements, offsets and noise derive from it
 
