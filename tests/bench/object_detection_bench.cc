@@ -79,13 +79,17 @@ Prepared& Prepare(int width) {
   return *slot;
 }
 
-void Record(benchmark::State& state, double total_s) {
+// Keyed "<what>/<width>" (this Google Benchmark has no State::name()).
+void Record(benchmark::State& state, const std::string& what, double total_s) {
   if (state.iterations() > 0) {
-    g_mean_seconds[state.name()] = total_s / static_cast<double>(state.iterations());
+    g_mean_seconds[what + "/" + std::to_string(state.range(0))] =
+        total_s / static_cast<double>(state.iterations());
   }
 }
 
 void Detect(benchmark::State& state, StereoMethod method, bool prior) {
+  const std::string what =
+      std::string("Detect ") + detection::ToString(method) + (prior ? " with prior" : "");
   Prepared& p = Prepare(static_cast<int>(state.range(0)));
   detection::StereoDetectionOptions options;
   options.method = method;
@@ -98,7 +102,7 @@ void Detect(benchmark::State& state, StereoMethod method, bool prior) {
     total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     benchmark::DoNotOptimize(found);
   }
-  Record(state, total);
+  Record(state, what, total);
   state.counters["found"] = found ? 1.0 : 0.0;
   if (found) {
     state.counters["error_mm"] =
@@ -116,7 +120,7 @@ void Line2d(benchmark::State& state) {
     total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     benchmark::DoNotOptimize(found);
   }
-  Record(state, total);
+  Record(state, "LINE-2D", total);
   state.counters["found"] = found ? 1.0 : 0.0;
   if (found) {
     state.counters["error_mm"] =
@@ -144,11 +148,12 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   // LINE-2D time / ours per width (> 1: ours is faster).
   for (const int width : {640, 2560}) {
-    const auto line = g_mean_seconds.find("Line2d/" + std::to_string(width) + "/real_time");
+    const std::string suffix = "/" + std::to_string(width);
+    const auto line = g_mean_seconds.find("LINE-2D" + suffix);
     if (line == g_mean_seconds.end()) continue;
     for (const auto& [name, seconds] : g_mean_seconds) {
-      if (name.rfind("Detect", 0) != 0 ||
-          name.find("/" + std::to_string(width) + "/") == std::string::npos) {
+      if (name.rfind("Detect", 0) != 0 || name.size() < suffix.size() ||
+          name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
         continue;
       }
       std::printf("ratio LINE-2D / %s: %.2f (%.1f ms vs %.1f ms)\n", name.c_str(),

@@ -17,4 +17,4 @@ waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.c
 # Object detection experiment (thesis 5.4) with the LINE-2D baseline (cv::linemod, rgbd module).
 target_sources(waymark_experiments PRIVATE object_accuracy_experiment.cc line2d_baseline.cc)
 target_link_libraries(waymark_experiments PUBLIC waymark::detection waymark::cad
-                      PRIVATE opencv_core opencv_imgproc opencv_rgbd)
+                      PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_rgbd)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "engine/core/errors.h"
@@ -758,6 +759,15 @@ ObjectAccuracyResult RunObjectAccuracy(const ObjectAccuracyOptions& options,
       const auto records = detect_all(frames, truth, g < options.reference_grabs, &estimated);
       for (std::size_t i = 0; i < records.size(); ++i) rows[i].statics[k].push_back(records[i]);
       if (g == 0) run_baseline(frames, truth, estimated);
+      if (g == 0 && k == 0 && !options.save_images.empty()) {
+        std::filesystem::create_directories(options.save_images);
+        for (const auto& [name, image] :
+             {std::pair{"p0_left.png", &frames.left}, std::pair{"p0_right.png", &frames.right}}) {
+          const cv::Mat m(image->height, image->width, CV_8UC1,
+                          const_cast<std::uint8_t*>(image->pixels.data()));
+          cv::imwrite((options.save_images / name).string(), m);
+        }
+      }
       step("static grabs on the measurement plate");
     }
   }

@@ -155,6 +155,7 @@ struct ObjectAccuracyOptions {
   detection::PoseRange pose_range = detection::DemoPartPoseRange();  // shape models (5.4)
   detection::ShapeModelOptions model;                                // range replaced by pose_range
   detection::StereoDetectionOptions detection;                       // method replaced per row
+  std::filesystem::path save_images;  // folder for the first grab of P0 (PNG pair); empty: none
   std::filesystem::path model_cache;  // shape-model cache folder; empty: build every run
   RenderedCalibrationOptions calibration;
   std::uint64_t seed = 1;  // placements, offsets and noise derive from it

@@ -35,10 +35,10 @@ bool IsObjectExperimentFlag(const std::string& arg) {
 
 int RunObjectExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(
-      raw_args,
-      OptionSpec{{"out", "method", "grabs", "placements", "resolution", "seed", "clutter-scenes",
-                  "error-grabs", "calibration-views", "reference-grabs", "model-cache", "scenario"},
-                 {"quick", "no-reference", "no-baseline"}});
+      raw_args, OptionSpec{{"out", "method", "grabs", "placements", "resolution", "seed",
+                            "clutter-scenes", "error-grabs", "calibration-views", "reference-grabs",
+                            "model-cache", "save-images", "scenario"},
+                           {"quick", "no-reference", "no-baseline"}});
   if (args.positionals().size() != 1 || !IsObjectExperiment(args.positionals()[0])) {
     ThrowBadInput("experiment object-accuracy takes no other positional argument");
   }
@@ -79,6 +79,7 @@ int RunObjectExperiment(const std::vector<std::string>& raw_args, CommandContext
   options.reference_true_rig = !args.Has("no-reference");
   options.baseline = !args.Has("no-baseline");
   if (const auto cache = args.Value("model-cache")) options.model_cache = *cache;
+  if (const auto images = args.Value("save-images")) options.save_images = *images;
   StderrProgress progress(context.err);
   const auto result = experiments::RunObjectAccuracy(options, progress);
   progress.Finish();

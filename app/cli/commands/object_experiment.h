@@ -21,7 +21,7 @@ inline constexpr const char* kObjectExperimentUsage =
     "           [--grabs 70] [--placements 70] [--resolution full|half|quarter] [--seed N]\n"
     "           [--clutter-scenes 200] [--error-grabs 10] [--calibration-views 60]\n"
     "           [--reference-grabs 10] [--no-reference] [--no-baseline] [--model-cache DIR]\n"
-    "           [--scenario S.json] [--quick] [--out R.json]\n"
+    "           [--scenario S.json] [--save-images DIR] [--quick] [--out R.json]\n"
     "Thesis 5.4 on the simulator: the demo part (real part drawn, CAD model given) on the\n"
     "measurement plate at P0-P3 (±0.3 mm), --grabs static grabs each (Tables 11-13, the six\n"
     "distances with caliper values, Eq. 102-107), --placements random placements in a plane\n"
