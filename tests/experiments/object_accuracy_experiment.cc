@@ -139,14 +139,12 @@ void PartBench::SetIllumination(Illumination illumination) {
   sim::LightOptions light;
   switch (illumination) {
     case Illumination::kAllSides:
-      scene_.ambient = 0.25;
-      for (int k = 0; k < 4; ++k) {
-        light.direction = TowardsLight(55.0, 45.0 + 90.0 * k);
-        light.intensity = 0.2;
-        scene_.lights.push_back(light);
-      }
+      // A diffuse "from all sides" set-up (ring light, diffuser): mostly ambient, one light
+      // straight above whose shadow hides under the part. Four hard side lights at 55° cast four
+      // overlapping shadow fringes around the part, edges the CAD model does not have.
+      scene_.ambient = 0.6;
       light.direction = Eigen::Vector3d::UnitZ();
-      light.intensity = 0.35;
+      light.intensity = 0.5;
       scene_.lights.push_back(light);
       break;
     case Illumination::kGrazing:

@@ -56,7 +56,7 @@ namespace waymark::experiments {
 
 // Light set-ups of the part bench (5.4.4).
 enum class Illumination {
-  kAllSides,        // four lights around the part at 55° elevation and one above: homogeneous
+  kAllSides,        // diffuse: high ambient and one light straight above (homogeneous)
   kGrazing,         // one light at 8° elevation, low ambient ("poor illumination")
   kShadowedChamfer  // one light from the side at 40°, almost no ambient: half the chamfer dark
 };

@@ -80,6 +80,29 @@ int RunObjectExperiment(const std::vector<std::string>& raw_args, CommandContext
   options.baseline = !args.Has("no-baseline");
   if (const auto cache = args.Value("model-cache")) options.model_cache = *cache;
   if (const auto images = args.Value("save-images")) options.save_images = *images;
+  const auto number = [&](const std::string& name, double& value, double lo, double hi) {
+    const auto text = args.Value(name);
+    if (!text) return;
+    try {
+      std::size_t used = 0;
+      value = std::stod(*text, &used);
+      if (used != text->size() || !(value >= lo && value <= hi)) throw std::invalid_argument("x");
+    } catch (const std::exception&) {
+      ThrowBadInput("option --" + name + " expects a number in [" + std::to_string(lo) + ", " +
+                    std::to_string(hi) + "], got '" + *text + "'");
+    }
+  };
+  number("view-step", options.model.view_step_px, 0.5, 100.0);
+  number("distance-step", options.model.distance_step_px, 0.5, 1000.0);
+  options.model.pyramid_levels =
+      CountOption(args, "pyramid-levels", options.model.pyramid_levels, 1, 8);
+  if (const auto score = args.Value("min-score")) {
+    try {
+      options.detection.search.min_score = std::stod(*score);
+    } catch (const std::exception&) {
+      ThrowBadInput("option --min-score expects a number in (0, 1], got '" + *score + "'");
+    }
+  }
   StderrProgress progress(context.err);
   const auto result = experiments::RunObjectAccuracy(options, progress);
   progress.Finish();
