@@ -37,7 +37,8 @@ int RunObjectExperiment(const std::vector<std::string>& raw_args, CommandContext
   const ParsedArgs args(
       raw_args, OptionSpec{{"out", "method", "grabs", "placements", "resolution", "seed",
                             "clutter-scenes", "error-grabs", "calibration-views", "reference-grabs",
-                            "model-cache", "save-images", "scenario"},
+                            "model-cache", "save-images", "scenario", "min-score", "view-step",
+                            "distance-step", "pyramid-levels"},
                            {"quick", "no-reference", "no-baseline"}});
   if (args.positionals().size() != 1 || !IsObjectExperiment(args.positionals()[0])) {
     ThrowBadInput("experiment object-accuracy takes no other positional argument");
