@@ -28,8 +28,8 @@ struct CadImportOptions {
   // Metres per file unit for formats that do not say (STL, OBJ, PLY); nullopt: millimetres,
   // the CAD default. Ignored for STEP, whose header states its unit.
   std::optional<double> metres_per_unit;
-  double chordal_tolerance_mm = 0.01;  // STEP tessellation: max distance mesh <-> surface, mm
-  double angular_tolerance_deg = 5.0;  // STEP tessellation: max angle between facet normals
+  double chordal_tolerance_mm = 0.01;      // STEP tessellation: max distance mesh <-> surface, mm
+  double angular_tolerance_deg = 5.0;      // STEP tessellation: max angle between facet normals
   std::int64_t max_triangles = 2'000'000;  // larger models are refused
   double min_extent_m = 0.002;             // a part smaller than this is refused (unit hint)
   double max_extent_m = 2.0;               // a part larger than this is refused (unit hint)
@@ -48,12 +48,12 @@ struct HoleFeature {
 };
 
 struct CadModel {
-  Mesh mesh;                  // OCS, metres
-  std::string name;           // file stem, or the given name
-  std::string source_path;    // the file it was imported from (empty for generated models)
-  std::string format;         // "step", "stl", "obj", "ply", "generated"
+  Mesh mesh;                       // OCS, metres
+  std::string name;                // file stem, or the given name
+  std::string source_path;         // the file it was imported from (empty for generated models)
+  std::string format;              // "step", "stl", "obj", "ply", "generated"
   double metres_per_unit = 0.001;  // the unit the file was read in
-  std::string fingerprint;    // MeshFingerprint(mesh): cache key of shape models
+  std::string fingerprint;         // MeshFingerprint(mesh): cache key of shape models
   std::vector<HoleFeature> holes;  // FindCircularHoles, largest rim first
   int feature_hole = -1;           // index into holes of the SBM-ECT feature; -1: none
 };
@@ -71,7 +71,7 @@ struct MeshCheck {
   std::int64_t boundary_edges = 0;        // edges with one triangle (open mesh)
   std::int64_t non_manifold_edges = 0;    // edges shared by more than two triangles
   double largest_extent_m = 0.0;
-  std::vector<std::string> problems;      // plain sentences; empty: the mesh is usable
+  std::vector<std::string> problems;  // plain sentences; empty: the mesh is usable
 };
 MeshCheck CheckMesh(const Mesh& mesh, const CadImportOptions& options = {});
 
