@@ -87,6 +87,9 @@ testing::TestSceneOptions RealPartOptions() {
   o.height_px = 1024;
   o.draw_cad = false;  // the real part: rounded edges, hole Ø -0.03 mm
   o.noise = true;
+  // The realistic scene these numbers were measured in: cast shadows on (the shared test scene
+  // turns them off by default for the refinement's exactness tests).
+  o.shadows = true;
   return o;
 }
 

@@ -27,6 +27,9 @@ testing::TestSceneOptions RealPart() {
   o.height_px = 1024;
   o.draw_cad = false;
   o.noise = true;
+  // The realistic scene these numbers were measured in: cast shadows on (the shared test scene
+  // turns them off by default for the refinement's exactness tests).
+  o.shadows = true;
   return o;
 }
 
