@@ -7,6 +7,7 @@
 #include "engine/detection/contours.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <deque>
@@ -124,6 +125,44 @@ ContourProjector::ContourProjector(const cad::Mesh& mesh, const ContourOptions& 
     if (nl.isZero() || nr.isZero()) continue;
     e.feature = nl.dot(nr) < cos_threshold;  // dihedral angle above the threshold
   }
+  // Deviation groups: the planes of the mesh (triangles with the same normal and offset,
+  // quantised), their areas, and for each sharp convex edge the larger of its two planes.
+  const auto plane_key = [&](int t) {
+    const Eigen::Vector3d& n = normals_[t];
+    const double offset = n.dot(v[tris[t].a]);
+    return std::array<long, 4>{std::lround(n.x() * 200.0), std::lround(n.y() * 200.0),
+                               std::lround(n.z() * 200.0), std::lround(offset * 2e4)};
+  };
+  std::map<std::array<long, 4>, int> plane_of;
+  std::vector<double> plane_area;
+  std::vector<int> triangle_plane(tris.size(), -1);
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    if (normals_[i].isZero()) continue;
+    const auto [it, inserted] =
+        plane_of.emplace(plane_key(static_cast<int>(i)), static_cast<int>(plane_area.size()));
+    if (inserted) plane_area.push_back(0.0);
+    triangle_plane[i] = it->second;
+    plane_area[it->second] +=
+        0.5 * (v[tris[i].b] - v[tris[i].a]).cross(v[tris[i].c] - v[tris[i].a]).norm();
+  }
+  const double cos_sharp = std::cos(60.0 * M_PI / 180.0);
+  for (std::size_t i = 0; i < edges_.size(); ++i) {
+    Edge& e = edges_[i];
+    if (!e.feature || e.right < 0 || face_count[i] > 2) continue;
+    const Eigen::Vector3d& nl = normals_[e.left];
+    const Eigen::Vector3d& nr = normals_[e.right];
+    if (nl.isZero() || nr.isZero() || nl.dot(nr) > cos_sharp) continue;
+    // Convex: the right triangle's far corner lies behind the left triangle's plane.
+    const auto& tr = tris[e.right];
+    const Eigen::Vector3d centroid = (v[tr.a] + v[tr.b] + v[tr.c]) / 3.0;
+    if (nl.dot(centroid - v[e.a]) >= 0.0) continue;
+    const Eigen::Vector3d bisector = nl + nr;
+    if (bisector.norm() < 1e-9) continue;
+    const int pl = triangle_plane[e.left];
+    const int pr = triangle_plane[e.right];
+    e.deviation_group = plane_area[pl] >= plane_area[pr] ? pl : pr;
+    e.deviation_direction = -bisector.normalized();
+  }
 }
 
 std::vector<std::pair<int, ContourKind>> ContourProjector::ContourEdges(
@@ -212,6 +251,8 @@ std::vector<ContourSample> ContourProjector::Samples(const CameraModel& camera,
       s.normal = Perpendicular(tangent_px.normalized());
       s.kind = kind;
       s.edge = edge_index;
+      s.deviation_group = e.deviation_group;
+      s.deviation_direction_object = e.deviation_direction;
       samples.push_back(s);
     }
   }

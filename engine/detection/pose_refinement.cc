@@ -40,6 +40,8 @@ std::vector<std::string> RefineOptions::Validate() const {
         "must be > 0");
   check(std::isfinite(min_support) && min_support >= 0.0 && min_support <= 1.0, "min_support",
         min_support, "must be in [0, 1]");
+  check(std::isfinite(edge_deviation_mm) && edge_deviation_mm >= 0.0 && edge_deviation_mm <= 10.0,
+        "edge_deviation_mm", edge_deviation_mm, "must be in [0, 10]");
   for (const std::string& p : edges.Validate()) problems.push_back("edges." + p);
   return problems;
 }
@@ -66,7 +68,19 @@ struct Correspondence {
   Eigen::Vector2d target;
   int view = 0;
   bool rim = false;
+  int group = -1;                                     // deviation group (ContourSample)
+  Eigen::Vector3d deviation = Eigen::Vector3d::Zero();  // its unit direction, OCS
 };
+
+// The estimated deviation (m, into the material) of each edge group from the CAD model.
+using Deviations = std::map<int, double>;
+
+// The model point of a correspondence with its group's deviation applied (OCS).
+Eigen::Vector3d ModelPoint(const Correspondence& c, const Deviations& deviations) {
+  if (c.group < 0) return c.point_object_m;
+  const auto it = deviations.find(c.group);
+  return it == deviations.end() ? c.point_object_m : c.point_object_m + it->second * c.deviation;
+}
 
 // Residual n · (π(A (R(δr) X0 + δt)) - q): X0 = the point in the left camera at the current
 // pose, A = camera_from_left, δ = [rx ry rz tx ty tz] left-multiplied onto the pose.
@@ -83,7 +97,19 @@ struct EdgeDistanceCost {
 
   template <typename T>
   bool operator()(const T* delta, T* residual) const {
-    const T p0[3] = {T(x0.x()), T(x0.y()), T(x0.z())};
+    return Evaluate(delta, static_cast<const T*>(nullptr), residual);
+  }
+  template <typename T>
+  bool operator()(const T* delta, const T* deviation, T* residual) const {
+    return Evaluate(delta, deviation, residual);
+  }
+  // With a deviation d (m) of the point along `direction` (left camera frame).
+  template <typename T>
+  bool Evaluate(const T* delta, const T* deviation, T* residual) const {
+    T p0[3] = {T(x0.x()), T(x0.y()), T(x0.z())};
+    if (deviation != nullptr) {
+      for (int i = 0; i < 3; ++i) p0[i] += deviation[0] * T(direction[i]);
+    }
     T p[3];
     ceres::AngleAxisRotatePoint(delta, p0, p);
     for (int i = 0; i < 3; ++i) p[i] += delta[3 + i];
@@ -107,6 +133,7 @@ struct EdgeDistanceCost {
   Eigen::Vector3d x0;
   Eigen::Vector2d normal;
   Eigen::Vector2d target;
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();
 };
 
 Eigen::Isometry3d Increment(const double* delta) {
@@ -183,6 +210,7 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
                                                 const std::vector<View>& views,
                                                 const Eigen::Isometry3d& left_from_object,
                                                 const std::optional<HoleObservation>& hole,
+                                                const Deviations& deviations,
                                                 const RefineOptions& options,
                                                 std::vector<ViewCounts>* counts) {
   std::vector<Correspondence> result;
@@ -196,11 +224,22 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
         camera_from_object.isometry(), 2.0 * options.edges.smoothing_sigma_px + 0.5);
     (*counts)[v].samples = static_cast<int>(samples.size());
     for (const ContourSample& s : samples) {
+      // The search starts where the deviated edge projects.
+      Eigen::Vector2d from = s.pixel;
+      if (s.deviation_group >= 0) {
+        const auto it = deviations.find(s.deviation_group);
+        if (it != deviations.end()) {
+          const auto moved = view.camera->Project(
+              camera_from_object * (s.point_object_m + it->second * s.deviation_direction_object));
+          if (moved) from = *moved;
+        }
+      }
       const auto edge =
-          view.edges->SearchAlong(s.pixel, s.normal, options.search_distance_px, max_angle);
+          view.edges->SearchAlong(from, s.normal, options.search_distance_px, max_angle);
       if (!edge) continue;
       ++(*counts)[v].supported;
-      result.push_back({s.point_object_m, s.normal, edge->pixel, static_cast<int>(v), false});
+      result.push_back({s.point_object_m, s.normal, edge->pixel, static_cast<int>(v), false,
+                        s.deviation_group, s.deviation_direction_object});
     }
     if (!hole || view.rim_px == nullptr || view.rim_px->empty()) continue;
     // The rim circle (OCS) projected densely; each rim point is held to the line through its
@@ -231,8 +270,8 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
       const auto& next = projected[(best + 1) % kRimSamples];
       if (!prev || !next || ((*next - *prev).norm() < 1e-12)) continue;
       const Eigen::Vector2d tangent = (*next - *prev).normalized();
-      result.push_back(
-          {circle[best], Eigen::Vector2d(-tangent.y(), tangent.x()), q, static_cast<int>(v), true});
+      result.push_back({circle[best], Eigen::Vector2d(-tangent.y(), tangent.x()), q,
+                        static_cast<int>(v), true});
     }
   }
   return result;
@@ -240,8 +279,10 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
 
 // Point-to-line residual and its Jacobian w.r.t. δ at δ = 0.
 double ResidualAndJacobian(const View& view, const Eigen::Isometry3d& left_from_object,
-                           const Correspondence& c, Eigen::Matrix<double, 1, 6>* jacobian) {
-  const Eigen::Vector3d x0 = left_from_object * c.point_object_m;
+                           const Correspondence& c, const Deviations& deviations,
+                           Eigen::Matrix<double, 1, 6>* jacobian,
+                           double* deviation_jacobian = nullptr) {
+  const Eigen::Vector3d x0 = left_from_object * ModelPoint(c, deviations);
   const Eigen::Vector3d p = view.camera_from_left * x0;
   const auto pixel = view.camera->Project(p);
   if (!pixel) return std::numeric_limits<double>::quiet_NaN();
@@ -252,7 +293,12 @@ double ResidualAndJacobian(const View& view, const Eigen::Isometry3d& left_from_
     skew << 0.0, -x0.z(), x0.y(), x0.z(), 0.0, -x0.x(), -x0.y(), x0.x(), 0.0;
     dp.leftCols<3>() = -view.camera_from_left.linear() * skew;
     dp.rightCols<3>() = view.camera_from_left.linear();
-    *jacobian = c.normal.transpose() * view.camera->ProjectionJacobian(p) * dp;
+    const Eigen::Matrix<double, 1, 3> np = c.normal.transpose() * view.camera->ProjectionJacobian(p);
+    *jacobian = np * dp;
+    if (deviation_jacobian != nullptr) {
+      *deviation_jacobian =
+          np * view.camera_from_left.linear() * left_from_object.linear() * c.deviation;
+    }
   }
   return c.normal.dot(*pixel - c.target);
 }
@@ -263,13 +309,14 @@ double ResidualAndJacobian(const View& view, const Eigen::Isometry3d& left_from_
 // observed directions of a mono pose (tilt against depth) even through the Huber loss.
 std::vector<Correspondence> GateOutliers(const std::vector<View>& views,
                                          const Eigen::Isometry3d& left_from_object,
+                                         const Deviations& deviations,
                                          std::vector<Correspondence> correspondences,
                                          const RefineOptions& options) {
   if (correspondences.empty()) return correspondences;
   std::vector<double> r(correspondences.size());
   for (std::size_t i = 0; i < correspondences.size(); ++i) {
     r[i] = std::abs(ResidualAndJacobian(views[correspondences[i].view], left_from_object,
-                                        correspondences[i], nullptr));
+                                        correspondences[i], deviations, nullptr));
     if (!std::isfinite(r[i])) r[i] = 1e9;
   }
   std::vector<double> sorted = r;
@@ -285,18 +332,51 @@ std::vector<Correspondence> GateOutliers(const std::vector<View>& views,
 }
 
 // Levenberg–Marquardt over δ for fixed correspondences; returns the increment.
+// The zero-mean prior d / sigma of one edge group's deviation.
+struct DeviationPriorCost {
+  double sigma;
+  template <typename T>
+  bool operator()(const T* d, T* residual) const {
+    residual[0] = d[0] / T(sigma);
+    return true;
+  }
+};
+
+// With deviations != nullptr (stereo), each group's deviation is estimated too, starting from
+// and written back to *deviations, under a zero-mean Gaussian prior of sigma deviation_sigma_m
+// (a residual d / sigma in pixel units: one prior sigma weighs as one pixel of edge distance).
 Eigen::Isometry3d Solve(const std::vector<View>& views, const Eigen::Isometry3d& left_from_object,
                         const std::vector<Correspondence>& correspondences,
-                        const RefineOptions& options) {
+                        const RefineOptions& options, Deviations* deviations,
+                        double deviation_sigma_m) {
   double delta[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   ceres::Problem problem;
   ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
+  std::map<int, double> estimate;  // group -> deviation (m), the solver's parameter blocks
   for (const Correspondence& c : correspondences) {
     const View& view = views[c.view];
-    auto* cost = new ceres::AutoDiffCostFunction<EdgeDistanceCost, 1, 6>(
-        new EdgeDistanceCost(view.parameters.data(), view.camera_from_left,
-                             left_from_object * c.point_object_m, c.normal, c.target));
-    problem.AddResidualBlock(cost, loss, delta);
+    const bool deviating = deviations != nullptr && c.group >= 0;
+    auto* functor = new EdgeDistanceCost(view.parameters.data(), view.camera_from_left,
+                                         left_from_object * c.point_object_m, c.normal, c.target);
+    if (!deviating) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceCost, 1, 6>(functor),
+                               loss, delta);
+      continue;
+    }
+    functor->direction = left_from_object.linear() * c.deviation;
+    auto [it, inserted] = estimate.emplace(c.group, 0.0);
+    if (inserted) {
+      const auto known = deviations->find(c.group);
+      if (known != deviations->end()) it->second = known->second;
+    }
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeDistanceCost, 1, 6, 1>(functor),
+                             loss, delta, &it->second);
+  }
+  for (auto& [group, value] : estimate) {
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<DeviationPriorCost, 1, 1>(
+            new DeviationPriorCost{deviation_sigma_m}),
+        nullptr, &value);
   }
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
@@ -309,6 +389,9 @@ Eigen::Isometry3d Solve(const std::vector<View>& views, const Eigen::Isometry3d&
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   if (!summary.IsSolutionUsable()) return Eigen::Isometry3d::Identity();
+  if (deviations != nullptr) {
+    for (const auto& [group, value] : estimate) (*deviations)[group] = value;
+  }
   return Increment(delta);
 }
 
@@ -328,18 +411,30 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
   RefinedPose result;
   std::vector<ViewCounts> counts;
   bool settled = false;
+  // The edge groups' deviations from the CAD (stereo: the baseline tells a uniformly shrunken
+  // outline from a larger distance, one image cannot).
+  const bool estimate_deviations = views.size() > 1 && options.edge_deviation_mm > 0.0;
+  const double deviation_sigma_m = 1e-3 * options.edge_deviation_mm;
+  Deviations deviations;
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     const auto correspondences = GateOutliers(
-        views, pose, FindCorrespondences(projector, views, pose, hole, options, &counts), options);
+        views, pose, deviations,
+        FindCorrespondences(projector, views, pose, hole, deviations, options, &counts), options);
     if (static_cast<int>(correspondences.size()) < kMinSupported) break;
-    const Eigen::Isometry3d updated = Solve(views, pose, correspondences, options) * pose;
+    const Deviations before_deviations = deviations;
+    const Eigen::Isometry3d updated =
+        Solve(views, pose, correspondences, options,
+              estimate_deviations ? &deviations : nullptr, deviation_sigma_m) *
+        pose;
     result.iterations = iteration + 1;
     // How far the model moved in the images: the largest shift of a matched point.
     double largest_move_px = 0.0;
     for (const Correspondence& c : correspondences) {
       const View& view = views[c.view];
-      const auto before = view.camera->Project(view.camera_from_left * pose * c.point_object_m);
-      const auto after = view.camera->Project(view.camera_from_left * updated * c.point_object_m);
+      const auto before = view.camera->Project(view.camera_from_left * pose *
+                                               ModelPoint(c, before_deviations));
+      const auto after =
+          view.camera->Project(view.camera_from_left * updated * ModelPoint(c, deviations));
       if (before && after) largest_move_px = std::max(largest_move_px, (*after - *before).norm());
     }
     pose = updated;
@@ -353,17 +448,32 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
   // (the inliers), their RMS distance, and the
   // covariance sigma^2 (J^T J)^-1 of δ (Gauss–Newton at the optimum, residual variance from the
   // inliers; neighbouring samples share image pixels, so it is a lower bound).
+  // With deviations, the pose covariance is the 6 x 6 block of the inverse of the whole
+  // information matrix (pose, deviations and their prior): the marginal over the deviations.
   const auto final_correspondences = GateOutliers(
-      views, pose, FindCorrespondences(projector, views, pose, hole, options, &counts), options);
-  Matrix6d jtj = Matrix6d::Zero();
+      views, pose, deviations,
+      FindCorrespondences(projector, views, pose, hole, deviations, options, &counts), options);
+  std::map<int, int> column;  // deviation group -> column after the 6 pose parameters
+  if (estimate_deviations) {
+    for (const auto& [group, value] : deviations) {
+      const int next = 6 + static_cast<int>(column.size());
+      column[group] = next;
+    }
+  }
+  const int n = 6 + static_cast<int>(column.size());
+  Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(n, n);
   double sum_r2 = 0.0;
   int inliers = 0;
   std::vector<double> view_r2(views.size(), 0.0);
   std::vector<int> view_inliers(views.size(), 0);
   for (const Correspondence& c : final_correspondences) {
-    Eigen::Matrix<double, 1, 6> j;
-    const double r = ResidualAndJacobian(views[c.view], pose, c, &j);
+    Eigen::Matrix<double, 1, 6> j6;
+    double jd = 0.0;
+    const double r = ResidualAndJacobian(views[c.view], pose, c, deviations, &j6, &jd);
     if (!std::isfinite(r)) continue;
+    Eigen::RowVectorXd j = Eigen::RowVectorXd::Zero(n);
+    j.head<6>() = j6;
+    if (const auto it = column.find(c.group); it != column.end()) j[it->second] = jd;
     jtj += j.transpose() * j;
     sum_r2 += r * r;
     ++inliers;
@@ -380,8 +490,15 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
   result.residual_px = inliers > 0 ? std::sqrt(sum_r2 / inliers) : 0.0;
   if (inliers > 6) {
     const double sigma2 = sum_r2 / (inliers - 6);
-    const Eigen::FullPivLU<Matrix6d> lu(jtj);
-    if (lu.isInvertible()) result.covariance = sigma2 * lu.inverse();
+    // The prior's information, in the same units as the edge terms (sigma2 per pixel^2).
+    for (const auto& [group, col] : column) {
+      jtj(col, col) += 1.0 / (deviation_sigma_m * deviation_sigma_m);
+    }
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(jtj);
+    if (lu.isInvertible()) result.covariance = sigma2 * lu.inverse().topLeftCorner<6, 6>();
+  }
+  for (const auto& [group, value] : deviations) {
+    result.edge_deviations.push_back({group, value});
   }
   const auto per_view = [&](int v, double* residual, double* support) {
     *residual = view_inliers[v] > 0 ? std::sqrt(view_r2[v] / view_inliers[v]) : 0.0;

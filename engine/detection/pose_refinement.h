@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/camera/camera_model.h"
@@ -33,6 +34,10 @@ struct RefineOptions {
   double sample_step_px = 2.0;      // contour sample spacing
   double converged_px = 0.01;       // stop when the largest sample moves less than this
   double min_support = 0.5;         // converged only when this fraction of samples has an edge
+  // Stereo only: prior standard deviation (mm) of the real part's deviation from each sharp CAD
+  // edge group (ContourSample::deviation_group: rounding, deburring, tolerance), estimated with
+  // the pose as one nuisance offset per group; 0: the CAD edges are taken as exact.
+  double edge_deviation_mm = 0.5;
   EdgeOptions edges;                // edge extraction of the images
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
@@ -53,6 +58,9 @@ struct RefinedPose {
   // Stereo: the same per image (left, right); mono: only left filled.
   double residual_left_px = 0.0, residual_right_px = 0.0;
   double support_left = 0.0, support_right = 0.0;
+  // Stereo with edge_deviation_mm > 0: the estimated deviation of each edge group from the CAD
+  // (m, positive into the material: a rounded or undersized edge), as (group, deviation).
+  std::vector<std::pair<int, double>> edge_deviations;
 };
 
 // Mono refinement on one raw image (the EdgeImage is computed by the caller, so that search and

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 
 #include "engine/core/errors.h"
 #include "engine/detection/refinement_test_scene.h"
@@ -261,6 +263,51 @@ TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
   EXPECT_LT(es.rotation_deg, 0.9);
   EXPECT_LT(em.translation_mm, 0.8 * 3.0);  // mono: depth is weakly observed
   EXPECT_LT(em.rotation_deg, 0.9);
+}
+
+// Diagnosis (run with --gtest_also_run_disabled_tests): signed edge residuals at the true pose
+// of the real part, per mesh edge, positive = the image edge lies outside the projected CAD
+// contour (away from the part's projected centre).
+TEST(RefinePose, DISABLED_DiagnoseRealPartResiduals) {
+  for (int real = 0; real < 2; ++real) {
+    TestSceneOptions o = ExactScene();
+    o.draw_cad = real == 0;
+    o.shadows = std::getenv("DIAG_SHADOWS") != nullptr;
+    const TestScene scene = MakeTestScene(o);
+    const ContourProjector projector(DemoCad());
+    for (int v = 0; v < 2; ++v) {
+      const EdgeImage edges(v == 0 ? scene.left : scene.right);
+      const CameraModel& cam = v == 0 ? scene.left_camera : scene.right_camera;
+      const Pose pose = v == 0 ? scene.left_from_object
+                               : scene.rig.right_from_left() * scene.left_from_object;
+      const auto samples = projector.Samples(cam, pose, 2.0);
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      for (const auto& s : samples) centre += s.pixel;
+      centre /= double(samples.size());
+      struct Acc { double sum = 0; int n = 0; int total = 0; Eigen::Vector3d mid = Eigen::Vector3d::Zero(); int kind = 0; };
+      std::map<int, Acc> per;
+      for (const auto& s : samples) {
+        Acc& a = per[s.edge];
+        a.total++;
+        a.mid += s.point_object_m;
+        a.kind = s.kind == ContourKind::kSilhouette;
+        const auto e = edges.SearchAlong(s.pixel, s.normal, 3.0, 30.0 * M_PI / 180.0);
+        if (!e) continue;
+        Eigen::Vector2d out = s.normal;
+        if (out.dot(s.pixel - centre) < 0) out = -out;
+        a.sum += out.dot(e->pixel - s.pixel);
+        a.n++;
+      }
+      std::printf("=== %s, %s camera\n", real ? "REAL" : "CAD", v ? "right" : "left");
+      for (auto& [edge, a] : per) {
+        if (a.total < 4) continue;
+        const Eigen::Vector3d m = 1e3 * a.mid / a.total;
+        std::printf("edge %5d %s mid (%7.2f %7.2f %7.2f) mm  n %3d/%3d  mean %+.3f px\n", edge,
+                    a.kind ? "sil" : "fea", m.x(), m.y(), m.z(), a.n, a.total,
+                    a.n ? a.sum / a.n : 0.0);
+      }
+    }
+  }
 }
 
 TEST(RefinePose, FarOffPoseOrEmptyImageIsNotConverged) {
