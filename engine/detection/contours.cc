@@ -125,8 +125,8 @@ ContourProjector::ContourProjector(const cad::Mesh& mesh, const ContourOptions& 
     if (nl.isZero() || nr.isZero()) continue;
     e.feature = nl.dot(nr) < cos_threshold;  // dihedral angle above the threshold
   }
-  // Deviation groups: the planes of the mesh (triangles with the same normal and offset,
-  // quantised), their areas, and for each sharp convex edge the larger of its two planes.
+  // Deviation lines: the planes of the mesh (triangles with the same normal and offset,
+  // quantised), and for each sharp convex edge the pair of its two planes.
   const auto plane_key = [&](int t) {
     const Eigen::Vector3d& n = normals_[t];
     const double offset = n.dot(v[tris[t].a]);
@@ -156,12 +156,12 @@ ContourProjector::ContourProjector(const cad::Mesh& mesh, const ContourOptions& 
     const auto& tr = tris[e.right];
     const Eigen::Vector3d centroid = (v[tr.a] + v[tr.b] + v[tr.c]) / 3.0;
     if (nl.dot(centroid - v[e.a]) >= 0.0) continue;
-    const Eigen::Vector3d bisector = nl + nr;
-    if (bisector.norm() < 1e-9) continue;
+    if ((nl + nr).norm() < 1e-9) continue;
     const int pl = triangle_plane[e.left];
     const int pr = triangle_plane[e.right];
-    e.deviation_group = plane_area[pl] >= plane_area[pr] ? pl : pr;
-    e.deviation_direction = -bisector.normalized();
+    e.deviation_line = std::min(pl, pr) * static_cast<int>(plane_area.size()) + std::max(pl, pr);
+    e.face_normal_a = nl;
+    e.face_normal_b = nr;
   }
 }
 
@@ -251,8 +251,9 @@ std::vector<ContourSample> ContourProjector::Samples(const CameraModel& camera,
       s.normal = Perpendicular(tangent_px.normalized());
       s.kind = kind;
       s.edge = edge_index;
-      s.deviation_group = e.deviation_group;
-      s.deviation_direction_object = e.deviation_direction;
+      s.deviation_line = e.deviation_line;
+      s.face_normal_a = e.face_normal_a;
+      s.face_normal_b = e.face_normal_b;
       samples.push_back(s);
     }
   }

@@ -42,12 +42,13 @@ struct ContourSample {
   Eigen::Vector2d normal = Eigen::Vector2d::UnitX();  // unit image normal of the projected edge
   ContourKind kind = ContourKind::kFeature;
   int edge = -1;  // index of the mesh edge it lies on
-  // Where a real part may deviate from this sharp CAD edge (rounded, deburred, undersized): a
-  // sharp convex edge (faces bent by 60° or more) gets the group of its larger adjacent face
-  // (the plane with more area: the top outline edges share the top face's group) and the unit
-  // direction into the material halfway between its faces; -1 for other edges.
-  int deviation_group = -1;
-  Eigen::Vector3d deviation_direction_object = Eigen::Vector3d::Zero();
+  // Where a real part may deviate from this sharp CAD edge (a rounded or deburred edge): a
+  // sharp convex edge (faces bent by 60° or more) gets the id of its line (its pair of planes:
+  // the mesh edges of one straight CAD edge share it) and the outward unit normals of its two
+  // faces (OCS); -1 and zero for other edges.
+  int deviation_line = -1;
+  Eigen::Vector3d face_normal_a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d face_normal_b = Eigen::Vector3d::Zero();
 };
 
 // Precomputes the mesh's edge graph (feature edges, candidate silhouette edges) once; projecting
@@ -75,8 +76,8 @@ class ContourProjector {
     int a = 0, b = 0;           // vertex indices
     int left = -1, right = -1;  // adjacent triangles (right -1: boundary)
     bool feature = false;       // dihedral angle above the threshold (or boundary)
-    int deviation_group = -1;   // see ContourSample
-    Eigen::Vector3d deviation_direction = Eigen::Vector3d::Zero();
+    int deviation_line = -1;    // see ContourSample
+    Eigen::Vector3d face_normal_a = Eigen::Vector3d::Zero(), face_normal_b = Eigen::Vector3d::Zero();
   };
   // Contour edges at a pose (camera centre in OCS): silhouette or feature, both faces not
   // turned away.

@@ -78,7 +78,7 @@ using Deviations = std::map<int, double>;
 // The model point of a correspondence with its group's deviation applied (OCS).
 Eigen::Vector3d ModelPoint(const Correspondence& c, const Deviations& deviations) {
   if (c.group < 0) return c.point_object_m;
-  const auto it = deviations.find(c.group);
+  const auto it = deviations.find(c.group);  // c.group: the edge's line
   return it == deviations.end() ? c.point_object_m : c.point_object_m + it->second * c.deviation;
 }
 
@@ -204,6 +204,18 @@ std::vector<ContourSample> DropAmbiguous(const std::vector<ContourSample>& sampl
   return kept;
 }
 
+// Where the image edge of a sharp convex CAD edge lies when the real edge is rounded with
+// radius r, as point = corner + r * direction (OCS): on the rounding (a cylinder of radius r
+// tangent to both faces n_a, n_b, n_a . n_b = c, its axis at corner - r (n_a + n_b) / (1 + c)),
+// at the arc's middle, m = (n_a + n_b) / |n_a + n_b|. Not the cylinder's silhouette: measured on
+// the simulator's real part, the image edge of a rounded outline is the shading edge where the
+// arc turns from the light (0.1-0.35 mm inside the sharp edge, depending on the edge's side,
+// about the same in both cameras), not the outline seen against the table.
+Eigen::Vector3d RoundingDirection(const ContourSample& s) {
+  const Eigen::Vector3d sum = s.face_normal_a + s.face_normal_b;
+  return sum.normalized() - sum / (1.0 + s.face_normal_a.dot(s.face_normal_b));
+}
+
 // Contour correspondences of every view at the pose (left_from_object), plus the hole's rim
 // points matched to the nearest point of the projected rim circle.
 std::vector<Correspondence> FindCorrespondences(const ContourProjector& projector,
@@ -224,13 +236,15 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
         camera_from_object.isometry(), 2.0 * options.edges.smoothing_sigma_px + 0.5);
     (*counts)[v].samples = static_cast<int>(samples.size());
     for (const ContourSample& s : samples) {
+      const Eigen::Vector3d direction =
+          s.deviation_line >= 0 ? RoundingDirection(s) : Eigen::Vector3d::Zero();
       // The search starts where the deviated edge projects.
       Eigen::Vector2d from = s.pixel;
-      if (s.deviation_group >= 0) {
-        const auto it = deviations.find(s.deviation_group);
+      if (s.deviation_line >= 0) {
+        const auto it = deviations.find(s.deviation_line);
         if (it != deviations.end()) {
-          const auto moved = view.camera->Project(
-              camera_from_object * (s.point_object_m + it->second * s.deviation_direction_object));
+          const auto moved =
+              view.camera->Project(camera_from_object * (s.point_object_m + it->second * direction));
           if (moved) from = *moved;
         }
       }
@@ -239,7 +253,7 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
       if (!edge) continue;
       ++(*counts)[v].supported;
       result.push_back({s.point_object_m, s.normal, edge->pixel, static_cast<int>(v), false,
-                        s.deviation_group, s.deviation_direction_object});
+                        s.deviation_line, direction});
     }
     if (!hole || view.rim_px == nullptr || view.rim_px->empty()) continue;
     // The rim circle (OCS) projected densely; each rim point is held to the line through its
@@ -497,8 +511,8 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
     const Eigen::FullPivLU<Eigen::MatrixXd> lu(jtj);
     if (lu.isInvertible()) result.covariance = sigma2 * lu.inverse().topLeftCorner<6, 6>();
   }
-  for (const auto& [group, value] : deviations) {
-    result.edge_deviations.push_back({group, value});
+  for (const auto& [group, col] : column) {
+    result.edge_deviations.push_back({group, deviations.at(group)});
   }
   const auto per_view = [&](int v, double* residual, double* support) {
     *residual = view_inliers[v] > 0 ? std::sqrt(view_r2[v] / view_inliers[v]) : 0.0;

@@ -35,8 +35,8 @@ struct RefineOptions {
   double converged_px = 0.01;       // stop when the largest sample moves less than this
   double min_support = 0.5;         // converged only when this fraction of samples has an edge
   // Stereo only: prior standard deviation (mm) of the real part's deviation from each sharp CAD
-  // edge group (ContourSample::deviation_group: rounding, deburring, tolerance), estimated with
-  // the pose as one nuisance offset per group; 0: the CAD edges are taken as exact.
+  // edge line (ContourSample::deviation_line: rounding, deburring), estimated with the pose as
+  // one nuisance rounding radius per line; 0: the CAD edges are taken as exact.
   double edge_deviation_mm = 0.5;
   EdgeOptions edges;                // edge extraction of the images
 
@@ -58,8 +58,9 @@ struct RefinedPose {
   // Stereo: the same per image (left, right); mono: only left filled.
   double residual_left_px = 0.0, residual_right_px = 0.0;
   double support_left = 0.0, support_right = 0.0;
-  // Stereo with edge_deviation_mm > 0: the estimated deviation of each edge group from the CAD
-  // (m, positive into the material: a rounded or undersized edge), as (group, deviation).
+  // Stereo with edge_deviation_mm > 0: the estimated rounding radius (m) of each sharp edge
+  // line seen at the final pose (ContourSample::deviation_line; negative: the image edge lies
+  // outside the CAD edge), as (line, radius).
   std::vector<std::pair<int, double>> edge_deviations;
 };
 

@@ -229,16 +229,16 @@ TEST(RefinePoseStereo, HoleRimTermKeepsThePose) {
   EXPECT_LT(Difference(gated.camera_from_object, without.camera_from_object).translation_m, 1e-6);
 }
 
-// Open: the "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
+// The "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
 // defocus and noise, the algorithm given the CAD model. The pose should stay within the model
-// mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°); measured at 1280 x 1024 from a 1 mm / 1° start:
-// mono 2.3 mm 0.72°, stereo 1.4 mm 1.0° (without shadows and blur: stereo 1.35 mm 1.5°). Cause:
-// the rounding darkens the top face's rim, so every image edge of the outline lies 0.6-0.7 px
-// (about 0.2 mm) inside the sharp CAD contour (mean over the top silhouette at the true pose,
-// both cameras); a uniformly smaller outline reads as a 0.4 % larger distance. It needs either
-// a contour model of the rounding or a method that does not rest on the outline's scale
-// (SBM-ECT's hole centre). Kept disabled rather than loosened.
-TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
+// mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°). The rounding darkens the top face's rim, so the
+// outline's image edges lie 0.3-1.0 px inside the sharp CAD contour, by an amount that depends
+// on the edge's side (the light) but is about the same in both cameras (DiagnoseRealPart-
+// Residuals). Mono cannot tell that from depth (2.3 mm 0.7° here); stereo estimates one rounding
+// per straight edge line with the pose (RefineOptions::edge_deviation_mm; without it 1.37 mm
+// 1.02°, with it 0.54 mm 0.13° at 1280 x 1024, the rest mostly depth: cast shadows, see
+// TestSceneOptions::shadows).
+TEST(RefinePose, RealPartStaysWithinItsDeviationFromTheCad) {
   TestSceneOptions o = ExactScene();
   o.draw_cad = false;
   o.shadows = true;
@@ -306,6 +306,38 @@ TEST(RefinePose, DISABLED_DiagnoseRealPartResiduals) {
                     a.kind ? "sil" : "fea", m.x(), m.y(), m.z(), a.n, a.total,
                     a.n ? a.sum / a.n : 0.0);
       }
+    }
+  }
+}
+
+// Measurement (run with --gtest_also_run_disabled_tests): the stereo refinement on the real part
+// started at the true pose and perturbed, with and without the edge-group deviations.
+TEST(RefinePoseStereo, DISABLED_MeasureRealPart) {
+  TestSceneOptions o = ExactScene();
+  o.draw_cad = std::getenv("MEASURE_CAD") != nullptr;
+  o.shadows = std::getenv("MEASURE_NO_SHADOWS") == nullptr;
+  o.defocus = std::getenv("MEASURE_NO_DEFOCUS") == nullptr;
+  if (std::getenv("MEASURE_FULL")) {
+    o.width_px = 2560;
+    o.height_px = 2048;
+  }
+  const TestScene scene = MakeTestScene(o);
+  const ContourProjector projector(DemoCad());
+  const EdgeImage left(scene.left);
+  const EdgeImage right(scene.right);
+  for (double sigma : {0.0, 0.5}) {
+    RefineOptions options;
+    options.edge_deviation_mm = sigma;
+    for (int variant = -1; variant < 3; ++variant) {
+      const Pose start =
+          variant < 0 ? scene.left_from_object : Perturbed(scene.left_from_object, 1.0, 1.0, variant);
+      const RefinedPose r = RefinePoseStereo(projector, scene.rig, left, right, start,
+                                             std::nullopt, options);
+      const PoseError e = ErrorOf(r.camera_from_object, scene.left_from_object);
+      std::printf("[ measured ] sigma %.1f start %d: %.4f mm %.4f deg depth %.4f, conv %d, res %.3f px, deviations",
+                  sigma, variant, e.translation_mm, e.rotation_deg, e.depth_mm, r.converged, r.residual_px);
+      for (const auto& [g, d] : r.edge_deviations) std::printf(" %d:%.3f", g, d * 1e3);
+      std::printf("\n");
     }
   }
 }
