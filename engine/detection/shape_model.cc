@@ -2,25 +2,19 @@
 // Model creation of shape-based 3D matching (thesis 4.3.1, Figures 42–44): views on a sphere inside
 // the pose range, each rendered as a 3-channel normal image whose multi-channel gradient gives the
 // view's edge points per pyramid level, and the view hierarchy built by merging similar
-// neighbouring views level by level. Files and the cache are at the end.
+// neighbouring views level by level. Files and the cache: shape_model_io.cc.
 #include "engine/detection/shape_model.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <bit>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <exception>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
-#include <random>
-#include <sstream>
 #include <thread>
 #include <unordered_map>
 
@@ -48,8 +42,10 @@ constexpr std::size_t kMaxViews = 60000;  // larger samplings are refused (optio
 // Smooth patches: faces joined across manifold edges whose face normals differ by less than
 // min_face_angle_deg share a patch (a tessellated cylinder wall or a rounded edge is one patch).
 // Labels are the smallest face index of the patch (deterministic).
+// closed_outward: every edge has exactly two faces that traverse it in opposite directions and the
+// enclosed volume is positive (back faces may then be culled).
 std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::Vector3d>& normals,
-                               double min_face_angle_deg) {
+                               double min_face_angle_deg, bool* closed_outward) {
   const auto& vertices = mesh.vertices();
   const auto& triangles = mesh.triangles();
   // Weld coincident vertices (STL files repeat them per face).
@@ -63,6 +59,7 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     welded[i] = weld.emplace(key, static_cast<int>(weld.size())).first->second;
   }
   std::unordered_map<std::uint64_t, std::vector<int>> edge_faces;
+  std::unordered_map<std::uint64_t, int> edge_direction;  // +1 per a->b with a < b, -1 per b->a
   edge_faces.reserve(triangles.size() * 2);
   const auto edge_key = [](int a, int b) {
     if (a > b) std::swap(a, b);
@@ -72,7 +69,9 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     const int ids[3] = {welded[triangles[t].a], welded[triangles[t].b], welded[triangles[t].c]};
     for (int i = 0; i < 3; ++i) {
       if (ids[i] == ids[(i + 1) % 3]) continue;
-      edge_faces[edge_key(ids[i], ids[(i + 1) % 3])].push_back(static_cast<int>(t));
+      const std::uint64_t key = edge_key(ids[i], ids[(i + 1) % 3]);
+      edge_faces[key].push_back(static_cast<int>(t));
+      edge_direction[key] += ids[i] < ids[(i + 1) % 3] ? 1 : -1;
     }
   }
   std::vector<int> parent(triangles.size());
@@ -81,6 +80,10 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
+  bool closed = true;
+  for (const auto& [key, faces] : edge_faces)
+    closed = closed && faces.size() == 2 && edge_direction[key] == 0;
+  *closed_outward = closed && mesh.Volume() > 0.0;
   const double min_cos = std::cos(min_face_angle_deg * kDegToRad);
   for (const auto& [key, faces] : edge_faces) {
     if (faces.size() != 2) continue;  // boundary or non-manifold: always an edge
@@ -99,26 +102,23 @@ std::vector<int> SmoothPatches(const cad::Mesh& mesh, const std::vector<Eigen::V
 struct PreparedMesh {
   const cad::Mesh* mesh = nullptr;
   std::vector<Eigen::Vector3d> face_normals;
-  std::vector<int> patch;  // per face
+  std::vector<int> patch;       // per face
+  bool closed_outward = false;  // back faces may be culled
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();
-  double radius_m = 0.0;                   // largest vertex distance from the reference
-  std::array<Eigen::Vector3d, 8> corners;  // bounding box
+  double radius_m = 0.0;  // largest vertex distance from the reference
 };
 
 PreparedMesh PrepareMesh(const cad::Mesh& mesh, double min_face_angle_deg) {
   PreparedMesh prepared;
   prepared.mesh = &mesh;
   prepared.face_normals = internal::FaceNormals(mesh);
-  prepared.patch = SmoothPatches(mesh, prepared.face_normals, min_face_angle_deg);
+  prepared.patch =
+      SmoothPatches(mesh, prepared.face_normals, min_face_angle_deg, &prepared.closed_outward);
   const Eigen::Vector3d lo = mesh.BoundsMin();
   const Eigen::Vector3d hi = mesh.BoundsMax();
   prepared.reference = 0.5 * (lo + hi);
   for (const Eigen::Vector3d& v : mesh.vertices())
     prepared.radius_m = std::max(prepared.radius_m, (v - prepared.reference).norm());
-  for (int i = 0; i < 8; ++i) {
-    prepared.corners[i] = Eigen::Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
-                                          (i & 4) ? hi.z() : lo.z());
-  }
   return prepared;
 }
 
@@ -208,8 +208,7 @@ struct LevelImage {
   std::vector<Eigen::Vector3f> normals;
 };
 
-LevelImage Downsample(const LevelImage& fine) {
-  LevelImage coarse;
+void Downsample(const LevelImage& fine, LevelImage& coarse) {
   coarse.width = fine.width / 2;
   coarse.height = fine.height / 2;
   coarse.cx = (fine.cx - 0.5) / 2.0;
@@ -223,7 +222,6 @@ LevelImage Downsample(const LevelImage& fine) {
           0.25f * (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1]);
     }
   }
-  return coarse;
 }
 
 // Everything the edge extraction needs to look at the supersampled render.
@@ -242,10 +240,19 @@ struct RenderedView {
     if (xs < 0 || ys < 0 || xs >= buffer.width || ys >= buffer.height) return -1;
     return static_cast<std::ptrdiff_t>(ys) * buffer.width + xs;
   }
-  int Face(std::ptrdiff_t index) const { return index < 0 ? -1 : buffer.face[index]; }
+  int Face(std::ptrdiff_t index) const { return index < 0 ? -1 : buffer.FaceAt(index); }
   float InverseDepth(std::ptrdiff_t index) const {
     return index < 0 ? 0.0f : buffer.inverse_depth[index];
   }
+};
+
+// Buffers of one worker thread, reused from view to view (fresh multi-megabyte buffers per view
+// cost more in page faults than the rendering itself).
+struct Workspace {
+  RenderedView view;
+  std::vector<LevelImage> images;  // per pyramid level
+  std::vector<std::uint8_t> changed;
+  std::vector<float> amplitude, dir_x, dir_y;
 };
 
 float Bilinear(const std::vector<float>& image, int width, int height, double x, double y) {
@@ -264,14 +271,16 @@ float Bilinear(const std::vector<float>& image, int width, int height, double x,
 // n1 and n2 has amplitude |n1 - n2|; the silhouette 1), direction = its eigenvector; non-maximum
 // suppression along it with a parabolic subpixel peak; points between two places of one smooth
 // patch dropped. Coordinates relative to the reference point's projection.
-std::vector<ModelPoint> LevelEdges(const LevelImage& image, const RenderedView& view, int level,
-                                   double min_contrast) {
+std::vector<ModelPoint> LevelEdges(const LevelImage& image, int level, double min_contrast,
+                                   Workspace& ws) {
+  const RenderedView& view = ws.view;
   const int w = image.width;
   const int h = image.height;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   // Active pixels: a 3x3 neighbourhood that is not constant (most of the image is one face or
   // background and has no gradient).
-  std::vector<std::uint8_t> changed(n, 0);
+  std::vector<std::uint8_t>& changed = ws.changed;
+  changed.assign(n, 0);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
@@ -280,7 +289,12 @@ std::vector<ModelPoint> LevelEdges(const LevelImage& image, const RenderedView& 
       if (right || down) changed[i] = 1;
     }
   }
-  std::vector<float> amplitude(n, 0.0f), dir_x(n, 0.0f), dir_y(n, 0.0f);
+  std::vector<float>& amplitude = ws.amplitude;
+  std::vector<float>& dir_x = ws.dir_x;
+  std::vector<float>& dir_y = ws.dir_y;
+  amplitude.assign(n, 0.0f);
+  dir_x.resize(n);
+  dir_y.resize(n);
   for (int y = 1; y + 1 < h; ++y) {
     for (int x = 1; x + 1 < w; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
@@ -394,13 +408,15 @@ struct ViewEdges {
 };
 
 ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from_object,
-                           const Intrinsics& intrinsics, const ShapeModelOptions& options) {
+                           const Intrinsics& intrinsics, const ShapeModelOptions& options,
+                           Workspace& ws) {
   const int levels = options.pyramid_levels;
-  // Region of interest: the projected bounding box with a margin, the reference point (on the
-  // optical axis) at an integer pixel, sides a multiple of 2^(levels-1).
+  // Region of interest: the projected mesh with a margin, the reference point (on the optical
+  // axis) at an integer pixel, sides a multiple of 2^(levels-1). Every vertex is in front of the
+  // camera (the nearest distance exceeds the mesh's radius about the reference point).
   double u_min = 0.0, u_max = 0.0, v_min = 0.0, v_max = 0.0;
-  for (const Eigen::Vector3d& corner : prepared.corners) {
-    const Eigen::Vector3d p = camera_from_object * corner;
+  for (const Eigen::Vector3d& vertex : prepared.mesh->vertices()) {
+    const Eigen::Vector3d p = camera_from_object * vertex;
     const double x = p.x() / p.z();
     const double y = p.y() / p.z();
     const double u = intrinsics.fx * x + intrinsics.skew * y;
@@ -420,7 +436,7 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
   const int width0 = round_up(cx0 + u_max + margin);
   const int height0 = round_up(cy0 + v_max + margin);
 
-  RenderedView view;
+  RenderedView& view = ws.view;
   view.patch = &prepared.patch;
   constexpr int s = kSupersampling;
   const internal::Pinhole pinhole{s * intrinsics.fx,
@@ -430,16 +446,18 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
                                   s * intrinsics.skew,
                                   s * width0,
                                   s * height0};
-  internal::RasterizeFaces(*prepared.mesh, camera_from_object, pinhole, &view.buffer);
+  internal::RasterizeFaces(*prepared.mesh, camera_from_object, pinhole, prepared.closed_outward,
+                           &view.buffer);
   const std::vector<Eigen::Vector3f> normals =
       internal::CameraFacingNormals(*prepared.mesh, prepared.face_normals, camera_from_object);
 
-  LevelImage image;
+  ws.images.resize(levels);
+  LevelImage& image = ws.images[0];
   image.width = width0;
   image.height = height0;
   image.cx = cx0;
   image.cy = cy0;
-  image.normals.assign(static_cast<std::size_t>(width0) * height0, Eigen::Vector3f::Zero());
+  image.normals.resize(static_cast<std::size_t>(width0) * height0);
   const float weight = 1.0f / (s * s);
   for (int y = 0; y < height0; ++y) {
     for (int x = 0; x < width0; ++x) {
@@ -447,7 +465,7 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
       for (int sy = 0; sy < s; ++sy) {
         const std::size_t row = static_cast<std::size_t>(s * y + sy) * view.buffer.width;
         for (int sx = 0; sx < s; ++sx) {
-          const int face = view.buffer.face[row + s * x + sx];
+          const int face = view.buffer.FaceAt(row + s * x + sx);
           if (face >= 0) sum += normals[face];
         }
       }
@@ -459,8 +477,8 @@ ViewEdges ExtractViewEdges(const PreparedMesh& prepared, const Pose& camera_from
   edges.levels.resize(levels);
   edges.dense.resize(levels);
   for (int level = 0; level < levels; ++level) {
-    if (level > 0) image = Downsample(image);
-    std::vector<ModelPoint> points = LevelEdges(image, view, level, options.min_contrast);
+    if (level > 0) Downsample(ws.images[level - 1], ws.images[level]);
+    std::vector<ModelPoint> points = LevelEdges(ws.images[level], level, options.min_contrast, ws);
     if (static_cast<int>(points.size()) < options.min_points_per_level) continue;
     edges.levels[level] = Thin(points, options.max_points_per_view);
     if (level > 0) edges.dense[level] = std::move(points);
@@ -614,158 +632,6 @@ Clustering MergeLevel(const std::vector<int>& source_leaf,
   return result;
 }
 
-// ---- hashing and binary files ---------------------------------------------------------------
-
-std::uint64_t Fnv1a(const void* data, std::size_t size,
-                    std::uint64_t hash = 1469598103934665603ull) {
-  const auto* bytes = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < size; ++i) {
-    hash ^= bytes[i];
-    hash *= 1099511628211ull;
-  }
-  return hash;
-}
-
-std::string Hex(std::uint64_t value) {
-  static const char* digits = "0123456789abcdef";
-  std::string text(16, '0');
-  for (int i = 15; i >= 0; --i) {
-    text[i] = digits[value & 15];
-    value >>= 4;
-  }
-  return text;
-}
-
-constexpr char kMagic[8] = {'W', 'M', 'S', 'B', 'M', 'D', 'L', '\x1a'};
-constexpr std::uint32_t kFormatVersion = 1;
-static_assert(std::endian::native == std::endian::little, "model files are little-endian");
-
-class Writer {
- public:
-  template <typename T>
-  void Put(const T& value) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const char*>(&value);
-    bytes_.append(p, sizeof(T));
-  }
-  void PutString(const std::string& text) {
-    Put(static_cast<std::uint32_t>(text.size()));
-    bytes_.append(text);
-  }
-  void PutRaw(const void* data, std::size_t size) {
-    bytes_.append(static_cast<const char*>(data), size);
-  }
-  std::string& bytes() { return bytes_; }
-
- private:
-  std::string bytes_;
-};
-
-class Reader {
- public:
-  Reader(const std::string& bytes, std::size_t begin, std::size_t end, std::string file)
-      : bytes_(bytes), pos_(begin), end_(end), file_(std::move(file)) {}
-  template <typename T>
-  T Get() {
-    static_assert(std::is_trivially_copyable_v<T>);
-    Need(sizeof(T));
-    T value;
-    std::memcpy(&value, bytes_.data() + pos_, sizeof(T));
-    pos_ += sizeof(T);
-    return value;
-  }
-  double Finite() {
-    const double value = Get<double>();
-    if (!std::isfinite(value)) Fail("a value is not finite");
-    return value;
-  }
-  // A count of items of item_size bytes each that must fit in the rest of the file.
-  std::uint32_t Count(std::size_t item_size) {
-    const auto count = Get<std::uint32_t>();
-    if (item_size > 0 && count > (end_ - pos_) / item_size) Fail("a count exceeds the file size");
-    return count;
-  }
-  std::string GetString() {
-    const std::uint32_t size = Count(1);
-    std::string text = bytes_.substr(pos_, size);
-    pos_ += size;
-    return text;
-  }
-  void GetRaw(void* out, std::size_t size) {
-    Need(size);
-    std::memcpy(out, bytes_.data() + pos_, size);
-    pos_ += size;
-  }
-  bool AtEnd() const { return pos_ == end_; }
-  [[noreturn]] void Fail(const std::string& what) const {
-    ThrowBadInput(file_ + ": not a valid Waymark shape model (" + what +
-                  "); delete it and create the model again");
-  }
-
- private:
-  void Need(std::size_t size) {
-    if (end_ - pos_ < size) Fail("truncated");
-  }
-  const std::string& bytes_;
-  std::size_t pos_;
-  std::size_t end_;
-  std::string file_;
-};
-
-void PutOptions(Writer& w, const ShapeModelOptions& o) {
-  const PoseRange& r = o.range;
-  for (const double v :
-       {r.longitude_min_deg, r.longitude_max_deg, r.latitude_min_deg, r.latitude_max_deg,
-        r.distance_min_m, r.distance_max_m, r.roll_min_deg, r.roll_max_deg})
-    w.Put(v);
-  w.Put(static_cast<std::int32_t>(o.pyramid_levels));
-  w.Put(o.min_face_angle_deg);
-  w.Put(o.min_contrast);
-  w.Put(static_cast<std::int32_t>(o.min_points_per_level));
-  w.Put(o.view_step_px);
-  w.Put(o.distance_step_px);
-  w.Put(o.merge_similarity);
-  w.Put(static_cast<std::int32_t>(o.max_points_per_view));
-}
-
-ShapeModelOptions GetOptions(Reader& r) {
-  ShapeModelOptions o;
-  PoseRange& p = o.range;
-  for (double* v :
-       {&p.longitude_min_deg, &p.longitude_max_deg, &p.latitude_min_deg, &p.latitude_max_deg,
-        &p.distance_min_m, &p.distance_max_m, &p.roll_min_deg, &p.roll_max_deg})
-    *v = r.Finite();
-  o.pyramid_levels = r.Get<std::int32_t>();
-  o.min_face_angle_deg = r.Finite();
-  o.min_contrast = r.Finite();
-  o.min_points_per_level = r.Get<std::int32_t>();
-  o.view_step_px = r.Finite();
-  o.distance_step_px = r.Finite();
-  o.merge_similarity = r.Finite();
-  o.max_points_per_view = r.Get<std::int32_t>();
-  return o;
-}
-
-std::string Describe(const ShapeModelOptions& o) {
-  std::ostringstream text;
-  text.precision(17);
-  const PoseRange& r = o.range;
-  text << "lon " << r.longitude_min_deg << ' ' << r.longitude_max_deg << " lat "
-       << r.latitude_min_deg << ' ' << r.latitude_max_deg << " dist " << r.distance_min_m << ' '
-       << r.distance_max_m << " roll " << r.roll_min_deg << ' ' << r.roll_max_deg << " levels "
-       << o.pyramid_levels << " face " << o.min_face_angle_deg << " contrast " << o.min_contrast
-       << " minpts " << o.min_points_per_level << " step " << o.view_step_px << " dstep "
-       << o.distance_step_px << " merge " << o.merge_similarity << " maxpts "
-       << o.max_points_per_view;
-  return text.str();
-}
-
-[[noreturn]] void ThrowFileError(const std::string& what, const std::filesystem::path& path) {
-  throw EnvironmentError(EnvironmentKind::kFileSystem,
-                         "cannot " + what + " shape model file '" + path.string() +
-                             "'; check that the directory exists and is writable");
-}
-
 }  // namespace
 
 // ---- options -----------------------------------------------------------------------------------
@@ -839,18 +705,6 @@ std::size_t ShapeModel::PointCount() const {
   return count;
 }
 
-std::string ShapeModelKey(const std::string& cad_fingerprint, const CameraModel& camera,
-                          const ShapeModelOptions& options) {
-  std::ostringstream text;
-  text.precision(17);
-  text << "format " << kFormatVersion << " cad " << cad_fingerprint << " camera " << camera.width()
-       << 'x' << camera.height();
-  for (const double p : camera.Parameters()) text << ' ' << p;
-  text << ' ' << Describe(options);
-  const std::string description = text.str();
-  return "sbm-" + Hex(Fnv1a(description.data(), description.size()));
-}
-
 // ---- model creation ----------------------------------------------------------------------------
 
 ShapeModel CreateShapeModel(const cad::Mesh& mesh, const std::string& cad_fingerprint,
@@ -913,12 +767,14 @@ ShapeModel CreateShapeModel(const cad::Mesh& mesh, const std::string& cad_finger
   std::exception_ptr failure;
   std::mutex failure_mutex;
   const auto worker = [&] {
+    Workspace workspace;
     for (;;) {
       if (stop.load() || cancel.IsCancelled()) return;
       const std::size_t i = next.fetch_add(1);
       if (i >= view_count) return;
       try {
-        edges[i] = ExtractViewEdges(prepared, model.views[i].camera_from_object, k, options);
+        edges[i] =
+            ExtractViewEdges(prepared, model.views[i].camera_from_object, k, options, workspace);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();
@@ -1018,204 +874,6 @@ ShapeModel CreateShapeModel(const cad::Mesh& mesh, const std::string& cad_finger
   model.build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   progress.Report(1.0, "done");
-  return model;
-}
-
-// ---- files
-// ---------------------------------------------------------------------------------------
-
-void SaveShapeModel(const ShapeModel& model, const std::filesystem::path& path) {
-  Writer w;
-  w.PutRaw(kMagic, sizeof(kMagic));
-  w.Put(kFormatVersion);
-  w.PutString(model.key);
-  w.PutString(model.cad_fingerprint);
-  w.Put(static_cast<std::int32_t>(model.camera.width()));
-  w.Put(static_cast<std::int32_t>(model.camera.height()));
-  for (const double p : model.camera.Parameters()) w.Put(p);
-  PutOptions(w, model.options);
-  for (int i = 0; i < 3; ++i) w.Put(model.reference_object_m[i]);
-  w.Put(model.build_seconds);
-  w.Put(static_cast<std::uint32_t>(model.views.size()));
-  for (const ShapeView& view : model.views) {
-    const Eigen::Matrix4d m = view.camera_from_object.matrix();
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) w.Put(m(r, c));
-    w.Put(view.longitude_deg);
-    w.Put(view.latitude_deg);
-    w.Put(view.distance_m);
-    w.Put(static_cast<std::int32_t>(view.hierarchy_level));
-    w.Put(static_cast<std::int32_t>(view.parent));
-    w.Put(static_cast<std::uint32_t>(view.levels.size()));
-    for (const auto& level : view.levels) {
-      w.Put(static_cast<std::uint32_t>(level.size()));
-      static_assert(sizeof(ModelPoint) == 4 * sizeof(float));
-      w.PutRaw(level.data(), level.size() * sizeof(ModelPoint));
-    }
-    w.Put(static_cast<std::uint32_t>(view.children.size()));
-    for (const int child : view.children) w.Put(static_cast<std::int32_t>(child));
-  }
-  w.Put(static_cast<std::uint32_t>(model.roots.size()));
-  for (const int root : model.roots) w.Put(static_cast<std::int32_t>(root));
-  const std::uint64_t checksum = Fnv1a(w.bytes().data(), w.bytes().size());
-  w.Put(checksum);
-
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) ThrowFileError("write", path);
-  out.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
-  out.close();
-  if (!out) ThrowFileError("write", path);
-}
-
-ShapeModel LoadShapeModel(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowFileError("read", path);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) ThrowFileError("read", path);
-  const std::string name = path.string();
-  constexpr std::size_t kHeader = sizeof(kMagic) + sizeof(std::uint32_t);
-  if (bytes.size() < kHeader + sizeof(std::uint64_t) ||
-      std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-    ThrowBadInput(name +
-                  ": not a Waymark shape model file (wrong magic); expected a .wsm file "
-                  "written by Waymark");
-  }
-  Reader header(bytes, sizeof(kMagic), kHeader, name);
-  const auto version = header.Get<std::uint32_t>();
-  if (version != kFormatVersion) {
-    ThrowBadInput(name + ": shape model format version " + std::to_string(version) +
-                  ", this Waymark reads version " + std::to_string(kFormatVersion) +
-                  "; create the model again");
-  }
-  const std::size_t payload_end = bytes.size() - sizeof(std::uint64_t);
-  std::uint64_t stored_checksum = 0;
-  std::memcpy(&stored_checksum, bytes.data() + payload_end, sizeof(stored_checksum));
-  if (Fnv1a(bytes.data(), payload_end) != stored_checksum)
-    header.Fail("checksum mismatch: the file is damaged or truncated");
-
-  Reader r(bytes, kHeader, payload_end, name);
-  ShapeModel model;
-  model.key = r.GetString();
-  model.cad_fingerprint = r.GetString();
-  const auto width = r.Get<std::int32_t>();
-  const auto height = r.Get<std::int32_t>();
-  std::vector<double> parameters(CameraModel::kParameterCount);
-  for (double& p : parameters) p = r.Finite();
-  try {
-    model.camera = CameraModel::FromParameters(width, height, parameters);
-  } catch (const std::invalid_argument& e) {
-    r.Fail(std::string("camera: ") + e.what());
-  }
-  model.options = GetOptions(r);
-  const std::vector<std::string> problems = model.options.Validate();
-  if (!problems.empty()) r.Fail("options: " + problems.front());
-  for (int i = 0; i < 3; ++i) model.reference_object_m[i] = r.Finite();
-  model.build_seconds = r.Finite();
-  const std::uint32_t view_count = r.Count(12 * sizeof(double));
-  model.views.resize(view_count);
-  for (ShapeView& view : model.views) {
-    Eigen::Matrix3d rotation;
-    Eigen::Vector3d translation;
-    for (int row = 0; row < 3; ++row) {
-      for (int c = 0; c < 3; ++c) rotation(row, c) = r.Finite();
-      translation[row] = r.Finite();
-    }
-    if (!((rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).norm() < 1e-6) ||
-        !(rotation.determinant() > 0.0))
-      r.Fail("a view's rotation is not a rotation");
-    view.camera_from_object = Pose(rotation, translation);
-    view.longitude_deg = r.Finite();
-    view.latitude_deg = r.Finite();
-    view.distance_m = r.Finite();
-    view.hierarchy_level = r.Get<std::int32_t>();
-    view.parent = r.Get<std::int32_t>();
-    const std::uint32_t level_count = r.Count(sizeof(std::uint32_t));
-    if (level_count != static_cast<std::uint32_t>(model.options.pyramid_levels))
-      r.Fail("a view's level count differs from pyramid_levels");
-    view.levels.resize(level_count);
-    for (auto& level : view.levels) {
-      const std::uint32_t points = r.Count(sizeof(ModelPoint));
-      level.resize(points);
-      r.GetRaw(level.data(), points * sizeof(ModelPoint));
-      for (const ModelPoint& p : level) {
-        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.dx) ||
-            !std::isfinite(p.dy))
-          r.Fail("a model point is not finite");
-      }
-    }
-    const std::uint32_t child_count = r.Count(sizeof(std::int32_t));
-    view.children.resize(child_count);
-    for (int& child : view.children) child = r.Get<std::int32_t>();
-  }
-  const std::uint32_t root_count = r.Count(sizeof(std::int32_t));
-  model.roots.resize(root_count);
-  for (int& root : model.roots) root = r.Get<std::int32_t>();
-  if (!r.AtEnd()) r.Fail("unexpected data after the model");
-
-  // The hierarchy must be a forest: parents and children agree, roots have no parent.
-  const int n = static_cast<int>(model.views.size());
-  for (int i = 0; i < n; ++i) {
-    const ShapeView& view = model.views[i];
-    if (view.hierarchy_level < 0 || view.hierarchy_level >= model.options.pyramid_levels)
-      r.Fail("a view's hierarchy level is out of range");
-    if (view.parent != -1) {
-      if (view.parent < 0 || view.parent >= n ||
-          model.views[view.parent].hierarchy_level != view.hierarchy_level + 1)
-        r.Fail("a view's parent is out of range");
-      const auto& siblings = model.views[view.parent].children;
-      if (std::find(siblings.begin(), siblings.end(), i) == siblings.end())
-        r.Fail("a view's parent does not list it");
-    }
-    for (const int child : view.children) {
-      if (child < 0 || child >= n || model.views[child].parent != i)
-        r.Fail("a view's child is out of range");
-    }
-  }
-  if (model.roots.empty() && n > 0) r.Fail("no root views");
-  for (const int root : model.roots) {
-    if (root < 0 || root >= n || model.views[root].parent != -1) r.Fail("a root is not a root");
-  }
-  return model;
-}
-
-ShapeModel LoadOrCreateShapeModel(const std::filesystem::path& cache_dir, const cad::Mesh& mesh,
-                                  const std::string& cad_fingerprint, const CameraModel& camera,
-                                  const ShapeModelOptions& options, ProgressSink& progress,
-                                  const CancellationToken& cancel) {
-  ThrowIfProblems("shape model options", options.Validate());
-  const std::string key = ShapeModelKey(cad_fingerprint, camera, options);
-  const std::filesystem::path path = cache_dir / (key + ".wsm");
-  std::error_code error;
-  if (std::filesystem::exists(path, error)) {
-    try {
-      ShapeModel model = LoadShapeModel(path);
-      if (model.key == key) {
-        progress.Report(1.0, "loaded from the cache");
-        return model;
-      }
-    } catch (const BadInput&) {
-      // A damaged cache file is rebuilt (and replaced below).
-    }
-  }
-  ShapeModel model = CreateShapeModel(mesh, cad_fingerprint, camera, options, progress, cancel);
-  std::filesystem::create_directories(cache_dir, error);
-  if (error) ThrowFileError("create the directory for the", cache_dir);
-  // Written under a unique temporary name and renamed, so a reader never sees half a file.
-  static std::atomic<unsigned> counter{0};
-  const std::filesystem::path temporary =
-      cache_dir / (key + ".wsm.tmp-" + std::to_string(std::random_device{}()) + "-" +
-                   std::to_string(counter.fetch_add(1)));
-  try {
-    SaveShapeModel(model, temporary);
-  } catch (...) {
-    std::filesystem::remove(temporary, error);
-    throw;
-  }
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    ThrowFileError("store", path);
-  }
   return model;
 }
 

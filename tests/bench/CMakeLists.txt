@@ -66,3 +66,27 @@ waymark_set_warnings(mapping_bench)
 # Target (issue 14): the object pose from a map given the marker detections <= 1 ms.
 add_test(NAME bench.mapping COMMAND mapping_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.mapping PROPERTIES LABELS "bench")
+
+add_executable(shape_model_bench shape_model_bench.cc)
+target_link_libraries(shape_model_bench PRIVATE waymark::detection waymark::cad)
+waymark_set_warnings(shape_model_bench)
+# Smoke run only (640 x 512, quarter focal length); the full-size build is run by hand.
+add_test(NAME bench.shape_model
+  COMMAND shape_model_bench --width 640 --height 512 --focal 625 --levels 3)
+set_tests_properties(bench.shape_model PROPERTIES LABELS "bench" TIMEOUT 300)
+
+add_executable(shape_search_bench shape_search_bench.cc)
+target_link_libraries(shape_search_bench PRIVATE waymark::detection waymark::sim benchmark::benchmark)
+waymark_set_warnings(shape_search_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.shape_search
+  COMMAND shape_search_bench --width 640 --benchmark_min_time=0.01)
+set_tests_properties(bench.shape_search PROPERTIES LABELS "bench" TIMEOUT 600)
+
+add_executable(object_detection_bench object_detection_bench.cc)
+target_link_libraries(object_detection_bench PRIVATE waymark_experiments benchmark::benchmark)
+waymark_set_warnings(object_detection_bench)
+# Smoke run only (640 x 512); the full-size figures are run by hand (see the file's comment).
+add_test(NAME bench.object_detection
+  COMMAND object_detection_bench --benchmark_filter=/640/ --benchmark_min_time=0.01)
+set_tests_properties(bench.object_detection PROPERTIES LABELS "bench" TIMEOUT 600)

@@ -113,6 +113,12 @@ add_test(NAME cli.cad_info
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cad_info.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:cad_step_writer> ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
 set_tests_properties(cli.cad_info PROPERTIES LABELS "cli")
+
+# Object experiment (thesis 5.4), quick mode (quarter resolution, 3 grabs): the report's
+# structure and finite numbers, not its values.
+add_test(NAME cli.experiment_object_accuracy_quick
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/object_accuracy_quick.sh $<TARGET_FILE:waymark-cli>)
+set_tests_properties(cli.experiment_object_accuracy_quick PROPERTIES LABELS "cli" TIMEOUT 900)
 # `waymark-cli detect object`: bad input (exit 2, before any shape model is built).
 add_test(NAME cli.detect_object_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
