@@ -77,7 +77,8 @@ class ContourProjector {
     int left = -1, right = -1;  // adjacent triangles (right -1: boundary)
     bool feature = false;       // dihedral angle above the threshold (or boundary)
     int deviation_line = -1;    // see ContourSample
-    Eigen::Vector3d face_normal_a = Eigen::Vector3d::Zero(), face_normal_b = Eigen::Vector3d::Zero();
+    Eigen::Vector3d face_normal_a = Eigen::Vector3d::Zero(),
+                    face_normal_b = Eigen::Vector3d::Zero();
   };
   // Contour edges at a pose (camera centre in OCS): silhouette or feature, both faces not
   // turned away.

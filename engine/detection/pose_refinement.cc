@@ -68,7 +68,7 @@ struct Correspondence {
   Eigen::Vector2d target;
   int view = 0;
   bool rim = false;
-  int group = -1;                                     // deviation group (ContourSample)
+  int group = -1;                                       // deviation group (ContourSample)
   Eigen::Vector3d deviation = Eigen::Vector3d::Zero();  // its unit direction, OCS
 };
 
@@ -218,13 +218,10 @@ Eigen::Vector3d RoundingDirection(const ContourSample& s) {
 
 // Contour correspondences of every view at the pose (left_from_object), plus the hole's rim
 // points matched to the nearest point of the projected rim circle.
-std::vector<Correspondence> FindCorrespondences(const ContourProjector& projector,
-                                                const std::vector<View>& views,
-                                                const Eigen::Isometry3d& left_from_object,
-                                                const std::optional<HoleObservation>& hole,
-                                                const Deviations& deviations,
-                                                const RefineOptions& options,
-                                                std::vector<ViewCounts>* counts) {
+std::vector<Correspondence> FindCorrespondences(
+    const ContourProjector& projector, const std::vector<View>& views,
+    const Eigen::Isometry3d& left_from_object, const std::optional<HoleObservation>& hole,
+    const Deviations& deviations, const RefineOptions& options, std::vector<ViewCounts>* counts) {
   std::vector<Correspondence> result;
   counts->assign(views.size(), ViewCounts{});
   const double max_angle = options.max_angle_deg * M_PI / 180.0;
@@ -243,8 +240,8 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
       if (s.deviation_line >= 0) {
         const auto it = deviations.find(s.deviation_line);
         if (it != deviations.end()) {
-          const auto moved =
-              view.camera->Project(camera_from_object * (s.point_object_m + it->second * direction));
+          const auto moved = view.camera->Project(camera_from_object *
+                                                  (s.point_object_m + it->second * direction));
           if (moved) from = *moved;
         }
       }
@@ -284,8 +281,8 @@ std::vector<Correspondence> FindCorrespondences(const ContourProjector& projecto
       const auto& next = projected[(best + 1) % kRimSamples];
       if (!prev || !next || ((*next - *prev).norm() < 1e-12)) continue;
       const Eigen::Vector2d tangent = (*next - *prev).normalized();
-      result.push_back({circle[best], Eigen::Vector2d(-tangent.y(), tangent.x()), q,
-                        static_cast<int>(v), true});
+      result.push_back(
+          {circle[best], Eigen::Vector2d(-tangent.y(), tangent.x()), q, static_cast<int>(v), true});
     }
   }
   return result;
@@ -307,7 +304,8 @@ double ResidualAndJacobian(const View& view, const Eigen::Isometry3d& left_from_
     skew << 0.0, -x0.z(), x0.y(), x0.z(), 0.0, -x0.x(), -x0.y(), x0.x(), 0.0;
     dp.leftCols<3>() = -view.camera_from_left.linear() * skew;
     dp.rightCols<3>() = view.camera_from_left.linear();
-    const Eigen::Matrix<double, 1, 3> np = c.normal.transpose() * view.camera->ProjectionJacobian(p);
+    const Eigen::Matrix<double, 1, 3> np =
+        c.normal.transpose() * view.camera->ProjectionJacobian(p);
     *jacobian = np * dp;
     if (deviation_jacobian != nullptr) {
       *deviation_jacobian =
@@ -387,10 +385,9 @@ Eigen::Isometry3d Solve(const std::vector<View>& views, const Eigen::Isometry3d&
                              loss, delta, &it->second);
   }
   for (auto& [group, value] : estimate) {
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<DeviationPriorCost, 1, 1>(
-            new DeviationPriorCost{deviation_sigma_m}),
-        nullptr, &value);
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DeviationPriorCost, 1, 1>(
+                                 new DeviationPriorCost{deviation_sigma_m}),
+                             nullptr, &value);
   }
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
@@ -437,16 +434,16 @@ RefinedPose Refine(const ContourProjector& projector, const std::vector<View>& v
     if (static_cast<int>(correspondences.size()) < kMinSupported) break;
     const Deviations before_deviations = deviations;
     const Eigen::Isometry3d updated =
-        Solve(views, pose, correspondences, options,
-              estimate_deviations ? &deviations : nullptr, deviation_sigma_m) *
+        Solve(views, pose, correspondences, options, estimate_deviations ? &deviations : nullptr,
+              deviation_sigma_m) *
         pose;
     result.iterations = iteration + 1;
     // How far the model moved in the images: the largest shift of a matched point.
     double largest_move_px = 0.0;
     for (const Correspondence& c : correspondences) {
       const View& view = views[c.view];
-      const auto before = view.camera->Project(view.camera_from_left * pose *
-                                               ModelPoint(c, before_deviations));
+      const auto before =
+          view.camera->Project(view.camera_from_left * pose * ModelPoint(c, before_deviations));
       const auto after =
           view.camera->Project(view.camera_from_left * updated * ModelPoint(c, deviations));
       if (before && after) largest_move_px = std::max(largest_move_px, (*after - *before).norm());

@@ -38,7 +38,7 @@ struct RefineOptions {
   // edge line (ContourSample::deviation_line: rounding, deburring), estimated with the pose as
   // one nuisance rounding radius per line; 0: the CAD edges are taken as exact.
   double edge_deviation_mm = 0.5;
-  EdgeOptions edges;                // edge extraction of the images
+  EdgeOptions edges;  // edge extraction of the images
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };

@@ -144,7 +144,12 @@ TEST(RefinePoseStereo, BeatsMonoInDepth) {
   for (int variant = 0; variant < 3; ++variant) {
     const Pose start = Perturbed(scene.left_from_object, 1.0, 1.0, variant);
     const RefinedPose mono = RefinePose(projector, scene.left_camera, left, start);
-    const RefinedPose stereo = RefinePoseStereo(projector, scene.rig, left, right, start);
+    // The CAD model itself is drawn: its edges are exact, so no edge deviations are estimated
+    // (they cost about 0.03 mm of depth here; the real part needs them, see below).
+    RefineOptions exact;
+    exact.edge_deviation_mm = 0.0;
+    const RefinedPose stereo =
+        RefinePoseStereo(projector, scene.rig, left, right, start, std::nullopt, exact);
     const PoseError em = ErrorOf(mono.camera_from_object, scene.left_from_object);
     const PoseError es = ErrorOf(stereo.camera_from_object, scene.left_from_object);
     const PredictedSigma sm = Predicted(mono);
@@ -278,13 +283,19 @@ TEST(RefinePose, DISABLED_DiagnoseRealPartResiduals) {
     for (int v = 0; v < 2; ++v) {
       const EdgeImage edges(v == 0 ? scene.left : scene.right);
       const CameraModel& cam = v == 0 ? scene.left_camera : scene.right_camera;
-      const Pose pose = v == 0 ? scene.left_from_object
-                               : scene.rig.right_from_left() * scene.left_from_object;
+      const Pose pose =
+          v == 0 ? scene.left_from_object : scene.rig.right_from_left() * scene.left_from_object;
       const auto samples = projector.Samples(cam, pose, 2.0);
       Eigen::Vector2d centre = Eigen::Vector2d::Zero();
       for (const auto& s : samples) centre += s.pixel;
       centre /= double(samples.size());
-      struct Acc { double sum = 0; int n = 0; int total = 0; Eigen::Vector3d mid = Eigen::Vector3d::Zero(); int kind = 0; };
+      struct Acc {
+        double sum = 0;
+        int n = 0;
+        int total = 0;
+        Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+        int kind = 0;
+      };
       std::map<int, Acc> per;
       for (const auto& s : samples) {
         Acc& a = per[s.edge];
@@ -329,13 +340,15 @@ TEST(RefinePoseStereo, DISABLED_MeasureRealPart) {
     RefineOptions options;
     options.edge_deviation_mm = sigma;
     for (int variant = -1; variant < 3; ++variant) {
-      const Pose start =
-          variant < 0 ? scene.left_from_object : Perturbed(scene.left_from_object, 1.0, 1.0, variant);
-      const RefinedPose r = RefinePoseStereo(projector, scene.rig, left, right, start,
-                                             std::nullopt, options);
+      const Pose start = variant < 0 ? scene.left_from_object
+                                     : Perturbed(scene.left_from_object, 1.0, 1.0, variant);
+      const RefinedPose r =
+          RefinePoseStereo(projector, scene.rig, left, right, start, std::nullopt, options);
       const PoseError e = ErrorOf(r.camera_from_object, scene.left_from_object);
-      std::printf("[ measured ] sigma %.1f start %d: %.4f mm %.4f deg depth %.4f, conv %d, res %.3f px, deviations",
-                  sigma, variant, e.translation_mm, e.rotation_deg, e.depth_mm, r.converged, r.residual_px);
+      std::printf(
+          "[ measured ] sigma %.1f start %d: %.4f mm %.4f deg depth %.4f, conv %d, res %.3f px, "
+          "deviations",
+          sigma, variant, e.translation_mm, e.rotation_deg, e.depth_mm, r.converged, r.residual_px);
       for (const auto& [g, d] : r.edge_deviations) std::printf(" %d:%.3f", g, d * 1e3);
       std::printf("\n");
     }

@@ -154,10 +154,10 @@ TEST(StereoDetection, MethodsAgainstGroundTruthAndTheirFlags) {
   EXPECT_LT(errors[StereoMethod::kSbm].translation_mm, 5.0);
 }
 
-// The target: the joint refinement at least as good as ECT. Disabled: RefinePoseStereo
-// (branch refine, first version) converges 1.41 mm / 0.90° from the truth on the real part even
-// when started at the true pose (0.27 mm / 0.12° on the CAD part drawn), so from the ECT pose the
-// joint ends 1.23 mm / 1.24° off while ECT is 0.057 mm off. Enable when the refinement is fixed.
+// The target: the joint refinement at least as good as ECT. Disabled: with the edge
+// lines' roundings estimated (RefineOptions::edge_deviation_mm) the joint ends 0.36 mm / 0.22°
+// off here (was 1.35 mm / 1.47°), while ECT is 0.18 mm off; the rest is mostly depth from
+// silhouettes against the part's cast shadow (see docs/detection.md). Enable when that is fixed.
 TEST(StereoDetection, DISABLED_JointRefinementBeatsEct) {
   const Fixture& f = Shared();
   StereoDetectionOptions options;
