@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 
 #include "engine/core/errors.h"
 #include "engine/detection/refinement_test_scene.h"
@@ -142,7 +144,12 @@ TEST(RefinePoseStereo, BeatsMonoInDepth) {
   for (int variant = 0; variant < 3; ++variant) {
     const Pose start = Perturbed(scene.left_from_object, 1.0, 1.0, variant);
     const RefinedPose mono = RefinePose(projector, scene.left_camera, left, start);
-    const RefinedPose stereo = RefinePoseStereo(projector, scene.rig, left, right, start);
+    // The CAD model itself is drawn: its edges are exact, so no edge deviations are estimated
+    // (they cost about 0.03 mm of depth here; the real part needs them, see below).
+    RefineOptions exact;
+    exact.edge_deviation_mm = 0.0;
+    const RefinedPose stereo =
+        RefinePoseStereo(projector, scene.rig, left, right, start, std::nullopt, exact);
     const PoseError em = ErrorOf(mono.camera_from_object, scene.left_from_object);
     const PoseError es = ErrorOf(stereo.camera_from_object, scene.left_from_object);
     const PredictedSigma sm = Predicted(mono);
@@ -227,16 +234,16 @@ TEST(RefinePoseStereo, HoleRimTermKeepsThePose) {
   EXPECT_LT(Difference(gated.camera_from_object, without.camera_from_object).translation_m, 1e-6);
 }
 
-// Open: the "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
+// The "real part" (rounded top edges r = 0.8 mm, outline +0.05 mm) rendered with shadows,
 // defocus and noise, the algorithm given the CAD model. The pose should stay within the model
-// mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°); measured at 1280 x 1024 from a 1 mm / 1° start:
-// mono 2.3 mm 0.72°, stereo 1.4 mm 1.0° (without shadows and blur: stereo 1.35 mm 1.5°). Cause:
-// the rounding darkens the top face's rim, so every image edge of the outline lies 0.6-0.7 px
-// (about 0.2 mm) inside the sharp CAD contour (mean over the top silhouette at the true pose,
-// both cameras); a uniformly smaller outline reads as a 0.4 % larger distance. It needs either
-// a contour model of the rounding or a method that does not rest on the outline's scale
-// (SBM-ECT's hole centre). Kept disabled rather than loosened.
-TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
+// mismatch (0.8 mm, 0.8 mm / 50 mm ~ 0.9°). The rounding darkens the top face's rim, so the
+// outline's image edges lie 0.3-1.0 px inside the sharp CAD contour, by an amount that depends
+// on the edge's side (the light) but is about the same in both cameras (DiagnoseRealPart-
+// Residuals). Mono cannot tell that from depth (2.3 mm 0.7° here); stereo estimates one rounding
+// per straight edge line with the pose (RefineOptions::edge_deviation_mm; without it 1.37 mm
+// 1.02°, with it 0.54 mm 0.13° at 1280 x 1024, the rest mostly depth: cast shadows, see
+// TestSceneOptions::shadows).
+TEST(RefinePose, RealPartStaysWithinItsDeviationFromTheCad) {
   TestSceneOptions o = ExactScene();
   o.draw_cad = false;
   o.shadows = true;
@@ -261,6 +268,91 @@ TEST(RefinePose, DISABLED_RealPartStaysWithinItsDeviationFromTheCad) {
   EXPECT_LT(es.rotation_deg, 0.9);
   EXPECT_LT(em.translation_mm, 0.8 * 3.0);  // mono: depth is weakly observed
   EXPECT_LT(em.rotation_deg, 0.9);
+}
+
+// Diagnosis (run with --gtest_also_run_disabled_tests): signed edge residuals at the true pose
+// of the real part, per mesh edge, positive = the image edge lies outside the projected CAD
+// contour (away from the part's projected centre).
+TEST(RefinePose, DISABLED_DiagnoseRealPartResiduals) {
+  for (int real = 0; real < 2; ++real) {
+    TestSceneOptions o = ExactScene();
+    o.draw_cad = real == 0;
+    o.shadows = std::getenv("DIAG_SHADOWS") != nullptr;
+    const TestScene scene = MakeTestScene(o);
+    const ContourProjector projector(DemoCad());
+    for (int v = 0; v < 2; ++v) {
+      const EdgeImage edges(v == 0 ? scene.left : scene.right);
+      const CameraModel& cam = v == 0 ? scene.left_camera : scene.right_camera;
+      const Pose pose =
+          v == 0 ? scene.left_from_object : scene.rig.right_from_left() * scene.left_from_object;
+      const auto samples = projector.Samples(cam, pose, 2.0);
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      for (const auto& s : samples) centre += s.pixel;
+      centre /= double(samples.size());
+      struct Acc {
+        double sum = 0;
+        int n = 0;
+        int total = 0;
+        Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+        int kind = 0;
+      };
+      std::map<int, Acc> per;
+      for (const auto& s : samples) {
+        Acc& a = per[s.edge];
+        a.total++;
+        a.mid += s.point_object_m;
+        a.kind = s.kind == ContourKind::kSilhouette;
+        const auto e = edges.SearchAlong(s.pixel, s.normal, 3.0, 30.0 * M_PI / 180.0);
+        if (!e) continue;
+        Eigen::Vector2d out = s.normal;
+        if (out.dot(s.pixel - centre) < 0) out = -out;
+        a.sum += out.dot(e->pixel - s.pixel);
+        a.n++;
+      }
+      std::printf("=== %s, %s camera\n", real ? "REAL" : "CAD", v ? "right" : "left");
+      for (auto& [edge, a] : per) {
+        if (a.total < 4) continue;
+        const Eigen::Vector3d m = 1e3 * a.mid / a.total;
+        std::printf("edge %5d %s mid (%7.2f %7.2f %7.2f) mm  n %3d/%3d  mean %+.3f px\n", edge,
+                    a.kind ? "sil" : "fea", m.x(), m.y(), m.z(), a.n, a.total,
+                    a.n ? a.sum / a.n : 0.0);
+      }
+    }
+  }
+}
+
+// Measurement (run with --gtest_also_run_disabled_tests): the stereo refinement on the real part
+// started at the true pose and perturbed, with and without the edge-group deviations.
+TEST(RefinePoseStereo, DISABLED_MeasureRealPart) {
+  TestSceneOptions o = ExactScene();
+  o.draw_cad = std::getenv("MEASURE_CAD") != nullptr;
+  o.shadows = std::getenv("MEASURE_NO_SHADOWS") == nullptr;
+  o.defocus = std::getenv("MEASURE_NO_DEFOCUS") == nullptr;
+  if (std::getenv("MEASURE_FULL")) {
+    o.width_px = 2560;
+    o.height_px = 2048;
+  }
+  const TestScene scene = MakeTestScene(o);
+  const ContourProjector projector(DemoCad());
+  const EdgeImage left(scene.left);
+  const EdgeImage right(scene.right);
+  for (double sigma : {0.0, 0.5}) {
+    RefineOptions options;
+    options.edge_deviation_mm = sigma;
+    for (int variant = -1; variant < 3; ++variant) {
+      const Pose start = variant < 0 ? scene.left_from_object
+                                     : Perturbed(scene.left_from_object, 1.0, 1.0, variant);
+      const RefinedPose r =
+          RefinePoseStereo(projector, scene.rig, left, right, start, std::nullopt, options);
+      const PoseError e = ErrorOf(r.camera_from_object, scene.left_from_object);
+      std::printf(
+          "[ measured ] sigma %.1f start %d: %.4f mm %.4f deg depth %.4f, conv %d, res %.3f px, "
+          "deviations",
+          sigma, variant, e.translation_mm, e.rotation_deg, e.depth_mm, r.converged, r.residual_px);
+      for (const auto& [g, d] : r.edge_deviations) std::printf(" %d:%.3f", g, d * 1e3);
+      std::printf("\n");
+    }
+  }
 }
 
 TEST(RefinePose, FarOffPoseOrEmptyImageIsNotConverged) {
