@@ -3,7 +3,7 @@
 # the simulator's truth, so they live here and not in the engine; waymark-cli links them for
 # `waymark-cli experiment NAME`.
 add_library(waymark_experiments STATIC sim_cell.cc handeye_experiment.cc stereo_accuracy_experiment.cc
-            rendered_calibration.cc)
+            rendered_calibration.cc pose_spread.cc)
 target_include_directories(waymark_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(waymark_experiments PUBLIC waymark::workflows waymark::sim
                       PRIVATE nlohmann_json::nlohmann_json)

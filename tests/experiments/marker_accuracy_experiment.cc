@@ -199,19 +199,6 @@ struct TruthAccumulator {
   }
 };
 
-Spread6 SpreadOf(const std::vector<Vector6d>& samples) {
-  Spread6 s;
-  if (samples.size() < 2) return s;
-  for (int c = 0; c < 6; ++c) {
-    std::vector<double> v;
-    for (const auto& x : samples) v.push_back(x[c]);
-    const SampleStats d = Describe(v);
-    s.range[static_cast<std::size_t>(c)] = d.range;
-    s.tol[static_cast<std::size_t>(c)] = ThesisTol(d.std_dev);
-  }
-  return s;
-}
-
 // Everything measured at one height with one method, before the statistics.
 struct HeightData {
   std::vector<PlatePoses> static_poses;  // per grab

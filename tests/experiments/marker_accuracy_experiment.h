@@ -34,6 +34,7 @@
 #include "tests/experiments/handeye_experiment.h"
 #include "tests/experiments/marker_kits.h"
 #include "tests/experiments/marker_plate.h"
+#include "tests/experiments/pose_spread.h"
 #include "tests/experiments/rendered_calibration.h"
 
 namespace waymark::experiments {
@@ -65,12 +66,6 @@ struct MarkerAccuracyOptions {
   RenderedCalibrationOptions calibration;  // how the estimated rig is calibrated
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
-};
-
-// range and tol (Eq. 48 spread at Cm = 1.67, statistics.h) of X, Y, Z [mm], α, β, γ [deg].
-struct Spread6 {
-  std::array<double, 6> range{};
-  std::array<double, 6> tol{};
 };
 
 struct GroundTruthErrors {

@@ -301,19 +301,6 @@ Vector6d Components(const Pose& pose, const Vector6d* reference) {
   return v;
 }
 
-PoseSpread SpreadOf(const std::vector<Vector6d>& samples) {
-  PoseSpread s;
-  if (samples.size() < 2) return s;
-  for (int c = 0; c < 6; ++c) {
-    std::vector<double> v;
-    for (const auto& x : samples) v.push_back(x[c]);
-    const SampleStats d = Describe(v);
-    s.range[static_cast<std::size_t>(c)] = d.range;
-    s.tol[static_cast<std::size_t>(c)] = ThesisTol(d.std_dev);
-  }
-  return s;
-}
-
 TruthSummary Summarise(const std::vector<const Record*>& records, double outlier_mm) {
   TruthSummary s;
   std::vector<double> mm, deg, seconds;
@@ -396,7 +383,7 @@ MethodRow Evaluate(const RowData& data, const ObjectAccuracyOptions& options,
     }
     row.per_position.push_back(SpreadOf(samples));
   }
-  for (const PoseSpread& s : row.per_position) {
+  for (const Spread6& s : row.per_position) {
     for (std::size_t c = 0; c < 6; ++c) {
       row.repeatability.range[c] = std::max(row.repeatability.range[c], s.range[c]);
       row.repeatability.tol[c] = std::max(row.repeatability.tol[c], s.tol[c]);

@@ -50,6 +50,7 @@
 #include "engine/sim/scenario.h"
 #include "engine/sim/scene.h"
 #include "tests/experiments/handeye_experiment.h"  // ExperimentReport
+#include "tests/experiments/pose_spread.h"
 #include "tests/experiments/rendered_calibration.h"
 
 namespace waymark::experiments {
@@ -163,12 +164,6 @@ struct ObjectAccuracyOptions {
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
-// range and tol (Eq. 48 spread at Cm = 1.67) of X, Y, Z [mm], α, β, γ [deg].
-struct PoseSpread {
-  std::array<double, 6> range{};
-  std::array<double, 6> tol{};
-};
-
 // True errors and outlier flags of a set of detections.
 struct TruthSummary {
   int attempts = 0;    // images searched
@@ -196,8 +191,8 @@ struct MethodRow {
   detection::StereoMethod method = detection::StereoMethod::kEct;
   bool true_rig = false;  // the reference row
   // Plate (static).
-  PoseSpread repeatability;  // worst of P0..P3 per component
-  std::vector<PoseSpread> per_position;
+  Spread6 repeatability;  // worst of P0..P3 per component
+  std::vector<Spread6> per_position;
   TruthSummary static_truth;
   std::vector<DistanceEval> distances;
   double distance_tol_mm = 0.0;  // ± (pooled std about the pair means, ThesisTol)

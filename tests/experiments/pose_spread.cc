@@ -1,0 +1,22 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tests/experiments/pose_spread.h"
+
+#include "engine/geometry/statistics.h"
+
+namespace waymark::experiments {
+
+Spread6 SpreadOf(const std::vector<Vector6d>& samples) {
+  Spread6 s;
+  if (samples.size() < 2) return s;
+  for (int c = 0; c < 6; ++c) {
+    std::vector<double> v;
+    v.reserve(samples.size());
+    for (const auto& x : samples) v.push_back(x[c]);
+    const SampleStats d = Describe(v);
+    s.range[static_cast<std::size_t>(c)] = d.range;
+    s.tol[static_cast<std::size_t>(c)] = ThesisTol(d.std_dev);
+  }
+  return s;
+}
+
+}  // namespace waymark::experiments
