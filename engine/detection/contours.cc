@@ -329,40 +329,27 @@ std::vector<ContourPolyline> ContourProjector::Project(const CameraModel& camera
     used[i] = true;
     const ContourKind kind = runs[i].kind;
     std::deque<Eigen::Vector2d> chain(runs[i].points.begin(), runs[i].points.end());
-    // Forward from the run's end.
-    int run = static_cast<int>(i);
-    int vertex = runs[i].end_vertex;
-    while (true) {
-      const auto [next, at_end] = next_run(vertex, run, kind);
-      if (next < 0) break;
-      used[next] = true;
-      const auto& pts = runs[next].points;
-      if (at_end) {
-        chain.insert(chain.end(), pts.rbegin(), pts.rend());
-        vertex = runs[next].start_vertex;
-      } else {
-        chain.insert(chain.end(), pts.begin(), pts.end());
-        vertex = runs[next].end_vertex;
+    // Grows the chain at its back (from the run's end) or its front (from its start) through the
+    // runs that meet at shared vertices; a run entered at its end is walked in reverse.
+    const auto extend = [&](int vertex, bool at_back) {
+      int run = static_cast<int>(i);
+      while (true) {
+        const auto [next, at_end] = next_run(vertex, run, kind);
+        if (next < 0) return;
+        used[next] = true;
+        const auto& pts = runs[next].points;
+        const auto where = at_back ? chain.end() : chain.begin();
+        if (at_end == at_back) {
+          chain.insert(where, pts.rbegin(), pts.rend());
+        } else {
+          chain.insert(where, pts.begin(), pts.end());
+        }
+        vertex = at_end ? runs[next].start_vertex : runs[next].end_vertex;
+        run = next;
       }
-      run = next;
-    }
-    // Backward from the run's start.
-    run = static_cast<int>(i);
-    vertex = runs[i].start_vertex;
-    while (true) {
-      const auto [next, at_end] = next_run(vertex, run, kind);
-      if (next < 0) break;
-      used[next] = true;
-      const auto& pts = runs[next].points;
-      if (at_end) {
-        chain.insert(chain.begin(), pts.begin(), pts.end());
-        vertex = runs[next].start_vertex;
-      } else {
-        chain.insert(chain.begin(), pts.rbegin(), pts.rend());
-        vertex = runs[next].end_vertex;
-      }
-      run = next;
-    }
+    };
+    extend(runs[i].end_vertex, true);
+    extend(runs[i].start_vertex, false);
     ContourPolyline polyline;
     polyline.kind = kind;
     polyline.points_px.assign(chain.begin(), chain.end());

@@ -109,20 +109,6 @@ const std::vector<ThesisHeight>& ThesisHeights() {
 }
 
 // --- helpers ------------------------------------------------------------------------------
-double WrapNear(double value_deg, double reference_deg) {
-  return reference_deg + std::remainder(value_deg - reference_deg, 360.0);
-}
-
-// [X, Y, Z mm, α, β, γ deg] with the angles unwrapped next to `reference` (α is near ±180° for
-// a camera looking down, where the signed representation jumps).
-Vector6d Components(const Pose& pose, const Vector6d* reference) {
-  Vector6d v = pose.ToXyzMmEulerDeg();
-  if (reference != nullptr) {
-    for (int i = 3; i < 6; ++i) v[i] = WrapNear(v[i], (*reference)[i]);
-  }
-  return v;
-}
-
 const char* MethodName(FrameMethod method) {
   return method == FrameMethod::kRigidFit ? "rigid-fit" : "thesis-frame";
 }
@@ -222,7 +208,7 @@ HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
       ++r.expected_static;
       if (!grab[k]) continue;
       ++r.detected_static;
-      samples.push_back(Components(*grab[k], samples.empty() ? nullptr : &samples.front()));
+      samples.push_back(PoseComponents(*grab[k], samples.empty() ? nullptr : &samples.front()));
       static_truth.Add(data.static_truth[k], *grab[k]);
     }
     r.repeatability_per_marker.push_back(SpreadOf(samples));
@@ -250,7 +236,7 @@ HeightResult Evaluate(const HeightData& data, const MarkerPlate& plate,
       ++r.expected_placement_markers;
       if (!poses[k]) continue;
       ++r.detected_placement_markers;
-      const Vector6d v = Components(*poses[k], reference);
+      const Vector6d v = PoseComponents(*poses[k], reference);
       if (reference == nullptr) {
         first = v;
         reference = &first;

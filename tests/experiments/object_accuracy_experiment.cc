@@ -289,18 +289,6 @@ struct Record {
   double seconds = 0.0;
 };
 
-double WrapNear(double value_deg, double reference_deg) {
-  return reference_deg + std::remainder(value_deg - reference_deg, 360.0);
-}
-
-Vector6d Components(const Pose& pose, const Vector6d* reference) {
-  Vector6d v = pose.ToXyzMmEulerDeg();
-  if (reference != nullptr) {
-    for (int i = 3; i < 6; ++i) v[i] = WrapNear(v[i], (*reference)[i]);
-  }
-  return v;
-}
-
 TruthSummary Summarise(const std::vector<const Record*>& records, double outlier_mm) {
   TruthSummary s;
   std::vector<double> mm, deg, seconds;
@@ -379,7 +367,7 @@ MethodRow Evaluate(const RowData& data, const ObjectAccuracyOptions& options,
       all_static.push_back(&r);
       if (!r.detection) continue;
       samples.push_back(
-          Components(r.detection->camera_from_object, samples.empty() ? nullptr : &samples[0]));
+          PoseComponents(r.detection->camera_from_object, samples.empty() ? nullptr : &samples[0]));
     }
     row.per_position.push_back(SpreadOf(samples));
   }
@@ -447,7 +435,7 @@ MethodRow Evaluate(const RowData& data, const ObjectAccuracyOptions& options,
   for (const Record& r : data.placements) {
     placed.push_back(&r);
     if (!r.detection) continue;
-    const Vector6d v = Components(r.detection->camera_from_object, reference);
+    const Vector6d v = PoseComponents(r.detection->camera_from_object, reference);
     if (reference == nullptr) {
       first = v;
       reference = &first;
@@ -838,8 +826,8 @@ ObjectAccuracyResult RunObjectAccuracy(const ObjectAccuracyOptions& options,
         for (const Record& r : per_method[m]) {
           pointers.push_back(&r);
           if (!r.detection) continue;
-          samples.push_back(
-              Components(r.detection->camera_from_object, samples.empty() ? nullptr : &samples[0]));
+          samples.push_back(PoseComponents(r.detection->camera_from_object,
+                                           samples.empty() ? nullptr : &samples[0]));
         }
         row.detections = static_cast<int>(samples.size());
         row.truth = Summarise(pointers, options.outlier_mm);

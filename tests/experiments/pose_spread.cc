@@ -1,9 +1,20 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tests/experiments/pose_spread.h"
 
+#include <cmath>
+
 #include "engine/geometry/statistics.h"
 
 namespace waymark::experiments {
+
+Vector6d PoseComponents(const Pose& pose, const Vector6d* reference) {
+  Vector6d v = pose.ToXyzMmEulerDeg();
+  if (reference == nullptr) return v;
+  for (int i = 3; i < 6; ++i) {
+    v[i] = (*reference)[i] + std::remainder(v[i] - (*reference)[i], 360.0);  // nearest turn
+  }
+  return v;
+}
 
 Spread6 SpreadOf(const std::vector<Vector6d>& samples) {
   Spread6 s;

@@ -16,6 +16,10 @@ struct Spread6 {
   std::array<double, 6> tol{};
 };
 
+// [X, Y, Z mm, α, β, γ deg] of a pose with the angles unwrapped next to `reference` when given
+// (α is near ±180° for a camera looking down, where the signed representation jumps).
+Vector6d PoseComponents(const Pose& pose, const Vector6d* reference = nullptr);
+
 // Range and tol of each component of the samples (ToXyzMmEulerDeg vectors, angles already
 // unwrapped near one another); zeros for fewer than two samples.
 Spread6 SpreadOf(const std::vector<Vector6d>& samples);
