@@ -9,8 +9,11 @@ function(waymark_set_warnings target)
   # -Wnull-dereference is left out: GCC 12 reports false positives inside libstdc++ streams.
   # GCC 12 at -O3 (release preset) reports -Wrestrict inside libstdc++ for `"text" + std::string`
   # (GCC bug 105329, a false positive fixed in GCC 13); it is kept as a warning there, not an error.
+  # Likewise -Wmaybe-uninitialized at -O3 on the std::string members of a value-initialised
+  # temporary aggregate (engine/sim/scenario.cc's PatternPlacement{} default): a warning only.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-error=restrict>)
+    target_compile_options(${target} PRIVATE
+      $<$<COMPILE_LANGUAGE:CXX>:-Wno-error=restrict -Wno-error=maybe-uninitialized>)
   endif()
 endfunction()
 
