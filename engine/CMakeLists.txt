@@ -13,5 +13,6 @@ add_subdirectory(markers)
 add_subdirectory(detection)
 add_subdirectory(mapping)
 add_subdirectory(sim)
+add_subdirectory(servoing)
 add_subdirectory(workflows)
 

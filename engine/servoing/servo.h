@@ -11,8 +11,15 @@
 // Every command goes through the Robot interface the caller hands in: a robot::SafeRobot
 // (workspace box, maximum step), and this loop adds its own checks — a bounded number of
 // iterations, a minimum number of consistent markers, and a wild-detection guard (a sighting
-// that jumps from the previous ones by more than its expected spread is never commanded).
-// A failed check stops the robot and ends with a status, never a guess.
+// that jumps from the prediction by more than max_jump is never commanded: the object is static,
+// so its pose in the base frame only drifts by the robot's error along the path; the prediction
+// is the last accepted sighting, the previous support point's pose, or — before an initial move
+// without one — a second sighting from the same standstill). A failed check stops the robot and
+// ends with a status, never a guess. An EnvironmentError from the robot (link lost) is rethrown
+// after a best-effort Stop(); one from the observer ends with kCameraLost.
+// The robot's own error: with an identified model (ServoSetup::kinematics), the flange pose in
+// Eq. 88 is that model's forward kinematics of the reported joints, and every target is sent
+// through CommandFor (the nominal pose of the joints that put the true flange there).
 //
 // Frames: base (RCS), flange (FCS), tool (TCS), camera = left camera (CCS), object (OCS).
 // base_from_object = base_from_flange * flange_from_camera * camera_from_object (Eq. 88).
@@ -66,39 +73,41 @@ struct ServoSetup {
 };
 
 struct PbvsOptions {
-  double pot_mm = 0.15;             // pose offset threshold, translation (Table 37)
-  double pot_deg = 0.17;            // pose offset threshold, rotation (Table 37)
-  int max_iterations = 10;          // corrections after the initial move
-  double settle_s = 0.5;            // wait after each move before looking (thesis 5.9)
-  int min_markers = 2;              // fewer consistent markers: stop
-  double max_jump_mm = 3.0;         // a sighting further from the prediction: wild, not commanded
-  double max_jump_deg = 1.0;        // same, rotation
-  bool position_only = false;       // correct position only (support points, Figure 67 d)
+  double pot_mm = 0.15;           // pose offset threshold, translation (Table 37)
+  double pot_deg = 0.17;          // pose offset threshold, rotation (Table 37)
+  int max_iterations = 10;        // corrections after the initial move
+  double settle_s = 0.5;          // wait after each move before looking (thesis 5.9)
+  int min_markers = 2;            // fewer consistent markers: stop
+  double max_jump_mm = 3.0;       // a sighting further from the prediction: wild, not commanded
+  double max_jump_deg = 1.0;      // same, rotation
+  bool position_only = false;     // correct position only (support points, Figure 67 d)
+  double max_segment_mm = 100.0;  // long moves (initial, final) are split into straight
+  double max_segment_deg = 15.0;  // segments no larger than this (SafeRobot's max step)
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 enum class ServoStatus {
-  kReached,          // remaining offset below the POT
-  kMaxIterations,    // not below the POT after max_iterations corrections (robot stopped)
-  kNotLocated,       // too few consistent markers (robot stopped)
-  kWildDetection,    // a sighting jumped: not commanded (robot stopped)
-  kRobotRefused,     // the robot (SafeRobot) refused a command (robot stopped)
-  kCancelled,        // robot stopped
-  kCameraLost,       // the observer threw EnvironmentError (robot stopped)
+  kReached,        // remaining offset below the POT
+  kMaxIterations,  // not below the POT after max_iterations corrections (robot stopped)
+  kNotLocated,     // too few consistent markers (robot stopped)
+  kWildDetection,  // a sighting jumped: not commanded (robot stopped)
+  kRobotRefused,   // the robot (SafeRobot) refused a command (robot stopped)
+  kCancelled,      // robot stopped
+  kCameraLost,     // the observer threw EnvironmentError (robot stopped)
 };
 std::string ToString(ServoStatus status);
 
 // One control cycle: what was seen and what was commanded.
 struct ServoIteration {
-  int index = 0;                     // 0 = the initial move
+  int index = 0;  // 0 = the initial move
   ObjectSighting sighting;
-  Pose base_from_object;             // Eq. 88 with the reported flange pose
-  Pose remaining;                    // Eq. 91: t2_from_object
+  Pose base_from_object;  // Eq. 88 with the flange pose of ServoSetup::kinematics
+  Pose remaining;         // Eq. 91: t2_from_object
   double remaining_mm = 0.0, remaining_deg = 0.0;
-  std::optional<Pose> commanded;     // base_from_flange sent (nullopt: none)
+  std::optional<Pose> commanded;  // base_from_flange sent (nullopt: none)
   robot::MoveStatus move = robot::MoveStatus::kDone;
-  double motion_s = 0.0;             // robot motion time
+  double motion_s = 0.0;  // robot motion time
 };
 
 struct ServoResult {
@@ -115,22 +124,29 @@ ServoResult ServoToOffset(robot::Robot& robot, ObjectObserver& observer, const S
                           double offset_m, bool initial_move, const PbvsOptions& options,
                           const CancellationToken& cancel = {},
                           ProgressSink& progress = NullProgress::Instance());
+// The same with a prediction of base_from_object for the wild-detection guard of the first
+// sighting (the approach passes the previous support point's pose).
+ServoResult ServoToOffset(robot::Robot& robot, ObjectObserver& observer, const ServoSetup& setup,
+                          double offset_m, bool initial_move, const PbvsOptions& options,
+                          const std::optional<Pose>& expected_base_from_object,
+                          const CancellationToken& cancel = {},
+                          ProgressSink& progress = NullProgress::Instance());
 
 struct ApproachOptions {
-  int support_points = 15;        // N (thesis 5.8: 7, 15, 30)
+  int support_points = 15;         // N (thesis 5.8: 7, 15, 30)
   double start_offset_mm = 350.0;  // first support point along the tool z axis
   double end_offset_mm = 200.0;    // last support point
   PbvsOptions pbvs;                // per support point (position_only is forced on)
   ExtrapolationOptions extrapolation;
-  bool final_move = true;          // move to offset 0 (else stop at the extrapolated offset pose)
-  double final_offset_mm = 0.0;    // where the final move ends (0: the grasp pose)
+  bool final_move = true;        // move to offset 0 (else stop at the extrapolated offset pose)
+  double final_offset_mm = 0.0;  // where the final move ends (0: the grasp pose)
 
   std::vector<std::string> Validate() const;
 };
 
 enum class ApproachStatus {
-  kDone,            // final move made (or the extrapolated pose computed, final_move = false)
-  kServoFailed,     // a support point's PBVS failed (its status in `servo_status`)
+  kDone,         // final move made (or the extrapolated pose computed, final_move = false)
+  kServoFailed,  // a support point's PBVS failed (its status in `servo_status`)
   kExtrapolationFailed,
   kRobotRefused,
   kCancelled,
@@ -141,13 +157,13 @@ std::string ToString(ApproachStatus status);
 struct SupportPoint {
   int index = 0;
   double offset_m = 0.0;
-  ServoResult servo;             // the PBVS at this support point
-  Pose base_from_object;         // Eq. 88 at the end of the PBVS (the extrapolation sample)
+  ServoResult servo;      // the PBVS at this support point
+  Pose base_from_object;  // Eq. 88 at the end of the PBVS (the extrapolation sample)
   Matrix6d covariance = Matrix6d::Zero();
   int markers_used = 0;
-  Pose base_from_flange;         // reported pose at the end of the PBVS
-  double detection_s = 0.0;      // compute time of its sightings
-  double motion_s = 0.0;         // robot motion time
+  Pose base_from_flange;     // reported pose at the end of the PBVS
+  double detection_s = 0.0;  // compute time of its sightings
+  double motion_s = 0.0;     // robot motion time
 };
 
 struct ApproachResult {
@@ -155,15 +171,16 @@ struct ApproachResult {
   std::optional<ServoStatus> servo_status;  // kServoFailed: why
   std::string message;
   std::vector<SupportPoint> support_points;
-  ExtrapolationResult extrapolation;     // base_from_object at offset 0
-  std::optional<Pose> final_command;     // base_from_flange of the final move
+  ExtrapolationResult extrapolation;  // base_from_object at offset 0
+  std::optional<Pose> final_command;  // base_from_flange of the final move
   double motion_s = 0.0, compute_s = 0.0;
 };
 
 // The whole approach (support points, extrapolation, final move). `correction` is the learned
 // per-workstation correction (extrapolation.h), nullptr for none.
 ApproachResult Approach(robot::Robot& robot, ObjectObserver& observer, const ServoSetup& setup,
-                        const ApproachOptions& options, const LearnedCorrection* correction = nullptr,
+                        const ApproachOptions& options,
+                        const LearnedCorrection* correction = nullptr,
                         const CancellationToken& cancel = {},
                         ProgressSink& progress = NullProgress::Instance());
 
