@@ -123,14 +123,16 @@ struct CoordinateFit {
   Eigen::VectorXd coefficients;
   std::vector<double> weights;  // final absolute weights (1 / variance, times the outlier factor)
   std::vector<bool> outlier;
-  double rms = 0.0;       // unweighted RMS residual of the inliers
-  double cv_score = 0.0;  // leave-one-out: weighted mean squared prediction error
-  double cv_se = 0.0;     // its standard error
+  double rms = 0.0;        // unweighted RMS residual of the inliers
+  double cv_score = 0.0;   // leave-one-out: weighted mean squared prediction error
+  double cv_se = 0.0;      // its standard error
+  double at_target = 0.0;  // prediction at the target offset (u_target)
 };
 
 CoordinateFit RobustFit(const std::vector<double>& u, const std::vector<double>& y,
                         const std::vector<double>& detection_variance,
-                        const std::vector<double>& markers, int order, double c) {
+                        const std::vector<double>& markers, int order, double c,
+                        double u_target = 0.0) {
   const std::size_t n = u.size();
   const bool has_variance = std::any_of(detection_variance.begin(), detection_variance.end(),
                                         [](double v) { return v > 0; });
@@ -193,6 +195,7 @@ CoordinateFit RobustFit(const std::vector<double>& u, const std::vector<double>&
     ++inliers;
   }
   fit.rms = inliers > 0 ? std::sqrt(sum_sq / inliers) : 0.0;
+  fit.at_target = Basis(u_target, order).dot(fit.coefficients);
   // Leave-one-out with the converged weights (outliers keep their small weight, so they
   // neither drive the fits nor the score).
   std::vector<double> contribution;
@@ -223,51 +226,107 @@ CoordinateFit RobustFit(const std::vector<double>& u, const std::vector<double>&
   return fit;
 }
 
-// Orders 0..max (as far as the samples allow), the simplest one within one standard error of
-// the best leave-one-out score (the "one-standard-error rule": an extrapolation far outside the
-// data punishes a needless order much more than the interpolating score shows).
+// Variance factor of a weighted polynomial fit's prediction at u: b(u)^T (X^T W X)^-1 b(u).
+double PredictionFactor(const std::vector<double>& u, const std::vector<double>& w, int order,
+                        double at) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(order + 1, order + 1);
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Eigen::VectorXd b = Basis(u[i], order);
+    a += w[i] * b * b.transpose();
+  }
+  const Eigen::VectorXd b = Basis(at, order);
+  return b.dot(a.ldlt().solve(b));
+}
+
+// Variance factor of the highest coefficient of a weighted polynomial fit: [(X^T W X)^-1]_pp.
+double CoefficientVariance(const std::vector<double>& u, const std::vector<double>& w, int order) {
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(order + 1, order + 1);
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Eigen::VectorXd b = Basis(u[i], order);
+    a += w[i] * b * b.transpose();
+  }
+  return a.inverse()(order, order);
+}
+
+// Whether the higher-order fit's prediction at the target differs from the lower one's beyond
+// three standard deviations of that difference. For nested least squares with the same weights
+// Var(D) = s^2 (h_high - h_low), h the prediction factors at the target and s^2 the higher fit's
+// weighted residual variance. The target lies far outside the data (offset 0 against support
+// points at 200–350 mm), where each extra order multiplies the noise many times, so only a
+// clear curvature earns it.
+bool DiffersAtTarget(const std::vector<double>& u, const std::vector<double>& y, double u_target,
+                     const CoordinateFit& lower, const CoordinateFit& higher) {
+  const std::vector<double>& w = higher.weights;
+  double chi2 = 0.0, used = 0.0;
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const double r = y[i] - Basis(u[i], higher.order).dot(higher.coefficients);
+    chi2 += w[i] * r * r;
+    used += higher.outlier[i] ? 0.0 : 1.0;
+  }
+  const double s2 = chi2 / std::max(1.0, used - (higher.order + 1));
+  const double var = s2 * std::max(0.0, PredictionFactor(u, w, higher.order, u_target) -
+                                            PredictionFactor(u, w, lower.order, u_target));
+  const double d = higher.at_target - lower.at_target;
+  constexpr double kSigmas = 3.0;
+  return d * d > kSigmas * kSigmas * var;
+}
+
+// Orders 0..max (as far as the samples allow) by leave-one-out cross-validation: the simplest
+// order within one standard error of the best score (the "one-standard-error rule"), then, as
+// the target lies far outside the data (offset 0 against support points at 200–350 mm, where a
+// needless order multiplies the noise many times), the lowest order whose prediction at the
+// target the chosen one does not change significantly (DiffersAtTarget).
 CoordinateFit SelectOrder(const std::vector<double>& u, const std::vector<double>& y,
                           const std::vector<double>& variance, const std::vector<double>& markers,
-                          int max_order, double c) {
+                          int max_order, double c, double u_target) {
   const int n = static_cast<int>(u.size());
   std::vector<CoordinateFit> fits;
   for (int order = 0; order <= std::min(max_order, n - 2); ++order) {
-    CoordinateFit f = RobustFit(u, y, variance, markers, order, c);
-    if (f.ok) fits.push_back(std::move(f));
+    CoordinateFit f = RobustFit(u, y, variance, markers, order, c, u_target);
+    if (!f.ok) break;
+    fits.push_back(std::move(f));
   }
   if (fits.empty()) return {};
   std::size_t best = 0;
   for (std::size_t k = 1; k < fits.size(); ++k) {
     if (fits[k].cv_score < fits[best].cv_score) best = k;
   }
+  std::size_t chosen = best;
   for (std::size_t k = 0; k < best; ++k) {
-    if (fits[k].cv_score <= fits[best].cv_score + fits[best].cv_se) return fits[k];
+    if (fits[k].cv_score <= fits[best].cv_score + fits[best].cv_se) {
+      chosen = k;
+      break;
+    }
   }
-  return fits[best];
+  for (std::size_t k = 0; k < chosen; ++k) {
+    if (!DiffersAtTarget(u, y, u_target, fits[k], fits[chosen])) return fits[k];
+  }
+  return fits[chosen];
 }
 
-// MAP quadratic in the unscaled offset with a Gaussian prior on the slope and curvature.
+// MAP polynomial (order 1 or 2) in the unscaled offset with a Gaussian prior on its highest
+// coefficient (order 1: the slope; order 2: the x^2 coefficient).
 std::optional<Eigen::Vector3d> FitWithPrior(const std::vector<double>& x,
                                             const std::vector<double>& y,
-                                            const std::vector<double>& w, double slope,
-                                            double slope_sigma, double curvature,
-                                            double curvature_sigma) {
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+                                            const std::vector<double>& w, int order,
+                                            double prior_mean, double prior_sigma) {
+  const int m = order + 1;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m);
   for (std::size_t i = 0; i < x.size(); ++i) {
-    const Eigen::Vector3d b(1.0, x[i], x[i] * x[i]);
+    const Eigen::VectorXd b = Basis(x[i], order);
     a += w[i] * b * b.transpose();
     rhs += w[i] * b * y[i];
   }
-  const double ps = 1.0 / std::max(slope_sigma * slope_sigma, kVarianceFloor);
-  const double pc = 1.0 / std::max(curvature_sigma * curvature_sigma, kVarianceFloor);
-  a(1, 1) += ps;
-  rhs(1) += ps * slope;
-  a(2, 2) += pc;
-  rhs(2) += pc * curvature;
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
+  const double p = 1.0 / std::max(prior_sigma * prior_sigma, kVarianceFloor);
+  a(order, order) += p;
+  rhs(order) += p * prior_mean;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
   if (ldlt.info() != Eigen::Success) return std::nullopt;
-  return Eigen::Vector3d(ldlt.solve(rhs));
+  const Eigen::VectorXd c = ldlt.solve(rhs);
+  Eigen::Vector3d out = Eigen::Vector3d::Zero();
+  out.head(m) = c;
+  return out;
 }
 
 bool Finite(const std::vector<ExtrapolationSample>& samples) {
@@ -330,7 +389,8 @@ RobustCoordinates FitRobust(const std::vector<ExtrapolationSample>& samples,
       y.push_back(rc.c.y[i](j));
       v.push_back(rc.c.variance[i](j));
     }
-    rc.fits[j] = SelectOrder(rc.u, y, v, rc.c.markers, max_order, options.outlier_sigmas);
+    rc.fits[j] =
+        SelectOrder(rc.u, y, v, rc.c.markers, max_order, options.outlier_sigmas, rc.scale(0.0));
     if (!rc.fits[j].ok) rc.ok = false;
   }
   return rc;
@@ -372,23 +432,24 @@ ExtrapolationResult Robust(const std::vector<ExtrapolationSample>& samples,
 ExtrapolationResult Learned(const std::vector<ExtrapolationSample>& samples,
                             const ExtrapolationOptions& options,
                             const LearnedCorrection& correction) {
-  // The data weights (and outliers) from the robust linear fit; the curve from the prior.
-  const RobustCoordinates rc = FitRobust(samples, options, std::min(1, options.max_order));
+  // The data weights (and outliers) from the robust fit; the curve from the prior: a line with
+  // the learned slope, or (max_order 2) a quadratic with the learned curvature.
+  const int order = options.max_order >= 2 ? 2 : 1;
+  const RobustCoordinates rc = FitRobust(samples, options, order);
   ExtrapolationResult r;
   if (!rc.ok) {
     r.message = "the robust fit failed: the support points' offsets do not determine a curve";
     return r;
   }
-  const Vector6 slope_sigma = correction.SlopeSigma();
-  const Vector6 curvature_sigma = correction.CurvatureSigma();
+  const Vector6 prior_mean = order == 2 ? correction.curvature : correction.slope;
+  const Vector6 prior_sigma = order == 2 ? correction.CurvatureSigma() : correction.SlopeSigma();
   Vector6 at_zero;
   std::vector<bool> outlier(samples.size(), false);
   for (int j = 0; j < 6; ++j) {
     std::vector<double> y;
     for (std::size_t i = 0; i < samples.size(); ++i) y.push_back(rc.c.y[i](j));
     const auto coefficients =
-        FitWithPrior(rc.c.x, y, rc.fits[j].weights, correction.slope(j), slope_sigma(j),
-                     correction.curvature(j), curvature_sigma(j));
+        FitWithPrior(rc.c.x, y, rc.fits[j].weights, order, prior_mean(j), prior_sigma(j));
     if (!coefficients) {
       r.message = "the learned fit failed (singular normal equations)";
       return r;
@@ -409,12 +470,13 @@ ExtrapolationResult Learned(const std::vector<ExtrapolationSample>& samples,
   }
   r.ok = true;
   r.method = ExtrapolationMethod::kLearned;
-  r.order = 2;
-  r.orders.fill(2);
+  r.order = order;
+  r.orders.fill(order);
   r.base_from_object = FromCoordinates(rc.c, at_zero, samples.front().base_from_object);
-  r.message = "quadratic fit with the slope and curvature learned from " +
-              std::to_string(correction.jobs) + " earlier jobs as prior, " +
-              std::to_string(r.outliers.size()) + " outlier(s) down-weighted";
+  r.message =
+      std::string(order == 2 ? "quadratic fit with the curvature" : "line fit with the slope") +
+      " learned from " + std::to_string(correction.jobs) + " earlier jobs as prior, " +
+      std::to_string(r.outliers.size()) + " outlier(s) down-weighted";
   return r;
 }
 
@@ -468,14 +530,21 @@ std::vector<std::string> ExtrapolationOptions::Validate() const {
   return problems;
 }
 
-Vector6 LearnedCorrection::SlopeSigma() const {
+namespace {
+// Random effects by the method of moments: the spread of the jobs' estimates less their own
+// estimation noise is the between-job variance tau^2; a new job's value is tau^2 away from the
+// true mean, which itself is known to (tau^2 + noise) / jobs.
+Vector6 PriorSigma(int jobs, const Vector6& m2, const Vector6& noise) {
   if (jobs < 2) return Vector6::Zero();
-  return (slope_m2 / (jobs - 1)).cwiseMax(0.0).cwiseSqrt();
+  const Vector6 tau2 = (m2 / (jobs - 1) - noise).cwiseMax(0.0);
+  return (tau2 + (tau2 + noise) / jobs).cwiseSqrt();
 }
+}  // namespace
+
+Vector6 LearnedCorrection::SlopeSigma() const { return PriorSigma(jobs, slope_m2, slope_noise); }
 
 Vector6 LearnedCorrection::CurvatureSigma() const {
-  if (jobs < 2) return Vector6::Zero();
-  return (curvature_m2 / (jobs - 1)).cwiseMax(0.0).cwiseSqrt();
+  return PriorSigma(jobs, curvature_m2, curvature_noise);
 }
 
 std::string LearnedCorrection::ToJson() const {
@@ -483,7 +552,9 @@ std::string LearnedCorrection::ToJson() const {
                             {"slope", VectorJson(slope)},
                             {"slope_m2", VectorJson(slope_m2)},
                             {"curvature", VectorJson(curvature)},
-                            {"curvature_m2", VectorJson(curvature_m2)}};
+                            {"curvature_m2", VectorJson(curvature_m2)},
+                            {"slope_noise", VectorJson(slope_noise)},
+                            {"curvature_noise", VectorJson(curvature_noise)}};
   return j.dump();
 }
 
@@ -506,8 +577,11 @@ LearnedCorrection LearnedCorrection::FromJson(const std::string& json) {
   c.slope_m2 = VectorFromJson(j, "slope_m2", problems);
   c.curvature = VectorFromJson(j, "curvature", problems);
   c.curvature_m2 = VectorFromJson(j, "curvature_m2", problems);
-  if ((c.slope_m2.array() < 0).any() || (c.curvature_m2.array() < 0).any()) {
-    problems.push_back("slope_m2, curvature_m2: must be >= 0");
+  c.slope_noise = VectorFromJson(j, "slope_noise", problems);
+  c.curvature_noise = VectorFromJson(j, "curvature_noise", problems);
+  if ((c.slope_m2.array() < 0).any() || (c.curvature_m2.array() < 0).any() ||
+      (c.slope_noise.array() < 0).any() || (c.curvature_noise.array() < 0).any()) {
+    problems.push_back("slope_m2, curvature_m2, slope_noise, curvature_noise: must be >= 0");
   }
   ThrowIfProblems("learned correction", problems);
   return c;
@@ -523,19 +597,23 @@ LearnedCorrection Learn(const LearnedCorrection& previous,
   if (scale.half_range < 1e-6) return previous;
   std::vector<double> u;
   for (const double x : c.x) u.push_back(scale(x));
-  Vector6 slope, curvature;
+  Vector6 slope, curvature, slope_noise, curvature_noise;
   for (int j = 0; j < 6; ++j) {
     std::vector<double> y, v;
     for (std::size_t i = 0; i < samples.size(); ++i) {
       y.push_back(c.y[i](j));
       v.push_back(c.variance[i](j));
     }
-    const CoordinateFit f = RobustFit(u, y, v, c.markers, 2, options.outlier_sigmas);
-    if (!f.ok) return previous;
-    // y = a0 + a1 u + a2 u^2 with u = (x - m) / h: dy/dx at 0 and the x^2 coefficient.
-    const double m = scale.centre, h = scale.half_range;
-    curvature(j) = f.coefficients(2) / (h * h);
-    slope(j) = f.coefficients(1) / h - 2.0 * f.coefficients(2) * m / (h * h);
+    // The line's slope and the quadratic's x^2 coefficient (u = (x - m) / h), each with its
+    // estimation variance from the fit's covariance (X^T W X)^-1 (absolute weights).
+    const CoordinateFit line = RobustFit(u, y, v, c.markers, 1, options.outlier_sigmas);
+    const CoordinateFit quad = RobustFit(u, y, v, c.markers, 2, options.outlier_sigmas);
+    if (!line.ok || !quad.ok) return previous;
+    const double h = scale.half_range;
+    slope(j) = line.coefficients(1) / h;
+    curvature(j) = quad.coefficients(2) / (h * h);
+    slope_noise(j) = CoefficientVariance(u, line.weights, 1) / (h * h);
+    curvature_noise(j) = CoefficientVariance(u, quad.weights, 2) / (h * h * h * h);
   }
   LearnedCorrection next = previous;
   next.jobs = previous.jobs + 1;
@@ -545,6 +623,9 @@ LearnedCorrection Learn(const LearnedCorrection& previous,
   const Vector6 dc = curvature - previous.curvature;
   next.curvature = previous.curvature + dc / next.jobs;
   next.curvature_m2 = previous.curvature_m2 + dc.cwiseProduct(curvature - next.curvature);
+  next.slope_noise = previous.slope_noise + (slope_noise - previous.slope_noise) / next.jobs;
+  next.curvature_noise =
+      previous.curvature_noise + (curvature_noise - previous.curvature_noise) / next.jobs;
   return next;
 }
 

@@ -35,7 +35,11 @@ struct ExtrapolationSample {
 
 struct ExtrapolationOptions {
   ExtrapolationMethod method = ExtrapolationMethod::kRobust;
-  int max_order = 2;            // kRobust / kLearned: highest polynomial order tried
+  // kRobust: highest polynomial order tried (0..2). Default 1: on the simulator's default robot
+  // (projected markers, 15 points 350 -> 200 mm) a significant quadratic term over the support
+  // points did not continue to offset 0 (seed 2: 0.82 mm TCP error with order 2 against 0.16 mm
+  // with the line); 2 is for long ranges and curved cases (Table 45's orientation).
+  int max_order = 1;
   double outlier_sigmas = 3.0;  // kRobust: a sample beyond this many sigmas is down-weighted
   int min_samples = 3;          // fewer: kNone's answer (the last sample) with a message
 
@@ -57,23 +61,31 @@ struct ExtrapolationResult {
 
 // What earlier jobs at a workstation taught, as far as a job can know it without ground truth.
 // A job never sees the truth at offset 0 (that is why it extrapolates), but it does see the
-// SHAPE of its own curve: the slope and curvature of base_from_object over the offset. At one
+// SHAPE of its own curve: the slope (and curvature) of base_from_object over the offset. At one
 // workstation these come from the robot's error field along nearly the same approach path, so
-// they repeat from job to job (a redocking moves the path a little: the spread between jobs
-// says how much). kLearned uses them as a Gaussian prior on the slope and curvature of a
-// quadratic fit (the intercept stays free): with many support points the data dominate; with
-// few, the prior keeps the extrapolation's lever from amplifying the noise, so 7 support points
-// reach what 15–30 reach alone. Learn() adds one finished job's curve (Welford's running mean
-// and variance). Coordinates [X Y Z rx ry rz] as in ExtrapolationResult::residual_rms; slopes
-// per metre of offset, curvatures per m². Serialised as JSON for the store.
+// they repeat from job to job (a redocking moves the path a little: the spread between jobs says
+// how much). kLearned uses them as a Gaussian prior — on the slope of a line (max_order <= 1) or
+// the curvature of a quadratic (max_order 2) — while the intercept stays free: with many support
+// points the data dominate; with few, the prior keeps the extrapolation's long lever from
+// amplifying the noise, so 7 support points reach what 15 reach alone. Learn() adds one
+// finished job (Welford's running mean and variance; the jobs' own estimation noise is kept
+// apart so that it is not mistaken for a difference between jobs). Coordinates [X Y Z rx ry rz]
+// as in ExtrapolationResult::residual_rms; slopes per metre of offset, curvatures per m².
+// Serialised as JSON for the store.
 struct LearnedCorrection {
   int jobs = 0;  // jobs it was learned from
   Eigen::Matrix<double, 6, 1> slope = Eigen::Matrix<double, 6, 1>::Zero();         // mean dy/dx
   Eigen::Matrix<double, 6, 1> slope_m2 = Eigen::Matrix<double, 6, 1>::Zero();      // Welford M2
   Eigen::Matrix<double, 6, 1> curvature = Eigen::Matrix<double, 6, 1>::Zero();     // mean d2y/2dx2
   Eigen::Matrix<double, 6, 1> curvature_m2 = Eigen::Matrix<double, 6, 1>::Zero();  // Welford M2
+  // Mean estimation variance of one job's slope / curvature (from its fit's covariance): the
+  // part of the spread between jobs that is noise, not a different curve.
+  Eigen::Matrix<double, 6, 1> slope_noise = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 1> curvature_noise = Eigen::Matrix<double, 6, 1>::Zero();
 
-  // Between-job standard deviation of the slope / curvature (0 with fewer than 2 jobs).
+  // Prior standard deviation of a new job's slope / curvature: the between-job spread without
+  // the estimation noise (random effects, method of moments) plus the uncertainty of the mean
+  // (0 with fewer than 2 jobs).
   Eigen::Matrix<double, 6, 1> SlopeSigma() const;
   Eigen::Matrix<double, 6, 1> CurvatureSigma() const;
   std::string ToJson() const;

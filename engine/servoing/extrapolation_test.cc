@@ -157,7 +157,9 @@ TEST(ExtrapolationTest, RobustIgnoresAnInjectedOutlier) {
 TEST(ExtrapolationTest, OrderSelectionPicksOneForLinearAndTwoForQuadraticDrift) {
   const double sigma = MFromMm(0.01), sigma_rad = RadFromDeg(0.002);
   const auto linear = Samples(LinearDrift(), 15, 0.35, 0.20, sigma, sigma_rad, 21);
-  const ExtrapolationResult r1 = Extrapolate(linear, {});
+  ExtrapolationOptions up_to_2;
+  up_to_2.max_order = 2;
+  const ExtrapolationResult r1 = Extrapolate(linear, up_to_2);
   ASSERT_TRUE(r1.ok) << r1.message;
   EXPECT_EQ(r1.order, 1) << r1.message;
   for (const int o : r1.orders) EXPECT_EQ(o, 1) << r1.message;
@@ -166,7 +168,7 @@ TEST(ExtrapolationTest, OrderSelectionPicksOneForLinearAndTwoForQuadraticDrift) 
   // 0.5 mm (0.2°) of curvature over the 150 mm range: 50 sigma, unmistakable.
   q.c << 0.09, -0.09, 0.09, RadFromDeg(35.0), RadFromDeg(-35.0), RadFromDeg(35.0);
   const auto quadratic = Samples(q, 15, 0.35, 0.20, sigma, sigma_rad, 22);
-  const ExtrapolationResult r2 = Extrapolate(quadratic, {});
+  const ExtrapolationResult r2 = Extrapolate(quadratic, up_to_2);
   ASSERT_TRUE(r2.ok) << r2.message;
   EXPECT_EQ(r2.order, 2) << r2.message;
   for (const int o : r2.orders) EXPECT_EQ(o, 2) << r2.message;

@@ -380,8 +380,12 @@ ServoResult ServoToOffset(robot::Robot& robot, ObjectObserver& observer, const S
     }
     if (moved.status == robot::MoveStatus::kIgnoredTooSmall) {
       // Below the controller's minimum increment (Table 37): no closer is possible.
+      const ServoIteration& last = result.iterations.back();
       result.status = ServoStatus::kReached;
-      result.message = "reached: the remaining correction is below the robot's minimum increment";
+      result.message =
+          "reached within the robot's minimum increment: " + Fixed(last.remaining_mm, 3) +
+          " mm / " + Fixed(last.remaining_deg, 3) +
+          "° remaining, and the robot ignores a correction that small (Table 37)";
       return result;
     }
     if (setup.wait && options.settle_s > 0.0) setup.wait(options.settle_s);

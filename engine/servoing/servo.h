@@ -88,7 +88,8 @@ struct PbvsOptions {
 };
 
 enum class ServoStatus {
-  kReached,        // remaining offset below the POT
+  kReached,        // remaining offset below the POT (or its correction below the robot's
+                   // minimum increment, Table 37: the robot ignored it; said in the message)
   kMaxIterations,  // not below the POT after max_iterations corrections (robot stopped)
   kNotLocated,     // too few consistent markers (robot stopped)
   kWildDetection,  // a sighting jumped: not commanded (robot stopped)

@@ -245,17 +245,21 @@ TEST(ServoTest, TooFewMarkersStopBeforeAnyMove) {
 }
 
 TEST(ServoTest, MaxIterationsStopsTheRobot) {
-  // A hand-eye 1° off: corrections do not follow the flange motion, and with one iteration
-  // allowed the POT is not reached.
+  // The object creeps by 1 mm per sighting (below max_jump_mm): every correction arrives 1 mm
+  // late, the POT is never reached.
   const DemoCell cell = MakeDemoCell();
   auto robot = MakeRobot(cell, Perfect(), 1);
   ProjectedObserver observer(cell, *robot, cell.rig);
-  ServoSetup setup = SetupFor(cell, *robot);
-  setup.flange_from_camera = setup.flange_from_camera * testing::XyzDeg(0, 0, 0, 1.0, 0, 0);
+  observer.drift_per_call_m = Eigen::Vector3d(0.001, 0.0, 0.0);
   PbvsOptions o;
-  o.max_iterations = 1;
-  const ServoResult r = ServoToOffset(*robot, observer, setup, cell.start_offset_m, true, o);
+  o.max_iterations = 3;
+  const ServoResult r =
+      ServoToOffset(*robot, observer, SetupFor(cell, *robot), cell.start_offset_m, true, o);
   EXPECT_EQ(r.status, ServoStatus::kMaxIterations) << r.message;
+  // The initial move's look (two sightings), three corrections, the final evaluation.
+  EXPECT_EQ(static_cast<int>(r.iterations.size()), 1 + o.max_iterations + 1);
+  EXPECT_FALSE(r.iterations.back().commanded.has_value());
+  EXPECT_GT(r.iterations.back().remaining_mm, 0.5);
   EXPECT_EQ(robot->State(), robot::RobotState::kStopped);
 }
 

@@ -10,6 +10,7 @@
 // truth, so it belongs to tests and experiments only (never to the algorithms under test).
 // Frames: everything here is expressed in the robot base frame of the current docking.
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -143,7 +144,8 @@ class ProjectedObserver final : public ObjectObserver {
   int wild_at = -1;
   Pose wild_offset = XyzDeg(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
   int lose_camera_at = -1;
-  std::function<void(int call)> on_observe;  // called first in every Observe()
+  Eigen::Vector3d drift_per_call_m = Eigen::Vector3d::Zero();  // the object creeps (OCS axes)
+  std::function<void(int call)> on_observe;                    // called first in every Observe()
   int calls() const { return calls_; }
 
   ObjectSighting Observe() override {
@@ -153,6 +155,7 @@ class ProjectedObserver final : public ObjectObserver {
       throw EnvironmentError(EnvironmentKind::kCamera,
                              "simulated camera pair: the link to the left camera was lost");
     }
+    const auto started = std::chrono::steady_clock::now();
     const Pose base_from_camera =
         robot_.TrueBaseFromFlange().WithFrames({}, {}) * cell_.flange_from_camera;
     std::vector<markers::MarkerPose3d> seen;
@@ -161,8 +164,14 @@ class ProjectedObserver final : public ObjectObserver {
       if (m) seen.push_back(std::move(*m));
     }
     const mapping::LocateResult located = mapping::LocateObject(cell_.map, rig_, seen, locate_);
-    ObjectSighting s = SightingFrom(located, 0.0);
+    // Compute time: projection, triangulation, marker fits, map (no grab, no detection).
+    ObjectSighting s = SightingFrom(
+        located, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
     if (call == wild_at && s.located) s.camera_from_object = s.camera_from_object * wild_offset;
+    if (s.located && !drift_per_call_m.isZero()) {
+      s.camera_from_object =
+          s.camera_from_object * Pose(Eigen::Matrix3d::Identity(), drift_per_call_m * call);
+    }
     return s;
   }
 
