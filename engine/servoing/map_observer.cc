@@ -37,13 +37,16 @@ MapObserver::MapObserver(CameraPair& cameras, const markers::MarkerDetector& det
 }
 
 ObjectSighting MapObserver::Observe() {
-  const auto started = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const auto started = Clock::now();
   const FramePair frames = cameras_.Grab();  // throws EnvironmentError when the pair is lost
+  const auto grabbed = Clock::now();
   last_detections_ = markers::DetectStereo(detector_, frames, rig_, stereo_);
   last_locate_ = mapping::LocateObject(map_, rig_, last_detections_.markers, locate_);
-  return SightingFrom(
-      last_locate_,
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  const auto done = Clock::now();
+  last_grab_s_ = std::chrono::duration<double>(grabbed - started).count();
+  last_compute_s_ = std::chrono::duration<double>(done - grabbed).count();
+  return SightingFrom(last_locate_, std::chrono::duration<double>(done - started).count());
 }
 
 }  // namespace waymark::servoing

@@ -29,6 +29,9 @@ class MapObserver final : public ObjectObserver {
   // The detections and the map's verdict of the last Observe() (for the job log and the GUI).
   const markers::StereoDetections& last_detections() const { return last_detections_; }
   const mapping::LocateResult& last_locate() const { return last_locate_; }
+  // Wall time of the last grab, and of its detection + map (the compute per sighting), seconds.
+  double last_grab_seconds() const { return last_grab_s_; }
+  double last_compute_seconds() const { return last_compute_s_; }
 
  private:
   CameraPair& cameras_;
@@ -39,6 +42,8 @@ class MapObserver final : public ObjectObserver {
   markers::StereoPoseOptions stereo_;
   markers::StereoDetections last_detections_;
   mapping::LocateResult last_locate_;
+  double last_grab_s_ = 0.0;
+  double last_compute_s_ = 0.0;
 };
 
 // The sighting a LocateResult gives (shared by every observer that ends in LocateObject).
