@@ -317,3 +317,96 @@ TEST(ServoTest, CommandForPutsTheIdentifiedFlangeAtTheTarget) {
 
 }  // namespace
 }  // namespace waymark::servoing
+
+namespace waymark::servoing {
+namespace {
+
+TEST(ServoTest, IdentifiedKinematicsCorrectTheFinalMove) {
+  // A robot whose only errors are DH errors (no wrist tilt, no elasticity): with its true DH
+  // as the identified model, Eq. 88 and every command use the true chain, and the final move
+  // lands where the last support point's pose says, without extrapolation.
+  sim::RobotErrorOptions dh_only;
+  dh_only.wrist_axis_tilt_sigma_deg = 0.0;
+  dh_only.joint_elasticity_deg_per_nm = 0.0;
+  dh_only.joint_zero_offset_sigma_deg = 0.1;  // large enough to matter over the final 200 mm
+  double nominal_sum = 0.0, identified_sum = 0.0;
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    const DemoCell cell = MakeDemoCell();
+    ApproachOptions o;
+    o.extrapolation.method = ExtrapolationMethod::kNone;
+    double errors[2] = {0.0, 0.0};
+    for (int with_model = 0; with_model < 2; ++with_model) {
+      auto robot = MakeRobot(cell, dh_only, seed);
+      ProjectedObserver observer(cell, *robot, cell.rig, 0.026, seed);
+      ServoSetup setup = SetupFor(cell, *robot);
+      if (with_model == 1) setup.kinematics = robot::Ur10Kinematics(robot->error_model().true_dh());
+      const ApproachResult r = Approach(*robot, observer, setup, o);
+      ASSERT_EQ(r.status, ApproachStatus::kDone) << r.message;
+      errors[with_model] = TrueTcpError(cell, *robot).mm;
+    }
+    std::printf(
+        "seed %d, DH errors only, no extrapolation: true TCP error nominal chain %.3f mm, "
+        "identified chain %.3f mm\n",
+        static_cast<int>(seed), errors[0], errors[1]);
+    nominal_sum += errors[0];
+    identified_sum += errors[1];
+    // What is left: the marker noise and the robot's ±0.1 mm repeatability of the final move.
+    EXPECT_LT(errors[1], 0.25) << "seed " << seed;
+  }
+  EXPECT_LT(identified_sum, nominal_sum);
+}
+
+TEST(ServoTest, SevenSupportPointsMatchFifteenWithAndWithoutTheLearnedSlope) {
+  // One workstation and docking, jobs from random starts: ten jobs with 15 support points teach
+  // the slope; then 7-point jobs with and without it, against 15-point jobs.
+  const DemoCell cell = MakeDemoCell();
+  const sim::RobotErrorOptions errors;
+  const std::uint64_t robot_seed = 2;
+  auto run = [&](std::uint64_t start_seed, int points, ExtrapolationMethod method,
+                 const LearnedCorrection* learned, LearnedCorrection* learn_into) {
+    // The same robot (seed), a different start pose per job.
+    const auto start = MakeRobot(cell, errors, start_seed);
+    auto robot = std::make_unique<sim::SimulatedRobot>(errors, robot_seed, start->Joints());
+    ProjectedObserver observer(cell, *robot, cell.rig, 0.026, start_seed);
+    ApproachOptions o;
+    o.support_points = points;
+    o.extrapolation.method = method;
+    const ApproachResult r = Approach(*robot, observer, SetupFor(cell, *robot), o, learned);
+    EXPECT_EQ(r.status, ApproachStatus::kDone) << r.message;
+    if (learn_into != nullptr) {
+      std::vector<ExtrapolationSample> samples;
+      for (const SupportPoint& sp : r.support_points) {
+        samples.push_back({sp.offset_m, sp.base_from_object, sp.covariance, sp.markers_used});
+      }
+      *learn_into = Learn(*learn_into, samples);
+    }
+    return TrueTcpError(cell, *robot).mm;
+  };
+  LearnedCorrection learned;
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    run(100 + k, 15, ExtrapolationMethod::kRobust, nullptr, &learned);
+  }
+  ASSERT_EQ(learned.jobs, 10);
+  double robust7 = 0.0, learned7 = 0.0, robust15 = 0.0;
+  const int trials = 8;
+  for (std::uint64_t t = 0; t < trials; ++t) {
+    robust7 += run(200 + t, 7, ExtrapolationMethod::kRobust, nullptr, nullptr) / trials;
+    learned7 += run(200 + t, 7, ExtrapolationMethod::kLearned, &learned, nullptr) / trials;
+    robust15 += run(200 + t, 15, ExtrapolationMethod::kRobust, nullptr, nullptr) / trials;
+  }
+  std::printf(
+      "mean true TCP error over %d jobs: robust 7 points %.3f mm, learned 7 points %.3f "
+      "mm, robust 15 points %.3f mm\n",
+      trials, robust7, learned7, robust15);
+  // Measured: 0.146 / 0.174 / 0.223 mm (without the robot's repeatability: 0.118 / 0.122 /
+  // 0.112 mm). What is left at 7 and at 15 points alike is the robot's ±0.1 mm repeatability of
+  // the final move and a ~0.1 mm bias of the line over the last 200 mm (the error field is not
+  // exactly linear); the slope prior cannot remove either, so 7 points match 15 here already
+  // without it (extrapolation_test.cc shows the prior where the extrapolation noise dominates).
+  const double repeatability_mm = errors.repeatability_mm;
+  EXPECT_LT(robust7, robust15 + repeatability_mm);
+  EXPECT_LT(learned7, robust15 + repeatability_mm);
+}
+
+}  // namespace
+}  // namespace waymark::servoing
