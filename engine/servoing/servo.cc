@@ -12,6 +12,7 @@
 #include "engine/core/text.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
+#include "engine/geometry/line_fit.h"
 #include "engine/geometry/rotation.h"
 
 namespace waymark::servoing {
@@ -121,6 +122,36 @@ MoveOutcome SendMoves(robot::Robot& robot, const std::vector<Pose>& targets) {
     if (RobotFailed(m.status)) return out;
   }
   return out;
+}
+
+// The support points' offsets.
+double SupportOffsetM(const ApproachOptions& o, int i) {
+  const int n = o.support_points;
+  return MFromMm(n == 1
+                     ? o.start_offset_mm
+                     : o.start_offset_mm + (o.end_offset_mm - o.start_offset_mm) * i / (n - 1.0));
+}
+
+// base_from_object expected at support point `next`: the last one's, its position moved along
+// the line (Eq. 93–95) through the support points so far (the drift of the robot's error).
+std::optional<Pose> PredictNext(const std::vector<SupportPoint>& done, const ApproachOptions& o,
+                                int next) {
+  if (done.empty()) return std::nullopt;
+  Pose last = Bare(done.back().base_from_object);
+  if (done.size() < 2 || next >= o.support_points) return last;
+  std::vector<double> x;
+  std::vector<Vector6d> y;
+  for (const SupportPoint& sp : done) {
+    x.push_back(sp.offset_m);
+    Vector6d v = Vector6d::Zero();
+    v.head<3>() = sp.base_from_object.translation();
+    y.push_back(v);
+  }
+  const LineFit6 lines = FitLines(x, y);
+  const double dx = SupportOffsetM(o, next) - done.back().offset_m;
+  Eigen::Vector3d step;
+  for (int j = 0; j < 3; ++j) step(j) = lines.lines[j].slope * dx;
+  return Pose(last.rotation(), last.translation() + step);
 }
 
 }  // namespace
@@ -266,8 +297,8 @@ ServoResult ServoToOffset(robot::Robot& robot, ObjectObserver& observer, const S
            "°): not commanded, the robot was stopped. Check the markers and the map.";
   };
 
-  std::optional<Pose> expected;
-  if (expected_base_from_object) expected = Bare(*expected_base_from_object);
+  std::optional<Pose> expected, prediction;
+  if (expected_base_from_object) expected = prediction = Bare(*expected_base_from_object);
   bool initial_pending = initial_move;
   int corrections = 0;
   const Pose flange_from_camera = Bare(setup.flange_from_camera);
@@ -352,8 +383,14 @@ ServoResult ServoToOffset(robot::Robot& robot, ObjectObserver& observer, const S
                         "° remaining); the robot was stopped. Check the hand-eye calibration.");
       }
       ++corrections;
-      const Pose target =
+      Pose target =
           base_from_flange * FlangeCorrection(setup, offset_m, it.remaining, options.position_only);
+      if (index == 0 && prediction && options.position_only) {
+        // The object will appear where the prediction expects it after this move (the drift of
+        // the robot's error along the path): aim there, and save a correction.
+        target = Pose(target.rotation(), target.translation() + prediction->translation() -
+                                             it.base_from_object.translation());
+      }
       Pose command;
       try {
         command = CommandFor(robot, setup.kinematics, target);  // Eq. 92
@@ -410,10 +447,7 @@ ApproachResult Approach(robot::Robot& robot, ObjectObserver& observer, const Ser
   std::optional<Pose> previous;
   for (int i = 0; i < n; ++i) {
     if (cancel.IsCancelled()) return fail(ApproachStatus::kCancelled, "cancelled; robot stopped");
-    const double offset_mm =
-        n == 1 ? options.start_offset_mm
-               : options.start_offset_mm +
-                     (options.end_offset_mm - options.start_offset_mm) * i / (n - 1.0);
+    const double offset_mm = MmFromM(SupportOffsetM(options, i));
     SubProgress sub(progress, i / total_steps, (i + 1) / total_steps);
     sub.Report(0.0, "support point " + std::to_string(i + 1) + " of " + std::to_string(n));
     SupportPoint sp;
@@ -444,8 +478,8 @@ ApproachResult Approach(robot::Robot& robot, ObjectObserver& observer, const Ser
     sp.covariance = last.sighting.covariance;
     sp.markers_used = last.sighting.markers_used;
     sp.base_from_flange = Tagged(robot.BaseFromFlange(), Frame::Base(), Frame::Flange());
-    previous = sp.base_from_object;
     result.support_points.push_back(std::move(sp));
+    previous = PredictNext(result.support_points, options, i + 1);
   }
   // Extrapolation of base_from_object to offset 0 (Eq. 93–95 and beyond).
   const auto started = std::chrono::steady_clock::now();
