@@ -71,9 +71,10 @@ Pose FlangeCorrection(const ServoSetup& setup, double offset_m, const Pose& rema
 // Straight segments from `from` to `to`, none larger than the limits (the last one is `to`).
 std::vector<Pose> Segments(const Pose& from, const Pose& to, double max_mm, double max_deg) {
   const PoseDifference d = Difference(from, to);
-  const int n =
-      std::max({1, static_cast<int>(std::ceil(MmFromM(d.translation_m) / max_mm - 1e-9)),
-                static_cast<int>(std::ceil(DegFromRad(d.rotation_rad) / max_deg - 1e-9))});
+  // A hair below the limits, so that rounding never makes a segment exceed SafeRobot's step.
+  const double mm = max_mm * (1.0 - 1e-6), deg = max_deg * (1.0 - 1e-6);
+  const int n = std::max({1, static_cast<int>(std::ceil(MmFromM(d.translation_m) / mm)),
+                          static_cast<int>(std::ceil(DegFromRad(d.rotation_rad) / deg))});
   std::vector<Pose> out;
   const Eigen::Quaterniond q0(from.rotation()), q1(to.rotation());
   for (int k = 1; k <= n; ++k) {

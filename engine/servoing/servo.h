@@ -177,8 +177,16 @@ struct ApproachResult {
   double motion_s = 0.0, compute_s = 0.0;
 };
 
-// The whole approach (support points, extrapolation, final move). `correction` is the learned
-// per-workstation correction (extrapolation.h), nullptr for none.
+// The whole approach (support points, extrapolation, final move). Support point 1: the initial
+// move (Eq. 90: position and orientation through the chain), then position-only corrections;
+// each later one: position-only PBVS whose first correction aims where the line through the
+// earlier support points expects the object (the drift of the robot's error: about one
+// correction per support point); the orientation untouched until the final move, which takes
+// position and orientation from the extrapolated pose (Figure 67 d–e), split into segments of
+// at most pbvs.max_segment_mm / _deg. Any failure stops the robot; markers lost before the last
+// support point end the approach (kServoFailed, kNotLocated) — choose end_offset_mm where they
+// are still seen. `correction` is the learned per-workstation correction (extrapolation.h),
+// nullptr for none; after a job, Learn(correction, the support points' samples) updates it.
 ApproachResult Approach(robot::Robot& robot, ObjectObserver& observer, const ServoSetup& setup,
                         const ApproachOptions& options,
                         const LearnedCorrection* correction = nullptr,

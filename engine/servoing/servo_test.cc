@@ -410,3 +410,24 @@ TEST(ServoTest, SevenSupportPointsMatchFifteenWithAndWithoutTheLearnedSlope) {
 
 }  // namespace
 }  // namespace waymark::servoing
+
+namespace waymark::servoing {
+namespace {
+
+TEST(ServoTest, ApproachThroughSafeRobotSplitsTheFinalMove) {
+  // SafeRobot's default maximum step is 100 mm; the final move from 200 mm is split.
+  const DemoCell cell = MakeDemoCell();
+  auto robot = MakeRobot(cell, {}, 1);
+  robot::SafeRobot safe(*robot, robot::MoveCheckOptions{});
+  ProjectedObserver observer(cell, *robot, cell.rig);
+  int moves_before_final = -1;
+  observer.on_observe = [&](int) { moves_before_final = robot->moves_executed(); };
+  const ApproachResult r = Approach(safe, observer, SetupFor(cell, *robot), {});
+  ASSERT_EQ(r.status, ApproachStatus::kDone) << r.message;
+  EXPECT_TRUE(safe.LastRefusal().violations.empty());
+  EXPECT_GE(robot->moves_executed() - moves_before_final, 3);  // just over 200 mm: 3 segments
+  EXPECT_LT(TrueTcpError(cell, *robot).mm, 0.4);
+}
+
+}  // namespace
+}  // namespace waymark::servoing
