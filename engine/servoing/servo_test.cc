@@ -107,12 +107,17 @@ TEST(ServoTest, SupportPointsAndExtrapolationReduceTheTrueTcpError) {
   struct Placement {
     Eigen::Vector2d shift_mm;
     double yaw_deg;
+    double docking_yaw_deg = 0.0;  // the platform docked turned and shifted (Y by 10x this, mm)
   };
-  const std::vector<Placement> placements = {{{0, 0}, 0}, {{60, -40}, 20}, {{-50, 30}, -15}};
+  const std::vector<Placement> placements = {
+      {{0, 0}, 0}, {{60, -40}, 20}, {{-50, 30}, -15}, {{20, 10}, 5, 4.0}};
   double sum_none = 0, sum_line = 0, sum_robust = 0;
   int runs = 0;
   for (const Placement& p : placements) {
-    const DemoCell cell = MakeDemoCell(std::nullopt, 0.0, p.shift_mm, p.yaw_deg);
+    const Pose docking = sim::DefaultScenario().world_from_base.WithFrames({}, {}) *
+                         testing::XyzDeg(-5.0 * p.docking_yaw_deg, 10.0 * p.docking_yaw_deg, 0.0,
+                                         0.0, 0.0, p.docking_yaw_deg);
+    const DemoCell cell = MakeDemoCell(docking, 0.0, p.shift_mm, p.yaw_deg);
     for (const std::uint64_t seed : {1u, 2u, 3u}) {
       const ApproachRun none = RunApproach(cell, {}, seed, ExtrapolationMethod::kNone);
       const ApproachRun line = RunApproach(cell, {}, seed, ExtrapolationMethod::kThesisLinear);
@@ -122,13 +127,15 @@ TEST(ServoTest, SupportPointsAndExtrapolationReduceTheTrueTcpError) {
       ASSERT_EQ(robust.result.status, ApproachStatus::kDone) << robust.result.message;
       const int sp = static_cast<int>(robust.result.support_points.size());
       std::printf(
-          "placement (%+.0f, %+.0f) mm %+.0f deg, seed %d: true TCP error none %.3f mm %.3f deg, "
+          "placement (%+.0f, %+.0f) mm %+.0f deg, docking %+.0f deg, seed %d: true TCP error none "
+          "%.3f mm %.3f deg, "
           "thesis-linear %.3f mm %.3f deg, robust %.3f mm %.3f deg (order %d); markers at the "
           "last support point %d; %.1f ms compute per support point, %.1f s motion\n",
-          p.shift_mm.x(), p.shift_mm.y(), p.yaw_deg, static_cast<int>(seed), none.error.mm,
-          none.error.deg, line.error.mm, line.error.deg, robust.error.mm, robust.error.deg,
-          robust.result.extrapolation.order, robust.result.support_points.back().markers_used,
-          1e3 * robust.result.compute_s / sp, robust.result.motion_s);
+          p.shift_mm.x(), p.shift_mm.y(), p.yaw_deg, p.docking_yaw_deg, static_cast<int>(seed),
+          none.error.mm, none.error.deg, line.error.mm, line.error.deg, robust.error.mm,
+          robust.error.deg, robust.result.extrapolation.order,
+          robust.result.support_points.back().markers_used, 1e3 * robust.result.compute_s / sp,
+          robust.result.motion_s);
       sum_none += none.error.mm;
       sum_line += line.error.mm;
       sum_robust += robust.error.mm;

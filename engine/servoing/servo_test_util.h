@@ -66,12 +66,15 @@ struct DemoCell {
 // `world_from_base`: the docking (the scenario's nominal one when unset); `grasp_yaw_deg` turns
 // the grasp about the object's z axis; the object moves by `object_shift_mm` in the table plane
 // (placements) with its markers (a rigid setup).
-inline DemoCell MakeDemoCell(std::optional<Pose> world_from_base = std::nullopt,
-                             double grasp_yaw_deg = 0.0,
-                             const Eigen::Vector2d& object_shift_mm = Eigen::Vector2d::Zero(),
-                             double object_yaw_deg = 0.0) {
+// `scenario`: any scenario with a part and FPM (or square) markers; its first part is the object.
+inline DemoCell MakeCell(const sim::Scenario& scenario,
+                         std::optional<Pose> world_from_base = std::nullopt,
+                         double grasp_yaw_deg = 0.0,
+                         const Eigen::Vector2d& object_shift_mm = Eigen::Vector2d::Zero(),
+                         double object_yaw_deg = 0.0) {
+  Require(!scenario.workstation.parts.empty(), "MakeCell: the scenario has no part");
   DemoCell cell;
-  cell.scenario = sim::DefaultScenario();
+  cell.scenario = scenario;
   const sim::Scenario& s = cell.scenario;
   cell.rig = StereoRig(s.rig.left.Model(), s.rig.right.Model(), s.right_from_left());
   cell.flange_from_camera = s.rig.flange_from_camera.WithFrames({}, {});
@@ -106,6 +109,15 @@ inline DemoCell MakeDemoCell(std::optional<Pose> world_from_base = std::nullopt,
     cell.map.relations.push_back(r);
   }
   return cell;
+}
+
+// The demo workstation of sim::DefaultScenario().
+inline DemoCell MakeDemoCell(std::optional<Pose> world_from_base = std::nullopt,
+                             double grasp_yaw_deg = 0.0,
+                             const Eigen::Vector2d& object_shift_mm = Eigen::Vector2d::Zero(),
+                             double object_yaw_deg = 0.0) {
+  return MakeCell(sim::DefaultScenario(), world_from_base, grasp_yaw_deg, object_shift_mm,
+                  object_yaw_deg);
 }
 
 // A simulated robot whose true TCP stands near the cell's start offset: the target flange pose
