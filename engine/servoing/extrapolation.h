@@ -92,8 +92,10 @@ struct LearnedCorrection {
   static LearnedCorrection FromJson(const std::string& json);  // throws BadInput
 };
 
-// `previous` with one more job: the robust quadratic fit of that job's support points (at least
-// 4 samples; otherwise `previous` unchanged). Throws BadInput on invalid options.
+// `previous` with one more job: the slope of the robust line and the curvature of the robust
+// quadratic through that job's support points, with their estimation variances (at least 4
+// samples over distinct offsets; otherwise `previous` unchanged). Throws BadInput on invalid
+// options.
 LearnedCorrection Learn(const LearnedCorrection& previous,
                         const std::vector<ExtrapolationSample>& samples,
                         const ExtrapolationOptions& options = {});
