@@ -438,3 +438,51 @@ TEST(ServoTest, ApproachThroughSafeRobotSplitsTheFinalMove) {
 
 }  // namespace
 }  // namespace waymark::servoing
+
+namespace waymark::servoing {
+namespace {
+
+// A robot link that drops after `moves` commands: MoveL throws EnvironmentError (kRobot).
+class FlakyRobot final : public robot::Robot {
+ public:
+  FlakyRobot(robot::Robot& inner, int moves) : inner_(inner), moves_left_(moves) {}
+  Pose BaseFromFlange() const override { return inner_.BaseFromFlange(); }
+  robot::JointVector Joints() const override { return inner_.Joints(); }
+  robot::RobotState State() const override { return inner_.State(); }
+  robot::MoveResult MoveL(const Pose& p) override {
+    if (moves_left_-- <= 0) {
+      throw EnvironmentError(EnvironmentKind::kRobot, "robot link lost (simulated)");
+    }
+    return inner_.MoveL(p);
+  }
+  robot::MoveResult MoveJ(const robot::JointVector& q) override { return inner_.MoveJ(q); }
+  void Stop() override {
+    ++stops;
+    inner_.Stop();
+  }
+  void Resume() override { inner_.Resume(); }
+  int stops = 0;
+
+ private:
+  robot::Robot& inner_;
+  int moves_left_;
+};
+
+TEST(ServoTest, ALostRobotLinkIsRethrownAfterAStop) {
+  const DemoCell cell = MakeDemoCell();
+  auto robot = MakeRobot(cell, {}, 1);
+  FlakyRobot flaky(*robot, 3);
+  ProjectedObserver observer(cell, *robot, cell.rig);
+  try {
+    Approach(flaky, observer, SetupFor(cell, *robot), {});
+    FAIL() << "expected EnvironmentError";
+  } catch (const EnvironmentError& e) {
+    EXPECT_EQ(e.kind(), EnvironmentKind::kRobot);
+  }
+  EXPECT_GE(flaky.stops, 1);
+  EXPECT_EQ(robot->State(), robot::RobotState::kStopped);
+  EXPECT_EQ(robot->moves_executed(), 3);
+}
+
+}  // namespace
+}  // namespace waymark::servoing
