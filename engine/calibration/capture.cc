@@ -72,7 +72,15 @@ std::vector<std::optional<Pose>> ViewPoses(const std::vector<ViewReport>& views,
 }  // namespace
 
 std::string ToString(CaptureKind kind) {
-  return kind == CaptureKind::kHandEye ? "handeye" : "stereo";
+  switch (kind) {
+    case CaptureKind::kHandEye:
+      return "handeye";
+    case CaptureKind::kMap:
+      return "map";
+    case CaptureKind::kStereo:
+      break;
+  }
+  return "stereo";
 }
 
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
@@ -121,8 +129,11 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
     manifest.kind = CaptureKind::kStereo;
   } else if (kind == "handeye") {
     manifest.kind = CaptureKind::kHandEye;
+  } else if (kind == "map") {
+    manifest.kind = CaptureKind::kMap;
   } else {
-    ThrowBadInput(where + ": kind: expected \"stereo\" or \"handeye\", got \"" + kind + "\"");
+    ThrowBadInput(where + ": kind: expected \"stereo\", \"handeye\" or \"map\", got \"" + kind +
+                  "\"");
   }
   if (root.contains("source")) {
     if (!root["source"].is_string()) ThrowBadInput(where + ": source: expected a string");
@@ -138,14 +149,38 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
     const nlohmann::json& v = root["views"][i];
     const std::string at = where + ": views[" + std::to_string(i) + "]";
     if (!v.is_object()) ThrowBadInput(at + ": expected an object");
+    const bool map = manifest.kind == CaptureKind::kMap;
     for (const auto& [key, value] : v.items()) {
-      if (key != "left" && key != "right" && key != "base_from_flange") {
-        ThrowBadInput(at + "." + key + ": unknown field");
+      const bool known =
+          key == "base_from_flange" || (map ? key == "pairs" : (key == "left" || key == "right"));
+      if (!known) {
+        ThrowBadInput(at + "." + key + ": unknown field" +
+                      (map ? " (a map view lists its images in \"pairs\")" : ""));
       }
     }
     CaptureView view;
-    view.left = ReadFileName(v, "left", at);
-    view.right = ReadFileName(v, "right", at);
+    if (map) {
+      if (!v.contains("pairs") || !v["pairs"].is_array() || v["pairs"].empty()) {
+        ThrowBadInput(at +
+                      ".pairs: missing or empty (a map view lists its stereo pairs: "
+                      "[{\"left\": ..., \"right\": ...}, ...])");
+      }
+      for (std::size_t k = 0; k < v["pairs"].size(); ++k) {
+        const nlohmann::json& p = v["pairs"][k];
+        const std::string pair_at = at + ".pairs[" + std::to_string(k) + "]";
+        if (!p.is_object()) ThrowBadInput(pair_at + ": expected {\"left\": ..., \"right\": ...}");
+        for (const auto& [key, value] : p.items()) {
+          if (key != "left" && key != "right")
+            ThrowBadInput(pair_at + "." + key + ": unknown field");
+        }
+        view.pairs.push_back({ReadFileName(p, "left", pair_at), ReadFileName(p, "right", pair_at)});
+      }
+      view.left = view.pairs.front().left;
+      view.right = view.pairs.front().right;
+    } else {
+      view.left = ReadFileName(v, "left", at);
+      view.right = ReadFileName(v, "right", at);
+    }
     if (v.contains("base_from_flange")) {
       const nlohmann::json& p = v["base_from_flange"];
       const std::string pose_at = at + ".base_from_flange";
@@ -168,7 +203,16 @@ CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory) {
 void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureManifest& manifest) {
   nlohmann::json views = nlohmann::json::array();
   for (const CaptureView& v : manifest.views) {
-    nlohmann::json view = {{"left", v.left}, {"right", v.right}};
+    nlohmann::json view;
+    if (manifest.kind == CaptureKind::kMap) {
+      std::vector<CapturePair> pairs = v.pairs;
+      if (pairs.empty()) pairs.push_back({v.left, v.right});
+      nlohmann::json list = nlohmann::json::array();
+      for (const CapturePair& p : pairs) list.push_back({{"left", p.left}, {"right", p.right}});
+      view["pairs"] = list;
+    } else {
+      view = {{"left", v.left}, {"right", v.right}};
+    }
     if (v.base_from_flange) {
       const Eigen::Vector3d t = v.base_from_flange->translation() * 1000.0;
       const Eigen::Vector3d r = v.base_from_flange->RotationVector();
@@ -207,6 +251,10 @@ ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,
   for (const CaptureView& view : manifest.views) {
     if (cameras != CaptureCameras::kRight) check(view.left);
     if (cameras != CaptureCameras::kLeft) check(view.right);
+    for (std::size_t k = 1; k < view.pairs.size(); ++k) {
+      if (cameras != CaptureCameras::kRight) check(view.pairs[k].left);
+      if (cameras != CaptureCameras::kLeft) check(view.pairs[k].right);
+    }
   }
   return first;
 }

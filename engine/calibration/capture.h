@@ -31,13 +31,26 @@ namespace waymark::calibration {
 inline constexpr int kCaptureFormatVersion = 1;
 inline constexpr const char* kCaptureManifestName = "capture.json";
 
-enum class CaptureKind { kStereo, kHandEye };
-std::string ToString(CaptureKind kind);  // "stereo", "handeye"
+enum class CaptureKind {
+  kStereo,   // plate views for mono/stereo calibration
+  kHandEye,  // plate views with the robot's reported pose
+  kMap,      // marker map views (workflows/map_build_session.h): K pairs per camera pose
+};
+std::string ToString(CaptureKind kind);  // "stereo", "handeye", "map"
+
+// One stereo pair of a map view.
+struct CapturePair {
+  std::string left;
+  std::string right;
+};
 
 struct CaptureView {
   std::string left;                      // file name of the left image, relative to the directory
-  std::string right;                     // and of the right image
-  std::optional<Pose> base_from_flange;  // hand-eye captures: the robot's reported pose
+  std::string right;                     // and of the right image (map: of the first pair)
+  std::optional<Pose> base_from_flange;  // hand-eye captures: the robot's reported pose (map:
+                                         // optional)
+  std::vector<CapturePair> pairs;        // map captures: the view's K pairs (pairs[0] is
+                                         // left/right above); empty for the other kinds
 };
 
 struct CaptureManifest {
@@ -48,14 +61,16 @@ struct CaptureManifest {
 
 // Reads DIR/capture.json. Throws std::invalid_argument naming the file and field
 // ("DIR/capture.json: views[3].right: missing") for a missing directory or manifest, malformed
-// content, no views, missing poses in a hand-eye capture; EnvironmentError when unreadable.
+// content, no views, missing poses in a hand-eye capture, a map view without pairs;
+// EnvironmentError when unreadable.
 CaptureManifest LoadCaptureManifest(const std::filesystem::path& directory);
 void SaveCaptureManifest(const std::filesystem::path& directory, const CaptureManifest& manifest);
 
 enum class CaptureCameras { kBoth, kLeft, kRight };
 
-// The fast pass before any detection: every image of `cameras` exists and has the size of the
-// first one. Returns that size; throws BadInput naming the file, its size and the expected size.
+// The fast pass before any detection: every image of `cameras` (map captures: of every pair)
+// exists and has the size of the first one. Returns that size; throws BadInput naming the file, its
+// size and the expected size.
 ImageFileSize CheckCaptureImageSizes(const std::filesystem::path& directory,
                                      const CaptureManifest& manifest, CaptureCameras cameras);
 

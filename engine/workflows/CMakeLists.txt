@@ -3,8 +3,9 @@
 # fully testable without Qt.
 waymark_add_module(NAME workflows
   SOURCES hand_eye_poses.cc hand_eye_session.cc verdict.cc
-          hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc
-  PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim
+          hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc map_build_session.cc
+  PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim waymark::mapping
+              waymark::detection waymark::markers
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_calib3d opencv_aruco)
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
@@ -14,3 +15,8 @@ waymark_add_gtest(NAME workflows_test
 waymark_add_gtest(NAME stereo_calibration_session_test
   SOURCES stereo_calibration_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store opencv_core)
+# MapBuildSession on small simulator renders (the demo part and FPM markers 5-8) and on
+# synthetic observations; its own target so it does not slow workflows_test.
+waymark_add_gtest(NAME map_build_session_test
+  SOURCES map_build_session_test.cc
+  DEPS waymark::workflows waymark::sim waymark::mapping)

@@ -42,23 +42,27 @@ namespace waymark::workflows {
 
 // How the N views are placed around the object (thesis 5.6: 10 views from about 450 mm).
 struct MapViewPlanOptions {
-  int views = 10;                    // camera poses to visit, [2, 100]
-  double distance_mm = 450.0;        // camera centre to the object origin (depth of field)
-  double max_tilt_deg = 25.0;        // largest angle of the viewing direction from the start's
-  double min_separation_deg = 5.0;   // smallest angle between two views' directions
-  int min_markers_in_view = 3;       // map markers that must project inside both images
-  double image_margin_px = 20.0;     // projected object and markers stay this far from the border
-  std::uint64_t seed = 1;            // the random part of the placement (deterministic)
+  int views = 10;                   // camera poses to visit, [2, 100]
+  double distance_mm = 450.0;       // camera centre to the object origin (depth of field)
+  double max_tilt_deg = 25.0;       // largest angle of the viewing direction from the start's
+  double max_roll_deg = 20.0;       // largest turn about the line of sight to the object, ±
+  double min_separation_deg = 5.0;  // smallest angle between two views' directions
+  double min_depth_mm = 417.0;      // depth of field (thesis rig, Eq. 12): every object point's
+  double max_depth_mm = 488.0;      // depth in the camera inside [min, max]
+  int candidates = 300;             // random candidate poses drawn before the selection
+  int min_markers_in_view = 3;      // map markers that must project inside both images
+  double image_margin_px = 20.0;    // projected object and markers stay this far from the border
+  std::uint64_t seed = 1;           // the random part of the placement (deterministic)
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 // One planned camera pose.
 struct PlannedMapView {
-  Pose base_from_flange;        // the command (nominal kinematics)
-  Pose camera_from_object;      // expected (from the start view's detection)
-  int markers_expected = 0;     // map markers expected inside both images
-  double tilt_deg = 0.0;        // viewing direction vs the start's
+  Pose base_from_flange;     // the command (nominal kinematics)
+  Pose camera_from_object;   // expected (from the start view's detection)
+  int markers_expected = 0;  // map markers expected inside both images
+  double tilt_deg = 0.0;     // viewing direction vs the start's
 };
 
 struct MapViewPlan {
@@ -70,10 +74,10 @@ struct MapViewPlan {
 
 // The geometry the planner needs (the start view's detections and the robot).
 struct MapPlanInput {
-  Pose base_from_flange_start;                      // reported pose at the start
-  robot::JointVector joints_start{};                // joints at the start (IK nearest to them)
-  Pose flange_from_camera;                          // hand-eye X
-  Pose camera_from_object_start;                    // object (M2O) or reference frame (M2M)
+  Pose base_from_flange_start;                       // reported pose at the start
+  robot::JointVector joints_start{};                 // joints at the start (IK nearest to them)
+  Pose flange_from_camera;                           // hand-eye X
+  Pose camera_from_object_start;                     // object (M2O) or reference frame (M2M)
   std::vector<markers::MarkerPose3d> markers_start;  // markers seen at the start
   std::vector<markers::MarkerLayout> layouts;        // their layouts (corner points projected)
   StereoRig rig;
@@ -86,13 +90,21 @@ struct MapPlanInput {
 MapViewPlan PlanMapViews(const MapPlanInput& input, const MapViewPlanOptions& options = {});
 
 struct MapBuildSessionOptions {
-  MapViewPlanOptions plan;                        // live: the automatic poses
-  int grabs_per_view = 5;                         // K (thesis: 35)
-  double settle_s = 0.6;                          // live: wait after each move before grabbing
-  mapping::MapBuildOptions build;                 // means, proposals, joint estimate
-  detection::StereoDetectionOptions detection;    // object detection (M2O)
-  markers::StereoPoseOptions marker_pose;         // marker poses
-  bool keep_images = false;                       // keep each view's first pair (to save, show)
+  MapViewPlanOptions plan;                      // live: the automatic poses
+  int grabs_per_view = 5;                       // K (thesis: 35)
+  double settle_s = 0.6;                        // live: wait after each move before grabbing
+  mapping::MapBuildOptions build;               // means, proposals, joint estimate
+  detection::StereoDetectionOptions detection;  // object detection (M2O)
+  markers::StereoPoseOptions marker_pose;       // marker poses
+  bool keep_images = false;                     // keep each view's first pair (to save, show)
+  // Live and capture: after the first detection, search the object near the pose predicted from
+  // the previous one (the whole-image search costs ~3 s per image at full size, with a prior
+  // ~50 ms). Between views the robot's absolute error (±1 mm, ±1.5°) moves the prediction.
+  bool use_prior = true;
+  double prior_view_range_mm = 25.0;  // first grab of a view: predicted through the robot pose
+  double prior_view_range_deg = 6.0;
+  double prior_grab_range_mm = 5.0;  // later grabs of a view: the view's first detection
+  double prior_grab_range_deg = 3.0;
 
   std::vector<std::string> Validate() const;  // every problem, each naming its field
 };
@@ -120,10 +132,10 @@ struct ViewEvidence {
 };
 
 enum class MapBuildSessionStatus {
-  kOk,                 // a map was built (see the verdict for how good)
-  kNothingAtStart,     // live: the object or too few markers seen at the start pose
-  kPlanFailed,         // live: fewer reachable views than needed
-  kBuildFailed,        // BuildMap gave no map (too few views, no relations)
+  kOk,              // a map was built (see the verdict for how good)
+  kNothingAtStart,  // live: the object or too few markers seen at the start pose
+  kPlanFailed,      // live: fewer reachable views than needed
+  kBuildFailed,     // BuildMap gave no map (too few views, no relations)
   kCancelled,
   kRobotFailed,
   kCameraFailed,
@@ -132,11 +144,11 @@ std::string ToString(MapBuildSessionStatus status);
 
 struct MapBuildSessionResult {
   MapBuildSessionStatus status = MapBuildSessionStatus::kBuildFailed;
-  std::string message;           // plain words
+  std::string message;  // plain words
   MapTarget target;
-  MapViewPlan plan;              // live only
-  mapping::MapBuildInput input;  // every observation (Rebuild() needs them)
-  mapping::MapBuildResult build;  // proposals, decisions, relations (view mean and joint)
+  MapViewPlan plan;                    // live only
+  mapping::MapBuildInput input;        // every observation (Rebuild() needs them)
+  mapping::MapBuildResult build;       // proposals, decisions, relations (view mean and joint)
   std::vector<ViewEvidence> evidence;  // one per view, same order as build.views
   Verdict verdict;
   double seconds = 0.0;  // wall time
@@ -171,7 +183,9 @@ class MapBuildSession {
   MapBuildSessionResult RunCapture(const std::filesystem::path& directory,
                                    const CancellationToken& cancel = {},
                                    ProgressSink& progress = NullProgress::Instance());
-  // (c) Views observed elsewhere (evidence empty unless handed in).
+  // (c) Views observed elsewhere. The evidence's contours, marker centres and scores are computed
+  // from the observations (first grab of each view); images, files and robot poses are kept
+  // from `evidence` when it is handed in (one per view).
   MapBuildSessionResult Solve(std::vector<mapping::ViewObservation> views,
                               std::vector<ViewEvidence> evidence = {},
                               const CancellationToken& cancel = {},

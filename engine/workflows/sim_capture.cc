@@ -5,6 +5,8 @@
 #include <fstream>
 #include <memory>
 
+#include "engine/cad/cad_model.h"
+#include "engine/cad/mesh.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
@@ -72,6 +74,14 @@ std::vector<std::string> SimCaptureOptions::Validate() const {
   std::vector<std::string> problems;
   const ProblemCollector check{problems};
   check(views >= 3 && views <= 500, "views", views, "must be in [3, 500]");
+  if (kind == calibration::CaptureKind::kMap) {
+    check(map_grabs >= 1 && map_grabs <= 100, "map_grabs", map_grabs, "must be in [1, 100]");
+    check(views <= 100, "views", views, "must be <= 100 for a map capture");
+    MapViewPlanOptions plan = map_plan;
+    plan.views = std::min(views, 100);
+    if (plan.candidates < plan.views) plan.candidates = plan.views;
+    for (const std::string& p : plan.Validate()) problems.push_back("map_plan." + p);
+  }
   // Hand-eye captures check their poses with the stereo options too.
   for (const std::string& p : stereo.Validate()) problems.push_back("stereo." + p);
   return problems;
@@ -175,6 +185,190 @@ std::string ViewName(int k, const char* side) {
   return name;
 }
 
+std::string PairName(int k, int g, const char* side) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "view_%03d_%02d_%s.png", k, g, side);
+  return name;
+}
+
+std::optional<markers::MarkerType> MarkerTypeOf(sim::PatternKind kind) {
+  switch (kind) {
+    case sim::PatternKind::kSquareMarker:
+      return markers::MarkerType::kArtmBinocular;
+    case sim::PatternKind::kFpm:
+      return markers::MarkerType::kFpm;
+    case sim::PatternKind::kAprilTag:
+      return markers::MarkerType::kAprilTag;
+    case sim::PatternKind::kAruco:
+      return markers::MarkerType::kAruco;
+    case sim::PatternKind::kQrcm:
+      return markers::MarkerType::kQrcm;
+    default:
+      return std::nullopt;
+  }
+}
+
+void CreateDirectory(const std::filesystem::path& directory) {
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error) {
+    throw EnvironmentError(EnvironmentKind::kFileSystem,
+                           "cannot create '" + directory.string() + "': " + error.message());
+  }
+}
+
+// A map capture: the robot from the scenario's view pose through PlanMapViews (planned from the
+// true part and marker poses, which is what the start detections would give), K pairs per view.
+SimCaptureResult RenderMapCapture(const sim::Scenario& scenario,
+                                  const std::filesystem::path& directory,
+                                  const SimCaptureOptions& options, const CancellationToken& cancel,
+                                  ProgressSink& progress) {
+  SimCaptureResult result;
+  result.directory = directory;
+  const Pose flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
+  const Pose world_from_base = scenario.world_from_base.WithFrames({}, {});
+  result.flange_from_camera = flange_from_camera;
+  result.world_from_base = world_from_base;
+  std::vector<const sim::PatternPlacement*> marker_patterns;
+  for (const auto& p : scenario.workstation.patterns) {
+    if (MarkerTypeOf(p.kind)) marker_patterns.push_back(&p);
+  }
+  if (marker_patterns.empty()) {
+    ThrowBadInput(
+        "workstation.patterns: no markers (kind fpm, square_marker, apriltag, aruco or qrcm) for "
+        "a map capture; add the markers around the part");
+  }
+  const Pose world_from_start = scenario.world_from_camera_view.WithFrames({}, {});
+  const robot::Ur10Kinematics kinematics;
+  const Pose base_from_flange_start =
+      world_from_base.inverse() * world_from_start * flange_from_camera.inverse();
+  const auto ik =
+      kinematics.Solve(base_from_flange_start.WithFrames(Frame::Base(), Frame::Flange()));
+  if (ik.solutions.empty()) {
+    throw std::runtime_error(
+        "the robot cannot reach the scenario's view pose (view_world_from_camera); place the "
+        "workstation within the UR10's reach");
+  }
+  robot::JointVector start = ik.solutions.front().joints;
+  for (const auto& s : ik.solutions) {
+    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
+        s.wrist == robot::WristBranch::kPlus) {
+      start = s.joints;
+    }
+  }
+  auto robot = std::make_unique<sim::SimulatedRobot>(scenario.robot, scenario.seed, start);
+  sim::SimulatedRobot* r = robot.get();
+  sim::SimulatedCameraPair pair(scenario, [&]() {
+    return world_from_base * r->TrueBaseFromFlange().WithFrames({}, {}) * flange_from_camera;
+  });
+  pair.Open();
+  const sim::GroundTruth start_truth = pair.Truth();
+  const StereoRig rig(start_truth.left, start_truth.right, start_truth.right_from_left);
+
+  // The planner's input from the truth at the start pose.
+  const Pose camera_from_world = start_truth.world_from_left.WithFrames({}, {}).inverse();
+  MapPlanInput in;
+  in.base_from_flange_start = robot->BaseFromFlange();
+  in.joints_start = robot->Joints();
+  in.flange_from_camera = flange_from_camera;
+  in.rig = rig;
+  in.kinematics = kinematics;
+  for (const sim::PatternPlacement* p : marker_patterns) {
+    markers::MarkerPose3d m;
+    m.type = *MarkerTypeOf(p->kind);
+    m.id = p->marker_id;
+    m.camera_from_marker = camera_from_world * p->world_from_plane.WithFrames({}, {});
+    in.markers_start.push_back(m);
+    in.layouts.push_back(markers::SquareCornerLayout(m.type, m.id, MFromMm(p->marker_size_mm)));
+  }
+  for (const sim::PlaneTruth& plane : start_truth.planes) {
+    for (const sim::PatternPlacement* p : marker_patterns) {
+      if (p->name == plane.name) result.markers.push_back(plane);
+    }
+  }
+  if (!start_truth.parts.empty()) {
+    result.world_from_object = start_truth.parts.front().world_from_object.WithFrames({}, {});
+    in.camera_from_object_start = camera_from_world * *result.world_from_object;
+    const cad::CadModel cad = [&] {
+      const std::string& file = scenario.workstation.parts.front().cad_model;
+      if (file == "builtin:demo_cad") {
+        return cad::ModelFromMesh(cad::MakeDemoPart(cad::DemoCadPartOptions()), "demo_part");
+      }
+      cad::CadImportOptions import;
+      import.metres_per_unit = scenario.workstation.parts.front().metres_per_unit;
+      return cad::ImportCadModel(scenario.ResolvePath(file), import);
+    }();
+    const Eigen::Vector3d lo = cad.mesh.BoundsMin(), hi = cad.mesh.BoundsMax();
+    for (int c = 0; c < 8; ++c) {
+      in.object_points_m.emplace_back(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(),
+                                      c & 4 ? hi.z() : lo.z());
+    }
+  } else {
+    in.camera_from_object_start = in.markers_start.front().camera_from_marker;
+  }
+  MapViewPlanOptions plan_options = options.map_plan;
+  plan_options.views = options.views;
+  plan_options.seed = scenario.seed;
+  plan_options.candidates = std::max(plan_options.candidates, options.views);
+  result.map_plan = PlanMapViews(in, plan_options);
+  if (!result.map_plan.ok) ThrowBadInput("map views: " + result.map_plan.message);
+
+  CreateDirectory(directory);
+  result.manifest.kind = calibration::CaptureKind::kMap;
+  result.manifest.source =
+      options.source.empty() ? "simulator, seed " + std::to_string(scenario.seed) : options.source;
+  const int n = static_cast<int>(result.map_plan.views.size());
+  for (int k = 0; k < n; ++k) {
+    cancel.ThrowIfCancelled();
+    progress.Report(static_cast<double>(k) / n,
+                    "rendering view " + std::to_string(k + 1) + " of " + std::to_string(n));
+    const robot::MoveResult move =
+        robot->MoveL(result.map_plan.views[static_cast<std::size_t>(k)].base_from_flange);
+    if (!move.Moved() && move.status != robot::MoveStatus::kIgnoredTooSmall) {
+      throw std::runtime_error("the simulated robot did not reach map view " +
+                               std::to_string(k + 1) + ": " + move.message);
+    }
+    robot->AdvanceClock(1.0);  // let the vibration settle
+    calibration::CaptureView view;
+    view.base_from_flange = robot->BaseFromFlange().WithFrames({}, {});
+    SimViewTruth truth;
+    truth.base_from_flange_reported = *view.base_from_flange;
+    truth.base_from_flange_true = robot->TrueBaseFromFlange().WithFrames({}, {});
+    for (int g = 0; g < options.map_grabs; ++g) {
+      const FramePair frames = pair.Grab();
+      calibration::CapturePair names{PairName(k, g, "left"), PairName(k, g, "right")};
+      SaveGreyImage(directory / names.left, frames.left);
+      SaveGreyImage(directory / names.right, frames.right);
+      view.pairs.push_back(names);
+    }
+    view.left = view.pairs.front().left;
+    view.right = view.pairs.front().right;
+    truth.left = view.left;
+    truth.right = view.right;
+    truth.left_from_plate = Pose();
+    if (result.world_from_object) {
+      truth.left_from_object = pair.TrueWorldFromLeft().inverse() * *result.world_from_object;
+    }
+    result.views.push_back(std::move(truth));
+    result.manifest.views.push_back(std::move(view));
+  }
+  calibration::SaveCaptureManifest(directory, result.manifest);
+  WriteText(directory / "scenario.json", sim::ScenarioToJson(scenario));
+  result.left = start_truth.left;
+  result.right = start_truth.right;
+  result.right_from_left = start_truth.right_from_left;
+  result.summary = "rendered " + std::to_string(n) + " map views of " +
+                   std::to_string(options.map_grabs) + " pairs each (" +
+                   std::to_string(marker_patterns.size()) + " markers" +
+                   (result.world_from_object ? ", part '" + start_truth.parts.front().name + "'"
+                                             : std::string(", no part")) +
+                   ") at " + std::to_string(scenario.rig.left.width_px) + " x " +
+                   std::to_string(scenario.rig.left.height_px) + " into " + directory.string() +
+                   "\n  " + result.map_plan.message;
+  progress.Report(1.0, "rendered");
+  return result;
+}
+
 }  // namespace
 
 SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
@@ -182,6 +376,9 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
                                   const SimCaptureOptions& options, const CancellationToken& cancel,
                                   ProgressSink& progress) {
   ThrowIfProblems("sim capture options", options.Validate());
+  if (options.kind == CaptureKind::kMap) {
+    return RenderMapCapture(scenario, directory, options, cancel, progress);
+  }
   const sim::PatternPlacement* plate_pattern = FindCalibrationPlate(scenario);
   if (plate_pattern == nullptr) {
     ThrowBadInput(
@@ -198,6 +395,7 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
   const Pose flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
   const Pose world_from_base = scenario.world_from_base.WithFrames({}, {});
   result.flange_from_camera = flange_from_camera;
+  result.world_from_base = world_from_base;
   result.base_from_plate = world_from_base.inverse() * world_from_plate;
 
   // The camera pair follows the robot (hand-eye) or the planned placement (stereo).

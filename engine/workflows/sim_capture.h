@@ -6,7 +6,10 @@
 //            placements of sim::PlanStereoCapture (every one seen whole by both cameras);
 //   handeye: the simulated UR10 (with the scenario's robot errors) drives the automatic hand-eye
 //            poses of hand_eye_poses.h from a start pose 450 mm above the plate; the manifest holds
-//            the poses the controller reports, the images show the true ones.
+//            the poses the controller reports, the images show the true ones;
+//   map:     the simulated UR10 drives the map views of map_build_session.h (PlanMapViews) from
+//            the scenario's view pose around its first part (or, without a part, its first
+//            marker) and its markers, K pairs per view; the manifest holds the reported poses.
 // Writes the view PNGs, capture.json, plate.json and scenario.json; returns the ground truth
 // (ground_truth.json is the caller's to write: the CLI's JSON vocabulary).
 //
@@ -29,6 +32,7 @@
 #include "engine/sim/ground_truth.h"
 #include "engine/sim/scenario.h"
 #include "engine/workflows/hand_eye_poses.h"
+#include "engine/workflows/map_build_session.h"
 
 namespace waymark::workflows {
 
@@ -41,8 +45,11 @@ const sim::PatternPlacement* FindCalibrationPlate(const sim::Scenario& scenario)
 calibration::PlateDescription DescribeScenarioPlate(const sim::PatternPlacement& pattern);
 
 struct SimCaptureOptions {
-  calibration::CaptureKind kind = calibration::CaptureKind::kStereo;  // stereo or handeye
+  calibration::CaptureKind kind = calibration::CaptureKind::kStereo;  // stereo, handeye or map
   int views = 12;                                                     // views to render, [3, 500]
+  int map_grabs = 5;            // map: stereo pairs per view (K), [1, 100]
+  MapViewPlanOptions map_plan;  // map: the view planner (views and seed are set from `views`
+                                // and the scenario seed)
   sim::StereoCapturePlanOptions stereo;  // stereo placements (view_count and seed are
                                          // set from `views` and the scenario seed)
   std::string source;                    // manifest "source"; empty: "simulator, seed N"
@@ -54,7 +61,9 @@ struct SimCaptureOptions {
 struct SimViewTruth {
   std::string left;  // image file names
   std::string right;
-  Pose left_from_plate;                           // true plate pose in the left camera
+  Pose left_from_plate;                           // true plate pose in the left camera (map:
+                                                  // identity, no plate)
+  std::optional<Pose> left_from_object;           // map: the true part pose (first pair)
   std::optional<Pose> base_from_flange_reported;  // hand-eye: what the controller reported
   std::optional<Pose> base_from_flange_true;      // and where the flange was
 };
@@ -66,6 +75,7 @@ struct SimCaptureResult {
   std::string plate_name;              // the scenario pattern's name
   sim::StereoCapturePlan stereo_plan;  // stereo captures: the placements and their checks
   HandEyePosePlan hand_eye_plan;       // hand-eye captures: the planned poses
+  MapViewPlan map_plan;                // map captures: the planned views
   // Ground truth (for tests and experiments only).
   CameraModel left;
   CameraModel right;
@@ -73,12 +83,16 @@ struct SimCaptureResult {
   Pose flange_from_camera;
   Pose base_from_plate;
   std::vector<sim::FeatureTruth> plate_features;
+  std::optional<Pose> world_from_object;  // map: the true part pose (M2O)
+  std::vector<sim::PlaneTruth> markers;   // map: the true marker planes
+  Pose world_from_base;                   // map and hand-eye: the robot base
   std::vector<SimViewTruth> views;
   std::string summary;  // plain words: what was rendered, how it was planned
 };
 
 // Renders the capture into `directory` (created). Throws BadInput for invalid options, a scenario
-// without a calibration plate or a plate the cameras cannot see (the planner's message);
+// without a calibration plate or a plate the cameras cannot see (the planner's message), a map
+// capture of a scenario without markers or whose map views cannot be planned;
 // std::runtime_error when the robot cannot reach the hand-eye poses; EnvironmentError when a file
 // cannot be written; Cancelled when `cancel` fires between views.
 SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
