@@ -49,7 +49,7 @@ struct CaptureView {
   std::string right;                     // and of the right image (map: of the first pair)
   std::optional<Pose> base_from_flange;  // hand-eye captures: the robot's reported pose (map:
                                          // optional)
-  std::vector<CapturePair> pairs;        // map captures: the view's K pairs (pairs[0] is
+  std::vector<CapturePair> pairs = {};   // map captures: the view's K pairs (pairs[0] is
                                          // left/right above); empty for the other kinds
 };
 

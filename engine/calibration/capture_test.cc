@@ -53,6 +53,75 @@ TEST(CaptureManifest, RoundTripsViewsAndRobotPoses) {
   EXPECT_LT(d.rotation_rad, 1e-9);
 }
 
+TEST(CaptureManifest, MapCapturesRoundTripTheirPairs) {
+  const auto dir = FreshDirectory("map_round_trip");
+  CaptureManifest m;
+  m.kind = CaptureKind::kMap;
+  CaptureView a;
+  a.pairs = {{"a0_l.png", "a0_r.png"}, {"a1_l.png", "a1_r.png"}, {"a2_l.png", "a2_r.png"}};
+  a.base_from_flange = Pose::FromTranslationRotationVector({0.5, -0.1, 0.4}, {3.0, 0.1, -0.2});
+  CaptureView b;  // no robot pose (optional in a map capture)
+  b.pairs = {{"b0_l.png", "b0_r.png"}};
+  m.views = {a, b};
+  SaveCaptureManifest(dir, m);
+  const CaptureManifest back = LoadCaptureManifest(dir);
+  EXPECT_EQ(back.kind, CaptureKind::kMap);
+  ASSERT_EQ(back.views.size(), 2u);
+  ASSERT_EQ(back.views[0].pairs.size(), 3u);
+  EXPECT_EQ(back.views[0].pairs[2].right, "a2_r.png");
+  EXPECT_EQ(back.views[0].left, "a0_l.png");  // the first pair, for code that reads one pair
+  EXPECT_EQ(back.views[0].right, "a0_r.png");
+  ASSERT_TRUE(back.views[0].base_from_flange.has_value());
+  EXPECT_FALSE(back.views[1].base_from_flange.has_value());
+  ASSERT_EQ(back.views[1].pairs.size(), 1u);
+  EXPECT_EQ(ToString(CaptureKind::kMap), "map");
+  // Every pair's image is checked, not only the first.
+  for (const auto& name :
+       {"a0_l.png", "a0_r.png", "a1_l.png", "a1_r.png", "a2_l.png", "b0_l.png", "b0_r.png"}) {
+    SaveGreyImage(dir / name, Image8(16, 12, 50));
+  }
+  SaveGreyImage(dir / "a2_r.png", Image8(8, 6, 50));
+  try {
+    CheckCaptureImageSizes(dir, back, CaptureCameras::kBoth);
+    FAIL() << "a pair of another size was accepted";
+  } catch (const BadInput& e) {
+    EXPECT_NE(std::string(e.what()).find("a2_r.png: image is 8 x 6"), std::string::npos)
+        << e.what();
+  }
+  // A stereo capture written and read as before (version 1, left/right per view).
+  CaptureManifest stereo;
+  stereo.views.push_back({"l.png", "r.png", std::nullopt});
+  SaveCaptureManifest(dir, stereo);
+  const CaptureManifest stereo_back = LoadCaptureManifest(dir);
+  EXPECT_EQ(stereo_back.kind, CaptureKind::kStereo);
+  EXPECT_TRUE(stereo_back.views[0].pairs.empty());
+}
+
+TEST(CaptureManifestBadInput, MapViewsListPairs) {
+  const auto dir = FreshDirectory("map_bad");
+  const std::string head = R"({"format": "waymark-capture", "version": 1, "kind": "map", )";
+  WriteManifest(dir, head + R"("views": [{"left": "l.png", "right": "r.png"}]})");
+  EXPECT_NE(LoadError(dir).find("views[0].left: unknown field (a map view lists its images in "
+                                "\"pairs\")"),
+            std::string::npos)
+      << LoadError(dir);
+  WriteManifest(dir, head + R"("views": [{"pairs": []}]})");
+  EXPECT_NE(LoadError(dir).find("views[0].pairs: missing or empty"), std::string::npos)
+      << LoadError(dir);
+  WriteManifest(dir, head + R"("views": [{"pairs": [{"left": "l.png"}]}]})");
+  EXPECT_NE(LoadError(dir).find("views[0].pairs[0].right: missing"), std::string::npos)
+      << LoadError(dir);
+  WriteManifest(dir, head + R"("views": [{"pairs": [{"left": "l.png", "right": "r.png",
+      "middle": "m.png"}]}]})");
+  EXPECT_NE(LoadError(dir).find("views[0].pairs[0].middle: unknown field"), std::string::npos)
+      << LoadError(dir);
+  // A stereo view with pairs is not a map view.
+  WriteManifest(dir, R"({"format": "waymark-capture", "version": 1, "kind": "stereo",
+      "views": [{"left": "l.png", "right": "r.png", "pairs": []}]})");
+  EXPECT_NE(LoadError(dir).find("views[0].pairs: unknown field"), std::string::npos)
+      << LoadError(dir);
+}
+
 TEST(CaptureManifestBadInput, EachProblemNamesFileAndField) {
   EXPECT_NE(LoadError("/nonexistent/capture").find("not a directory"), std::string::npos);
   const auto dir = FreshDirectory("bad");
@@ -61,7 +130,8 @@ TEST(CaptureManifestBadInput, EachProblemNamesFileAndField) {
   WriteManifest(dir, head + R"("kind": "stereo", "views": []})");
   EXPECT_NE(LoadError(dir).find("views: empty"), std::string::npos);
   WriteManifest(dir, head + R"("kind": "mono", "views": []})");
-  EXPECT_NE(LoadError(dir).find("kind: expected \"stereo\" or \"handeye\""), std::string::npos);
+  EXPECT_NE(LoadError(dir).find("kind: expected \"stereo\", \"handeye\" or \"map\""),
+            std::string::npos);
   WriteManifest(dir, head + R"("kind": "stereo", "views": [{"left": "l.png"}]})");
   EXPECT_NE(LoadError(dir).find("views[0].right: missing"), std::string::npos) << LoadError(dir);
   WriteManifest(dir,

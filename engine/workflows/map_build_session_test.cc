@@ -513,7 +513,7 @@ TEST(MapViewPlan, PlannedViewsAreReachableShowTheMarkersAndAreSpread) {
   const MapViewPlan again = PlanMapViews(in, options);
   ASSERT_TRUE(again.ok);
   for (std::size_t j = 0; j < plan.views.size(); ++j) {
-    EXPECT_TRUE(again.views[j].base_from_flange.IsApprox(plan.views[j].base_from_flange, 0, 0));
+    EXPECT_TRUE(again.views[j].base_from_flange.IsApprox(plan.views[j].base_from_flange));
   }
   options.seed = 2;
   const MapViewPlan other = PlanMapViews(in, options);

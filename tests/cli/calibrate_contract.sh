@@ -158,7 +158,7 @@ rm "$tmp/mixed/view_005_left.png"
 cp "$tmp/stereo/view_003_right.png" "$tmp/mixed/view_003_right.png"
 expect_bad "view_005_left.png: image file missing" calibrate stereo --images "$tmp/mixed" --plate "$plate" --out "$tmp/x.json"
 expect_bad "--camera: expected left or right" calibrate mono --camera middle --images "$tmp/stereo" --plate "$plate" --out "$tmp/x.json"
-expect_bad "--kind: expected stereo or handeye" sim capture --scenario "$data/capture_circle.json" --out "$tmp/y" --kind mono
+expect_bad "--kind: expected stereo, handeye or map" sim capture --scenario "$data/capture_circle.json" --out "$tmp/y" --kind mono
 expect_bad "unknown calibrate subcommand" calibrate triple --images "$tmp/stereo"
 # 6. A calibration that fails (a chessboard file for images of the circle plate): exit 1, the
 # report says why per view and overall.
