@@ -124,3 +124,11 @@ add_test(NAME cli.detect_object_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
           ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
 set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")
+# `waymark-cli sim capture --kind map` (320 x 256): the simulated robot through the map views of
+# the demo workstation, K pairs per view (engine/workflows/map_build_session.h PlanMapViews).
+add_test(NAME cli.sim_capture_map
+  COMMAND waymark-cli sim capture --scenario ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json
+          --out ${CMAKE_CURRENT_BINARY_DIR}/sim_capture_map --kind map --views 3 --grabs 2
+          --width 320 --height 256)
+set_tests_properties(cli.sim_capture_map PROPERTIES LABELS "cli"
+  PASS_REGULAR_EXPRESSION "rendered 3 map views of 2 pairs each \\(4 markers, part 'demo_part'\\)")
