@@ -593,6 +593,7 @@ MapBuildSessionResult MapBuildSession::RunLive(robot::Robot& robot, CameraPair& 
   const auto finish = [&](MapBuildSessionStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
+    if (status != MapBuildSessionStatus::kOk) result.verdict = JudgeMap(result);
     result.seconds = Seconds(started);
     LogInfo("workflows", "map build session: " + ToString(status) + ": " + message);
     return result;
@@ -602,7 +603,6 @@ MapBuildSessionResult MapBuildSession::RunLive(robot::Robot& robot, CameraPair& 
     result.input = {};
     result.build = {};
     result.evidence.clear();
-    result.verdict = Verdict();
     return finish(status, message);
   };
   const auto cancelled = [&]() {

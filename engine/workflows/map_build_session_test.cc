@@ -18,6 +18,7 @@
 #include "engine/cad/mesh.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
+#include "engine/camera/image_io.h"
 #include "engine/detection/shape_model.h"
 #include "engine/mapping/mapping_test_util.h"
 #include "engine/markers/fpm_detector.h"
@@ -285,11 +286,14 @@ TEST(MapViewPlan, InvalidOptionsAreAPlanFailureNamingTheField) {
 // The simulated demo workstation.
 
 constexpr int kWidth = 640;  // a quarter of the sensor's side, field of view kept
-constexpr int kHeight = 512;
+// The M2O map needs the object detection's accuracy: at 640 x 512 the demo part's 7 mm hole is
+// 10 px wide and SBM alone is millimetres off (its left/right poses disagree by 2.5°, flagged);
+// at half the sensor's side the ECT pose is good to about 0.1 mm (detection tests).
+constexpr int kM2oWidth = 1280;
 
-sim::Scenario DemoMapScenario() {
+sim::Scenario DemoMapScenario(int width = kWidth) {
   sim::Scenario s = sim::DefaultScenario();
-  sim::SetResolution(s, kWidth, kHeight);
+  sim::SetResolution(s, width, width * 4 / 5);
   s.seed = 5;
   // resources/demo/scenario.json: FPM markers 5-8 (60 mm) around the part; printed exactly so
   // that the marker frame is the plane's (the truth below).
@@ -311,16 +315,19 @@ sim::Scenario DemoMapScenario() {
   return s;
 }
 
-markers::FpmDetectorOptions SmallFpm() {
+markers::FpmDetectorOptions SmallFpm(int width = kWidth) {
+  // The discs shrink with the image (as markers::MakeDetector scales them); the ring code needs
+  // 12 px.
   markers::FpmDetectorOptions o;
-  o.min_submarker_diameter_px = 40.0 * kWidth / 2560.0;  // the discs shrink with the image
+  o.min_submarker_diameter_px = std::max(12.0, 40.0 * width / 2560.0);
+  o.max_submarker_diameter_px = 600.0 * width / 2560.0;
   return o;
 }
 
 // The robot with the camera pair, started where the left camera looks down at the part from the
 // scenario's view pose; the true rig and hand-eye stand for finished calibrations.
 struct Cell {
-  sim::Scenario scenario = DemoMapScenario();
+  sim::Scenario scenario;
   std::unique_ptr<sim::SimulatedRobot> robot;
   std::unique_ptr<sim::SimulatedCameraPair> cameras;
   StereoRig rig;
@@ -330,7 +337,8 @@ struct Cell {
   Pose world_from_object;
   Pose world_from_base;
 
-  explicit Cell(bool perfect_robot = false) {
+  explicit Cell(bool perfect_robot = false, int width = kWidth)
+      : scenario(DemoMapScenario(width)) {
     flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
     world_from_base = scenario.world_from_base.WithFrames({}, {});
     const Pose base_from_flange = world_from_base.inverse() *
@@ -395,25 +403,72 @@ MapBuildSessionOptions SmallLiveOptions() {
   return o;
 }
 
-// The demo part's shape models for the small images: the camera within 25° of the part's +z.
+// Longitude, latitude (deg) and distance (m) of a camera seen from the model's reference point
+// (shape_model.h's pose range).
+struct Spherical {
+  double lon = 0, lat = 0, dist = 0;
+};
+Spherical CameraSeenFrom(const Pose& camera_from_object, const Eigen::Vector3d& reference) {
+  const Eigen::Vector3d eye = camera_from_object.inverse().translation() - reference;
+  Spherical s;
+  s.dist = eye.norm();
+  s.lat = DegFromRad(std::asin(eye.z() / s.dist));
+  s.lon = DegFromRad(std::atan2(eye.y(), eye.x()));
+  return s;
+}
+
+MapPlanInput TruthPlanInput(const Cell& cell);
+
+// The demo part's shape models for the small images, over the pose range the live tests visit
+// (the start and the planned views, both cameras, a few degrees more): a small range keeps the
+// model and the whole-image search at the start quick (as the detection tests do).
 struct DemoDetector {
   std::shared_ptr<const detection::ObjectDetector> detector;
 };
-const DemoDetector& SharedDemoDetector(const StereoRig& rig) {
+const DemoDetector& SharedDemoDetector(const Cell& cell, const MapViewPlanOptions& plan_options) {
   static const DemoDetector shared = [&] {
     cad::CadModel cad = DemoCad();
+    const Eigen::Vector3d reference = 0.5 * (cad.mesh.BoundsMin() + cad.mesh.BoundsMax());
+    const MapPlanInput in = TruthPlanInput(cell);
+    const MapViewPlan plan = PlanMapViews(in, plan_options);
+    EXPECT_TRUE(plan.ok) << plan.message;
+    std::vector<Pose> left_poses = {in.camera_from_object_start.WithFrames({}, {})};
+    for (const PlannedMapView& v : plan.views) {
+      left_poses.push_back(v.camera_from_object.WithFrames({}, {}));
+    }
     detection::ShapeModelOptions options;
-    options.range = detection::DemoPartPoseRange();
-    options.range.latitude_min_deg = 65.0;
-    options.pyramid_levels = 3;
+    detection::PoseRange& range = options.range;
+    range.longitude_min_deg = range.latitude_min_deg = range.distance_min_m = 1e9;
+    range.longitude_max_deg = range.latitude_max_deg = range.distance_max_m = -1e9;
+    for (const Pose& left : left_poses) {
+      for (const Pose& p : {left, cell.rig.right_from_left().WithFrames({}, {}) * left}) {
+        const Spherical s = CameraSeenFrom(p, reference);
+        range.longitude_min_deg = std::min(range.longitude_min_deg, s.lon);
+        range.longitude_max_deg = std::max(range.longitude_max_deg, s.lon);
+        range.latitude_min_deg = std::min(range.latitude_min_deg, s.lat);
+        range.latitude_max_deg = std::max(range.latitude_max_deg, s.lat);
+        range.distance_min_m = std::min(range.distance_min_m, s.dist);
+        range.distance_max_m = std::max(range.distance_max_m, s.dist);
+      }
+    }
+    // The robot's absolute error (±1.5°) and the margins.
+    range.longitude_min_deg = std::max(-180.0, range.longitude_min_deg - 8.0);
+    range.longitude_max_deg = std::min(180.0, range.longitude_max_deg + 8.0);
+    range.latitude_min_deg -= 4.0;
+    range.latitude_max_deg = std::min(90.0, range.latitude_max_deg + 4.0);
+    range.distance_min_m -= 0.01;
+    range.distance_max_m += 0.01;
     const detection::ShapeModel left =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, rig.left(), options);
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.left(), options);
     const detection::ShapeModel right =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, rig.right(), options);
-    std::printf("[ info ] demo part shape models at %d x %d: %zu views, %.1f s + %.1f s\n", kWidth,
-                kHeight, left.views.size(), left.build_seconds, right.build_seconds);
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.right(), options);
+    std::printf(
+        "[ info ] demo part shape models at %d x %d: lon %.0f..%.0f lat %.0f..%.0f deg, %zu "
+        "views, %.1f s + %.1f s\n",
+        cell.rig.left().width(), cell.rig.left().height(), range.longitude_min_deg, range.longitude_max_deg, range.latitude_min_deg,
+        range.latitude_max_deg, left.views.size(), left.build_seconds, right.build_seconds);
     return DemoDetector{
-        std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, rig)};
+        std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, cell.rig)};
   }();
   return shared;
 }
@@ -549,7 +604,7 @@ double WorstRelationErrorMm(const Cell& cell, const std::vector<mapping::MarkerR
 
 TEST(MapBuildSessionLive, M2oMapOnTheSimulatorMatchesTheTruth) {
   Cell cell;
-  const DemoDetector& demo = SharedDemoDetector(cell.rig);
+  const DemoDetector& demo = SharedDemoDetector(cell, SmallLiveOptions().plan);
   MapBuildSessionOptions options = SmallLiveOptions();
   options.keep_images = true;
   MapBuildSession session(cell.rig, std::make_shared<markers::FpmDetector>(SmallFpm()),
@@ -734,5 +789,47 @@ TEST_F(MapCaptureTest, RenderedMapCaptureBuildsTheM2mMap) {
   EXPECT_THROW(session.RunCapture(dir_), BadInput);
 }
 
+TEST(DebugDetect, Methods) {
+  Cell cell(false, kM2oWidth);
+  DemoDetector demo;
+  {
+    cad::CadModel cad = DemoCad();
+    detection::ShapeModelOptions options;
+    options.range = detection::DemoPartPoseRange();
+    options.range.latitude_min_deg = 70.0;
+    const detection::ShapeModel left =
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.left(), options);
+    const detection::ShapeModel right =
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.right(), options);
+    std::printf("models %zu views %.1f s\n", left.views.size(), left.build_seconds);
+    demo.detector = std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, cell.rig);
+  }
+  const FramePair frames = cell.cameras->Grab();
+  SaveGreyImage("/tmp/mapsession_left.png", frames.left);
+  SaveGreyImage("/tmp/mapsession_right.png", frames.right);
+  const Pose truth = cell.TrueCameraFromWorld() * cell.world_from_object;
+  {
+    const auto& pr = demo.detector->projector();
+    Image8 l = frames.left;
+    for (const auto& c : pr.Project(cell.rig.left(), truth))
+      for (const auto& p : c.points_px)
+        if (cell.rig.left().Contains(p)) l.at(int(p.x()), int(p.y())) = 255;
+    SaveGreyImage("/tmp/mapsession_left_truth.png", l);
+  }
+  for (auto m : {detection::StereoMethod::kSbm, detection::StereoMethod::kSot, detection::StereoMethod::kEct}) {
+    detection::StereoDetectionOptions o; o.method = m;
+    for (double s : {0.7, 0.5}) {
+      o.search.min_score = s;
+      const auto d = demo.detector->Detect(frames, o);
+      std::printf("%s min %.1f: %s", detection::ToString(m), s, d ? "found" : "none");
+      if (d) {
+        const PoseDifference e = Difference(truth, d->camera_from_object);
+        std::printf(" err %.3f mm %.3f deg score %.2f/%.2f flags %zu %.2fs", MmFromM(e.translation_m), DegFromRad(e.rotation_rad), d->left ? d->left->score : -1, d->right ? d->right->score : -1.0, d->flags.size(), d->seconds);
+        for (auto& f : d->flags) std::printf(" [%s]", f.message.c_str());
+      }
+      std::printf("\n");
+    }
+  }
+}
 }  // namespace
 }  // namespace waymark::workflows
