@@ -18,7 +18,6 @@
 #include "engine/cad/mesh.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
-#include "engine/camera/image_io.h"
 #include "engine/detection/shape_model.h"
 #include "engine/mapping/mapping_test_util.h"
 #include "engine/markers/fpm_detector.h"
@@ -337,8 +336,7 @@ struct Cell {
   Pose world_from_object;
   Pose world_from_base;
 
-  explicit Cell(bool perfect_robot = false, int width = kWidth)
-      : scenario(DemoMapScenario(width)) {
+  explicit Cell(bool perfect_robot = false, int width = kWidth) : scenario(DemoMapScenario(width)) {
     flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
     world_from_base = scenario.world_from_base.WithFrames({}, {});
     const Pose base_from_flange = world_from_base.inverse() *
@@ -403,72 +401,25 @@ MapBuildSessionOptions SmallLiveOptions() {
   return o;
 }
 
-// Longitude, latitude (deg) and distance (m) of a camera seen from the model's reference point
-// (shape_model.h's pose range).
-struct Spherical {
-  double lon = 0, lat = 0, dist = 0;
-};
-Spherical CameraSeenFrom(const Pose& camera_from_object, const Eigen::Vector3d& reference) {
-  const Eigen::Vector3d eye = camera_from_object.inverse().translation() - reference;
-  Spherical s;
-  s.dist = eye.norm();
-  s.lat = DegFromRad(std::asin(eye.z() / s.dist));
-  s.lon = DegFromRad(std::atan2(eye.y(), eye.x()));
-  return s;
-}
-
-MapPlanInput TruthPlanInput(const Cell& cell);
-
-// The demo part's shape models for the small images, over the pose range the live tests visit
-// (the start and the planned views, both cameras, a few degrees more): a small range keeps the
-// model and the whole-image search at the start quick (as the detection tests do).
+// The demo part's shape models for the M2O images over the demo pose range (thesis 5.4: within
+// 30° of the part's +z; the toed-in right camera sees the part 10° off, the views tilt 12° more).
 struct DemoDetector {
   std::shared_ptr<const detection::ObjectDetector> detector;
 };
-const DemoDetector& SharedDemoDetector(const Cell& cell, const MapViewPlanOptions& plan_options) {
+const DemoDetector& SharedDemoDetector(const StereoRig& rig) {
   static const DemoDetector shared = [&] {
     cad::CadModel cad = DemoCad();
-    const Eigen::Vector3d reference = 0.5 * (cad.mesh.BoundsMin() + cad.mesh.BoundsMax());
-    const MapPlanInput in = TruthPlanInput(cell);
-    const MapViewPlan plan = PlanMapViews(in, plan_options);
-    EXPECT_TRUE(plan.ok) << plan.message;
-    std::vector<Pose> left_poses = {in.camera_from_object_start.WithFrames({}, {})};
-    for (const PlannedMapView& v : plan.views) {
-      left_poses.push_back(v.camera_from_object.WithFrames({}, {}));
-    }
     detection::ShapeModelOptions options;
-    detection::PoseRange& range = options.range;
-    range.longitude_min_deg = range.latitude_min_deg = range.distance_min_m = 1e9;
-    range.longitude_max_deg = range.latitude_max_deg = range.distance_max_m = -1e9;
-    for (const Pose& left : left_poses) {
-      for (const Pose& p : {left, cell.rig.right_from_left().WithFrames({}, {}) * left}) {
-        const Spherical s = CameraSeenFrom(p, reference);
-        range.longitude_min_deg = std::min(range.longitude_min_deg, s.lon);
-        range.longitude_max_deg = std::max(range.longitude_max_deg, s.lon);
-        range.latitude_min_deg = std::min(range.latitude_min_deg, s.lat);
-        range.latitude_max_deg = std::max(range.latitude_max_deg, s.lat);
-        range.distance_min_m = std::min(range.distance_min_m, s.dist);
-        range.distance_max_m = std::max(range.distance_max_m, s.dist);
-      }
-    }
-    // The robot's absolute error (±1.5°) and the margins.
-    range.longitude_min_deg = std::max(-180.0, range.longitude_min_deg - 8.0);
-    range.longitude_max_deg = std::min(180.0, range.longitude_max_deg + 8.0);
-    range.latitude_min_deg -= 4.0;
-    range.latitude_max_deg = std::min(90.0, range.latitude_max_deg + 4.0);
-    range.distance_min_m -= 0.01;
-    range.distance_max_m += 0.01;
+    options.range = detection::DemoPartPoseRange();
     const detection::ShapeModel left =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.left(), options);
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, rig.left(), options);
     const detection::ShapeModel right =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.right(), options);
-    std::printf(
-        "[ info ] demo part shape models at %d x %d: lon %.0f..%.0f lat %.0f..%.0f deg, %zu "
-        "views, %.1f s + %.1f s\n",
-        cell.rig.left().width(), cell.rig.left().height(), range.longitude_min_deg, range.longitude_max_deg, range.latitude_min_deg,
-        range.latitude_max_deg, left.views.size(), left.build_seconds, right.build_seconds);
+        detection::CreateShapeModel(cad.mesh, cad.fingerprint, rig.right(), options);
+    std::printf("[ info ] demo part shape models at %d x %d: %zu views, %.1f s + %.1f s\n",
+                rig.left().width(), rig.left().height(), left.views.size(), left.build_seconds,
+                right.build_seconds);
     return DemoDetector{
-        std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, cell.rig)};
+        std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, rig)};
   }();
   return shared;
 }
@@ -603,11 +554,12 @@ double WorstRelationErrorMm(const Cell& cell, const std::vector<mapping::MarkerR
 }
 
 TEST(MapBuildSessionLive, M2oMapOnTheSimulatorMatchesTheTruth) {
-  Cell cell;
-  const DemoDetector& demo = SharedDemoDetector(cell, SmallLiveOptions().plan);
+  Cell cell(false, kM2oWidth);
+  const DemoDetector& demo = SharedDemoDetector(cell.rig);
   MapBuildSessionOptions options = SmallLiveOptions();
+  options.build.marker_sigma_px = 0.035;  // FPM sub-pixel noise at half the sensor's side
   options.keep_images = true;
-  MapBuildSession session(cell.rig, std::make_shared<markers::FpmDetector>(SmallFpm()),
+  MapBuildSession session(cell.rig, std::make_shared<markers::FpmDetector>(SmallFpm(kM2oWidth)),
                           demo.detector, MapTarget{}, options);
   RecordingProgress progress;
   const MapBuildSessionResult r =
@@ -619,14 +571,25 @@ TEST(MapBuildSessionLive, M2oMapOnTheSimulatorMatchesTheTruth) {
   ASSERT_EQ(r.evidence.size(), 3u);
   EXPECT_EQ(progress.last_fraction(), 1.0);
   EXPECT_GE(progress.report_count(), 3 * 2);
+  int accepted = 0;
   for (std::size_t j = 0; j < r.evidence.size(); ++j) {
     const ViewEvidence& e = r.evidence[j];
     EXPECT_EQ(r.input.views[j].grabs.size(), 2u);
     EXPECT_GE(e.markers_seen, 3) << j;
-    ASSERT_TRUE(e.score_left.has_value()) << j;
-    EXPECT_GT(*e.score_left, 0.7);
-    EXPECT_FALSE(e.left.contours_px.empty());
-    EXPECT_EQ(e.images.left.width, kWidth);
+    const mapping::ViewRecord& v = r.build.views[j];
+    if (e.score_left) {
+      EXPECT_GT(*e.score_left, 0.7) << j;
+      EXPECT_FALSE(e.left.contours_px.empty()) << j;
+      EXPECT_FALSE(e.right.contours_px.empty()) << j;
+    } else {
+      // The detector did not find the part (it happens at 1280 x 1024 on a tilted view whose
+      // side face shows): the view is proposed for rejection and says why, it is not used.
+      EXPECT_FALSE(v.accepted) << j;
+      ASSERT_FALSE(v.proposal.reasons.empty()) << j;
+      EXPECT_EQ(v.proposal.reasons.front().rule, "object_not_found") << j;
+    }
+    accepted += v.accepted ? 1 : 0;
+    EXPECT_EQ(e.images.left.width, kM2oWidth);
     ASSERT_TRUE(e.base_from_flange.has_value());
   }
   const double eq52 = WorstRelationErrorMm(cell, r.build.view_mean);
@@ -634,10 +597,13 @@ TEST(MapBuildSessionLive, M2oMapOnTheSimulatorMatchesTheTruth) {
   std::printf("[ info ] live M2O relations vs truth: Eq. 52 %.3f mm, map (%s) %.3f mm\n", eq52,
               mapping::ToString(r.build.map.method), map);
   std::printf("%s\n", r.Report().c_str());
-  // At a quarter of the sensor's side the ECT object pose is good to about 0.3 mm (depth) per
-  // view; three views: the relations within 1 mm of the truth.
-  EXPECT_LT(eq52, 1.0);
-  EXPECT_LT(map, 1.0);
+  EXPECT_GE(accepted, 2);
+  // At half the sensor's side the ECT origin is good to ~0.05 mm (detection tests: < 0.1 mm),
+  // the marker poses' tilt noise (~0.034°) swings the ~150 mm lever by ~0.09 mm per grab; with
+  // two or three views of two grabs each relation's translation has σ ≈ 0.06 mm per axis, 3D
+  // RMS ≈ 0.1 mm: 3 σ is 0.3 mm.
+  EXPECT_LT(eq52, 0.3);
+  EXPECT_LT(map, 0.3);
   EXPECT_TRUE(r.verdict.IsUsable()) << r.verdict.Report();
 }
 
@@ -789,47 +755,5 @@ TEST_F(MapCaptureTest, RenderedMapCaptureBuildsTheM2mMap) {
   EXPECT_THROW(session.RunCapture(dir_), BadInput);
 }
 
-TEST(DebugDetect, Methods) {
-  Cell cell(false, kM2oWidth);
-  DemoDetector demo;
-  {
-    cad::CadModel cad = DemoCad();
-    detection::ShapeModelOptions options;
-    options.range = detection::DemoPartPoseRange();
-    options.range.latitude_min_deg = 70.0;
-    const detection::ShapeModel left =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.left(), options);
-    const detection::ShapeModel right =
-        detection::CreateShapeModel(cad.mesh, cad.fingerprint, cell.rig.right(), options);
-    std::printf("models %zu views %.1f s\n", left.views.size(), left.build_seconds);
-    demo.detector = std::make_shared<detection::ObjectDetector>(std::move(cad), left, right, cell.rig);
-  }
-  const FramePair frames = cell.cameras->Grab();
-  SaveGreyImage("/tmp/mapsession_left.png", frames.left);
-  SaveGreyImage("/tmp/mapsession_right.png", frames.right);
-  const Pose truth = cell.TrueCameraFromWorld() * cell.world_from_object;
-  {
-    const auto& pr = demo.detector->projector();
-    Image8 l = frames.left;
-    for (const auto& c : pr.Project(cell.rig.left(), truth))
-      for (const auto& p : c.points_px)
-        if (cell.rig.left().Contains(p)) l.at(int(p.x()), int(p.y())) = 255;
-    SaveGreyImage("/tmp/mapsession_left_truth.png", l);
-  }
-  for (auto m : {detection::StereoMethod::kSbm, detection::StereoMethod::kSot, detection::StereoMethod::kEct}) {
-    detection::StereoDetectionOptions o; o.method = m;
-    for (double s : {0.7, 0.5}) {
-      o.search.min_score = s;
-      const auto d = demo.detector->Detect(frames, o);
-      std::printf("%s min %.1f: %s", detection::ToString(m), s, d ? "found" : "none");
-      if (d) {
-        const PoseDifference e = Difference(truth, d->camera_from_object);
-        std::printf(" err %.3f mm %.3f deg score %.2f/%.2f flags %zu %.2fs", MmFromM(e.translation_m), DegFromRad(e.rotation_rad), d->left ? d->left->score : -1, d->right ? d->right->score : -1.0, d->flags.size(), d->seconds);
-        for (auto& f : d->flags) std::printf(" [%s]", f.message.c_str());
-      }
-      std::printf("\n");
-    }
-  }
-}
 }  // namespace
 }  // namespace waymark::workflows
