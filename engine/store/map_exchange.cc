@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// JSON export and import of maps (format "waymark-map", version 1).
+// JSON export and import of maps (format "waymark-map", version 2; version 1 documents are read
+// with the defaults of the fields version 2 added).
 #include "engine/store/map_exchange.h"
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "engine/core/errors.h"
@@ -12,7 +14,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;
 
 json PoseToJson(const Pose& pose) {
   const Eigen::Matrix4d m = pose.matrix();
@@ -119,7 +121,20 @@ std::string ExportMapJson(Store& store, MapId id) {
     document["object_model"] = nullptr;
   }
   const MapQuality& q = map->quality;
+  auto marker_json = [&store](MarkerId marker_id) {
+    const auto marker = store.Marker(marker_id);
+    return json{{"type", marker->type}, {"code", marker->code}, {"size_mm", marker->size_mm}};
+  };
+  json frame_markers = json::array();
+  for (const MarkerId marker : map->virtual_frame_markers) {
+    frame_markers.push_back(marker_json(marker));
+  }
   document["map"] = {{"name", map->name},
+                     {"method", std::string(ToString(map->method))},
+                     {"reference_marker", map->reference_marker.IsValid()
+                                              ? marker_json(map->reference_marker)
+                                              : json()},
+                     {"virtual_frame_markers", frame_markers},
                      {"kind", std::string(ToString(map->kind))},
                      {"status", std::string(ToString(map->status))},
                      {"created_utc", FormatUtc(map->created)},
@@ -130,28 +145,34 @@ std::string ExportMapJson(Store& store, MapId id) {
                        {"rms_rotation_deg", q.rms_rotation_deg},
                        {"max_spread_translation_mm", q.max_spread_translation_mm},
                        {"max_spread_rotation_deg", q.max_spread_rotation_deg}}}};
-  auto marker_json = [&store](MarkerId marker_id) {
-    const auto marker = store.Marker(marker_id);
-    return json{{"type", marker->type}, {"code", marker->code}, {"size_mm", marker->size_mm}};
-  };
   json markers = json::array();
   for (const auto& marker : map->markers) {
-    markers.push_back({{"marker", marker_json(marker.marker)},
-                       {"marker_from_object", PoseToJson(marker.marker_from_object)},
-                       {"spread_translation_mm", marker.spread_translation_mm},
-                       {"spread_rotation_deg", marker.spread_rotation_deg},
-                       {"observation_count", marker.observation_count}});
+    markers.push_back(
+        {{"marker", marker_json(marker.marker)},
+         {"method", std::string(ToString(marker.method))},
+         {"marker_from_object", PoseToJson(marker.marker_from_object)},
+         {"covariance", marker.covariance ? json(*marker.covariance) : json()},
+         {"spread_translation_mm", marker.spread_translation_mm},
+         {"spread_rotation_deg", marker.spread_rotation_deg},
+         {"max_translation_mm", marker.max_translation_mm},
+         {"max_rotation_deg", marker.max_rotation_deg},
+         {"view_count", marker.view_count},
+         {"observation_count", marker.observation_count}});
   }
   document["markers"] = markers;
   json observations = json::array();
   for (const auto& observation : map->observations) {
     observations.push_back(
         {{"view_index", observation.view_index},
+         {"grab_index", observation.grab_index},
          {"marker", observation.marker.IsValid() ? marker_json(observation.marker) : json()},
          {"camera_from_target", PoseToJson(observation.camera_from_target)},
          {"accepted", observation.accepted},
          {"rejection_reason", observation.rejection_reason},
-         {"image", observation.image}});
+         {"rejection_rule", observation.rejection_rule},
+         {"technician_note", observation.technician_note},
+         {"image", observation.image},
+         {"right_image", observation.right_image}});
   }
   document["observations"] = observations;
   return document.dump(2);
@@ -169,10 +190,12 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     in.Fail("format", "expected \"waymark-map\"");
   }
   const std::int64_t version = in.Integer(document, "", "format_version");
-  if (version != kFormatVersion) {
-    in.Fail("format_version", std::to_string(version) + " is not supported (expected " +
+  if (version < 1 || version > kFormatVersion) {
+    in.Fail("format_version", std::to_string(version) + " is not supported (expected 1 to " +
                                   std::to_string(kFormatVersion) + ")");
   }
+  // Fields added by version 2 are required in version 2 documents, absent (defaults) in 1.
+  const bool v2 = version >= 2;
   // Parse everything before touching the store.
   const json& station_json = in.Field(document, "", "workstation");
   WorkstationRecord station;
@@ -206,6 +229,13 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
   map.quality.max_spread_rotation_deg =
       in.Number(quality, "map.quality", "max_spread_rotation_deg");
 
+  if (v2) {
+    const std::string method = in.Text(map_json, "map", "method");
+    const auto parsed = ParseRelationMethod(method);
+    if (!parsed) in.Fail("map.method", "'" + method + "': expected view-mean or joint");
+    map.method = *parsed;
+  }
+
   std::optional<CadModelRecord> model;
   const json& model_json = in.Field(document, "", "object_model");
   if (!model_json.is_null()) {
@@ -227,6 +257,17 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     return MarkerKey{in.Text(value, path, "type"), in.Integer(value, path, "code"),
                      in.Number(value, path, "size_mm")};
   };
+  std::optional<MarkerKey> reference_key;
+  std::vector<MarkerKey> frame_keys;
+  if (v2) {
+    const json& reference = in.Field(map_json, "map", "reference_marker");
+    if (!reference.is_null()) reference_key = read_marker(reference, "map.reference_marker");
+    const json& frame = in.Array(map_json, "map", "virtual_frame_markers");
+    for (std::size_t i = 0; i < frame.size(); ++i) {
+      frame_keys.push_back(read_marker(frame[i], "map.virtual_frame_markers[" +
+                                                     std::to_string(i) + "]"));
+    }
+  }
   std::vector<MarkerKey> marker_keys;
   const json& markers = in.Array(document, "", "markers");
   for (std::size_t i = 0; i < markers.size(); ++i) {
@@ -238,6 +279,27 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     marker.spread_translation_mm = in.Number(markers[i], path, "spread_translation_mm");
     marker.spread_rotation_deg = in.Number(markers[i], path, "spread_rotation_deg");
     marker.observation_count = static_cast<int>(in.Integer(markers[i], path, "observation_count"));
+    if (v2) {
+      const std::string method = in.Text(markers[i], path, "method");
+      const auto parsed = ParseRelationMethod(method);
+      if (!parsed) in.Fail(path + ".method", "'" + method + "': expected view-mean or joint");
+      marker.method = *parsed;
+      const json& covariance = in.Field(markers[i], path, "covariance");
+      if (!covariance.is_null()) {
+        if (!covariance.is_array() || covariance.size() != 36) {
+          in.Fail(path + ".covariance", "expected null or 36 numbers (6x6, row-major)");
+        }
+        Covariance6 values{};
+        for (std::size_t k = 0; k < 36; ++k) {
+          if (!covariance[k].is_number()) in.Fail(path + ".covariance", "expected numbers");
+          values[k] = covariance[k].get<double>();
+        }
+        marker.covariance = values;
+      }
+      marker.max_translation_mm = in.Number(markers[i], path, "max_translation_mm");
+      marker.max_rotation_deg = in.Number(markers[i], path, "max_rotation_deg");
+      marker.view_count = static_cast<int>(in.Integer(markers[i], path, "view_count"));
+    }
     marker_keys.push_back(key);
     map.markers.push_back(marker);
   }
@@ -255,6 +317,12 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     observation.accepted = in.Boolean(observations[i], path, "accepted");
     observation.rejection_reason = in.Text(observations[i], path, "rejection_reason");
     observation.image = in.Text(observations[i], path, "image");
+    if (v2) {
+      observation.grab_index = static_cast<int>(in.Integer(observations[i], path, "grab_index"));
+      observation.rejection_rule = in.Text(observations[i], path, "rejection_rule");
+      observation.technician_note = in.Text(observations[i], path, "technician_note");
+      observation.right_image = in.Text(observations[i], path, "right_image");
+    }
     map.observations.push_back(observation);
   }
 
@@ -292,24 +360,38 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     for (std::size_t i = 0; i < map.markers.size(); ++i) {
       map.markers[i].marker = resolve(marker_keys[i], "markers[" + std::to_string(i) + "].marker");
     }
-    for (std::size_t i = 0; i < map.observations.size(); ++i) {
-      if (observation_keys[i]) {
-        map.observations[i].marker =
-            resolve(*observation_keys[i], "observations[" + std::to_string(i) + "].marker");
-      }
-      auto& image = map.observations[i].image;
-      if (!image.empty()) {
-        bool known = true;
+    if (reference_key) map.reference_marker = resolve(*reference_key, "map.reference_marker");
+    for (std::size_t i = 0; i < frame_keys.size(); ++i) {
+      map.virtual_frame_markers.push_back(
+          resolve(frame_keys[i], "map.virtual_frame_markers[" + std::to_string(i) + "]"));
+    }
+    std::map<ImageHash, bool> known_images;  // a view's images repeat over its observations
+    auto keep_if_known = [&](ImageHash& image) {
+      if (image.empty()) return;
+      const auto cached = known_images.find(image);
+      bool known = true;
+      if (cached != known_images.end()) {
+        known = cached->second;
+      } else {
         try {
           store.ReadImage(image);
         } catch (const std::exception&) {
           known = false;
         }
-        if (!known) {
-          image.clear();
-          ++result.dropped_image_references;
-        }
+        known_images[image] = known;
       }
+      if (!known) {
+        image.clear();
+        ++result.dropped_image_references;
+      }
+    };
+    for (std::size_t i = 0; i < map.observations.size(); ++i) {
+      if (observation_keys[i]) {
+        map.observations[i].marker =
+            resolve(*observation_keys[i], "observations[" + std::to_string(i) + "].marker");
+      }
+      keep_if_known(map.observations[i].image);
+      keep_if_known(map.observations[i].right_image);
     }
     try {
       result.map = store.SaveMap(map);

@@ -86,6 +86,64 @@ TEST_F(MapExchangeTest, ImportIntoTheSameStoreReusesRecordsAndImages) {
   testing::ExpectSameMap(expected, *source_->Map(result.map));
 }
 
+TEST_F(MapExchangeTest, Schema2FieldsTravelExactly) {
+  const ImageHash right = source_->PutImage(testing::RandomBytes(rng_, 128));
+  MapRecord map = testing::MakeSampleMap(setup_, rng_, 4, 40, {image_});
+  testing::AddSchema2Fields(map, rng_, {image_, right});
+  map.id = source_->SaveMap(map);
+  const MapImportResult same =
+      ImportMapJson(*source_, ExportMapJson(*source_, map.id), "map.json");
+  EXPECT_EQ(same.dropped_image_references, 0);
+  testing::ExpectSameMap(map, *source_->Map(same.map));  // covariances bit for bit
+  // Into another store: the right images are dropped like the left ones.
+  const MapImportResult other =
+      ImportMapJson(*target_, ExportMapJson(*source_, map.id), "map.json");
+  EXPECT_EQ(other.dropped_image_references, 80);
+  const auto back = target_->Map(other.map);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->method, RelationMethod::kJoint);
+  ASSERT_EQ(back->markers.size(), map.markers.size());
+  EXPECT_EQ(back->markers[0].covariance, source_->Map(map.id)->markers[0].covariance);
+}
+
+TEST_F(MapExchangeTest, MarkerToMarkerFrameTravelsByTypeAndCode) {
+  MapRecord map = testing::MakeSampleMap(setup_, rng_, 3, 12);
+  map.kind = MapKind::kMarkerToMarker;
+  map.object_model = CadModelId();
+  map.virtual_frame_markers = {setup_.markers[2], setup_.markers[1]};
+  map.id = source_->SaveMap(map);
+  target_->AddMarker({MarkerId(), "fpm", 1, 20.0});  // shift the target's ids
+  const auto back = target_->Map(
+      ImportMapJson(*target_, ExportMapJson(*source_, map.id), "map.json").map);
+  ASSERT_TRUE(back);
+  ASSERT_EQ(back->virtual_frame_markers.size(), 2u);
+  EXPECT_EQ(target_->Marker(back->virtual_frame_markers[0])->code, setup_.codes[2]);
+  EXPECT_EQ(target_->Marker(back->virtual_frame_markers[1])->code, setup_.codes[1]);
+  EXPECT_FALSE(back->object_model.IsValid());
+}
+
+TEST_F(MapExchangeTest, Version1DocumentsImportWithDefaults) {
+  auto doc = nlohmann::json::parse(ExportMapJson(*source_, map_.id));
+  // A version 1 document, as `db export-map` wrote it before schema 2.
+  doc["format_version"] = 1;
+  for (const char* key : {"method", "reference_marker", "virtual_frame_markers"}) {
+    doc["map"].erase(key);
+  }
+  for (auto& marker : doc["markers"]) {
+    for (const char* key :
+         {"method", "covariance", "max_translation_mm", "max_rotation_deg", "view_count"}) {
+      marker.erase(key);
+    }
+  }
+  for (auto& observation : doc["observations"]) {
+    for (const char* key : {"grab_index", "rejection_rule", "technician_note", "right_image"}) {
+      observation.erase(key);
+    }
+  }
+  const MapImportResult result = ImportMapJson(*source_, doc.dump(), "old.json");
+  testing::ExpectSameMap(map_, *source_->Map(result.map));  // map_ has the defaults
+}
+
 TEST_F(MapExchangeTest, BrokenDocumentsNameTheField) {
   const nlohmann::json good = nlohmann::json::parse(ExportMapJson(*source_, map_.id));
   EXPECT_NE(ImportError(*target_, "{not json").find("map.json: (document): not valid JSON"),
@@ -111,9 +169,20 @@ TEST_F(MapExchangeTest, BrokenDocumentsNameTheField) {
   EXPECT_NE(ImportError(*target_, doc.dump()).find("map.quality.view_count: expected an integer"),
             std::string::npos);
   doc = good;
-  doc["format_version"] = 2;
-  EXPECT_NE(ImportError(*target_, doc.dump()).find("format_version: 2 is not supported"),
+  doc["format_version"] = 3;
+  EXPECT_NE(ImportError(*target_, doc.dump()).find("format_version: 3 is not supported"),
             std::string::npos);
+  doc = good;
+  doc["markers"][0].erase("covariance");
+  EXPECT_NE(ImportError(*target_, doc.dump()).find("markers[0].covariance: missing"),
+            std::string::npos);
+  doc = good;
+  doc["markers"][0]["covariance"] = {1.0, 2.0};
+  EXPECT_NE(ImportError(*target_, doc.dump()).find("markers[0].covariance: expected null or 36"),
+            std::string::npos);
+  doc = good;
+  doc["map"]["method"] = "median";
+  EXPECT_NE(ImportError(*target_, doc.dump()).find("map.method: 'median'"), std::string::npos);
   // Nothing of the refused documents reached the store.
   EXPECT_EQ(target_->Info().maps, 0);
   EXPECT_EQ(target_->Workstations().size(), 0u);

@@ -150,6 +150,53 @@ TEST(StoreMigration, V1FixtureOpensAndReadsBackItsContent) {
   EXPECT_NO_THROW(migrated->AddWorkstation({WorkstationId(), "after migration", "", TimePoint{}}));
 }
 
+// Migration 2 (issue 14): the v1 maps read back with the defaults of the new fields (view-mean
+// relations without covariance, grab 0, no rule, note or right image), and the migrated
+// database keeps a map with every new field bit for bit.
+TEST(StoreMigration, V1MapsMigrateToSchema2Defaults) {
+  TempDir dir;
+  const auto sql = ReadText(std::filesystem::path(WAYMARK_STORE_FIXTURE_DIR) / "store_v1.sql");
+  ASSERT_FALSE(sql.empty()) << "fixture missing";
+  std::ofstream(dir / "v1.db").close();
+  testing::ExecuteRaw(dir / "v1.db", sql);
+  const auto v1_relations = testing::QueryRawInteger(dir / "v1.db", "SELECT count(*) FROM map_markers");
+  ASSERT_GT(v1_relations, 0);
+
+  auto migrated = OpenSqliteStore(dir / "v1.db");
+  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "PRAGMA user_version"), 2);
+  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "SELECT count(*) FROM map_markers WHERE "
+                                                    "method = 'view-mean' AND covariance IS NULL"),
+            v1_relations);
+  const auto station = migrated->WorkstationByName("fixture station");
+  ASSERT_TRUE(station);
+  const auto maps = migrated->MapsOf(station->id);
+  ASSERT_EQ(maps.size(), 2u);
+  for (const MapSummary& summary : maps) {
+    const auto map = migrated->Map(summary.id);
+    ASSERT_TRUE(map);
+    EXPECT_EQ(map->method, RelationMethod::kViewMean);
+    EXPECT_FALSE(map->reference_marker.IsValid());
+    EXPECT_TRUE(map->virtual_frame_markers.empty());
+    for (const MapMarkerRecord& marker : map->markers) {
+      EXPECT_EQ(marker.method, RelationMethod::kViewMean);
+      EXPECT_FALSE(marker.covariance);
+      EXPECT_EQ(marker.view_count, 0);
+    }
+    for (const MapObservationRecord& observation : map->observations) {
+      EXPECT_EQ(observation.grab_index, 0);
+      EXPECT_TRUE(observation.rejection_rule.empty());
+      EXPECT_TRUE(observation.technician_note.empty());
+      EXPECT_TRUE(observation.right_image.empty());
+    }
+  }
+  // New maps with every schema-2 field, in the migrated database.
+  std::mt19937_64 rng(5);
+  const auto setup = testing::AddSampleSetup(*migrated, 3, "after migration");
+  MapRecord map = testing::MakeSampleMap(setup, rng, 3, 30);
+  testing::AddSchema2Fields(map, rng);
+  testing::ExpectSameMap(map, *migrated->Map(migrated->SaveMap(map)));
+}
+
 // Writes the fixture database when WAYMARK_WRITE_V1_FIXTURE names a path (see
 // tests/store/make_v1_fixture.sh); does nothing in normal runs.
 TEST(StoreMigration, DISABLED_WriteV1Fixture) {

@@ -180,8 +180,55 @@ CREATE TABLE job_steps (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr std::array<Migration, 1> kMigrations = {{
+// Schema v2 (issue 14): what a marker map needs to be read back as it was built. The map's
+// method and M2M frame (reference marker or virtual frame markers); per relation its method
+// (one relation per marker and method: the view mean kept beside the joint estimate), its 6x6
+// covariance (288-byte BLOB: 36 little-endian doubles, row-major; NULL = not recorded), the
+// views behind it and the largest deviation; per observation its grab, the rule id behind the
+// decision, the technician's note and the right image. map_markers gets a new primary key, so
+// it is rebuilt (nothing refers to it); existing relations become view-mean without covariance.
+constexpr std::string_view kSchemaV2 = R"sql(
+ALTER TABLE maps ADD COLUMN method TEXT NOT NULL DEFAULT 'view-mean'
+  CHECK (method IN ('view-mean', 'joint'));
+ALTER TABLE maps ADD COLUMN reference_marker_id INTEGER REFERENCES markers(id) ON DELETE RESTRICT;
+CREATE TABLE map_frame_markers (
+  map_id INTEGER NOT NULL REFERENCES maps(id) ON DELETE CASCADE,
+  position INTEGER NOT NULL,
+  marker_id INTEGER NOT NULL REFERENCES markers(id) ON DELETE RESTRICT,
+  PRIMARY KEY (map_id, position)
+) WITHOUT ROWID;
+CREATE TABLE map_markers_v2 (
+  map_id INTEGER NOT NULL REFERENCES maps(id) ON DELETE CASCADE,
+  marker_id INTEGER NOT NULL REFERENCES markers(id) ON DELETE RESTRICT,
+  method TEXT NOT NULL CHECK (method IN ('view-mean', 'joint')),
+  marker_from_object BLOB NOT NULL CHECK (length(marker_from_object) = 96),
+  covariance BLOB CHECK (covariance IS NULL OR length(covariance) = 288),
+  spread_translation_mm REAL NOT NULL,
+  spread_rotation_deg REAL NOT NULL,
+  max_translation_mm REAL NOT NULL DEFAULT 0,
+  max_rotation_deg REAL NOT NULL DEFAULT 0,
+  view_count INTEGER NOT NULL DEFAULT 0,
+  observation_count INTEGER NOT NULL,
+  PRIMARY KEY (map_id, marker_id, method)
+) WITHOUT ROWID;
+INSERT INTO map_markers_v2(map_id, marker_id, method, marker_from_object, covariance,
+                           spread_translation_mm, spread_rotation_deg, observation_count)
+  SELECT map_id, marker_id, 'view-mean', marker_from_object, NULL, spread_translation_mm,
+         spread_rotation_deg, observation_count FROM map_markers;
+DROP TABLE map_markers;
+ALTER TABLE map_markers_v2 RENAME TO map_markers;
+ALTER TABLE map_observations ADD COLUMN grab_index INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE map_observations ADD COLUMN rejection_rule TEXT NOT NULL DEFAULT '';
+ALTER TABLE map_observations ADD COLUMN technician_note TEXT NOT NULL DEFAULT '';
+ALTER TABLE map_observations ADD COLUMN right_image TEXT REFERENCES images(hash) ON DELETE RESTRICT;
+CREATE INDEX map_observations_by_right_image ON map_observations(right_image);
+)sql";
+
+constexpr std::array<Migration, 2> kMigrations = {{
     {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images", kSchemaV1},
+    {2, "schema v2: map method and M2M frame, relation covariance and method, grab index, "
+        "rejection rule, technician note and right image per observation",
+     kSchemaV2},
 }};
 
 }  // namespace

@@ -2,6 +2,7 @@
 // Names, times and validation of the store's records.
 #include "engine/store/records.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -158,6 +159,14 @@ std::string_view ToString(MapKind kind) { return kind == MapKind::kMarkerToMarke
 std::string_view ToString(MapStatus status) {
   return status == MapStatus::kArchived ? "archived" : "active";
 }
+std::string_view ToString(RelationMethod method) {
+  return method == RelationMethod::kJoint ? "joint" : "view-mean";
+}
+std::optional<RelationMethod> ParseRelationMethod(std::string_view text) {
+  if (text == "view-mean") return RelationMethod::kViewMean;
+  if (text == "joint") return RelationMethod::kJoint;
+  return std::nullopt;
+}
 std::string_view ToString(JobStatus status) {
   switch (status) {
     case JobStatus::kRunning:
@@ -274,26 +283,96 @@ std::vector<std::string> Validate(const MapRecord& record) {
   NonNegativeFinite(p, "map.quality.rms_rotation_deg", q.rms_rotation_deg);
   NonNegativeFinite(p, "map.quality.max_spread_translation_mm", q.max_spread_translation_mm);
   NonNegativeFinite(p, "map.quality.max_spread_rotation_deg", q.max_spread_rotation_deg);
+  if (record.kind == MapKind::kMarkerToObject) {
+    if (record.reference_marker.IsValid()) {
+      p.push_back("map.reference_marker = " + std::to_string(record.reference_marker.value()) +
+                  ": only an M2M map has a reference marker");
+    }
+    if (!record.virtual_frame_markers.empty()) {
+      p.push_back("map.virtual_frame_markers has " +
+                  std::to_string(record.virtual_frame_markers.size()) +
+                  " marker(s): only an M2M map has a virtual frame");
+    }
+  } else if (record.reference_marker.IsValid() && !record.virtual_frame_markers.empty()) {
+    p.push_back(
+        "map.virtual_frame_markers: an M2M map has a reference marker or a virtual frame, not "
+        "both");
+  }
+  for (std::size_t i = 0; i < record.virtual_frame_markers.size(); ++i) {
+    ValidId(p, "map.virtual_frame_markers[" + std::to_string(i) + "]",
+            record.virtual_frame_markers[i]);
+  }
   for (std::size_t i = 0; i < record.markers.size(); ++i) {
     const auto& marker = record.markers[i];
     const std::string f = "map.markers[" + std::to_string(i) + "]";
     ValidId(p, f + ".marker", marker.marker);
-    Frames(p, f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
-           record.kind == MapKind::kMarkerToObject ? FrameKind::kObject : FrameKind::kMarker);
+    // M2M: the "object" is the reference marker's frame or the virtual frame standing for it.
+    if (record.kind == MapKind::kMarkerToObject) {
+      Frames(p, f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
+             FrameKind::kObject);
+    } else if (marker.marker_from_object.source().kind != FrameKind::kObject) {
+      Frames(p, f + ".marker_from_object", marker.marker_from_object, FrameKind::kMarker,
+             FrameKind::kMarker);
+    }
     NonNegativeFinite(p, f + ".spread_translation_mm", marker.spread_translation_mm);
     NonNegativeFinite(p, f + ".spread_rotation_deg", marker.spread_rotation_deg);
     NonNegative(p, f + ".observation_count", marker.observation_count);
+    NonNegative(p, f + ".view_count", marker.view_count);
+    NonNegativeFinite(p, f + ".max_translation_mm", marker.max_translation_mm);
+    NonNegativeFinite(p, f + ".max_rotation_deg", marker.max_rotation_deg);
+    if (marker.covariance) {
+      const Covariance6& c = *marker.covariance;
+      bool finite = true, symmetric = true;
+      for (int r = 0; r < 6; ++r) {
+        for (int k = 0; k < 6; ++k) {
+          finite = finite && std::isfinite(c[6 * r + k]);
+          // Symmetric up to rounding of the solver that made it.
+          const double scale = std::sqrt(std::abs(c[7 * r]) * std::abs(c[7 * k]));
+          symmetric = symmetric && std::abs(c[6 * r + k] - c[6 * k + r]) <= 1e-9 * scale;
+        }
+      }
+      if (!finite) p.push_back(f + ".covariance has a value that is not finite");
+      if (finite && !symmetric) p.push_back(f + ".covariance is not symmetric");
+      for (int r = 0; r < 6; ++r) {
+        if (finite && c[7 * r] < 0.0) {
+          p.push_back(f + ".covariance[" + std::to_string(7 * r) +
+                      "] = " + std::to_string(c[7 * r]) + ": a variance must be >= 0");
+        }
+      }
+    }
   }
-  NoRepeatedKeys(p, "map.markers", "markers", record.markers, "marker",
-                 [](const auto& m) { return m.marker.value(); });
+  // One relation per marker and method.
+  for (std::size_t i = 0; i < record.markers.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (record.markers[j].marker == record.markers[i].marker &&
+          record.markers[j].method == record.markers[i].method) {
+        p.push_back("map.markers[" + std::to_string(i) +
+                    "].marker = " + std::to_string(record.markers[i].marker.value()) +
+                    ": repeats markers[" + std::to_string(j) + "] with the same method (" +
+                    std::string(ToString(record.markers[i].method)) + ")");
+        break;
+      }
+    }
+  }
   for (std::size_t i = 0; i < record.observations.size(); ++i) {
     const auto& observation = record.observations[i];
     const std::string f = "map.observations[" + std::to_string(i) + "]";
     NonNegative(p, f + ".view_index", observation.view_index);
+    NonNegative(p, f + ".grab_index", observation.grab_index);
     Frames(p, f + ".camera_from_target", observation.camera_from_target, FrameKind::kCamera,
            observation.marker.IsValid() ? FrameKind::kMarker : FrameKind::kObject);
     Reason(p, f + ".rejection_reason", observation.accepted, observation.rejection_reason);
     ImageRef(p, f + ".image", observation.image);
+    ImageRef(p, f + ".right_image", observation.right_image);
+    for (const char c : observation.rejection_rule) {
+      if (!(std::islower(static_cast<unsigned char>(c)) ||
+            std::isdigit(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == ',' ||
+            c == '-')) {
+        p.push_back(f + ".rejection_rule = '" + observation.rejection_rule +
+                    "': rule ids are lowercase letters, digits and _ . - (comma-separated)");
+        break;
+      }
+    }
   }
   return p;
 }

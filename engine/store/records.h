@@ -141,6 +141,17 @@ enum class MapStatus { kActive, kArchived };
 std::string_view ToString(MapKind kind);      // "M2O", "M2M"
 std::string_view ToString(MapStatus status);  // "active", "archived"
 
+// How a marker relation was estimated (engine/mapping: Eq. 51–52 view mean, or the joint
+// estimate from every view at once).
+enum class RelationMethod { kViewMean, kJoint };
+std::string_view ToString(RelationMethod method);  // "view-mean", "joint"
+// Inverse of ToString; nullopt for any other text.
+std::optional<RelationMethod> ParseRelationMethod(std::string_view text);
+
+// A 6x6 covariance, row-major, over [rx ry rz tx ty tz] (rad, m) of a right perturbation of the
+// pose it belongs to (in the pose's source frame): T_true = T * Exp(delta) (mapping/map.h).
+using Covariance6 = std::array<double, 36>;
+
 struct MapQuality {
   int view_count = 0;           // views captured
   int accepted_view_count = 0;  // views that entered the map
@@ -151,24 +162,40 @@ struct MapQuality {
 };
 
 // One marker's place in a map: marker_from_object for M2O; for M2M the "object" is the map's
-// reference marker frame.
+// reference marker or virtual frame. A map may hold one relation per marker and method: the
+// relations of the map's own `method` are the ones it is used with, the others are kept beside
+// them for comparison (the view mean beside the joint estimate).
 struct MapMarkerRecord {
   MarkerId marker;
   Pose marker_from_object;
-  double spread_translation_mm = 0.0;  // spread of the views' estimates
+  double spread_translation_mm = 0.0;  // RMS spread of the views' estimates about this one
   double spread_rotation_deg = 0.0;
-  int observation_count = 0;
+  int observation_count = 0;  // marker observations (grabs) behind the relation
+  // Schema 2 (maps of schema 1 read back with the defaults):
+  RelationMethod method = RelationMethod::kViewMean;  // how the relation was estimated
+  std::optional<Covariance6> covariance;  // of marker_from_object; nullopt: not recorded
+  int view_count = 0;                     // views that contributed
+  double max_translation_mm = 0.0;        // largest distance of a view's estimate from this one
+  double max_rotation_deg = 0.0;
 };
 
 // One measurement behind a map: a marker (or, when `marker` is invalid, the object itself)
-// seen in one view.
+// seen in one grab of one view.
 struct MapObservationRecord {
   int view_index = 0;
   MarkerId marker;          // invalid = the object (CAD detection)
   Pose camera_from_target;  // camera_from_marker or camera_from_object
   bool accepted = true;
   std::string rejection_reason;  // empty when accepted
-  ImageHash image;               // may be empty
+  ImageHash image;               // left image, may be empty
+  // Schema 2 (maps of schema 1 read back with the defaults):
+  int grab_index = 0;  // grab within the view (0..K-1)
+  // Rule id(s) behind the decision, comma-separated ("inconsistent_view", a detection flag's
+  // rule, "technician"): why a rejected observation was rejected, or for an accepted one what
+  // the automatic proposal had raised before the technician accepted it; empty otherwise.
+  std::string rejection_rule;
+  std::string technician_note;  // the technician's note on the view (may be empty)
+  ImageHash right_image;        // may be empty
 };
 
 struct MapRecord {
@@ -182,6 +209,10 @@ struct MapRecord {
   MapQuality quality;
   std::vector<MapMarkerRecord> markers;
   std::vector<MapObservationRecord> observations;
+  // Schema 2 (maps of schema 1 read back with the defaults):
+  RelationMethod method = RelationMethod::kViewMean;  // the relations the map is used with
+  MarkerId reference_marker;                          // M2M: the marker standing for the object
+  std::vector<MarkerId> virtual_frame_markers;  // M2M without reference marker, in frame order
 };
 
 // A map without its markers and observations, for lists.
@@ -194,8 +225,9 @@ struct MapSummary {
   TimePoint created;
   MapStatus status = MapStatus::kActive;
   MapQuality quality;
-  int marker_count = 0;
+  int marker_count = 0;  // markers with a relation (of any method)
   int observation_count = 0;
+  RelationMethod method = RelationMethod::kViewMean;  // the relations the map is used with
 };
 
 enum class JobStatus { kRunning, kSucceeded, kFailed, kCancelled };

@@ -80,6 +80,42 @@ struct PoseBlob {
   std::array<std::uint8_t, kPoseBytes> bytes;
 };
 
+// docs/store.md, "Covariance layout": 36 little-endian doubles, row-major.
+constexpr std::size_t kCovarianceBytes = 36 * sizeof(double);
+
+struct CovarianceBlob {
+  explicit CovarianceBlob(const std::optional<Covariance6>& covariance) {
+    if (covariance) {
+      bytes.emplace();
+      std::memcpy(bytes->data(), covariance->data(), kCovarianceBytes);
+    }
+  }
+  std::optional<Blob> blob() const {
+    if (!bytes) return std::nullopt;
+    return Blob{*bytes};
+  }
+  std::optional<std::array<std::uint8_t, kCovarianceBytes>> bytes;
+};
+
+std::optional<Covariance6> DecodeCovariance(const sqlite::Query& q, int column,
+                                            std::string_view name) {
+  if (q.IsNull(column)) return std::nullopt;
+  const auto bytes = q.BlobView(column);
+  if (bytes.size() != kCovarianceBytes) {
+    throw EnvironmentError(EnvironmentKind::kDatabase,
+                           "stored covariance '" + std::string(name) + "' has " +
+                               std::to_string(bytes.size()) +
+                               " bytes, expected 288: the database is damaged");
+  }
+  Covariance6 covariance{};
+  std::memcpy(covariance.data(), bytes.data(), kCovarianceBytes);
+  return covariance;
+}
+
+RelationMethod RelationMethodFromText(const std::string& text) {
+  return ParseRelationMethod(text).value_or(RelationMethod::kViewMean);
+}
+
 std::string CameraToJson(const CameraParameters& camera) {
   nlohmann::json j;
   j["width_px"] = camera.width_px;
@@ -590,34 +626,61 @@ class SqliteStore final : public Store {
                     std::to_string(observation.marker.value()) + ": no such marker in the store");
       }
       RequireImageKnown("map.observations[" + std::to_string(i) + "].image", observation.image);
+      RequireImageKnown("map.observations[" + std::to_string(i) + "].right_image",
+                        observation.right_image);
+    }
+    if (record.reference_marker.IsValid()) {
+      Require(Count(marker_exists, record.reference_marker) == 1,
+              "map.reference_marker = " + std::to_string(record.reference_marker.value()) +
+                  ": no such marker in the store");
+    }
+    for (std::size_t i = 0; i < record.virtual_frame_markers.size(); ++i) {
+      Require(Count(marker_exists, record.virtual_frame_markers[i]) == 1,
+              "map.virtual_frame_markers[" + std::to_string(i) +
+                  "] = " + std::to_string(record.virtual_frame_markers[i].value()) +
+                  ": no such marker in the store");
     }
     const MapQuality& q = record.quality;
     Query(Sql("INSERT INTO maps(workstation_id, kind, cad_model_id, name, created_utc, status, "
               "view_count, accepted_view_count, rms_translation_mm, rms_rotation_deg, "
-              "max_spread_translation_mm, max_spread_rotation_deg) "
-              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
+              "max_spread_translation_mm, max_spread_rotation_deg, method, reference_marker_id) "
+              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
           context, record.workstation, ToString(record.kind), record.object_model, record.name,
           FormatUtc(TimeOrNow(record.created)), ToString(record.status), q.view_count,
           q.accepted_view_count, q.rms_translation_mm, q.rms_rotation_deg,
-          q.max_spread_translation_mm, q.max_spread_rotation_deg)
+          q.max_spread_translation_mm, q.max_spread_rotation_deg, ToString(record.method),
+          record.reference_marker)
         .Run();
     const MapId id(sqlite3_last_insert_rowid(db()));
+    auto& insert_frame_marker =
+        Sql("INSERT INTO map_frame_markers(map_id, position, marker_id) VALUES (?, ?, ?)");
+    for (std::size_t i = 0; i < record.virtual_frame_markers.size(); ++i) {
+      Query(insert_frame_marker, context, id, static_cast<std::int64_t>(i),
+            record.virtual_frame_markers[i])
+          .Run();
+    }
     auto& insert_marker =
-        Sql("INSERT INTO map_markers(map_id, marker_id, marker_from_object, "
-            "spread_translation_mm, spread_rotation_deg, observation_count) "
-            "VALUES (?, ?, ?, ?, ?, ?)");
+        Sql("INSERT INTO map_markers(map_id, marker_id, method, marker_from_object, covariance, "
+            "spread_translation_mm, spread_rotation_deg, max_translation_mm, max_rotation_deg, "
+            "view_count, observation_count) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     for (const auto& marker : record.markers) {
-      Query(insert_marker, context, id, marker.marker, PoseBlob(marker.marker_from_object).blob(),
-            marker.spread_translation_mm, marker.spread_rotation_deg, marker.observation_count)
+      const CovarianceBlob covariance(marker.covariance);
+      Query(insert_marker, context, id, marker.marker, ToString(marker.method),
+            PoseBlob(marker.marker_from_object).blob(), covariance.blob(),
+            marker.spread_translation_mm, marker.spread_rotation_deg, marker.max_translation_mm,
+            marker.max_rotation_deg, marker.view_count, marker.observation_count)
           .Run();
     }
     auto& insert_observation =
         Sql("INSERT INTO map_observations(map_id, view_index, marker_id, camera_from_target, "
-            "accepted, rejection_reason, image) VALUES (?, ?, ?, ?, ?, ?, ?)");
+            "accepted, rejection_reason, image, grab_index, rejection_rule, technician_note, "
+            "right_image) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     for (const auto& observation : record.observations) {
       Query(insert_observation, context, id, observation.view_index, observation.marker,
             PoseBlob(observation.camera_from_target).blob(), observation.accepted,
-            observation.rejection_reason, OptionalText(observation.image))
+            observation.rejection_reason, OptionalText(observation.image), observation.grab_index,
+            observation.rejection_rule, observation.technician_note,
+            OptionalText(observation.right_image))
           .Run();
     }
     transaction.Commit();
@@ -635,24 +698,38 @@ class SqliteStore final : public Store {
     }
     {
       // Marker codes give the marker frames their index.
+      // Relations of the map's method first (view-mean sorts before joint otherwise).
       Query q(Sql("SELECT mm.marker_id, mm.marker_from_object, mm.spread_translation_mm, "
-                  "mm.spread_rotation_deg, mm.observation_count, mk.code FROM map_markers mm "
-                  "JOIN markers mk ON mk.id = mm.marker_id WHERE mm.map_id = ? "
-                  "ORDER BY mm.marker_id"),
-              "reading a map's markers", id);
+                  "mm.spread_rotation_deg, mm.observation_count, mk.code, mm.method, "
+                  "mm.covariance, mm.view_count, mm.max_translation_mm, mm.max_rotation_deg "
+                  "FROM map_markers mm JOIN markers mk ON mk.id = mm.marker_id "
+                  "WHERE mm.map_id = ? ORDER BY mm.method <> ?, mm.method, mm.marker_id"),
+              "reading a map's markers", id, ToString(map.method));
       while (q.Step()) {
         const Frame source =
             map.kind == MapKind::kMarkerToObject ? Frame::Object() : Frame::Unspecified();
-        map.markers.push_back(MapMarkerRecord{
+        MapMarkerRecord marker{
             q.IdColumn<MarkerTag>(0),
             DecodePose(q.BlobView(1), Frame::Marker(static_cast<std::int32_t>(q.Integer(5))),
                        source, "map_markers.marker_from_object"),
-            q.Real(2), q.Real(3), static_cast<int>(q.Integer(4))});
+            q.Real(2), q.Real(3), static_cast<int>(q.Integer(4))};
+        marker.method = RelationMethodFromText(q.Text(6));
+        marker.covariance = DecodeCovariance(q, 7, "map_markers.covariance");
+        marker.view_count = static_cast<int>(q.Integer(8));
+        marker.max_translation_mm = q.Real(9);
+        marker.max_rotation_deg = q.Real(10);
+        map.markers.push_back(std::move(marker));
       }
     }
     {
+      Query q(Sql("SELECT marker_id FROM map_frame_markers WHERE map_id = ? ORDER BY position"),
+              "reading a map's frame markers", id);
+      while (q.Step()) map.virtual_frame_markers.push_back(q.IdColumn<MarkerTag>(0));
+    }
+    {
       Query q(Sql("SELECT o.view_index, o.marker_id, o.camera_from_target, o.accepted, "
-                  "o.rejection_reason, o.image, mk.code FROM map_observations o "
+                  "o.rejection_reason, o.image, mk.code, o.grab_index, o.rejection_rule, "
+                  "o.technician_note, o.right_image FROM map_observations o "
                   "LEFT JOIN markers mk ON mk.id = o.marker_id WHERE o.map_id = ? ORDER BY o.id"),
               "reading a map's observations", id);
       while (q.Step()) {
@@ -667,6 +744,10 @@ class SqliteStore final : public Store {
         observation.accepted = q.Integer(3) != 0;
         observation.rejection_reason = q.Text(4);
         observation.image = q.Text(5);
+        observation.grab_index = static_cast<int>(q.Integer(7));
+        observation.rejection_rule = q.Text(8);
+        observation.technician_note = q.Text(9);
+        observation.right_image = q.Text(10);
         map.observations.push_back(std::move(observation));
       }
     }
@@ -676,7 +757,7 @@ class SqliteStore final : public Store {
   std::vector<MapSummary> MapsOf(WorkstationId workstation) override {
     std::lock_guard lock(mutex_);
     Query q(Sql(std::string(kMapColumns) +
-                ", (SELECT count(*) FROM map_markers WHERE map_id = maps.id), "
+                ", (SELECT count(DISTINCT marker_id) FROM map_markers WHERE map_id = maps.id), "
                 "(SELECT count(*) FROM map_observations WHERE map_id = maps.id) "
                 "FROM maps WHERE workstation_id = ? ORDER BY created_utc DESC, id DESC"),
             "listing maps", workstation);
@@ -684,9 +765,10 @@ class SqliteStore final : public Store {
     while (q.Step()) {
       MapRecord map;
       ReadMapColumns(q, map);
-      result.push_back(MapSummary{
-          map.id, map.workstation, map.kind, map.object_model, map.name, map.created, map.status,
-          map.quality, static_cast<int>(q.Integer(13)), static_cast<int>(q.Integer(14))});
+      result.push_back(MapSummary{map.id, map.workstation, map.kind, map.object_model, map.name,
+                                  map.created, map.status, map.quality,
+                                  static_cast<int>(q.Integer(15)),
+                                  static_cast<int>(q.Integer(16)), map.method});
     }
     return result;
   }
@@ -994,17 +1076,19 @@ class SqliteStore final : public Store {
   static constexpr const char* kMapColumns =
       "SELECT id, workstation_id, kind, cad_model_id, name, created_utc, status, view_count, "
       "accepted_view_count, rms_translation_mm, rms_rotation_deg, max_spread_translation_mm, "
-      "max_spread_rotation_deg";
+      "max_spread_rotation_deg, method, reference_marker_id";
   static constexpr const char* kJobColumns =
       "SELECT id, workstation_id, map_id, robot_id, kind, started_utc, finished_utc, status, "
       "message FROM jobs";
   static constexpr const char* kUnreferencedImage =
       "NOT EXISTS (SELECT 1 FROM map_observations WHERE image = images.hash) "
+      "AND NOT EXISTS (SELECT 1 FROM map_observations WHERE right_image = images.hash) "
       "AND NOT EXISTS (SELECT 1 FROM stereo_calibration_views WHERE left_image = images.hash) "
       "AND NOT EXISTS (SELECT 1 FROM stereo_calibration_views WHERE right_image = images.hash) "
       "AND NOT EXISTS (SELECT 1 FROM hand_eye_views WHERE image = images.hash)";
   static constexpr const char* kReferencedImages =
       "SELECT image FROM map_observations WHERE image IS NOT NULL "
+      "UNION SELECT right_image FROM map_observations WHERE right_image IS NOT NULL "
       "UNION SELECT left_image FROM stereo_calibration_views WHERE left_image IS NOT NULL "
       "UNION SELECT right_image FROM stereo_calibration_views WHERE right_image IS NOT NULL "
       "UNION SELECT image FROM hand_eye_views WHERE image IS NOT NULL";
@@ -1057,6 +1141,8 @@ class SqliteStore final : public Store {
     map.quality.rms_rotation_deg = q.Real(10);
     map.quality.max_spread_translation_mm = q.Real(11);
     map.quality.max_spread_rotation_deg = q.Real(12);
+    map.method = RelationMethodFromText(q.Text(13));
+    map.reference_marker = q.IdColumn<MarkerTag>(14);
   }
   static JobRecord ReadJob(const Query& q) {
     JobRecord job;

@@ -125,6 +125,78 @@ TEST_F(StoreTest, MapRoundTripsWithEveryObservation) {
   EXPECT_EQ(summaries[0].quality.rms_rotation_deg, map.quality.rms_rotation_deg);
 }
 
+TEST_F(StoreTest, MapSchema2FieldsRoundTripBitForBit) {
+  const auto setup = testing::AddSampleSetup(*store_, 4, "station");
+  const ImageHash left = store_->PutImage(testing::RandomBytes(rng_, 300));
+  const ImageHash right = store_->PutImage(testing::RandomBytes(rng_, 300));
+  MapRecord map = testing::MakeSampleMap(setup, rng_, 10, 250, {left, right});
+  testing::AddSchema2Fields(map, rng_, {left, right});
+  const MapId id = store_->SaveMap(map);
+  const auto back = store_->Map(id);
+  ASSERT_TRUE(back);
+  testing::ExpectSameMap(map, *back);  // covariances, methods, rules, notes, grabs, images
+  EXPECT_EQ(back->method, RelationMethod::kJoint);
+  ASSERT_EQ(back->markers.size(), 8u);  // a joint and a view-mean relation per marker
+  EXPECT_EQ(back->markers[0].method, RelationMethod::kJoint);  // the map's method first
+  EXPECT_EQ(back->markers[4].method, RelationMethod::kViewMean);
+  ASSERT_TRUE(back->markers[0].covariance);
+  EXPECT_GT((*back->markers[0].covariance)[0], 0.0);
+  const auto summaries = store_->MapsOf(setup.workstation);
+  ASSERT_EQ(summaries.size(), 1u);
+  EXPECT_EQ(summaries[0].marker_count, 4);  // markers, not relations
+  EXPECT_EQ(summaries[0].method, RelationMethod::kJoint);
+  // The right images are references: the garbage collector keeps them, the check verifies them.
+  EXPECT_EQ(store_->CollectImageGarbage(std::chrono::seconds(0)).rows_removed, 0);
+  EXPECT_TRUE(store_->Check().ok);
+}
+
+TEST_F(StoreTest, MarkerToMarkerFramesRoundTrip) {
+  auto setup = testing::AddSampleSetup(*store_, 3, "m2m station");
+  MapRecord map = testing::MakeSampleMap(setup, rng_, 4, 12);
+  map.kind = MapKind::kMarkerToMarker;
+  map.object_model = CadModelId();
+  map.virtual_frame_markers = {setup.markers[2], setup.markers[0]};  // order is the frame's
+  const auto back = store_->Map(store_->SaveMap(map));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->virtual_frame_markers, map.virtual_frame_markers);
+  EXPECT_FALSE(back->reference_marker.IsValid());
+  map.virtual_frame_markers.clear();
+  map.reference_marker = setup.markers[1];
+  const auto with_reference = store_->Map(store_->SaveMap(map));
+  EXPECT_EQ(with_reference->reference_marker, setup.markers[1]);
+  EXPECT_TRUE(with_reference->virtual_frame_markers.empty());
+  // Both at once, or a frame on an M2O map, is refused naming the field.
+  map.virtual_frame_markers = {setup.markers[0]};
+  EXPECT_NE(InvalidArgumentMessage([&] { store_->SaveMap(map); })
+                .find("map.virtual_frame_markers: an M2M map has a reference marker or a virtual "
+                      "frame, not both"),
+            std::string::npos);
+  map.virtual_frame_markers.clear();
+  map.reference_marker = MarkerId(4242);
+  EXPECT_NE(InvalidArgumentMessage([&] { store_->SaveMap(map); })
+                .find("map.reference_marker = 4242: no such marker"),
+            std::string::npos);
+}
+
+TEST_F(StoreTest, BadSchema2FieldsAreRefusedNamingTheField) {
+  const auto setup = testing::AddSampleSetup(*store_, 2, "station");
+  MapRecord map = testing::MakeSampleMap(setup, rng_, 2, 6);
+  testing::AddSchema2Fields(map, rng_);
+  (*map.markers[0].covariance)[1] += 1.0;  // no longer symmetric
+  map.markers.push_back(map.markers[1]);   // the same marker twice with the same method
+  map.observations[2].grab_index = -1;
+  map.observations[3].rejection_rule = "Not A Rule";
+  map.observations[1].right_image = "abc";
+  const std::string message = InvalidArgumentMessage([&] { store_->SaveMap(map); });
+  for (const char* expected :
+       {"map.markers[0].covariance is not symmetric", "map.markers[4].marker",
+        "repeats markers[1] with the same method (joint)", "map.observations[2].grab_index",
+        "map.observations[3].rejection_rule = 'Not A Rule'", "map.observations[1].right_image"}) {
+    EXPECT_NE(message.find(expected), std::string::npos) << expected << " not in: " << message;
+  }
+  EXPECT_EQ(store_->Info().maps, 0);
+}
+
 TEST_F(StoreTest, MarkerToMarkerMapRoundTrips) {
   auto setup = testing::AddSampleSetup(*store_, 3, "m2m station");
   MapRecord map = testing::MakeSampleMap(setup, rng_, 4, 12);

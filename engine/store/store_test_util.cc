@@ -5,9 +5,11 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
+#include <tuple>
 
 #include "engine/store/content_hash.h"
 
@@ -88,6 +90,47 @@ MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view
   return map;
 }
 
+void AddSchema2Fields(MapRecord& map, std::mt19937_64& rng, const std::vector<ImageHash>& images) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  map.method = RelationMethod::kJoint;
+  const std::size_t relations = map.markers.size();
+  for (std::size_t i = 0; i < relations; ++i) {
+    MapMarkerRecord& joint = map.markers[i];
+    joint.method = RelationMethod::kJoint;
+    // A symmetric positive definite 6x6 of tiny variances (rad², m²): A Aᵀ.
+    Covariance6 a{}, c{};
+    for (double& v : a) v = 1e-4 * u(rng);
+    for (int r = 0; r < 6; ++r) {
+      for (int k = 0; k < 6; ++k) {
+        double sum = 0.0;
+        for (int j = 0; j < 6; ++j) sum += a[6 * r + j] * a[6 * k + j];
+        c[6 * r + k] = sum;
+      }
+    }
+    joint.covariance = c;
+    joint.view_count = 3 + static_cast<int>(i);
+    joint.max_translation_mm = 0.1 + std::abs(u(rng));
+    joint.max_rotation_deg = 0.01 + std::abs(u(rng));
+    MapMarkerRecord view_mean = joint;  // the Eq. 52 relation kept beside it
+    view_mean.method = RelationMethod::kViewMean;
+    view_mean.marker_from_object =
+        RandomPose(rng, joint.marker_from_object.target(), joint.marker_from_object.source());
+    map.markers.push_back(view_mean);
+  }
+  for (std::size_t i = 0; i < map.observations.size(); ++i) {
+    MapObservationRecord& o = map.observations[i];
+    o.grab_index = static_cast<int>(i % 5);
+    if (!o.accepted) {
+      o.rejection_rule = i % 2 == 0 ? "inconsistent_view" : "technician";
+      o.technician_note = "glare on the left image";
+    } else if (i % 11 == 5) {
+      o.rejection_rule = "low_edge_support";  // proposed, overridden by the technician
+      o.technician_note = "edges fine at a closer look";
+    }
+    if (!images.empty()) o.right_image = images[(o.view_index + 1) % images.size()];
+  }
+}
+
 StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng, int view_count,
                                               TimePoint created) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -163,17 +206,29 @@ void ExpectSameMap(const MapRecord& expected, const MapRecord& actual) {
   EXPECT_EQ(expected.quality.rms_rotation_deg, actual.quality.rms_rotation_deg);
   EXPECT_EQ(expected.quality.max_spread_translation_mm, actual.quality.max_spread_translation_mm);
   EXPECT_EQ(expected.quality.max_spread_rotation_deg, actual.quality.max_spread_rotation_deg);
+  EXPECT_EQ(expected.method, actual.method);
+  EXPECT_EQ(expected.reference_marker, actual.reference_marker);
+  EXPECT_EQ(expected.virtual_frame_markers, actual.virtual_frame_markers);
+  // Read back: the map's own method first, then by method and marker id.
   auto markers = expected.markers;
+  const auto order = [&expected](const MapMarkerRecord& m) {
+    return std::tuple(m.method != expected.method, ToString(m.method), m.marker);
+  };
   std::sort(markers.begin(), markers.end(),
-            [](const auto& a, const auto& b) { return a.marker < b.marker; });
+            [&order](const auto& a, const auto& b) { return order(a) < order(b); });
   ASSERT_EQ(markers.size(), actual.markers.size());
   for (std::size_t i = 0; i < markers.size(); ++i) {
     EXPECT_EQ(markers[i].marker, actual.markers[i].marker);
+    EXPECT_EQ(markers[i].method, actual.markers[i].method);
     ExpectSamePose(markers[i].marker_from_object, actual.markers[i].marker_from_object,
                    "markers[" + std::to_string(i) + "]");
     EXPECT_EQ(markers[i].spread_translation_mm, actual.markers[i].spread_translation_mm);
     EXPECT_EQ(markers[i].spread_rotation_deg, actual.markers[i].spread_rotation_deg);
     EXPECT_EQ(markers[i].observation_count, actual.markers[i].observation_count);
+    EXPECT_EQ(markers[i].covariance, actual.markers[i].covariance);  // bit for bit
+    EXPECT_EQ(markers[i].view_count, actual.markers[i].view_count);
+    EXPECT_EQ(markers[i].max_translation_mm, actual.markers[i].max_translation_mm);
+    EXPECT_EQ(markers[i].max_rotation_deg, actual.markers[i].max_rotation_deg);
   }
   ASSERT_EQ(expected.observations.size(), actual.observations.size());
   for (std::size_t i = 0; i < expected.observations.size(); ++i) {
@@ -186,6 +241,10 @@ void ExpectSameMap(const MapRecord& expected, const MapRecord& actual) {
     EXPECT_EQ(e.accepted, a.accepted);
     EXPECT_EQ(e.rejection_reason, a.rejection_reason);
     EXPECT_EQ(e.image, a.image);
+    EXPECT_EQ(e.grab_index, a.grab_index);
+    EXPECT_EQ(e.rejection_rule, a.rejection_rule);
+    EXPECT_EQ(e.technician_note, a.technician_note);
+    EXPECT_EQ(e.right_image, a.right_image);
   }
 }
 

@@ -46,6 +46,12 @@ SampleSetup AddSampleSetup(Store& store, int marker_count, const std::string& na
 MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view_count,
                         int observation_count, const std::vector<ImageHash>& images = {});
 
+// The fields of schema 2 on a sample map (MakeSampleMap stays as the v1 fixture made it):
+// method joint with a covariance per relation and a view-mean relation beside each, grab
+// indices, rejection rules, technician notes, right images (images[view + 1] when given).
+void AddSchema2Fields(MapRecord& map, std::mt19937_64& rng,
+                      const std::vector<ImageHash>& images = {});
+
 StereoCalibrationRecord MakeStereoCalibration(CameraRigId rig, std::mt19937_64& rng, int view_count,
                                               TimePoint created);
 HandEyeCalibrationRecord MakeHandEyeCalibration(RobotId robot, CameraRigId rig,

@@ -14,3 +14,10 @@ waymark_add_gtest(NAME workflows_test
 waymark_add_gtest(NAME stereo_calibration_session_test
   SOURCES stereo_calibration_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store opencv_core)
+# Maps into the store and back (issue 14: map_store.h); the tests build results with
+# mapping::BuildMap on synthetic observations (engine/mapping/mapping_test_util.h).
+target_sources(waymark_workflows PRIVATE map_store.cc)
+target_link_libraries(waymark_workflows PUBLIC waymark::mapping)
+waymark_add_gtest(NAME map_store_test
+  SOURCES map_store_test.cc
+  DEPS waymark::workflows waymark::mapping waymark::store)

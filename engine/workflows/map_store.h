@@ -36,7 +36,15 @@ struct SavedMap {
   std::vector<store::MapId> archived;  // maps archived by this save
 };
 
-// The record of a built result (images by hash, empty where none was given).
+// The markers a result refers to (relations of both methods, the M2M frame, every marker
+// observed), in key order: ToMapRecord's `relation_markers` are their store ids in this order.
+std::vector<mapping::MarkerKey> MapMarkerKeys(const MapBuildSessionResult& result);
+
+// The record of a built result (images by hash, empty where none was given): the map's
+// relations (result.build.map.method) and those of the other method beside them, each with its
+// covariance; one observation per view, grab and target (the object for M2O, every marker
+// pose), accepted or rejected with the rule ids and the technician's note. view_images[v] is
+// {left, right} of view v's first pair (empty: none); they go with the view's grab 0.
 store::MapRecord ToMapRecord(const MapBuildSessionResult& result, store::WorkstationId workstation,
                              store::CadModelId object_model,
                              const std::vector<store::MarkerId>& relation_markers,
