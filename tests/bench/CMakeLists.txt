@@ -14,7 +14,8 @@ add_test(NAME bench.robot COMMAND robot_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.robot PROPERTIES LABELS "bench")
 
 add_executable(store_bench store_bench.cc)
-target_link_libraries(store_bench PRIVATE waymark::store SQLite::SQLite3 benchmark::benchmark)
+target_link_libraries(store_bench PRIVATE waymark::store waymark::workflows waymark::mapping
+                      SQLite::SQLite3 benchmark::benchmark)
 waymark_set_warnings(store_bench)
 add_test(NAME bench.store COMMAND store_bench --benchmark_min_time=0.01)
 set_tests_properties(bench.store PROPERTIES LABELS "bench")

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The store's targets (issue 7): saving a map of 10 views x 4 markers with 350 observations
-// <= 50 ms, listing 10,000 jobs <= 100 ms, on a real file with WAL and synchronous=FULL.
+// <= 50 ms, listing 10,000 jobs <= 100 ms, on a real file with WAL and synchronous=FULL; and
+// (issue 14) a built map saved by workflows::SaveMapBuild with all its observations <= 50 ms.
 // Baselines timed in the same run, on the same schema and the same rows, with raw SQLite:
 //  - the same inserts in one transaction with synchronous=OFF (the cost without durability);
 //  - a naive loop of auto-committed inserts with synchronous=FULL (one fsync per row);
@@ -15,8 +16,10 @@
 #include <filesystem>
 #include <random>
 
+#include "engine/mapping/mapping_test_util.h"
 #include "engine/store/migrations_impl.h"
 #include "engine/store/sqlite_store.h"
+#include "engine/workflows/map_store.h"
 
 namespace {
 
@@ -91,6 +94,40 @@ void BM_SaveMap_Store(benchmark::State& state) {
 }
 BENCHMARK(BM_SaveMap_Store)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The issue-14 target: a built map saved with every observation through workflows::SaveMapBuild
+// (the map session's save: markers and model looked up, the previous map archived, the record
+// with its relations of both methods and their covariances). 10 views x 5 grabs x (the object +
+// 4 FPM markers) = 250 observations, built with mapping::BuildMap on synthetic observations
+// (outside the timing); no images (their bytes are the file system's cost, not the store's).
+void BM_SaveMapBuild_Workflow(benchmark::State& state) {
+  BenchDir dir;
+  auto store = OpenSqliteStore(dir.path / "bench.db");
+  mapping::testing::SyntheticScene scene({5, 6, 7, 8}, 1);
+  workflows::MapBuildSessionResult result;
+  result.status = workflows::MapBuildSessionStatus::kOk;
+  result.input = scene.M2oInput(10, 5, mapping::testing::ObjectNoise{});
+  result.build = mapping::BuildMap(result.input);
+  result.evidence.resize(result.build.views.size());
+  if (!result.build.IsUsable()) {
+    state.SkipWithError(("the bench map was not built: " + result.build.message).c_str());
+    return;
+  }
+  workflows::MapSaveOptions options;
+  options.workstation = "bench";
+  options.object_model_hash = std::string(64, 'b');
+  options.object_model_file = "part.obj";
+  std::size_t observations = 0;
+  for (auto _ : state) {
+    const workflows::SavedMap saved = workflows::SaveMapBuild(*store, result, options);
+    benchmark::DoNotOptimize(saved.id);
+    state.PauseTiming();
+    observations = store->Map(saved.id)->observations.size();
+    state.ResumeTiming();
+  }
+  state.counters["observations"] = static_cast<double>(observations);
+}
+BENCHMARK(BM_SaveMapBuild_Workflow)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // Raw SQLite on the same schema: `transaction` = one BEGIN/COMMIT around the map, `synchronous`
 // = the PRAGMA value.
 void RawSaveMap(benchmark::State& state, bool transaction, const char* synchronous) {
@@ -120,8 +157,11 @@ void RawSaveMap(benchmark::State& state, bool transaction, const char* synchrono
                      "VALUES (1, 'M2O', 1, 'bench', '2026-01-01T00:00:00.000000Z', 'active', "
                      "10, 10, 0.1, 0.05, 0.3, 0.1)",
                      -1, &insert_map, nullptr);
-  sqlite3_prepare_v2(db, "INSERT INTO map_markers VALUES (?, ?, ?, 0.2, 0.1, 80)", -1,
-                     &insert_marker, nullptr);
+  sqlite3_prepare_v2(db,
+                     "INSERT INTO map_markers(map_id, marker_id, marker_from_object, method, "
+                     "spread_translation_mm, spread_rotation_deg, observation_count) "
+                     "VALUES (?, ?, ?, 'view-mean', 0.2, 0.1, 80)",
+                     -1, &insert_marker, nullptr);
   sqlite3_prepare_v2(db,
                      "INSERT INTO map_observations(map_id, view_index, marker_id, "
                      "camera_from_target, accepted, rejection_reason, image) "
