@@ -124,3 +124,14 @@ add_test(NAME cli.detect_object_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
           ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
 set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")
+# `waymark-cli map build|show|check` (issue 14) at 640 x 512 on four ArUco markers (M2M): the live
+# run through the simulated robot and cameras into a new store, the archive on rebuild, show,
+# check (holds; a marker moved by 5 mm is named, exit 1) and bad input (exit 2).
+add_executable(map_cell_tool map_cell_tool.cc)
+target_link_libraries(map_cell_tool PRIVATE waymark::sim waymark::calibration
+                      nlohmann_json::nlohmann_json)
+waymark_set_warnings(map_cell_tool)
+add_test(NAME cli.map_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:map_cell_tool> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(cli.map_contract PROPERTIES LABELS "cli" TIMEOUT 600)
