@@ -4,6 +4,7 @@
 waymark_add_module(NAME workflows
   SOURCES hand_eye_poses.cc hand_eye_session.cc verdict.cc
           hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc map_build_session.cc
+          map_store.cc
   PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim waymark::mapping
               waymark::detection waymark::markers
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_calib3d opencv_aruco)
@@ -22,7 +23,6 @@ waymark_add_gtest(NAME map_build_session_test
   DEPS waymark::workflows waymark::sim waymark::mapping)
 # Maps into the store and back (issue 14: map_store.h); the tests build results with
 # mapping::BuildMap on synthetic observations (engine/mapping/mapping_test_util.h).
-target_sources(waymark_workflows PRIVATE map_store.cc)
 waymark_add_gtest(NAME map_store_test
   SOURCES map_store_test.cc
   DEPS waymark::workflows waymark::mapping waymark::store)
