@@ -129,35 +129,34 @@ std::string ExportMapJson(Store& store, MapId id) {
   for (const MarkerId marker : map->virtual_frame_markers) {
     frame_markers.push_back(marker_json(marker));
   }
-  document["map"] = {{"name", map->name},
-                     {"method", std::string(ToString(map->method))},
-                     {"reference_marker", map->reference_marker.IsValid()
-                                              ? marker_json(map->reference_marker)
-                                              : json()},
-                     {"virtual_frame_markers", frame_markers},
-                     {"kind", std::string(ToString(map->kind))},
-                     {"status", std::string(ToString(map->status))},
-                     {"created_utc", FormatUtc(map->created)},
-                     {"quality",
-                      {{"view_count", q.view_count},
-                       {"accepted_view_count", q.accepted_view_count},
-                       {"rms_translation_mm", q.rms_translation_mm},
-                       {"rms_rotation_deg", q.rms_rotation_deg},
-                       {"max_spread_translation_mm", q.max_spread_translation_mm},
-                       {"max_spread_rotation_deg", q.max_spread_rotation_deg}}}};
+  document["map"] = {
+      {"name", map->name},
+      {"method", std::string(ToString(map->method))},
+      {"reference_marker",
+       map->reference_marker.IsValid() ? marker_json(map->reference_marker) : json()},
+      {"virtual_frame_markers", frame_markers},
+      {"kind", std::string(ToString(map->kind))},
+      {"status", std::string(ToString(map->status))},
+      {"created_utc", FormatUtc(map->created)},
+      {"quality",
+       {{"view_count", q.view_count},
+        {"accepted_view_count", q.accepted_view_count},
+        {"rms_translation_mm", q.rms_translation_mm},
+        {"rms_rotation_deg", q.rms_rotation_deg},
+        {"max_spread_translation_mm", q.max_spread_translation_mm},
+        {"max_spread_rotation_deg", q.max_spread_rotation_deg}}}};
   json markers = json::array();
   for (const auto& marker : map->markers) {
-    markers.push_back(
-        {{"marker", marker_json(marker.marker)},
-         {"method", std::string(ToString(marker.method))},
-         {"marker_from_object", PoseToJson(marker.marker_from_object)},
-         {"covariance", marker.covariance ? json(*marker.covariance) : json()},
-         {"spread_translation_mm", marker.spread_translation_mm},
-         {"spread_rotation_deg", marker.spread_rotation_deg},
-         {"max_translation_mm", marker.max_translation_mm},
-         {"max_rotation_deg", marker.max_rotation_deg},
-         {"view_count", marker.view_count},
-         {"observation_count", marker.observation_count}});
+    markers.push_back({{"marker", marker_json(marker.marker)},
+                       {"method", std::string(ToString(marker.method))},
+                       {"marker_from_object", PoseToJson(marker.marker_from_object)},
+                       {"covariance", marker.covariance ? json(*marker.covariance) : json()},
+                       {"spread_translation_mm", marker.spread_translation_mm},
+                       {"spread_rotation_deg", marker.spread_rotation_deg},
+                       {"max_translation_mm", marker.max_translation_mm},
+                       {"max_rotation_deg", marker.max_rotation_deg},
+                       {"view_count", marker.view_count},
+                       {"observation_count", marker.observation_count}});
   }
   document["markers"] = markers;
   json observations = json::array();
@@ -264,8 +263,8 @@ MapImportResult ImportMapJson(Store& store, std::string_view text, std::string_v
     if (!reference.is_null()) reference_key = read_marker(reference, "map.reference_marker");
     const json& frame = in.Array(map_json, "map", "virtual_frame_markers");
     for (std::size_t i = 0; i < frame.size(); ++i) {
-      frame_keys.push_back(read_marker(frame[i], "map.virtual_frame_markers[" +
-                                                     std::to_string(i) + "]"));
+      frame_keys.push_back(
+          read_marker(frame[i], "map.virtual_frame_markers[" + std::to_string(i) + "]"));
     }
   }
   std::vector<MarkerKey> marker_keys;

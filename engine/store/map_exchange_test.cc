@@ -91,8 +91,7 @@ TEST_F(MapExchangeTest, Schema2FieldsTravelExactly) {
   MapRecord map = testing::MakeSampleMap(setup_, rng_, 4, 40, {image_});
   testing::AddSchema2Fields(map, rng_, {image_, right});
   map.id = source_->SaveMap(map);
-  const MapImportResult same =
-      ImportMapJson(*source_, ExportMapJson(*source_, map.id), "map.json");
+  const MapImportResult same = ImportMapJson(*source_, ExportMapJson(*source_, map.id), "map.json");
   EXPECT_EQ(same.dropped_image_references, 0);
   testing::ExpectSameMap(map, *source_->Map(same.map));  // covariances bit for bit
   // Into another store: the right images are dropped like the left ones.
@@ -113,8 +112,8 @@ TEST_F(MapExchangeTest, MarkerToMarkerFrameTravelsByTypeAndCode) {
   map.virtual_frame_markers = {setup_.markers[2], setup_.markers[1]};
   map.id = source_->SaveMap(map);
   target_->AddMarker({MarkerId(), "fpm", 1, 20.0});  // shift the target's ids
-  const auto back = target_->Map(
-      ImportMapJson(*target_, ExportMapJson(*source_, map.id), "map.json").map);
+  const auto back =
+      target_->Map(ImportMapJson(*target_, ExportMapJson(*source_, map.id), "map.json").map);
   ASSERT_TRUE(back);
   ASSERT_EQ(back->virtual_frame_markers.size(), 2u);
   EXPECT_EQ(target_->Marker(back->virtual_frame_markers[0])->code, setup_.codes[2]);

@@ -159,13 +159,15 @@ TEST(StoreMigration, V1MapsMigrateToSchema2Defaults) {
   ASSERT_FALSE(sql.empty()) << "fixture missing";
   std::ofstream(dir / "v1.db").close();
   testing::ExecuteRaw(dir / "v1.db", sql);
-  const auto v1_relations = testing::QueryRawInteger(dir / "v1.db", "SELECT count(*) FROM map_markers");
+  const auto v1_relations =
+      testing::QueryRawInteger(dir / "v1.db", "SELECT count(*) FROM map_markers");
   ASSERT_GT(v1_relations, 0);
 
   auto migrated = OpenSqliteStore(dir / "v1.db");
   EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "PRAGMA user_version"), 2);
-  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "SELECT count(*) FROM map_markers WHERE "
-                                                    "method = 'view-mean' AND covariance IS NULL"),
+  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db",
+                                     "SELECT count(*) FROM map_markers WHERE "
+                                     "method = 'view-mean' AND covariance IS NULL"),
             v1_relations);
   const auto station = migrated->WorkstationByName("fixture station");
   ASSERT_TRUE(station);

@@ -226,8 +226,9 @@ CREATE INDEX map_observations_by_right_image ON map_observations(right_image);
 
 constexpr std::array<Migration, 2> kMigrations = {{
     {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images", kSchemaV1},
-    {2, "schema v2: map method and M2M frame, relation covariance and method, grab index, "
-        "rejection rule, technician note and right image per observation",
+    {2,
+     "schema v2: map method and M2M frame, relation covariance and method, grab index, "
+     "rejection rule, technician note and right image per observation",
      kSchemaV2},
 }};
 

@@ -767,8 +767,8 @@ class SqliteStore final : public Store {
       ReadMapColumns(q, map);
       result.push_back(MapSummary{map.id, map.workstation, map.kind, map.object_model, map.name,
                                   map.created, map.status, map.quality,
-                                  static_cast<int>(q.Integer(15)),
-                                  static_cast<int>(q.Integer(16)), map.method});
+                                  static_cast<int>(q.Integer(15)), static_cast<int>(q.Integer(16)),
+                                  map.method});
     }
     return result;
   }

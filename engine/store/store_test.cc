@@ -173,8 +173,9 @@ TEST_F(StoreTest, MarkerToMarkerFramesRoundTrip) {
             std::string::npos);
   map.virtual_frame_markers.clear();
   map.reference_marker = MarkerId(4242);
-  EXPECT_NE(InvalidArgumentMessage([&] { store_->SaveMap(map); })
-                .find("map.reference_marker = 4242: no such marker"),
+  EXPECT_NE(InvalidArgumentMessage([&] {
+              store_->SaveMap(map);
+            }).find("map.reference_marker = 4242: no such marker"),
             std::string::npos);
 }
 

@@ -181,8 +181,8 @@ store::MapRecord ToMapRecord(const MapBuildSessionResult& result, store::Worksta
   store::MapRecord record;
   record.workstation = workstation;
   record.kind = StoreKind(build.map.kind);
-  record.object_model = record.kind == store::MapKind::kMarkerToObject ? object_model
-                                                                       : store::CadModelId();
+  record.object_model =
+      record.kind == store::MapKind::kMarkerToObject ? object_model : store::CadModelId();
   record.status = store::MapStatus::kActive;
   record.method = StoreMethod(build.map.method);
   if (build.map.reference_marker) record.reference_marker = id_of.at(*build.map.reference_marker);
@@ -195,7 +195,8 @@ store::MapRecord ToMapRecord(const MapBuildSessionResult& result, store::Worksta
   for (std::size_t v = 0; v < build.views.size(); ++v) {
     const mapping::ViewRecord& view = build.views[v];
     const ViewDecisionText decision = DecisionOf(view);
-    const std::vector<store::ImageHash>* images = v < view_images.size() ? &view_images[v] : nullptr;
+    const std::vector<store::ImageHash>* images =
+        v < view_images.size() ? &view_images[v] : nullptr;
     const auto& grabs = result.input.views[v].grabs;
     for (std::size_t g = 0; g < grabs.size(); ++g) {
       const mapping::GrabObservation& grab = grabs[g];
@@ -261,16 +262,16 @@ store::MapRecord ToMapRecord(const MapBuildSessionResult& result, store::Worksta
 
   store::MapQuality& q = record.quality;
   q.view_count = static_cast<int>(build.views.size());
-  q.accepted_view_count = static_cast<int>(std::count_if(
-      build.views.begin(), build.views.end(), [](const auto& v) { return v.accepted; }));
+  q.accepted_view_count = static_cast<int>(std::count_if(build.views.begin(), build.views.end(),
+                                                         [](const auto& v) { return v.accepted; }));
   double sum_t2 = 0.0, sum_r2 = 0.0;
   for (const mapping::MarkerRelation& r : build.map.relations) {
     sum_t2 += r.spread_translation_m * r.spread_translation_m;
     sum_r2 += r.spread_rotation_rad * r.spread_rotation_rad;
-    q.max_spread_translation_mm = std::max(q.max_spread_translation_mm,
-                                           MmFromM(r.spread_translation_m));
-    q.max_spread_rotation_deg = std::max(q.max_spread_rotation_deg,
-                                         DegFromRad(r.spread_rotation_rad));
+    q.max_spread_translation_mm =
+        std::max(q.max_spread_translation_mm, MmFromM(r.spread_translation_m));
+    q.max_spread_rotation_deg =
+        std::max(q.max_spread_rotation_deg, DegFromRad(r.spread_rotation_rad));
   }
   if (!build.map.relations.empty()) {
     const double n = static_cast<double>(build.map.relations.size());
@@ -378,9 +379,9 @@ SavedMap SaveMapBuild(store::Store& store, const MapBuildSessionResult& result,
       }
     }
     store::MapRecord record = ToMapRecord(result, saved.workstation, model, marker_ids, images);
-    record.name = options.name.empty() ? std::string(store::ToString(record.kind)) + " map of " +
-                                             options.workstation
-                                       : options.name;
+    record.name = options.name.empty()
+                      ? std::string(store::ToString(record.kind)) + " map of " + options.workstation
+                      : options.name;
     if (options.archive_previous) {
       for (const store::MapSummary& summary : store.MapsOf(saved.workstation)) {
         if (summary.kind == record.kind && summary.status == store::MapStatus::kActive) {
@@ -427,8 +428,8 @@ mapping::MarkerMap LoadMarkerMap(store::Store& store, store::MapId id) {
     if (m.method != record->method) continue;  // kept beside the map, not used by it
     mapping::MarkerRelation r;
     r.marker = key_of(m.marker);
-    r.marker_from_object = m.marker_from_object.WithFrames(Frame::Marker(r.marker.id),
-                                                           Frame::Object());
+    r.marker_from_object =
+        m.marker_from_object.WithFrames(Frame::Marker(r.marker.id), Frame::Object());
     if (m.covariance) {
       for (int row = 0; row < 6; ++row) {
         for (int k = 0; k < 6; ++k) r.covariance(row, k) = (*m.covariance)[6 * row + k];

@@ -19,12 +19,12 @@
 namespace waymark::workflows {
 
 struct MapSaveOptions {
-  std::string workstation;          // workstation name (created when new)
-  std::string name;                 // map name; empty: "<kind> map of <workstation>"
-  std::string object_model_hash;    // M2O: SHA-256 of the CAD file (the CadModelRecord)
-  std::string object_model_file;    // M2O: its file name (a new CadModelRecord)
-  bool archive_previous = true;     // archive the workstation's active map of the same kind
-  bool save_images = true;          // store each view's first pair (kept images or files)
+  std::string workstation;        // workstation name (created when new)
+  std::string name;               // map name; empty: "<kind> map of <workstation>"
+  std::string object_model_hash;  // M2O: SHA-256 of the CAD file (the CadModelRecord)
+  std::string object_model_file;  // M2O: its file name (a new CadModelRecord)
+  bool archive_previous = true;   // archive the workstation's active map of the same kind
+  bool save_images = true;        // store each view's first pair (kept images or files)
 
   std::vector<std::string> Validate() const;
 };

@@ -321,8 +321,9 @@ TEST(MapStore, AFailedSaveLeavesTheStoreUnchanged) {
     SaveMapBuild(*store, result, M2oOptions());
     FAIL() << "a marker of another size was accepted";
   } catch (const BadInput& error) {
-    EXPECT_NE(std::string(error.what()).find("marker fpm 7 is stored with 50.000 mm, but the map "
-                                             "was built with 60.000 mm"),
+    EXPECT_NE(std::string(error.what())
+                  .find("marker fpm 7 is stored with 50.000 mm, but the map "
+                        "was built with 60.000 mm"),
               std::string::npos)
         << error.what();
   }
@@ -378,8 +379,7 @@ TEST(MapStore, BadInputIsRefusedBeforeAnythingIsWritten) {
   EXPECT_NE(message(good, options).find("object_model_file: empty"), std::string::npos);
   MapBuildSessionResult no_layout = good;
   no_layout.input.layouts.pop_back();
-  EXPECT_NE(message(no_layout, M2oOptions()).find("marker fpm 8 has no layout"),
-            std::string::npos);
+  EXPECT_NE(message(no_layout, M2oOptions()).find("marker fpm 8 has no layout"), std::string::npos);
   EXPECT_EQ(store->Info().maps, 0);
   EXPECT_EQ(store->Info().workstations, 0);
   try {

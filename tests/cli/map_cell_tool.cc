@@ -35,7 +35,8 @@ int WriteCalibrations(const std::filesystem::path& scenario_file, int width, int
   const nlohmann::json handeye = {
       {"kind", "handeye"},
       {"note", "the simulator's true hand-eye, for the map contract test"},
-      {"flange_from_camera", {{"xyz_mm", {t.x(), t.y(), t.z()}}, {"rotvec_rad", {r.x(), r.y(), r.z()}}}}};
+      {"flange_from_camera",
+       {{"xyz_mm", {t.x(), t.y(), t.z()}}, {"rotvec_rad", {r.x(), r.y(), r.z()}}}}};
   std::ofstream(handeye_out) << handeye.dump(2) << "\n";
   return 0;
 }

@@ -32,6 +32,7 @@
 #include "app/cli/commands/calibrate_commands.h"
 #include "app/cli/commands/sim_capture.h"
 #include "engine/cad/cad_model.h"
+#include "engine/cad/mesh.h"
 #include "engine/calibration/calibration_io.h"
 #include "engine/calibration/capture.h"
 #include "engine/camera/image_io.h"
@@ -140,7 +141,8 @@ Pose LoadHandEyeFile(const std::filesystem::path& file) {
     ThrowBadInput(where + ": not valid JSON: " + error.what());
   }
   if (!j.is_object() || !j.contains("flange_from_camera")) {
-    ThrowBadInput(where + ": flange_from_camera: missing (expected a `calibrate handeye --out` file)");
+    ThrowBadInput(where +
+                  ": flange_from_camera: missing (expected a `calibrate handeye --out` file)");
   }
   const nlohmann::json& x = j["flange_from_camera"];
   auto vector3 = [&](const char* key) {
@@ -196,7 +198,8 @@ StereoRig LoadRig(const ParsedArgs& args, store::Store* store) {
   if (const auto file = args.Value("calibration")) {
     return calibration::LoadStereoCalibration(*file).rig;
   }
-  if (store == nullptr) ThrowBadInput("--calibration RIG.json is required (no store to take it from)");
+  if (store == nullptr)
+    ThrowBadInput("--calibration RIG.json is required (no store to take it from)");
   const store::CameraRigRecord rig = StoreRig(*store, args);
   const auto active = store->ActiveStereoCalibration(rig.id);
   if (!active) {
@@ -234,7 +237,8 @@ Pose LoadHandEye(const ParsedArgs& args, store::Store* store) {
 
 markers::MarkerType TypeOption(const std::string& text) {
   const auto type = markers::ParseMarkerType(text);
-  if (!type) ThrowBadInput("--type: unknown marker type '" + text + "' (one of " + MarkerTypeNames() + ")");
+  if (!type)
+    ThrowBadInput("--type: unknown marker type '" + text + "' (one of " + MarkerTypeNames() + ")");
   return *type;
 }
 
@@ -284,8 +288,8 @@ SimCell MakeSimCell(const sim::Scenario& scenario, const std::string& scenario_p
   cell.scenario = scenario;
   const Pose x = scenario.rig.flange_from_camera.WithFrames({}, {});
   const Pose world_from_base = scenario.world_from_base.WithFrames({}, {});
-  const Pose base_from_flange = world_from_base.inverse() *
-                                scenario.world_from_camera_view.WithFrames({}, {}) * x.inverse();
+  const Pose base_from_flange =
+      world_from_base.inverse() * scenario.world_from_camera_view.WithFrames({}, {}) * x.inverse();
   const robot::Ur10Kinematics kinematics;
   const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
   if (ik.solutions.empty()) {
@@ -323,8 +327,8 @@ std::vector<double> SigmaOf(const mapping::Matrix6d& c) {
 
 nlohmann::json RelationJson(const mapping::MarkerRelation& r) {
   const std::vector<double> s = SigmaOf(r.covariance);
-  return {{"marker", {{"type", std::string(markers::MarkerTypeName(r.marker.type))},
-                      {"id", r.marker.id}}},
+  return {{"marker",
+           {{"type", std::string(markers::MarkerTypeName(r.marker.type))}, {"id", r.marker.id}}},
           {"marker_from_object", PoseJson(r.marker_from_object)},
           {"sigma_rotation_deg", {s[0], s[1], s[2]}},
           {"sigma_translation_mm", {s[3], s[4], s[5]}},
@@ -425,7 +429,8 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
         "--handeye, --robot, --views, --width, --height and --seed are options of map build "
         "--scenario (the live run); a capture directory has its own views");
   }
-  if (args.Has("no-save") && args.Value("db")) ThrowBadInput("--no-save and --db exclude each other");
+  if (args.Has("no-save") && args.Value("db"))
+    ThrowBadInput("--no-save and --db exclude each other");
 
   // Everything from the files first, so bad input is reported before the long work.
   std::optional<sim::Scenario> scenario;
@@ -457,8 +462,7 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
     }
     if (!type) {
       if (types.size() != 1) {
-        ThrowBadInput(*scenario_path + ": workstation.patterns: " +
-                      std::to_string(types.size()) +
+        ThrowBadInput(*scenario_path + ": workstation.patterns: " + std::to_string(types.size()) +
                       " marker types; choose the map's with --type");
       }
       type = *types.begin();
@@ -468,28 +472,45 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
   if (!size_mm) size_mm = MarkerSizeArg(args);  // the default size
 
   // What the map is of.
-  const std::string kind_text =
-      args.Value("kind").value_or(args.Value("cad") || (scenario && !scenario->workstation.parts.empty())
-                                      ? "m2o"
-                                      : "m2m");
+  const std::string kind_text = args.Value("kind").value_or(
+      args.Value("cad") || (scenario && !scenario->workstation.parts.empty()) ? "m2o" : "m2m");
   if (kind_text != "m2o" && kind_text != "m2m") {
     ThrowBadInput("--kind: expected m2o or m2m, got '" + kind_text + "'");
   }
   workflows::MapTarget target;
-  target.kind = kind_text == "m2m" ? mapping::MapKind::kMarkerToMarker
-                                   : mapping::MapKind::kMarkerToObject;
+  target.kind =
+      kind_text == "m2m" ? mapping::MapKind::kMarkerToMarker : mapping::MapKind::kMarkerToObject;
   for (const int id : ids) target.markers.push_back({*type, id});
-  std::filesystem::path cad_path;
+  // M2O: the object's CAD model, its content hash (the store's key) and file name.
+  std::optional<cad::CadModel> cad;
+  std::string model_hash, model_file;
   if (target.kind == mapping::MapKind::kMarkerToObject) {
     if (args.Value("reference") || args.Value("virtual-frame")) {
       ThrowBadInput("--reference and --virtual-frame are options of --kind m2m");
     }
-    if (const auto cad = args.Value("cad")) {
-      cad_path = *cad;
-    } else if (scenario && !scenario->workstation.parts.empty()) {
-      cad_path = scenario->ResolvePath(scenario->workstation.parts.front().cad_model);
-    } else {
+    const sim::PartPlacement* part = scenario && !scenario->workstation.parts.empty()
+                                         ? &scenario->workstation.parts.front()
+                                         : nullptr;
+    if (!args.Value("cad") && part == nullptr) {
       ThrowBadInput("--cad FILE is required for --kind m2o (the object's CAD model)");
+    }
+    if (!args.Value("cad") && part->cad_model == "builtin:demo_cad") {
+      // The demo part made in code: no file, its mesh fingerprint stands for the content.
+      cad = cad::ModelFromMesh(cad::MakeDemoPart(cad::DemoCadPartOptions()), "demo_part");
+      model_hash = store::Sha256Hex(std::string_view("builtin:demo_cad " + cad->fingerprint));
+      model_file = "builtin:demo_cad";
+    } else {
+      const std::filesystem::path path = args.Value("cad")
+                                             ? std::filesystem::path(*args.Value("cad"))
+                                             : scenario->ResolvePath(part->cad_model);
+      cad::CadImportOptions import;
+      if (!args.Value("cad")) import.metres_per_unit = part->metres_per_unit;
+      cad = cad::ImportCadModel(path, import);
+      std::ifstream in(path, std::ios::binary);
+      const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
+                                            std::istreambuf_iterator<char>()};
+      model_hash = store::Sha256Hex(bytes);
+      model_file = path.string();
     }
   } else {
     if (args.Value("cad")) ThrowBadInput("--cad is an option of --kind m2o");
@@ -507,10 +528,12 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
         ThrowBadInput("--virtual-frame: needs at least two marker ids");
       }
     } else if (!ids.empty()) {
-      target.reference_marker = mapping::MarkerKey{*type, *std::min_element(ids.begin(), ids.end())};
+      target.reference_marker =
+          mapping::MarkerKey{*type, *std::min_element(ids.begin(), ids.end())};
     } else {
-      ThrowBadInput("--kind m2m needs --reference ID, --virtual-frame IDS or --ids (the smallest "
-                    "id stands for the object)");
+      ThrowBadInput(
+          "--kind m2m needs --reference ID, --virtual-frame IDS or --ids (the smallest "
+          "id stands for the object)");
     }
   }
 
@@ -538,27 +561,21 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
   }
   StderrProgress progress(context.err);
   std::shared_ptr<const detection::ObjectDetector> object;
-  std::string model_hash;
-  if (target.kind == mapping::MapKind::kMarkerToObject) {
-    cad::CadModel cad = cad::ImportCadModel(cad_path);
-    if (cad.feature_hole < 0 && !cad.holes.empty()) cad.feature_hole = 0;
-    if (cad.feature_hole < 0) {
+  if (cad) {
+    if (cad->feature_hole < 0 && !cad->holes.empty()) cad->feature_hole = 0;  // the largest rim
+    if (cad->feature_hole < 0) {
       options.detection.method = detection::StereoMethod::kSot;  // no hole for SBM-ECT
     }
-    std::ifstream in(cad_path, std::ios::binary);
-    const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
-                                          std::istreambuf_iterator<char>()};
-    model_hash = store::Sha256Hex(bytes);
     const detection::ShapeModelOptions shape;
     auto model_for = [&](const CameraModel& camera) {
-      return cache_dir ? detection::LoadOrCreateShapeModel(*cache_dir, cad.mesh, cad.fingerprint,
+      return cache_dir ? detection::LoadOrCreateShapeModel(*cache_dir, cad->mesh, cad->fingerprint,
                                                            camera, shape, progress)
-                       : detection::CreateShapeModel(cad.mesh, cad.fingerprint, camera, shape,
+                       : detection::CreateShapeModel(cad->mesh, cad->fingerprint, camera, shape,
                                                      progress);
     };
     detection::ShapeModel left = model_for(rig.left());
     detection::ShapeModel right = model_for(rig.right());
-    object = std::make_shared<const detection::ObjectDetector>(std::move(cad), std::move(left),
+    object = std::make_shared<const detection::ObjectDetector>(std::move(*cad), std::move(left),
                                                                std::move(right), rig);
   }
   const auto marker_detector = MakeMarkerDetector(*type, *size_mm, ids, rig.left().width());
@@ -592,7 +609,7 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
     save_options.archive_previous = !args.Has("keep-previous");
     if (object) {
       save_options.object_model_hash = model_hash;
-      save_options.object_model_file = cad_path.string();
+      save_options.object_model_file = model_file;
     }
     const workflows::SavedMap saved = workflows::SaveMapBuild(*store, result, save_options);
     nlohmann::json archived = nlohmann::json::array();
@@ -622,7 +639,8 @@ int RunShow(const ParsedArgs& args, CommandContext& context) {
   const store::MapId id(ParsePositive(args.positionals()[1], "map ID"));
   auto store = OpenCliStore(args.Value("db"), false, false);
   const auto record = store->Map(id);
-  if (!record) ThrowBadInput("map ID: there is no map " + std::to_string(id.value()) + " in the store");
+  if (!record)
+    ThrowBadInput("map ID: there is no map " + std::to_string(id.value()) + " in the store");
   const mapping::MarkerMap map = workflows::LoadMarkerMap(*store, id);
   const auto station = store->Workstation(record->workstation);
   const std::string station_name = station ? station->name : "?";
@@ -632,7 +650,8 @@ int RunShow(const ParsedArgs& args, CommandContext& context) {
        << "': " << store::ToString(record->kind) << ", " << store::ToString(record->method)
        << " relations, " << store::ToString(record->status) << ", created "
        << store::FormatUtc(record->created) << "\n";
-  if (map.reference_marker) text << "  the object is marker " << map.reference_marker->ToString() << "\n";
+  if (map.reference_marker)
+    text << "  the object is marker " << map.reference_marker->ToString() << "\n";
   if (!map.virtual_frame_markers.empty()) {
     std::vector<std::string> keys;
     for (const auto& k : map.virtual_frame_markers) keys.push_back(k.ToString());
@@ -640,7 +659,9 @@ int RunShow(const ParsedArgs& args, CommandContext& context) {
   }
   if (record->object_model.IsValid()) {
     const auto model = store->CadModel(record->object_model);
-    if (model) text << "  object: " << model->file_name << " (" << model->content_hash.substr(0, 12) << "...)\n";
+    if (model)
+      text << "  object: " << model->file_name << " (" << model->content_hash.substr(0, 12)
+           << "...)\n";
   }
   const store::MapQuality& q = record->quality;
   text << "  views: " << q.accepted_view_count << " of " << q.view_count
@@ -732,7 +753,8 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
   auto store = OpenCliStore(args.Value("db"), false, false);
   const mapping::MarkerMap map = workflows::LoadMarkerMap(*store, id);
   const auto record = store->Map(id);
-  if (map.relations.empty()) ThrowBadInput("map ID: map " + std::to_string(id.value()) + " has no relations");
+  if (map.relations.empty())
+    ThrowBadInput("map ID: map " + std::to_string(id.value()) + " has no relations");
   const markers::MarkerType type = map.relations.front().marker.type;
   double size_mm = 60.0;
   std::vector<int> ids;
@@ -754,8 +776,10 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
     ApplyResolutionAndSeed(args, 64, *scenario);
     if (const auto move = args.Value("move-marker")) {
       const auto colon = move->find(':');
-      if (colon == std::string::npos) ThrowBadInput("--move-marker: expected ID:MM, got '" + *move + "'");
-      const int marker_id = static_cast<int>(ParsePositive(move->substr(0, colon), "--move-marker ID"));
+      if (colon == std::string::npos)
+        ThrowBadInput("--move-marker: expected ID:MM, got '" + *move + "'");
+      const int marker_id =
+          static_cast<int>(ParsePositive(move->substr(0, colon), "--move-marker ID"));
       double mm = 0.0;
       try {
         mm = std::stod(move->substr(colon + 1));
@@ -765,10 +789,10 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
       bool found = false;
       for (sim::PatternPlacement& p : scenario->workstation.patterns) {
         if (ScenarioMarkerType(p.kind) == type && p.marker_id == marker_id) {
-          p.world_from_plane = p.world_from_plane * Pose(Eigen::Matrix3d::Identity(),
-                                                         Eigen::Vector3d(MFromMm(mm), 0.0, 0.0),
-                                                         p.world_from_plane.source(),
-                                                         p.world_from_plane.source());
+          p.world_from_plane =
+              p.world_from_plane * Pose(Eigen::Matrix3d::Identity(),
+                                        Eigen::Vector3d(MFromMm(mm), 0.0, 0.0),
+                                        p.world_from_plane.source(), p.world_from_plane.source());
           found = true;
         }
       }
@@ -811,8 +835,9 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
       frames.right = LoadGreyImage((std::filesystem::path(*captures) / files[k].second).string());
       if (frames.left.width != rig.left().width() || frames.left.height != rig.left().height()) {
         ThrowBadInput("--captures: " + files[k].first + " is " + std::to_string(frames.left.width) +
-                      " x " + std::to_string(frames.left.height) + ", but the stereo calibration is for " +
-                      std::to_string(rig.left().width()) + " x " + std::to_string(rig.left().height()));
+                      " x " + std::to_string(frames.left.height) +
+                      ", but the stereo calibration is for " + std::to_string(rig.left().width()) +
+                      " x " + std::to_string(rig.left().height()));
       }
       detections.push_back(markers::DetectStereo(*detector, frames, rig));
     }
@@ -827,7 +852,9 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
   std::vector<std::string> moved;
   for (const mapping::MarkerCheck& m : check.markers) {
     text << "  " << m.marker.ToString() << ": "
-         << (!m.seen ? "not seen" : m.moved ? "moved" : "in place");
+         << (!m.seen   ? "not seen"
+             : m.moved ? "moved"
+                       : "in place");
     if (m.seen) {
       text << " (" << Fixed(m.moved_mm, 3) << " mm, " << Fixed(m.moved_deg, 3) << " deg, "
            << Fixed(m.mahalanobis, 1) << " sigma)";
@@ -843,12 +870,9 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
                             {"mahalanobis", m.mahalanobis},
                             {"message", m.message}});
   }
-  nlohmann::json json = {{"map_id", id.value()},
-                         {"status", mapping::ToString(check.status)},
-                         {"holds", check.holds()},
-                         {"message", check.message},
-                         {"grabs", detections.size()},
-                         {"moved", moved},
+  nlohmann::json json = {{"map_id", id.value()},       {"status", mapping::ToString(check.status)},
+                         {"holds", check.holds()},     {"message", check.message},
+                         {"grabs", detections.size()}, {"moved", moved},
                          {"markers", markers_json}};
   if (check.located.camera_from_object) {
     json["camera_from_object"] = PoseJson(*check.located.camera_from_object);
@@ -859,11 +883,12 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
 
 int RunMap(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(
-      raw, OptionSpec{{"scenario", "captures", "kind", "type", "ids", "size-mm", "reference",
-                       "virtual-frame", "cad", "model-cache", "calibration", "handeye", "rig",
-                       "robot", "views", "grabs", "width", "height", "seed", "workstation", "name",
-                       "db", "out", "move-marker"},
-                      {"json", "no-save", "keep-previous"}});
+      raw, OptionSpec{
+               {"scenario",  "captures",      "kind",  "type",        "ids",         "size-mm",
+                "reference", "virtual-frame", "cad",   "model-cache", "calibration", "handeye",
+                "rig",       "robot",         "views", "grabs",       "width",       "height",
+                "seed",      "workstation",   "name",  "db",          "out",         "move-marker"},
+               {"json", "no-save", "keep-previous"}});
   if (args.positionals().empty()) ThrowBadInput("map needs a subcommand: build, show or check");
   const std::string& sub = args.positionals()[0];
   if (sub == "build") {
@@ -873,7 +898,8 @@ int RunMap(const std::vector<std::string>& raw, CommandContext& context) {
   }
   if (sub == "show") {
     for (const char* option : {"scenario", "captures", "calibration", "handeye", "move-marker"}) {
-      if (args.Value(option)) ThrowBadInput(std::string("--") + option + " is not an option of map show");
+      if (args.Value(option))
+        ThrowBadInput(std::string("--") + option + " is not an option of map show");
     }
     return RunShow(args, context);
   }
