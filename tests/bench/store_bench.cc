@@ -122,6 +122,8 @@ void BM_SaveMapBuild_Workflow(benchmark::State& state) {
     benchmark::DoNotOptimize(saved.id);
     state.PauseTiming();
     observations = store->Map(saved.id)->observations.size();
+    // A workstation has a few maps, not thousands: keep one to archive, as on a real cell.
+    for (const MapId archived : saved.archived) store->DeleteMap(archived);
     state.ResumeTiming();
   }
   state.counters["observations"] = static_cast<double>(observations);

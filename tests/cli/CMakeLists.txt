@@ -135,3 +135,7 @@ add_test(NAME cli.map_contract
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_contract.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:map_cell_tool> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(cli.map_contract PROPERTIES LABELS "cli" TIMEOUT 600)
+add_test(NAME cli.map_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:map_cell_tool> ${CMAKE_CURRENT_SOURCE_DIR}/data bad-input)
+set_tests_properties(cli.map_bad_input PROPERTIES LABELS "cli")

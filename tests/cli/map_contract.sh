@@ -5,11 +5,13 @@
 # the simulated robot and cameras, saved into a new store; a rebuild archives the first map;
 # `map show` text and JSON; `map check` holds for the untouched scene and names a marker moved by
 # 5 mm (exit 1); bad input exits 2 with a message naming the option or file.
-#   map_contract.sh CLI MAP_CELL_TOOL DATA_DIR
+#   map_contract.sh CLI MAP_CELL_TOOL DATA_DIR [bad-input]
+# With `bad-input` only the refusals that need no built map (exit 2 before any rendering).
 set -u
 cli="$1"
 tool="$2"
 data="$3"
+mode="${4:-all}"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
@@ -38,9 +40,41 @@ size=(--width 640 --height 512)
 "$tool" calibrations "$scenario" 640 512 "$tmp/rig.json" "$tmp/handeye.json" || {
   echo "FAIL: map_cell_tool" >&2; exit 1; }
 db="$tmp/w.db"
-build=(map build --scenario "$scenario" "${size[@]}" --kind m2m --reference 10 --views 4
-       --grabs 3 --calibration "$tmp/rig.json" --handeye "$tmp/handeye.json" --db "$db"
-       --workstation "cli station")
+base=(map build --scenario "$scenario" "${size[@]}" --kind m2m --reference 10 --views 4
+      --calibration "$tmp/rig.json" --handeye "$tmp/handeye.json" --db "$db"
+      --workstation "cli station")
+build=("${base[@]}" --grabs 3)
+
+bad_input() {
+  expect_code 2 "exactly one of --scenario" map build --db "$db"
+  expect_code 2 "exactly one of --scenario" map build --scenario "$scenario" --captures "$tmp" --db "$db"
+  expect_code 2 "no-such.json" "${build[@]/$scenario/$tmp/no-such.json}"
+  expect_code 2 "\-\-kind: expected m2o or m2m" map build --scenario "$scenario" --kind m2x --db "$db"
+  expect_code 2 "\-\-grabs: must be in \[1, 100\]" "${base[@]}" --grabs 0
+  expect_code 2 "\-\-handeye: .*missing.json" map build --scenario "$scenario" "${size[@]}" --kind m2m \
+    --reference 10 --calibration "$tmp/rig.json" --handeye "$tmp/missing.json" --db "$db"
+  echo '{"kind": "handeye"}' > "$tmp/bad_handeye.json"
+  expect_code 2 "flange_from_camera: missing" map build --scenario "$scenario" "${size[@]}" --kind m2m \
+    --reference 10 --calibration "$tmp/rig.json" --handeye "$tmp/bad_handeye.json" --db "$db"
+  expect_code 2 "\-\-captures: .* is not a directory" map build --captures "$tmp/none" --kind m2m \
+    --reference 10 --calibration "$tmp/rig.json" --db "$db"
+  expect_code 2 "\-\-handeye, --robot, --views" map build --captures "$tmp" --views 3 --db "$db"
+  expect_code 2 "\-\-cad FILE is required" map build --scenario "$scenario" --kind m2o --db "$db"
+  expect_code 2 "\-\-reference and --virtual-frame exclude each other" map build --scenario "$scenario" \
+    --kind m2m --reference 10 --virtual-frame 11,12 --db "$db"
+  expect_code 2 "\-\-type: unknown marker type 'fpx'" "${build[@]}" --type fpx
+  expect_code 2 "map ID must be a positive integer" map show abc --db "$db"
+  expect_code 2 "expected .map show ID." map show --db "$db"
+  expect_code 2 "exactly one of --scenario" map check 1 --db "$db"
+  expect_code 2 "unknown map subcommand" map frobnicate
+  expect_code 2 "map needs a subcommand" map
+  run "$cli" map --help
+  check 'grep -q "map check ID" "$tmp/last.out"' "map --help lacks map check"
+}
+if [[ $mode == bad-input ]]; then
+  bad_input
+  exit $fail
+fi
 
 # 1. Build (live run on the simulator) and save.
 run "$cli" "${build[@]}" --out "$tmp/build.json"
@@ -77,27 +111,10 @@ cat "$tmp/last.out"
 check 'grep -q "\"moved\": \[\s*\"aruco 12\"" <(tr -d "\n" <"$tmp/check.json")' "map check --json does not list aruco 12 as moved"
 
 # 5. Bad input: exit 2, the message names the option or file.
-expect_code 2 "exactly one of --scenario" map build --db "$db"
-expect_code 2 "exactly one of --scenario" map build --scenario "$scenario" --captures "$tmp" --db "$db"
-expect_code 2 "no-such.json" "${build[@]/$scenario/$tmp/no-such.json}"
-expect_code 2 "\-\-kind: expected m2o or m2m" map build --scenario "$scenario" --kind m2x --db "$db"
-expect_code 2 "\-\-grabs: must be in \[1, 100\]" "${build[@]}" --grabs 0
-expect_code 2 "\-\-handeye: .*missing.json" map build --scenario "$scenario" "${size[@]}" --kind m2m \
-  --reference 10 --calibration "$tmp/rig.json" --handeye "$tmp/missing.json" --db "$db"
-echo '{"kind": "handeye"}' > "$tmp/bad_handeye.json"
-expect_code 2 "flange_from_camera: missing" map build --scenario "$scenario" "${size[@]}" --kind m2m \
-  --reference 10 --calibration "$tmp/rig.json" --handeye "$tmp/bad_handeye.json" --db "$db"
-expect_code 2 "\-\-captures: .* is not a directory" map build --captures "$tmp/none" --kind m2m \
-  --reference 10 --calibration "$tmp/rig.json" --db "$db"
-expect_code 2 "\-\-handeye, --robot, --views" map build --captures "$tmp" --views 3 --db "$db"
-expect_code 2 "\-\-cad FILE is required" map build --scenario "$scenario" --kind m2o --db "$db"
+bad_input
 expect_code 2 "no map 99" map show 99 --db "$db"
-expect_code 2 "map ID must be a positive integer" map show abc --db "$db"
-expect_code 2 "\-\-move-marker: expected ID:MM" map check 2 --scenario "$scenario" --move-marker 12 --db "$db" \
-  --calibration "$tmp/rig.json"
+expect_code 2 "\-\-move-marker: expected ID:MM" map check 2 --scenario "$scenario" --move-marker 12 \
+  --db "$db" --calibration "$tmp/rig.json"
 expect_code 2 "no aruco marker 42" map check 2 --scenario "$scenario" --move-marker 42:1 --db "$db" \
   --calibration "$tmp/rig.json"
-expect_code 2 "unknown map subcommand" map frobnicate
-run "$cli" map --help
-check 'grep -q "map check ID" "$tmp/last.out"' "map --help lacks map check"
 exit $fail
