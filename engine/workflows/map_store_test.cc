@@ -334,17 +334,19 @@ TEST(MapStore, AFailedSaveLeavesTheStoreUnchanged) {
   EXPECT_EQ(info.images, 0);
   EXPECT_FALSE(store->CadModelByHash(kModelHash));
   EXPECT_EQ(store->Markers().size(), 1u);
-  // And a store failure in the middle (an image file that cannot be read) likewise.
+}
+
+TEST(MapStore, AnUnreadableImageLeavesTheStoreUnchanged) {
+  TempStore store;
+  MapSaveOptions without_images = M2oOptions();
+  without_images.save_images = false;
+  const SavedMap before = SaveMapBuild(*store, M2oResult(5), without_images);
   MapBuildSessionResult missing = M2oResult();
+  missing.evidence[0].images.left = Image8(16, 12, 1);  // stored before the unreadable one
   missing.evidence[3].left_file = store.dir() / "no_such_image.png";
-  store->AddWorkstation({store::WorkstationId(), "station A", "", store::TimePoint{}});
-  const SavedMap before = SaveMapBuild(*store, M2oResult(5), [] {
-    MapSaveOptions o = M2oOptions();
-    o.save_images = false;
-    return o;
-  }());
   EXPECT_THROW(SaveMapBuild(*store, missing, M2oOptions()), EnvironmentError);
   EXPECT_EQ(store->Info().maps, 1);
+  EXPECT_EQ(store->Info().images, 0);
   EXPECT_EQ(store->Map(before.id)->status, store::MapStatus::kActive);  // not archived
 }
 
