@@ -67,10 +67,14 @@ MapRecord MakeSampleMap(const SampleSetup& setup, std::mt19937_64& rng, int view
                                                     static_cast<std::int64_t>(rng() % 1000000000)));
   map.quality = {view_count, view_count - 1, metric(rng), metric(rng), metric(rng), metric(rng)};
   for (std::size_t i = 0; i < setup.markers.size(); ++i) {
-    map.markers.push_back(
-        {setup.markers[i],
-         RandomPose(rng, Frame::Marker(static_cast<int>(setup.codes[i])), Frame::Object()),
-         metric(rng), metric(rng), observation_count / 5});
+    MapMarkerRecord marker;
+    marker.marker = setup.markers[i];
+    marker.marker_from_object =
+        RandomPose(rng, Frame::Marker(static_cast<int>(setup.codes[i])), Frame::Object());
+    marker.spread_translation_mm = metric(rng);  // (in this order: the v1 fixture's draws)
+    marker.spread_rotation_deg = metric(rng);
+    marker.observation_count = observation_count / 5;
+    map.markers.push_back(marker);
   }
   const int targets = static_cast<int>(setup.markers.size()) + 1;
   for (int i = 0; i < observation_count; ++i) {

@@ -69,7 +69,13 @@ MapRecord BenchMap(const Setup& setup, std::mt19937_64& rng) {
   map.name = "bench map";
   map.quality = {10, 10, 0.1, 0.05, 0.3, 0.1};
   for (const MarkerId marker : setup.markers) {
-    map.markers.push_back({marker, RandomPose(rng), 0.2, 0.1, 80});
+    MapMarkerRecord relation;
+    relation.marker = marker;
+    relation.marker_from_object = RandomPose(rng);
+    relation.spread_translation_mm = 0.2;
+    relation.spread_rotation_deg = 0.1;
+    relation.observation_count = 80;
+    map.markers.push_back(relation);
   }
   for (int i = 0; i < 350; ++i) {
     MapObservationRecord observation;
