@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "engine/core/errors.h"
 #include "engine/mapping/mapping_test_util.h"
