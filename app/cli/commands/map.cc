@@ -95,6 +95,17 @@ constexpr const char* kUsage =
 
 // --- small parsers ----------------------------------------------------------------------------
 
+// A scenario named on the command line: a missing file is the person's slip (exit 2), not the
+// file system's.
+sim::Scenario LoadScenarioOption(const std::string& path, const ParsedArgs& args) {
+  if (!std::filesystem::is_regular_file(path)) {
+    ThrowBadInput("--scenario: there is no file '" + path + "': check the path");
+  }
+  sim::Scenario scenario = sim::LoadScenario(path);
+  ApplyResolutionAndSeed(args, 64, scenario);
+  return scenario;
+}
+
 std::int64_t ParsePositive(const std::string& text, const std::string& what) {
   std::int64_t value = 0;
   const char* end = text.data() + text.size();
@@ -437,8 +448,7 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
   // Everything from the files first, so bad input is reported before the long work.
   std::optional<sim::Scenario> scenario;
   if (scenario_path) {
-    scenario = sim::LoadScenario(*scenario_path);
-    ApplyResolutionAndSeed(args, 64, *scenario);
+    scenario = LoadScenarioOption(*scenario_path, args);
   } else if (!std::filesystem::is_directory(*captures)) {
     ThrowBadInput("--captures: '" + *captures + "' is not a directory");
   }
@@ -774,8 +784,7 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
 
   std::optional<sim::Scenario> scenario;
   if (scenario_path) {
-    scenario = sim::LoadScenario(*scenario_path);
-    ApplyResolutionAndSeed(args, 64, *scenario);
+    scenario = LoadScenarioOption(*scenario_path, args);
     if (const auto move = args.Value("move-marker")) {
       const auto colon = move->find(':');
       if (colon == std::string::npos)
