@@ -40,9 +40,11 @@ size=(--width 640 --height 512)
 "$tool" calibrations "$scenario" 640 512 "$tmp/rig.json" "$tmp/handeye.json" || {
   echo "FAIL: map_cell_tool" >&2; exit 1; }
 db="$tmp/w.db"
-base=(map build --scenario "$scenario" "${size[@]}" --kind m2m --reference 10 --views 4
+# ArUco corners at 640 x 512 are good to a few tenths of a pixel, not the FPM's 0.03 px: the
+# proposal's limits and the assumed pixel noise (0.3 px, the default for corner markers) follow.
+base=(map build --scenario "$scenario" "${size[@]}" --kind m2m --reference 10 --views 5
       --calibration "$tmp/rig.json" --handeye "$tmp/handeye.json" --db "$db"
-      --workstation "cli station")
+      --workstation "cli station" --tolerance-mm 1.5 --tolerance-deg 1.5)
 build=("${base[@]}" --grabs 3)
 
 bad_input() {
@@ -63,6 +65,9 @@ bad_input() {
   expect_code 2 "\-\-reference and --virtual-frame exclude each other" map build --scenario "$scenario" \
     --kind m2m --reference 10 --virtual-frame 11,12 --db "$db"
   expect_code 2 "\-\-type: unknown marker type 'fpx'" "${build[@]}" --type fpx
+  expect_code 2 "\-\-sigma-px: must be > 0, got -1" "${build[@]}" --sigma-px -1
+  expect_code 2 "\-\-tolerance-mm: expected a number, got 'wide'" map build --scenario "$scenario" \
+    --kind m2m --reference 10 --tolerance-mm wide --db "$db"
   expect_code 2 "map ID must be a positive integer" map show abc --db "$db"
   expect_code 2 "expected .map show ID." map show --db "$db"
   expect_code 2 "exactly one of --scenario" map check 1 --db "$db"

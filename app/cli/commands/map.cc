@@ -66,7 +66,9 @@ constexpr const char* kUsage =
     "                        [--calibration RIG.json] [--handeye HE.json] [--rig SERIAL]\n"
     "                        [--robot SERIAL] [--views N] [--grabs K] [--width W --height H]\n"
     "                        [--seed N] [--workstation NAME] [--name NAME] [--db PATH]\n"
-    "                        [--no-save] [--keep-previous] [--json] [--out FILE]\n"
+    "                        [--sigma-px PX] [--tolerance-mm MM] [--tolerance-deg DEG]\n"
+    "                        [--no-save] [--keep-previous] [--json]\n"
+    "                        [--out FILE]\n"
     "      Builds a marker map: --scenario drives the scenario's simulated robot and cameras\n"
     "      through the planned views (the session's live run, as on the cell); --captures reads\n"
     "      a map capture directory (docs/capture.md). The map is saved into the store (--db,\n"
@@ -81,12 +83,18 @@ constexpr const char* kUsage =
     "        handeye --out`; --scenario only); without them the store's active calibrations of\n"
     "        --rig / --robot (needed only when the store has several).\n"
     "      --views N (default 10), --grabs K (default 5); --width/--height/--seed: the scenario.\n"
+    "      --sigma-px PX: pixel noise of the marker points (default 0.03 for fpm, 0.3 for the\n"
+    "        corner markers): weights the relations' covariances and the map check.\n"
+    "      --tolerance-mm / --tolerance-deg: how far a view's object pose (or one marker's\n"
+    "        relation in it) may be from the other views' before the proposal rejects it\n"
+    "        (default 0.35 mm / 0.25 deg, FPM-grade).\n"
     "      Exit 0 with a usable map (saved unless --no-save), 1 when none was built.\n"
     "  waymark-cli map show ID [--db PATH] [--json] [--out FILE]\n"
     "      The stored map: workstation, kind, method, relations (mm, degrees, 1-sigma from the\n"
     "      covariance, spreads) and every view, accepted or rejected with its rule and note.\n"
     "  waymark-cli map check ID (--scenario S.json | --captures DIR) [--grabs K]\n"
     "                        [--calibration RIG.json] [--rig SERIAL] [--move-marker ID:MM]\n"
+    "                        [--sigma-px PX]\n"
     "                        [--width W --height H] [--seed N] [--db PATH] [--json] [--out FILE]\n"
     "      Re-observes the map's markers (the scenario's view pose, K grabs; or the capture's\n"
     "      first view) and says whether the map still holds; moved markers are named with how\n"
@@ -270,6 +278,31 @@ std::optional<markers::MarkerType> ScenarioMarkerType(sim::PatternKind kind) {
     default:
       return std::nullopt;
   }
+}
+
+// --sigma-px: the pixel noise of the marker points the relations' covariances and the check's
+// consistency test assume. Default: the FPM's measured 0.03 px (mapping's default); the corner
+// markers (ARTM, AprilTag, ArUco, QRCM) locate their corners to a few tenths of a pixel
+// (docs/results/marker_experiments.md, tests/cli/markers_images.sh: up to 0.5 px), 0.3 px.
+double PositiveNumberOption(const ParsedArgs& args, const std::string& name) {
+  const std::string text = args.Value(name).value_or("");
+  double value = 0.0;
+  try {
+    std::size_t used = 0;
+    value = std::stod(text, &used);
+    if (used != text.size()) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    ThrowBadInput("--" + name + ": expected a number, got '" + text + "'");
+  }
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    ThrowBadInput("--" + name + ": must be > 0, got " + text);
+  }
+  return value;
+}
+
+double SigmaPxOption(const ParsedArgs& args, markers::MarkerType type) {
+  if (args.Value("sigma-px")) return PositiveNumberOption(args, "sigma-px");
+  return type == markers::MarkerType::kFpm ? 0.03 : 0.3;
 }
 
 std::shared_ptr<const markers::MarkerDetector> MakeMarkerDetector(markers::MarkerType type,
@@ -564,6 +597,16 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
   options.plan.views = IntOption(args, "views", options.plan.views, 2, 100);
   if (scenario) options.plan.seed = scenario->seed;
   options.keep_images = save;
+  options.build.marker_sigma_px = SigmaPxOption(args, *type);
+  // The proposal's limits on a view (and a relation in it) against the others.
+  if (args.Value("tolerance-mm")) {
+    options.build.max_view_error_mm = options.build.max_relation_change_mm =
+        PositiveNumberOption(args, "tolerance-mm");
+  }
+  if (args.Value("tolerance-deg")) {
+    options.build.max_view_error_deg = options.build.max_relation_change_deg =
+        PositiveNumberOption(args, "tolerance-deg");
+  }
   ThrowIfProblems("map build options", options.Validate());
 
   const std::optional<std::string> cache_dir = args.Value("model-cache");
@@ -854,7 +897,9 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
     }
   }
   progress.Finish();
-  const mapping::MapCheckResult check = mapping::CheckMap(map, rig, detections);
+  mapping::LocateOptions locate;
+  locate.marker_sigma_px = SigmaPxOption(args, type);
+  const mapping::MapCheckResult check = mapping::CheckMap(map, rig, detections, locate);
 
   std::ostringstream text;
   text << "map " << id.value() << ": " << mapping::ToString(check.status) << ": " << check.message
@@ -894,12 +939,14 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
 
 int RunMap(const std::vector<std::string>& raw, CommandContext& context) {
   const ParsedArgs args(
-      raw, OptionSpec{
-               {"scenario",  "captures",      "kind",  "type",        "ids",         "size-mm",
-                "reference", "virtual-frame", "cad",   "model-cache", "calibration", "handeye",
-                "rig",       "robot",         "views", "grabs",       "width",       "height",
-                "seed",      "workstation",   "name",  "db",          "out",         "move-marker"},
-               {"json", "no-save", "keep-previous"}});
+      raw,
+      OptionSpec{{"scenario",     "captures",     "kind",          "type",        "ids",
+                  "size-mm",      "reference",    "virtual-frame", "cad",         "model-cache",
+                  "calibration",  "handeye",      "rig",           "robot",       "views",
+                  "grabs",        "width",        "height",        "seed",        "workstation",
+                  "name",         "db",           "out",           "move-marker", "sigma-px",
+                  "tolerance-mm", "tolerance-deg"},
+                 {"json", "no-save", "keep-previous"}});
   if (args.positionals().empty()) ThrowBadInput("map needs a subcommand: build, show or check");
   const std::string& sub = args.positionals()[0];
   if (sub == "build") {
