@@ -67,7 +67,8 @@ bad_input() {
   expect_code 2 "\-\-type: unknown marker type 'fpx'" "${build[@]}" --type fpx
   expect_code 2 "\-\-sigma-px: must be > 0, got -1" "${build[@]}" --sigma-px -1
   expect_code 2 "\-\-tolerance-mm: expected a number, got 'wide'" map build --scenario "$scenario" \
-    --kind m2m --reference 10 --tolerance-mm wide --db "$db"
+    --kind m2m --reference 10 --tolerance-mm wide --calibration "$tmp/rig.json" \
+    --handeye "$tmp/handeye.json" --db "$db"
   expect_code 2 "map ID must be a positive integer" map show abc --db "$db"
   expect_code 2 "expected .map show ID." map show --db "$db"
   expect_code 2 "exactly one of --scenario" map check 1 --db "$db"
