@@ -116,7 +116,18 @@ cat "$tmp/last.out"
   --grabs 3 --move-marker 12:5 --json >"$tmp/check.json" 2>/dev/null
 check 'grep -q "\"moved\": \[\s*\"aruco 12\"" <(tr -d "\n" <"$tmp/check.json")' "map check --json does not list aruco 12 as moved"
 
-# 5. Bad input: exit 2, the message names the option or file.
+# 5. A map capture directory (sim capture --kind map): built, saved with each view's first pair,
+#    checked against the capture's first view.
+run "$cli" sim capture --scenario "$scenario" --out "$tmp/cap" --kind map --views 5 --grabs 3 "${size[@]}"
+run "$cli" map build --captures "$tmp/cap" --kind m2m --reference 10 --type aruco --size-mm 50 \
+  --calibration "$tmp/rig.json" --db "$tmp/c.db" --workstation "capture station" \
+  --tolerance-mm 1.5 --tolerance-deg 1.5 --json
+check 'grep -q "\"map_id\": 1" "$tmp/last.out"' "map build --captures --json lacks the store id"
+check '[[ $(ls "$tmp/c.db.images" | wc -l) -ge 10 ]]' "the five views' first pairs are not in the store"
+run "$cli" map check 1 --captures "$tmp/cap" --calibration "$tmp/rig.json" --db "$tmp/c.db"
+check 'grep -q "^map 1: holds" "$tmp/last.out"' "map check --captures does not say the map holds"
+
+# 6. Bad input: exit 2, the message names the option or file.
 bad_input
 expect_code 2 "no map 99" map show 99 --db "$db"
 expect_code 2 "\-\-move-marker: expected ID:MM" map check 2 --scenario "$scenario" --move-marker 12 \
