@@ -20,3 +20,10 @@ target_sources(waymark_workflows PRIVATE job_session.cc sim_job_cell.cc)
 target_link_libraries(waymark_workflows PUBLIC waymark::servoing waymark::mapping waymark::markers)
 waymark_add_gtest(NAME job_session_test SOURCES job_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store)
+# Maps into the store and back (issue 14: map_store.h); the tests build results with
+# mapping::BuildMap on synthetic observations (engine/mapping/mapping_test_util.h).
+target_sources(waymark_workflows PRIVATE map_store.cc)
+target_link_libraries(waymark_workflows PUBLIC waymark::mapping)
+waymark_add_gtest(NAME map_store_test
+  SOURCES map_store_test.cc
+  DEPS waymark::workflows waymark::mapping waymark::store)
