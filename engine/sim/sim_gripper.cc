@@ -38,6 +38,12 @@ void SimulatedGripper::ClearGraspTarget() {
   world_from_grasp_.reset();
 }
 
+void SimulatedGripper::LoadPart(const std::string& part) {
+  state_ = robot::GripperState::kHolding;
+  held_ = part;
+  tool_from_held_ = Pose::Identity();
+}
+
 void SimulatedGripper::ClearFault() {
   injected_fault_.clear();
   if (state_ == robot::GripperState::kError) state_ = robot::GripperState::kOpen;

@@ -59,6 +59,9 @@ class SimulatedGripper final : public robot::Gripper {
   // Where the tool should close now (the object at a pick, the target at a place), true pose.
   void SetGraspTarget(const std::string& name, const Pose& true_world_from_grasp);
   void ClearGraspTarget();
+  // The operator puts `part` into the closed jaws, as gripped at the grasp (a place job without
+  // a pick before it). No event is recorded.
+  void LoadPart(const std::string& part);
 
   // The next Close()/Open() throws EnvironmentError(kRobot) with `message`; state kError until
   // ClearFault().
