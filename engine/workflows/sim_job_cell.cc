@@ -125,37 +125,33 @@ void ProjectedMarkerObserver::InjectFailure(const std::string& message, int afte
   failure_after_ = after_sightings;
 }
 
-servoing::ObjectSighting ProjectedMarkerObserver::Observe() {
-  ++sightings_;
-  if (failure_) {
-    if (failure_after_ == 0) {
-      const std::string message = *failure_;
-      failure_.reset();
-      throw EnvironmentError(EnvironmentKind::kCamera, "camera lost: " + message);
-    }
-    --failure_after_;
-  }
-  const auto start = std::chrono::steady_clock::now();
-  if (clock_) clock_(options_.grab_s);
-  const Pose left_from_world = Plain(world_from_left_()).inverse();
+markers::StereoDetections ProjectedMarkerObserver::SeeMarkers(const Pose& world_from_left) {
+  markers::StereoDetections out;
+  const Pose left_from_world = Plain(world_from_left).inverse();
   const auto inside = [&](const CameraModel& camera, const Eigen::Vector2d& px) {
     const double m = options_.image_margin_px;
     return px.x() >= m && px.y() >= m && px.x() <= camera.width() - 1 - m &&
            px.y() <= camera.height() - 1 - m;
   };
-  std::vector<markers::MarkerPose3d> seen;
   for (const Marker& marker : markers_) {
     const mapping::MarkerKey key{marker.layout.type, marker.layout.id};
     if (visible_ && std::find(visible_->begin(), visible_->end(), key) == visible_->end()) {
       continue;
     }
     const std::size_t n = marker.layout.points.size();
+    markers::Detection2d left, right;
+    left.type = right.type = marker.layout.type;
+    left.id = right.id = marker.layout.id;
+    left.confidence = right.confidence = 1.0;
+    left.points_px.assign(n, std::nullopt);
+    right.points_px.assign(n, std::nullopt);
     markers::MarkerPose3d pose;
     pose.type = marker.layout.type;
     pose.id = marker.layout.id;
     pose.points_camera_m.assign(n, std::nullopt);
     pose.triangulation_rms_px.assign(n, std::nan(""));
     pose.fit_residual_m.assign(n, std::nullopt);
+    int in_view = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d x = left_from_world * marker.true_points_world[i];
       if (x.z() <= 0.0) continue;
@@ -164,11 +160,17 @@ servoing::ObjectSighting ProjectedMarkerObserver::Observe() {
       if (!l || !r || !inside(true_rig_.left(), *l) || !inside(true_rig_.right(), *r)) continue;
       *l += Eigen::Vector2d(random_.Normal(), random_.Normal()) * options_.sigma_px;
       *r += Eigen::Vector2d(random_.Normal(), random_.Normal()) * options_.sigma_px;
+      left.points_px[i] = *l;
+      right.points_px[i] = *r;
+      ++in_view;
       const auto tri = rig_.Triangulate(*l, *r);
       if (!tri) continue;
       pose.points_camera_m[i] = tri->p_in_left;
       pose.triangulation_rms_px[i] = tri->rms_px;
     }
+    if (in_view == 0) continue;
+    out.left.markers.push_back(left);
+    out.right.markers.push_back(right);
     const markers::MarkerFrameEstimate frame = markers::EstimateMarkerFrame(
         marker.layout, pose.points_camera_m, markers::FrameMethod::kRigidFit);
     if (!frame.camera_from_marker) continue;
@@ -188,8 +190,26 @@ servoing::ObjectSighting ProjectedMarkerObserver::Observe() {
       ++count;
     }
     pose.fit_rms_m = count > 0 ? std::sqrt(sum2 / count) : 0.0;
-    seen.push_back(std::move(pose));
+    out.markers.push_back(std::move(pose));
   }
+  std::sort(out.markers.begin(), out.markers.end(),
+            [](const auto& a, const auto& b) { return a.id < b.id; });
+  return out;
+}
+
+servoing::ObjectSighting ProjectedMarkerObserver::Observe() {
+  ++sightings_;
+  if (failure_) {
+    if (failure_after_ == 0) {
+      const std::string message = *failure_;
+      failure_.reset();
+      throw EnvironmentError(EnvironmentKind::kCamera, "camera lost: " + message);
+    }
+    --failure_after_;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  if (clock_) clock_(options_.grab_s);
+  const std::vector<markers::MarkerPose3d> seen = SeeMarkers(world_from_left_()).markers;
   const mapping::LocateResult located = mapping::LocateObject(map_, rig_, seen, options_.locate);
   servoing::ObjectSighting s;
   s.located = located.located();

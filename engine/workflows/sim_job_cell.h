@@ -35,6 +35,7 @@
 #include "engine/mapping/map.h"
 #include "engine/mapping/map_use.h"
 #include "engine/markers/marker.h"
+#include "engine/markers/stereo_pose.h"
 #include "engine/servoing/servo.h"
 #include "engine/sim/faulty_robot.h"
 #include "engine/sim/platform.h"
@@ -116,6 +117,9 @@ class ProjectedMarkerObserver final : public servoing::ObjectObserver {
                           ProjectedObserverOptions options);
 
   servoing::ObjectSighting Observe() override;
+  // The marker detections a grab from `world_from_left` gives (image points of both cameras and
+  // the fitted marker poses, as markers::DetectStereo reports them); no clock, no fault.
+  markers::StereoDetections SeeMarkers(const Pose& world_from_left);
   // The sighting `after_sightings` from now throws EnvironmentError(kCamera), as a lost camera.
   void InjectFailure(const std::string& message, int after_sightings = 0);
   // From the next sighting on, only these markers are seen (empty: all; too few markers).
