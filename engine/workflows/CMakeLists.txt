@@ -16,8 +16,7 @@ waymark_add_gtest(NAME stereo_calibration_session_test
   DEPS waymark::workflows waymark::sim waymark::store opencv_core)
 # Jobs (issue 15): pick, place and pick-place through servoing::Approach, logged in the store; the
 # simulated two-station cell they run in (also used by the CLI, the demo and the experiments).
-target_sources(waymark_workflows PRIVATE job_session.cc sim_job_cell.cc sim_job.cc job_inputs.cc
-  camera_observer.cc)
+target_sources(waymark_workflows PRIVATE job_session.cc sim_job_cell.cc sim_job.cc job_inputs.cc)
 target_link_libraries(waymark_workflows PUBLIC waymark::servoing waymark::mapping waymark::markers)
 waymark_add_gtest(NAME job_session_test SOURCES job_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store)

@@ -53,7 +53,7 @@ class JobTest : public ::testing::Test {
     d.robot = &cell_->robot();
     d.gripper = &cell_->gripper();
     d.flange_from_camera = cell_->TrueFlangeFromCamera();
-    d.flange_from_tool = cell_->options().flange_from_tool;
+    d.flange_from_tool = cell_->flange_from_tool();
     d.wait = cell_->Wait();
     d.store = store_.get();
     return d;

@@ -8,7 +8,7 @@
 #include "engine/core/validation.h"
 #include "engine/markers/detector_factory.h"
 #include "engine/robot/move_check.h"
-#include "engine/workflows/camera_observer.h"
+#include "engine/servoing/map_observer.h"
 
 namespace waymark::workflows {
 
@@ -29,6 +29,24 @@ std::vector<std::string> SimJobOptions::Validate() const {
 
 namespace {
 
+// servoing::MapObserver with the detector, rig and map it refers to.
+class OwnedMapObserver final : public servoing::ObjectObserver {
+ public:
+  OwnedMapObserver(CameraPair& cameras, std::unique_ptr<markers::MarkerDetector> detector,
+                   StereoRig rig, mapping::MarkerMap map, const mapping::LocateOptions& locate)
+      : detector_(std::move(detector)),
+        rig_(std::move(rig)),
+        map_(std::move(map)),
+        observer_(cameras, *detector_, rig_, map_, locate) {}
+  servoing::ObjectSighting Observe() override { return observer_.Observe(); }
+
+ private:
+  std::unique_ptr<markers::MarkerDetector> detector_;
+  StereoRig rig_;
+  mapping::MarkerMap map_;
+  servoing::MapObserver observer_;
+};
+
 std::unique_ptr<servoing::ObjectObserver> MakeObserver(SimJobCell& cell, JobStation station,
                                                        const mapping::MarkerMap& map,
                                                        const SimJobInputs& inputs,
@@ -46,9 +64,17 @@ std::unique_ptr<servoing::ObjectObserver> MakeObserver(SimJobCell& cell, JobStat
   request.image_width_px = cell.cameras().Width();
   markers::DetectorResult made = markers::MakeDetector(request);
   Require(made.detector != nullptr, "no detector for the cell's markers: " + made.failure);
-  return std::make_unique<CameraMarkerObserver>(
-      cell.cameras(), std::shared_ptr<const markers::MarkerDetector>(std::move(made.detector)),
-      inputs.rig, map, options.locate);
+  if (cell.cameras().Width() != inputs.rig.left().width() ||
+      cell.cameras().Height() != inputs.rig.left().height()) {
+    ThrowBadInput("the cameras give " + std::to_string(cell.cameras().Width()) + " x " +
+                  std::to_string(cell.cameras().Height()) +
+                  " images but the stereo calibration is for " +
+                  std::to_string(inputs.rig.left().width()) + " x " +
+                  std::to_string(inputs.rig.left().height()) +
+                  ": use the calibration made at this resolution");
+  }
+  return std::make_unique<OwnedMapObserver>(cell.cameras(), std::move(made.detector), inputs.rig,
+                                            map, options.locate);
 }
 
 JobStationSetup StationSetup(const SimJobCell& cell, JobStation station, store::MapId map,
@@ -80,15 +106,13 @@ SimJobRun RunSimJob(SimJobCell& cell, const SimJobInputs& inputs, const SimJobOp
   if (places) RequireKind(inputs.place_map, mapping::MapKind::kMarkerToObject, "place map");
 
   robot::MoveCheckOptions checks;
-  checks.max_step_mm = options.max_step_mm > 0.0
-                           ? options.max_step_mm
-                           : options.job.approach.end_offset_mm + 50.0;
+  if (options.max_step_mm > 0.0) checks.max_step_mm = options.max_step_mm;
   robot::SafeRobot safe(cell.robot(), checks);
   JobDevices devices;
   devices.robot = &safe;
   devices.gripper = &cell.gripper();
   devices.flange_from_camera = inputs.flange_from_camera;
-  devices.flange_from_tool = cell.options().flange_from_tool;
+  devices.flange_from_tool = cell.flange_from_tool();
   devices.wait = cell.Wait();
   devices.store = inputs.store;
   devices.robot_id = inputs.robot;

@@ -42,8 +42,8 @@ struct SimJobOptions {
   JobOptions job;                        // support points, extrapolation, retreat, verdict
   mapping::LocateOptions locate;         // the maps' consistency check (both observers)
   ProjectedObserverOptions projected;    // kProjected: noise, seed (its locate is `locate`)
-  double max_step_mm = 0.0;              // SafeRobot's largest move; 0: the approach's largest
-                                         // (end offset + 50 mm, for the final move)
+  double max_step_mm = 0.0;              // SafeRobot's largest move, mm; 0: its default (the
+                                         // approach splits longer moves into segments)
 
   std::vector<std::string> Validate() const;  // every problem, each naming its field
 };

@@ -13,6 +13,7 @@
 #include "engine/markers/detector_factory.h"
 #include "engine/markers/stereo_pose.h"
 #include "engine/robot/kinematics.h"
+#include "engine/servoing/map_observer.h"
 #include "engine/sim/robot_error_model.h"
 
 namespace waymark::workflows {
@@ -60,9 +61,9 @@ std::vector<std::string> SimJobCellOptions::Validate() const {
     problems.push_back("width_px, height_px: must be at least 64 x 64, got " +
                        std::to_string(width_px) + " x " + std::to_string(height_px));
   }
-  if (!(flange_from_tool.translation().norm() < 1.0)) {
+  if (flange_from_tool && !(flange_from_tool->translation().norm() < 1.0)) {
     problems.push_back("flange_from_tool: the TCP must lie within 1 m of the flange, got " +
-                       Fixed(MmFromM(flange_from_tool.translation().norm()), 1) + " mm");
+                       Fixed(MmFromM(flange_from_tool->translation().norm()), 1) + " mm");
   }
   if (!(std::isfinite(pick_station_x_mm) && std::isfinite(pick_station_y_mm) &&
         std::hypot(pick_station_x_mm, pick_station_y_mm) >= 700.0)) {
@@ -168,7 +169,8 @@ markers::StereoDetections ProjectedMarkerObserver::SeeMarkers(const Pose& world_
       pose.points_camera_m[i] = tri->p_in_left;
       pose.triangulation_rms_px[i] = tri->rms_px;
     }
-    if (in_view == 0) continue;
+    // As the detectors: a marker is found with all its points or not at all.
+    if (in_view < static_cast<int>(n)) continue;
     out.left.markers.push_back(left);
     out.right.markers.push_back(right);
     const markers::MarkerFrameEstimate frame = markers::EstimateMarkerFrame(
@@ -211,18 +213,8 @@ servoing::ObjectSighting ProjectedMarkerObserver::Observe() {
   if (clock_) clock_(options_.grab_s);
   const std::vector<markers::MarkerPose3d> seen = SeeMarkers(world_from_left_()).markers;
   const mapping::LocateResult located = mapping::LocateObject(map_, rig_, seen, options_.locate);
-  servoing::ObjectSighting s;
-  s.located = located.located();
-  s.why = located.message;
-  if (located.camera_from_object) s.camera_from_object = *located.camera_from_object;
-  s.covariance = located.covariance;
-  for (const mapping::MarkerUse& use : located.markers) {
-    if (use.used) ++s.markers_used;
-  }
-  s.dropped = located.dropped;
-  s.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return s;
+  return servoing::SightingFrom(
+      located, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
 // --- SimJobCell -------------------------------------------------------------------------------
@@ -261,6 +253,14 @@ SimJobCell::SimJobCell(const sim::Scenario& scenario, const SimJobCellOptions& o
   marker_type_ = *MarkerTypeOfPattern(place_markers.front().kind);
   marker_size_mm_ = place_markers.front().marker_size_mm;
   const sim::PartPlacement part = s.workstation.parts.front();
+  if (options_.flange_from_tool) {
+    flange_from_tool_ = Plain(*options_.flange_from_tool);
+  } else {
+    const Eigen::Vector3d on_axis =
+        Plain(s.rig.flange_from_camera) * Eigen::Vector3d(0.0, 0.0, 0.45);
+    flange_from_tool_ = Pose(Eigen::Matrix3d::Identity(),
+                             on_axis - Eigen::Vector3d(0.0, 0.0, MFromMm(options_.look_offset_mm)));
+  }
 
   place_.name = "place station";
   place_.kind = mapping::MapKind::kMarkerToObject;
@@ -357,7 +357,7 @@ int SimJobCell::DockAt(JobStation station) {
   const Pose base_from_flange = st.world_from_nominal_base.inverse() * st.world_from_map_frame *
                                 st.map_frame_from_grasp *
                                 ToolOffset(MFromMm(options_.look_offset_mm)) *
-                                Plain(options_.flange_from_tool).inverse();
+                                flange_from_tool_.inverse();
   const robot::Ur10Kinematics nominal;
   const robot::NearestIkResult ik = nominal.NearestSolution(
       base_from_flange.WithFrames(Frame::Base(), Frame::Flange()), sim::HomeJoints());
@@ -411,7 +411,7 @@ Pose SimJobCell::TrueWorldFromLeft() const {
 }
 
 Pose SimJobCell::TrueWorldFromTool() const {
-  return world_from_base_ * Plain(robot_->TrueBaseFromFlange()) * Plain(options_.flange_from_tool);
+  return world_from_base_ * Plain(robot_->TrueBaseFromFlange()) * flange_from_tool_;
 }
 
 mapping::MarkerMap SimJobCell::TrueMap(JobStation station) const {

@@ -55,8 +55,9 @@ struct SimJobCellOptions {
   int height_px = 0;                     // 0: the scenario's
   bool perfect_robot = false;            // no kinematic error, noise or vibration
   std::optional<std::uint64_t> seed;     // overrides the scenario's seed (robot, docking, noise)
-  Pose flange_from_tool = Pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 0.18));
-                                         // the gripper's TCP: 180 mm along the flange z axis
+  std::optional<Pose> flange_from_tool;  // the gripper's TCP; default: on the left camera's
+                                         // optical axis, 450 mm from the camera less the look
+                                         // offset (the part centred in view when looking)
   Pose object_from_grasp = Pose(Eigen::Matrix3d(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
                                 Eigen::Vector3d::Zero());
                                          // tool pose at the grasp in the part frame (tool z into
@@ -166,6 +167,8 @@ class SimJobCell {
   // --- what a job is given (design values of the stations) ---
   const sim::Scenario& scenario() const { return scenario_; }  // the two-station world
   const SimJobCellOptions& options() const { return options_; }
+  // The gripper's TCP (the mechanical drawing's: known to the jobs).
+  const Pose& flange_from_tool() const { return flange_from_tool_; }
   const SimStationTruth& Station(JobStation station) const;
   markers::MarkerType marker_type() const { return marker_type_; }
   double marker_size_mm() const { return marker_size_mm_; }
@@ -207,6 +210,7 @@ class SimJobCell {
   std::unique_ptr<sim::FaultyRobot> faulty_;
   std::unique_ptr<sim::SimulatedCameraPair> cameras_;
   std::unique_ptr<sim::SimulatedGripper> gripper_;
+  Pose flange_from_tool_;
   Pose world_from_base_;
   JobStation docked_at_ = JobStation::kPick;
 };
