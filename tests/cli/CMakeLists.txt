@@ -124,3 +124,12 @@ add_test(NAME cli.detect_object_bad_input
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/detect_object_bad_input.sh $<TARGET_FILE:waymark-cli>
           ${PROJECT_SOURCE_DIR}/resources/demo/demo_part_cad.obj)
 set_tests_properties(cli.detect_object_bad_input PROPERTIES LABELS "cli")
+# `waymark-cli job run` (640 x 512, projected observer): bad input exits 2; a pick-place from a
+# fixture store (labelled truth calibrations, maps built from projected points) exits 0.
+add_executable(job_store_fixture job_store_fixture.cc)
+target_link_libraries(job_store_fixture PRIVATE waymark::workflows waymark::store)
+waymark_set_warnings(job_store_fixture)
+add_test(NAME cli.job_run_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/job_run.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:job_store_fixture> ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
+set_tests_properties(cli.job_run_contract PROPERTIES LABELS "cli" TIMEOUT 300)
