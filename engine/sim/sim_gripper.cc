@@ -78,8 +78,8 @@ bool SimulatedGripper::Close() {
     events_.push_back(e);
     return true;
   }
-  const bool within = e.grasp_from_tool && e.error_mm <= options_.capture_mm &&
-                      e.error_deg <= options_.capture_deg;
+  const bool within =
+      e.grasp_from_tool && e.error_mm <= options_.capture_mm && e.error_deg <= options_.capture_deg;
   if (within) {
     state_ = robot::GripperState::kHolding;
     held_ = target_name_;

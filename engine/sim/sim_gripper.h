@@ -36,8 +36,8 @@ struct SimGripperOptions {
 struct GripperEvent {
   enum class Kind { kClose, kOpen };
   Kind kind = Kind::kClose;
-  std::string target;     // name of the grasp target at the time ("" when none was set)
-  Pose world_from_tool;   // true tool pose at the event
+  std::string target;    // name of the grasp target at the time ("" when none was set)
+  Pose world_from_tool;  // true tool pose at the event
   std::optional<Pose> world_from_grasp;  // true grasp pose of the target (nullopt: none set)
   // The true TCP error: grasp_from_tool (identity is perfect), its size in mm and degrees.
   std::optional<Pose> grasp_from_tool;

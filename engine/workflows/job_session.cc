@@ -288,11 +288,10 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
     return phase;
   };
   try {
-    if (kind == JobKind::kPlace &&
-        c.devices.gripper->State() != robot::GripperState::kHolding) {
+    if (kind == JobKind::kPlace && c.devices.gripper->State() != robot::GripperState::kHolding) {
       Fail(phase, JobStatus::kNotHolding,
-           Where(phase) + " refused: the gripper is " + robot::ToString(c.devices.gripper->State()) +
-               ", it holds no part.");
+           Where(phase) + " refused: the gripper is " +
+               robot::ToString(c.devices.gripper->State()) + ", it holds no part.");
       return finish();
     }
     servoing::ServoSetup setup;
@@ -318,7 +317,10 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
 
     // The log: one step per support point reached, one for the final move.
     const servoing::ApproachResult& a = phase.approach;
+    int reached = 0;
     for (const servoing::SupportPoint& sp : a.support_points) {
+      if (!sp.servo.reached()) continue;  // the failed one: its reason is the job's message
+      ++reached;
       Pose commanded = sp.base_from_flange;
       for (const servoing::ServoIteration& it : sp.servo.iterations) {
         if (it.commanded) commanded = *it.commanded;
@@ -327,7 +329,7 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
                  sp.base_from_object, commanded, sp.detection_s, sp.motion_s);
     }
     if (a.final_command) {
-      log.Append(static_cast<int>(a.support_points.size()),
+      log.Append(reached,
                  Plain(station.object_from_grasp) *
                      AlongToolZ(MFromMm(c.options.approach.final_offset_mm)),
                  a.extrapolation.base_from_object, *a.final_command, 0.0, 0.0);
@@ -335,7 +337,7 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
 
     const JobStatus approach_status = FromApproach(a, c.robot);
     if (approach_status != JobStatus::kSucceeded) {
-      const int n = static_cast<int>(a.support_points.size());
+      const int n = reached;
       std::string what = Where(phase) + " stopped after " + std::to_string(n) + " of " +
                          std::to_string(c.options.approach.support_points) +
                          " support points: " + a.message;
@@ -343,8 +345,8 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
         what = Where(phase) + ": the robot link was lost after " + std::to_string(n) +
                " support points (" + *c.robot.lost() + ").";
       } else if (approach_status == JobStatus::kProtectiveStop) {
-        what = Where(phase) + ": protective stop after " + std::to_string(n) +
-               " support points (" + a.message + ").";
+        what = Where(phase) + ": protective stop after " + std::to_string(n) + " support points (" +
+               a.message + ").";
       }
       Fail(phase, approach_status, what);
       return finish();
@@ -531,8 +533,7 @@ std::vector<std::string> JobOptions::Validate() const {
 Verdict JudgeJob(const JobResult& result, const JobOptions& options) {
   Verdict v;
   if (!result.succeeded()) {
-    v.Add({VerdictLevel::kNotGoodEnough, "job.status", "the job", 0.0, 0.0, "",
-           result.message});
+    v.Add({VerdictLevel::kNotGoodEnough, "job.status", "the job", 0.0, 0.0, "", result.message});
     return v;
   }
   const JobVerdictRules& rules = options.rules;
@@ -543,12 +544,13 @@ Verdict JudgeJob(const JobResult& result, const JobOptions& options) {
       const Pose last = Plain(a.support_points.back().base_from_object);
       const double step_mm =
           MmFromM(Difference(last, Plain(a.extrapolation.base_from_object)).translation_m);
-      v.Add({step_mm > rules.max_extrapolation_step_mm ? VerdictLevel::kUsable : VerdictLevel::kGood,
-             "job.max_extrapolation_step_mm", "job option (thesis 5.8: < 1 mm drift over 150 mm)",
-             step_mm, rules.max_extrapolation_step_mm, "mm",
-             where + ": the extrapolation moved the object " + Fixed(step_mm, 3) +
-                 " mm from the last support point (limit " +
-                 Fixed(rules.max_extrapolation_step_mm, 1) + " mm)."});
+      v.Add(
+          {step_mm > rules.max_extrapolation_step_mm ? VerdictLevel::kUsable : VerdictLevel::kGood,
+           "job.max_extrapolation_step_mm", "job option (thesis 5.8: < 1 mm drift over 150 mm)",
+           step_mm, rules.max_extrapolation_step_mm, "mm",
+           where + ": the extrapolation moved the object " + Fixed(step_mm, 3) +
+               " mm from the last support point (limit " +
+               Fixed(rules.max_extrapolation_step_mm, 1) + " mm)."});
       int fewest = a.support_points.front().markers_used;
       for (const servoing::SupportPoint& sp : a.support_points) {
         fewest = std::min(fewest, sp.markers_used);
@@ -556,9 +558,8 @@ Verdict JudgeJob(const JobResult& result, const JobOptions& options) {
       if (fewest < rules.min_markers) {
         v.Add({VerdictLevel::kUsable, "job.min_markers", "job option", double(fewest),
                double(rules.min_markers), "markers",
-               where + ": a support point used only " + std::to_string(fewest) +
-                   " markers (want " + std::to_string(rules.min_markers) +
-                   "); add markers or move them into view."});
+               where + ": a support point used only " + std::to_string(fewest) + " markers (want " +
+                   std::to_string(rules.min_markers) + "); add markers or move them into view."});
       }
     }
     const double rms_mm = MmFromM(a.extrapolation.residual_rms.tail<3>().norm());
@@ -566,8 +567,8 @@ Verdict JudgeJob(const JobResult& result, const JobOptions& options) {
       v.Add({VerdictLevel::kUsable, "job.max_extrapolation_rms_mm", "job option", rms_mm,
              rules.max_extrapolation_rms_mm, "mm",
              where + ": the support points scatter " + Fixed(rms_mm, 3) +
-                 " mm about the extrapolation (limit " +
-                 Fixed(rules.max_extrapolation_rms_mm, 2) + " mm): detections are noisy."});
+                 " mm about the extrapolation (limit " + Fixed(rules.max_extrapolation_rms_mm, 2) +
+                 " mm): detections are noisy."});
     }
   }
   return v;
@@ -578,14 +579,14 @@ std::string JobResult::Report() const {
   out << "Job " << ToString(kind) << ": " << ToString(status) << "\n" << message << "\n";
   for (const JobPhase& p : phases) {
     out << "\n" << ToString(p.kind) << " at " << p.workstation << ": " << ToString(p.status);
-    if (p.job.IsValid()) out << " (job " << p.job.value() << ", " << p.steps_logged << " steps logged)";
+    if (p.job.IsValid())
+      out << " (job " << p.job.value() << ", " << p.steps_logged << " steps logged)";
     out << "\n";
     out << "  support point | offset mm | markers | base_from_object x y z mm\n";
     for (const servoing::SupportPoint& sp : p.approach.support_points) {
       const Eigen::Vector3d t = sp.base_from_object.translation() * kMmPerM;
-      out << "  " << sp.index << " | " << Fixed(MmFromM(sp.offset_m), 1) << " | "
-          << sp.markers_used << " | " << Fixed(t.x(), 3) << " " << Fixed(t.y(), 3) << " "
-          << Fixed(t.z(), 3) << "\n";
+      out << "  " << sp.index << " | " << Fixed(MmFromM(sp.offset_m), 1) << " | " << sp.markers_used
+          << " | " << Fixed(t.x(), 3) << " " << Fixed(t.y(), 3) << " " << Fixed(t.z(), 3) << "\n";
     }
     const servoing::ExtrapolationResult& e = p.approach.extrapolation;
     if (e.ok) {
@@ -646,7 +647,7 @@ JobResult PickPlaceJob::Run(const JobStationSetup& pick, const Redock& redock,
                             const CancellationToken& cancel, ProgressSink& progress) {
   RequireStation(pick);
   Require(static_cast<bool>(redock) && static_cast<bool>(place),
-                   "a pick-place job needs a redock step and a place station");
+          "a pick-place job needs a redock step and a place station");
   const Clock::time_point start = Clock::now();
   std::vector<JobPhase> phases;
   {

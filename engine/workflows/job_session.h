@@ -43,11 +43,11 @@ namespace waymark::workflows {
 
 // The rules the job's verdict applies. Each reason names its rule ("job.<field>").
 struct JobVerdictRules {
-  double max_extrapolation_step_mm = 2.0;   // the final move's correction beyond the last
-                                            // support point's base_from_object: above, usable
-                                            // only (a drift the map or the robot should explain)
-  double max_extrapolation_rms_mm = 0.3;    // RMS of the fit's residuals: above, usable only
-  int min_markers = 3;                      // fewest markers used at a support point: usable only
+  double max_extrapolation_step_mm = 2.0;  // the final move's correction beyond the last
+                                           // support point's base_from_object: above, usable
+                                           // only (a drift the map or the robot should explain)
+  double max_extrapolation_rms_mm = 0.3;   // RMS of the fit's residuals: above, usable only
+  int min_markers = 3;                     // fewest markers used at a support point: usable only
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -63,23 +63,23 @@ struct JobOptions {
 
 // The calibrated chain and the devices of the cell (the same for every workstation).
 struct JobDevices {
-  robot::Robot* robot = nullptr;      // wrap it in robot::SafeRobot for the workspace checks
+  robot::Robot* robot = nullptr;  // wrap it in robot::SafeRobot for the workspace checks
   robot::Gripper* gripper = nullptr;
-  Pose flange_from_camera;            // hand-eye X (calibrated)
-  Pose flange_from_tool;              // the gripper's TCP
-  robot::Ur10Kinematics kinematics;   // nominal, or the identified model
-  std::function<void(double)> wait;   // lets time pass: a sleep, or the simulator's clock
-  store::Store* store = nullptr;      // the job log; nullptr: not logged
-  store::RobotId robot_id;            // the job record's robot (may be invalid)
+  Pose flange_from_camera;           // hand-eye X (calibrated)
+  Pose flange_from_tool;             // the gripper's TCP
+  robot::Ur10Kinematics kinematics;  // nominal, or the identified model
+  std::function<void(double)> wait;  // lets time pass: a sleep, or the simulator's clock
+  store::Store* store = nullptr;     // the job log; nullptr: not logged
+  store::RobotId robot_id;           // the job record's robot (may be invalid)
 };
 
 // One workstation as a job sees it.
 struct JobStationSetup {
-  std::string workstation;                    // name (the store's workstation, created if new)
-  store::MapId map;                           // the map used (may be invalid)
+  std::string workstation;                       // name (the store's workstation, created if new)
+  store::MapId map;                              // the map used (may be invalid)
   servoing::ObjectObserver* observer = nullptr;  // sightings through the station's map
-  Pose object_from_grasp;                     // the tool's pose at the grasp (pick) or at the
-                                              // place, in the map's object frame
+  Pose object_from_grasp;                        // the tool's pose at the grasp (pick) or at the
+                                                 // place, in the map's object frame
   const servoing::LearnedCorrection* correction = nullptr;  // learned extrapolation (may be null)
 };
 
@@ -88,15 +88,15 @@ const char* ToString(JobKind kind);  // "pick", "place", "pick-place"
 
 enum class JobStatus {
   kSucceeded,
-  kTooFewMarkers,     // a support point saw too few consistent markers
-  kCameraLost,        // the cameras failed (EnvironmentError kCamera)
-  kRobotLinkLost,     // the robot connection failed (EnvironmentError kRobot)
-  kProtectiveStop,    // the robot went to kError
-  kRobotRefused,      // a command was refused (SafeRobot, unreachable)
-  kApproachFailed,    // PBVS did not converge, a wild detection, the extrapolation failed
-  kGripFailed,        // the gripper closed empty, or failed
-  kNotHolding,        // a place without a part in the gripper
-  kRedockFailed,      // pick-place: the platform did not reach the place station
+  kTooFewMarkers,   // a support point saw too few consistent markers
+  kCameraLost,      // the cameras failed (EnvironmentError kCamera)
+  kRobotLinkLost,   // the robot connection failed (EnvironmentError kRobot)
+  kProtectiveStop,  // the robot went to kError
+  kRobotRefused,    // a command was refused (SafeRobot, unreachable)
+  kApproachFailed,  // PBVS did not converge, a wild detection, the extrapolation failed
+  kGripFailed,      // the gripper closed empty, or failed
+  kNotHolding,      // a place without a part in the gripper
+  kRedockFailed,    // pick-place: the platform did not reach the place station
   kCancelled,
 };
 std::string ToString(JobStatus status);
@@ -105,9 +105,9 @@ std::string ToString(JobStatus status);
 struct JobPhase {
   JobKind kind = JobKind::kPick;  // kPick or kPlace
   std::string workstation;
-  store::JobId job;               // its record (invalid when not logged)
+  store::JobId job;  // its record (invalid when not logged)
   JobStatus status = JobStatus::kApproachFailed;
-  std::string message;            // plain words
+  std::string message;  // plain words
   servoing::ApproachResult approach;
   std::optional<Pose> base_from_flange_at_grip;  // reported pose when the gripper acted
   bool gripper_holding = false;                  // after the grip
@@ -121,9 +121,9 @@ struct JobPhase {
 struct JobResult {
   JobKind kind = JobKind::kPick;
   JobStatus status = JobStatus::kApproachFailed;
-  std::string message;          // plain words: what happened, what to do
+  std::string message;           // plain words: what happened, what to do
   std::vector<JobPhase> phases;  // pick, place (as far as the job got)
-  bool robot_stopped = false;   // the job stopped the robot (every failure does)
+  bool robot_stopped = false;    // the job stopped the robot (every failure does)
   Verdict verdict;
   double motion_s = 0.0;   // robot motion time (the simulator's model on the simulator)
   double compute_s = 0.0;  // detection and extrapolation compute time
@@ -168,8 +168,7 @@ class PickPlaceJob {
   PickPlaceJob(JobDevices devices, JobOptions options = {});
   // `place` is read after the redocking (its observer may depend on the new docking).
   JobResult Run(const JobStationSetup& pick, const Redock& redock,
-                const std::function<JobStationSetup()>& place,
-                const CancellationToken& cancel = {},
+                const std::function<JobStationSetup()>& place, const CancellationToken& cancel = {},
                 ProgressSink& progress = NullProgress::Instance());
 
  private:

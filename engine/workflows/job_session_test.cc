@@ -26,6 +26,13 @@ namespace {
 // FPM point noise at full size (docs/results/marker_experiments.md: 0.026 px at 450 mm).
 constexpr double kSigmaPx = 0.03;
 
+// Support points whose PBVS reached its offset (a failed one is in the list too).
+int Reached(const servoing::ApproachResult& a) {
+  int n = 0;
+  for (const servoing::SupportPoint& sp : a.support_points) n += sp.servo.reached() ? 1 : 0;
+  return n;
+}
+
 class JobTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -95,8 +102,7 @@ class JobTest : public ::testing::Test {
       EXPECT_EQ(steps[i].step_index, static_cast<int>(i));
     }
     // One step per support point reached, plus the final move when it was made.
-    const int expected = static_cast<int>(phase.approach.support_points.size()) +
-                         (phase.approach.final_command ? 1 : 0);
+    const int expected = Reached(phase.approach) + (phase.approach.final_command ? 1 : 0);
     EXPECT_EQ(phase.steps_logged, expected);
   }
 
@@ -156,11 +162,12 @@ TEST_F(JobTest, PickReachesTheObjectWithinTheNoiseOnAPerfectRobot) {
   // The object's position noise at a support point, carried to offset 0 by the line fit, 3
   // sigma per axis and over the three axes; the perfect robot adds nothing.
   const double sigma_m = LargestSigmaM(pick.approach);
-  const double tol_mm = 3.0 * std::sqrt(3.0) * MmFromM(sigma_m) *
-                        InterceptAmplification(Options().approach);
-  std::printf("perfect robot: TCP error at pick %.4f mm %.4f deg (tolerance %.4f mm from "
-              "sigma %.4f mm)\n",
-              events[0].error_mm, events[0].error_deg, tol_mm, MmFromM(sigma_m));
+  const double tol_mm =
+      3.0 * std::sqrt(3.0) * MmFromM(sigma_m) * InterceptAmplification(Options().approach);
+  std::printf(
+      "perfect robot: TCP error at pick %.4f mm %.4f deg (tolerance %.4f mm from "
+      "sigma %.4f mm)\n",
+      events[0].error_mm, events[0].error_deg, tol_mm, MmFromM(sigma_m));
   EXPECT_GT(sigma_m, 0.0);
   EXPECT_LT(events[0].error_mm, tol_mm);
   ExpectLogged(pick, store::JobStatus::kSucceeded, "done");
@@ -191,12 +198,13 @@ TEST_F(JobTest, PickPlaceThroughARedockingPlacesWithinTheThesisTolerance) {
     EXPECT_EQ(events[1].target, "place station");
     const Eigen::Vector3d pick_xyz = events[0].grasp_from_tool->translation() * kMmPerM;
     const Eigen::Vector3d place_xyz = events[1].grasp_from_tool->translation() * kMmPerM;
-    std::printf("seed %d default robot: true TCP error at pick %.3f mm %.3f deg (x %.3f y %.3f "
-                "z %.3f), at place %.3f mm %.3f deg (x %.3f y %.3f z %.3f); redocked %.1f mm\n",
-                static_cast<int>(seed), events[0].error_mm, events[0].error_deg, pick_xyz.x(),
-                pick_xyz.y(), pick_xyz.z(), events[1].error_mm, events[1].error_deg,
-                place_xyz.x(), place_xyz.y(), place_xyz.z(),
-                MmFromM((base_at_pick.inverse() * cell_->TrueWorldFromBase()).translation().norm()));
+    std::printf(
+        "seed %d default robot: true TCP error at pick %.3f mm %.3f deg (x %.3f y %.3f "
+        "z %.3f), at place %.3f mm %.3f deg (x %.3f y %.3f z %.3f); redocked %.1f mm\n",
+        static_cast<int>(seed), events[0].error_mm, events[0].error_deg, pick_xyz.x(), pick_xyz.y(),
+        pick_xyz.z(), events[1].error_mm, events[1].error_deg, place_xyz.x(), place_xyz.y(),
+        place_xyz.z(),
+        MmFromM((base_at_pick.inverse() * cell_->TrueWorldFromBase()).translation().norm()));
     // Thesis 5.10: the gripper allows ±0.5 mm along the part's x axis at the pick, the dowel
     // pins ±0.3 mm in x and y at the place. The default robot's uncorrected kinematic error over
     // the last 200 mm (≈ ±1 mm over the workspace) is what the extrapolation has to remove.
@@ -220,9 +228,8 @@ TEST_F(JobTest, CameraLostMidJobStopsTheRobotAndFailsTheRecord) {
   EXPECT_TRUE(result.robot_stopped);
   ExpectRobotStopped();
   ASSERT_EQ(result.phases.size(), 1u);
-  EXPECT_GT(result.phases[0].approach.support_points.size(), 0u);
-  EXPECT_LT(static_cast<int>(result.phases[0].approach.support_points.size()),
-            Options().approach.support_points);
+  EXPECT_GT(Reached(result.phases[0].approach), 0);
+  EXPECT_LT(Reached(result.phases[0].approach), Options().approach.support_points);
   ExpectLogged(result.phases[0], store::JobStatus::kFailed, "camera");
   EXPECT_TRUE(cell_->sim_gripper().events().empty());
   EXPECT_FALSE(result.verdict.IsUsable());
@@ -261,7 +268,7 @@ TEST_F(JobTest, TooFewMarkersEndsTheJobBeforeAnyGuess) {
   EXPECT_EQ(result.status, JobStatus::kTooFewMarkers) << result.Report();
   ExpectRobotStopped();
   ExpectLogged(result.phases[0], store::JobStatus::kFailed, "marker");
-  EXPECT_TRUE(result.phases[0].approach.support_points.empty());
+  EXPECT_EQ(Reached(result.phases[0].approach), 0);
 }
 
 // Cancels once the job's progress passes a fraction.
@@ -319,7 +326,10 @@ TEST_F(JobTest, RedockFailureEndsThePickPlaceAfterThePick) {
   const JobResult result = job.Run(
       Station(JobStation::kPick, *observer),
       [] { throw EnvironmentError(EnvironmentKind::kOther, "platform blocked"); },
-      [&]() -> JobStationSetup { ADD_FAILURE() << "no place after a failed redocking"; return {}; });
+      [&]() -> JobStationSetup {
+        ADD_FAILURE() << "no place after a failed redocking";
+        return {};
+      });
   EXPECT_EQ(result.status, JobStatus::kRedockFailed) << result.Report();
   EXPECT_NE(result.message.find("platform blocked"), std::string::npos);
   ASSERT_EQ(result.phases.size(), 2u);

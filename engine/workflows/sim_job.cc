@@ -153,8 +153,8 @@ SimJobRun RunSimJob(SimJobCell& cell, const SimJobInputs& inputs, const SimJobOp
                            ++run.dockings;
                          },
                          [&] {
-                           place_observer = MakeObserver(cell, JobStation::kPlace,
-                                                         inputs.place_map, inputs, options);
+                           place_observer = MakeObserver(cell, JobStation::kPlace, inputs.place_map,
+                                                         inputs, options);
                            return StationSetup(cell, JobStation::kPlace, inputs.place_map_id,
                                                *place_observer);
                          },
@@ -164,8 +164,8 @@ SimJobRun RunSimJob(SimJobCell& cell, const SimJobInputs& inputs, const SimJobOp
   for (std::size_t i = events_before; i < events.size(); ++i) {
     const sim::GripperEvent& e = events[i];
     SimGripTruth t;
-    t.station = e.target == cell.Station(JobStation::kPick).name ? JobStation::kPick
-                                                                 : JobStation::kPlace;
+    t.station =
+        e.target == cell.Station(JobStation::kPick).name ? JobStation::kPick : JobStation::kPlace;
     t.error_mm = e.error_mm;
     t.error_deg = e.error_deg;
     if (e.grasp_from_tool) t.error_xyz_mm = e.grasp_from_tool->translation() * 1000.0;

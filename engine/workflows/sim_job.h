@@ -27,23 +27,23 @@ enum class SimObserverKind {
 const char* ToString(SimObserverKind kind);  // "rendered", "projected"
 
 struct SimJobInputs {
-  StereoRig rig;                       // the stereo calibration
-  Pose flange_from_camera;             // the hand-eye calibration
-  mapping::MarkerMap pick_map;         // M2M of the pick station (pick, pick-place)
-  mapping::MarkerMap place_map;        // M2O of the place station (place, pick-place)
+  StereoRig rig;                           // the stereo calibration
+  Pose flange_from_camera;                 // the hand-eye calibration
+  mapping::MarkerMap pick_map;             // M2M of the pick station (pick, pick-place)
+  mapping::MarkerMap place_map;            // M2O of the place station (place, pick-place)
   store::MapId pick_map_id, place_map_id;  // their store ids (may be invalid)
-  store::Store* store = nullptr;       // the job log (nullptr: not logged)
-  store::RobotId robot;                // the job records' robot (may be invalid)
+  store::Store* store = nullptr;           // the job log (nullptr: not logged)
+  store::RobotId robot;                    // the job records' robot (may be invalid)
 };
 
 struct SimJobOptions {
   JobKind kind = JobKind::kPickPlace;
   SimObserverKind observer = SimObserverKind::kRendered;
-  JobOptions job;                        // support points, extrapolation, retreat, verdict
-  mapping::LocateOptions locate;         // the maps' consistency check (both observers)
-  ProjectedObserverOptions projected;    // kProjected: noise, seed (its locate is `locate`)
-  double max_step_mm = 0.0;              // SafeRobot's largest move, mm; 0: its default (the
-                                         // approach splits longer moves into segments)
+  JobOptions job;                      // support points, extrapolation, retreat, verdict
+  mapping::LocateOptions locate;       // the maps' consistency check (both observers)
+  ProjectedObserverOptions projected;  // kProjected: noise, seed (its locate is `locate`)
+  double max_step_mm = 0.0;            // SafeRobot's largest move, mm; 0: its default (the
+                                       // approach splits longer moves into segments)
 
   std::vector<std::string> Validate() const;  // every problem, each naming its field
 };
@@ -51,7 +51,7 @@ struct SimJobOptions {
 // The simulator's truth of one gripper action (reference only).
 struct SimGripTruth {
   JobStation station = JobStation::kPick;
-  double error_mm = 0.0, error_deg = 0.0;  // |grasp_from_tool|
+  double error_mm = 0.0, error_deg = 0.0;                  // |grasp_from_tool|
   Eigen::Vector3d error_xyz_mm = Eigen::Vector3d::Zero();  // in the grasp frame, mm
   bool holding_after = false;
 };

@@ -31,9 +31,7 @@ bool IsMarkerPattern(const sim::PatternPlacement& p) {
 
 }  // namespace
 
-const char* ToString(JobStation station) {
-  return station == JobStation::kPick ? "pick" : "place";
-}
+const char* ToString(JobStation station) { return station == JobStation::kPick ? "pick" : "place"; }
 
 std::optional<markers::MarkerType> MarkerTypeOfPattern(sim::PatternKind kind) {
   switch (kind) {
@@ -183,10 +181,9 @@ markers::StereoDetections ProjectedMarkerObserver::SeeMarkers(const Pose& world_
     for (std::size_t i = 0; i < n; ++i) {
       if (!pose.points_camera_m[i]) continue;
       const Eigen::Vector2d q = marker.layout.points[i].position_m;
-      const double d =
-          (Plain(*frame.camera_from_marker) * Eigen::Vector3d(q.x(), q.y(), 0.0) -
-           *pose.points_camera_m[i])
-              .norm();
+      const double d = (Plain(*frame.camera_from_marker) * Eigen::Vector3d(q.x(), q.y(), 0.0) -
+                        *pose.points_camera_m[i])
+                           .norm();
       pose.fit_residual_m[i] = d;
       sum2 += d * d;
       ++count;
@@ -236,14 +233,18 @@ SimJobCell::SimJobCell(const sim::Scenario& scenario, const SimJobCellOptions& o
     if (IsMarkerPattern(p)) place_markers.push_back(p);
   }
   if (place_markers.size() < 2) {
-    problems.push_back("workstation.patterns: a job needs at least 2 markers around the part, "
-                       "found " + std::to_string(place_markers.size()));
+    problems.push_back(
+        "workstation.patterns: a job needs at least 2 markers around the part, "
+        "found " +
+        std::to_string(place_markers.size()));
   }
   for (const sim::PatternPlacement& p : place_markers) {
     if (p.kind != place_markers.front().kind) {
-      problems.push_back("workstation.patterns: every marker of a job station must be of one "
-                         "kind, found " + sim::PatternKindName(p.kind) + " beside " +
-                         sim::PatternKindName(place_markers.front().kind));
+      problems.push_back(
+          "workstation.patterns: every marker of a job station must be of one "
+          "kind, found " +
+          sim::PatternKindName(p.kind) + " beside " +
+          sim::PatternKindName(place_markers.front().kind));
       break;
     }
   }
@@ -319,8 +320,7 @@ SimJobCell::SimJobCell(const sim::Scenario& scenario, const SimJobCellOptions& o
 
   const Pose station_from_base = s.world_from_base.WithFrames(Frame::Workstation(), Frame::Base());
   pick_platform_ = std::make_unique<sim::Platform>(s.docking, s.seed * 2 + 101, station_from_base);
-  place_platform_ =
-      std::make_unique<sim::Platform>(s.docking, s.seed * 2 + 202, station_from_base);
+  place_platform_ = std::make_unique<sim::Platform>(s.docking, s.seed * 2 + 202, station_from_base);
   sim::RobotErrorOptions errors = s.robot;
   errors.perfect = options_.perfect_robot;
   robot_ = std::make_unique<sim::SimulatedRobot>(errors, s.seed, sim::HomeJoints());
@@ -354,10 +354,9 @@ int SimJobCell::DockAt(JobStation station) {
   docked_at_ = station;
   // The arm's look pose, taught relative to the platform: the tool above the station's nominal
   // grasp as seen from the nominal docking.
-  const Pose base_from_flange = st.world_from_nominal_base.inverse() * st.world_from_map_frame *
-                                st.map_frame_from_grasp *
-                                ToolOffset(MFromMm(options_.look_offset_mm)) *
-                                flange_from_tool_.inverse();
+  const Pose base_from_flange =
+      st.world_from_nominal_base.inverse() * st.world_from_map_frame * st.map_frame_from_grasp *
+      ToolOffset(MFromMm(options_.look_offset_mm)) * flange_from_tool_.inverse();
   const robot::Ur10Kinematics nominal;
   const robot::NearestIkResult ik = nominal.NearestSolution(
       base_from_flange.WithFrames(Frame::Base(), Frame::Flange()), sim::HomeJoints());
@@ -422,9 +421,8 @@ mapping::MarkerMap SimJobCell::TrueMap(JobStation station) const {
   map.reference_marker = st.reference_marker;
   for (std::size_t i = 0; i < st.markers.size(); ++i) {
     if (st.reference_marker && st.markers[i] == *st.reference_marker) continue;
-    const auto plane = std::find_if(truth.planes.begin(), truth.planes.end(), [&](const auto& p) {
-      return p.name == st.marker_patterns[i];
-    });
+    const auto plane = std::find_if(truth.planes.begin(), truth.planes.end(),
+                                    [&](const auto& p) { return p.name == st.marker_patterns[i]; });
     Require(plane != truth.planes.end(), "job cell: marker pattern missing from the scene");
     mapping::MarkerRelation r;
     r.marker = st.markers[i];
@@ -456,9 +454,8 @@ std::unique_ptr<ProjectedMarkerObserver> SimJobCell::ProjectedObserver(
   const std::vector<markers::MarkerLayout> layouts = Layouts(station);
   std::vector<ProjectedMarkerObserver::Marker> observed;
   for (std::size_t i = 0; i < st.markers.size(); ++i) {
-    const auto plane = std::find_if(truth.planes.begin(), truth.planes.end(), [&](const auto& p) {
-      return p.name == st.marker_patterns[i];
-    });
+    const auto plane = std::find_if(truth.planes.begin(), truth.planes.end(),
+                                    [&](const auto& p) { return p.name == st.marker_patterns[i]; });
     Require(plane != truth.planes.end(), "job cell: marker pattern missing from the scene");
     ProjectedMarkerObserver::Marker m;
     m.layout = layouts[i];

@@ -51,42 +51,42 @@ enum class JobStation { kPick, kPlace };
 const char* ToString(JobStation station);  // "pick", "place"
 
 struct SimJobCellOptions {
-  int width_px = 0;                      // camera resolution; 0: the scenario's (field of view kept)
-  int height_px = 0;                     // 0: the scenario's
-  bool perfect_robot = false;            // no kinematic error, noise or vibration
-  std::optional<std::uint64_t> seed;     // overrides the scenario's seed (robot, docking, noise)
+  int width_px = 0;                   // camera resolution; 0: the scenario's (field of view kept)
+  int height_px = 0;                  // 0: the scenario's
+  bool perfect_robot = false;         // no kinematic error, noise or vibration
+  std::optional<std::uint64_t> seed;  // overrides the scenario's seed (robot, docking, noise)
   std::optional<Pose> flange_from_tool;  // the gripper's TCP; default: on the left camera's
                                          // optical axis, 450 mm from the camera less the look
                                          // offset (the part centred in view when looking)
   Pose object_from_grasp = Pose(Eigen::Matrix3d(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
                                 Eigen::Vector3d::Zero());
-                                         // tool pose at the grasp in the part frame (tool z into
-                                         // the part, i.e. pointing down)
-  double pick_station_x_mm = -1100.0;    // pick station origin along the table, world, mm
-  double pick_station_y_mm = 0.0;        // ... across the table, mm
-  double pick_station_yaw_deg = 25.0;    // pick station turned about the vertical, degrees
-  int pick_marker_id_shift = 4;          // pick markers: the place markers' ids plus this
-  double look_offset_mm = 350.0;         // after docking the tool looks from this offset above
-                                         // the station's nominal grasp, mm
-  sim::SimGripperOptions gripper;        // the jaws' capture tolerance
+  // tool pose at the grasp in the part frame (tool z into
+  // the part, i.e. pointing down)
+  double pick_station_x_mm = -1100.0;  // pick station origin along the table, world, mm
+  double pick_station_y_mm = 0.0;      // ... across the table, mm
+  double pick_station_yaw_deg = 25.0;  // pick station turned about the vertical, degrees
+  int pick_marker_id_shift = 4;        // pick markers: the place markers' ids plus this
+  double look_offset_mm = 350.0;       // after docking the tool looks from this offset above
+                                       // the station's nominal grasp, mm
+  sim::SimGripperOptions gripper;      // the jaws' capture tolerance
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
 // One station's layout and ground truth.
 struct SimStationTruth {
-  std::string name;                   // workstation name ("pick station", "place station")
+  std::string name;  // workstation name ("pick station", "place station")
   mapping::MapKind kind = mapping::MapKind::kMarkerToObject;
   std::optional<mapping::MarkerKey> reference_marker;  // M2M: the marker standing for the object
   std::vector<mapping::MarkerKey> markers;             // the map's markers
   std::vector<std::string> marker_patterns;            // their scenario pattern names
   std::string part;                                    // the part's scenario name
-  Pose world_from_station;            // station frame (the nominal docking is relative to it)
-  Pose world_from_part;               // true part pose
-  Pose world_from_map_frame;          // true pose of the map's object frame (M2O: the part;
-                                      // M2M: the reference marker)
-  Pose map_frame_from_grasp;          // the job's object_from_grasp at this station
-  Pose world_from_nominal_base;       // nominal docking
+  Pose world_from_station;       // station frame (the nominal docking is relative to it)
+  Pose world_from_part;          // true part pose
+  Pose world_from_map_frame;     // true pose of the map's object frame (M2O: the part;
+                                 // M2M: the reference marker)
+  Pose map_frame_from_grasp;     // the job's object_from_grasp at this station
+  Pose world_from_nominal_base;  // nominal docking
 };
 
 // A servoing::ObjectObserver that does not render: the as-built marker points projected through
@@ -95,11 +95,11 @@ struct SimStationTruth {
 // (mapping::LocateObject). Fast enough for many jobs; the experiments' rendered runs use the
 // cameras instead.
 struct ProjectedObserverOptions {
-  double sigma_px = 0.03;           // pixel noise of each marker point (FPM at 450 mm: 0.026)
-  double grab_s = 0.05;             // simulated acquisition time per sighting, s
-  double image_margin_px = 2.0;     // points closer to the border are not seen
-  mapping::LocateOptions locate;    // the map's consistency check
-  std::uint64_t seed = 1;           // noise draws
+  double sigma_px = 0.03;         // pixel noise of each marker point (FPM at 450 mm: 0.026)
+  double grab_s = 0.05;           // simulated acquisition time per sighting, s
+  double image_margin_px = 2.0;   // points closer to the border are not seen
+  mapping::LocateOptions locate;  // the map's consistency check
+  std::uint64_t seed = 1;         // noise draws
 
   std::vector<std::string> Validate() const;
 };

@@ -84,11 +84,11 @@ void SaveMap(store::Store& store, workflows::SimJobCell& cell, workflows::JobSta
                                 sd(2) * noise.Normal());
         const Eigen::Vector3d v(sd(3) * noise.Normal(), sd(4) * noise.Normal(),
                                 sd(5) * noise.Normal());
-        d.camera_from_object =
-            Pose(Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? w.normalized() : Eigen::Vector3d::UnitZ())
-                         .toRotationMatrix() *
-                     camera_from_object.rotation(),
-                 camera_from_object.translation() + v, Frame::Camera(), Frame::Object());
+        d.camera_from_object = Pose(
+            Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? w.normalized() : Eigen::Vector3d::UnitZ())
+                    .toRotationMatrix() *
+                camera_from_object.rotation(),
+            camera_from_object.translation() + v, Frame::Camera(), Frame::Object());
         d.covariance = sd.cwiseProduct(sd).asDiagonal();
         grab.object = d;
       }
@@ -136,7 +136,8 @@ int main(int argc, char** argv) {
     const StereoRig truth = cell.TrueRig();
     stereo.left = Parameters(truth.left());
     stereo.right = Parameters(truth.right());
-    stereo.right_from_left = truth.right_from_left().WithFrames(Frame::RightCamera(), Frame::Camera());
+    stereo.right_from_left =
+        truth.right_from_left().WithFrames(Frame::RightCamera(), Frame::Camera());
     stereo.notes = "simulator truth (test fixture)";
     store->SaveStereoCalibration(stereo, /*activate=*/true);
 
@@ -154,8 +155,10 @@ int main(int argc, char** argv) {
 
     SaveMap(*store, cell, workflows::JobStation::kPick, 11);
     SaveMap(*store, cell, workflows::JobStation::kPlace, 12);
-    std::printf("fixture store %s: stereo, hand-eye, M2M of the pick station, M2O of the place "
-                "station\n", argv[1]);
+    std::printf(
+        "fixture store %s: stereo, hand-eye, M2M of the pick station, M2O of the place "
+        "station\n",
+        argv[1]);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "job_store_fixture: %s\n", e.what());

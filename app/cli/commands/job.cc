@@ -65,10 +65,9 @@ workflows::SimObserverKind ParseObserver(const std::string& text) {
 }
 
 servoing::ExtrapolationMethod ParseMethod(const std::string& text) {
-  for (const auto m : {servoing::ExtrapolationMethod::kNone,
-                       servoing::ExtrapolationMethod::kThesisLinear,
-                       servoing::ExtrapolationMethod::kRobust,
-                       servoing::ExtrapolationMethod::kLearned}) {
+  for (const auto m :
+       {servoing::ExtrapolationMethod::kNone, servoing::ExtrapolationMethod::kThesisLinear,
+        servoing::ExtrapolationMethod::kRobust, servoing::ExtrapolationMethod::kLearned}) {
     if (text == servoing::ToString(m)) return m;
   }
   ThrowBadInput("--extrapolation: expected none, thesis-linear, robust or learned, got '" + text +
@@ -138,8 +137,8 @@ int RunJob(const ParsedArgs& args, CommandContext& context) {
     cell_options.height_px = static_cast<int>(*height);
   }
   if (const auto seed = args.Integer("seed")) {
-    if (*seed < 0) ThrowBadInput("--seed: expected a non-negative integer, got " +
-                                 std::to_string(*seed));
+    if (*seed < 0)
+      ThrowBadInput("--seed: expected a non-negative integer, got " + std::to_string(*seed));
     cell_options.seed = static_cast<std::uint64_t>(*seed);
   }
   ThrowIfProblems("job options", options.Validate());
@@ -189,20 +188,20 @@ int RunJob(const ParsedArgs& args, CommandContext& context) {
   out << "\nSimulator ground truth (reference only, not seen by the job):\n";
   nlohmann::json truth = nlohmann::json::array();
   for (const workflows::SimGripTruth& t : run.truth) {
-    out << "  true TCP error at " << workflows::ToString(t.station) << ": "
-        << Fixed(t.error_mm, 3) << " mm, " << Fixed(t.error_deg, 3) << " deg (x "
-        << Fixed(t.error_xyz_mm.x(), 3) << ", y " << Fixed(t.error_xyz_mm.y(), 3) << ", z "
-        << Fixed(t.error_xyz_mm.z(), 3) << " mm in the grasp frame)"
+    out << "  true TCP error at " << workflows::ToString(t.station) << ": " << Fixed(t.error_mm, 3)
+        << " mm, " << Fixed(t.error_deg, 3) << " deg (x " << Fixed(t.error_xyz_mm.x(), 3) << ", y "
+        << Fixed(t.error_xyz_mm.y(), 3) << ", z " << Fixed(t.error_xyz_mm.z(), 3)
+        << " mm in the grasp frame)"
         << (t.station == workflows::JobStation::kPick
                 ? (t.holding_after ? ", part gripped" : ", closed empty")
                 : "")
         << "\n";
-    truth.push_back({{"station", workflows::ToString(t.station)},
-                     {"tcp_error_mm", t.error_mm},
-                     {"tcp_error_deg", t.error_deg},
-                     {"tcp_error_xyz_mm", {t.error_xyz_mm.x(), t.error_xyz_mm.y(),
-                                           t.error_xyz_mm.z()}},
-                     {"holding_after", t.holding_after}});
+    truth.push_back(
+        {{"station", workflows::ToString(t.station)},
+         {"tcp_error_mm", t.error_mm},
+         {"tcp_error_deg", t.error_deg},
+         {"tcp_error_xyz_mm", {t.error_xyz_mm.x(), t.error_xyz_mm.y(), t.error_xyz_mm.z()}},
+         {"holding_after", t.holding_after}});
   }
   if (run.truth.empty()) out << "  the gripper did not act\n";
   if (out_file) {
@@ -242,10 +241,10 @@ int RunJob(const ParsedArgs& args, CommandContext& context) {
 }
 
 int RunJobCommand(const std::vector<std::string>& raw, CommandContext& context) {
-  const ParsedArgs args(raw, OptionSpec{{"scenario", "kind", "db", "rig", "robot", "observer",
-                                         "width", "height", "seed", "support-points",
-                                         "extrapolation", "out"},
-                                        {}});
+  const ParsedArgs args(
+      raw, OptionSpec{{"scenario", "kind", "db", "rig", "robot", "observer", "width", "height",
+                       "seed", "support-points", "extrapolation", "out"},
+                      {}});
   if (args.positionals().empty()) ThrowBadInput("job needs a subcommand: run");
   if (args.positionals()[0] != "run") {
     ThrowBadInput("job: unknown subcommand '" + args.positionals()[0] + "' (expected run)");
