@@ -359,8 +359,8 @@ TEST(JobOptionsTest, EveryBadFieldIsNamed) {
   JobDevices d;
   d.robot = &robot;
   d.gripper = &gripper;
-  EXPECT_THROW(PickJob(d, o), BadInput);
-  EXPECT_THROW(PickJob(JobDevices{}, JobOptions{}), std::invalid_argument);
+  EXPECT_THROW(PickJob job(d, o), BadInput);
+  EXPECT_THROW(PickJob job(JobDevices{}, JobOptions{}), std::invalid_argument);
 }
 
 TEST(SimJobCellTest, BadOptionsAndScenariosAreNamed) {
@@ -370,7 +370,7 @@ TEST(SimJobCellTest, BadOptionsAndScenariosAreNamed) {
   o.pick_station_x_mm = 100.0;
   const std::vector<std::string> problems = o.Validate();
   EXPECT_EQ(problems.size(), 3u);
-  EXPECT_THROW(SimJobCell(sim::DefaultScenario(), o), BadInput);
+  EXPECT_THROW(SimJobCell cell(sim::DefaultScenario(), o), BadInput);
   sim::Scenario no_part = sim::DefaultScenario();
   no_part.workstation.parts.clear();
   try {

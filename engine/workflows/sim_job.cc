@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "engine/workflows/sim_job.h"
 
+#include <cmath>
 #include <memory>
 
 #include "engine/core/errors.h"
