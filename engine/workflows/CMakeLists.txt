@@ -3,8 +3,10 @@
 # fully testable without Qt.
 waymark_add_module(NAME workflows
   SOURCES hand_eye_poses.cc hand_eye_session.cc verdict.cc
-          hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc
-  PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim
+          hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc map_build_session.cc
+          map_store.cc
+  PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim waymark::mapping
+              waymark::detection waymark::markers
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_calib3d opencv_aruco)
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
@@ -20,10 +22,13 @@ target_sources(waymark_workflows PRIVATE job_session.cc sim_job_cell.cc sim_job.
 target_link_libraries(waymark_workflows PUBLIC waymark::servoing waymark::mapping waymark::markers)
 waymark_add_gtest(NAME job_session_test SOURCES job_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::store)
+# MapBuildSession on small simulator renders (the demo part and FPM markers 5-8) and on
+# synthetic observations; its own target so it does not slow workflows_test.
+waymark_add_gtest(NAME map_build_session_test
+  SOURCES map_build_session_test.cc
+  DEPS waymark::workflows waymark::sim waymark::mapping)
 # Maps into the store and back (issue 14: map_store.h); the tests build results with
 # mapping::BuildMap on synthetic observations (engine/mapping/mapping_test_util.h).
-target_sources(waymark_workflows PRIVATE map_store.cc)
-target_link_libraries(waymark_workflows PUBLIC waymark::mapping)
 waymark_add_gtest(NAME map_store_test
   SOURCES map_store_test.cc
   DEPS waymark::workflows waymark::mapping waymark::store)

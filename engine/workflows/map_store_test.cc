@@ -321,8 +321,9 @@ TEST(MapStore, AFailedSaveLeavesTheStoreUnchanged) {
     SaveMapBuild(*store, result, M2oOptions());
     FAIL() << "a marker of another size was accepted";
   } catch (const BadInput& error) {
-    EXPECT_NE(std::string(error.what()).find("marker fpm 7 is stored with 50.000 mm, but the map "
-                                             "was built with 60.000 mm"),
+    EXPECT_NE(std::string(error.what())
+                  .find("marker fpm 7 is stored with 50.000 mm, but the map "
+                        "was built with 60.000 mm"),
               std::string::npos)
         << error.what();
   }
@@ -333,17 +334,19 @@ TEST(MapStore, AFailedSaveLeavesTheStoreUnchanged) {
   EXPECT_EQ(info.images, 0);
   EXPECT_FALSE(store->CadModelByHash(kModelHash));
   EXPECT_EQ(store->Markers().size(), 1u);
-  // And a store failure in the middle (an image file that cannot be read) likewise.
+}
+
+TEST(MapStore, AnUnreadableImageLeavesTheStoreUnchanged) {
+  TempStore store;
+  MapSaveOptions without_images = M2oOptions();
+  without_images.save_images = false;
+  const SavedMap before = SaveMapBuild(*store, M2oResult(5), without_images);
   MapBuildSessionResult missing = M2oResult();
+  missing.evidence[0].images.left = Image8(16, 12, 1);  // stored before the unreadable one
   missing.evidence[3].left_file = store.dir() / "no_such_image.png";
-  store->AddWorkstation({store::WorkstationId(), "station A", "", store::TimePoint{}});
-  const SavedMap before = SaveMapBuild(*store, M2oResult(5), [] {
-    MapSaveOptions o = M2oOptions();
-    o.save_images = false;
-    return o;
-  }());
   EXPECT_THROW(SaveMapBuild(*store, missing, M2oOptions()), EnvironmentError);
   EXPECT_EQ(store->Info().maps, 1);
+  EXPECT_EQ(store->Info().images, 0);
   EXPECT_EQ(store->Map(before.id)->status, store::MapStatus::kActive);  // not archived
 }
 
@@ -378,8 +381,7 @@ TEST(MapStore, BadInputIsRefusedBeforeAnythingIsWritten) {
   EXPECT_NE(message(good, options).find("object_model_file: empty"), std::string::npos);
   MapBuildSessionResult no_layout = good;
   no_layout.input.layouts.pop_back();
-  EXPECT_NE(message(no_layout, M2oOptions()).find("marker fpm 8 has no layout"),
-            std::string::npos);
+  EXPECT_NE(message(no_layout, M2oOptions()).find("marker fpm 8 has no layout"), std::string::npos);
   EXPECT_EQ(store->Info().maps, 0);
   EXPECT_EQ(store->Info().workstations, 0);
   try {
