@@ -360,7 +360,8 @@ TEST(JobOptionsTest, EveryBadFieldIsNamed) {
   d.robot = &robot;
   d.gripper = &gripper;
   EXPECT_THROW(PickJob job(d, o), BadInput);
-  EXPECT_THROW(PickJob job(JobDevices{}, JobOptions{}), std::invalid_argument);
+  const JobDevices none;
+  EXPECT_THROW(PickJob job(none, JobOptions()), std::invalid_argument);
 }
 
 TEST(SimJobCellTest, BadOptionsAndScenariosAreNamed) {
