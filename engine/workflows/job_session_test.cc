@@ -18,6 +18,7 @@
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/store/sqlite_store.h"
+#include "engine/workflows/sim_job.h"
 #include "engine/workflows/sim_job_cell.h"
 
 namespace waymark::workflows {
@@ -70,6 +71,8 @@ class JobTest : public ::testing::Test {
     JobOptions o;
     // The thesis's extrapolation: its noise amplification is known in closed form (below).
     o.approach.extrapolation.method = servoing::ExtrapolationMethod::kThesisLinear;
+    // The demo layout's markers (±120 mm about the part) leave the view below ≈ 240 mm.
+    o.approach.end_offset_mm = SimJobOptions().job.approach.end_offset_mm;
     return o;
   }
 

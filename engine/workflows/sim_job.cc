@@ -17,6 +17,12 @@ const char* ToString(SimObserverKind kind) {
   return kind == SimObserverKind::kRendered ? "rendered" : "projected";
 }
 
+JobOptions DefaultJobOptions() {
+  JobOptions o;
+  o.approach.end_offset_mm = 250.0;
+  return o;
+}
+
 std::vector<std::string> SimJobOptions::Validate() const {
   std::vector<std::string> problems;
   for (const std::string& p : job.Validate()) problems.push_back("job." + p);

@@ -36,14 +36,19 @@ struct SimJobInputs {
   store::RobotId robot;                    // the job records' robot (may be invalid)
 };
 
+// The job options for the simulated demo layout: the thesis's approach (15 support points from
+// 350 mm) ending at 250 mm instead of 200 mm, because the demo markers (±120 mm about the part)
+// leave the view of the pair below ≈ 240 mm with the TCP on the camera axis.
+JobOptions DefaultJobOptions();
+
 struct SimJobOptions {
   JobKind kind = JobKind::kPickPlace;
   SimObserverKind observer = SimObserverKind::kRendered;
-  JobOptions job;                      // support points, extrapolation, retreat, verdict
-  mapping::LocateOptions locate;       // the maps' consistency check (both observers)
-  ProjectedObserverOptions projected;  // kProjected: noise, seed (its locate is `locate`)
-  double max_step_mm = 0.0;            // SafeRobot's largest move, mm; 0: its default (the
-                                       // approach splits longer moves into segments)
+  JobOptions job = DefaultJobOptions();  // support points, extrapolation, retreat, verdict
+  mapping::LocateOptions locate;         // the maps' consistency check (both observers)
+  ProjectedObserverOptions projected;    // kProjected: noise, seed (its locate is `locate`)
+  double max_step_mm = 0.0;              // SafeRobot's largest move, mm; 0: its default (the
+                                         // approach splits longer moves into segments)
 
   std::vector<std::string> Validate() const;  // every problem, each naming its field
 };

@@ -58,10 +58,12 @@ struct SimJobCellOptions {
   std::optional<Pose> flange_from_tool;  // the gripper's TCP; default: on the left camera's
                                          // optical axis, 450 mm from the camera less the look
                                          // offset (the part centred in view when looking)
-  Pose object_from_grasp = Pose(Eigen::Matrix3d(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX())),
-                                Eigen::Vector3d::Zero());
-  // tool pose at the grasp in the part frame (tool z into
-  // the part, i.e. pointing down)
+  Pose object_from_grasp =
+      Pose(Eigen::Matrix3d(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()) *
+                           Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ())),
+           Eigen::Vector3d::Zero());   // tool pose at the grasp in the part frame: tool z into
+                                       // the part (pointing down), turned 180° about it so the
+                                       // camera keeps 3 demo markers in view down to 250 mm
   double pick_station_x_mm = -1100.0;  // pick station origin along the table, world, mm
   double pick_station_y_mm = 0.0;      // ... across the table, mm
   double pick_station_yaw_deg = 25.0;  // pick station turned about the vertical, degrees
