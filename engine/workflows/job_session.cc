@@ -16,6 +16,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+constexpr double kRetreatSegmentMm = 50.0;  // each retreat move, at most (SafeRobot: 100 mm)
+
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -374,19 +376,23 @@ JobPhase RunPhase(JobKind kind, const JobStationSetup& station, PhaseContext& c)
       return finish();
     }
 
-    // The retreat along the tool z axis.
+    // The retreat along the tool z axis, in segments well below SafeRobot's largest step.
     c.cancel.ThrowIfCancelled();
     if (c.options.retreat_mm > 0.0) {
       c.progress.Report(0.95, "retreating");
       const Pose tool = Plain(c.devices.flange_from_tool);
-      const Pose target = Plain(c.robot.BaseFromFlange()) * tool *
-                          AlongToolZ(MFromMm(c.options.retreat_mm)) * tool.inverse();
-      const robot::MoveResult moved =
-          c.robot.MoveL(target.WithFrames(Frame::Base(), Frame::Flange()));
-      if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
-        Fail(phase, RobotFailure(c.robot),
-             Where(phase) + ": the retreat failed (" + moved.message + ").");
-        return finish();
+      const Pose start_flange = Plain(c.robot.BaseFromFlange());
+      const int segments = static_cast<int>(std::ceil(c.options.retreat_mm / kRetreatSegmentMm));
+      for (int k = 1; k <= segments; ++k) {
+        const double back_mm = c.options.retreat_mm * k / segments;
+        const Pose target = start_flange * tool * AlongToolZ(MFromMm(back_mm)) * tool.inverse();
+        const robot::MoveResult moved =
+            c.robot.MoveL(target.WithFrames(Frame::Base(), Frame::Flange()));
+        if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
+          Fail(phase, RobotFailure(c.robot),
+               Where(phase) + ": the retreat failed (" + moved.message + ").");
+          return finish();
+        }
       }
       phase.retreated = true;
     }

@@ -41,7 +41,7 @@ echo '{"seed": "one"}' > "$dir/bad.json"
 expect 2 "seed" job run --scenario "$dir/bad.json" --kind pick
 
 # An empty store: nothing calibrated yet.
-"$cli" db --db "$dir/empty.db" info > /dev/null 2>&1
+"$fixture" "$dir/empty.db" "$scenario" 640 512 empty
 expect 2 "no active stereo calibration" job run --scenario "$scenario" --kind pick \
   --db "$dir/empty.db" "${small[@]}"
 
@@ -62,7 +62,7 @@ done
 grep -q '"status": "succeeded"' "$dir/job.json" || { echo "FAIL: job.json" >&2; fail=1; }
 grep -q '"tcp_error_mm"' "$dir/job.json" || { echo "FAIL: job.json lacks the truth" >&2; fail=1; }
 grep -q '\[100%\] done' "$dir/err" || { echo "FAIL: no final progress line" >&2; fail=1; }
-jobs=$("$cli" db --db "$dir/jobs.db" info 2>/dev/null | grep -i "jobs" | head -1)
-grep -q "2" <<<"$jobs" || { echo "FAIL: the store does not hold 2 jobs: $jobs" >&2; fail=1; }
+info=$("$cli" db --db "$dir/jobs.db" info --json 2>/dev/null)
+grep -q '"jobs": 2' <<<"$info" || { echo "FAIL: the store does not hold 2 jobs: $info" >&2; fail=1; }
 echo "$out" | tail -4
 exit $fail

@@ -7,7 +7,7 @@
 // hand-eye; the maps are built by mapping::BuildMap from projected marker points (pixel noise)
 // and, for the M2O map, the true object pose with a small noise. Never used outside tests.
 //
-// Usage: job_store_fixture DB SCENARIO WIDTH HEIGHT
+// Usage: job_store_fixture DB SCENARIO WIDTH HEIGHT [empty]   (empty: an empty store only)
 
 #include <cstdio>
 #include <cstdlib>
@@ -114,8 +114,8 @@ void SaveMap(store::Store& store, workflows::SimJobCell& cell, workflows::JobSta
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: job_store_fixture DB SCENARIO WIDTH HEIGHT\n");
+  if (argc != 5 && !(argc == 6 && std::string(argv[5]) == "empty")) {
+    std::fprintf(stderr, "usage: job_store_fixture DB SCENARIO WIDTH HEIGHT [empty]\n");
     return 2;
   }
   try {
@@ -125,6 +125,7 @@ int main(int argc, char** argv) {
     o.height_px = std::atoi(argv[4]);
     workflows::SimJobCell cell(scenario, o);
     auto store = store::OpenSqliteStore(argv[1]);
+    if (argc == 6) return 0;
 
     store::CameraRigRecord rig;
     rig.serial = "sim-rig";
