@@ -328,6 +328,11 @@ SimJobCell::SimJobCell(const sim::Scenario& scenario, const SimJobCellOptions& o
   world_from_base_ = pick_.world_from_nominal_base;
   cameras_ = std::make_unique<sim::SimulatedCameraPair>(s, [this] { return TrueWorldFromLeft(); });
   cameras_->Open();
+  // The M2M object frame is the reference marker as measured (its as-built points), and the
+  // part's place in it the layout's: where the part lies relative to that measured frame.
+  pick_.world_from_map_frame = FittedWorldFromMarker(pick_, 0);
+  pick_.map_frame_from_grasp =
+      pick_.world_from_map_frame.inverse() * pick_.world_from_part * place_.map_frame_from_grasp;
   gripper_ = std::make_unique<sim::SimulatedGripper>([this] { return TrueWorldFromTool(); },
                                                      options_.gripper);
   DockAt(JobStation::kPick);
@@ -413,6 +418,35 @@ Pose SimJobCell::TrueWorldFromTool() const {
   return world_from_base_ * Plain(robot_->TrueBaseFromFlange()) * flange_from_tool_;
 }
 
+Pose SimJobCell::FittedWorldFromMarker(const SimStationTruth& st, std::size_t index) const {
+  const sim::GroundTruth truth = cameras_->Truth();
+  const auto plane = std::find_if(truth.planes.begin(), truth.planes.end(), [&](const auto& p) {
+    return p.name == st.marker_patterns[index];
+  });
+  Require(plane != truth.planes.end(), "job cell: marker pattern missing from the scene");
+  markers::DetectorRequest request;
+  request.type = marker_type_;
+  request.size_mm = marker_size_mm_;
+  request.ids = {st.markers[index].id};
+  request.image_width_px = scenario_.rig.left.width_px;
+  const markers::DetectorResult made = markers::MakeDetector(request);
+  Require(made.detector != nullptr, "job cell: no detector for its markers: " + made.failure);
+  const markers::MarkerLayout layout = made.detector->Layout(st.markers[index].id);
+  std::vector<std::optional<Eigen::Vector3d>> points;
+  for (const markers::LayoutPoint& point : layout.points) {
+    const auto f = std::find_if(plane->features.begin(), plane->features.end(),
+                                [&](const sim::FeatureTruth& t) { return t.name == point.name; });
+    points.push_back(f != plane->features.end()
+                         ? f->true_in_world
+                         : Plain(plane->world_from_plane) *
+                               Eigen::Vector3d(point.position_m.x(), point.position_m.y(), 0.0));
+  }
+  const markers::MarkerFrameEstimate fitted =
+      markers::EstimateMarkerFrame(layout, points, markers::FrameMethod::kRigidFit);
+  return fitted.camera_from_marker ? Plain(*fitted.camera_from_marker)
+                                   : Plain(plane->world_from_plane);
+}
+
 mapping::MarkerMap SimJobCell::TrueMap(JobStation station) const {
   const SimStationTruth& st = Station(station);
   const sim::GroundTruth truth = cameras_->Truth();
@@ -426,7 +460,7 @@ mapping::MarkerMap SimJobCell::TrueMap(JobStation station) const {
     Require(plane != truth.planes.end(), "job cell: marker pattern missing from the scene");
     mapping::MarkerRelation r;
     r.marker = st.markers[i];
-    r.marker_from_object = (Plain(plane->world_from_plane).inverse() * st.world_from_map_frame)
+    r.marker_from_object = (FittedWorldFromMarker(st, i).inverse() * st.world_from_map_frame)
                                .WithFrames(Frame::Marker(r.marker.id), Frame::Object());
     // A map as good as the thesis's best (5.6: a few hundredths of a mm): small, not zero, so
     // the information-weighted mean stays well posed.

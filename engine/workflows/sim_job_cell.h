@@ -201,6 +201,9 @@ class SimJobCell {
 
  private:
   SimStationTruth& StationRef(JobStation station);
+  // The frame a detector measures on marker `index` of `station`: the nominal layout fitted to
+  // its as-built points (print tolerance), world frame.
+  Pose FittedWorldFromMarker(const SimStationTruth& station, std::size_t index) const;
 
   sim::Scenario scenario_;
   SimJobCellOptions options_;

@@ -96,7 +96,12 @@ void SaveMap(store::Store& store, workflows::SimJobCell& cell, workflows::JobSta
     }
     input.views.push_back(std::move(view));
   }
-  r.build = mapping::BuildMap(input);
+  // Eq. 52's view means: the joint estimate reprojects the nominal layout, which the as-built
+  // (print-tolerance) points of the simulator do not follow.
+  mapping::MapBuildOptions build;
+  build.joint = false;
+  build.map_method = mapping::RelationMethod::kViewMean;
+  r.build = mapping::BuildMap(input, {}, build);
   if (!r.build.IsUsable()) {
     throw std::runtime_error(st.name + ": the fixture map did not build: " + r.build.message);
   }
