@@ -41,13 +41,14 @@ store::CameraParameters Parameters(const CameraModel& camera) {
 
 // The left camera looking down at `world_from_target` from 450 mm, tilted by `tilt_deg` towards
 // `azimuth_deg`.
-Pose ViewOf(const Pose& world_from_target, double tilt_deg, double azimuth_deg) {
+Pose ViewOf(const Pose& world_from_target, const Eigen::Matrix3d& station, double tilt_deg,
+            double azimuth_deg) {
   const double a = RadFromDeg(azimuth_deg);
   const Eigen::Vector3d axis(std::cos(a), std::sin(a), 0.0);
   const Eigen::Matrix3d down = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
   const Eigen::Matrix3d turn = Eigen::AngleAxisd(RadFromDeg(tilt_deg), axis).toRotationMatrix();
   const Eigen::Vector3d centre = world_from_target.translation();
-  const Eigen::Matrix3d r = turn * down;
+  const Eigen::Matrix3d r = turn * station * down;  // image axes along the station's
   // The target 450 mm in front of the camera, 57 mm left of it (the pair's convergence point).
   const Eigen::Vector3d camera = centre - r * Eigen::Vector3d(0.057, 0.0, 0.45);
   return Pose(r, camera);
@@ -70,7 +71,8 @@ void SaveMap(store::Store& store, workflows::SimJobCell& cell, workflows::JobSta
   Random noise(seed + 7);
   const Pose world_from_centre = st.world_from_part;
   for (int j = 0; j < 6; ++j) {
-    const Pose world_from_left = ViewOf(world_from_centre, j == 0 ? 0.0 : 12.0, 60.0 * j);
+    const Pose world_from_left =
+        ViewOf(world_from_centre, st.world_from_station.rotation(), j == 0 ? 0.0 : 12.0, 60.0 * j);
     mapping::ViewObservation view;
     for (int k = 0; k < 3; ++k) {
       mapping::GrabObservation grab;

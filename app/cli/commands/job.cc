@@ -47,7 +47,8 @@ constexpr const char* kUsage =
     "  --observer O       rendered (default: images rendered, markers detected) or projected\n"
     "                     (the markers' points projected with pixel noise: fast, no images)\n"
     "  --width W --height H  camera resolution (the stereo calibration's must match)\n"
-    "  --seed N           the simulator's seed (robot errors, docking, noise)\n"
+    "  --seed N           the simulator's seed (robot errors, docking, noise, and the markers\n"
+    "                     as printed: the maps fit the seed they were built with)\n"
     "  --support-points N support points of the approach (default 15, thesis 5.8)\n"
     "  --extrapolation M  the extrapolation to offset 0 (default robust)\n"
     "  --out R.json       the job, its support points and the true TCP errors as JSON\n";
