@@ -133,6 +133,15 @@ add_test(NAME cli.sim_capture_map
 set_tests_properties(cli.sim_capture_map PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "rendered 3 map views of 2 pairs each \\(4 markers, part 'demo_part'\\)")
 
+# `waymark-cli job run` (640 x 512, projected observer): bad input exits 2; a pick-place from a
+# fixture store (labelled truth calibrations, maps built from projected points) exits 0.
+add_executable(job_store_fixture job_store_fixture.cc)
+target_link_libraries(job_store_fixture PRIVATE waymark::workflows waymark::store)
+waymark_set_warnings(job_store_fixture)
+add_test(NAME cli.job_run_contract
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/job_run.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:job_store_fixture> ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
+set_tests_properties(cli.job_run_contract PROPERTIES LABELS "cli" TIMEOUT 300)
 # `waymark-cli map build|show|check` (issue 14) at 640 x 512 on four ArUco markers (M2M): the live
 # run through the simulated robot and cameras into a new store, the archive on rebuild, show,
 # check (holds; a marker moved by 5 mm is named, exit 1) and bad input (exit 2).
