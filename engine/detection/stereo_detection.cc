@@ -88,6 +88,128 @@ Pose WithRotationAndAnchor(const Eigen::Matrix3d& rotation, const Eigen::Vector3
               frames_from.source());
 }
 
+// The verification of one left search candidate (verification.h): every failed rule.
+struct CandidateVerdict {
+  CandidateEvidence evidence;
+  std::vector<DetectionFlag> rejections;
+  std::optional<ObjectMatch> right;  // the right image's match (unrefined), when found
+};
+
+std::string CandidateName(const ObjectMatch& c) {
+  return "The candidate at (" + Fixed(c.position_px.x(), 0) + ", " + Fixed(c.position_px.y(), 0) +
+         ") px (score " + Fixed(c.score, 2) + ")";
+}
+
+CandidateVerdict VerifyCandidate(const ContourProjector& projector, const StereoRig& rig,
+                                 const ShapeModel& right_model, const FramePair& frames,
+                                 bool have_right, const ObjectMatch& candidate,
+                                 const Eigen::Vector3d& reference_object,
+                                 const StereoDetectionOptions& options) {
+  const VerifyOptions& verify = options.verify;
+  CandidateVerdict verdict;
+  CandidateEvidence& e = verdict.evidence;
+  e.score = candidate.score;
+  e.position_px = candidate.position_px;
+  const std::string name = CandidateName(candidate);
+  const Pose& a = candidate.camera_from_object;
+  // 1. Contour support in the left image at full resolution.
+  {
+    const EdgeImage edges(
+        frames.left, RefinementRegion(projector, rig.left(), a, options.search.refinement, 4.0),
+        options.search.refinement.edges);
+    const ContourSupport support = MeasureContourSupport(projector, rig.left(), edges, a, verify);
+    e.support_left = support.fraction();
+    if (support.samples < 12 || support.fraction() < verify.min_support) {
+      verdict.rejections.push_back(MakeFlag(
+          "low_contour_support", 100.0 * support.fraction(), 100.0 * verify.min_support, "%",
+          name + " has image edges along only " + Fixed(100.0 * support.fraction(), 0) +
+              " % of the model's contours in the left image (expected at least " +
+              Fixed(100.0 * verify.min_support, 0) +
+              " %): texture or clutter, not the part. If the part is there, check focus and "
+              "light."));
+      return verdict;
+    }
+  }
+  if (!have_right) return verdict;
+  // 2. The right image's search where the rig maps the candidate.
+  SearchOptions right_search = options.search;
+  right_search.refine = false;
+  right_search.max_matches = 1;
+  right_search.prior = PosePrior{rig.right_from_left() * a, verify.right_position_range_m,
+                                 verify.right_angle_range_deg};
+  const std::vector<ObjectMatch> right =
+      FindShapeModel(right_model, projector, frames.right, rig.right(), right_search);
+  e.right_score = right.empty() ? 0.0 : right.front().score;
+  if (right.empty()) {
+    verdict.rejections.push_back(MakeFlag(
+        "no_right_match", 0.0, options.search.min_score, "",
+        name + " is not found in the right image where the rig maps it (expected a match within " +
+            Fixed(1000.0 * verify.right_position_range_m, 0) +
+            " mm): a pattern in one image only, not the part. If the part is there, check the "
+            "calibration and the right camera's view."));
+    return verdict;
+  }
+  verdict.right = right.front();
+  const Pose& b = right.front().camera_from_object;
+  const Pose b_left = rig.right_from_left().inverse() * b;
+  const auto pa = rig.left().Project(a * reference_object);
+  const auto pb = rig.right().Project(b * reference_object);
+  std::optional<Triangulation> tri;
+  if (pa && pb) tri = rig.Triangulate(*pa, *pb);
+  const double angle_deg = AngleBetweenDeg(a.rotation(), b_left.rotation());
+  e.left_right_px = tri ? tri->rms_px : 1e9;
+  e.left_right_deg = angle_deg;
+  if (!tri || tri->rms_px > verify.max_left_right_px || angle_deg > verify.max_left_right_deg) {
+    const bool position = !tri || tri->rms_px > verify.max_left_right_px;
+    verdict.rejections.push_back(MakeFlag(
+        "left_right_mismatch", position ? (tri ? tri->rms_px : 1e9) : angle_deg,
+        position ? verify.max_left_right_px : verify.max_left_right_deg, position ? "px" : "deg",
+        name +
+            (position ? " and the right image's match are not one point in space (" +
+                            (tri ? Fixed(tri->rms_px, 1) + " px" : std::string("no ray")) +
+                            " off the epipolar geometry, expected at most " +
+                            Fixed(verify.max_left_right_px, 1) + " px)"
+                      : " and the right image's match differ by " + Fixed(angle_deg, 1) +
+                            "° in orientation (expected at most " +
+                            Fixed(verify.max_left_right_deg, 1) + "°)") +
+            ": not the part. If the part is there, check the calibration."));
+    return verdict;
+  }
+  // 3. The size of the left match against the triangulated distance, and the stereo pose's
+  // contour support in the right image.
+  const double mono = (a * reference_object).norm();
+  const double stereo = tri->p_in_left.norm();
+  const double ratio = std::abs(mono / stereo - 1.0);
+  e.depth_ratio = ratio;
+  if (ratio > verify.max_depth_ratio) {
+    verdict.rejections.push_back(
+        MakeFlag("depth_mismatch", 100.0 * ratio, 100.0 * verify.max_depth_ratio, "%",
+                 name + " has the size of a part at " + Fixed(1000.0 * mono, 0) +
+                     " mm but both images place it at " + Fixed(1000.0 * stereo, 0) +
+                     " mm (expected within " + Fixed(100.0 * verify.max_depth_ratio, 0) +
+                     " %): a pattern of the wrong size, not the part."));
+    return verdict;
+  }
+  const Pose stereo_pose = WithRotationAndAnchor(a.rotation(), reference_object, tri->p_in_left, a);
+  const Pose right_pose = rig.right_from_left() * stereo_pose;
+  const EdgeImage edges(
+      frames.right,
+      RefinementRegion(projector, rig.right(), right_pose, options.search.refinement, 4.0),
+      options.search.refinement.edges);
+  const ContourSupport support =
+      MeasureContourSupport(projector, rig.right(), edges, right_pose, verify);
+  e.support_right = support.fraction();
+  if (support.samples < 12 || support.fraction() < verify.min_support) {
+    verdict.rejections.push_back(
+        MakeFlag("low_right_support", 100.0 * support.fraction(), 100.0 * verify.min_support, "%",
+                 name + " placed by both images has image edges along only " +
+                     Fixed(100.0 * support.fraction(), 0) +
+                     " % of the model's contours in the right image (expected at least " +
+                     Fixed(100.0 * verify.min_support, 0) + " %): not the part."));
+  }
+  return verdict;
+}
+
 }  // namespace
 
 std::vector<std::string> FlagLimits::Validate() const {
@@ -109,6 +231,7 @@ std::vector<std::string> StereoDetectionOptions::Validate() const {
   std::vector<std::string> problems;
   for (const auto& p : search.Validate()) problems.push_back("search." + p);
   for (const auto& p : flags.Validate()) problems.push_back("flags." + p);
+  for (const auto& p : verify.Validate()) problems.push_back("verify." + p);
   if (prior) {
     const ProblemCollector check{problems};
     check(prior->position_range_m > 0.0, "prior.position_range_m", prior->position_range_m,
@@ -135,6 +258,21 @@ ObjectDetector::ObjectDetector(cad::CadModel model, ShapeModel left_model, Shape
 
 std::optional<StereoObjectDetection> ObjectDetector::Detect(
     const FramePair& frames, const StereoDetectionOptions& options) const {
+  return Run(frames, options, nullptr);
+}
+
+DetectionAttempt ObjectDetector::Attempt(const FramePair& frames,
+                                         const StereoDetectionOptions& options) const {
+  const auto start = std::chrono::steady_clock::now();
+  DetectionAttempt attempt;
+  attempt.detection = Run(frames, options, &attempt);
+  attempt.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return attempt;
+}
+
+std::optional<StereoObjectDetection> ObjectDetector::Run(const FramePair& frames,
+                                                         const StereoDetectionOptions& options,
+                                                         DetectionAttempt* attempt) const {
   const auto start = std::chrono::steady_clock::now();
   ThrowIfProblems("object detection options", options.Validate());
   const StereoMethod method = options.method;
@@ -169,13 +307,63 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
     return result;
   };
 
-  // SBM in the left image (4.3.1).
+  // SBM in the left image (4.3.1): its candidates verified (verification.h) before refinement,
+  // best first; the first that passes is refined.
+  const VerifyOptions& verify = options.verify;
   SearchOptions left_search = options.search;
   left_search.prior = options.prior;
+  if (verify.enabled) {
+    left_search.refine = false;
+    left_search.max_matches = std::max(left_search.max_matches, verify.candidates);
+  }
   const std::vector<ObjectMatch> left =
       FindShapeModel(left_model_, projector_, frames.left, rig_.left(), left_search);
   if (left.empty()) return std::nullopt;
-  result.left = left.front();
+  std::optional<ObjectMatch> verified_right;  // the right match found by the verification
+  if (!verify.enabled) {
+    result.left = left.front();
+  } else {
+    const bool have_right =
+        frames.right.width == rig_.right().width() && frames.right.height == rig_.right().height();
+    std::vector<DetectionFlag> rejections;
+    std::optional<std::size_t> accepted;
+    for (std::size_t i = 0; i < left.size() && !accepted; ++i) {
+      CandidateVerdict v = VerifyCandidate(projector_, rig_, right_model_, frames, have_right,
+                                           left[i], left_model_.reference_object_m, options);
+      v.evidence.accepted = v.rejections.empty();
+      if (attempt) attempt->candidates.push_back(v.evidence);
+      if (v.rejections.empty()) {
+        accepted = i;
+        verified_right = std::move(v.right);
+      } else {
+        rejections.insert(rejections.end(), v.rejections.begin(), v.rejections.end());
+      }
+    }
+    if (attempt) attempt->rejections = rejections;
+    if (!accepted) return std::nullopt;
+    result.rejected = std::move(rejections);
+    ObjectMatch m = left[*accepted];
+    if (options.search.refine) {
+      const EdgeImage edges(frames.left,
+                            RefinementRegion(projector_, rig_.left(), m.camera_from_object,
+                                             options.search.refinement),
+                            options.search.refinement.edges);
+      m.refined = RefinePose(projector_, rig_.left(), edges, m.camera_from_object,
+                             options.search.refinement);
+      m.camera_from_object = m.refined.camera_from_object;
+    }
+    result.left = m;
+    if (verified_right && options.search.refine && stereo) {
+      ObjectMatch& r = *verified_right;
+      const EdgeImage edges(frames.right,
+                            RefinementRegion(projector_, rig_.right(), r.camera_from_object,
+                                             options.search.refinement),
+                            options.search.refinement.edges);
+      r.refined = RefinePose(projector_, rig_.right(), edges, r.camera_from_object,
+                             options.search.refinement);
+      r.camera_from_object = r.refined.camera_from_object;
+    }
+  }
   const Pose& a = result.left->camera_from_object;  // ^{c1}A_o
   if (method == StereoMethod::kSbm) {
     result.camera_from_object = a;
@@ -192,10 +380,14 @@ std::optional<StereoObjectDetection> ObjectDetector::Detect(
     prior.camera_from_object = rig_.right_from_left() * prior.camera_from_object;
     right_search.prior = prior;
   }
-  const std::vector<ObjectMatch> right =
-      FindShapeModel(right_model_, projector_, frames.right, rig_.right(), right_search);
-  if (right.empty()) return std::nullopt;
-  result.right = right.front();
+  if (verified_right) {
+    result.right = std::move(verified_right);
+  } else {
+    const std::vector<ObjectMatch> right =
+        FindShapeModel(right_model_, projector_, frames.right, rig_.right(), right_search);
+    if (right.empty()) return std::nullopt;
+    result.right = right.front();
+  }
   const Pose& b = result.right->camera_from_object;          // ^{c2}B_o
   const Pose b_left = rig_.right_from_left().inverse() * b;  // ^{c1}B_o
   SupportAndResidualFlags(result.left->refined, "in the left image", limits, result.flags);

@@ -23,6 +23,7 @@
 #include "engine/detection/pose_refinement.h"
 #include "engine/detection/shape_model.h"
 #include "engine/detection/shape_search.h"
+#include "engine/detection/verification.h"
 #include "engine/geometry/pose.h"
 
 namespace waymark::detection {
@@ -67,6 +68,9 @@ struct StereoDetectionOptions {
   SearchOptions search;  // per image (its prior is replaced by `prior` mapped into each camera)
   std::optional<PosePrior> prior;  // in the left camera frame
   FlagLimits flags;
+  // Candidates of the left search are verified (verification.h) before refinement; the first
+  // that passes is the detection, the others are reported as rejections.
+  VerifyOptions verify;
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
@@ -80,7 +84,31 @@ struct StereoObjectDetection {
   std::optional<RefinedPose> joint;  // kJoint's refinement evidence
   std::vector<DetectionFlag> flags;  // empty: no suspicion
   double seconds = 0.0;              // wall time of Detect
+  // Better-scoring search candidates rejected by the verification before this one was accepted.
+  std::vector<DetectionFlag> rejected;
   bool flagged() const { return !flags.empty(); }
+};
+
+// What the verification measured of one left search candidate (-1: not measured, because an
+// earlier rule rejected it or there is no right image).
+struct CandidateEvidence {
+  double score = 0.0;  // SBM score in the left image
+  Eigen::Vector2d position_px = Eigen::Vector2d::Zero();
+  double support_left = -1.0;    // contour support fraction, left image
+  double right_score = -1.0;     // the right image's match (0: none found)
+  double left_right_px = -1.0;   // reprojection RMS of the triangulated reference point
+  double left_right_deg = -1.0;  // orientation difference
+  double depth_ratio = -1.0;     // |mono / triangulated distance - 1|
+  double support_right = -1.0;   // contour support fraction of the stereo pose, right image
+  bool accepted = false;
+};
+
+// A detection, or why there is none: every search candidate's failed verification rules.
+struct DetectionAttempt {
+  std::optional<StereoObjectDetection> detection;
+  std::vector<CandidateEvidence> candidates;  // left search candidates looked at, best first
+  std::vector<DetectionFlag> rejections;      // of the rejected candidates (in candidate order)
+  double seconds = 0.0;
 };
 
 // Holds the CAD model, its contour projector and one shape model per camera; thread-compatible
@@ -92,12 +120,19 @@ class ObjectDetector {
   // nullopt when the object is not found (in the left image, or in both for kSot/kEct/kJoint).
   std::optional<StereoObjectDetection> Detect(const FramePair& frames,
                                               const StereoDetectionOptions& options = {}) const;
+  // Detect with the verification's evidence: why candidates were rejected.
+  DetectionAttempt Attempt(const FramePair& frames,
+                           const StereoDetectionOptions& options = {}) const;
 
   const cad::CadModel& model() const { return model_; }
   const StereoRig& rig() const { return rig_; }
   const ContourProjector& projector() const { return projector_; }
 
  private:
+  std::optional<StereoObjectDetection> Run(const FramePair& frames,
+                                           const StereoDetectionOptions& options,
+                                           DetectionAttempt* attempt) const;
+
   cad::CadModel model_;
   ShapeModel left_model_, right_model_;
   StereoRig rig_;

@@ -18,3 +18,5 @@ waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.c
 target_sources(waymark_experiments PRIVATE object_accuracy_experiment.cc line2d_baseline.cc)
 target_link_libraries(waymark_experiments PUBLIC waymark::detection waymark::cad
                       PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_rgbd)
+waymark_add_gtest(NAME object_experiments_test SOURCES object_accuracy_experiment_test.cc
+                  DEPS waymark_experiments)

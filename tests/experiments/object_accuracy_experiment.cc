@@ -218,6 +218,53 @@ Pose PartBench::TrueLeftFromPart() const {
   return world_from_left_.inverse() * world_from_part_;
 }
 
+// Clutter scene content: a clutter pattern, square markers, a calibration plate and plain
+// plates on the measurement plate, all random.
+void AddClutter(PartBench& bench, std::uint64_t seed) {
+  Random rng(seed);
+  sim::Scenario s = bench.scenario();
+  s.workstation.parts.clear();
+  s.workstation.patterns.clear();
+  const double top = MFromMm(10.0);
+  const auto on_plate = [&](double lift_m) {
+    return Pose(RotZ(rng.Uniform(-kPi, kPi)),
+                Eigen::Vector3d(rng.Uniform(-0.12, 0.12), rng.Uniform(-0.09, 0.09), top + lift_m));
+  };
+  const int markers = 1 + static_cast<int>(rng.Uniform() * 3.0);
+  for (int k = 0; k < markers; ++k) {
+    sim::PatternPlacement m;
+    m.kind = sim::PatternKind::kSquareMarker;
+    m.marker_id = 5 + static_cast<int>(rng.Uniform() * 20.0);
+    m.name = "marker_" + std::to_string(k);
+    m.marker_size_mm = rng.Uniform(40.0, 80.0);
+    m.world_from_plane = on_plate(0.0008 + 0.0002 * k);
+    s.workstation.patterns.push_back(m);
+  }
+  if (rng.Uniform() < 0.5) {
+    sim::PatternPlacement plate;
+    plate.kind = sim::PatternKind::kCalibrationPlate;
+    plate.name = "calibration_plate";
+    plate.world_from_plane = on_plate(0.002);
+    s.workstation.patterns.push_back(plate);
+  }
+  for (int k = 0; k < 2; ++k) {
+    sim::PatternPlacement u;
+    u.kind = sim::PatternKind::kUniform;
+    u.name = "plain_plate_" + std::to_string(k);
+    u.size_x_mm = rng.Uniform(50.0, 140.0);
+    u.size_y_mm = rng.Uniform(30.0, 90.0);
+    u.reflectance = rng.Uniform(0.1, 0.9);
+    u.world_from_plane = on_plate(0.0003 + 0.0001 * k);
+    s.workstation.patterns.push_back(u);
+  }
+  const sim::Scene scene = sim::BuildScene(s);
+  bench.AddPlane({"clutter", on_plate(0.0002),
+                  MakeClutterPattern(MixSeed(seed, HashName("clutter")), 40, 0.2)});
+  for (const auto& plane : scene.planes) {
+    if (plane.name != "table") bench.AddPlane(plane);
+  }
+}
+
 sim::Scenario ScenarioAtResolution(const sim::Scenario& scenario, int divisor) {
   Require(divisor == 1 || divisor == 2 || divisor == 4,
           "resolution divisor must be 1, 2 or 4, got " + std::to_string(divisor));
@@ -459,53 +506,6 @@ MethodRow Evaluate(const RowData& data, const ObjectAccuracyOptions& options,
   }
   row.placement_truth = Summarise(placed, options.outlier_mm);
   return row;
-}
-
-// Clutter scene content: a clutter pattern, square markers, a calibration plate and plain
-// plates on the measurement plate, all random.
-void AddClutter(PartBench& bench, std::uint64_t seed) {
-  Random rng(seed);
-  sim::Scenario s = bench.scenario();
-  s.workstation.parts.clear();
-  s.workstation.patterns.clear();
-  const double top = MFromMm(10.0);
-  const auto on_plate = [&](double lift_m) {
-    return Pose(RotZ(rng.Uniform(-kPi, kPi)),
-                Eigen::Vector3d(rng.Uniform(-0.12, 0.12), rng.Uniform(-0.09, 0.09), top + lift_m));
-  };
-  const int markers = 1 + static_cast<int>(rng.Uniform() * 3.0);
-  for (int k = 0; k < markers; ++k) {
-    sim::PatternPlacement m;
-    m.kind = sim::PatternKind::kSquareMarker;
-    m.marker_id = 5 + static_cast<int>(rng.Uniform() * 20.0);
-    m.name = "marker_" + std::to_string(k);
-    m.marker_size_mm = rng.Uniform(40.0, 80.0);
-    m.world_from_plane = on_plate(0.0008 + 0.0002 * k);
-    s.workstation.patterns.push_back(m);
-  }
-  if (rng.Uniform() < 0.5) {
-    sim::PatternPlacement plate;
-    plate.kind = sim::PatternKind::kCalibrationPlate;
-    plate.name = "calibration_plate";
-    plate.world_from_plane = on_plate(0.002);
-    s.workstation.patterns.push_back(plate);
-  }
-  for (int k = 0; k < 2; ++k) {
-    sim::PatternPlacement u;
-    u.kind = sim::PatternKind::kUniform;
-    u.name = "plain_plate_" + std::to_string(k);
-    u.size_x_mm = rng.Uniform(50.0, 140.0);
-    u.size_y_mm = rng.Uniform(30.0, 90.0);
-    u.reflectance = rng.Uniform(0.1, 0.9);
-    u.world_from_plane = on_plate(0.0003 + 0.0001 * k);
-    s.workstation.patterns.push_back(u);
-  }
-  const sim::Scene scene = sim::BuildScene(s);
-  bench.AddPlane({"clutter", on_plate(0.0002),
-                  MakeClutterPattern(MixSeed(seed, HashName("clutter")), 40, 0.2)});
-  for (const auto& plane : scene.planes) {
-    if (plane.name != "table") bench.AddPlane(plane);
-  }
 }
 
 detection::StereoDetectionOptions WithMethod(const detection::StereoDetectionOptions& base,
@@ -902,14 +902,18 @@ ObjectAccuracyResult RunObjectAccuracy(const ObjectAccuracyOptions& options,
       clutter_detector = &*small_detector;
     }
     std::vector<int> counts(n_methods, 0);
+    std::map<std::string, int> rejections;
     for (int s = 0; s < options.clutter_scenes; ++s) {
       clutter_bench.ClearExtraPlanes();
       AddClutter(clutter_bench, MixSeed(options.seed, 4000000u + s));
       clutter_bench.Render();
       const FramePair frames = clutter_bench.Expose(MixSeed(options.seed, 5000000u + s));
       for (std::size_t m = 0; m < n_methods; ++m) {
-        const auto found =
-            clutter_detector->Detect(frames, WithMethod(options.detection, options.methods[m]));
+        const detection::DetectionAttempt attempt =
+            clutter_detector->Attempt(frames, WithMethod(options.detection, options.methods[m]));
+        check.candidates += static_cast<int>(attempt.candidates.size());
+        for (const detection::DetectionFlag& r : attempt.rejections) ++rejections[r.rule];
+        const auto& found = attempt.detection;
         if (!found) continue;
         ++counts[m];
         if (check.examples.size() < 10) {
@@ -923,6 +927,9 @@ ObjectAccuracyResult RunObjectAccuracy(const ObjectAccuracyOptions& options,
     }
     for (std::size_t m = 0; m < n_methods; ++m) {
       check.detections.emplace_back(detection::ToString(options.methods[m]), counts[m]);
+    }
+    for (const auto& [rule, count] : rejections) {
+      check.rejections.push_back(rule + ": " + std::to_string(count));
     }
     check.seconds = SecondsSince(clutter_start);
     result.render_seconds += clutter_bench.render_seconds();
@@ -1205,10 +1212,14 @@ ExperimentReport FormatObjectAccuracy(const ObjectAccuracyResult& result,
   if (result.clutter) {
     nlohmann::json d = nlohmann::json::object();
     for (const auto& [m, n] : result.clutter->detections) d[m] = n;
-    root["clutter"] = {
-        {"scenes", result.clutter->scenes},       {"width_px", result.clutter->width_px},
-        {"height_px", result.clutter->height_px}, {"scenes_with_detection", d},
-        {"examples", result.clutter->examples},   {"seconds", result.clutter->seconds}};
+    root["clutter"] = {{"scenes", result.clutter->scenes},
+                       {"width_px", result.clutter->width_px},
+                       {"height_px", result.clutter->height_px},
+                       {"scenes_with_detection", d},
+                       {"examples", result.clutter->examples},
+                       {"seconds", result.clutter->seconds},
+                       {"verified_candidates", result.clutter->candidates},
+                       {"rejections", result.clutter->rejections}};
   }
   root["render_seconds"] = result.render_seconds;
   root["seconds"] = result.seconds;
@@ -1334,6 +1345,10 @@ ExperimentReport FormatObjectAccuracy(const ObjectAccuracyResult& result,
        << c.height_px << " px; target 0)\n\n| method | scenes with a detection |\n|---|---|\n";
     for (const auto& [m, n] : c.detections) md << "| " << m << " | " << n << " |\n";
     if (!c.examples.empty()) md << "\nExamples: " << Join(c.examples, "; ") << "\n";
+    md << "\nVerification: " << c.candidates << " search candidates looked at"
+       << (c.rejections.empty() ? std::string(", none rejected")
+                                : ", rejected: " + Join(c.rejections, ", "))
+       << ".\n";
   }
   md << "\nRendering " << F(result.render_seconds, 1) << " s, total " << F(result.seconds, 1)
      << " s.\n";

@@ -124,6 +124,11 @@ class PartBench {
   double render_seconds_ = 0.0;
 };
 
+// Clutter for a scene without the part (the bench's part removed): a clutter pattern, square
+// markers, a calibration plate and plain plates on the measurement plate, random for the seed
+// (ClearExtraPlanes first).
+void AddClutter(PartBench& bench, std::uint64_t seed);
+
 // The scenario's camera resolution divided by `divisor` (1, 2, 4): full, half, quarter.
 sim::Scenario ScenarioAtResolution(const sim::Scenario& scenario, int divisor);
 // The estimated rig of a calibration made at the scenario's size, mapped to `small` (another
@@ -240,6 +245,8 @@ struct ClutterCheck {
   int width_px = 0, height_px = 0;
   std::vector<std::pair<std::string, int>> detections;  // method -> scenes with a detection
   std::vector<std::string> examples;                    // "scene 3 sbm: score 0.74"
+  int candidates = 0;                                   // search candidates verified (all methods)
+  std::vector<std::string> rejections;  // "rule: count" of the verification's rejections
   double seconds = 0.0;
 };
 
