@@ -36,6 +36,8 @@ constexpr double kSideOffsetPx = 1.5;
 // Two views are neighbours when their directions are this many angular steps apart or less.
 constexpr double kNeighbourSteps = 1.6;
 constexpr std::size_t kMaxViews = 60000;  // larger samplings are refused (options too fine)
+// Largest angle between neighbouring view directions (rad, 3°), whatever view_step_px gives.
+constexpr double kMaxViewStepRad = 3.0 * kDegToRad;
 
 // ---- mesh preparation ----------------------------------------------------------------------
 
@@ -730,7 +732,10 @@ ShapeModel CreateShapeModel(const cad::Mesh& mesh, const std::string& cad_finger
   // outline by about view_step_px.
   const double radius_px = std::max(k.fx, k.fy) * prepared.radius_m / options.range.distance_min_m;
   Sampling sampling;
-  sampling.step_rad = std::min(0.2, options.view_step_px / radius_px);
+  // At most kMaxViewStepRad: at small image sizes (640 x 512: R ≈ 75 px) view_step_px alone
+  // would space the views 6° apart, the nearest view's outline 3–4 px off the part, and the
+  // level-0 score of the true part below min_score at many placements.
+  sampling.step_rad = std::min(kMaxViewStepRad, options.view_step_px / radius_px);
   sampling.directions = SampleDirections(options.range, sampling.step_rad);
   sampling.distances = SampleDistances(options.range, options.distance_step_px / radius_px);
   const std::size_t view_count = sampling.directions.size() * sampling.distances.size();

@@ -160,7 +160,10 @@ std::string Describe(const ShapeModelOptions& o) {
        << o.pyramid_levels << " face " << o.min_face_angle_deg << " contrast " << o.min_contrast
        << " minpts " << o.min_points_per_level << " step " << o.view_step_px << " dstep "
        << o.distance_step_px << " merge " << o.merge_similarity << " maxpts "
-       << o.max_points_per_view;
+       << o.max_points_per_view
+       // The view sampling rule (2: directions at most 3° apart, shape_model.cc): models cached
+       // under an older rule are rebuilt.
+       << " sampling 2";
   return text.str();
 }
 

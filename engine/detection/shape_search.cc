@@ -85,7 +85,11 @@ constexpr double kTileAngleRad = 0.08;
 // 2x fewer rolls and zooms.
 constexpr double kMinScanRadiusPx = 16.0;
 // Views each candidate may continue with at the next level.
-constexpr std::size_t kBranches = 3;
+// (Measured on the demo part at 640 x 512, 10 random placements on the measurement plate: with
+// 3 branches the whole-image search lost the part in 2 of 10 left and 5 of 10 right images whose
+// prior search found it at the same threshold; the best child at a coarse level is often a
+// neighbour of the true view's ancestor. With 8 every one of them was found.)
+constexpr std::size_t kBranches = 8;
 
 double ThresholdAtLevel(double min_score, int level) {
   return min_score * std::max(0.5, 1.0 - kCoarseSlackPerLevel * level);
@@ -497,9 +501,18 @@ ViewSelection Search::SelectViews() const {
     const Eigen::Matrix3d q = wanted * view.camera_from_object.rotation().transpose();
     const double roll = std::atan2(q(1, 0) - q(0, 1), q(0, 0) + q(1, 1));
     const double angle = RotationAngle(RotZ(roll).transpose() * q);
-    const double d_step = (range.distance_max_m - range.distance_min_m) * 0.1 + 1e-4;
     if (angle > max_angle) continue;
-    if (std::abs(view.distance_m - distance) > prior.position_range_m + d_step) continue;
+    // The distances the view covers (its zoom range about the view's distance, ZoomRange): the
+    // prior's distance window must overlap them. (Comparing with the view's own distance lost
+    // every view of a coarsely sampled model, e.g. one distance sample at 640 x 512.)
+    double zoom_lo = 1.0, zoom_hi = 1.0;
+    ZoomRange(v, zoom_lo, zoom_hi);
+    const double covered_near = view.distance_m / zoom_hi, covered_far = view.distance_m / zoom_lo;
+    const double slack_m = 1e-4 + 0.02 * view.distance_m;  // the zoom scan's step
+    if (distance + prior.position_range_m < covered_near - slack_m ||
+        distance - prior.position_range_m > covered_far + slack_m) {
+      continue;
+    }
     best_roll[v] = roll;
     for (int a = v; a >= 0; a = model_.views[a].parent) s.allowed[a] = 1;
   }

@@ -135,6 +135,7 @@ CandidateVerdict VerifyCandidate(const ContourProjector& projector, const Stereo
   SearchOptions right_search = options.search;
   right_search.refine = false;
   right_search.max_matches = 1;
+  right_search.min_score = std::min(right_search.min_score, verify.right_min_score);
   right_search.prior = PosePrior{rig.right_from_left() * a, verify.right_position_range_m,
                                  verify.right_angle_range_deg};
   const std::vector<ObjectMatch> right =

@@ -25,6 +25,8 @@ std::vector<std::string> VerifyOptions::Validate() const {
   check(std::isfinite(right_angle_range_deg) && right_angle_range_deg > 0.0 &&
             right_angle_range_deg <= 180.0,
         "right_angle_range_deg", right_angle_range_deg, "must be in (0, 180]");
+  check(std::isfinite(right_min_score) && right_min_score > 0.0 && right_min_score <= 1.0,
+        "right_min_score", right_min_score, "must be in (0, 1]");
   check(std::isfinite(max_left_right_px) && max_left_right_px > 0.0, "max_left_right_px",
         max_left_right_px, "must be > 0");
   check(std::isfinite(max_left_right_deg) && max_left_right_deg > 0.0, "max_left_right_deg",

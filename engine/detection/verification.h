@@ -37,9 +37,12 @@ struct VerifyOptions {
   double min_support = 0.6;              // fraction of samples supported, per image
   double right_position_range_m = 0.03;  // right search window about the left candidate
   double right_angle_range_deg = 10.0;   // and its rotation window
-  double max_left_right_px = 2.0;        // reprojection RMS of the triangulated origin
-  double max_left_right_deg = 10.0;      // unrefined left vs right orientation
-  double max_depth_ratio = 0.05;         // |left match distance / triangulated - 1|
+  // The right search's threshold (at most the search's min_score): it only confirms the left
+  // candidate, and the rules after it judge the match.
+  double right_min_score = 0.6;
+  double max_left_right_px = 2.0;    // reprojection RMS of the triangulated origin
+  double max_left_right_deg = 10.0;  // unrefined left vs right orientation
+  double max_depth_ratio = 0.05;     // |left match distance / triangulated - 1|
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };

@@ -5,8 +5,8 @@
 // DISABLED_RecallDiagnostic prints, per placement, what the whole-image search and a search
 // with a tight prior at the truth find (score, error) in both images, and the view angles
 // against the pose range; run by hand:
-//   build/default/tests/experiments/object_experiments_test \
-//       --gtest_also_run_disabled_tests --gtest_filter='*RecallDiagnostic*'
+//   build/default/tests/experiments/object_experiments_test --gtest_also_run_disabled_tests
+//       --gtest_filter='*RecallDiagnostic*'
 #include "tests/experiments/object_accuracy_experiment.h"
 
 #include <gtest/gtest.h>
@@ -40,6 +40,8 @@ const Fixture& Get() {
     x->projector = std::make_unique<detection::ContourProjector>(x->cad.mesh);
     detection::ShapeModelOptions o;
     o.range = detection::DemoPartPoseRange();
+    if (const char* step = std::getenv("VIEW_STEP")) o.view_step_px = std::atof(step);
+    if (const char* step = std::getenv("DISTANCE_STEP")) o.distance_step_px = std::atof(step);
     const char* env = std::getenv("WAYMARK_MODEL_CACHE");
     const std::filesystem::path cache = env ? env : "/tmp/waymark-test-models";
     x->left = detection::LoadOrCreateShapeModel(cache, x->cad.mesh, x->cad.fingerprint,
@@ -93,7 +95,8 @@ TEST(ObjectExperimentBench, DISABLED_RecallDiagnostic) {
   const Fixture& f = Get();
   PartBench& bench = *f.bench;
   const int count = std::getenv("PLACEMENTS") ? std::atoi(std::getenv("PLACEMENTS")) : 10;
-  std::printf("model: %zu views, %zu roots\n", f.left.views.size(), f.left.roots.size());
+  std::printf("model: %zu views, %zu roots, built in %.1f s\n", f.left.views.size(),
+              f.left.roots.size(), f.left.build_seconds);
   int k = 0;
   for (const Pose& pose : Placements(f, count, 7)) {
     bench.SetPartPose(pose);
