@@ -191,7 +191,13 @@ CandidateVerdict VerifyCandidate(const ContourProjector& projector, const Stereo
                      " %): a pattern of the wrong size, not the part."));
     return verdict;
   }
-  const Pose stereo_pose = WithRotationAndAnchor(a.rotation(), reference_object, tri->p_in_left, a);
+  // The stereo pose: the triangulated reference point, the mean of both orientations (a mono
+  // match's tilt is its weak direction: the two differ by up to ~11° unrefined).
+  const Eigen::Matrix3d mean =
+      MeanRotation({Eigen::Quaterniond(a.rotation()), Eigen::Quaterniond(b_left.rotation())},
+                   {1.0, 1.0})
+          .toRotationMatrix();
+  const Pose stereo_pose = WithRotationAndAnchor(mean, reference_object, tri->p_in_left, a);
   const Pose right_pose = rig.right_from_left() * stereo_pose;
   const EdgeImage edges(
       frames.right,
@@ -200,13 +206,13 @@ CandidateVerdict VerifyCandidate(const ContourProjector& projector, const Stereo
   const ContourSupport support =
       MeasureContourSupport(projector, rig.right(), edges, right_pose, verify);
   e.support_right = support.fraction();
-  if (support.samples < 12 || support.fraction() < verify.min_support) {
-    verdict.rejections.push_back(
-        MakeFlag("low_right_support", 100.0 * support.fraction(), 100.0 * verify.min_support, "%",
-                 name + " placed by both images has image edges along only " +
-                     Fixed(100.0 * support.fraction(), 0) +
-                     " % of the model's contours in the right image (expected at least " +
-                     Fixed(100.0 * verify.min_support, 0) + " %): not the part."));
+  if (support.samples < 12 || support.fraction() < verify.min_right_support) {
+    verdict.rejections.push_back(MakeFlag(
+        "low_right_support", 100.0 * support.fraction(), 100.0 * verify.min_right_support, "%",
+        name + " placed by both images has image edges along only " +
+            Fixed(100.0 * support.fraction(), 0) +
+            " % of the model's contours in the right image (expected at least " +
+            Fixed(100.0 * verify.min_right_support, 0) + " %): not the part."));
   }
   return verdict;
 }

@@ -20,6 +20,8 @@ std::vector<std::string> VerifyOptions::Validate() const {
   check(std::isfinite(sample_step_px) && sample_step_px >= 0.5, "sample_step_px", sample_step_px,
         "must be >= 0.5");
   check(min_support >= 0.0 && min_support <= 1.0, "min_support", min_support, "must be in [0, 1]");
+  check(min_right_support >= 0.0 && min_right_support <= 1.0, "min_right_support",
+        min_right_support, "must be in [0, 1]");
   check(std::isfinite(right_position_range_m) && right_position_range_m > 0.0,
         "right_position_range_m", right_position_range_m, "must be > 0");
   check(std::isfinite(right_angle_range_deg) && right_angle_range_deg > 0.0 &&

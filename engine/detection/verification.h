@@ -13,8 +13,14 @@
 //      reprojects within max_left_right_px, both orientations agree within max_left_right_deg,
 //      and the left match's distance (from its size) agrees with the triangulated one within
 //      max_depth_ratio;
-//   3. the stereo pose (triangulated origin, left orientation) has the contour support in the
-//      right image too.
+//   3. the stereo pose (triangulated reference point, mean orientation of both matches) has
+//      the contour support min_right_support in the right image (lower: the unrefined
+//      orientations differ by up to ~11°).
+// Thresholds from held-out scenes (seeds the experiment does not use; 640 x 512, search
+// threshold lowered to 0.5 for false candidates): true part, 8 placements: left support
+// 0.77–0.91, right (left orientation) 0.46–0.96, reprojection ≤ 0.4 px, orientation ≤ 10.9°,
+// depth ≤ 1.8 %; false candidates on clutter, 9: left support 0.38–0.51, right 0.04–0.19,
+// orientation 11.8–35°, depth 1.7–44 %.
 // Failed rules are reported as DetectionFlags (rule ids stable: "low_contour_support",
 // "no_right_match", "left_right_mismatch", "depth_mismatch", "low_right_support").
 
@@ -34,14 +40,15 @@ struct VerifyOptions {
   double support_distance_px = 2.0;      // an image edge this close along the normal supports
   double support_angle_deg = 15.0;       // gradient vs contour normal (polarity-free)
   double sample_step_px = 2.0;           // contour sample spacing (full resolution)
-  double min_support = 0.6;              // fraction of samples supported, per image
+  double min_support = 0.6;              // fraction of samples supported, left image
+  double min_right_support = 0.35;       // the same for the stereo pose in the right image
   double right_position_range_m = 0.03;  // right search window about the left candidate
   double right_angle_range_deg = 10.0;   // and its rotation window
   // The right search's threshold (at most the search's min_score): it only confirms the left
   // candidate, and the rules after it judge the match.
   double right_min_score = 0.6;
   double max_left_right_px = 2.0;    // reprojection RMS of the triangulated origin
-  double max_left_right_deg = 10.0;  // unrefined left vs right orientation
+  double max_left_right_deg = 15.0;  // unrefined left vs right orientation (tilt is weak)
   double max_depth_ratio = 0.05;     // |left match distance / triangulated - 1|
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"

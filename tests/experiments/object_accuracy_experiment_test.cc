@@ -150,10 +150,13 @@ TEST(ObjectExperimentBench, DISABLED_VerificationEvidence) {
   detection::StereoDetectionOptions o;
   o.method = detection::StereoMethod::kSot;
   o.verify.min_support = 0.0;
+  o.verify.min_right_support = 0.0;
   o.verify.max_left_right_px = 1e6;
   o.verify.max_left_right_deg = 1e6;
   o.verify.max_depth_ratio = 1e6;
   o.verify.candidates = 5;
+  // A lower search threshold than the default gives false candidates on clutter to look at.
+  if (const char* m = std::getenv("MIN_SCORE")) o.search.min_score = std::atof(m);
   const int scenes = std::getenv("SCENES") ? std::atoi(std::getenv("SCENES")) : 10;
   const int count = std::getenv("PLACEMENTS") ? std::atoi(std::getenv("PLACEMENTS")) : 10;
   PartBench& bench = *f.bench;
