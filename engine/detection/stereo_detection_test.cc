@@ -198,6 +198,20 @@ TEST(StereoDetection, RightImageOfAnotherSceneIsFlagged) {
   for (StereoMethod method : {StereoMethod::kSot, StereoMethod::kEct}) {
     StereoDetectionOptions options;
     options.method = method;
+    // The verification (verification.h) rejects the pair: the right match is not where the rig
+    // maps the left one.
+    const DetectionAttempt attempt = f.detector->Attempt(Pair(other), options);
+    EXPECT_FALSE(attempt.detection.has_value()) << ToString(method);
+    ASSERT_FALSE(attempt.rejections.empty()) << ToString(method);
+    for (const DetectionFlag& r : attempt.rejections) {
+      std::printf("[ info ] other right image, %s: rejected %s (%s)\n", ToString(method),
+                  r.rule.c_str(), r.message.c_str());
+      EXPECT_TRUE(r.rule == "left_right_mismatch" || r.rule == "depth_mismatch" ||
+                  r.rule == "low_right_support" || r.rule == "no_right_match")
+          << r.rule;
+    }
+    // Without the verification the detection comes back, flagged.
+    options.verify.enabled = false;
     const auto d = f.detector->Detect(Pair(other), options);
     ASSERT_TRUE(d.has_value());
     std::printf("[ info ] other right image, %s: flags %s\n", ToString(method),

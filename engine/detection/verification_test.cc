@@ -137,12 +137,14 @@ TEST(Verification, TheTruePartIsKept) {
     ASSERT_TRUE(attempt.detection.has_value()) << ToString(method);
     const PoseDifference d =
         Difference(f.scene.left_from_object, attempt.detection->camera_from_object);
-    // SBM's mono depth at 640 x 512 is good to a few mm; the stereo methods to 1 mm.
-    EXPECT_LT(d.translation_m, method == StereoMethod::kSbm ? 0.005 : 0.001) << ToString(method);
+    // The part, not something near it: within the unrefined match's sampling (shape_search_test:
+    // ~2 px ≈ 1.5 mm sideways, 2 % of the distance ≈ 9 mm mono depth); a false candidate on the
+    // markers or the plate is centimetres off.
+    EXPECT_LT(d.translation_m, 0.01) << ToString(method);
     ASSERT_FALSE(attempt.candidates.empty());
     EXPECT_TRUE(attempt.candidates.front().accepted) << ToString(method);
     EXPECT_GE(attempt.candidates.front().support_left, options.verify.min_support);
-    EXPECT_GE(attempt.candidates.front().support_right, options.verify.min_support);
+    EXPECT_GE(attempt.candidates.front().support_right, options.verify.min_right_support);
   }
 }
 

@@ -91,6 +91,45 @@ std::string Line(const char* what, const std::vector<detection::ObjectMatch>& m,
   return text;
 }
 
+// The recall fix: four random placements of the part on the plate (the experiment's pose range
+// and bench, 640 x 512). Before it (3 branches per candidate in the view-tree descent, views 6°
+// apart at this size, a prior's views chosen by their sampled distance) the whole-image search
+// lost the part in 2 of these 8 images and the prior search in 5. Found means within the
+// unrefined match's sampling: 10 mm (the mono depth: 2 % of 0.45 m) and 10°.
+TEST(ObjectExperimentBench, SearchFindsThePartAtRandomPlacements) {
+  const Fixture& f = Get();
+  PartBench& bench = *f.bench;
+  int k = 0;
+  for (const Pose& pose : Placements(f, 4, 7)) {
+    bench.SetPartPose(pose);
+    bench.Render();
+    const FramePair frames = bench.Expose(100 + k);
+    const Pose truth = bench.TrueLeftFromPart();
+    const Pose truth_right = bench.true_rig().right_from_left() * truth;
+    detection::SearchOptions o;
+    o.refine = false;
+    const auto expect_found = [&](const std::vector<detection::ObjectMatch>& m, const Pose& t,
+                                  const char* what) {
+      ASSERT_FALSE(m.empty()) << what << ", placement " << k;
+      const PoseDifference d = Difference(t, m[0].camera_from_object);
+      EXPECT_LT(MmFromM(d.translation_m), 10.0) << what << ", placement " << k;
+      EXPECT_LT(DegFromRad(d.rotation_rad), 10.0) << what << ", placement " << k;
+    };
+    expect_found(
+        detection::FindShapeModel(f.left, *f.projector, frames.left, bench.true_rig().left(), o),
+        truth, "left, whole image");
+    expect_found(
+        detection::FindShapeModel(f.right, *f.projector, frames.right, bench.true_rig().right(), o),
+        truth_right, "right, whole image");
+    o.prior = detection::PosePrior{truth, 0.005, 5.0};
+    expect_found(
+        detection::FindShapeModel(f.left, *f.projector, frames.left, bench.true_rig().left(), o),
+        truth, "left, prior");
+    ++k;
+  }
+  EXPECT_EQ(k, 4);
+}
+
 TEST(ObjectExperimentBench, DISABLED_RecallDiagnostic) {
   const Fixture& f = Get();
   PartBench& bench = *f.bench;
