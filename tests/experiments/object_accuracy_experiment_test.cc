@@ -94,8 +94,9 @@ std::string Line(const char* what, const std::vector<detection::ObjectMatch>& m,
 // The recall fix: four random placements of the part on the plate (the experiment's pose range
 // and bench, 640 x 512). Before it (3 branches per candidate in the view-tree descent, views 6°
 // apart at this size, a prior's views chosen by their sampled distance) the whole-image search
-// lost the part in 2 of these 8 images and the prior search in 5. Found means within the
-// unrefined match's sampling: 10 mm (the mono depth: 2 % of 0.45 m) and 10°.
+// lost the part in 1 of these 8 images and a prior search at the truth (3 mm / 3°) in 3; of 10
+// placements, 2 left and 5 right images. Found means within the unrefined match's sampling:
+// 10 mm (the mono depth: 2 % of 0.45 m) and 10°.
 TEST(ObjectExperimentBench, SearchFindsThePartAtRandomPlacements) {
   const Fixture& f = Get();
   PartBench& bench = *f.bench;
