@@ -35,6 +35,14 @@ expect 2 experiment handeye --robot bogus
 expect 2 experiment handeye --poses 2
 expect 2 experiment handeye --width 10
 expect 2 experiment handeye --views 10
+expect 2 experiment map-accuracy --maps bogus
+expect 2 experiment map-accuracy --views 1
+expect 2 experiment map-accuracy --handeye-images bogus
+expect 2 experiment map-accuracy --moved-mm -1
+expect 2 experiment map-accuracy --bad-views 11
+expect 2 experiment map-accuracy --calibration /nonexistent/calibration.json
+expect 2 experiment map-accuracy --calibration x.json --calibration-views 12
+expect 2 experiment map-accuracy stray-argument
 expect 2 experiment stereo-accuracy --views 0
 expect 2 experiment stereo-accuracy --views 3
 expect 2 experiment stereo-accuracy --robot perfect

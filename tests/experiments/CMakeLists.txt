@@ -18,3 +18,6 @@ waymark_add_gtest(NAME marker_experiments_test SOURCES marker_experiments_test.c
 target_sources(waymark_experiments PRIVATE object_accuracy_experiment.cc line2d_baseline.cc)
 target_link_libraries(waymark_experiments PUBLIC waymark::detection waymark::cad
                       PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_rgbd)
+# Marker map experiment (thesis 5.6, issue 14): M2O and M2M maps by workflows::MapBuildSession.
+target_sources(waymark_experiments PRIVATE map_accuracy_experiment.cc)
+target_link_libraries(waymark_experiments PUBLIC waymark::mapping)

@@ -147,6 +147,21 @@ HandEyeSessionResult Calibrate(SimCell& cell, PlateObserver& observer,
   return session.RunLive(*cell.robot, *cell.cameras, setup);
 }
 
+}  // namespace
+
+workflows::HandEyeSessionResult CalibrateCellHandEye(SimCell& cell, const StereoRig& rig,
+                                                     ObservationMode mode, int poses,
+                                                     std::uint64_t seed,
+                                                     double projected_noise_px) {
+  HandEyeExperimentOptions o;
+  o.images = mode;
+  o.projected_noise_px = projected_noise_px;
+  PlateObserver observer(cell, rig, mode, projected_noise_px, seed);
+  return Calibrate(cell, observer, o, poses);
+}
+
+namespace {
+
 // The stereo calibration of a cell's cameras, estimated end to end: `views` placements of the
 // calibration plate (those of the stereo-accuracy experiment, every one fully in view) rendered
 // with the cell's scenario, detected, calibrated with two rounds of perspective correction.

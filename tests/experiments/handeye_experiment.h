@@ -75,6 +75,10 @@
 #include <string>
 #include <vector>
 
+#include "engine/camera/stereo_rig.h"
+#include "engine/workflows/hand_eye_session.h"
+#include "tests/experiments/sim_cell.h"
+
 namespace waymark::experiments {
 
 enum class HandEyeStudy { kChain, kDrift, kBoth };
@@ -113,6 +117,16 @@ struct ExperimentReport {
   std::string json;      // rows of the tables, mm and degrees
   std::string markdown;  // the same tables for the terminal
 };
+
+// The automatic hand-eye calibration of a plate cell (MakePlateCell) as the chain study runs it:
+// HandEyeSession::RunLive from the cell's start pose with `poses` automatic poses, measured with
+// `rig` (the estimated stereo calibration), rendered and detected or projected with
+// `projected_noise_px` Gaussian noise, the default ± roll, the nominal hand-eye as the session's
+// start. For other experiments that need a calibrated hand-eye (map-accuracy).
+workflows::HandEyeSessionResult CalibrateCellHandEye(SimCell& cell, const StereoRig& rig,
+                                                     ObservationMode mode, int poses,
+                                                     std::uint64_t seed,
+                                                     double projected_noise_px = 0.05);
 
 // Throws std::invalid_argument listing every problem of `options`.
 ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options);

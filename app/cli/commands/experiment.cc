@@ -2,7 +2,8 @@
 // `waymark-cli experiment NAME`: re-runs a thesis experiment on the simulator and prints its
 // table (Markdown), optionally writing it as JSON. Implemented so far: stereo-accuracy (5.2–5.3)
 // handeye (5.7.2 chain study, 5.7.3 drift study), marker-accuracy (5.5) and marker-clutter
-// (marker_experiment.cc), object-accuracy (5.4, object_experiment.cc).
+// (marker_experiment.cc), object-accuracy (5.4, object_experiment.cc), map-accuracy (5.6,
+// map_experiment.cc).
 
 #include <fstream>
 #include <ostream>
@@ -10,6 +11,7 @@
 
 #include "app/cli/args.h"
 #include "app/cli/command.h"
+#include "app/cli/commands/map_experiment.h"
 #include "app/cli/commands/marker_experiment.h"
 #include "app/cli/commands/object_experiment.h"
 #include "engine/core/errors.h"
@@ -177,11 +179,14 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   for (std::size_t i = 0; i < raw_args.size(); ++i) {
     if (raw_args[i].rfind("--", 0) == 0) {
       // Flags take no value.
-      if (raw_args[i] != "--wrist-tilt" && !IsObjectExperimentFlag(raw_args[i])) ++i;
+      if (raw_args[i] != "--wrist-tilt" && !IsObjectExperimentFlag(raw_args[i]) &&
+          !IsMapExperimentFlag(raw_args[i]))
+        ++i;
       continue;
     }
     if (IsMarkerExperiment(raw_args[i])) return RunMarkerExperiment(raw_args, context);
     if (IsObjectExperiment(raw_args[i])) return RunObjectExperiment(raw_args, context);
+    if (IsMapExperiment(raw_args[i])) return RunMapExperiment(raw_args, context);
     break;
   }
   const ParsedArgs args(
@@ -192,20 +197,20 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   if (args.positionals().size() != 1) {
     ThrowBadInput(
         "experiment needs exactly one NAME (available: stereo-accuracy, handeye, marker-accuracy, "
-        "marker-clutter, object-accuracy)");
+        "marker-clutter, object-accuracy, map-accuracy)");
   }
   const std::string name = args.positionals()[0];
   if (name == "stereo-accuracy") return RunStereoAccuracy(args, context);
   if (name == "handeye") return RunHandEye(args, context);
   ThrowBadInput("unknown experiment '" + name +
                 "' (available: stereo-accuracy, handeye, marker-accuracy, marker-clutter, "
-                "object-accuracy)");
+                "object-accuracy, map-accuracy)");
 }
 
 [[maybe_unused]] const bool kRegistered = RegisterCommand(
     {"experiment",
      "re-run a thesis experiment on the simulator (stereo-accuracy, handeye, marker-accuracy, "
-     "marker-clutter, object-accuracy)",
+     "marker-clutter, object-accuracy, map-accuracy)",
      "Usage: waymark-cli experiment stereo-accuracy [--scenario S.json] [--seed N]\n"
      "                                  [--width W --height H] [--views 60] [--static 70]\n"
      "                                  [--placements 70] [--out R.json]\n"
@@ -226,7 +231,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
      "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
      "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n\n" +
-         std::string(kMarkerExperimentUsage) + "\n" + kObjectExperimentUsage,
+         std::string(kMarkerExperimentUsage) + "\n" + kObjectExperimentUsage + "\n" +
+         kMapExperimentUsage,
      RunExperiment});
 
 }  // namespace
