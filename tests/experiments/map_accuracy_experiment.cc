@@ -36,7 +36,8 @@ using mapping::MarkerRelation;
 using workflows::MapBuildSession;
 using workflows::MapBuildSessionResult;
 
-constexpr double kOffViewMm = 0.5;  // issue 14: a view more than this off must be rejected
+constexpr double kOffViewMm = 0.5;
+constexpr int kM2mReference = 13;  // thesis Figure 119: the marker in the middle is the object  // issue 14: a view more than this off must be rejected
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -100,11 +101,12 @@ class RecordingCameras final : public CameraPair {
   int Width() const override { return active_->Width(); }
   int Height() const override { return active_->Height(); }
 
-  // The true left camera pose of the last grab made at the reported pose `base_from_flange`.
+  // The true left camera pose of the last grab made at the reported pose `base_from_flange`
+  // (within 0.1 mm / 0.006°: views are tens of mm apart).
   std::optional<Pose> TrueWorldFromLeftAt(const Pose& base_from_flange) const {
     for (auto it = records_.rbegin(); it != records_.rend(); ++it) {
       const PoseDifference d = Difference(it->reported, Plain(base_from_flange));
-      if (d.translation_m < 1e-6 && d.rotation_rad < 1e-6) return it->true_world_from_left;
+      if (d.translation_m < 1e-4 && d.rotation_rad < 1e-4) return it->true_world_from_left;
     }
     return std::nullopt;
   }
@@ -344,8 +346,7 @@ struct MapSetup {
 };
 
 MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
-                 std::optional<int> reference_marker, const sim::Scenario& scenario,
-                 ProgressSink& progress) {
+                 std::optional<int> reference_marker, ProgressSink& progress) {
   const MapAccuracyOptions& o = *s.o;
   const StereoRig& rig = *s.rig;
   MapRun run;
@@ -614,7 +615,6 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
 // --- report -----------------------------------------------------------------------------------
 
 json Array6(const Vector6d& v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
-json Array6(const std::array<double, 6>& v) { return v; }
 
 json TruthJson(const TruthError& t) {
   return {{"count", t.count},     {"mean_mm", t.mean_mm}, {"max_mm", t.max_mm},
@@ -943,6 +943,37 @@ std::vector<std::string> MapAccuracyOptions::Validate() const {
   range("marker_sigma_px", marker_sigma_px, 0.0, 10.0);
   for (const auto& q : calibration.Validate()) p.push_back("calibration." + q);
   for (const auto& q : model.Validate()) p.push_back("model." + q);
+  // The scenarios: FPM markers (and the part, M2O; marker 13 in the middle, M2M).
+  const auto fpm_ids = [](const sim::Scenario& s) {
+    std::vector<int> ids;
+    for (const sim::PatternPlacement& q : s.workstation.patterns) {
+      if (q.kind == sim::PatternKind::kFpm) ids.push_back(q.marker_id);
+    }
+    return ids;
+  };
+  if (run_m2o) {
+    const auto ids = fpm_ids(m2o_scenario);
+    if (ids.size() < 2) {
+      p.push_back("m2o_scenario: needs at least 2 FPM markers (kind fpm), got " +
+                  std::to_string(ids.size()));
+    }
+    if (m2o_scenario.workstation.parts.empty()) p.push_back("m2o_scenario: needs a part, got none");
+  }
+  bool plate = false;
+  for (const sim::PatternPlacement& q : m2o_scenario.workstation.patterns) {
+    plate = plate || q.kind == sim::PatternKind::kCalibrationPlate;
+  }
+  if (!plate) {
+    p.push_back(
+        "m2o_scenario: needs a calibration plate (the rig and the hand-eye are calibrated from it)");
+  }
+  if (run_m2m) {
+    const auto ids = fpm_ids(m2m_scenario);
+    if (std::count(ids.begin(), ids.end(), kM2mReference) != 1 || ids.size() < 3) {
+      p.push_back("m2m_scenario: needs FPM marker 13 (the object, thesis Figure 119) and at least "
+                  "2 more FPM markers, got " + std::to_string(ids.size()) + " FPM markers");
+    }
+  }
   if (given_calibration && (given_calibration->rig.left().width() != width_px ||
                             given_calibration->rig.left().height() != height_px)) {
     p.push_back("given_calibration: made at " + std::to_string(given_calibration->rig.left().width()) +
@@ -1026,21 +1057,16 @@ MapAccuracyResult RunMapAccuracy(const MapAccuracyOptions& o, ProgressSink& prog
     setup.object = std::make_shared<const detection::ObjectDetector>(cad_model, std::move(left),
                                                                      std::move(right), rig);
     SubProgress map_progress(progress, 0.2, o.run_m2m ? 0.7 : 1.0);
-    result.m2o = RunOneMap(cell, setup, mapping::MapKind::kMarkerToObject, std::nullopt, m2o,
-                           map_progress);
+    result.m2o =
+        RunOneMap(cell, setup, mapping::MapKind::kMarkerToObject, std::nullopt, map_progress);
   }
   if (o.run_m2m) {
     progress.Report(o.run_m2o ? 0.7 : 0.15, "M2M map");
-    int reference = 13;
-    bool has_13 = false;
-    for (const sim::PatternPlacement& p : m2m.workstation.patterns) {
-      has_13 = has_13 || (p.kind == sim::PatternKind::kFpm && p.marker_id == 13);
-    }
-    if (!has_13) ThrowBadInput("the M2M scenario needs FPM marker 13 (the object, thesis Figure 119)");
+    const int reference = kM2mReference;
     MapCell cell = MakeMapCell(m2m, reference);
     SubProgress map_progress(progress, o.run_m2o ? 0.7 : 0.2, 1.0);
     result.m2m =
-        RunOneMap(cell, setup, mapping::MapKind::kMarkerToMarker, reference, m2m, map_progress);
+        RunOneMap(cell, setup, mapping::MapKind::kMarkerToMarker, reference, map_progress);
   }
   result.seconds = SecondsSince(start);
   return result;

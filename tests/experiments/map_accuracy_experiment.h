@@ -47,8 +47,9 @@ namespace waymark::experiments {
 
 struct MapAccuracyOptions {
   // The demo workstation (resources/demo/scenario.json: the part, FPM 5–8, the calibration plate
-  // the rig is calibrated from); its view pose is the start pose of the map and of the static
-  // grabs.
+  // the rig and the hand-eye are calibrated from); its view pose is the start pose of the map and
+  // of the static grabs. The default's markers are square markers: set it (the CLI loads the
+  // demo's file); Validate() refuses a scenario without FPM markers, a part or a plate.
   sim::Scenario m2o_scenario = sim::DefaultScenario();
   // Markers only (resources/scenarios/m2m_fpm.json: FPM 10–14, 13 in the middle).
   sim::Scenario m2m_scenario = sim::DefaultScenario();

@@ -11,6 +11,7 @@
 #include "app/cli/cli_output.h"
 #include "app/common/resources.h"
 #include "engine/core/errors.h"
+#include "engine/core/validation.h"
 #include "engine/sim/scenario.h"
 #include "tests/experiments/map_accuracy_experiment.h"
 
