@@ -68,7 +68,7 @@ add_test(NAME cli.experiment_marker_accuracy
           --out ${CMAKE_CURRENT_BINARY_DIR}/marker_accuracy_experiment.json)
 set_tests_properties(cli.experiment_marker_accuracy PROPERTIES LABELS "cli"
   PASS_REGULAR_EXPRESSION "\\| sim \\| [0-9.]+ \\| [0-9.]+ \\| [0-9.]+ \\|")
-# A tiny map experiment (thesis 5.6; 640 x 512, 4 views of 2 grabs, projected hand-eye): every
+# A small map experiment (thesis 5.6; 1280 x 1024, 4 views of 2 grabs, projected hand-eye): every
 # table of both maps, the bad-view cases and the moved marker (their targets are for full runs).
 add_test(NAME cli.experiment_map_accuracy_quick
   COMMAND waymark-cli experiment map-accuracy --quick
@@ -76,7 +76,7 @@ add_test(NAME cli.experiment_map_accuracy_quick
           --m2m-scenario ${PROJECT_SOURCE_DIR}/resources/scenarios/m2m_fpm.json
           --out ${CMAKE_CURRENT_BINARY_DIR}/map_accuracy_experiment.json)
 set_tests_properties(cli.experiment_map_accuracy_quick PROPERTIES LABELS "cli" TIMEOUT 1200
-  PASS_REGULAR_EXPRESSION "Table 27.*Table 30.*Targets \\(issue 14\\)")
+  PASS_REGULAR_EXPRESSION "M2O map.*Table 30.*Targets \\(issue 14\\)")
 add_test(NAME cli.experiment_marker_clutter
   COMMAND waymark-cli experiment marker-clutter --scenes 3 --width 320 --height 256)
 set_tests_properties(cli.experiment_marker_clutter PROPERTIES LABELS "cli")

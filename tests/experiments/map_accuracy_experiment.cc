@@ -358,8 +358,10 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
   workflows::MapBuildSessionOptions so;
   so.plan.views = o.views;
   so.plan.seed = o.seed;
+  if (o.max_tilt_deg > 0.0) so.plan.max_tilt_deg = o.max_tilt_deg;
   so.grabs_per_view = o.grabs_per_view;
   so.build.marker_sigma_px = s.sigma_px;
+  so.build.min_grabs = std::min(so.build.min_grabs, o.grabs_per_view);  // quick runs: K < 3
   MapBuildSession session(rig, s.fpm,
                           kind == mapping::MapKind::kMarkerToObject ? s.object : nullptr, target,
                           so);
@@ -845,12 +847,12 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
   if (!run.moved.empty()) {
     md << "\n### A marker moved after the map was built\n\n"
        << "| marker | moved [mm] (world) | dropped / grabs | others dropped | said moved [mm] | "
-          "object from the rest: located, mean / max [mm], mean / max [°] | map check |\n"
-          "|---|---|---|---|---|---|---|\n";
+          "object from the rest: located | true error mean / max [mm] | [°] | map check |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
     for (const MovedMarkerRow& m : run.moved) {
       md << "| " << m.id << " | " << Fixed(m.shift_mm.x(), 2) << ", " << Fixed(m.shift_mm.y(), 2)
          << ", " << Fixed(m.shift_mm.z(), 2) << " | " << m.dropped << " / " << m.grabs << " | "
-         << m.others_dropped << " | " << Fixed(m.mean_moved_mm, 3) << " | " << m.located << "," << TruthCells(m.truth)
+         << m.others_dropped << " | " << Fixed(m.mean_moved_mm, 3) << " | " << m.located << " |" << TruthCells(m.truth)
          << " " << m.check_status << (m.check_named ? " (names it)" : " (does not name it alone)") << " |\n";
     }
   }
@@ -884,7 +886,7 @@ std::vector<Target> Targets(const MapAccuracyResult& r) {
                    std::to_string(c.off_rejected) + " of " + std::to_string(c.off_views) + ", " +
                        std::to_string(c.good_rejected) + " of " + std::to_string(c.good_views),
                    "—",
-                   c.off_rejected == c.off_views &&
+                   c.good_views + c.off_views > 0 && c.off_rejected == c.off_views &&
                        c.good_rejected * 10 <= std::max(10, c.good_views + c.off_views)});
     }
     int dropped = 0, grabs = 0;
@@ -940,6 +942,7 @@ std::vector<std::string> MapAccuracyOptions::Validate() const {
   range("moved_marker_mm", moved_marker_mm, 0.0, 100.0);
   range("moved_grabs", moved_grabs, 0, 100000);
   range("handeye_poses", handeye_poses, 3, 200);
+  range("max_tilt_deg", max_tilt_deg, 0.0, 60.0);
   range("marker_sigma_px", marker_sigma_px, 0.0, 10.0);
   for (const auto& q : calibration.Validate()) p.push_back("calibration." + q);
   for (const auto& q : model.Validate()) p.push_back("model." + q);
@@ -1028,7 +1031,7 @@ MapAccuracyResult RunMapAccuracy(const MapAccuracyOptions& o, ProgressSink& prog
   // The FPM detector at this size (its smallest disc scales with the image).
   markers::FpmDetectorOptions fpm_options;
   fpm_options.min_submarker_diameter_px =
-      std::max(8.0, fpm_options.min_submarker_diameter_px * o.width_px / 2560.0);
+      std::max(12.0, fpm_options.min_submarker_diameter_px * o.width_px / 2560.0);
   MapSetup setup;
   setup.o = &o;
   setup.rig = &rig;
@@ -1081,6 +1084,7 @@ ExperimentReport FormatMapAccuracy(const MapAccuracyResult& r, const MapAccuracy
             {"views", o.views},
             {"grabs_per_view", o.grabs_per_view},
             {"static_grabs", o.static_grabs},
+            {"max_tilt_deg", o.max_tilt_deg},
             {"marker_sigma_px", r.marker_sigma_px},
             {"handeye",
              {{"status", r.handeye_status},
@@ -1111,7 +1115,9 @@ ExperimentReport FormatMapAccuracy(const MapAccuracyResult& r, const MapAccuracy
     md << ", X off by " << Fixed(r.handeye_error_mm, 3) << " mm / " << Fixed(r.handeye_error_deg, 3)
        << "° (truth, reference)";
   }
-  md << ". Run time " << Fixed(r.seconds, 0) << " s.\n";
+  md << ". View tilt up to "
+     << (o.max_tilt_deg > 0.0 ? Fixed(o.max_tilt_deg, 1) + "°" : std::string("the session's default"))
+     << ". Run time " << Fixed(r.seconds, 0) << " s.\n";
   if (r.m2o) MapMarkdown(*r.m2o, md);
   if (r.m2m) MapMarkdown(*r.m2m, md);
   const std::vector<Target> targets = Targets(r);

@@ -68,6 +68,9 @@ struct MapAccuracyOptions {
   double moved_marker_mm = 1.0;           // moved-marker case: how far each marker is moved
   int moved_grabs = 10;                   // grabs per moved marker
   int handeye_poses = 10;                 // automatic hand-eye poses
+  // Largest tilt of a planned map view from the start's viewing direction, degrees; 0: the
+  // session's default (MapViewPlanOptions::max_tilt_deg).
+  double max_tilt_deg = 0.0;
   ObservationMode handeye_images = ObservationMode::kRendered;  // or projected plate marks
   // Pixel noise of the FPM points the map and LocateObject assume; 0: from the resolution
   // (0.026 px at 2560, 0.035 px at 1280, measured).

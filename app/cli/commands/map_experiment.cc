@@ -54,7 +54,7 @@ int RunMapExperiment(const std::vector<std::string>& raw_args, CommandContext& c
       OptionSpec{{"out", "maps", "views", "grabs", "static", "direct", "bad-views", "moved-grabs",
                   "moved-mm", "handeye-poses", "handeye-images", "calibration-views",
                   "calibration", "model-cache", "scenario", "m2m-scenario", "width", "height",
-                  "seed"},
+                  "seed", "max-tilt"},
                  {"quick"}});
   if (args.positionals().size() != 1 || !IsMapExperiment(args.positionals()[0])) {
     ThrowBadInput("experiment map-accuracy takes no other positional argument");
@@ -81,8 +81,11 @@ int RunMapExperiment(const std::vector<std::string>& raw_args, CommandContext& c
     options.seed = options.m2o_scenario.seed;
   }
   options.calibration.seed = options.seed;
-  options.width_px = CountOption(args, "width", quick ? 640 : 1280, 320, 8192);
-  options.height_px = CountOption(args, "height", quick ? 512 : 1024, 256, 8192);
+  // 640 x 512 is too small: the demo part is not found at the start pose and the FPM relations
+  // scatter beyond the proposal's limits, so --quick keeps 1280 x 1024 and cuts the counts.
+  options.width_px = CountOption(args, "width", 1280, 320, 8192);
+  options.height_px = CountOption(args, "height", 1024, 256, 8192);
+  options.max_tilt_deg = NumberOption(args, "max-tilt", 0.0, 0.0, 60.0);
   options.views = CountOption(args, "views", quick ? 4 : 10, 2, 100);
   options.grabs_per_view = CountOption(args, "grabs", quick ? 2 : 5, 1, 1000);
   options.static_grabs = CountOption(args, "static", quick ? 4 : 70, 2, 100000);

@@ -22,7 +22,7 @@ inline constexpr const char* kMapExperimentUsage =
     "           [--handeye-poses 10] [--handeye-images rendered|projected]\n"
     "           [--calibration-views 60 | --calibration R.json] [--model-cache DIR]\n"
     "           [--scenario S.json] [--m2m-scenario S.json] [--width 1280 --height 1024]\n"
-    "           [--seed N] [--quick] [--out R.json]\n"
+    "           [--max-tilt DEG] [--seed N] [--quick] [--out R.json]\n"
     "Thesis 5.6 on the simulator, end to end: the pair calibrated from rendered plate views, the\n"
     "hand-eye by HandEyeSession, the demo part's shape models for that rig; the M2O map (FPM 5-8\n"
     "around the demo part, --scenario, default resources/demo/scenario.json) and the M2M map\n"
@@ -32,7 +32,9 @@ inline constexpr const char* kMapExperimentUsage =
     "SBM-ECT on --direct of them, the true error of camera_from_object through the map; two views\n"
     "with a wrong object pose (grazing light; an injected offset, labelled) the proposal must\n"
     "reject; each marker moved by --moved-mm after the map was built (--moved-grabs grabs).\n"
-    "--quick: 640 x 512, 4 views of 2 grabs, 4 static grabs, 1 direct, 1 moved grab, 6 hand-eye\n"
-    "poses projected, 12 calibration views (a smoke run; explicit options still apply).\n";
+    "--max-tilt: largest tilt of a planned view (default: the session's 25°).\n"
+    "--quick: 4 views of 2 grabs, 4 static grabs, 1 direct, 1 moved grab, 6 hand-eye poses\n"
+    "projected, 12 calibration views, at 1280 x 1024 (smaller sizes lose the demo part and\n"
+    "the FPM relations; a smoke run; explicit options still apply).\n";
 
 }  // namespace waymark::cli
