@@ -37,7 +37,8 @@ using workflows::MapBuildSession;
 using workflows::MapBuildSessionResult;
 
 constexpr double kOffViewMm = 0.5;
-constexpr int kM2mReference = 13;  // thesis Figure 119: the marker in the middle is the object  // issue 14: a view more than this off must be rejected
+constexpr int kM2mReference = 13;  // thesis Figure 119: the marker in the middle is the object  //
+                                   // issue 14: a view more than this off must be rejected
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -127,8 +128,8 @@ struct MapCell {
   SimCell cell;
   std::unique_ptr<RecordingCameras> cameras;
   robot::JointVector start_joints{};
-  Pose world_from_object;                   // M2O: the part; M2M: the reference marker
-  std::map<int, Pose> world_from_marker;    // FPM id -> true pose
+  Pose world_from_object;                 // M2O: the part; M2M: the reference marker
+  std::map<int, Pose> world_from_marker;  // FPM id -> true pose
 
   sim::SimulatedRobot& robot() { return *cell.robot; }
   void Settle(double seconds = 1.0) { cell.robot->AdvanceClock(seconds); }
@@ -151,7 +152,8 @@ MapCell MakeMapCell(const sim::Scenario& scenario, std::optional<int> reference_
   m.start_joints = m.cell.robot->Joints();
   m.cameras = std::make_unique<RecordingCameras>(*m.cell.robot, *m.cell.cameras);
   for (const sim::PatternPlacement& p : scenario.workstation.patterns) {
-    if (p.kind == sim::PatternKind::kFpm) m.world_from_marker[p.marker_id] = Plain(p.world_from_plane);
+    if (p.kind == sim::PatternKind::kFpm)
+      m.world_from_marker[p.marker_id] = Plain(p.world_from_plane);
   }
   if (reference_marker) {
     Require(m.world_from_marker.count(*reference_marker) == 1,
@@ -327,8 +329,8 @@ Eigen::Vector3d TowardsLight(double elevation_deg, double azimuth_deg) {
 // The robot back at a view's reported pose (joint move to the nearest IK solution), settled.
 bool Revisit(MapCell& cell, const Pose& base_from_flange) {
   const robot::Ur10Kinematics kinematics;
-  const auto ik = kinematics.NearestSolution(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()),
-                                             cell.robot().Joints());
+  const auto ik = kinematics.NearestSolution(
+      base_from_flange.WithFrames(Frame::Base(), Frame::Flange()), cell.robot().Joints());
   if (ik.status != robot::IkStatus::kSolved) return false;
   const robot::MoveResult r = cell.robot().MoveJ(ik.solution.joints);
   if (!r.Moved() && r.status != robot::MoveStatus::kIgnoredTooSmall) return false;
@@ -362,9 +364,8 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
   so.grabs_per_view = o.grabs_per_view;
   so.build.marker_sigma_px = s.sigma_px;
   so.build.min_grabs = std::min(so.build.min_grabs, o.grabs_per_view);  // quick runs: K < 3
-  MapBuildSession session(rig, s.fpm,
-                          kind == mapping::MapKind::kMarkerToObject ? s.object : nullptr, target,
-                          so);
+  MapBuildSession session(
+      rig, s.fpm, kind == mapping::MapKind::kMarkerToObject ? s.object : nullptr, target, so);
   const workflows::MapRobotSetup setup{s.flange_from_camera, robot::Ur10Kinematics{},
                                        [&cell](double t) { cell.Settle(t); }};
 
@@ -416,8 +417,9 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
   cell.GoToStart();
   std::vector<StaticGrab> grabs;
   DirectRow direct;
-  direct.name = kind == mapping::MapKind::kMarkerToObject ? "SBM-ECT (direct)"
-                                                          : "marker " + std::to_string(*reference_marker) + " (direct)";
+  direct.name = kind == mapping::MapKind::kMarkerToObject
+                    ? "SBM-ECT (direct)"
+                    : "marker " + std::to_string(*reference_marker) + " (direct)";
   ErrorAccumulator direct_errors;
   std::vector<Pose> direct_poses;
   std::optional<detection::PosePrior> prior;
@@ -459,7 +461,8 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
   }
   if (!direct_poses.empty()) direct.mean = PoseComponents(MeanPose(direct_poses).mean);
   direct.truth = direct_errors.Summary();
-  direct.mean_seconds = direct.attempts > 0 && !reference_marker ? direct_seconds / direct.attempts : 0.0;
+  direct.mean_seconds =
+      direct.attempts > 0 && !reference_marker ? direct_seconds / direct.attempts : 0.0;
   run.direct = direct;
   run.rows.push_back(EvaluateStatic(
       WithRelations(built.build.map, built.build.view_mean, mapping::RelationMethod::kViewMean),
@@ -538,10 +541,18 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
     const int id = relation.marker.id;
     Eigen::Vector3d direction;
     switch (moved_index++ % 4) {
-      case 0: direction = Eigen::Vector3d::UnitX(); break;
-      case 1: direction = Eigen::Vector3d::UnitY(); break;
-      case 2: direction = Eigen::Vector3d::UnitZ(); break;
-      default: direction = Eigen::Vector3d(1.0, 1.0, 0.0).normalized(); break;
+      case 0:
+        direction = Eigen::Vector3d::UnitX();
+        break;
+      case 1:
+        direction = Eigen::Vector3d::UnitY();
+        break;
+      case 2:
+        direction = Eigen::Vector3d::UnitZ();
+        break;
+      default:
+        direction = Eigen::Vector3d(1.0, 1.0, 0.0).normalized();
+        break;
     }
     MovedMarkerRow row;
     row.id = id;
@@ -549,9 +560,10 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
     sim::Scenario moved = cell.cell.scenario;
     for (sim::PatternPlacement& p : moved.workstation.patterns) {
       if (p.kind != sim::PatternKind::kFpm || p.marker_id != id) continue;
-      p.world_from_plane = Pose(p.world_from_plane.rotation(),
-                                p.world_from_plane.translation() + MFromMm(o.moved_marker_mm) * direction,
-                                p.world_from_plane.target(), p.world_from_plane.source());
+      p.world_from_plane =
+          Pose(p.world_from_plane.rotation(),
+               p.world_from_plane.translation() + MFromMm(o.moved_marker_mm) * direction,
+               p.world_from_plane.target(), p.world_from_plane.source());
     }
     sim::SimulatedRobot* robot = cell.cell.robot.get();
     const Pose world_from_base = Plain(moved.world_from_base);
@@ -594,7 +606,8 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
     if (reference_marker) {
       // CheckMap re-observes every map marker; the reference marker is not one of them.
       for (markers::StereoDetections& d : detections) {
-        std::erase_if(d.markers, [&](const markers::MarkerPose3d& m) { return m.id == *reference_marker; });
+        std::erase_if(d.markers,
+                      [&](const markers::MarkerPose3d& m) { return m.id == *reference_marker; });
       }
     }
     const mapping::MapCheckResult check = mapping::CheckMap(map, rig, detections, lo);
@@ -619,8 +632,11 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
 json Array6(const Vector6d& v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
 
 json TruthJson(const TruthError& t) {
-  return {{"count", t.count},     {"mean_mm", t.mean_mm}, {"max_mm", t.max_mm},
-          {"mean_deg", t.mean_deg}, {"max_deg", t.max_deg}};
+  return {{"count", t.count},
+          {"mean_mm", t.mean_mm},
+          {"max_mm", t.max_mm},
+          {"mean_deg", t.mean_deg},
+          {"max_deg", t.max_deg}};
 }
 
 std::string Cells(const Vector6d& v, int digits = 2) {
@@ -657,10 +673,14 @@ constexpr const char* kHeader6 = "X [mm] | Y [mm] | Z [mm] | α [°] | β [°] |
 constexpr const char* kRule6 = "---|---|---|---|---|---|";
 
 json MapJson(const MapRun& run) {
-  json j = {{"kind", mapping::ToString(run.kind)}, {"status", run.status},
-            {"message", run.message},             {"verdict", run.verdict},
-            {"joint_report", run.joint_report},   {"views", run.views},
-            {"views_accepted", run.views_accepted}, {"build_seconds", run.build_seconds}};
+  json j = {{"kind", mapping::ToString(run.kind)},
+            {"status", run.status},
+            {"message", run.message},
+            {"verdict", run.verdict},
+            {"joint_report", run.joint_report},
+            {"views", run.views},
+            {"views_accepted", run.views_accepted},
+            {"build_seconds", run.build_seconds}};
   const bool m2o = run.kind == mapping::MapKind::kMarkerToObject;
   for (const RelationRow& r : run.relations) {
     json row = {{"marker", r.id},
@@ -719,9 +739,12 @@ json MapJson(const MapRun& run) {
                    {"mean_seconds", run.direct->mean_seconds}};
   }
   for (const ViewCase& c : run.cases) {
-    json cj = {{"case", c.name},          {"status", c.status},
-               {"off_views", c.off_views}, {"off_rejected", c.off_rejected},
-               {"good_views", c.good_views}, {"good_rejected", c.good_rejected},
+    json cj = {{"case", c.name},
+               {"status", c.status},
+               {"off_views", c.off_views},
+               {"off_rejected", c.off_rejected},
+               {"good_views", c.good_views},
+               {"good_rejected", c.good_rejected},
                {"through_map_true_error", TruthJson(c.through_map)}};
     for (const ViewCheck& v : c.views) {
       cj["views"].push_back({{"view", v.view},
@@ -752,10 +775,11 @@ json MapJson(const MapRun& run) {
 
 void MapMarkdown(const MapRun& run, std::ostringstream& md) {
   const bool m2o = run.kind == mapping::MapKind::kMarkerToObject;
-  md << "\n## " << (m2o ? "M2O map (FPM 5–8 around the demo part)" : "M2M map (FPM 10–14, 13 is the object)")
+  md << "\n## "
+     << (m2o ? "M2O map (FPM 5–8 around the demo part)" : "M2M map (FPM 10–14, 13 is the object)")
      << "\n\nMapBuildSession: " << run.status << ", " << run.views_accepted << " of " << run.views
-     << " views accepted, verdict " << run.verdict << ", " << Fixed(run.build_seconds, 1)
-     << " s. " << run.message << "\n";
+     << " views accepted, verdict " << run.verdict << ", " << Fixed(run.build_seconds, 1) << " s. "
+     << run.message << "\n";
   if (!run.relations.empty()) {
     md << "\n### " << (m2o ? "Figure 117" : "Relations") << ": marker_i_from_object\n\n"
        << "| marker | relation | " << kHeader6 << " true error [mm / °] |"
@@ -765,9 +789,9 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
       const auto* t = m2o ? ThesisOf(kFigure117, 4, r.id) : nullptr;
       std::string thesis;
       if (m2o) {
-        thesis = t ? " " + Fixed((*t)[0], 2) + " / " + Fixed((*t)[1], 2) + " / " + Fixed((*t)[2], 2) +
-                         ", " + Fixed((*t)[3], 2) + " / " + Fixed((*t)[4], 2) + " / " +
-                         Fixed((*t)[5], 2) + " |"
+        thesis = t ? " " + Fixed((*t)[0], 2) + " / " + Fixed((*t)[1], 2) + " / " +
+                         Fixed((*t)[2], 2) + ", " + Fixed((*t)[3], 2) + " / " + Fixed((*t)[4], 2) +
+                         " / " + Fixed((*t)[5], 2) + " |"
                    : " — |";
       }
       md << "| " << r.id << " | Eq. 52 (" << r.views << " views) |" << Cells(r.eq52) << " "
@@ -783,15 +807,19 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
     }
   }
   for (const StaticRow& r : run.rows) {
-    md << "\n### " << (m2o ? "Table 25" : "Table 28") << ": camera_from_object through each marker ("
-       << Method(r.method) << " map, " << r.located << " of " << r.grabs << " static grabs located"
-       << (r.grabs_with_drops > 0 ? ", " + std::to_string(r.grabs_with_drops) + " with a marker dropped" : "")
+    md << "\n### " << (m2o ? "Table 25" : "Table 28")
+       << ": camera_from_object through each marker (" << Method(r.method) << " map, " << r.located
+       << " of " << r.grabs << " static grabs located"
+       << (r.grabs_with_drops > 0
+               ? ", " + std::to_string(r.grabs_with_drops) + " with a marker dropped"
+               : "")
        << ")\n\n| marker | seen | " << kHeader6 << " thesis " << kHeader6 << "\n|---|---|" << kRule6
        << kRule6 << "\n";
     for (std::size_t i = 0; i < r.per_marker.size(); ++i) {
       const int id = r.per_marker[i].first;
       const auto* t = m2o ? ThesisOf(kTable25, 4, id) : ThesisOf(kTable28, 4, id);
-      md << "| " << id << " | " << r.per_marker_seen[i].second << " |" << Cells(r.per_marker[i].second)
+      md << "| " << id << " | " << r.per_marker_seen[i].second << " |"
+         << Cells(r.per_marker[i].second)
          << (t ? Cells(*t) : std::string(" — | — | — | — | — | — |")) << "\n";
     }
   }
@@ -799,8 +827,8 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
     md << "\n### " << (m2o ? "Table 26" : "Table 29") << ": the mean camera_from_object\n\n| row | "
        << kHeader6 << " true error mean / max [mm] | [°] |\n|---|" << kRule6 << "---|---|\n";
     for (const StaticRow& r : run.rows) {
-      md << "| ours, " << Method(r.method) << " map (Eq. 53) |" << Cells(r.mean) << TruthCells(r.mean_truth)
-         << "\n";
+      md << "| ours, " << Method(r.method) << " map (Eq. 53) |" << Cells(r.mean)
+         << TruthCells(r.mean_truth) << "\n";
     }
     if (run.direct) {
       md << "| ours, " << run.direct->name << ", " << run.direct->found << " of "
@@ -808,10 +836,11 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
          << "\n";
     }
     md << "| thesis c_T_o |" << Cells(m2o ? kTable26Map : kTable29Map) << " — | — |\n"
-       << "| thesis " << (m2o ? "SBM-ECT" : "c_T_m13") << " |" << Cells(m2o ? kTable26Ect : kTable29M13)
-       << " — | — |\n";
-    md << "\n### " << (m2o ? "Table 27" : "Table 30") << ": repeatability of the static detections\n\n| row | "
-       << kHeader6 << "\n|---|" << kRule6 << "\n";
+       << "| thesis " << (m2o ? "SBM-ECT" : "c_T_m13") << " |"
+       << Cells(m2o ? kTable26Ect : kTable29M13) << " — | — |\n";
+    md << "\n### " << (m2o ? "Table 27" : "Table 30")
+       << ": repeatability of the static detections\n\n| row | " << kHeader6 << "\n|---|" << kRule6
+       << "\n";
     for (const StaticRow& r : run.rows) {
       md << "| range_rep, " << Method(r.method) << " |" << Cells(r.repeatability.range, 3) << "\n"
          << "| tol_rep, " << Method(r.method) << " |" << Pm(r.repeatability.tol) << "\n";
@@ -833,13 +862,16 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
       std::vector<std::string> per_view;
       for (const ViewCheck& v : c.views) {
         std::string s = std::to_string(v.view) + (v.altered ? "*" : "") + ": ";
-        s += v.has_truth ? Fixed(v.true_error_mm, 3) + " (" + Fixed(v.true_error_deg, 3) + ")" : "n/a";
+        s += v.has_truth ? Fixed(v.true_error_mm, 3) + " (" + Fixed(v.true_error_deg, 3) + ")"
+                         : "n/a";
         s += v.accepted ? " ok" : " REJ " + v.reasons;
         per_view.push_back(s);
       }
       md << "| " << c.name << " (" << c.status << ") | " << c.off_rejected << " of " << c.off_views
          << " | " << c.good_rejected << " of " << c.good_views << " |"
-         << (c.through_map.count > 0 ? " " + Fixed(c.through_map.mean_mm, 4) + " / " + Fixed(c.through_map.mean_deg, 4) + " |" : " — |")
+         << (c.through_map.count > 0 ? " " + Fixed(c.through_map.mean_mm, 4) + " / " +
+                                           Fixed(c.through_map.mean_deg, 4) + " |"
+                                     : " — |")
          << " " << Join(per_view, ", ") << " |\n";
     }
     md << "\n(* the case's altered views.)\n";
@@ -852,8 +884,9 @@ void MapMarkdown(const MapRun& run, std::ostringstream& md) {
     for (const MovedMarkerRow& m : run.moved) {
       md << "| " << m.id << " | " << Fixed(m.shift_mm.x(), 2) << ", " << Fixed(m.shift_mm.y(), 2)
          << ", " << Fixed(m.shift_mm.z(), 2) << " | " << m.dropped << " / " << m.grabs << " | "
-         << m.others_dropped << " | " << Fixed(m.mean_moved_mm, 3) << " | " << m.located << " |" << TruthCells(m.truth)
-         << " " << m.check_status << (m.check_named ? " (names it)" : " (does not name it alone)") << " |\n";
+         << m.others_dropped << " | " << Fixed(m.mean_moved_mm, 3) << " | " << m.located << " |"
+         << TruthCells(m.truth) << " " << m.check_status
+         << (m.check_named ? " (names it)" : " (does not name it alone)") << " |\n";
     }
   }
 }
@@ -874,7 +907,8 @@ std::vector<Target> Targets(const MapAccuracyResult& r) {
   if (r.m2o) {
     if (const StaticRow* s = joint_row(*r.m2o)) {
       t.push_back({"M2O tol_rep Z ≤ ±0.05 mm (" + std::string(Method(s->method)) + " map)",
-                   "±" + Fixed(s->repeatability.tol[2], 3), "±0.11", s->repeatability.tol[2] <= 0.05});
+                   "±" + Fixed(s->repeatability.tol[2], 3), "±0.11",
+                   s->repeatability.tol[2] <= 0.05});
     }
     for (const StaticRow& s : r.m2o->rows) {
       t.push_back({"M2O true error ≤ 0.10 mm / 0.05° mean (" + std::string(Method(s.method)) + ")",
@@ -907,7 +941,8 @@ std::vector<Target> Targets(const MapAccuracyResult& r) {
   if (r.m2m) {
     if (const StaticRow* s = joint_row(*r.m2m)) {
       t.push_back({"M2M tol_rep Z ≤ ±0.03 mm (" + std::string(Method(s->method)) + " map)",
-                   "±" + Fixed(s->repeatability.tol[2], 3), "±0.05", s->repeatability.tol[2] <= 0.03});
+                   "±" + Fixed(s->repeatability.tol[2], 3), "±0.05",
+                   s->repeatability.tol[2] <= 0.03});
     }
     for (const StaticRow& s : r.m2m->rows) {
       t.push_back({"M2M true error ≤ 0.10 mm / 0.05° mean (" + std::string(Method(s.method)) + ")",
@@ -968,19 +1003,23 @@ std::vector<std::string> MapAccuracyOptions::Validate() const {
   }
   if (!plate) {
     p.push_back(
-        "m2o_scenario: needs a calibration plate (the rig and the hand-eye are calibrated from it)");
+        "m2o_scenario: needs a calibration plate (the rig and the hand-eye are calibrated from "
+        "it)");
   }
   if (run_m2m) {
     const auto ids = fpm_ids(m2m_scenario);
     if (std::count(ids.begin(), ids.end(), kM2mReference) != 1 || ids.size() < 3) {
-      p.push_back("m2m_scenario: needs FPM marker 13 (the object, thesis Figure 119) and at least "
-                  "2 more FPM markers, got " + std::to_string(ids.size()) + " FPM markers");
+      p.push_back(
+          "m2m_scenario: needs FPM marker 13 (the object, thesis Figure 119) and at least "
+          "2 more FPM markers, got " +
+          std::to_string(ids.size()) + " FPM markers");
     }
   }
   if (given_calibration && (given_calibration->rig.left().width() != width_px ||
                             given_calibration->rig.left().height() != height_px)) {
-    p.push_back("given_calibration: made at " + std::to_string(given_calibration->rig.left().width()) +
-                "x" + std::to_string(given_calibration->rig.left().height()) + ", the run is at " +
+    p.push_back("given_calibration: made at " +
+                std::to_string(given_calibration->rig.left().width()) + "x" +
+                std::to_string(given_calibration->rig.left().height()) + ", the run is at " +
                 std::to_string(width_px) + "x" + std::to_string(height_px));
   }
   return p;
@@ -1068,8 +1107,7 @@ MapAccuracyResult RunMapAccuracy(const MapAccuracyOptions& o, ProgressSink& prog
     const int reference = kM2mReference;
     MapCell cell = MakeMapCell(m2m, reference);
     SubProgress map_progress(progress, o.run_m2o ? 0.7 : 0.2, 1.0);
-    result.m2m =
-        RunOneMap(cell, setup, mapping::MapKind::kMarkerToMarker, reference, map_progress);
+    result.m2m = RunOneMap(cell, setup, mapping::MapKind::kMarkerToMarker, reference, map_progress);
   }
   result.seconds = SecondsSince(start);
   return result;
@@ -1109,14 +1147,16 @@ ExperimentReport FormatMapAccuracy(const MapAccuracyResult& r, const MapAccuracy
        << Fixed(r.calibration->right_from_left_translation_error_mm, 4) << " mm / "
        << Fixed(r.calibration->right_from_left_rotation_error_deg, 4) << "°). ";
   }
-  md << "Hand-eye by HandEyeSession (" << (o.handeye_images == ObservationMode::kRendered ? "rendered" : "projected")
-     << ", " << o.handeye_poses << " poses): " << r.handeye_status;
+  md << "Hand-eye by HandEyeSession ("
+     << (o.handeye_images == ObservationMode::kRendered ? "rendered" : "projected") << ", "
+     << o.handeye_poses << " poses): " << r.handeye_status;
   if (r.handeye_poses_used > 0) {
     md << ", X off by " << Fixed(r.handeye_error_mm, 3) << " mm / " << Fixed(r.handeye_error_deg, 3)
        << "° (truth, reference)";
   }
   md << ". View tilt up to "
-     << (o.max_tilt_deg > 0.0 ? Fixed(o.max_tilt_deg, 1) + "°" : std::string("the session's default"))
+     << (o.max_tilt_deg > 0.0 ? Fixed(o.max_tilt_deg, 1) + "°"
+                              : std::string("the session's default"))
      << ". Run time " << Fixed(r.seconds, 0) << " s.\n";
   if (r.m2o) MapMarkdown(*r.m2o, md);
   if (r.m2m) MapMarkdown(*r.m2m, md);
@@ -1124,9 +1164,10 @@ ExperimentReport FormatMapAccuracy(const MapAccuracyResult& r, const MapAccuracy
   if (!targets.empty()) {
     md << "\n## Targets (issue 14)\n\n| target | ours | thesis | met |\n|---|---|---|---|\n";
     for (const Target& t : targets) {
-      md << "| " << t.name << " | " << t.ours << " | " << t.thesis << " | " << (t.met ? "yes" : "**no**")
-         << " |\n";
-      j["targets"].push_back({{"target", t.name}, {"ours", t.ours}, {"thesis", t.thesis}, {"met", t.met}});
+      md << "| " << t.name << " | " << t.ours << " | " << t.thesis << " | "
+         << (t.met ? "yes" : "**no**") << " |\n";
+      j["targets"].push_back(
+          {{"target", t.name}, {"ours", t.ours}, {"thesis", t.thesis}, {"met", t.met}});
     }
   }
   return {j.dump(2), md.str()};

@@ -53,17 +53,17 @@ struct MapAccuracyOptions {
   sim::Scenario m2o_scenario = sim::DefaultScenario();
   // Markers only (resources/scenarios/m2m_fpm.json: FPM 10–14, 13 in the middle).
   sim::Scenario m2m_scenario = sim::DefaultScenario();
-  bool run_m2o = true;         // the M2O map (Figure 117, Tables 25–27, bad views, moved marker)
-  bool run_m2m = true;         // the M2M map (Tables 28–30)
-  int width_px = 1280;         // both scenarios rendered at this size (field of view kept)
+  bool run_m2o = true;  // the M2O map (Figure 117, Tables 25–27, bad views, moved marker)
+  bool run_m2m = true;  // the M2M map (Tables 28–30)
+  int width_px = 1280;  // both scenarios rendered at this size (field of view kept)
   int height_px = 1024;
-  int views = 10;              // map views (thesis: 10)
-  int grabs_per_view = 5;      // K (thesis: 35)
-  int static_grabs = 70;       // static grabs of Tables 25–27 / 28–30 (thesis: 70)
-  int direct_grabs = 10;       // of those, searched by the direct SBM-ECT too (Table 26)
-  int bad_views = 2;           // views of each bad-view case
-  double injected_error_mm = 1.0;   // injected case: the object origin moved by this..
-  double injected_error_deg = 0.3;  // ..and turned by this (about the object's x axis)
+  int views = 10;                         // map views (thesis: 10)
+  int grabs_per_view = 5;                 // K (thesis: 35)
+  int static_grabs = 70;                  // static grabs of Tables 25–27 / 28–30 (thesis: 70)
+  int direct_grabs = 10;                  // of those, searched by the direct SBM-ECT too (Table 26)
+  int bad_views = 2;                      // views of each bad-view case
+  double injected_error_mm = 1.0;         // injected case: the object origin moved by this..
+  double injected_error_deg = 0.3;        // ..and turned by this (about the object's x axis)
   double bad_light_elevation_deg = 10.0;  // bad-light case: the one light's elevation
   double moved_marker_mm = 1.0;           // moved-marker case: how far each marker is moved
   int moved_grabs = 10;                   // grabs per moved marker
@@ -75,7 +75,7 @@ struct MapAccuracyOptions {
   // Pixel noise of the FPM points the map and LocateObject assume; 0: from the resolution
   // (0.026 px at 2560, 0.035 px at 1280, measured).
   double marker_sigma_px = 0.0;
-  RenderedCalibrationOptions calibration;               // the stereo calibration's views
+  RenderedCalibrationOptions calibration;                // the stereo calibration's views
   std::optional<RenderedCalibration> given_calibration;  // reuse one (same scenario and size)
   detection::ShapeModelOptions model;                    // range: DemoPartPoseRange()
   std::filesystem::path model_cache;  // shape-model cache folder; empty: build every run
@@ -95,7 +95,7 @@ struct RelationRow {
   int id = 0;
   Vector6d eq52 = Vector6d::Zero(), joint = Vector6d::Zero(), truth = Vector6d::Zero();
   bool has_joint = false;
-  double eq52_error_mm = 0.0, eq52_error_deg = 0.0;    // against the truth
+  double eq52_error_mm = 0.0, eq52_error_deg = 0.0;  // against the truth
   double joint_error_mm = 0.0, joint_error_deg = 0.0;
   double joint_sigma_mm = 0.0;  // largest translation sigma of the joint covariance
   int views = 0;
@@ -129,9 +129,9 @@ struct ViewCheck {
   int view = 0;
   bool has_truth = false;
   double true_error_mm = 0.0, true_error_deg = 0.0;  // the view's mean object pose vs the truth
-  bool altered = false;                               // one of the case's bad views
-  bool accepted = false;                              // after the proposal
-  std::string reasons;                                // rule ids, "; "-joined
+  bool altered = false;                              // one of the case's bad views
+  bool accepted = false;                             // after the proposal
+  std::string reasons;                               // rule ids, "; "-joined
 };
 
 struct ViewCase {
@@ -163,9 +163,9 @@ struct MapRun {
   int views = 0, views_accepted = 0;
   double build_seconds = 0.0;
   std::vector<RelationRow> relations;
-  std::vector<StaticRow> rows;     // Eq. 52 map, joint map
+  std::vector<StaticRow> rows;  // Eq. 52 map, joint map
   std::optional<DirectRow> direct;
-  std::vector<ViewCase> cases;     // as built (+ bad light, injected for M2O)
+  std::vector<ViewCase> cases;  // as built (+ bad light, injected for M2O)
   std::vector<MovedMarkerRow> moved;
 };
 

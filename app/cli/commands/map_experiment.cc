@@ -50,12 +50,12 @@ bool IsMapExperimentFlag(const std::string& arg) { return arg == "--quick"; }
 
 int RunMapExperiment(const std::vector<std::string>& raw_args, CommandContext& context) {
   const ParsedArgs args(
-      raw_args,
-      OptionSpec{{"out", "maps", "views", "grabs", "static", "direct", "bad-views", "moved-grabs",
-                  "moved-mm", "handeye-poses", "handeye-images", "calibration-views",
-                  "calibration", "model-cache", "scenario", "m2m-scenario", "width", "height",
-                  "seed", "max-tilt"},
-                 {"quick"}});
+      raw_args, OptionSpec{{"out",         "maps",          "views",          "grabs",
+                            "static",      "direct",        "bad-views",      "moved-grabs",
+                            "moved-mm",    "handeye-poses", "handeye-images", "calibration-views",
+                            "calibration", "model-cache",   "scenario",       "m2m-scenario",
+                            "width",       "height",        "seed",           "max-tilt"},
+                           {"quick"}});
   if (args.positionals().size() != 1 || !IsMapExperiment(args.positionals()[0])) {
     ThrowBadInput("experiment map-accuracy takes no other positional argument");
   }
@@ -94,7 +94,8 @@ int RunMapExperiment(const std::vector<std::string>& raw_args, CommandContext& c
   options.moved_grabs = CountOption(args, "moved-grabs", quick ? 1 : 10, 0, 100000);
   options.moved_marker_mm = NumberOption(args, "moved-mm", 1.0, 0.0, 100.0);
   options.handeye_poses = CountOption(args, "handeye-poses", quick ? 6 : 10, 3, 200);
-  const std::string images = args.Value("handeye-images").value_or(quick ? "projected" : "rendered");
+  const std::string images =
+      args.Value("handeye-images").value_or(quick ? "projected" : "rendered");
   if (images == "rendered") {
     options.handeye_images = experiments::ObservationMode::kRendered;
   } else if (images == "projected") {
@@ -135,8 +136,7 @@ int RunMapExperiment(const std::vector<std::string>& raw_args, CommandContext& c
   }
   if (result.handeye_status != "ok" || (options.run_m2o && !result.m2o) ||
       (options.run_m2m && !result.m2m)) {
-    context.err << "the experiment did not get through: hand-eye " << result.handeye_status
-                << "\n";
+    context.err << "the experiment did not get through: hand-eye " << result.handeye_status << "\n";
     return kExitFailure;
   }
   return kExitOk;
