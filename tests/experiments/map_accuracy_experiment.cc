@@ -313,10 +313,17 @@ TruthError ThroughMap(const MapBuildSessionResult& r, const StereoRig& rig,
 
 // --- building and measuring one map -----------------------------------------------------------
 
-std::set<int> BadViewIndices(int views, int bad) {
+// `bad` views spread over those with an object pose (a view without one cannot be made wrong).
+std::set<int> BadViewIndices(const mapping::MapBuildResult& build, int bad) {
+  std::vector<int> with_object;
+  for (std::size_t j = 0; j < build.views.size(); ++j) {
+    if (build.views[j].summary.camera_from_object) with_object.push_back(static_cast<int>(j));
+  }
   std::set<int> out;
-  for (int k = 0; k < bad; ++k) {
-    out.insert(std::min(views - 1, static_cast<int>(std::floor((k + 0.5) * views / bad))));
+  const int n = static_cast<int>(with_object.size());
+  for (int k = 0; k < std::min(bad, n); ++k) {
+    out.insert(with_object[static_cast<std::size_t>(
+        std::min(n - 1, static_cast<int>(std::floor((k + 0.5) * n / bad))))]);
   }
   return out;
 }
@@ -476,7 +483,7 @@ MapRun RunOneMap(MapCell& cell, const MapSetup& s, mapping::MapKind kind,
 
   // 3. Two views whose object detection is wrong (M2O): the proposal must reject them.
   if (kind == mapping::MapKind::kMarkerToObject && o.bad_views > 0) {
-    const std::set<int> bad = BadViewIndices(run.views, o.bad_views);
+    const std::set<int> bad = BadViewIndices(built.build, o.bad_views);
     // (a) Bad light: those views grabbed again under one grazing light.
     sim::Scenario dark = cell.cell.scenario;
     dark.lights = {sim::LightOptions{}};
@@ -920,7 +927,9 @@ std::vector<Target> Targets(const MapAccuracyResult& r) {
                    std::to_string(c.off_rejected) + " of " + std::to_string(c.off_views) + ", " +
                        std::to_string(c.good_rejected) + " of " + std::to_string(c.good_views),
                    "—",
-                   c.good_views + c.off_views > 0 && c.off_rejected == c.off_views &&
+                   // A bad-view case that made no view wrong has checked nothing.
+                   c.good_views + c.off_views > 0 && (c.name == "as built" || c.off_views > 0) &&
+                       c.off_rejected == c.off_views &&
                        c.good_rejected * 10 <= std::max(10, c.good_views + c.off_views)});
     }
     int dropped = 0, grabs = 0;
