@@ -20,3 +20,7 @@ target_link_libraries(waymark_experiments PUBLIC waymark::detection waymark::cad
                       PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_rgbd)
 waymark_add_gtest(NAME object_experiments_test SOURCES object_accuracy_experiment_test.cc
                   DEPS waymark_experiments)
+
+# Marker map experiment (thesis 5.6, issue 14): M2O and M2M maps by workflows::MapBuildSession.
+target_sources(waymark_experiments PRIVATE map_accuracy_experiment.cc)
+target_link_libraries(waymark_experiments PUBLIC waymark::mapping)
