@@ -6,6 +6,8 @@ waymark_add_module(NAME workflows
           hand_eye_store.cc stereo_calibration_session.cc sim_capture.cc
   PUBLIC_DEPS waymark::calibration waymark::robot waymark::store waymark::sim
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_calib3d opencv_aruco)
+# The simulated set-up chain (stereo, hand-eye, map, pick/place) the headless demo runs.
+target_sources(waymark_workflows PRIVATE setup_chain.cc)
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
           hand_eye_session_test.cc sim_capture_test.cc

@@ -89,30 +89,6 @@ void WriteText(const std::filesystem::path& path, const std::string& text) {
   }
 }
 
-// The hand-eye start pose: the left camera 450 mm above the plate, the plate centre where the two
-// cameras' views meet (aim_x to the right of the left camera's axis); the IK solution on the
-// shoulder+/elbow+/wrist+ branches where there is one.
-robot::JointVector HandEyeStart(const robot::Ur10Kinematics& kinematics,
-                                const Pose& base_from_plate, const Pose& flange_from_camera,
-                                double aim_x_m, const std::string& plate_name) {
-  const Pose plate_from_start(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix(),
-                              Eigen::Vector3d(-aim_x_m, 0.0, kHandEyeStartDistanceM));
-  const Pose base_from_flange = base_from_plate * plate_from_start * flange_from_camera.inverse();
-  const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
-  if (ik.solutions.empty()) {
-    throw std::runtime_error("the robot cannot reach the start pose 450 mm above the plate '" +
-                             plate_name + "'; place the plate within the UR10's reach");
-  }
-  robot::JointVector start = ik.solutions.front().joints;
-  for (const auto& s : ik.solutions) {
-    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
-        s.wrist == robot::WristBranch::kPlus) {
-      start = s.joints;
-    }
-  }
-  return start;
-}
-
 // The automatic hand-eye poses, each checked like a stereo placement (sim::CheckStereoPlacement
 // at the nominal pose: both cameras see the plate whole). When some are not, more poses are
 // planned and the visible ones taken, evenly along the driving order.
@@ -177,6 +153,35 @@ std::string ViewName(int k, const char* side) {
 
 }  // namespace
 
+SimHandEyeStart PlanSimHandEyeStart(const sim::Scenario& scenario,
+                                    const sim::PatternPlacement& plate) {
+  SimHandEyeStart start;
+  const Pose flange_from_camera = scenario.rig.flange_from_camera.WithFrames({}, {});
+  start.base_from_plate = scenario.world_from_base.WithFrames({}, {}).inverse() *
+                          plate.world_from_plane.WithFrames({}, {});
+  // Aim where both cameras look (the planner's default of half a baseline only suits a parallel
+  // rig; with a 16 mm lens it put the plate at the border of the toed-in pair's view).
+  start.aim_offset_x_m = sim::SharedViewMiddle(scenario, kHandEyeStartDistanceM).x();
+  const Pose plate_from_start(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix(),
+                              Eigen::Vector3d(-start.aim_offset_x_m, 0.0, kHandEyeStartDistanceM));
+  const Pose base_from_flange =
+      start.base_from_plate * plate_from_start * flange_from_camera.inverse();
+  const robot::Ur10Kinematics kinematics;
+  const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
+  if (ik.solutions.empty()) {
+    throw std::runtime_error("the robot cannot reach the start pose 450 mm above the plate '" +
+                             plate.name + "'; place the plate within the UR10's reach");
+  }
+  start.joints = ik.solutions.front().joints;
+  for (const auto& s : ik.solutions) {
+    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
+        s.wrist == robot::WristBranch::kPlus) {
+      start.joints = s.joints;
+    }
+  }
+  return start;
+}
+
 SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
                                   const std::filesystem::path& directory,
                                   const SimCaptureOptions& options, const CancellationToken& cancel,
@@ -216,11 +221,9 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
   std::vector<robot::JointVector> joints;
   if (handeye) {
     const robot::Ur10Kinematics kinematics;
-    // Aim where both cameras look (the planner's default of half a baseline only suits a
-    // parallel rig; with a 16 mm lens it put the plate at the border of the toed-in pair's view).
-    const double aim_x_m = sim::SharedViewMiddle(scenario, kHandEyeStartDistanceM).x();
-    const robot::JointVector start = HandEyeStart(kinematics, result.base_from_plate,
-                                                  flange_from_camera, aim_x_m, result.plate_name);
+    const SimHandEyeStart start_pose = PlanSimHandEyeStart(scenario, *plate_pattern);
+    const robot::JointVector& start = start_pose.joints;
+    const double aim_x_m = start_pose.aim_offset_x_m;
     robot = std::make_unique<sim::SimulatedRobot>(scenario.robot, scenario.seed, start);
     result.hand_eye_plan =
         PlanVisibleHandEyePoses(scenario, plane->pattern, kinematics, start, result.base_from_plate,

@@ -40,6 +40,20 @@ const sim::PatternPlacement* FindCalibrationPlate(const sim::Scenario& scenario)
 // BadInput when the pattern is not a calibration plate.
 calibration::PlateDescription DescribeScenarioPlate(const sim::PatternPlacement& pattern);
 
+// Where the simulated robot starts a hand-eye calibration on a scenario's plate: the left camera
+// 450 mm above the plate, the plate centre where the two cameras' views meet, the IK solution on
+// the shoulder+/elbow+/wrist+ branches where there is one (the pose a technician jogs the robot
+// to before pressing start). Uses the scenario's nominal docking and true hand-eye: for the
+// simulator only, never handed to a session as a measurement.
+struct SimHandEyeStart {
+  robot::JointVector joints{};  // the start joints
+  double aim_offset_x_m = 0.0;  // the planner's aim (HandEyePosePlanOptions::aim_offset_x_m)
+  Pose base_from_plate;         // the plate in the nominal base frame
+};
+// Throws std::runtime_error when the robot cannot reach the start pose.
+SimHandEyeStart PlanSimHandEyeStart(const sim::Scenario& scenario,
+                                    const sim::PatternPlacement& plate);
+
 struct SimCaptureOptions {
   calibration::CaptureKind kind = calibration::CaptureKind::kStereo;  // stereo or handeye
   int views = 12;                                                     // views to render, [3, 500]

@@ -7,9 +7,15 @@ set_tests_properties(cli.version PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION
 add_test(NAME cli.help COMMAND waymark-cli --help)
 set_tests_properties(cli.help PROPERTIES LABELS "cli" PASS_REGULAR_EXPRESSION "demo +run the")
 
-add_test(NAME cli.demo COMMAND waymark-cli demo)
-set_tests_properties(cli.demo PROPERTIES LABELS "cli"
-  PASS_REGULAR_EXPRESSION "Waymark ${PROJECT_VERSION} \\(headless demo\\).*Ceres Solver: [0-9].*Markers \\(4\\)")
+# `waymark-cli demo` (README command 1 without a display), quick and tiny, into a temporary store:
+# the verdict of every step, the true TCP error section, the store's records afterwards.
+add_test(NAME cli.demo_quick
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_quick.sh $<TARGET_FILE:waymark-cli> ${PROJECT_VERSION})
+set_tests_properties(cli.demo_quick PROPERTIES LABELS "cli" TIMEOUT 900)
+# Its bad input: exit 2 with the option named, before any rendering, nothing created.
+add_test(NAME cli.demo_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_bad_input.sh $<TARGET_FILE:waymark-cli>)
+set_tests_properties(cli.demo_bad_input PROPERTIES LABELS "cli")
 
 # Status codes, checked by a small driver so a wrong code fails the test.
 add_test(NAME cli.exit_codes
