@@ -38,18 +38,4 @@ nlohmann::json PoseJson(const Pose& pose) {
           {"abg_deg", {e[3], e[4], e[5]}}};
 }
 
-nlohmann::json VerdictJson(const workflows::Verdict& verdict) {
-  nlohmann::json reasons = nlohmann::json::array();
-  for (const workflows::VerdictReason& r : verdict.reasons()) {
-    reasons.push_back({{"level", std::string(workflows::ToString(r.level))},
-                       {"rule", r.rule},
-                       {"source", r.source},
-                       {"value", r.value},
-                       {"limit", r.limit},
-                       {"unit", r.unit},
-                       {"message", r.message}});
-  }
-  return {{"level", std::string(workflows::ToString(verdict.level()))}, {"reasons", reasons}};
-}
-
 }  // namespace waymark::cli

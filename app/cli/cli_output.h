@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Output helpers shared by the waymark-cli commands: progress lines on stderr, JSON files, the
-// JSON form of a pose (mm, UR rotation vector, thesis Euler angles) and of a session's verdict.
+// Output helpers shared by the waymark-cli commands: progress lines on stderr, JSON files and
+// the JSON form of a pose (mm, UR rotation vector, thesis Euler angles).
 
 #include <filesystem>
 #include <iosfwd>
@@ -10,7 +10,6 @@
 
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
-#include "engine/workflows/verdict.h"
 
 namespace waymark::cli {
 
@@ -34,9 +33,5 @@ void WriteJson(const std::filesystem::path& path, const nlohmann::json& root);
 
 // {"xyz_mm": [...], "rotvec_rad": [...], "abg_deg": [...]} (Euler angles as the thesis, Eq. 4-7).
 nlohmann::json PoseJson(const Pose& pose);
-
-// {"level": "good", "reasons": [{"level", "rule", "source", "value", "limit", "unit",
-// "message"}, ...]}: a session's verdict with every reason.
-nlohmann::json VerdictJson(const workflows::Verdict& verdict);
 
 }  // namespace waymark::cli

@@ -35,6 +35,20 @@ constexpr const char* kUsage =
     "  --rig SERIAL     with --db: the stereo rig's serial (default: the stereo file's, else\n"
     "                   \"unnamed-rig\")\n";
 
+nlohmann::json VerdictJson(const workflows::Verdict& verdict) {
+  nlohmann::json reasons = nlohmann::json::array();
+  for (const workflows::VerdictReason& r : verdict.reasons()) {
+    reasons.push_back({{"level", std::string(workflows::ToString(r.level))},
+                       {"rule", r.rule},
+                       {"source", r.source},
+                       {"value", r.value},
+                       {"limit", r.limit},
+                       {"unit", r.unit},
+                       {"message", r.message}});
+  }
+  return {{"level", std::string(workflows::ToString(verdict.level()))}, {"reasons", reasons}};
+}
+
 nlohmann::json ResultJson(const workflows::HandEyeSessionResult& session) {
   const HandEyeResult& r = session.calibration;
   nlohmann::json chain = nlohmann::json::array();
