@@ -23,6 +23,12 @@ waymark_add_gtest(NAME stereo_calibration_session_test
 waymark_add_gtest(NAME map_build_session_test
   SOURCES map_build_session_test.cc
   DEPS waymark::workflows waymark::sim waymark::mapping)
+# Jobs (issue 15): pick, place and pick-place through servoing::Approach, logged in the store; the
+# simulated two-station cell they run in (also used by the CLI, the demo and the experiments).
+target_sources(waymark_workflows PRIVATE job_session.cc sim_job_cell.cc sim_job.cc job_inputs.cc)
+target_link_libraries(waymark_workflows PUBLIC waymark::servoing waymark::mapping waymark::markers)
+waymark_add_gtest(NAME job_session_test SOURCES job_session_test.cc
+  DEPS waymark::workflows waymark::sim waymark::store)
 # Maps into the store and back (issue 14: map_store.h); the tests build results with
 # mapping::BuildMap on synthetic observations (engine/mapping/mapping_test_util.h).
 waymark_add_gtest(NAME map_store_test
