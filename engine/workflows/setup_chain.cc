@@ -5,18 +5,27 @@
 #include <chrono>
 #include <stdexcept>
 
+#include <fstream>
+#include <iterator>
+
+#include "engine/cad/cad_model.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
 #include "engine/robot/kinematics.h"
 #include "engine/sim/capture_plan.h"
-#include "engine/sim/platform.h"
-#include "engine/sim/sim_robot.h"
 #include "engine/sim/simulated_camera_pair.h"
+#include "engine/detection/shape_model.h"
+#include "engine/markers/detector_factory.h"
+#include "engine/store/content_hash.h"
 #include "engine/workflows/hand_eye_session.h"
 #include "engine/workflows/hand_eye_store.h"
+#include "engine/workflows/map_build_session.h"
+#include "engine/workflows/map_store.h"
 #include "engine/workflows/sim_capture.h"
+#include "engine/workflows/sim_job.h"
+#include "engine/workflows/sim_job_cell.h"
 #include "engine/workflows/stereo_calibration_session.h"
 
 namespace waymark::workflows {
@@ -41,9 +50,10 @@ std::vector<std::string> SetupChainOptions::Validate() const {
   check(map_views >= 2 && map_views <= 100, "map_views", map_views, "must be in [2, 100]");
   check(map_grabs_per_view >= 1 && map_grabs_per_view <= 100, "map_grabs_per_view",
         map_grabs_per_view, "must be in [1, 100]");
+  check(support_points >= 2 && support_points <= 100, "support_points", support_points,
+        "must be in [2, 100]");
   if (rig_serial.empty()) problems.push_back("rig_serial: must not be empty");
   if (robot_serial.empty()) problems.push_back("robot_serial: must not be empty");
-  if (workstation.empty()) problems.push_back("workstation: must not be empty");
   return problems;
 }
 
@@ -53,8 +63,10 @@ std::string ToString(ChainStep step) {
       return "stereo calibration";
     case ChainStep::kHandEye:
       return "hand-eye calibration";
-    case ChainStep::kMap:
-      return "map creation";
+    case ChainStep::kPickMap:
+      return "M2M map of the pick station";
+    case ChainStep::kPlaceMap:
+      return "M2O map of the place station";
     case ChainStep::kPickPlace:
       return "pick/place";
   }
@@ -102,24 +114,85 @@ void AddNumber(std::vector<ChainNumber>& numbers, std::string key, std::string l
   numbers.push_back({std::move(key), std::move(label), value});
 }
 
+// The CAD model of the scenario's first part (what the algorithms get) and the SHA-256 of its
+// file (the store's CadModelRecord); a built-in model is hashed by its name.
+struct PartModel {
+  cad::CadModel cad;
+  std::string hash;
+  std::string file;
+};
+
+PartModel LoadPartModel(const sim::Scenario& scenario) {
+  const sim::PartPlacement& part = scenario.workstation.parts.front();
+  PartModel m;
+  m.file = part.cad_model;
+  if (part.cad_model.rfind("builtin:", 0) == 0) {
+    const std::shared_ptr<const cad::Mesh> mesh =
+        sim::LoadPartModel(scenario, part.cad_model, part.metres_per_unit);
+    m.cad = cad::ModelFromMesh(*mesh, part.name);
+    m.hash = store::Sha256Hex(std::string_view(part.cad_model));
+  } else {
+    const std::filesystem::path path = scenario.ResolvePath(part.cad_model);
+    cad::CadImportOptions import;
+    import.metres_per_unit = part.metres_per_unit;
+    m.cad = cad::ImportCadModel(path, import);
+    std::ifstream in(path, std::ios::binary);
+    const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in),
+                                          std::istreambuf_iterator<char>()};
+    m.hash = store::Sha256Hex(bytes);
+    m.file = path.string();
+  }
+  // SBM-ECT refines at the feature hole (thesis 4.3.3); the demo part's is its only hole.
+  if (m.cad.feature_hole < 0 && !m.cad.holes.empty()) m.cad.feature_hole = 0;
+  return m;
+}
+
+// The IK solution for `base_from_flange` nearest to the shoulder+/elbow+/wrist+ branches.
+std::optional<robot::JointVector> Reach(const Pose& base_from_flange) {
+  const robot::Ur10Kinematics kinematics;
+  const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
+  if (ik.solutions.empty()) return std::nullopt;
+  robot::JointVector joints = ik.solutions.front().joints;
+  for (const auto& s : ik.solutions) {
+    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
+        s.wrist == robot::WristBranch::kPlus) {
+      joints = s.joints;
+    }
+  }
+  return joints;
+}
+
+// The worst true error of a map's relations (reference only): against the cell's true map.
+std::pair<double, double> WorstRelationError(const mapping::MarkerMap& map,
+                                             const mapping::MarkerMap& truth) {
+  double mm = 0.0, deg = 0.0;
+  for (const mapping::MarkerRelation& r : map.relations) {
+    const mapping::MarkerRelation* t = truth.Find(r.marker);
+    if (t == nullptr) continue;
+    const PoseDifference d = Difference(r.marker_from_object.WithFrames({}, {}),
+                                        t->marker_from_object.WithFrames({}, {}));
+    mm = std::max(mm, MmFromM(d.translation_m));
+    deg = std::max(deg, DegFromRad(d.rotation_rad));
+  }
+  return {mm, deg};
+}
+
 }  // namespace
 
-// The simulated cell: the scenario, the robot on its platform, the pair on the flange (or held by
-// hand for the stereo calibration). Ground truth lives here only.
+// The simulated world: the two-station job cell (robot, platform, pair, gripper) and what the
+// set-up needs of it. Ground truth lives here only.
 struct SimSetupChain::Cell {
-  sim::Scenario scenario;
-  sim::PatternPlacement plate;  // the scenario's calibration plate
+  std::unique_ptr<SimJobCell> job_cell;
+  sim::PatternPlacement plate;  // the place station's calibration plate
   calibration::PlateDescription plate_description;
-  std::unique_ptr<sim::Platform> platform;
-  std::unique_ptr<sim::SimulatedRobot> robot;
-  std::optional<Pose> hand_held_world_from_left;  // set: the pair is held by hand, not on the arm
-  std::unique_ptr<sim::SimulatedCameraPair> cameras;
+  PartModel part;
+  std::optional<robot::JointVector> place_look_joints;  // the arm's look pose at the place station
 
-  Pose TrueWorldFromLeft() const {
-    if (hand_held_world_from_left) return *hand_held_world_from_left;
-    return platform->TrueWorkstationFromBase().WithFrames({}, {}) *
-           robot->TrueBaseFromFlange().WithFrames({}, {}) *
-           scenario.rig.flange_from_camera.WithFrames({}, {});
+  sim::SimulatedCameraPair& cameras() { return job_cell->cameras(); }
+  // The pair back on the flange (after it was held by hand).
+  void MountPairOnFlange() {
+    SimJobCell* c = job_cell.get();
+    cameras().SetPoseProvider([c] { return c->TrueWorldFromLeft(); });
   }
 };
 
@@ -128,12 +201,8 @@ SimSetupChain::SimSetupChain(sim::Scenario scenario, store::Store& store,
     : options_(std::move(options)), store_(store), cell_(std::make_unique<Cell>()) {
   ThrowIfProblems("setup chain options", options_.Validate());
   Cell& c = *cell_;
-  c.scenario = std::move(scenario);
-  c.scenario.render.threads = options_.render_threads;
-  if (options_.width_px != 0) {
-    sim::SetResolution(c.scenario, options_.width_px, options_.height_px);
-  }
-  const sim::PatternPlacement* plate = FindCalibrationPlate(c.scenario);
+  scenario.render.threads = options_.render_threads;
+  const sim::PatternPlacement* plate = FindCalibrationPlate(scenario);
   if (plate == nullptr) {
     ThrowBadInput(
         "workstation.patterns: the set-up needs a calibration plate (kind calibration_plate, "
@@ -141,84 +210,87 @@ SimSetupChain::SimSetupChain(sim::Scenario scenario, store::Store& store,
   }
   c.plate = *plate;
   c.plate_description = DescribeScenarioPlate(c.plate);
-  c.platform = std::make_unique<sim::Platform>(
-      c.scenario.docking, c.scenario.seed,
-      c.scenario.world_from_base.WithFrames(Frame::Workstation(), Frame::Base()));
-  c.robot = std::make_unique<sim::SimulatedRobot>(c.scenario.robot, c.scenario.seed);
-  Cell* cell = cell_.get();
-  c.cameras = std::make_unique<sim::SimulatedCameraPair>(
-      c.scenario, [cell] { return cell->TrueWorldFromLeft(); });
-  c.cameras->Open();
+  SimJobCellOptions cell_options;
+  cell_options.width_px = options_.width_px;
+  cell_options.height_px = options_.height_px;
+  c.job_cell = std::make_unique<SimJobCell>(scenario, cell_options);
+  c.part = LoadPartModel(c.job_cell->scenario());
 }
 
 SimSetupChain::~SimSetupChain() = default;
 
-const sim::Scenario& SimSetupChain::scenario() const { return cell_->scenario; }
+const sim::Scenario& SimSetupChain::scenario() const { return cell_->job_cell->scenario(); }
 
 ChainStepResult SimSetupChain::CalibrateStereo(const CancellationToken& cancel,
                                                ProgressSink& progress) {
   const auto start = Clock::now();
   Cell& c = *cell_;
+  const sim::Scenario& scenario = c.job_cell->scenario();
   ChainStepResult step;
   step.step = ChainStep::kStereo;
 
-  // The technician holds the plate's stand... in the simulator the pair moves instead: the same
-  // relative placements, planned so that both cameras see the whole plate.
+  // The technician takes the pair off the flange and holds it in front of the plate (in the
+  // simulator: the same relative placements, planned so that both cameras see the whole plate).
   progress.Report(0.0, "stereo calibration: planning the plate placements");
-  const sim::ScenePlane* plane = c.cameras->scene().FindPlane(c.plate.name);
+  const sim::ScenePlane* plane = c.cameras().scene().FindPlane(c.plate.name);
   Require(plane != nullptr, "the scene lacks the plate pattern " + c.plate.name);
   sim::StereoCapturePlanOptions plan_options;
   plan_options.view_count = options_.stereo_views;
-  plan_options.seed = c.scenario.seed;
+  plan_options.seed = scenario.seed;
   const sim::StereoCapturePlan plan =
-      sim::PlanStereoCapture(c.scenario, plane->pattern, plan_options);
+      sim::PlanStereoCapture(scenario, plane->pattern, plan_options);
 
   StereoCalibrationSession session(c.plate_description, {}, &store_);
   const Pose world_from_plate = c.plate.world_from_plane.WithFrames({}, {});
+  Pose world_from_left = Pose::Identity();
+  c.cameras().SetPoseProvider([&world_from_left] { return world_from_left; });
   const int n = static_cast<int>(plan.placements.size());
-  for (int k = 0; k < n; ++k) {
-    cancel.ThrowIfCancelled();
-    progress.Report(0.7 * k / n, "stereo calibration: view " + std::to_string(k + 1) + " of " +
-                                     std::to_string(n));
-    c.hand_held_world_from_left =
-        world_from_plate *
-        plan.placements[static_cast<std::size_t>(k)].left_from_plate.WithFrames({}, {}).inverse();
-    session.AddView(c.cameras->Grab());
+  try {
+    for (int k = 0; k < n; ++k) {
+      cancel.ThrowIfCancelled();
+      progress.Report(0.7 * k / n, "stereo calibration: view " + std::to_string(k + 1) + " of " +
+                                       std::to_string(n));
+      world_from_left = world_from_plate * plan.placements[static_cast<std::size_t>(k)]
+                                               .left_from_plate.WithFrames({}, {})
+                                               .inverse();
+      session.AddView(c.cameras().Grab());
+    }
+  } catch (...) {
+    c.MountPairOnFlange();
+    throw;
   }
-  c.hand_held_world_from_left.reset();
+  c.MountPairOnFlange();
 
   SubProgress solve_progress(progress, 0.7, 1.0);
   const StereoCalibrationSessionResult result =
       session.Solve(SessionCameras::kStereo, cancel, solve_progress);
-  step.seconds = SecondsSince(start);
+  step.verdict = result.verdict;
   if (!result.solved) {
     step.status = ChainStepStatus::kFailed;
     step.message = result.message;
-    step.verdict = result.verdict;
+    step.seconds = SecondsSince(start);
     return step;
   }
   step.status = ChainStepStatus::kDone;
-  step.verdict = result.verdict;
   int used = 0;
   for (const ViewOutcome& v : result.views) used += v.used_left && v.used_right ? 1 : 0;
   AddNumber(step.numbers, "views", "views rendered", n);
-  AddNumber(step.numbers, "views_used", "views used in both cameras", used);
+  AddNumber(step.numbers, "views_used", "used in both cameras", used);
   AddNumber(step.numbers, "rms_px", "stereo RMS [px]", result.rms_px);
   AddNumber(step.numbers, "rectification_error_px", "rectification error, Eq. 39 [px]",
             result.stereo.rectification_error_px);
   const StereoRig& rig = result.rig();
-  const sim::GroundTruth truth = c.cameras->Truth();
-  const PoseDifference d =
-      Difference(rig.right_from_left().WithFrames({}, {}), truth.right_from_left);
+  const StereoRig truth = c.job_cell->TrueRig();
+  const PoseDifference d = Difference(rig.right_from_left().WithFrames({}, {}),
+                                      truth.right_from_left().WithFrames({}, {}));
   AddNumber(step.reference, "right_from_left_error_mm", "true error of right_from_left [mm]",
             MmFromM(d.translation_m));
-  AddNumber(step.reference, "right_from_left_error_deg", "true error of right_from_left [deg]",
-            DegFromRad(d.rotation_rad));
-  AddNumber(step.reference, "left_fx_error_px", "true error of the left focal length [px]",
-            rig.left().Parameters()[0] - truth.left.Parameters()[0]);
+  AddNumber(step.reference, "right_from_left_error_deg", "[deg]", DegFromRad(d.rotation_rad));
+  AddNumber(step.reference, "left_fx_error_px", "of the left focal length [px]",
+            rig.left().Parameters()[0] - truth.left().Parameters()[0]);
   if (result.verdict.IsUsable()) {
-    const store::StereoCalibrationId id = session.Save(result, /*activate=*/true,
-                                                       options_.rig_serial);
+    const store::StereoCalibrationId id =
+        session.Save(result, /*activate=*/true, options_.rig_serial);
     step.saved_id = id.value();
     step.saved = "stereo calibration " + std::to_string(id.value()) + " of rig " +
                  options_.rig_serial + " (active)";
@@ -235,34 +307,39 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
   if (!rig_) ThrowBadInput("the hand-eye calibration needs the stereo calibration first");
   const auto start = Clock::now();
   Cell& c = *cell_;
+  SimJobCell& cell = *c.job_cell;
   ChainStepResult step;
   step.step = ChainStep::kHandEye;
 
-  // The technician jogs the robot to a pose with the plate in view and presses start.
-  progress.Report(0.0, "hand-eye: moving to the start pose above the plate");
-  const SimHandEyeStart start_pose = PlanSimHandEyeStart(c.scenario, c.plate);
-  const robot::MoveResult moved = c.robot->MoveJ(start_pose.joints);
+  // The platform docks at the place station (where the plate stands); the technician jogs the
+  // robot to a pose with the plate in view and presses start.
+  progress.Report(0.0, "hand-eye: docking at the place station");
+  cell.DockAt(JobStation::kPlace);
+  c.place_look_joints = cell.robot().Joints();
+  sim::Scenario docked = cell.scenario();
+  docked.world_from_base = cell.TrueWorldFromBase();
+  const SimHandEyeStart start_pose = PlanSimHandEyeStart(docked, c.plate);
+  const robot::MoveResult moved = cell.robot().MoveJ(start_pose.joints);
   if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
     step.status = ChainStepStatus::kFailed;
     step.message = "the robot did not reach the hand-eye start pose: " + moved.message;
     step.seconds = SecondsSince(start);
     return step;
   }
-  c.robot->AdvanceClock(1.0);
+  cell.Wait()(1.0);
 
   HandEyeSessionOptions session_options;
   session_options.plan.pose_count = options_.hand_eye_poses;
   session_options.plan.candidates = std::max(800, 10 * options_.hand_eye_poses);
   session_options.plan.aim_offset_x_m = start_pose.aim_offset_x_m;
-  session_options.plan.seed = c.scenario.seed;
+  session_options.plan.seed = cell.scenario().seed;
   session_options.keep_images = true;
   HandEyeSession session(*rig_, c.plate_description, session_options);
-  sim::SimulatedRobot* robot = c.robot.get();
-  const HandEyeRobotSetup setup{DrawingFlangeFromCamera(c.scenario), robot::Ur10Kinematics{},
-                                [robot](double s) { robot->AdvanceClock(s); }};
+  const HandEyeRobotSetup setup{DrawingFlangeFromCamera(cell.scenario()), robot::Ur10Kinematics{},
+                                cell.Wait()};
   SubProgress live_progress(progress, 0.02, 1.0);
   const HandEyeSessionResult result =
-      session.RunLive(*c.robot, *c.cameras, setup, cancel, live_progress);
+      session.RunLive(cell.robot(), c.cameras(), setup, cancel, live_progress);
   step.verdict = result.verdict;
   if (!result.IsUsable()) {
     step.status = ChainStepStatus::kFailed;
@@ -273,20 +350,18 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
   step.status = ChainStepStatus::kDone;
   const calibration::HandEyeResult& x = result.calibration;
   AddNumber(step.numbers, "poses_visited", "poses visited", result.poses_visited);
-  AddNumber(step.numbers, "poses_with_plate", "poses with the plate in both images",
+  AddNumber(step.numbers, "poses_with_plate", "with the plate in both images",
             result.poses_with_plate);
   AddNumber(step.numbers, "mean_chain_translation_mm", "mean chain error, Eq. 87 [mm]",
             x.mean_chain_translation_mm);
-  AddNumber(step.numbers, "mean_chain_rotation_deg", "mean chain error, Eq. 87 [deg]",
-            x.mean_chain_rotation_deg);
+  AddNumber(step.numbers, "mean_chain_rotation_deg", "[deg]", x.mean_chain_rotation_deg);
   AddNumber(step.numbers, "axis_spread_deg", "rotation axis spread [deg]",
             result.axis_spread_deg);
   const PoseDifference d = Difference(x.flange_from_camera.WithFrames({}, {}),
-                                      c.scenario.rig.flange_from_camera.WithFrames({}, {}));
+                                      cell.TrueFlangeFromCamera().WithFrames({}, {}));
   AddNumber(step.reference, "flange_from_camera_error_mm", "true error of X [mm]",
             MmFromM(d.translation_m));
-  AddNumber(step.reference, "flange_from_camera_error_deg", "true error of X [deg]",
-            DegFromRad(d.rotation_rad));
+  AddNumber(step.reference, "flange_from_camera_error_deg", "[deg]", DegFromRad(d.rotation_rad));
   if (result.verdict.IsUsable()) {
     HandEyeSaveOptions save;
     save.robot_serial = options_.robot_serial;
@@ -297,6 +372,7 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
     step.saved = "hand-eye calibration " + std::to_string(saved.id.value()) + " of robot " +
                  options_.robot_serial + " and rig " + options_.rig_serial + " (active)";
     flange_from_camera_ = x.flange_from_camera.WithFrames({}, {});
+    robot_id_ = saved.robot;
   } else {
     step.message = "not saved: the calibration is not good enough";
   }
@@ -304,26 +380,190 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
   return step;
 }
 
-ChainStepResult SimSetupChain::BuildMap(const CancellationToken& /*cancel*/,
-                                        ProgressSink& /*progress*/) {
-  if (!flange_from_camera_) ThrowBadInput("the map creation needs the hand-eye calibration first");
+ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& cancel,
+                                        ProgressSink& progress) {
+  if (!rig_ || !flange_from_camera_) {
+    ThrowBadInput("the map creation needs the stereo and hand-eye calibrations first");
+  }
+  const auto start = Clock::now();
+  Cell& c = *cell_;
+  SimJobCell& cell = *c.job_cell;
+  const JobStation station = pick ? JobStation::kPick : JobStation::kPlace;
+  const SimStationTruth& truth = cell.Station(station);
   ChainStepResult step;
-  step.step = ChainStep::kMap;
-  step.status = ChainStepStatus::kNotInBuild;
-  step.message =
-      "this build has no map-building session yet (workflows::MapBuildSession, issue 14); no "
-      "map was built or saved";
+  step.step = pick ? ChainStep::kPickMap : ChainStep::kPlaceMap;
+
+  // The arm at the station's look pose: the camera looking at the part and its markers.
+  progress.Report(0.0, "map of the " + truth.name + ": moving to the look pose");
+  if (!pick && cell.docked_at() == JobStation::kPlace && c.place_look_joints) {
+    cell.robot().Resume();
+    const robot::MoveResult moved = cell.robot().MoveJ(*c.place_look_joints);
+    if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
+      step.status = ChainStepStatus::kFailed;
+      step.message = "the robot did not reach the look pose: " + moved.message;
+      step.seconds = SecondsSince(start);
+      return step;
+    }
+    cell.Wait()(1.0);
+  } else {
+    cell.DockAt(station);
+  }
+
+  const MapTarget target = cell.Target(station);
+  std::shared_ptr<const detection::ObjectDetector> object;
+  if (target.kind == mapping::MapKind::kMarkerToObject) {
+    // The part's shape models for the calibrated cameras: the camera within 25 degrees of the
+    // part's +z (the map views tilt at most 25 degrees from the look pose straight above it).
+    progress.Report(0.02, "map of the " + truth.name + ": building the part's shape models");
+    detection::ShapeModelOptions shape;
+    shape.range = detection::DemoPartPoseRange();
+    shape.range.latitude_min_deg = 65.0;
+    SubProgress left_progress(progress, 0.02, 0.12);
+    SubProgress right_progress(progress, 0.12, 0.22);
+    detection::ShapeModel left = detection::CreateShapeModel(
+        c.part.cad.mesh, c.part.cad.fingerprint, rig_->left(), shape, left_progress, cancel);
+    detection::ShapeModel right = detection::CreateShapeModel(
+        c.part.cad.mesh, c.part.cad.fingerprint, rig_->right(), shape, right_progress, cancel);
+    object = std::make_shared<const detection::ObjectDetector>(c.part.cad, std::move(left),
+                                                               std::move(right), *rig_);
+  }
+  markers::DetectorRequest request;
+  request.type = cell.marker_type();
+  request.size_mm = cell.marker_size_mm();
+  for (const mapping::MarkerKey& k : truth.markers) request.ids.push_back(k.id);
+  request.image_width_px = rig_->left().width();
+  markers::DetectorResult made = markers::MakeDetector(request);
+  Require(made.detector != nullptr, "the station's marker detector: " + made.failure);
+  const std::shared_ptr<const markers::MarkerDetector> marker_detector(std::move(made.detector));
+
+  MapBuildSessionOptions session_options;
+  session_options.plan.views = options_.map_views;
+  session_options.plan.seed = cell.scenario().seed;
+  session_options.plan.candidates = std::max(session_options.plan.candidates, options_.map_views);
+  session_options.grabs_per_view = options_.map_grabs_per_view;
+  session_options.build.min_grabs = std::min(session_options.build.min_grabs,
+                                             options_.map_grabs_per_view);
+  session_options.keep_images = true;
+  MapBuildSession session(*rig_, marker_detector, object, target, session_options);
+  MapRobotSetup setup;
+  setup.flange_from_camera = *flange_from_camera_;
+  setup.wait = cell.Wait();
+  SubProgress live_progress(progress, object ? 0.22 : 0.02, 1.0);
+  const MapBuildSessionResult result =
+      session.RunLive(cell.robot(), c.cameras(), setup, cancel, live_progress);
+  step.verdict = result.verdict;
+  if (result.status != MapBuildSessionStatus::kOk) {
+    step.status = ChainStepStatus::kFailed;
+    step.message = ToString(result.status) + ": " + result.message;
+    step.seconds = SecondsSince(start);
+    return step;
+  }
+  step.status = ChainStepStatus::kDone;
+  int accepted = 0;
+  for (const auto& v : result.build.views) accepted += v.accepted ? 1 : 0;
+  AddNumber(step.numbers, "views", "views", static_cast<double>(result.build.views.size()));
+  AddNumber(step.numbers, "views_accepted", "accepted", accepted);
+  AddNumber(step.numbers, "relations", "marker relations",
+            static_cast<double>(result.build.map.relations.size()));
+  double spread_mm = 0.0;
+  for (const auto& r : result.build.map.relations) {
+    spread_mm = std::max(spread_mm, MmFromM(r.spread_translation_m));
+  }
+  AddNumber(step.numbers, "max_relation_spread_mm", "largest relation spread [mm]", spread_mm);
+  const auto [error_mm, error_deg] =
+      WorstRelationError(result.build.map, cell.TrueMap(station));
+  AddNumber(step.reference, "worst_relation_error_mm", "worst true relation error [mm]",
+            error_mm);
+  AddNumber(step.reference, "worst_relation_error_deg", "[deg]", error_deg);
+  if (result.IsUsable()) {
+    MapSaveOptions save;
+    save.workstation = truth.name;
+    if (object) {
+      save.object_model_hash = c.part.hash;
+      save.object_model_file = c.part.file;
+    }
+    const SavedMap saved = SaveMapBuild(store_, result, save);
+    step.saved_id = saved.id.value();
+    step.saved = std::string(pick ? "M2M" : "M2O") + " map " + std::to_string(saved.id.value()) +
+                 " of workstation '" + truth.name + "' (active)";
+    (pick ? pick_map_ : place_map_) = saved.id;
+  } else {
+    step.message = "not saved: the map is not good enough";
+  }
+  step.seconds = SecondsSince(start);
   return step;
 }
 
-ChainStepResult SimSetupChain::RunPickPlace(const CancellationToken& /*cancel*/,
-                                            ProgressSink& /*progress*/) {
+ChainStepResult SimSetupChain::BuildPickMap(const CancellationToken& cancel,
+                                            ProgressSink& progress) {
+  return BuildMap(/*pick=*/true, cancel, progress);
+}
+
+ChainStepResult SimSetupChain::BuildPlaceMap(const CancellationToken& cancel,
+                                             ProgressSink& progress) {
+  return BuildMap(/*pick=*/false, cancel, progress);
+}
+
+ChainStepResult SimSetupChain::RunPickPlace(const CancellationToken& cancel,
+                                            ProgressSink& progress) {
+  if (!rig_ || !flange_from_camera_ || !pick_map_ || !place_map_) {
+    ThrowBadInput("the pick/place needs both calibrations and both maps first");
+  }
+  const auto start = Clock::now();
+  SimJobCell& cell = *cell_->job_cell;
   ChainStepResult step;
   step.step = ChainStep::kPickPlace;
-  step.status = ChainStepStatus::kNotInBuild;
-  step.message =
-      "this build has no pick/place job session yet (issue 15); no job ran, so there is no TCP "
-      "error to report";
+
+  // What the job uses comes back from the store, as for `waymark-cli job run`.
+  SimJobInputs inputs;
+  inputs.rig = *rig_;
+  inputs.flange_from_camera = *flange_from_camera_;
+  inputs.pick_map = LoadMarkerMap(store_, *pick_map_);
+  inputs.place_map = LoadMarkerMap(store_, *place_map_);
+  inputs.pick_map_id = *pick_map_;
+  inputs.place_map_id = *place_map_;
+  inputs.store = &store_;
+  inputs.robot = robot_id_;
+  SimJobOptions options;
+  options.kind = JobKind::kPickPlace;
+  options.observer = SimObserverKind::kRendered;
+  options.job.approach.support_points = options_.support_points;
+  progress.Report(0.0, "pick/place: docking at the pick station");
+  const SimJobRun run = RunSimJob(cell, inputs, options, cancel, progress);
+  step.verdict = run.result.verdict;
+  step.seconds = SecondsSince(start);
+  int steps_logged = 0;
+  for (const JobPhase& p : run.result.phases) {
+    steps_logged += p.steps_logged;
+    if (p.job.IsValid()) {
+      step.saved += (step.saved.empty() ? "" : ", ") + std::string(ToString(p.kind)) + " job " +
+                    std::to_string(p.job.value());
+      if (step.saved_id == 0) step.saved_id = p.job.value();
+    }
+  }
+  if (!step.saved.empty()) {
+    step.saved += " with " + std::to_string(steps_logged) + " logged steps";
+  }
+  if (!run.result.succeeded()) {
+    step.status = ChainStepStatus::kFailed;
+    step.message = ToString(run.result.status) + ": " + run.result.message;
+  } else {
+    step.status = ChainStepStatus::kDone;
+  }
+  AddNumber(step.numbers, "support_points", "support points per approach",
+            options_.support_points);
+  AddNumber(step.numbers, "dockings", "dockings", run.dockings);
+  AddNumber(step.numbers, "motion_s", "robot motion [s]", run.result.motion_s);
+  AddNumber(step.numbers, "compute_s", "compute [s]", run.result.compute_s);
+  for (const SimGripTruth& t : run.truth) {
+    const std::string at = ToString(t.station);
+    AddNumber(step.reference, "tcp_error_" + at + "_mm", "true TCP error at " + at + " [mm]",
+              t.error_mm);
+    AddNumber(step.reference, "tcp_error_" + at + "_deg", "[deg]", t.error_deg);
+    AddNumber(step.reference, "tcp_error_" + at + "_x_mm", "x [mm]", t.error_xyz_mm.x());
+    AddNumber(step.reference, "tcp_error_" + at + "_y_mm", "y [mm]", t.error_xyz_mm.y());
+    AddNumber(step.reference, "tcp_error_" + at + "_z_mm", "z [mm]", t.error_xyz_mm.z());
+  }
   return step;
 }
 
@@ -331,10 +571,10 @@ SetupChainResult SimSetupChain::Run(const CancellationToken& cancel, ProgressSin
                                     const std::function<void(const ChainStepResult&)>& on_step) {
   const auto start = Clock::now();
   SetupChainResult result;
-  // Shares of the overall progress: rendering and detection dominate each step.
-  const double bounds[5] = {0.0, 0.3, 0.6, 0.8, 1.0};
+  // Shares of the overall progress (rendering and detection dominate each step).
+  const double bounds[kChainSteps + 1] = {0.0, 0.2, 0.45, 0.6, 0.8, 1.0};
   std::string blocked;  // why the later steps cannot run
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < kChainSteps; ++k) {
     const ChainStep which = static_cast<ChainStep>(k);
     ChainStepResult step;
     if (!blocked.empty()) {
@@ -350,8 +590,11 @@ SetupChainResult SimSetupChain::Run(const CancellationToken& cancel, ProgressSin
         case ChainStep::kHandEye:
           step = CalibrateHandEye(cancel, sub);
           break;
-        case ChainStep::kMap:
-          step = BuildMap(cancel, sub);
+        case ChainStep::kPickMap:
+          step = BuildPickMap(cancel, sub);
+          break;
+        case ChainStep::kPlaceMap:
+          step = BuildPlaceMap(cancel, sub);
           break;
         case ChainStep::kPickPlace:
           step = RunPickPlace(cancel, sub);

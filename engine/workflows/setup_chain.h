@@ -1,21 +1,24 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// SimSetupChain: the whole teach-free set-up of a workstation and a pick/place on it, on the
-// simulated cell of a scenario (the demo workstation by default), through the same sessions the
-// GUI's wizards drive, each step saved into the store:
-//  1. stereo calibration: StereoCalibrationSession on rendered views of the workstation's
+// SimSetupChain: the whole teach-free set-up and a pick/place, on the simulated two-station cell
+// of a scenario (sim_job_cell.h: the scenario's workstation is the place station, a copy of its
+// part and markers the pick station), through the same sessions the GUI's wizards drive, each
+// step saved into the store:
+//  1. stereo calibration: StereoCalibrationSession on rendered views of the place station's
 //     calibration plate (placements of sim::PlanStereoCapture, the pair held by hand);
 //  2. hand-eye: HandEyeSession::RunLive, the simulated UR10 (with the scenario's robot errors)
-//     carrying the pair, from a start pose above the plate; the stereo calibration of step 1;
-//  3. map creation: MapBuildSession::RunLive around the part and its markers (step 1 and 2's
-//     calibrations), saved with SaveMapBuild;
-//  4. pick/place with a platform redocking: the job sessions.
+//     carrying the pair, from a start pose above the plate; step 1's stereo calibration;
+//  3. the pick station's M2M map and 4. the place station's M2O map: MapBuildSession::RunLive
+//     from each station's look pose (steps 1 and 2's calibrations), saved with SaveMapBuild;
+//  5. pick/place with a platform redocking: PickPlaceJob through RunSimJob (sim_job.h), the maps
+//     read back from the store, the job logged there.
 // A step that is not part of this build says so (ChainStepStatus::kNotInBuild); nothing is
 // faked. Every step's result carries its session's Verdict and its main numbers.
 //
 // Ground truth stays in here: the simulator's true values appear only as labelled reference
 // numbers of a step (ChainStepResult::reference: the true error of what the step estimated, and
-// the true TCP error at pick and place), never as an input of a session.
+// the true TCP error at pick and place), never as an input of a session. The start poses (where a
+// technician would jog the robot: the plate or the part in view) are placed with the truth.
 //
 // Frames and units: as the sessions (metres and radians inside; the numbers in mm and degrees,
 // named with their unit).
@@ -43,17 +46,20 @@ struct SetupChainOptions {
   int render_threads = 0;    // renderer threads; 0: all hardware threads
   int stereo_views = 12;     // plate placements of the stereo calibration, [6, 200]
   int hand_eye_poses = 12;   // automatic hand-eye poses, [6, 200]
-  int map_views = 6;         // map views around the part, [2, 100]
-  int map_grabs_per_view = 2;             // stereo pairs per map view (thesis: 35), [1, 100]
-  std::string rig_serial = "demo-rig";    // the stereo rig's serial in the store
+  int map_views = 6;         // map views per station, [2, 100]
+  int map_grabs_per_view = 2;  // stereo pairs per map view (thesis: 35), [1, 100]
+  int support_points = 15;     // support points of each approach (thesis 5.8: 7, 15, 30), [2, 100]
+  std::string rig_serial = "demo-rig";     // the stereo rig's serial in the store
   std::string robot_serial = "demo-ur10";  // the robot controller's serial in the store
-  std::string workstation = "demo workstation";  // the workstation's name in the store
 
   std::vector<std::string> Validate() const;  // "field: rule, got value"
 };
 
-enum class ChainStep { kStereo, kHandEye, kMap, kPickPlace };
-std::string ToString(ChainStep step);  // "stereo calibration", "hand-eye", "map", "pick/place"
+enum class ChainStep { kStereo, kHandEye, kPickMap, kPlaceMap, kPickPlace };
+constexpr int kChainSteps = 5;
+// "stereo calibration", "hand-eye calibration", "M2M map of the pick station", "M2O map of the
+// place station", "pick/place"
+std::string ToString(ChainStep step);
 
 enum class ChainStepStatus {
   kDone,        // the session ran and gave a result (its verdict says how good)
@@ -92,8 +98,9 @@ struct SetupChainResult {
 
 class SimSetupChain {
  public:
-  // Builds the simulated cell of `scenario` (robot at the nominal docking, cameras on its flange).
-  // Throws BadInput for invalid options and a scenario without a calibration plate.
+  // Builds the simulated two-station cell of `scenario` (the platform docked at the pick
+  // station). Throws BadInput for invalid options, a scenario without a calibration plate, and
+  // one the job cell refuses (no part, fewer than two markers).
   SimSetupChain(sim::Scenario scenario, store::Store& store, SetupChainOptions options = {});
   ~SimSetupChain();
   SimSetupChain(const SimSetupChain&) = delete;
@@ -104,8 +111,10 @@ class SimSetupChain {
                                   ProgressSink& progress = NullProgress::Instance());
   ChainStepResult CalibrateHandEye(const CancellationToken& cancel = {},
                                    ProgressSink& progress = NullProgress::Instance());
-  ChainStepResult BuildMap(const CancellationToken& cancel = {},
-                           ProgressSink& progress = NullProgress::Instance());
+  ChainStepResult BuildPickMap(const CancellationToken& cancel = {},
+                               ProgressSink& progress = NullProgress::Instance());
+  ChainStepResult BuildPlaceMap(const CancellationToken& cancel = {},
+                                ProgressSink& progress = NullProgress::Instance());
   ChainStepResult RunPickPlace(const CancellationToken& cancel = {},
                                ProgressSink& progress = NullProgress::Instance());
 
@@ -123,9 +132,13 @@ class SimSetupChain {
   SetupChainOptions options_;
   store::Store& store_;
   std::unique_ptr<Cell> cell_;
-  std::optional<StereoRig> rig_;                // step 1
-  std::optional<Pose> flange_from_camera_;      // step 2
-  std::optional<store::MapId> map_;             // step 3
+  ChainStepResult BuildMap(bool pick, const CancellationToken& cancel, ProgressSink& progress);
+
+  std::optional<StereoRig> rig_;            // step 1
+  std::optional<Pose> flange_from_camera_;  // step 2
+  store::RobotId robot_id_;                 // step 2's robot record
+  std::optional<store::MapId> pick_map_;    // step 3
+  std::optional<store::MapId> place_map_;   // step 4
 };
 
 }  // namespace waymark::workflows

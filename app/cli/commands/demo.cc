@@ -40,9 +40,10 @@ constexpr const char* kUsage =
     "                        [--resolution WxH] [--json]\n"
     "The teach-free set-up and a pick/place on the simulated demo workstation, through the\n"
     "sessions the GUI uses: 1. stereo calibration (rendered plate views), 2. hand-eye (the\n"
-    "simulated UR10 drives the automatic poses), 3. map creation, 4. pick/place with a platform\n"
-    "redocking. Each step is saved into the store and its verdict printed; last, the true TCP\n"
-    "error at pick and place (simulator ground truth). A step this build lacks says so.\n"
+    "simulated UR10 drives the automatic poses), 3. the M2M map of the pick station and 4. the\n"
+    "M2O map of the place station, 5. pick/place with a platform redocking between them. Each\n"
+    "step is saved into the store and its verdict printed; last, the true TCP error at pick and\n"
+    "place (simulator ground truth). A step this build lacks says so.\n"
     "  --workstation FILE  workstation description (default: resources/demo/workstation.json)\n"
     "  --db PATH           the store to save into (default: the default database, as\n"
     "                      `waymark-cli db`; 'default' names it too)\n"
@@ -75,8 +76,7 @@ std::pair<int, int> ParseResolution(const std::string& text) {
   return {w, h};
 }
 
-workflows::SetupChainOptions ChainOptions(const ParsedArgs& args,
-                                          const app::DemoWorkstation& workstation) {
+workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
   workflows::SetupChainOptions o;
   const bool quick = args.Has("quick");
   o.width_px = quick ? kQuickWidth : kDefaultWidth;
@@ -85,12 +85,12 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args,
     o.stereo_views = 10;
     o.hand_eye_poses = 8;
     o.map_views = 4;
-    o.map_grabs_per_view = 1;
+    o.map_grabs_per_view = 2;
+    o.support_points = 7;
   }
   if (const auto r = args.Value("resolution")) {
     std::tie(o.width_px, o.height_px) = ParseResolution(*r);
   }
-  o.workstation = workstation.name;
   std::vector<std::string> problems;
   for (const std::string& p : o.Validate()) {
     // Only the image size comes from the person here: name the option.
@@ -129,7 +129,7 @@ std::string Headline(const ChainStepResult& step) {
 
 void PrintStep(std::ostream& out, const ChainStepResult& step) {
   const int number = static_cast<int>(step.step) + 1;
-  out << "\nStep " << number << " of 4, " << workflows::ToString(step.step) << ": "
+  out << "\nStep " << number << " of " << workflows::kChainSteps << ", " << workflows::ToString(step.step) << ": "
       << Headline(step) << "\n";
   if (!step.numbers.empty()) out << "  " << NumbersLine(step.numbers) << "\n";
   for (const auto& r : step.verdict.reasons()) {
@@ -153,16 +153,37 @@ const ChainStepResult* FindStep(const workflows::SetupChainResult& result,
   return nullptr;
 }
 
+const workflows::ChainNumber* FindNumber(const std::vector<workflows::ChainNumber>& numbers,
+                                         const std::string& key) {
+  for (const auto& n : numbers) {
+    if (n.key == key) return &n;
+  }
+  return nullptr;
+}
+
 // The closing lines: the true TCP error at pick and place, or why there is none.
 void PrintTcpError(std::ostream& out, const workflows::SetupChainResult& result) {
   const ChainStepResult* job = FindStep(result, workflows::ChainStep::kPickPlace);
-  out << "\nTrue TCP error (simulator ground truth):\n";
-  if (job == nullptr || job->status != ChainStepStatus::kDone || job->reference.empty()) {
-    out << "  none: the pick/place " << (job ? workflows::ToString(job->status) : "did not run")
-        << ", so no TCP reached the part\n";
-    return;
+  out << "\nTrue TCP error (simulator ground truth, never seen by the job):\n";
+  bool any = false;
+  for (const std::string at : {"pick", "place"}) {
+    const std::string key = "tcp_error_" + at;
+    const auto* mm = job ? FindNumber(job->reference, key + "_mm") : nullptr;
+    if (mm == nullptr) continue;
+    any = true;
+    const auto value = [&](const std::string& suffix) {
+      const auto* n = FindNumber(job->reference, key + suffix);
+      return n ? Fixed(n->value, 3) : std::string("?");
+    };
+    out << "  at " << at << ": " << Fixed(mm->value, 3) << " mm, " << value("_deg")
+        << " deg (x " << value("_x_mm") << ", y " << value("_y_mm") << ", z " << value("_z_mm")
+        << " mm in the grasp frame)\n";
   }
-  for (const auto& n : job->reference) out << "  " << n.label << ": " << Number(n.value) << "\n";
+  if (!any) {
+    out << "  none: the pick/place " << (job ? workflows::ToString(job->status) : "did not run")
+        << (job && !job->message.empty() ? " (" + job->message + ")" : "")
+        << ", so the gripper did not act\n";
+  }
 }
 
 nlohmann::json NumbersJson(const std::vector<workflows::ChainNumber>& numbers) {
@@ -218,7 +239,7 @@ int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
       args.Value("workstation")
           .value_or((app::ResourceDirectory() / "demo" / "workstation.json").string());
   const app::DemoWorkstation workstation = app::LoadDemoWorkstation(file);
-  const workflows::SetupChainOptions options = ChainOptions(args, workstation);
+  const workflows::SetupChainOptions options = ChainOptions(args);
   sim::Scenario scenario = sim::LoadScenario(workstation.scenario_file);
   if (const auto seed = args.Integer("seed")) {
     if (*seed < 0) ThrowBadInput("--seed must be >= 0, got " + std::to_string(*seed));
@@ -261,7 +282,7 @@ int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
       missing += s.status == ChainStepStatus::kNotInBuild ? 1 : 0;
     }
     out << "\nDemo finished in " << Fixed(result.seconds, 1) << " s: " << done
-        << " of 4 steps done with a usable result";
+        << " of " << workflows::kChainSteps << " steps done with a usable result";
     if (missing > 0) out << ", " << missing << " not in this build";
     out << ".\n";
   }
