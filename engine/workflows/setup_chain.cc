@@ -3,21 +3,20 @@
 
 #include <algorithm>
 #include <chrono>
-#include <stdexcept>
-
 #include <fstream>
 #include <iterator>
+#include <stdexcept>
 
 #include "engine/cad/cad_model.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/core/errors.h"
 #include "engine/core/units.h"
 #include "engine/core/validation.h"
+#include "engine/detection/shape_model.h"
+#include "engine/markers/detector_factory.h"
 #include "engine/robot/kinematics.h"
 #include "engine/sim/capture_plan.h"
 #include "engine/sim/simulated_camera_pair.h"
-#include "engine/detection/shape_model.h"
-#include "engine/markers/detector_factory.h"
 #include "engine/store/content_hash.h"
 #include "engine/workflows/hand_eye_session.h"
 #include "engine/workflows/hand_eye_store.h"
@@ -38,8 +37,7 @@ std::vector<std::string> SetupChainOptions::Validate() const {
                        std::to_string(width_px) + " x " + std::to_string(height_px));
   } else if (width_px != 0) {
     check(width_px >= 160 && width_px <= 8192, "width_px", width_px, "must be in [160, 8192]");
-    check(height_px >= 128 && height_px <= 8192, "height_px", height_px,
-          "must be in [128, 8192]");
+    check(height_px >= 128 && height_px <= 8192, "height_px", height_px, "must be in [128, 8192]");
   }
   check(render_threads >= 0 && render_threads <= 256, "render_threads", render_threads,
         "must be in [0, 256]");
@@ -147,21 +145,6 @@ PartModel LoadPartModel(const sim::Scenario& scenario) {
   return m;
 }
 
-// The IK solution for `base_from_flange` nearest to the shoulder+/elbow+/wrist+ branches.
-std::optional<robot::JointVector> Reach(const Pose& base_from_flange) {
-  const robot::Ur10Kinematics kinematics;
-  const auto ik = kinematics.Solve(base_from_flange.WithFrames(Frame::Base(), Frame::Flange()));
-  if (ik.solutions.empty()) return std::nullopt;
-  robot::JointVector joints = ik.solutions.front().joints;
-  for (const auto& s : ik.solutions) {
-    if (s.shoulder == robot::ShoulderBranch::kPlus && s.elbow == robot::ElbowBranch::kPlus &&
-        s.wrist == robot::WristBranch::kPlus) {
-      joints = s.joints;
-    }
-  }
-  return joints;
-}
-
 // The worst true error of a map's relations (reference only): against the cell's true map.
 std::pair<double, double> WorstRelationError(const mapping::MarkerMap& map,
                                              const mapping::MarkerMap& truth) {
@@ -196,8 +179,7 @@ struct SimSetupChain::Cell {
   }
 };
 
-SimSetupChain::SimSetupChain(sim::Scenario scenario, store::Store& store,
-                             SetupChainOptions options)
+SimSetupChain::SimSetupChain(sim::Scenario scenario, store::Store& store, SetupChainOptions options)
     : options_(std::move(options)), store_(store), cell_(std::make_unique<Cell>()) {
   ThrowIfProblems("setup chain options", options_.Validate());
   Cell& c = *cell_;
@@ -250,9 +232,9 @@ ChainStepResult SimSetupChain::CalibrateStereo(const CancellationToken& cancel,
       cancel.ThrowIfCancelled();
       progress.Report(0.7 * k / n, "stereo calibration: view " + std::to_string(k + 1) + " of " +
                                        std::to_string(n));
-      world_from_left = world_from_plate * plan.placements[static_cast<std::size_t>(k)]
-                                               .left_from_plate.WithFrames({}, {})
-                                               .inverse();
+      world_from_left =
+          world_from_plate *
+          plan.placements[static_cast<std::size_t>(k)].left_from_plate.WithFrames({}, {}).inverse();
       session.AddView(c.cameras().Grab());
     }
   } catch (...) {
@@ -355,8 +337,7 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
   AddNumber(step.numbers, "mean_chain_translation_mm", "mean chain error, Eq. 87 [mm]",
             x.mean_chain_translation_mm);
   AddNumber(step.numbers, "mean_chain_rotation_deg", "[deg]", x.mean_chain_rotation_deg);
-  AddNumber(step.numbers, "axis_spread_deg", "rotation axis spread [deg]",
-            result.axis_spread_deg);
+  AddNumber(step.numbers, "axis_spread_deg", "rotation axis spread [deg]", result.axis_spread_deg);
   const PoseDifference d = Difference(x.flange_from_camera.WithFrames({}, {}),
                                       cell.TrueFlangeFromCamera().WithFrames({}, {}));
   AddNumber(step.reference, "flange_from_camera_error_mm", "true error of X [mm]",
@@ -441,8 +422,8 @@ ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& canc
   session_options.plan.seed = cell.scenario().seed;
   session_options.plan.candidates = std::max(session_options.plan.candidates, options_.map_views);
   session_options.grabs_per_view = options_.map_grabs_per_view;
-  session_options.build.min_grabs = std::min(session_options.build.min_grabs,
-                                             options_.map_grabs_per_view);
+  session_options.build.min_grabs =
+      std::min(session_options.build.min_grabs, options_.map_grabs_per_view);
   session_options.keep_images = true;
   MapBuildSession session(*rig_, marker_detector, object, target, session_options);
   MapRobotSetup setup;
@@ -470,10 +451,8 @@ ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& canc
     spread_mm = std::max(spread_mm, MmFromM(r.spread_translation_m));
   }
   AddNumber(step.numbers, "max_relation_spread_mm", "largest relation spread [mm]", spread_mm);
-  const auto [error_mm, error_deg] =
-      WorstRelationError(result.build.map, cell.TrueMap(station));
-  AddNumber(step.reference, "worst_relation_error_mm", "worst true relation error [mm]",
-            error_mm);
+  const auto [error_mm, error_deg] = WorstRelationError(result.build.map, cell.TrueMap(station));
+  AddNumber(step.reference, "worst_relation_error_mm", "worst true relation error [mm]", error_mm);
   AddNumber(step.reference, "worst_relation_error_deg", "[deg]", error_deg);
   if (result.IsUsable()) {
     MapSaveOptions save;
@@ -550,8 +529,7 @@ ChainStepResult SimSetupChain::RunPickPlace(const CancellationToken& cancel,
   } else {
     step.status = ChainStepStatus::kDone;
   }
-  AddNumber(step.numbers, "support_points", "support points per approach",
-            options_.support_points);
+  AddNumber(step.numbers, "support_points", "support points per approach", options_.support_points);
   AddNumber(step.numbers, "dockings", "dockings", run.dockings);
   AddNumber(step.numbers, "motion_s", "robot motion [s]", run.result.motion_s);
   AddNumber(step.numbers, "compute_s", "compute [s]", run.result.compute_s);

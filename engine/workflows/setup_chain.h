@@ -41,12 +41,12 @@
 namespace waymark::workflows {
 
 struct SetupChainOptions {
-  int width_px = 0;          // render size of both cameras; 0 (with height_px): the scenario's
-  int height_px = 0;         // aspect ratio within 1 % of the scenario's (sim::SetResolution)
-  int render_threads = 0;    // renderer threads; 0: all hardware threads
-  int stereo_views = 12;     // plate placements of the stereo calibration, [6, 200]
-  int hand_eye_poses = 12;   // automatic hand-eye poses, [6, 200]
-  int map_views = 6;         // map views per station, [2, 100]
+  int width_px = 0;            // render size of both cameras; 0 (with height_px): the scenario's
+  int height_px = 0;           // aspect ratio within 1 % of the scenario's (sim::SetResolution)
+  int render_threads = 0;      // renderer threads; 0: all hardware threads
+  int stereo_views = 12;       // plate placements of the stereo calibration, [6, 200]
+  int hand_eye_poses = 12;     // automatic hand-eye poses, [6, 200]
+  int map_views = 6;           // map views per station, [2, 100]
   int map_grabs_per_view = 2;  // stereo pairs per map view (thesis: 35), [1, 100]
   int support_points = 15;     // support points of each approach (thesis 5.8: 7, 15, 30), [2, 100]
   std::string rig_serial = "demo-rig";     // the stereo rig's serial in the store
@@ -79,10 +79,10 @@ struct ChainNumber {
 struct ChainStepResult {
   ChainStep step = ChainStep::kStereo;
   ChainStepStatus status = ChainStepStatus::kSkipped;
-  Verdict verdict;          // the session's (kDone)
-  std::string message;      // kFailed, kNotInBuild, kSkipped: why, in plain words
-  std::string saved;        // what was saved, e.g. "stereo calibration 1 of rig demo-rig (active)"
-  std::int64_t saved_id = 0;  // its store id (0: nothing saved)
+  Verdict verdict;      // the session's (kDone)
+  std::string message;  // kFailed, kNotInBuild, kSkipped: why, in plain words
+  std::string saved;    // what was saved, e.g. "stereo calibration 1 of rig demo-rig (active)"
+  std::int64_t saved_id = 0;           // its store id (0: nothing saved)
   std::vector<ChainNumber> numbers;    // the session's own numbers (what the GUI shows)
   std::vector<ChainNumber> reference;  // simulator ground truth: true errors (reference only)
   double seconds = 0.0;                // wall time

@@ -70,8 +70,8 @@ std::pair<int, int> ParseResolution(const std::string& text) {
   };
   if (x == std::string::npos || !parse(std::string_view(text).substr(0, x), w) ||
       !parse(std::string_view(text).substr(x + 1), h)) {
-    ThrowBadInput("--resolution: expected WIDTHxHEIGHT in pixels (e.g. 1280x1024), got '" +
-                  text + "'");
+    ThrowBadInput("--resolution: expected WIDTHxHEIGHT in pixels (e.g. 1280x1024), got '" + text +
+                  "'");
   }
   return {w, h};
 }
@@ -129,8 +129,8 @@ std::string Headline(const ChainStepResult& step) {
 
 void PrintStep(std::ostream& out, const ChainStepResult& step) {
   const int number = static_cast<int>(step.step) + 1;
-  out << "\nStep " << number << " of " << workflows::kChainSteps << ", " << workflows::ToString(step.step) << ": "
-      << Headline(step) << "\n";
+  out << "\nStep " << number << " of " << workflows::kChainSteps << ", "
+      << workflows::ToString(step.step) << ": " << Headline(step) << "\n";
   if (!step.numbers.empty()) out << "  " << NumbersLine(step.numbers) << "\n";
   for (const auto& r : step.verdict.reasons()) {
     out << "  - " << r.message << "\n";
@@ -175,8 +175,8 @@ void PrintTcpError(std::ostream& out, const workflows::SetupChainResult& result)
       const auto* n = FindNumber(job->reference, key + suffix);
       return n ? Fixed(n->value, 3) : std::string("?");
     };
-    out << "  at " << at << ": " << Fixed(mm->value, 3) << " mm, " << value("_deg")
-        << " deg (x " << value("_x_mm") << ", y " << value("_y_mm") << ", z " << value("_z_mm")
+    out << "  at " << at << ": " << Fixed(mm->value, 3) << " mm, " << value("_deg") << " deg (x "
+        << value("_x_mm") << ", y " << value("_y_mm") << ", z " << value("_z_mm")
         << " mm in the grasp frame)\n";
   }
   if (!any) {
@@ -230,8 +230,8 @@ nlohmann::json ResultJson(const workflows::SetupChainResult& result,
 }
 
 int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
-  const ParsedArgs args(
-      raw_args, OptionSpec{{"workstation", "db", "seed", "resolution"}, {"quick", "json"}});
+  const ParsedArgs args(raw_args,
+                        OptionSpec{{"workstation", "db", "seed", "resolution"}, {"quick", "json"}});
   if (!args.positionals().empty()) {
     ThrowBadInput("demo takes no positional arguments, got '" + args.positionals()[0] + "'");
   }
@@ -256,8 +256,8 @@ int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
   if (!json) {
     out << "Waymark " << VersionString() << " (headless demo): the teach-free set-up and a "
         << "pick/place on the simulated demo workstation\n\n"
-        << app::Summarize(workstation)
-        << "\nHardware: simulated cameras (" << options.width_px << " x " << options.height_px
+        << app::Summarize(workstation) << "\nHardware: simulated cameras (" << options.width_px
+        << " x " << options.height_px
         << ") and robot (UR10 with the scenario's kinematic errors), seed " << scenario.seed
         << ".\nStore: " << database.string() << "\n";
   }
@@ -281,8 +281,8 @@ int RunDemo(const std::vector<std::string>& raw_args, CommandContext& context) {
       done += s.Ok() ? 1 : 0;
       missing += s.status == ChainStepStatus::kNotInBuild ? 1 : 0;
     }
-    out << "\nDemo finished in " << Fixed(result.seconds, 1) << " s: " << done
-        << " of " << workflows::kChainSteps << " steps done with a usable result";
+    out << "\nDemo finished in " << Fixed(result.seconds, 1) << " s: " << done << " of "
+        << workflows::kChainSteps << " steps done with a usable result";
     if (missing > 0) out << ", " << missing << " not in this build";
     out << ".\n";
   }
