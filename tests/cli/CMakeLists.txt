@@ -150,3 +150,7 @@ add_test(NAME cli.job_run_contract
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/job_run.sh $<TARGET_FILE:waymark-cli>
           $<TARGET_FILE:job_store_fixture> ${PROJECT_SOURCE_DIR}/resources/demo/scenario.json)
 set_tests_properties(cli.job_run_contract PROPERTIES LABELS "cli" TIMEOUT 300)
+add_test(NAME cli.map_bad_input
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/map_contract.sh $<TARGET_FILE:waymark-cli>
+          $<TARGET_FILE:map_cell_tool> ${CMAKE_CURRENT_SOURCE_DIR}/data bad-input)
+set_tests_properties(cli.map_bad_input PROPERTIES LABELS "cli")
