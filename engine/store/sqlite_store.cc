@@ -708,11 +708,14 @@ class SqliteStore final : public Store {
       while (q.Step()) {
         const Frame source =
             map.kind == MapKind::kMarkerToObject ? Frame::Object() : Frame::Unspecified();
-        MapMarkerRecord marker{
-            q.IdColumn<MarkerTag>(0),
+        MapMarkerRecord marker;
+        marker.marker = q.IdColumn<MarkerTag>(0);
+        marker.marker_from_object =
             DecodePose(q.BlobView(1), Frame::Marker(static_cast<std::int32_t>(q.Integer(5))),
-                       source, "map_markers.marker_from_object"),
-            q.Real(2), q.Real(3), static_cast<int>(q.Integer(4))};
+                       source, "map_markers.marker_from_object");
+        marker.spread_translation_mm = q.Real(2);
+        marker.spread_rotation_deg = q.Real(3);
+        marker.observation_count = static_cast<int>(q.Integer(4));
         marker.method = RelationMethodFromText(q.Text(6));
         marker.covariance = DecodeCovariance(q, 7, "map_markers.covariance");
         marker.view_count = static_cast<int>(q.Integer(8));

@@ -17,6 +17,7 @@
 #include "app/cli/commands/calibrate_commands.h"
 #include "engine/core/errors.h"
 #include "engine/core/text.h"
+#include "engine/core/validation.h"
 #include "engine/sim/scenario.h"
 #include "engine/store/sqlite_store.h"
 #include "engine/workflows/job_inputs.h"
