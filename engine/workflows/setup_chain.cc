@@ -169,7 +169,6 @@ struct SimSetupChain::Cell {
   sim::PatternPlacement plate;  // the place station's calibration plate
   calibration::PlateDescription plate_description;
   PartModel part;
-  std::optional<robot::JointVector> place_look_joints;  // the arm's look pose at the place station
 
   sim::SimulatedCameraPair& cameras() { return job_cell->cameras(); }
   // The pair back on the flange (after it was held by hand).
@@ -297,7 +296,6 @@ ChainStepResult SimSetupChain::CalibrateHandEye(const CancellationToken& cancel,
   // robot to a pose with the plate in view and presses start.
   progress.Report(0.0, "hand-eye: docking at the place station");
   cell.DockAt(JobStation::kPlace);
-  c.place_look_joints = cell.robot().Joints();
   sim::Scenario docked = cell.scenario();
   docked.world_from_base = cell.TrueWorldFromBase();
   const SimHandEyeStart start_pose = PlanSimHandEyeStart(docked, c.plate);
@@ -374,21 +372,33 @@ ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& canc
   ChainStepResult step;
   step.step = pick ? ChainStep::kPickMap : ChainStep::kPlaceMap;
 
-  // The arm at the station's look pose: the camera looking at the part and its markers.
-  progress.Report(0.0, "map of the " + truth.name + ": moving to the look pose");
-  if (!pick && cell.docked_at() == JobStation::kPlace && c.place_look_joints) {
-    cell.robot().Resume();
-    const robot::MoveResult moved = cell.robot().MoveJ(*c.place_look_joints);
-    if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
-      step.status = ChainStepStatus::kFailed;
-      step.message = "the robot did not reach the look pose: " + moved.message;
-      step.seconds = SecondsSince(start);
-      return step;
-    }
-    cell.Wait()(1.0);
+  // The technician jogs the arm to the map's start: the camera 450 mm above the part, looking at
+  // it and its markers as the scenario's view pose does (placed with the true docking, as a
+  // person looking at the live image would).
+  progress.Report(0.0, "map of the " + truth.name + ": moving to the start pose");
+  if (pick != (cell.docked_at() == JobStation::kPick)) cell.DockAt(station);
+  const Pose world_from_start = truth.world_from_station.WithFrames({}, {}) *
+                                cell.scenario().world_from_camera_view.WithFrames({}, {});
+  const Pose base_from_flange = cell.TrueWorldFromBase().WithFrames({}, {}).inverse() *
+                                world_from_start *
+                                cell.TrueFlangeFromCamera().WithFrames({}, {}).inverse();
+  const robot::NearestIkResult ik = robot::Ur10Kinematics{}.NearestSolution(
+      base_from_flange.WithFrames(Frame::Base(), Frame::Flange()), cell.robot().Joints());
+  cell.robot().Resume();
+  robot::MoveResult moved;
+  if (ik.status == robot::IkStatus::kSolved) {
+    moved = cell.robot().MoveJ(ik.solution.joints);
   } else {
-    cell.DockAt(station);
+    moved.status = robot::MoveStatus::kUnreachable;
+    moved.message = ik.message;
   }
+  if (!moved.Moved() && moved.status != robot::MoveStatus::kIgnoredTooSmall) {
+    step.status = ChainStepStatus::kFailed;
+    step.message = "the robot did not reach the map's start pose: " + moved.message;
+    step.seconds = SecondsSince(start);
+    return step;
+  }
+  cell.Wait()(1.0);
 
   const MapTarget target = cell.Target(station);
   std::shared_ptr<const detection::ObjectDetector> object;
@@ -399,6 +409,7 @@ ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& canc
     detection::ShapeModelOptions shape;
     shape.range = detection::DemoPartPoseRange();
     shape.range.latitude_min_deg = 65.0;
+    if (rig_->left().width() < 1280) shape.pyramid_levels = 3;  // the top level stays > 80 px
     SubProgress left_progress(progress, 0.02, 0.12);
     SubProgress right_progress(progress, 0.12, 0.22);
     detection::ShapeModel left = detection::CreateShapeModel(
@@ -419,11 +430,23 @@ ChainStepResult SimSetupChain::BuildMap(bool pick, const CancellationToken& canc
 
   MapBuildSessionOptions session_options;
   session_options.plan.views = options_.map_views;
+  // Views within 12 degrees of the look pose: the part's shape models (the camera within 25
+  // degrees of its +z) then cover every view with the robot's and the docking's errors to spare.
+  session_options.plan.max_tilt_deg = 12.0;
+  session_options.plan.min_separation_deg = 4.0;
   session_options.plan.seed = cell.scenario().seed;
   session_options.plan.candidates = std::max(session_options.plan.candidates, options_.map_views);
   session_options.grabs_per_view = options_.map_grabs_per_view;
   session_options.build.min_grabs =
       std::min(session_options.build.min_grabs, options_.map_grabs_per_view);
+  // The view-consistency limits and the marker noise are set for the thesis's 2560 px sensor;
+  // smaller renders of the same field of view have proportionally larger pixels and errors.
+  const double pixel_scale = std::max(1.0, 2560.0 / rig_->left().width());
+  session_options.build.marker_sigma_px *= pixel_scale;
+  session_options.build.max_view_error_mm *= pixel_scale;
+  session_options.build.max_view_error_deg *= pixel_scale;
+  session_options.build.max_relation_change_mm *= pixel_scale;
+  session_options.build.max_relation_change_deg *= pixel_scale;
   session_options.keep_images = true;
   MapBuildSession session(*rig_, marker_detector, object, target, session_options);
   MapRobotSetup setup;
@@ -507,6 +530,9 @@ ChainStepResult SimSetupChain::RunPickPlace(const CancellationToken& cancel,
   options.kind = JobKind::kPickPlace;
   options.observer = SimObserverKind::kRendered;
   options.job.approach.support_points = options_.support_points;
+  // The retreat stays below SafeRobot's largest step (100 mm): a retreat of exactly that length
+  // was refused as exceeding it.
+  options.job.retreat_mm = 90.0;
   progress.Report(0.0, "pick/place: docking at the pick station");
   const SimJobRun run = RunSimJob(cell, inputs, options, cancel, progress);
   step.verdict = run.result.verdict;

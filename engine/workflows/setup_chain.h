@@ -48,7 +48,7 @@ struct SetupChainOptions {
   int hand_eye_poses = 12;     // automatic hand-eye poses, [6, 200]
   int map_views = 6;           // map views per station, [2, 100]
   int map_grabs_per_view = 2;  // stereo pairs per map view (thesis: 35), [1, 100]
-  int support_points = 15;     // support points of each approach (thesis 5.8: 7, 15, 30), [2, 100]
+  int support_points = 7;      // support points of each approach (thesis 5.8: 7, 15, 30), [2, 100]
   std::string rig_serial = "demo-rig";     // the stereo rig's serial in the store
   std::string robot_serial = "demo-ur10";  // the robot controller's serial in the store
 

@@ -49,15 +49,15 @@ constexpr const char* kUsage =
     "                      `waymark-cli db`; 'default' names it too)\n"
     "  --seed N            scenario seed: robot errors, noise, placements (default: the\n"
     "                      scenario's)\n"
-    "  --quick             a quick run: 640 x 512 images, fewer views and poses\n"
+    "  --quick             a quick run: 960 x 768 images, fewer views, poses and support points\n"
     "  --resolution WxH    camera image size (default 1280x1024; the scenario's aspect ratio)\n"
     "  --json              print the result as JSON on stdout instead of the text\n";
 
 // The default run's settings: a few minutes at most on two cores (README command 1).
 constexpr int kDefaultWidth = 1280;
 constexpr int kDefaultHeight = 1024;
-constexpr int kQuickWidth = 640;
-constexpr int kQuickHeight = 512;
+constexpr int kQuickWidth = 960;
+constexpr int kQuickHeight = 768;
 
 // "WxH" -> width, height; BadInput naming the option otherwise.
 std::pair<int, int> ParseResolution(const std::string& text) {
@@ -86,7 +86,7 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
     o.hand_eye_poses = 8;
     o.map_views = 4;
     o.map_grabs_per_view = 2;
-    o.support_points = 7;
+    o.support_points = 5;
   }
   if (const auto r = args.Value("resolution")) {
     std::tie(o.width_px, o.height_px) = ParseResolution(*r);
@@ -103,6 +103,9 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
 }
 
 std::string Number(double value) {
+  if (value == std::round(value) && std::abs(value) < 1e6) {
+    return std::to_string(static_cast<long long>(value));  // counts
+  }
   const double a = std::abs(value);
   return Fixed(value, a >= 100.0 ? 1 : a >= 1.0 ? 2 : a >= 0.01 ? 3 : 4);
 }
