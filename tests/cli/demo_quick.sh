@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# `waymark-cli demo --quick` at a tiny resolution into a temporary store: every step's verdict
-# line on stdout (usable or good), progress to 100 % on stderr, the true TCP error at pick and
-# place, and the store holding what the steps saved (`db info`): the stereo and hand-eye
-# calibrations, the two maps, the pick and the place job with their logged steps.
+# `waymark-cli demo --quick` (960 x 768, fewer views and support points) into a temporary
+# store: every step's verdict line on stdout (usable or good), progress to 100 % on stderr, the
+# true TCP error at pick and place, and the store holding what the steps saved (`db info`): the
+# stereo and hand-eye calibrations, the two maps, the pick and the place job with their steps.
 #   demo_quick.sh WAYMARK_CLI VERSION
 set -u
 cli="$1"
@@ -13,14 +13,14 @@ trap 'rm -rf "$tmp"' EXIT
 fail=0
 check() { if ! eval "$1"; then echo "FAIL: $2" >&2; fail=1; fi; }
 
-"$cli" demo --quick --resolution 640x512 --db "$tmp/w.db" >"$tmp/out" 2>"$tmp/err"
+"$cli" demo --quick --db "$tmp/w.db" >"$tmp/out" 2>"$tmp/err"
 status=$?
 cat "$tmp/out"
 tail -n 5 "$tmp/err"
 check '[[ $status -eq 0 ]]' "demo exited $status, expected 0: $(tail -n 20 "$tmp/err")"
 check 'grep -q "^Waymark $version (headless demo)" "$tmp/out"' "the header lacks the version"
 check 'grep -q "^Markers (4)" "$tmp/out"' "the workstation summary lacks its four markers"
-check 'grep -q "cameras (640 x 512)" "$tmp/out"' "the resolution asked for is not the one used"
+check 'grep -q "cameras (960 x 768)" "$tmp/out"' "the resolution asked for is not the one used"
 ok='\(GOOD\|USABLE\)'
 check 'grep -q "^Step 1 of 5, stereo calibration: $ok$" "$tmp/out"' "no usable stereo verdict"
 check 'grep -q "^Step 2 of 5, hand-eye calibration: $ok$" "$tmp/out"' "no usable hand-eye verdict"
