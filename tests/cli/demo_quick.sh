@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# `waymark-cli demo --quick` (960 x 768, fewer views and support points) into a temporary
+# `waymark-cli demo --quick` (1280 x 1024, fewer views, poses and support points) into a temporary
 # store: every step's verdict line on stdout (usable or good), progress to 100 % on stderr, the
 # true TCP error at pick and place, and the store holding what the steps saved (`db info`): the
 # stereo and hand-eye calibrations, the two maps, the pick and the place job with their steps.
@@ -20,7 +20,7 @@ tail -n 5 "$tmp/err"
 check '[[ $status -eq 0 ]]' "demo exited $status, expected 0: $(tail -n 20 "$tmp/err")"
 check 'grep -q "^Waymark $version (headless demo)" "$tmp/out"' "the header lacks the version"
 check 'grep -q "^Markers (4)" "$tmp/out"' "the workstation summary lacks its four markers"
-check 'grep -q "cameras (960 x 768)" "$tmp/out"' "the resolution asked for is not the one used"
+check 'grep -q "cameras (1280 x 1024)" "$tmp/out"' "the resolution asked for is not the one used"
 ok='\(GOOD\|USABLE\)'
 check 'grep -q "^Step 1 of 5, stereo calibration: $ok$" "$tmp/out"' "no usable stereo verdict"
 check 'grep -q "^Step 2 of 5, hand-eye calibration: $ok$" "$tmp/out"' "no usable hand-eye verdict"

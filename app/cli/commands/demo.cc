@@ -49,15 +49,18 @@ constexpr const char* kUsage =
     "                      `waymark-cli db`; 'default' names it too)\n"
     "  --seed N            scenario seed: robot errors, noise, placements (default: the\n"
     "                      scenario's)\n"
-    "  --quick             a quick run: 960 x 768 images, fewer views, poses and support points\n"
-    "  --resolution WxH    camera image size (default 1280x1024; the scenario's aspect ratio)\n"
+    "  --quick             a quicker run: fewer stereo views, hand-eye poses and support points\n"
+    "  --resolution WxH    camera image size (default 1280x1024; the scenario's aspect ratio;\n"
+    "                      below it the part's detection fails the M2O map)\n"
     "  --json              print the result as JSON on stdout instead of the text\n";
 
-// The default run's settings: a few minutes at most on two cores (README command 1).
+// The default run's settings: a few minutes at most on two cores (README command 1). Half the
+// sensor's side: below it the part's detection (SBM-ECT) fails too often for the M2O map (at
+// 960 x 768 it is not found at the start pose, at 640 x 512 no view passes its checks).
 constexpr int kDefaultWidth = 1280;
 constexpr int kDefaultHeight = 1024;
-constexpr int kQuickWidth = 960;
-constexpr int kQuickHeight = 768;
+constexpr int kQuickWidth = 1280;
+constexpr int kQuickHeight = 1024;
 
 // "WxH" -> width, height; BadInput naming the option otherwise.
 std::pair<int, int> ParseResolution(const std::string& text) {
@@ -84,7 +87,7 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
   if (quick) {
     o.stereo_views = 10;
     o.hand_eye_poses = 8;
-    o.map_views = 4;
+    o.map_views = 6;  // the M2O map needs two views that pass every detection check
     o.map_grabs_per_view = 2;
     o.support_points = 5;
   }
