@@ -85,7 +85,7 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
   o.width_px = quick ? kQuickWidth : kDefaultWidth;
   o.height_px = quick ? kQuickHeight : kDefaultHeight;
   if (quick) {
-    o.stereo_views = 10;
+    o.stereo_views = 12;  // 10 views must be used in both cameras
     o.hand_eye_poses = 8;
     o.map_views = 6;  // the M2O map needs two views that pass every detection check
     o.map_grabs_per_view = 2;
