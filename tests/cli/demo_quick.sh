@@ -19,7 +19,7 @@ cat "$tmp/out"
 tail -n 5 "$tmp/err"
 check '[[ $status -eq 0 ]]' "demo exited $status, expected 0: $(tail -n 20 "$tmp/err")"
 check 'grep -q "^Waymark $version (headless demo)" "$tmp/out"' "the header lacks the version"
-check 'grep -q "^Markers (4)" "$tmp/out"' "the workstation summary lacks its four markers"
+check 'grep -q "^  Markers (4):" "$tmp/out"' "the workstation summary lacks its four markers"
 check 'grep -q "cameras (1280 x 1024)" "$tmp/out"' "the resolution asked for is not the one used"
 ok='\(GOOD\|USABLE\)'
 check 'grep -q "^Step 1 of 5, stereo calibration: $ok$" "$tmp/out"' "no usable stereo verdict"
@@ -35,7 +35,7 @@ check 'grep -q "saved as hand-eye calibration 1 of robot demo-ur10" "$tmp/out"' 
   "the hand-eye calibration is not reported saved"
 check 'grep -q "reference (simulator truth): true error of X \[mm\] [0-9.]*" "$tmp/out"' \
   "the hand-eye's true error is not reported"
-check 'grep -q "^True TCP error (simulator ground truth):" "$tmp/out"' "no TCP error section"
+check 'grep -q "^True TCP error (simulator ground truth, never seen by the job):" "$tmp/out"' "no TCP error section"
 check 'grep -q "\[100%\] done" "$tmp/err"' "progress does not reach 100 %"
 check '! grep -q "^Step" "$tmp/err"' "verdicts went to stderr"
 
