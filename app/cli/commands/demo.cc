@@ -89,7 +89,8 @@ workflows::SetupChainOptions ChainOptions(const ParsedArgs& args) {
     o.hand_eye_poses = 8;
     o.map_views = 6;  // the M2O map needs two views that pass every detection check
     o.map_grabs_per_view = 2;
-    o.support_points = 5;
+    // 5 support points (350 -> 250 mm) left only two pick-station markers in view at the last
+    // one, and the M2M map's check dropped both as inconsistent (seed 1): keep the default 7.
   }
   if (const auto r = args.Value("resolution")) {
     std::tie(o.width_px, o.height_px) = ParseResolution(*r);
