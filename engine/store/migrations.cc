@@ -180,8 +180,15 @@ CREATE TABLE job_steps (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr std::array<Migration, 1> kMigrations = {{
+// Schema v2: the kinematics a hand-eye calibration belongs to (issue 15, kinematic
+// identification): identified DH parameters as JSON text, '' for the nominal kinematics.
+constexpr std::string_view kSchemaV2 = R"sql(
+ALTER TABLE hand_eye_calibrations ADD COLUMN kinematics TEXT NOT NULL DEFAULT '';
+)sql";
+
+constexpr std::array<Migration, 2> kMigrations = {{
     {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images", kSchemaV1},
+    {2, "schema v2: hand_eye_calibrations.kinematics (identified robot DH, JSON)", kSchemaV2},
 }};
 
 }  // namespace

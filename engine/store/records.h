@@ -134,6 +134,10 @@ struct HandEyeCalibrationRecord {
   double translation_rms_mm = 0.0;
   double rotation_rms_deg = 0.0;
   std::vector<HandEyeViewRecord> views;
+  // The robot kinematics flange_from_camera belongs to: identified DH parameters as JSON text
+  // ({"a", "d", "alpha", "theta_offset"}: 6 numbers each, metres and radians); empty: the
+  // controller's nominal kinematics (schema v2).
+  std::string kinematics_json;
 };
 
 enum class MapKind { kMarkerToObject, kMarkerToMarker };  // M2O, M2M

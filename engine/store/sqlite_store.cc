@@ -491,12 +491,12 @@ class SqliteStore final : public Store {
           .Run();
     }
     Query(Sql("INSERT INTO hand_eye_calibrations(robot_id, rig_id, created_utc, is_active, "
-              "method, translation_rms_mm, rotation_rms_deg, view_count, flange_from_camera) "
-              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)"),
+              "method, translation_rms_mm, rotation_rms_deg, view_count, flange_from_camera, "
+              "kinematics) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"),
           context, record.robot, record.rig, FormatUtc(TimeOrNow(record.created)), activate,
           record.method, record.translation_rms_mm, record.rotation_rms_deg,
           static_cast<std::int64_t>(record.views.size()),
-          PoseBlob(record.flange_from_camera).blob())
+          PoseBlob(record.flange_from_camera).blob(), record.kinematics_json)
         .Run();
     const HandEyeCalibrationId id(sqlite3_last_insert_rowid(db()));
     auto& insert_view =
@@ -1107,7 +1107,7 @@ class SqliteStore final : public Store {
     HandEyeCalibrationRecord record;
     {
       Query q(Sql("SELECT id, robot_id, rig_id, created_utc, is_active, method, "
-                  "translation_rms_mm, rotation_rms_deg, flange_from_camera "
+                  "translation_rms_mm, rotation_rms_deg, flange_from_camera, kinematics "
                   "FROM hand_eye_calibrations WHERE id = ?"),
               "reading a hand-eye calibration", id);
       if (!q.Step()) return std::nullopt;
@@ -1121,6 +1121,7 @@ class SqliteStore final : public Store {
       record.rotation_rms_deg = q.Real(7);
       record.flange_from_camera = DecodePose(q.BlobView(8), Frame::Flange(), Frame::Camera(),
                                              "hand_eye_calibrations.flange_from_camera");
+      record.kinematics_json = q.Text(9);
     }
     Query q(Sql("SELECT view_index, base_from_flange, camera_from_plate, image, accepted, "
                 "rejection_reason FROM hand_eye_views WHERE calibration_id = ? "

@@ -19,7 +19,7 @@
 namespace waymark::store {
 
 // Schema version this program writes (PRAGMA user_version).
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 struct SqliteStoreOptions {
   // Create the database file when it does not exist (its directory must exist).

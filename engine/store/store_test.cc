@@ -247,6 +247,8 @@ TEST_F(StoreTest, HandEyeHistoryPerRobotAndRig) {
     records.push_back(testing::MakeHandEyeCalibration(
         robot, rig, rng_, 4, TimePoint(std::chrono::seconds(1'700'000'000 + 100 * i))));
     records.back().views[1].image = image;
+    // Schema v2: the identified kinematics X belongs to (any text; the store keeps it verbatim).
+    if (i == 1) records.back().kinematics_json = R"({"a": [0, -0.612, -0.5723, 0, 0, 0]})";
     ids.push_back(store_->SaveHandEyeCalibration(records.back(), i != 1));
   }
   const auto other = store_->SaveHandEyeCalibration(

@@ -224,6 +224,7 @@ void ExpectSameHandEye(const HandEyeCalibrationRecord& expected,
   EXPECT_EQ(expected.method, actual.method);
   EXPECT_EQ(expected.translation_rms_mm, actual.translation_rms_mm);
   EXPECT_EQ(expected.rotation_rms_deg, actual.rotation_rms_deg);
+  EXPECT_EQ(expected.kinematics_json, actual.kinematics_json);
   ASSERT_EQ(expected.views.size(), actual.views.size());
   for (std::size_t i = 0; i < expected.views.size(); ++i) {
     EXPECT_EQ(expected.views[i].view_index, actual.views[i].view_index);

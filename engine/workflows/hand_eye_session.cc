@@ -98,9 +98,13 @@ std::pair<double, double> RobotLoopRms(const HandEyeSessionResult& r) {
   int n = 0;
   for (const HandEyeSessionView& v : r.views) {
     if (!v.accepted || !v.camera_from_plate) continue;
-    Pose e = v.base_from_flange.WithFrames({}, {}).inverse() * z *
+    // With identified kinematics X and Z belong to FK(joints), not to the reported pose.
+    const Pose flange = r.kinematics_identified && v.joints
+                            ? robot::Ur10Kinematics(r.kinematics).BaseFromFlange(*v.joints)
+                            : v.base_from_flange;
+    Pose e = flange.WithFrames({}, {}).inverse() * z *
              v.camera_from_plate->WithFrames({}, {}).inverse() * x.inverse();
-    if (c.wrist_axis_tilt_deg) {
+    if (c.wrist_axis_tilt_deg && !r.kinematics_identified) {
       const Eigen::Matrix3d rz6 =
           Eigen::AngleAxisd(v.joint6_rad.value_or(0.0), Eigen::Vector3d::UnitZ())
               .toRotationMatrix();
@@ -116,6 +120,148 @@ std::pair<double, double> RobotLoopRms(const HandEyeSessionResult& r) {
   }
   if (n == 0) return {0.0, 0.0};
   return {std::sqrt(sum_t2 / n), std::sqrt(sum_r2 / n)};
+}
+
+// Eq. 87 per accepted view with the identified kinematics: Z^-1 * FK(q) * X * camera_from_plate,
+// outliers flagged by hand_eye.h's rule (factor x median and 1 mm / 0.2 deg).
+void ChainErrorsWithKinematics(HandEyeSessionResult& r, const robot::Ur10Kinematics& kinematics,
+                               double outlier_factor) {
+  HandEyeResult& c = r.calibration;
+  const Pose x = c.flange_from_camera.WithFrames({}, {});
+  const Pose z_inv = c.base_from_plate.WithFrames({}, {}).inverse();
+  c.chain_errors.clear();
+  c.mean_chain_translation_mm = c.max_chain_translation_mm = 0.0;
+  c.mean_chain_rotation_deg = c.max_chain_rotation_deg = 0.0;
+  std::vector<double> t, rot;
+  for (HandEyeSessionView& v : r.views) {
+    v.chain.reset();
+    if (!v.accepted || !v.camera_from_plate || !v.joints) continue;
+    const Pose loop = z_inv * kinematics.BaseFromFlange(*v.joints).WithFrames({}, {}) * x *
+                      v.camera_from_plate->WithFrames({}, {});
+    ChainError e;
+    e.pose = v.index;
+    const Eigen::Vector3d d = loop.translation() * kMmPerM;
+    e.translation_mm = d.norm();
+    e.x_mm = d.x();
+    e.y_mm = d.y();
+    e.z_mm = d.z();
+    e.rotation_deg = DegFromRad(RotationAngle(loop.rotation()));
+    const Vector6d xyz_abg = loop.ToXyzMmEulerDeg();
+    e.alpha_deg = xyz_abg[3];
+    e.beta_deg = xyz_abg[4];
+    e.gamma_deg = xyz_abg[5];
+    c.chain_errors.push_back(e);
+    t.push_back(e.translation_mm);
+    rot.push_back(e.rotation_deg);
+  }
+  if (t.empty()) return;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    c.mean_chain_translation_mm += t[k] / t.size();
+    c.mean_chain_rotation_deg += rot[k] / t.size();
+    c.max_chain_translation_mm = std::max(c.max_chain_translation_mm, t[k]);
+    c.max_chain_rotation_deg = std::max(c.max_chain_rotation_deg, rot[k]);
+  }
+  if (t.size() >= 4) {
+    std::vector<double> ts = t, rs = rot;
+    std::nth_element(ts.begin(), ts.begin() + ts.size() / 2, ts.end());
+    std::nth_element(rs.begin(), rs.begin() + rs.size() / 2, rs.end());
+    for (ChainError& e : c.chain_errors) {
+      e.outlier = (e.translation_mm > outlier_factor * ts[ts.size() / 2] && e.translation_mm > 1.0) ||
+                  (e.rotation_deg > outlier_factor * rs[rs.size() / 2] && e.rotation_deg > 0.2);
+    }
+  }
+  for (const ChainError& e : c.chain_errors) r.views[e.pose].chain = e;
+}
+
+// The kinematic identification from the accepted views (reported joints + measured plate pose),
+// started at the hand-eye's X and Z. Applied to the result when it predicts the held-out views
+// better than the nominal kinematics (or when nothing was held out).
+void IdentifyInto(HandEyeSessionResult& r, const robot::DhParameters& nominal_dh,
+                  const KinematicIdentificationOptions& options, double outlier_factor,
+                  const CancellationToken& cancel) {
+  std::vector<KinematicPose> poses;
+  int without_joints = 0;
+  for (const HandEyeSessionView& v : r.views) {
+    if (!v.accepted || !v.camera_from_plate) continue;
+    if (!v.joints) {
+      ++without_joints;
+      continue;
+    }
+    poses.push_back({*v.joints, v.camera_from_plate->WithFrames({}, {})});
+  }
+  KinematicIdentificationResult id;
+  if (without_joints > 0) {
+    id.status = KinematicIdentificationStatus::kInvalidInput;
+    id.message = std::to_string(without_joints) +
+                 " accepted views have no reported joints; the kinematic identification needs the "
+                 "joints of every view (a live session records them)";
+  } else {
+    id = IdentifyKinematics(poses, nominal_dh, r.calibration.flange_from_camera,
+                            r.calibration.base_from_plate, options, cancel);
+  }
+  const bool validated = id.IsUsable() && (id.held_out_poses.empty() ||
+                                           id.held_out_after.rms_mm < id.held_out_before.rms_mm);
+  if (validated) {
+    r.kinematics_identified = true;
+    r.kinematics = id.dh;
+    r.nominal_kinematics_calibration = r.calibration;
+    HandEyeResult& c = r.calibration;
+    c.flange_from_camera = id.flange_from_camera;
+    c.base_from_plate = id.base_from_plate;
+    c.flange_from_camera_std = id.flange_from_camera_std;
+    c.base_from_plate_std = id.base_from_plate_std;
+    ChainErrorsWithKinematics(r, id.Kinematics(), outlier_factor);
+  }
+  r.identification = std::move(id);
+}
+
+// Verdict on the kinematic identification: applied (with its evidence), not applied (why).
+void JudgeKinematics(const HandEyeSessionResult& r, Verdict& verdict) {
+  const KinematicIdentificationResult& id = *r.identification;
+  const std::string source =
+      "issue 15 kinematic identification (kinematic_identification.h): held-out views' loop "
+      "error (Eq. 85) with the identified vs the nominal kinematics";
+  if (!id.IsUsable()) {
+    verdict.Add({VerdictLevel::kUsable, "handeye.kinematics", source, 0.0, 0.0, "",
+                 "The robot kinematics were not identified (" + ToString(id.status) + "): " +
+                     id.message + ". X and Z are those of the nominal kinematics."});
+    return;
+  }
+  int estimated = 0;
+  for (const IdentifiedDhParameter& p : id.parameters) estimated += p.estimated ? 1 : 0;
+  const std::string evidence =
+      std::to_string(estimated) + " DH parameters identified with X and Z from " +
+      std::to_string(id.fit_poses.size() + id.held_out_poses.size()) + " views (condition number " +
+      Fixed(id.condition_number, 0) +
+      (id.numerically_fixed.empty()
+           ? std::string()
+           : ", " + std::to_string(id.numerically_fixed.size()) +
+                 " more held at nominal for lack of excitation") +
+      ")";
+  if (id.held_out_poses.empty()) {
+    verdict.Add({VerdictLevel::kGood, "handeye.kinematics", source, id.final_fit.rms_mm, 0.0, "mm",
+                 evidence + "; no views were held out for validation. Loop error " +
+                     Fixed(id.final_fit.rms_mm, 3) + " mm RMS. X and Z belong to the identified "
+                     "kinematics: use them together."});
+    return;
+  }
+  const std::string held_out = "held-out views' loop error " +
+                               Fixed(id.held_out_before.rms_mm, 3) + " mm / " +
+                               Fixed(id.held_out_before.rms_deg, 4) + " deg RMS with the nominal "
+                               "kinematics, " + Fixed(id.held_out_after.rms_mm, 3) + " mm / " +
+                               Fixed(id.held_out_after.rms_deg, 4) + " deg identified";
+  if (r.kinematics_identified) {
+    verdict.Add({VerdictLevel::kGood, "handeye.kinematics", source, id.held_out_after.rms_mm,
+                 id.held_out_before.rms_mm, "mm",
+                 evidence + "; " + held_out +
+                     ". X and Z belong to the identified kinematics: use them together."});
+  } else {
+    verdict.Add({VerdictLevel::kUsable, "handeye.kinematics", source, id.held_out_after.rms_mm,
+                 id.held_out_before.rms_mm, "mm",
+                 evidence + ", but the " + held_out +
+                     ": no better, so the nominal kinematics are kept. Add views that move every "
+                     "joint more."});
+  }
 }
 
 }  // namespace
@@ -257,6 +403,7 @@ HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, HandEyeObserve
       if (cancel.IsCancelled()) return cancelled();
       view.base_from_flange = robot.BaseFromFlange();
       view.joint6_rad = robot.Joints()[5];
+      view.joints = robot.Joints();
       if (!observer.Observe(view, why)) {
         result.skipped.push_back(pose_name + ": " + why);
         view.left = {};
@@ -270,7 +417,7 @@ HandEyeSessionResult HandEyeSession::RunLive(robot::Robot& robot, HandEyeObserve
     // 4. Solve.
     if (cancel.IsCancelled()) return cancelled();
     SubProgress solve_progress(progress, 0.85, 1.0);
-    SolveInto(std::move(views), result, cancel, solve_progress);
+    SolveInto(std::move(views), result, cancel, solve_progress, setup.kinematics.dh());
     std::ostringstream m;
     m << result.poses_with_plate << " of " << n << " poses used; " << result.calibration.message;
     result.message = m.str();
@@ -344,7 +491,7 @@ HandEyeSessionResult HandEyeSession::RunCapture(const std::filesystem::path& dir
     if (v.rejection.empty()) ++result.poses_with_plate;
   }
   SubProgress solve_progress(progress, 0.6, 1.0);
-  SolveInto(std::move(views), result, cancel, solve_progress);
+  SolveInto(std::move(views), result, cancel, solve_progress, options_.nominal_dh);
   result.message = std::to_string(result.poses_with_plate) + " of " +
                    std::to_string(manifest.views.size()) +
                    " views with the plate in both images; " + result.calibration.message;
@@ -363,7 +510,7 @@ HandEyeSessionResult HandEyeSession::Solve(std::vector<HandEyeViewInput> views,
     }
     if (v.rejection.empty()) ++result.poses_with_plate;
   }
-  SolveInto(std::move(views), result, cancel, progress);
+  SolveInto(std::move(views), result, cancel, progress, options_.nominal_dh);
   result.message = std::to_string(result.poses_with_plate) + " of " +
                    std::to_string(result.poses_visited) + " views used; " +
                    result.calibration.message;
@@ -371,7 +518,8 @@ HandEyeSessionResult HandEyeSession::Solve(std::vector<HandEyeViewInput> views,
 }
 
 void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessionResult& result,
-                               const CancellationToken& cancel, ProgressSink& progress) {
+                               const CancellationToken& cancel, ProgressSink& progress,
+                               const robot::DhParameters& nominal_dh) {
   const std::vector<Eigen::Vector3d> points = plate_.Points();
   std::vector<HandEyePose> samples;
   std::vector<int> view_of_sample;
@@ -382,6 +530,7 @@ void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessi
     v.index = static_cast<int>(i);
     v.base_from_flange = in.base_from_flange;
     v.joint6_rad = in.joint6_rad;
+    v.joints = in.joints;
     v.left = std::move(in.left);
     v.right = std::move(in.right);
     v.rejection = std::move(in.rejection);
@@ -422,6 +571,11 @@ void HandEyeSession::SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessi
   }
   for (const ChainError& e : result.calibration.chain_errors) result.views[e.pose].chain = e;
   result.axis_spread_deg = MotionAxisSpreadDeg(used_flanges);
+  result.kinematics = nominal_dh;
+  if (options_.identify_kinematics && result.calibration.IsUsable()) {
+    IdentifyInto(result, nominal_dh, options_.identification, options_.solve.outlier_factor,
+                 cancel);
+  }
   result.status = result.calibration.IsUsable() ? HandEyeSessionStatus::kOk
                                                 : HandEyeSessionStatus::kSolveFailed;
   result.verdict = JudgeHandEye(result, options_.solve, options_.rules);
@@ -531,6 +685,7 @@ Verdict JudgeHandEye(const HandEyeSessionResult& r, const HandEyeOptions& solve,
     verdict.Add({VerdictLevel::kGood, "handeye.wrist_axis_tilt", "HandEyeOptions", 0.0, 0.0, "",
                  "The wrist-axis tilt was not estimated: not every pose has its joint-6 angle."});
   }
+  if (r.identification) JudgeKinematics(r, verdict);
   const int not_seen = static_cast<int>(r.views.size()) - used;
   if (not_seen > 0) {
     verdict.Add({VerdictLevel::kGood, "handeye.views_left_out", "session", double(not_seen), 0.0,

@@ -29,6 +29,7 @@
 
 #include "engine/calibration/capture.h"
 #include "engine/calibration/hand_eye.h"
+#include "engine/calibration/kinematic_identification.h"
 #include "engine/calibration/plate_description.h"
 #include "engine/camera/camera_pair.h"
 #include "engine/camera/frame_pair.h"
@@ -62,6 +63,14 @@ struct HandEyeSessionOptions {
   bool correct_perspective = true;                 // circle plate: remove the ellipse-centre bias
   bool keep_images = false;                        // live: keep each view's left image (to save)
   HandEyeVerdictRules rules;                       // the verdict
+  // Identify the robot's kinematics jointly with X and Z (kinematic_identification.h) after the
+  // hand-eye solve, from the views' reported joints. When the identified model predicts the
+  // held-out views better than the nominal one, the result's X, Z and chain errors are those of
+  // the identified model and `kinematics` carries its DH parameters.
+  bool identify_kinematics = false;
+  calibration::KinematicIdentificationOptions identification;  // its options
+  // The kinematics the controller reports with (Solve, RunCapture; RunLive uses the setup's).
+  robot::DhParameters nominal_dh = robot::DhParameters::NominalUr10();
 
   std::vector<std::string> Validate() const;  // every problem, each naming its field
 };
@@ -80,6 +89,7 @@ std::string ToString(HandEyeSessionStatus status);
 struct HandEyeViewInput {
   Pose base_from_flange;               // reported by the controller
   std::optional<double> joint6_rad;    // reported wrist-3 angle (wrist-axis tilt estimate)
+  std::optional<robot::JointVector> joints;  // reported joints (kinematic identification)
   calibration::PlateObservation left;  // plate points (corrected marks); empty when not seen
   calibration::PlateObservation right;
   std::string rejection;            // why not seen (empty when seen)
@@ -92,6 +102,7 @@ struct HandEyeSessionView {
   int index = 0;          // 0-based: planned pose (live) or manifest view
   Pose base_from_flange;  // reported by the controller
   std::optional<double> joint6_rad;
+  std::optional<robot::JointVector> joints;  // reported joints, when known
   calibration::PlateObservation left;  // plate points as solved (corrected marks)
   calibration::PlateObservation right;
   std::optional<Pose> camera_from_plate;         // measured by the stereo pair (left camera)
@@ -114,6 +125,14 @@ struct HandEyeSessionResult {
   int poses_with_plate = 0;          // plate found in both images
   std::vector<std::string> skipped;  // per skipped pose: why
   double axis_spread_deg = 0.0;      // largest angle between relative rotation axes
+  // The kinematic identification (options.identify_kinematics), whether or not it was applied.
+  std::optional<calibration::KinematicIdentificationResult> identification;
+  // Applied: `calibration`'s X, Z, their standard deviations and the chain errors are those of
+  // the identified model; `kinematics` is the identified robot (nominal otherwise).
+  bool kinematics_identified = false;
+  robot::DhParameters kinematics = robot::DhParameters::NominalUr10();
+  // When applied: the hand-eye as solved with the nominal kinematics (the "before").
+  std::optional<calibration::HandEyeResult> nominal_kinematics_calibration;
   Verdict verdict;
 
   bool IsUsable() const { return status == HandEyeSessionStatus::kOk; }
@@ -170,7 +189,8 @@ class HandEyeSession {
  private:
   // Steps 4 and 5 of every way: solve the views, fill the evidence and the verdict.
   void SolveInto(std::vector<HandEyeViewInput> views, HandEyeSessionResult& result,
-                 const CancellationToken& cancel, ProgressSink& progress);
+                 const CancellationToken& cancel, ProgressSink& progress,
+                 const robot::DhParameters& nominal_dh);
 
   StereoRig rig_;
   calibration::PlateDescription plate_;

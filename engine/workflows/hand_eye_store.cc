@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "engine/calibration/kinematic_identification.h"
 #include "engine/core/errors.h"
 #include "engine/core/validation.h"
 
@@ -50,6 +51,10 @@ store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& resu
   record.flange_from_camera = c.flange_from_camera.WithFrames(Frame::Flange(), Frame::Camera());
   record.method = (c.initial_method.empty() ? std::string("closed-form") : c.initial_method) + "+" +
                   calibration::ToString(c.refinement_used);
+  if (result.kinematics_identified) {
+    record.method += "+kinematics";
+    record.kinematics_json = calibration::DhParametersToJson(result.kinematics);
+  }
   double sum_t2 = 0.0, sum_r2 = 0.0;
   for (const calibration::ChainError& e : c.chain_errors) {
     sum_t2 += e.translation_mm * e.translation_mm;
@@ -73,6 +78,17 @@ store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& resu
     record.views.push_back(std::move(view));
   }
   return record;
+}
+
+robot::DhParameters KinematicsOf(const store::HandEyeCalibrationRecord& record) {
+  if (record.kinematics_json.empty()) return robot::DhParameters::NominalUr10();
+  try {
+    return calibration::ParseDhParametersJson(record.kinematics_json);
+  } catch (const BadInput& e) {
+    ThrowBadInput("hand-eye calibration " + std::to_string(record.id.value()) +
+                  ": stored kinematics unreadable (" + e.what() +
+                  "); calibrate the hand-eye again");
+  }
 }
 
 SavedHandEye SaveHandEyeCalibration(store::Store& store, const HandEyeSessionResult& result,

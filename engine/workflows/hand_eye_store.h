@@ -33,11 +33,17 @@ struct SavedHandEye {
 };
 
 // The record of a usable result (images by hash, empty where none was given). Method:
-// "<initial closed form>+<refinement>", e.g. "Park+robot_pose"; metrics: RMS of the chain
+// "<initial closed form>+<refinement>", e.g. "Park+robot_pose" ("+kinematics" and the identified
+// DH parameters in kinematics_json when the session identified the kinematics); metrics: RMS of the chain
 // errors (Eq. 87) over the solved views.
 store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& result,
                                                 store::RobotId robot, store::CameraRigId rig,
                                                 const std::vector<store::ImageHash>& view_images);
+
+// The robot kinematics a stored hand-eye belongs to: the identified DH parameters when the
+// session identified them (record.kinematics_json), else the nominal UR10. Throws BadInput naming
+// the record when the stored text is unreadable.
+robot::DhParameters KinematicsOf(const store::HandEyeCalibrationRecord& record);
 
 // Saves a usable result. Throws BadInput for bad options or an unusable result (nothing saved);
 // EnvironmentError when an image file cannot be read or the store fails. The robot, the rig and

@@ -130,6 +130,7 @@ HandEyeSessionOptions SessionOptions(const HandEyeExperimentOptions& o, int pose
   s.plan.candidates = std::max(800, 10 * poses);
   s.plan.max_roll_deg = o.max_roll_deg;
   s.solve.estimate_wrist_axis_tilt = o.estimate_wrist_axis_tilt;
+  s.identify_kinematics = o.identify_kinematics;
   return s;
 }
 
@@ -235,13 +236,187 @@ const char* ShortName(StereoSource source) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Kinematic identification (issue 15): X before / after, against ground truth.
+
+// Standard DH transform Rz(theta) Tz(d) Tx(a) Rx(alpha) (Eq. 43).
+Pose DhTransform(double theta, double d, double a, double alpha) {
+  const Eigen::Isometry3d t =
+      Eigen::Isometry3d(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ())) *
+      Eigen::Translation3d(0, 0, d) * Eigen::Translation3d(a, 0, 0) *
+      Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
+  return Pose(t);
+}
+
+// The X a camera on the flange can reach at best: the true X moved by the true robot's tool-side
+// DH errors (theta_offset, d, a, alpha of joint 6), which no camera on the flange can see
+// (kinematic_identification.h holds them at nominal).
+Pose ReachableX(const robot::DhParameters& truth, const robot::DhParameters& nominal,
+                const Pose& true_x) {
+  return DhTransform(0.0, nominal.d[5], nominal.a[5], nominal.alpha[5]).inverse() *
+         DhTransform(truth.theta_offset[5] - nominal.theta_offset[5], truth.d[5], truth.a[5],
+                     truth.alpha[5]) *
+         true_x.WithFrames({}, {});
+}
+
+struct PredictionStats {
+  SampleStats flange_mm, flange_deg, camera_mm, camera_deg;
+};
+
+// Unseen joint configurations: the flange and the camera in the plate frame as a model predicts
+// them (Z^-1 FK(q), Z^-1 FK(q) X) against the truth (settled, no repeatability error).
+PredictionStats Predict(const SimCell& cell, const Pose& true_z,
+                        const std::vector<robot::JointVector>& joints,
+                        const robot::DhParameters& dh, const Pose& x, const Pose& z) {
+  const robot::Ur10Kinematics kinematics(dh);
+  const Pose x_true = cell.scenario.rig.flange_from_camera.WithFrames({}, {});
+  std::vector<double> fm, fd, cm, cd;
+  for (const robot::JointVector& q : joints) {
+    const Pose flange = z.WithFrames({}, {}).inverse() * kinematics.BaseFromFlange(q).WithFrames({}, {});
+    const Pose truth = true_z.inverse() * cell.robot->error_model().TrueBaseFromFlange(q).WithFrames({}, {});
+    const PoseDifference df = Difference(flange, truth);
+    const PoseDifference dc = Difference(flange * x.WithFrames({}, {}), truth * x_true);
+    fm.push_back(MmFromM(df.translation_m));
+    fd.push_back(DegFromRad(df.rotation_rad));
+    cm.push_back(MmFromM(dc.translation_m));
+    cd.push_back(DegFromRad(dc.rotation_rad));
+  }
+  return {Describe(fm), Describe(fd), Describe(cm), Describe(cd)};
+}
+
+json PredictionJson(const PredictionStats& p) {
+  return {{"flange_in_plate_mm", {{"mean", p.flange_mm.mean}, {"max", p.flange_mm.max}}},
+          {"flange_in_plate_deg", {{"mean", p.flange_deg.mean}, {"max", p.flange_deg.max}}},
+          {"camera_in_plate_mm", {{"mean", p.camera_mm.mean}, {"max", p.camera_mm.max}}},
+          {"camera_in_plate_deg", {{"mean", p.camera_deg.mean}, {"max", p.camera_deg.max}}}};
+}
+
+// Unseen poses: a second automatic pose plan (another seed) and the Table 36 grid (10 x 10,
+// 20 mm, constant orientation) around the start pose, by nominal IK.
+std::vector<robot::JointVector> UnseenJoints(const HandEyeSessionResult& r,
+                                             const robot::JointVector& start, int count) {
+  std::vector<robot::JointVector> joints;
+  HandEyePosePlanOptions plan;
+  plan.pose_count = count;
+  plan.seed = 7777;
+  const HandEyePosePlan p = PlanHandEyePoses(robot::Ur10Kinematics{}, start,
+                                             r.calibration.base_from_plate.WithFrames({}, {}),
+                                             NominalFlangeFromCamera(), plan);
+  for (const PlannedPose& pp : p.poses) joints.push_back(pp.joints);
+  const robot::Ur10Kinematics nominal;
+  const Pose start_flange = nominal.BaseFromFlange(start);
+  robot::JointVector previous = start;
+  for (int row = 0; row < 10; ++row) {
+    for (int col = 0; col < 10; ++col) {
+      const Eigen::Vector3d offset((col - 4.5) * 0.02, (row - 4.5) * 0.02, 0.0);
+      const Pose target(start_flange.rotation(), start_flange.translation() + offset,
+                        Frame::Base(), Frame::Flange());
+      const robot::NearestIkResult ik = nominal.NearestSolution(target, previous);
+      if (ik.status != robot::IkStatus::kSolved) continue;
+      previous = ik.solution.joints;
+      joints.push_back(ik.solution.joints);
+    }
+  }
+  return joints;
+}
+
+json KinematicsEvaluation(const SimCell& cell, const PlateObserver& observer,
+                          const HandEyeSessionResult& r, const robot::JointVector& start,
+                          StereoSource source, bool perfect, std::uint64_t seed, int poses,
+                          std::ostringstream& md) {
+  const KinematicIdentificationResult& id = *r.identification;
+  json j = {{"status", ToString(id.status)},
+            {"message", id.message},
+            {"applied", r.kinematics_identified}};
+  if (!id.IsUsable()) return j;
+  const Pose x_true = cell.scenario.rig.flange_from_camera.WithFrames({}, {});
+  const Pose z_true = observer.TrueBaseFromPlate();
+  const HandEyeResult& before =
+      r.nominal_kinematics_calibration ? *r.nominal_kinematics_calibration : r.calibration;
+  const robot::DhParameters& truth = cell.robot->error_model().true_dh();
+  const robot::DhParameters nominal = robot::DhParameters::NominalUr10();
+  const Pose x_reach = ReachableX(truth, nominal, x_true);
+  const PoseDifference d_before = Difference(before.flange_from_camera.WithFrames({}, {}), x_true);
+  const PoseDifference d_after = Difference(id.flange_from_camera.WithFrames({}, {}), x_true);
+  const PoseDifference d_reach = Difference(id.flange_from_camera.WithFrames({}, {}), x_reach);
+  const PoseDifference floor = Difference(x_reach, x_true);
+  const std::vector<robot::JointVector> unseen = UnseenJoints(r, start, 50);
+  const PredictionStats p_before =
+      Predict(cell, z_true, unseen, nominal, before.flange_from_camera, before.base_from_plate);
+  const PredictionStats p_after =
+      Predict(cell, z_true, unseen, id.dh, id.flange_from_camera, id.base_from_plate);
+  int estimated = 0;
+  for (const IdentifiedDhParameter& p : id.parameters) estimated += p.estimated ? 1 : 0;
+  json params = json::array();
+  const auto true_value = [&](const std::string& name) {
+    const int joint = name[name.size() - 2] - '0';
+    const std::string field = name.substr(0, name.find('['));
+    if (field == "a") return truth.a[joint];
+    if (field == "d") return truth.d[joint];
+    if (field == "alpha") return truth.alpha[joint];
+    return truth.theta_offset[joint];
+  };
+  for (const IdentifiedDhParameter& p : id.parameters) {
+    params.push_back({{"name", p.name},
+                      {"nominal", p.nominal},
+                      {"identified", p.value},
+                      {"std_dev", p.std_dev},
+                      {"true", true_value(p.name)},
+                      {"estimated", p.estimated},
+                      {"held_because", p.held_because}});
+  }
+  j["x_error_nominal_kinematics_mm"] = MmFromM(d_before.translation_m);
+  j["x_error_nominal_kinematics_deg"] = DegFromRad(d_before.rotation_rad);
+  j["x_error_identified_mm"] = MmFromM(d_after.translation_m);
+  j["x_error_identified_deg"] = DegFromRad(d_after.rotation_rad);
+  j["x_error_vs_reachable_mm"] = MmFromM(d_reach.translation_m);
+  j["x_error_vs_reachable_deg"] = DegFromRad(d_reach.rotation_rad);
+  j["unobservable_tool_offset_mm"] = MmFromM(floor.translation_m);
+  j["unobservable_tool_offset_deg"] = DegFromRad(floor.rotation_rad);
+  j["x_std_mm"] = {MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[3] : 0.0),
+                   MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[4] : 0.0),
+                   MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[5] : 0.0)};
+  j["estimated_dh_parameters"] = estimated;
+  j["rank"] = id.rank;
+  j["estimated_count"] = id.estimated_count;
+  j["condition_number"] = id.condition_number;
+  j["numerically_fixed"] = id.numerically_fixed;
+  j["held_out_loop_rms_mm"] = {{"nominal", id.held_out_before.rms_mm},
+                               {"identified", id.held_out_after.rms_mm}};
+  j["held_out_loop_rms_deg"] = {{"nominal", id.held_out_before.rms_deg},
+                                {"identified", id.held_out_after.rms_deg}};
+  j["unseen_poses"] = unseen.size();
+  j["unseen_nominal"] = PredictionJson(p_before);
+  j["unseen_identified"] = PredictionJson(p_after);
+  j["dh"] = params;
+  char line[800];
+  std::snprintf(
+      line, sizeof(line),
+      "| %s | %s | %llu | %d | %.3f / %.4f | %.3f / %.4f | %.3f / %.4f | %.3f / %.4f | %d (%d) | "
+      "%.0f | %.3f -> %.3f | %.3f -> %.3f (%.3f -> %.3f) | %.3f -> %.3f (%.3f -> %.3f) | %s |\n",
+      ShortName(source), RobotName(perfect), static_cast<unsigned long long>(seed), poses,
+      MmFromM(d_before.translation_m), DegFromRad(d_before.rotation_rad),
+      MmFromM(d_after.translation_m), DegFromRad(d_after.rotation_rad),
+      MmFromM(d_reach.translation_m), DegFromRad(d_reach.rotation_rad),
+      MmFromM(floor.translation_m), DegFromRad(floor.rotation_rad), estimated,
+      static_cast<int>(id.numerically_fixed.size()), id.condition_number, id.held_out_before.rms_mm,
+      id.held_out_after.rms_mm, p_before.flange_mm.mean, p_after.flange_mm.mean,
+      p_before.flange_mm.max, p_after.flange_mm.max, p_before.camera_mm.mean,
+      p_after.camera_mm.mean, p_before.camera_mm.max, p_after.camera_mm.max,
+      r.kinematics_identified ? "yes" : "no");
+  md << line;
+  return j;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Chain study (5.7.2, Tables 34/35).
 
 json ChainRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource source,
-              bool perfect, std::uint64_t seed, int poses, std::ostringstream& md) {
+              bool perfect, std::uint64_t seed, int poses, std::ostringstream& md,
+              std::ostringstream& kinematics_md) {
   SimCell cell = MakeCell(o, perfect, seed);
   const StereoRig& rig = rigs.Rig(cell, source, seed);
   PlateObserver observer(cell, rig, o.images, o.projected_noise_px, seed);
+  const robot::JointVector start = cell.robot->Joints();
   const HandEyeSessionResult r = Calibrate(cell, observer, o, poses);
   json row = {{"stereo_calibration", rigs.Report(cell, source, seed)},
               {"robot", perfect ? "perfect" : "default errors"},
@@ -287,6 +462,10 @@ json ChainRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
         cell.robot->error_model().wrist_axis_tilt().head<2>() * (180.0 / kPi);
     row["wrist_axis_tilt_deg"] = {c.wrist_axis_tilt_deg->x(), c.wrist_axis_tilt_deg->y()};
     row["true_wrist_axis_tilt_deg"] = {truth.x(), truth.y()};
+  }
+  if (r.identification) {
+    row["kinematic_identification"] = KinematicsEvaluation(
+        cell, observer, r, start, source, perfect, seed, poses, kinematics_md);
   }
   char line[600];
   std::snprintf(line, sizeof(line),
@@ -761,7 +940,8 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
                                     : "rendered and detected"},
                {"resolution_px", {options.width_px, options.height_px}},
                {"max_roll_deg", options.max_roll_deg},
-               {"estimate_wrist_axis_tilt", options.estimate_wrist_axis_tilt}};
+               {"estimate_wrist_axis_tilt", options.estimate_wrist_axis_tilt},
+               {"identify_kinematics", options.identify_kinematics}};
   if (projected) root["projected_noise_px"] = options.projected_noise_px;
   RigChooser rigs(options);
   if (options.study != HandEyeStudy::kDrift) {
@@ -773,17 +953,32 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
           "mean X/Y/Z [mm] | chain mean a/b/g [deg] | chain max X/Y/Z [mm] | chain max a/b/g "
           "[deg] |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::ostringstream kinematics_md;
     for (const StereoSource source : options.stereo) {
       for (const bool perfect : options.perfect_robot) {
         for (const std::uint64_t seed : options.seeds) {
           for (const int poses : options.pose_counts) {
-            rows.push_back(ChainRow(options, rigs, source, perfect, seed, poses, md));
+            rows.push_back(
+                ChainRow(options, rigs, source, perfect, seed, poses, md, kinematics_md));
           }
         }
       }
     }
     md << "\nThesis Table 35 (60 poses, real UR10): chain mean 0.91 / 0.51 / 1.71 mm, "
           "0.14 / 0.13 / 0.13 deg; max 3.03 / 1.43 / 4.97 mm, 0.55 / 0.45 / 0.58 deg.\n";
+    if (options.identify_kinematics) {
+      md << "\n### Kinematic identification (issue 15): X true error [mm / deg] before (nominal "
+            "kinematics) and after; 'vs reachable' compares with the true X moved by the true "
+            "robot's joint-6 DH errors (the 'unobservable' column: no camera on the flange sees "
+            "them); held-out: loop error (Eq. 85) RMS of the views kept out of the fit; unseen: "
+            "flange and camera in the plate frame, predicted vs true, mean (max) over a second "
+            "pose plan (50) and the Table 36 grid (100)\n\n"
+         << "| stereo | robot | seed | poses | X before | X after | X vs reachable | "
+            "unobservable | DH est. (held numerically) | cond. | held-out loop [mm] | unseen "
+            "flange [mm] | unseen camera [mm] | applied |\n"
+         << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         << kinematics_md.str();
+    }
     root["chain"] = rows;
   }
   if (options.study != HandEyeStudy::kChain) {

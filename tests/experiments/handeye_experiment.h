@@ -94,6 +94,8 @@ struct HandEyeExperimentOptions {
   double projected_noise_px = 0.05;       // projected mode: pixel noise of a mark centre (1 sigma)
   double max_roll_deg = 180.0;            // automatic poses: ± rotation about the optical axis
   bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
+  bool identify_kinematics = true;        // HandEyeSessionOptions::identify_kinematics: rows
+                                          // before / after the kinematic identification
   // The stereo calibration of every row: estimated from rendered views (end to end) and the true
   // rig as a labelled reference row.
   std::vector<StereoSource> stereo = {StereoSource::kEstimated, StereoSource::kTrueRig};

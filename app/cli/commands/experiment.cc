@@ -74,7 +74,7 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
 int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
   RefuseOptions(args, "stereo-accuracy",
                 {"poses", "robot", "study", "images", "roll", "drift-poses", "drift-object", "grid",
-                 "spacing", "wrist-tilt"});
+                 "spacing", "wrist-tilt", "kinematics"});
   experiments::StereoAccuracyOptions options;
   if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
   if (const auto seed = args.Integer("seed")) {
@@ -148,6 +148,15 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
       ThrowBadInput("option --images expects rendered or projected, got '" + *images + "'");
   }
   options.estimate_wrist_axis_tilt = args.Has("wrist-tilt");
+  if (const auto kinematics = args.Value("kinematics")) {
+    if (*kinematics == "identified")
+      options.identify_kinematics = true;
+    else if (*kinematics == "nominal")
+      options.identify_kinematics = false;
+    else
+      ThrowBadInput("option --kinematics expects identified or nominal, got '" + *kinematics +
+                    "'");
+  }
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
   if (const auto poses = args.Integer("drift-poses"))
     options.drift_calibration_poses = static_cast<int>(*poses);
@@ -187,7 +196,7 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   const ParsedArgs args(
       raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed", "scenario", "views",
                             "static", "placements", "study", "images", "roll", "drift-poses",
-                            "grid", "spacing", "drift-object"},
+                            "grid", "spacing", "drift-object", "kinematics"},
                            {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
     ThrowBadInput(
@@ -217,7 +226,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
      "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
      "         [--roll DEG] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
-     "         [--drift-object fpm|plate] [--width W --height H] [--out R.json]\n"
+     "         [--drift-object fpm|plate] [--kinematics identified|nominal]\n"
+     "         [--width W --height H] [--out R.json]\n"
      "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
      "flange_from_camera and the chain errors of Eq. 87 (Table 35). Thesis 5.7.3 (drift study):\n"
      "after the hand-eye (calibration plate), a static plate of four FPM markers (70 mm spacing;\n"
@@ -225,7 +235,9 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "A's drift in the robot base frame (Table 36) with line fits and ground truth.\n"
      "Full resolution by default (2560x2048); smaller sizes keep the field of view and run\n"
      "faster; --images projected skips rendering (marks projected with 0.05 px noise);\n"
-     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n\n" +
+     "--wrist-tilt also estimates a wrist-3 axis tilt (the simulator's dominant error form).\n"
+     "--kinematics identified (default) identifies the robot's DH errors with X and Z and\n"
+     "reports X before/after, held-out and unseen-pose predictions; nominal skips it.\n\n" +
          std::string(kMarkerExperimentUsage) + "\n" + kObjectExperimentUsage,
      RunExperiment});
 
