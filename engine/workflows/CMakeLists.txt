@@ -8,7 +8,7 @@ waymark_add_module(NAME workflows
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_calib3d opencv_aruco)
 waymark_add_gtest(NAME workflows_test
   SOURCES hand_eye_poses_test.cc verdict_test.cc
-          hand_eye_session_test.cc sim_capture_test.cc
+          hand_eye_session_test.cc hand_eye_kinematics_test.cc sim_capture_test.cc
   DEPS waymark::workflows)
 # StereoCalibrationSession on small simulator-rendered views.
 waymark_add_gtest(NAME stereo_calibration_session_test

@@ -302,6 +302,8 @@ std::vector<std::string> HandEyeSessionOptions::Validate() const {
   Prefixed(problems, "detection.board.", detection.board.Validate());
   Prefixed(problems, "detection.circle.", detection.circle.Validate());
   Prefixed(problems, "rules.", rules.Validate());
+  Prefixed(problems, "identification.", identification.Validate());
+  for (const std::string& p : nominal_dh.Validate()) problems.push_back("nominal_dh." + p);
   const ProblemCollector check{problems};
   check(settle_s >= 0.0 && settle_s <= 60.0, "settle_s", settle_s, "must be within [0, 60] s");
   return problems;

@@ -16,6 +16,12 @@
 // robot is stopped and nothing is returned but the cancelled status. Robot commands go through
 // the Robot interface (wrap it in robot::SafeRobot for the checks).
 //
+// With options.identify_kinematics the robot's DH errors are identified jointly with X and Z from
+// the views' reported joints (engine/calibration/kinematic_identification.h, issue 15); when the
+// identified model predicts the held-out views better than the nominal one, X, Z and the chain
+// errors are those of the identified kinematics, which the result carries (`kinematics`): use
+// them together (FK_identified(joints) * X), never X with the nominal kinematics.
+//
 // The circle-mark plate's marks are corrected for perspective with the given stereo calibration
 // (stereo_perspective.h) before solving.
 //
