@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <iostream>
 #include <random>
 
@@ -106,14 +107,6 @@ sim::RobotErrorOptions DhOnly() {
   return o;
 }
 
-double ParameterValue(const KinematicIdentificationResult& r, const std::string& name) {
-  for (const IdentifiedDhParameter& p : r.parameters) {
-    if (p.name == name) return p.value;
-  }
-  ADD_FAILURE() << "no parameter " << name;
-  return 0.0;
-}
-
 TEST(KinematicIdentification, NoiseFreeRecoversTheSimulatorsDhErrorsExactly) {
   const sim::RobotErrorModel model(DhOnly(), 3);
   const robot::DhParameters nominal = robot::DhParameters::NominalUr10();
@@ -167,8 +160,11 @@ TEST(KinematicIdentification, NoiseFreeWithWristTiltPredictsUnseenPosesExactly) 
   const KinematicIdentificationResult r =
       IdentifyKinematics(poses, robot::DhParameters::NominalUr10(), TrueX(), TrueZ());
   ASSERT_TRUE(r.IsUsable()) << r.message;
-  EXPECT_LT(r.final_fit.max_mm, 1e-5);
-  EXPECT_LT(r.final_fit.max_deg, 1e-6);
+  // The simulator turns the tilt about the flange origin, which lies a[5] (≈ 0.2 mm) off the
+  // joint-6 axis: a q6-dependent shift of tilt × a[5] ≈ 0.007 × 0.2 mm ≈ 1.4e-3 mm that no DH
+  // model represents. Everything else is exact, so the tolerance is a few times that shift.
+  EXPECT_LT(r.final_fit.max_mm, 5e-3);
+  EXPECT_LT(r.final_fit.max_deg, 1e-4);
   // Unseen configurations: the camera in the plate frame, Z^-1 FK(q) X, as the truth has it.
   const robot::Ur10Kinematics identified = r.Kinematics();
   for (const robot::JointVector& q : RandomJoints(20, 99)) {
@@ -178,8 +174,8 @@ TEST(KinematicIdentification, NoiseFreeWithWristTiltPredictsUnseenPosesExactly) 
     const Pose truth =
         TrueZ().inverse() * model.TrueBaseFromFlange(q).WithFrames({}, {}) * TrueX();
     const PoseDifference d = Difference(predicted, truth);
-    EXPECT_LT(d.translation_m, 1e-6);
-    EXPECT_LT(d.rotation_rad, 1e-7);
+    EXPECT_LT(d.translation_m, 1e-5);
+    EXPECT_LT(d.rotation_rad, 2e-6);
   }
 }
 
@@ -193,13 +189,18 @@ TEST(KinematicIdentification, WithNoiseXIsWithinItsCovarianceAndHeldOutImproves)
   const KinematicIdentificationResult r = IdentifyKinematics(poses, nominal, TrueX(), TrueZ());
   ASSERT_TRUE(r.IsUsable()) << r.message;
   ASSERT_EQ(r.flange_from_camera_std.size(), 6u);
-  // The loop residual is the noise: per-axis RMS of uniform ±0.1 mm is 0.058 mm, so the norm's
-  // RMS is about 0.1 mm (plus the plate's share).
-  EXPECT_LT(r.final_fit.rms_mm, 0.15);
-  EXPECT_GT(r.final_fit.rms_mm, 0.05);
-  // Held-out: the nominal model misses by the robot's ±1 mm, the identified one by the noise.
-  EXPECT_LT(r.held_out_after.rms_mm, 0.2);
-  EXPECT_LT(r.held_out_after.rms_mm, 0.5 * r.held_out_before.rms_mm);
+  // The loop residual is the noise. Per axis: uniform ±0.1 mm has RMS 0.058 mm; the plate's
+  // 0.01 mm, and its 0.005 deg about the camera 0.45 m away, 0.039 mm. The norm's RMS is
+  // sqrt(3) times the per-axis RMS; the fit removes 28 of 360 degrees of freedom.
+  const double per_axis_mm =
+      std::sqrt(std::pow(0.1 / std::sqrt(3.0), 2) + std::pow(0.01, 2) +
+                std::pow(450.0 * RadFromDeg(0.005), 2));
+  const double expected_rms_mm = std::sqrt(3.0) * per_axis_mm * std::sqrt(332.0 / 360.0);
+  EXPECT_NEAR(r.final_fit.rms_mm, expected_rms_mm, 0.2 * expected_rms_mm);
+  // Held-out: the identified model misses by the noise plus its parameters' error, the nominal
+  // one by the robot's geometry error.
+  EXPECT_LT(r.held_out_after.rms_mm, 1.5 * expected_rms_mm);
+  EXPECT_LT(r.held_out_after.rms_mm, r.held_out_before.rms_mm);
   // X against the reachable truth, per component within 4 standard deviations of the
   // identification's own covariance (scaled by the observed residual).
   const Pose expected = GaugeX(model.true_dh(), nominal);

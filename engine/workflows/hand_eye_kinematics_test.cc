@@ -105,7 +105,9 @@ TEST(HandEyeSessionKinematics, LiveIdentificationReplacesTheNominalKinematicsAnd
   ASSERT_TRUE(r.nominal_kinematics_calibration.has_value());
   // Every view carries its joints; the chain errors are those of the identified model.
   for (const HandEyeSessionView& v : r.views) {
-    if (v.accepted) EXPECT_TRUE(v.joints.has_value()) << v.index;
+    if (v.accepted) {
+      EXPECT_TRUE(v.joints.has_value()) << v.index;
+    }
   }
   EXPECT_LT(r.calibration.mean_chain_translation_mm,
             r.nominal_kinematics_calibration->mean_chain_translation_mm);
