@@ -188,11 +188,12 @@ TEST(StoreFaults, NewerSchemaIsRefusedAndLeftUntouched) {
   const Failure failure = EnvironmentFailure([&] { OpenSqliteStore(dir / "w.db"); });
   EXPECT_EQ(failure.kind, EnvironmentKind::kDatabase);
   EXPECT_TRUE(Contains(failure.message, "schema version 99")) << failure.message;
-  EXPECT_TRUE(Contains(failure.message, "newer than this program understands (1)"))
+  EXPECT_TRUE(Contains(failure.message, "newer than this program understands (" +
+                                            std::to_string(kSchemaVersion) + ")"))
       << failure.message;
   EXPECT_EQ(testing::ReadFileBytes(dir / "w.db"), before);
-  // Back at version 1 the data is all there.
-  testing::ExecuteRaw(dir / "w.db", "PRAGMA user_version = 1");
+  // Back at this program's version the data is all there.
+  testing::ExecuteRaw(dir / "w.db", "PRAGMA user_version = " + std::to_string(kSchemaVersion));
   ExpectMapsIntact(*OpenSqliteStore(dir / "w.db"), maps);
 }
 
