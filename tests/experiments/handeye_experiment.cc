@@ -129,6 +129,8 @@ HandEyeSessionOptions SessionOptions(const HandEyeExperimentOptions& o, int pose
   s.plan.pose_count = poses;
   s.plan.candidates = std::max(800, 10 * poses);
   s.plan.max_roll_deg = o.max_roll_deg;
+  s.plan.min_tilt_deg = o.min_tilt_deg;
+  s.plan.max_tilt_deg = o.max_tilt_deg;
   s.solve.estimate_wrist_axis_tilt = o.estimate_wrist_axis_tilt;
   s.identify_kinematics = o.identify_kinematics;
   return s;
@@ -919,6 +921,8 @@ std::vector<std::string> HandEyeExperimentOptions::Validate() const {
   if (!(projected_noise_px >= 0.0)) p.push_back("projected_noise_px: must be >= 0");
   if (!(max_roll_deg >= 0.0 && max_roll_deg <= 180.0))
     p.push_back("max_roll_deg: must be within [0, 180]");
+  if (!(min_tilt_deg >= 0.0 && min_tilt_deg < max_tilt_deg && max_tilt_deg <= 70.0))
+    p.push_back("min_tilt_deg/max_tilt_deg: need 0 <= min < max <= 70");
   if (drift_calibration_poses < 3) p.push_back("drift_calibration_poses: must be >= 3");
   if (drift_rows < 2 || drift_cols < 2) p.push_back("drift_rows/drift_cols: must be >= 2");
   if (!(drift_spacing_m > 0.0 && drift_spacing_m < 0.2)) {
@@ -940,6 +944,7 @@ ExperimentReport RunHandEyeExperiment(const HandEyeExperimentOptions& options) {
                                     : "rendered and detected"},
                {"resolution_px", {options.width_px, options.height_px}},
                {"max_roll_deg", options.max_roll_deg},
+               {"tilt_deg", {options.min_tilt_deg, options.max_tilt_deg}},
                {"estimate_wrist_axis_tilt", options.estimate_wrist_axis_tilt},
                {"identify_kinematics", options.identify_kinematics}};
   if (projected) root["projected_noise_px"] = options.projected_noise_px;

@@ -93,6 +93,8 @@ struct HandEyeExperimentOptions {
   ObservationMode images = ObservationMode::kRendered;
   double projected_noise_px = 0.05;       // projected mode: pixel noise of a mark centre (1 sigma)
   double max_roll_deg = 180.0;            // automatic poses: ± rotation about the optical axis
+  double min_tilt_deg = 15.0;             // automatic poses: optical axis vs plate normal, deg
+  double max_tilt_deg = 35.0;             // (wider tilts move the wrist joints more)
   bool estimate_wrist_axis_tilt = false;  // HandEyeOptions::estimate_wrist_axis_tilt
   bool identify_kinematics = true;        // HandEyeSessionOptions::identify_kinematics: rows
                                           // before / after the kinematic identification

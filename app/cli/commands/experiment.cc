@@ -74,7 +74,7 @@ std::pair<int, int> Resolution(const ParsedArgs& args, int default_width, int de
 int RunStereoAccuracy(const ParsedArgs& args, CommandContext& context) {
   RefuseOptions(args, "stereo-accuracy",
                 {"poses", "robot", "study", "images", "roll", "drift-poses", "drift-object", "grid",
-                 "spacing", "wrist-tilt", "kinematics"});
+                 "spacing", "wrist-tilt", "kinematics", "tilt"});
   experiments::StereoAccuracyOptions options;
   if (const auto scenario = args.Value("scenario")) options.scenario = sim::LoadScenario(*scenario);
   if (const auto seed = args.Integer("seed")) {
@@ -158,6 +158,12 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
                     "'");
   }
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
+  if (const auto tilt = args.Value("tilt")) {
+    const std::vector<int> t = ParseList(*tilt, "tilt", 0);
+    if (t.size() != 2) ThrowBadInput("option --tilt expects MIN,MAX degrees, got '" + *tilt + "'");
+    options.min_tilt_deg = t[0];
+    options.max_tilt_deg = t[1];
+  }
   if (const auto poses = args.Integer("drift-poses"))
     options.drift_calibration_poses = static_cast<int>(*poses);
   if (const auto grid = args.Value("grid")) {
@@ -196,7 +202,7 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
   const ParsedArgs args(
       raw_args, OptionSpec{{"out", "poses", "robot", "width", "height", "seed", "scenario", "views",
                             "static", "placements", "study", "images", "roll", "drift-poses",
-                            "grid", "spacing", "drift-object", "kinematics"},
+                            "grid", "spacing", "drift-object", "kinematics", "tilt"},
                            {"wrist-tilt"}});
   if (args.positionals().size() != 1) {
     ThrowBadInput(
@@ -225,7 +231,8 @@ int RunExperiment(const std::vector<std::string>& raw_args, CommandContext& cont
      "\n"
      "Usage: waymark-cli experiment handeye [--study chain|drift|both] [--poses 10,20,60]\n"
      "         [--robot perfect|default|both] [--seed 1,2,...] [--images rendered|projected]\n"
-     "         [--roll DEG] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS] [--spacing MM]\n"
+     "         [--roll DEG] [--tilt MIN,MAX] [--wrist-tilt] [--drift-poses N] [--grid ROWS,COLS]\n"
+     "         [--spacing MM]\n"
      "         [--drift-object fpm|plate] [--kinematics identified|nominal]\n"
      "         [--width W --height H] [--out R.json]\n"
      "Thesis 5.7.2 (chain study): automatic hand-eye calibration, true error of\n"
