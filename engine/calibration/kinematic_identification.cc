@@ -544,6 +544,15 @@ KinematicIdentificationResult IdentifyKinematics(const std::vector<KinematicPose
                            "and Z (rank " + std::to_string(result.rank) + " of " +
                            std::to_string(result.estimated_count) + ", condition number " +
                            Fixed(result.condition_number, 0) + ").");
+  if (result.flange_from_camera_std.size() == 6) {
+    const auto& sd = result.flange_from_camera_std;
+    result.verdict.push_back(
+        "X standard deviation " + Fixed(MmFromM(sd[3]), 3) + " / " + Fixed(MmFromM(sd[4]), 3) +
+        " / " + Fixed(MmFromM(sd[5]), 3) + " mm, " + Fixed(DegFromRad(sd[0]), 4) + " / " +
+        Fixed(DegFromRad(sd[1]), 4) + " / " + Fixed(DegFromRad(sd[2]), 4) +
+        " deg: a large one means the poses do not separate X from the robot's geometry (tilt "
+        "the camera further, turn the wrist joints more).");
+  }
   for (const std::string& f : result.numerically_fixed) {
     result.verdict.push_back("Held at nominal: " + f + ". Add poses that move this joint more.");
   }
