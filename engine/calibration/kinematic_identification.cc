@@ -224,8 +224,8 @@ Eigen::JacobiSVD<Eigen::MatrixXd> ScaledSvd(const Eigen::MatrixXd& j,
   Eigen::MatrixXd s(j.rows(), static_cast<Eigen::Index>(columns.size()));
   for (std::size_t c = 0; c < columns.size(); ++c) {
     const double norm = j.col(columns[c]).norm();
-    s.col(static_cast<Eigen::Index>(c)) = norm > 0.0 ? Eigen::VectorXd(j.col(columns[c]) / norm)
-                                                     : Eigen::VectorXd(j.col(columns[c]));
+    s.col(static_cast<Eigen::Index>(c)) =
+        norm > 0.0 ? Eigen::VectorXd(j.col(columns[c]) / norm) : Eigen::VectorXd(j.col(columns[c]));
   }
   return Eigen::JacobiSVD<Eigen::MatrixXd>(s, Eigen::ComputeThinV);
 }
@@ -382,9 +382,7 @@ std::string StatsText(const LoopErrorStats& s) {
          std::to_string(s.poses) + " poses";
 }
 
-bool Finite(const Pose& p) {
-  return p.isometry().matrix().allFinite();
-}
+bool Finite(const Pose& p) { return p.isometry().matrix().allFinite(); }
 
 }  // namespace
 
@@ -447,7 +445,8 @@ KinematicIdentificationResult IdentifyKinematics(const std::vector<KinematicPose
   for (std::size_t i = 0; i < poses.size(); ++i) {
     bool finite = Finite(poses[i].camera_from_plate);
     for (const double q : poses[i].joints) finite = finite && std::isfinite(q);
-    if (!finite) problems.push_back("pose " + std::to_string(i) + ": joints or plate pose not finite");
+    if (!finite)
+      problems.push_back("pose " + std::to_string(i) + ": joints or plate pose not finite");
   }
   if (!problems.empty()) {
     result.message = "invalid kinematic identification input: " + Join(problems, "; ");
@@ -540,8 +539,10 @@ KinematicIdentificationResult IdentifyKinematics(const std::vector<KinematicPose
   // Verdict.
   int estimated_dh = 0;
   for (const bool h : held) estimated_dh += h ? 0 : 1;
-  result.verdict.push_back(std::to_string(estimated_dh) + " of 24 DH parameters estimated with X "
-                           "and Z (rank " + std::to_string(result.rank) + " of " +
+  result.verdict.push_back(std::to_string(estimated_dh) +
+                           " of 24 DH parameters estimated with X "
+                           "and Z (rank " +
+                           std::to_string(result.rank) + " of " +
                            std::to_string(result.estimated_count) + ", condition number " +
                            Fixed(result.condition_number, 0) + ").");
   if (result.flange_from_camera_std.size() == 6) {
@@ -593,7 +594,8 @@ robot::DhParameters ParseDhParametersJson(const std::string& text) {
   } catch (const nlohmann::json::exception& e) {
     ThrowBadInput(std::string("kinematics: not JSON (") + e.what() + ")");
   }
-  if (!j.is_object()) ThrowBadInput("kinematics: expected a JSON object with a, d, alpha, theta_offset");
+  if (!j.is_object())
+    ThrowBadInput("kinematics: expected a JSON object with a, d, alpha, theta_offset");
   robot::DhParameters dh;
   std::vector<std::string> problems;
   const auto read = [&](const char* field, std::array<double, 6>& out) {

@@ -51,8 +51,8 @@ struct KinematicPose {
 };
 
 struct KinematicIdentificationOptions {
-  double position_sigma_mm = 0.06;   // expected loop error per axis at the flange (robot
-                                     // repeatability ±0.1 mm uniform + stereo plate pose), mm
+  double position_sigma_mm = 0.06;    // expected loop error per axis at the flange (robot
+                                      // repeatability ±0.1 mm uniform + stereo plate pose), mm
   double rotation_sigma_deg = 0.006;  // ... and per rotation axis, degrees
   double huber_sigmas = 3.0;          // robust loss at this many sigmas; <= 0: plain least squares
   double holdout_fraction = 0.2;      // share of the poses kept out of the fit for validation
@@ -74,10 +74,10 @@ std::string ToString(KinematicIdentificationStatus status);
 
 // One DH parameter: nominal, identified, standard deviation, or why it was held.
 struct IdentifiedDhParameter {
-  std::string name;       // "theta_offset[1]", "a[2]", ... (joint index 0-based)
-  double nominal = 0.0;   // m or rad
-  double value = 0.0;     // identified (= nominal when held), m or rad
-  double std_dev = 0.0;   // 1 sigma, m or rad; 0 when held
+  std::string name;      // "theta_offset[1]", "a[2]", ... (joint index 0-based)
+  double nominal = 0.0;  // m or rad
+  double value = 0.0;    // identified (= nominal when held), m or rad
+  double std_dev = 0.0;  // 1 sigma, m or rad; 0 when held
   bool estimated = false;
   std::string held_because;  // plain words when not estimated
 };
@@ -124,7 +124,7 @@ struct KinematicIdentificationResult {
   std::vector<int> held_out_poses;
   LoopErrorStats fit_before, fit_after;
   LoopErrorStats held_out_before, held_out_after;
-  LoopErrorStats final_fit;  // the final model on every pose it was fitted on
+  LoopErrorStats final_fit;          // the final model on every pose it was fitted on
   std::vector<std::string> verdict;  // plain words
 
   bool IsUsable() const { return status == KinematicIdentificationStatus::kOk; }
@@ -135,10 +135,12 @@ struct KinematicIdentificationResult {
 // Identifies the kinematics from `poses`, starting at `nominal` with X and Z from a hand-eye
 // calibration (initial_flange_from_camera, initial_base_from_plate). Returns kInvalidInput for bad
 // options or non-finite poses, kTooFewPoses with fewer than min_fit_poses fit poses.
-KinematicIdentificationResult IdentifyKinematics(
-    const std::vector<KinematicPose>& poses, const robot::DhParameters& nominal,
-    const Pose& initial_flange_from_camera, const Pose& initial_base_from_plate,
-    const KinematicIdentificationOptions& options = {}, const CancellationToken& cancel = {});
+KinematicIdentificationResult IdentifyKinematics(const std::vector<KinematicPose>& poses,
+                                                 const robot::DhParameters& nominal,
+                                                 const Pose& initial_flange_from_camera,
+                                                 const Pose& initial_base_from_plate,
+                                                 const KinematicIdentificationOptions& options = {},
+                                                 const CancellationToken& cancel = {});
 
 // The loop error of Eq. 85 of one pose for kinematics `dh`, X and Z: translation (mm) and
 // rotation (deg) of FK_dh(q)^-1 * Z * camera_from_plate^-1 * X^-1.

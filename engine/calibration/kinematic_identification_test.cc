@@ -34,9 +34,10 @@ Pose TrueZ() {
 }
 
 Pose Dh(double theta, double d, double a, double alpha) {
-  const Eigen::Isometry3d t = Eigen::Isometry3d(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ())) *
-                              Eigen::Translation3d(0, 0, d) * Eigen::Translation3d(a, 0, 0) *
-                              Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
+  const Eigen::Isometry3d t =
+      Eigen::Isometry3d(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ())) *
+      Eigen::Translation3d(0, 0, d) * Eigen::Translation3d(a, 0, 0) *
+      Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
   return Pose(t);
 }
 
@@ -58,10 +59,10 @@ std::vector<robot::JointVector> RandomJoints(int count, std::uint64_t seed) {
 }
 
 struct Noise {
-  double robot_mm = 0.0;    // ± uniform per axis of the flange position (repeatability)
-  double robot_deg = 0.0;   // ± uniform per axis of the flange rotation
-  double plate_mm = 0.0;    // 1 sigma per axis of the measured plate position
-  double plate_deg = 0.0;   // 1 sigma per axis of the measured plate rotation
+  double robot_mm = 0.0;   // ± uniform per axis of the flange position (repeatability)
+  double robot_deg = 0.0;  // ± uniform per axis of the flange rotation
+  double plate_mm = 0.0;   // 1 sigma per axis of the measured plate position
+  double plate_deg = 0.0;  // 1 sigma per axis of the measured plate rotation
 };
 
 std::vector<KinematicPose> Observe(const sim::RobotErrorModel& model,
@@ -74,11 +75,13 @@ std::vector<KinematicPose> Observe(const sim::RobotErrorModel& model,
   for (const robot::JointVector& q : joints) {
     Pose flange = model.TrueBaseFromFlange(q).WithFrames({}, {});
     const Eigen::Vector3d dt = MFromMm(noise.robot_mm) * Eigen::Vector3d(u(rng), u(rng), u(rng));
-    const Eigen::Vector3d dr = RadFromDeg(noise.robot_deg) * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d dr =
+        RadFromDeg(noise.robot_deg) * Eigen::Vector3d(u(rng), u(rng), u(rng));
     flange = Pose(RotationFromRotationVector(dr), dt) * flange;
     Pose c = (flange * TrueX()).inverse() * TrueZ();
     const Eigen::Vector3d pt = MFromMm(noise.plate_mm) * Eigen::Vector3d(n(rng), n(rng), n(rng));
-    const Eigen::Vector3d pr = RadFromDeg(noise.plate_deg) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    const Eigen::Vector3d pr =
+        RadFromDeg(noise.plate_deg) * Eigen::Vector3d(n(rng), n(rng), n(rng));
     c = Pose(RotationFromRotationVector(pr), pt) * c;
     out.push_back({q, c});
   }
@@ -88,15 +91,15 @@ std::vector<KinematicPose> Observe(const sim::RobotErrorModel& model,
 // X and Z the identification can reach: the true ones moved by the held base parameters
 // (theta_offset[0], d[0]) and the held tool parameters (joint 6), see the header.
 Pose GaugeX(const robot::DhParameters& truth, const robot::DhParameters& nominal) {
-  const Pose c = Dh(0.0, nominal.d[5], nominal.a[5], nominal.alpha[5]).inverse() *
-                 Dh(truth.theta_offset[5] - nominal.theta_offset[5], truth.d[5], truth.a[5],
-                    truth.alpha[5]);
+  const Pose c =
+      Dh(0.0, nominal.d[5], nominal.a[5], nominal.alpha[5]).inverse() *
+      Dh(truth.theta_offset[5] - nominal.theta_offset[5], truth.d[5], truth.a[5], truth.alpha[5]);
   return c * TrueX();
 }
 
 Pose GaugeZ(const robot::DhParameters& truth, const robot::DhParameters& nominal) {
-  const Pose g = Dh(truth.theta_offset[0] - nominal.theta_offset[0], truth.d[0] - nominal.d[0],
-                    0.0, 0.0);
+  const Pose g =
+      Dh(truth.theta_offset[0] - nominal.theta_offset[0], truth.d[0] - nominal.d[0], 0.0, 0.0);
   return g.inverse() * TrueZ();
 }
 
@@ -113,10 +116,10 @@ TEST(KinematicIdentification, NoiseFreeRecoversTheSimulatorsDhErrorsExactly) {
   const robot::DhParameters& truth = model.true_dh();
   const auto poses = Observe(model, RandomJoints(40, 11), {}, 5);
   // Start from the X and Z of the mechanical drawing: a few mm and degrees off.
-  const Pose x0 = Pose::FromTranslationRotationVector({0.003, -0.002, 0.004}, {0.01, -0.02, 0.015}) *
-                  TrueX();
-  const Pose z0 = Pose::FromTranslationRotationVector({-0.004, 0.003, 0.002}, {0.01, 0.01, -0.02}) *
-                  TrueZ();
+  const Pose x0 =
+      Pose::FromTranslationRotationVector({0.003, -0.002, 0.004}, {0.01, -0.02, 0.015}) * TrueX();
+  const Pose z0 =
+      Pose::FromTranslationRotationVector({-0.004, 0.003, 0.002}, {0.01, 0.01, -0.02}) * TrueZ();
   const KinematicIdentificationResult r = IdentifyKinematics(poses, nominal, x0, z0);
   ASSERT_TRUE(r.IsUsable()) << r.message;
   EXPECT_TRUE(r.numerically_fixed.empty()) << r.numerically_fixed.front();
@@ -145,7 +148,8 @@ TEST(KinematicIdentification, NoiseFreeRecoversTheSimulatorsDhErrorsExactly) {
     EXPECT_NEAR(p.value, expected, 1e-6) << p.name << " nominal " << p.nominal;
   }
   const PoseDifference dx = Difference(r.flange_from_camera, GaugeX(truth, nominal));
-  const PoseDifference dz = Difference(r.base_from_plate.WithFrames({}, {}), GaugeZ(truth, nominal));
+  const PoseDifference dz =
+      Difference(r.base_from_plate.WithFrames({}, {}), GaugeZ(truth, nominal));
   EXPECT_LT(dx.translation_m, 1e-6);
   EXPECT_LT(dx.rotation_rad, 1e-7);
   EXPECT_LT(dz.translation_m, 1e-6);
@@ -171,8 +175,7 @@ TEST(KinematicIdentification, NoiseFreeWithWristTiltPredictsUnseenPosesExactly) 
     const Pose predicted = r.base_from_plate.WithFrames({}, {}).inverse() *
                            identified.BaseFromFlange(q).WithFrames({}, {}) *
                            r.flange_from_camera.WithFrames({}, {});
-    const Pose truth =
-        TrueZ().inverse() * model.TrueBaseFromFlange(q).WithFrames({}, {}) * TrueX();
+    const Pose truth = TrueZ().inverse() * model.TrueBaseFromFlange(q).WithFrames({}, {}) * TrueX();
     const PoseDifference d = Difference(predicted, truth);
     EXPECT_LT(d.translation_m, 1e-5);
     EXPECT_LT(d.rotation_rad, 2e-6);
@@ -192,9 +195,8 @@ TEST(KinematicIdentification, WithNoiseXIsWithinItsCovarianceAndHeldOutImproves)
   // The loop residual is the noise. Per axis: uniform ±0.1 mm has RMS 0.058 mm; the plate's
   // 0.01 mm, and its 0.005 deg about the camera 0.45 m away, 0.039 mm. The norm's RMS is
   // sqrt(3) times the per-axis RMS; the fit removes 28 of 360 degrees of freedom.
-  const double per_axis_mm =
-      std::sqrt(std::pow(0.1 / std::sqrt(3.0), 2) + std::pow(0.01, 2) +
-                std::pow(450.0 * RadFromDeg(0.005), 2));
+  const double per_axis_mm = std::sqrt(std::pow(0.1 / std::sqrt(3.0), 2) + std::pow(0.01, 2) +
+                                       std::pow(450.0 * RadFromDeg(0.005), 2));
   const double expected_rms_mm = std::sqrt(3.0) * per_axis_mm * std::sqrt(332.0 / 360.0);
   EXPECT_NEAR(r.final_fit.rms_mm, expected_rms_mm, 0.2 * expected_rms_mm);
   // Held-out: the identified model misses by the noise plus its parameters' error, the nominal
@@ -204,19 +206,18 @@ TEST(KinematicIdentification, WithNoiseXIsWithinItsCovarianceAndHeldOutImproves)
   // X against the reachable truth, per component within 4 standard deviations of the
   // identification's own covariance (scaled by the observed residual).
   const Pose expected = GaugeX(model.true_dh(), nominal);
-  const Eigen::Vector3d dt =
-      r.flange_from_camera.translation() - expected.translation();
-  const Eigen::Vector3d dr = RotationVectorFromRotation(
-      r.flange_from_camera.rotation() * expected.rotation().transpose());
+  const Eigen::Vector3d dt = r.flange_from_camera.translation() - expected.translation();
+  const Eigen::Vector3d dr =
+      RotationVectorFromRotation(r.flange_from_camera.rotation() * expected.rotation().transpose());
   for (int k = 0; k < 3; ++k) {
     EXPECT_LT(std::abs(dt[k]), 4.0 * r.flange_from_camera_std[3 + k] + 1e-6) << "t" << k;
     EXPECT_LT(std::abs(dr[k]), 4.0 * r.flange_from_camera_std[k] + 1e-7) << "r" << k;
   }
   std::cout << "identification (noise): X error vs reachable truth " << MmFromM(dt.norm())
-            << " mm / " << DegFromRad(dr.norm()) << " deg; X std " << MmFromM(r.flange_from_camera_std[3])
-            << " / " << MmFromM(r.flange_from_camera_std[4]) << " / "
-            << MmFromM(r.flange_from_camera_std[5]) << " mm; held-out " << r.held_out_before.rms_mm
-            << " -> " << r.held_out_after.rms_mm << " mm RMS\n";
+            << " mm / " << DegFromRad(dr.norm()) << " deg; X std "
+            << MmFromM(r.flange_from_camera_std[3]) << " / " << MmFromM(r.flange_from_camera_std[4])
+            << " / " << MmFromM(r.flange_from_camera_std[5]) << " mm; held-out "
+            << r.held_out_before.rms_mm << " -> " << r.held_out_after.rms_mm << " mm RMS\n";
   // The standard deviations are those of 60 poses with ~0.06 mm per axis: well below 0.1 mm.
   for (int k = 3; k < 6; ++k) EXPECT_LT(r.flange_from_camera_std[k], MFromMm(0.05));
 }

@@ -127,8 +127,8 @@ TEST(HandEyeSessionKinematics, LiveIdentificationReplacesTheNominalKinematicsAnd
   EXPECT_NE(reason->message.find("identified kinematics"), std::string::npos) << reason->message;
 
   // Saved with the hand-eye, read back as the same DH parameters.
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("waymark_kinematics_" + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("waymark_kinematics_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   {
     auto store = store::OpenSqliteStore(dir / "store.db");

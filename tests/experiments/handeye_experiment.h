@@ -32,6 +32,20 @@
 // gives the simulator's true rig instead: a reference row, labelled "true rig (reference)"; the
 // figures below (before the estimated rig existed) are of that reference.
 //
+// Kinematic identification (issue 15, identify_kinematics, on by default): the session identifies
+// 16 DH parameters with X and Z (kinematic_identification.h); rows give X's true error before
+// (nominal kinematics) and after, X against the reachable X (the true X moved by the true joint-6
+// DH errors, which no camera on the flange can see: the "unobservable" column is that floor),
+// held-out loop errors and predictions of unseen poses. Measured (projected, 60 poses, default
+// robot, true rig; `--tilt 10,50` for the wider tilts; 2026-12-17):
+//   tilt 15-35 (default): X 0.350 / 1.122 / 0.466 mm -> 0.014 / 0.704 / 0.378 mm,
+//     0.061 / 0.099 / 0.207 deg -> 0.014 / 0.017 / 0.028 deg (seeds 1-3);
+//   tilt 10-50: X 0.343 / 1.071 / 0.516 mm -> 0.041 / 0.450 / 0.128 mm, 0.063 / 0.129 / 0.225 deg
+//     -> 0.028 / 0.022 / 0.026 deg; against the reachable X 0.017 / 0.051 / 0.121 mm,
+//     0.003 / 0.004 / 0.005 deg; unobservable floor 0.039 / 0.477 / 0.025 mm,
+//     0.028 / 0.019 / 0.023 deg; held-out loop RMS 1.20 / 2.12 / 3.38 -> 0.19 / 0.21 / 0.21 mm;
+//     unseen camera in the plate frame, mean 1.03 / 1.32 / 2.16 -> 0.028 / 0.015 / 0.053 mm.
+//   With the estimated rig (tilt 10-50): X 0.236 / 0.581 / 0.132 mm, 0.029 / 0.026 / 0.023 deg.
 // Measured end to end (issue 12; stereo calibration estimated from 20 rendered views, 2560 x 2048,
 // seed 1: right_from_left off by 0.063 mm / 0.014°, fx by 1.09 / 1.40 px), projected marks: X error
 // for 10 / 20 poses, perfect robot 0.231 / 0.228 mm, 0.0097 / 0.0084°; default robot
