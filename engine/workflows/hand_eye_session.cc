@@ -166,8 +166,9 @@ void ChainErrorsWithKinematics(HandEyeSessionResult& r, const robot::Ur10Kinemat
     std::nth_element(ts.begin(), ts.begin() + ts.size() / 2, ts.end());
     std::nth_element(rs.begin(), rs.begin() + rs.size() / 2, rs.end());
     for (ChainError& e : c.chain_errors) {
-      e.outlier = (e.translation_mm > outlier_factor * ts[ts.size() / 2] && e.translation_mm > 1.0) ||
-                  (e.rotation_deg > outlier_factor * rs[rs.size() / 2] && e.rotation_deg > 0.2);
+      e.outlier =
+          (e.translation_mm > outlier_factor * ts[ts.size() / 2] && e.translation_mm > 1.0) ||
+          (e.rotation_deg > outlier_factor * rs[rs.size() / 2] && e.rotation_deg > 0.2);
     }
   }
   for (const ChainError& e : c.chain_errors) r.views[e.pose].chain = e;
@@ -223,8 +224,8 @@ void JudgeKinematics(const HandEyeSessionResult& r, Verdict& verdict) {
       "error (Eq. 85) with the identified vs the nominal kinematics";
   if (!id.IsUsable()) {
     verdict.Add({VerdictLevel::kUsable, "handeye.kinematics", source, 0.0, 0.0, "",
-                 "The robot kinematics were not identified (" + ToString(id.status) + "): " +
-                     id.message + ". X and Z are those of the nominal kinematics."});
+                 "The robot kinematics were not identified (" + ToString(id.status) +
+                     "): " + id.message + ". X and Z are those of the nominal kinematics."});
     return;
   }
   int estimated = 0;
@@ -233,22 +234,23 @@ void JudgeKinematics(const HandEyeSessionResult& r, Verdict& verdict) {
       std::to_string(estimated) + " DH parameters identified with X and Z from " +
       std::to_string(id.fit_poses.size() + id.held_out_poses.size()) + " views (condition number " +
       Fixed(id.condition_number, 0) +
-      (id.numerically_fixed.empty()
-           ? std::string()
-           : ", " + std::to_string(id.numerically_fixed.size()) +
-                 " more held at nominal for lack of excitation") +
+      (id.numerically_fixed.empty() ? std::string()
+                                    : ", " + std::to_string(id.numerically_fixed.size()) +
+                                          " more held at nominal for lack of excitation") +
       ")";
   if (id.held_out_poses.empty()) {
     verdict.Add({VerdictLevel::kGood, "handeye.kinematics", source, id.final_fit.rms_mm, 0.0, "mm",
                  evidence + "; no views were held out for validation. Loop error " +
-                     Fixed(id.final_fit.rms_mm, 3) + " mm RMS. X and Z belong to the identified "
+                     Fixed(id.final_fit.rms_mm, 3) +
+                     " mm RMS. X and Z belong to the identified "
                      "kinematics: use them together."});
     return;
   }
-  const std::string held_out = "held-out views' loop error " +
-                               Fixed(id.held_out_before.rms_mm, 3) + " mm / " +
-                               Fixed(id.held_out_before.rms_deg, 4) + " deg RMS with the nominal "
-                               "kinematics, " + Fixed(id.held_out_after.rms_mm, 3) + " mm / " +
+  const std::string held_out = "held-out views' loop error " + Fixed(id.held_out_before.rms_mm, 3) +
+                               " mm / " + Fixed(id.held_out_before.rms_deg, 4) +
+                               " deg RMS with the nominal "
+                               "kinematics, " +
+                               Fixed(id.held_out_after.rms_mm, 3) + " mm / " +
                                Fixed(id.held_out_after.rms_deg, 4) + " deg identified";
   if (r.kinematics_identified) {
     verdict.Add({VerdictLevel::kGood, "handeye.kinematics", source, id.held_out_after.rms_mm,

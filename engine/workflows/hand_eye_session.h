@@ -93,10 +93,10 @@ std::string ToString(HandEyeSessionStatus status);
 
 // One observed robot pose: the handed-in input of Solve().
 struct HandEyeViewInput {
-  Pose base_from_flange;               // reported by the controller
-  std::optional<double> joint6_rad;    // reported wrist-3 angle (wrist-axis tilt estimate)
+  Pose base_from_flange;                     // reported by the controller
+  std::optional<double> joint6_rad;          // reported wrist-3 angle (wrist-axis tilt estimate)
   std::optional<robot::JointVector> joints;  // reported joints (kinematic identification)
-  calibration::PlateObservation left;  // plate points (corrected marks); empty when not seen
+  calibration::PlateObservation left;        // plate points (corrected marks); empty when not seen
   calibration::PlateObservation right;
   std::string rejection;            // why not seen (empty when seen)
   Image8 left_image;                // optional: the left image (for the store)
@@ -109,7 +109,7 @@ struct HandEyeSessionView {
   Pose base_from_flange;  // reported by the controller
   std::optional<double> joint6_rad;
   std::optional<robot::JointVector> joints;  // reported joints, when known
-  calibration::PlateObservation left;  // plate points as solved (corrected marks)
+  calibration::PlateObservation left;        // plate points as solved (corrected marks)
   calibration::PlateObservation right;
   std::optional<Pose> camera_from_plate;         // measured by the stereo pair (left camera)
   bool accepted = false;                         // entered the solve and fits the loop

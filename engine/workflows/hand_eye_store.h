@@ -34,8 +34,8 @@ struct SavedHandEye {
 
 // The record of a usable result (images by hash, empty where none was given). Method:
 // "<initial closed form>+<refinement>", e.g. "Park+robot_pose" ("+kinematics" and the identified
-// DH parameters in kinematics_json when the session identified the kinematics); metrics: RMS of the chain
-// errors (Eq. 87) over the solved views.
+// DH parameters in kinematics_json when the session identified the kinematics); metrics: RMS of the
+// chain errors (Eq. 87) over the solved views.
 store::HandEyeCalibrationRecord ToHandEyeRecord(const HandEyeSessionResult& result,
                                                 store::RobotId robot, store::CameraRigId rig,
                                                 const std::vector<store::ImageHash>& view_images);

@@ -273,8 +273,10 @@ PredictionStats Predict(const SimCell& cell, const Pose& true_z,
   const Pose x_true = cell.scenario.rig.flange_from_camera.WithFrames({}, {});
   std::vector<double> fm, fd, cm, cd;
   for (const robot::JointVector& q : joints) {
-    const Pose flange = z.WithFrames({}, {}).inverse() * kinematics.BaseFromFlange(q).WithFrames({}, {});
-    const Pose truth = true_z.inverse() * cell.robot->error_model().TrueBaseFromFlange(q).WithFrames({}, {});
+    const Pose flange =
+        z.WithFrames({}, {}).inverse() * kinematics.BaseFromFlange(q).WithFrames({}, {});
+    const Pose truth =
+        true_z.inverse() * cell.robot->error_model().TrueBaseFromFlange(q).WithFrames({}, {});
     const PoseDifference df = Difference(flange, truth);
     const PoseDifference dc = Difference(flange * x.WithFrames({}, {}), truth * x_true);
     fm.push_back(MmFromM(df.translation_m));
@@ -310,8 +312,8 @@ std::vector<robot::JointVector> UnseenJoints(const HandEyeSessionResult& r,
   for (int row = 0; row < 10; ++row) {
     for (int col = 0; col < 10; ++col) {
       const Eigen::Vector3d offset((col - 4.5) * 0.02, (row - 4.5) * 0.02, 0.0);
-      const Pose target(start_flange.rotation(), start_flange.translation() + offset,
-                        Frame::Base(), Frame::Flange());
+      const Pose target(start_flange.rotation(), start_flange.translation() + offset, Frame::Base(),
+                        Frame::Flange());
       const robot::NearestIkResult ik = nominal.NearestSolution(target, previous);
       if (ik.status != robot::IkStatus::kSolved) continue;
       previous = ik.solution.joints;
@@ -374,9 +376,10 @@ json KinematicsEvaluation(const SimCell& cell, const PlateObserver& observer,
   j["x_error_vs_reachable_deg"] = DegFromRad(d_reach.rotation_rad);
   j["unobservable_tool_offset_mm"] = MmFromM(floor.translation_m);
   j["unobservable_tool_offset_deg"] = DegFromRad(floor.rotation_rad);
-  j["x_std_mm"] = {MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[3] : 0.0),
-                   MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[4] : 0.0),
-                   MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[5] : 0.0)};
+  j["x_std_mm"] = {
+      MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[3] : 0.0),
+      MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[4] : 0.0),
+      MmFromM(id.flange_from_camera_std.size() == 6 ? id.flange_from_camera_std[5] : 0.0)};
   j["estimated_dh_parameters"] = estimated;
   j["rank"] = id.rank;
   j["estimated_count"] = id.estimated_count;
@@ -466,8 +469,8 @@ json ChainRow(const HandEyeExperimentOptions& o, RigChooser& rigs, StereoSource 
     row["true_wrist_axis_tilt_deg"] = {truth.x(), truth.y()};
   }
   if (r.identification) {
-    row["kinematic_identification"] = KinematicsEvaluation(
-        cell, observer, r, start, source, perfect, seed, poses, kinematics_md);
+    row["kinematic_identification"] =
+        KinematicsEvaluation(cell, observer, r, start, source, perfect, seed, poses, kinematics_md);
   }
   char line[600];
   std::snprintf(line, sizeof(line),

@@ -154,8 +154,7 @@ int RunHandEye(const ParsedArgs& args, CommandContext& context) {
     else if (*kinematics == "nominal")
       options.identify_kinematics = false;
     else
-      ThrowBadInput("option --kinematics expects identified or nominal, got '" + *kinematics +
-                    "'");
+      ThrowBadInput("option --kinematics expects identified or nominal, got '" + *kinematics + "'");
   }
   if (const auto roll = args.Integer("roll")) options.max_roll_deg = static_cast<double>(*roll);
   if (const auto tilt = args.Value("tilt")) {
