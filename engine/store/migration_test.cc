@@ -164,7 +164,7 @@ TEST(StoreMigration, V1MapsMigrateToSchema2Defaults) {
   ASSERT_GT(v1_relations, 0);
 
   auto migrated = OpenSqliteStore(dir / "v1.db");
-  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "PRAGMA user_version"), 2);
+  EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db", "PRAGMA user_version"), kSchemaVersion);
   EXPECT_EQ(testing::QueryRawInteger(dir / "v1.db",
                                      "SELECT count(*) FROM map_markers WHERE "
                                      "method = 'view-mean' AND covariance IS NULL"),

@@ -224,12 +224,19 @@ ALTER TABLE map_observations ADD COLUMN right_image TEXT REFERENCES images(hash)
 CREATE INDEX map_observations_by_right_image ON map_observations(right_image);
 )sql";
 
-constexpr std::array<Migration, 2> kMigrations = {{
+// Schema v3: the kinematics a hand-eye calibration belongs to (issue 15, kinematic
+// identification): identified DH parameters as JSON text, '' for the nominal kinematics.
+constexpr std::string_view kSchemaV3 = R"sql(
+ALTER TABLE hand_eye_calibrations ADD COLUMN kinematics TEXT NOT NULL DEFAULT '';
+)sql";
+
+constexpr std::array<Migration, 3> kMigrations = {{
     {1, "schema v1: workstations, models, markers, calibrations, maps, jobs, images", kSchemaV1},
     {2,
      "schema v2: map method and M2M frame, relation covariance and method, grab index, "
      "rejection rule, technician note and right image per observation",
      kSchemaV2},
+    {3, "schema v3: hand_eye_calibrations.kinematics (identified robot DH, JSON)", kSchemaV3},
 }};
 
 }  // namespace
