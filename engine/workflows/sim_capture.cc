@@ -167,23 +167,6 @@ std::string PairName(int k, int g, const char* side) {
   return name;
 }
 
-std::optional<markers::MarkerType> MarkerTypeOf(sim::PatternKind kind) {
-  switch (kind) {
-    case sim::PatternKind::kSquareMarker:
-      return markers::MarkerType::kArtmBinocular;
-    case sim::PatternKind::kFpm:
-      return markers::MarkerType::kFpm;
-    case sim::PatternKind::kAprilTag:
-      return markers::MarkerType::kAprilTag;
-    case sim::PatternKind::kAruco:
-      return markers::MarkerType::kAruco;
-    case sim::PatternKind::kQrcm:
-      return markers::MarkerType::kQrcm;
-    default:
-      return std::nullopt;
-  }
-}
-
 void CreateDirectory(const std::filesystem::path& directory) {
   std::error_code error;
   std::filesystem::create_directories(directory, error);
@@ -207,7 +190,7 @@ SimCaptureResult RenderMapCapture(const sim::Scenario& scenario,
   result.world_from_base = world_from_base;
   std::vector<const sim::PatternPlacement*> marker_patterns;
   for (const auto& p : scenario.workstation.patterns) {
-    if (MarkerTypeOf(p.kind)) marker_patterns.push_back(&p);
+    if (MarkerTypeOfPattern(p.kind)) marker_patterns.push_back(&p);
   }
   if (marker_patterns.empty()) {
     ThrowBadInput(
@@ -251,7 +234,7 @@ SimCaptureResult RenderMapCapture(const sim::Scenario& scenario,
   in.kinematics = kinematics;
   for (const sim::PatternPlacement* p : marker_patterns) {
     markers::MarkerPose3d m;
-    m.type = *MarkerTypeOf(p->kind);
+    m.type = *MarkerTypeOfPattern(p->kind);
     m.id = p->marker_id;
     m.camera_from_marker = camera_from_world * p->world_from_plane.WithFrames({}, {});
     in.markers_start.push_back(m);
@@ -498,6 +481,23 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
                    "\n  " + (handeye ? result.hand_eye_plan.message : result.stereo_plan.summary);
   progress.Report(1.0, "rendered");
   return result;
+}
+
+std::optional<markers::MarkerType> MarkerTypeOfPattern(sim::PatternKind kind) {
+  switch (kind) {
+    case sim::PatternKind::kSquareMarker:
+      return markers::MarkerType::kArtmBinocular;
+    case sim::PatternKind::kFpm:
+      return markers::MarkerType::kFpm;
+    case sim::PatternKind::kAprilTag:
+      return markers::MarkerType::kAprilTag;
+    case sim::PatternKind::kAruco:
+      return markers::MarkerType::kAruco;
+    case sim::PatternKind::kQrcm:
+      return markers::MarkerType::kQrcm;
+    default:
+      return std::nullopt;
+  }
 }
 
 }  // namespace waymark::workflows

@@ -28,6 +28,7 @@
 #include "engine/camera/camera_model.h"
 #include "engine/core/progress.h"
 #include "engine/geometry/pose.h"
+#include "engine/markers/marker.h"
 #include "engine/sim/capture_plan.h"
 #include "engine/sim/ground_truth.h"
 #include "engine/sim/scenario.h"
@@ -114,5 +115,9 @@ SimCaptureResult RenderSimCapture(const sim::Scenario& scenario,
                                   const SimCaptureOptions& options,
                                   const CancellationToken& cancel = {},
                                   ProgressSink& progress = NullProgress::Instance());
+
+// The marker type a scenario pattern kind is read with (fpm, square_marker -> artm-b, apriltag,
+// aruco, qrcm); nullopt for other kinds.
+std::optional<markers::MarkerType> MarkerTypeOfPattern(sim::PatternKind kind);
 
 }  // namespace waymark::workflows

@@ -33,23 +33,6 @@ bool IsMarkerPattern(const sim::PatternPlacement& p) {
 
 const char* ToString(JobStation station) { return station == JobStation::kPick ? "pick" : "place"; }
 
-std::optional<markers::MarkerType> MarkerTypeOfPattern(sim::PatternKind kind) {
-  switch (kind) {
-    case sim::PatternKind::kFpm:
-      return markers::MarkerType::kFpm;
-    case sim::PatternKind::kSquareMarker:
-      return markers::MarkerType::kArtmBinocular;
-    case sim::PatternKind::kAprilTag:
-      return markers::MarkerType::kAprilTag;
-    case sim::PatternKind::kAruco:
-      return markers::MarkerType::kAruco;
-    case sim::PatternKind::kQrcm:
-      return markers::MarkerType::kQrcm;
-    default:
-      return std::nullopt;
-  }
-}
-
 std::vector<std::string> SimJobCellOptions::Validate() const {
   std::vector<std::string> problems;
   if (width_px < 0 || height_px < 0 || (width_px == 0) != (height_px == 0)) {

@@ -44,6 +44,7 @@
 #include "engine/sim/sim_robot.h"
 #include "engine/sim/simulated_camera_pair.h"
 #include "engine/workflows/map_build_session.h"
+#include "engine/workflows/sim_capture.h"
 
 namespace waymark::workflows {
 
@@ -219,9 +220,5 @@ class SimJobCell {
   Pose world_from_base_;
   JobStation docked_at_ = JobStation::kPick;
 };
-
-// The marker type a scenario pattern kind is read with (fpm, square_marker -> artm-b, apriltag,
-// aruco, qrcm); nullopt for other kinds.
-std::optional<markers::MarkerType> MarkerTypeOfPattern(sim::PatternKind kind);
 
 }  // namespace waymark::workflows

@@ -54,6 +54,7 @@
 #include "engine/store/sqlite_store.h"
 #include "engine/workflows/map_build_session.h"
 #include "engine/workflows/map_store.h"
+#include "engine/workflows/sim_capture.h"
 
 namespace waymark::cli {
 namespace {
@@ -261,23 +262,6 @@ markers::MarkerType TypeOption(const std::string& text) {
   if (!type)
     ThrowBadInput("--type: unknown marker type '" + text + "' (one of " + MarkerTypeNames() + ")");
   return *type;
-}
-
-std::optional<markers::MarkerType> ScenarioMarkerType(sim::PatternKind kind) {
-  switch (kind) {
-    case sim::PatternKind::kFpm:
-      return markers::MarkerType::kFpm;
-    case sim::PatternKind::kAprilTag:
-      return markers::MarkerType::kAprilTag;
-    case sim::PatternKind::kAruco:
-      return markers::MarkerType::kAruco;
-    case sim::PatternKind::kQrcm:
-      return markers::MarkerType::kQrcm;
-    case sim::PatternKind::kSquareMarker:
-      return markers::MarkerType::kArtmBinocular;
-    default:
-      return std::nullopt;
-  }
 }
 
 // --sigma-px: the pixel noise of the marker points the relations' covariances and the check's
@@ -497,7 +481,7 @@ int RunBuild(const ParsedArgs& args, CommandContext& context) {
   if (scenario) {
     std::set<markers::MarkerType> types;
     for (const sim::PatternPlacement& p : scenario->workstation.patterns) {
-      const auto t = ScenarioMarkerType(p.kind);
+      const auto t = workflows::MarkerTypeOfPattern(p.kind);
       if (!t) continue;
       types.insert(*t);
       if ((!type || *type == *t) &&
@@ -842,7 +826,7 @@ int RunCheck(const ParsedArgs& args, CommandContext& context) {
       }
       bool found = false;
       for (sim::PatternPlacement& p : scenario->workstation.patterns) {
-        if (ScenarioMarkerType(p.kind) == type && p.marker_id == marker_id) {
+        if (workflows::MarkerTypeOfPattern(p.kind) == type && p.marker_id == marker_id) {
           p.world_from_plane =
               p.world_from_plane * Pose(Eigen::Matrix3d::Identity(),
                                         Eigen::Vector3d(MFromMm(mm), 0.0, 0.0),
